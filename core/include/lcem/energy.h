@@ -1,0 +1,157 @@
+/*
+ * lcem/energy.h - the energy-term plugin ABI, version 1.
+ *
+ * An energy term is a pointwise kernel over a batch of quadrature points.
+ * It declares which kinematic inputs it needs; the core evaluates exactly
+ * those at the quadrature points, calls the kernel for the energy density
+ * (per unit REFERENCE area, in J/m^2 = N/m), its first and optionally second
+ * derivatives with respect to the declared inputs, and does the chain rule to
+ * the control points itself.  A term never sees the mesh.
+ *
+ * Differentiated inputs, packed per point in this canonical order (only the
+ * declared ones are present; see lcem_input_offset):
+ *
+ *   LCEM_IN_POS   3  x, the deformed mid-surface position (m)
+ *   LCEM_IN_GRAD  6  the tangential deformation gradient F = a_alpha (x) A^alpha
+ *                    as its two columns f_1 = F T_1, f_2 = F T_2 (each a
+ *                    3-vector; T_1, T_2 the reference orthonormal tangent
+ *                    frame; for a flat reference f_b = dx/dX_b)
+ *   LCEM_IN_CBAR  3  Cbar = F^T F in the same frame as (C11, C22, C12)
+ *   LCEM_IN_LAPX  3  the surface Laplacian of x, (B.1)-(B.2) (1/m)
+ *
+ * Derivatives are with respect to exactly these numbers.  For CBAR, dw[k]
+ * is the partial derivative with respect to the k-th listed component with
+ * C12 treated as ONE independent variable (so dW/dC12 = 2 dW/dC_{12} in
+ * tensor notation).  The Hessian d2w is row-major nin x nin and symmetric.
+ *
+ * Non-differentiated data: the reference point X, the per-point values of
+ * FIELD2 parameters, the spectral data of Cbar (if LCEM_IN_EIG is declared)
+ * and F (whenever the scene computes it, for output fields).
+ *
+ * Energy: a kernel returns +INFINITY (never NaN) where the energy is not
+ * defined (det Cbar <= 0, non-finite input); derivatives are then ignored.
+ */
+#ifndef LCEM_ENERGY_H
+#define LCEM_ENERGY_H
+
+#include "lcem/common.h"
+#include "lcem/param.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define LCEM_ENERGY_ABI_VERSION 1u
+
+enum lcem_input_bits {
+    LCEM_IN_POS = 1u << 0,
+    LCEM_IN_GRAD = 1u << 1,
+    LCEM_IN_CBAR = 1u << 2,
+    LCEM_IN_LAPX = 1u << 3,
+    LCEM_IN_EIG = 1u << 8 /* not differentiated: spectral data of Cbar */
+};
+
+#define LCEM_IN_DIFF_MASK (LCEM_IN_POS | LCEM_IN_GRAD | LCEM_IN_CBAR | LCEM_IN_LAPX)
+
+/* Number of scalars of one differentiated input. */
+static inline int lcem_input_size(unsigned bit)
+{
+    switch (bit) {
+    case LCEM_IN_POS: return 3;
+    case LCEM_IN_GRAD: return 6;
+    case LCEM_IN_CBAR: return 3;
+    case LCEM_IN_LAPX: return 3;
+    default: return 0;
+    }
+}
+
+/* Offset of input `bit` inside the packed per-point vector of a term that
+ * declared `inputs`; -1 if not declared. */
+static inline int lcem_input_offset(unsigned inputs, unsigned bit)
+{
+    static const unsigned order[4] = {LCEM_IN_POS, LCEM_IN_GRAD, LCEM_IN_CBAR, LCEM_IN_LAPX};
+    int off = 0;
+    if (!(inputs & bit)) return -1;
+    for (int k = 0; k < 4; k++) {
+        if (order[k] == bit) return off;
+        if (inputs & order[k]) off += lcem_input_size(order[k]);
+    }
+    return -1;
+}
+
+/* Total packed length for a set of declared inputs. */
+static inline int lcem_input_count(unsigned inputs)
+{
+    return lcem_input_size(inputs & LCEM_IN_POS) + lcem_input_size(inputs & LCEM_IN_GRAD) +
+           lcem_input_size(inputs & LCEM_IN_CBAR) + lcem_input_size(inputs & LCEM_IN_LAPX);
+}
+
+/* What the core hands a kernel for a batch of n points.  All arrays are
+ * owned by the core and valid only during the call. */
+typedef struct lcem_qp_data {
+    size_t n;            /* points in this batch */
+    int nin;             /* packed input length per point */
+    const double *u;     /* n x nin packed inputs */
+    const double *X;     /* n x 2 reference point in the frame (m) */
+    int nfield;          /* 2 x number of FIELD2 parameters */
+    const double *field; /* n x nfield, in schema order; NULL if nfield = 0 */
+    const double *eig;   /* n x 4: lam1^2 >= lam2^2 (eigenvalues of Cbar) and
+                            the unit eigenvector E1 of lam1^2 (2 numbers);
+                            NULL unless LCEM_IN_EIG was declared */
+    const double *F;     /* n x 6 as LCEM_IN_GRAD, or NULL; for output fields */
+    const double *normal;/* n x 3 unit normal of the deformed surface, or NULL */
+} lcem_qp_data;
+
+/* What a kernel writes.  dw / d2w are NULL when not wanted. */
+typedef struct lcem_qp_out {
+    double *w;   /* n energy densities (J/m^2 per reference area) */
+    double *dw;  /* n x nin */
+    double *d2w; /* n x nin x nin */
+} lcem_qp_out;
+
+/* A named per-point output field (director, validity indicator, ...). */
+typedef struct lcem_field_spec {
+    const char *name; /* e.g. "director" */
+    int ncomp;        /* 1 scalar, 2 or 3 vector */
+    const char *unit;
+    const char *doc;
+} lcem_field_spec;
+
+enum lcem_energy_caps {
+    LCEM_ENERGY_HESSIAN = 1u << 0, /* eval fills d2w */
+    LCEM_ENERGY_LINEAR_IN_X = 1u << 1 /* a load: energy is the work of a force */
+};
+
+/* The descriptor.  A host reads no field past struct_size; new fields are
+ * only ever appended. */
+typedef struct lcem_energy_ops {
+    uint32_t abi_version; /* LCEM_ENERGY_ABI_VERSION */
+    uint32_t struct_size; /* sizeof(lcem_energy_ops) when built */
+    const char *name;     /* unique, as used in Lua: lcem.term("frozen", ...) */
+    const char *summary;  /* one line */
+    const lcem_param_spec *params;
+    size_t n_params;
+    unsigned inputs;      /* lcem_input_bits */
+    unsigned caps;        /* lcem_energy_caps */
+
+    /* Build the term's state from validated parameter values (schema order).
+     * Required.  The state is owned by the host and released with destroy
+     * (required too).  Stages that change parameters create a new state. */
+    int (*create)(void **state, const lcem_param_value *values, lcem_error *err);
+    void (*destroy)(void *state);
+
+    /* The kernel.  Must be thread-safe for a const state.  Returns 0, or a
+     * negative code with err filled (this aborts the evaluation). */
+    int (*eval)(const void *state, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err);
+
+    /* Optional output fields (may be NULL / 0). */
+    const lcem_field_spec *fields;
+    size_t n_fields;
+    /* out is n x (sum of ncomp), fields in order. */
+    int (*eval_fields)(const void *state, const lcem_qp_data *in, double *out, lcem_error *err);
+} lcem_energy_ops;
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,183 @@
+/*
+ * lcem/solver.h - the minimisation-backend plugin ABI, version 1.
+ *
+ * A backend minimises one discrete problem handed to it by the core through
+ * an lcem_problem: a table of host services (energy, gradient, Hessian,
+ * constraints, mass, monitor).  Every backend solves the SAME problem:
+ *
+ *   minimise Pi(x) over the control-point coordinates x (n_full numbers)
+ *   subject to A x = b (the boundary conditions, linear in x).
+ *
+ * Two equivalent views are offered:
+ *   - reduced: x = expand(z) = x_p + Z z over the free variables z (n of
+ *     them); Z has at most one nonzero per row, so A expand(z) = b exactly
+ *     for every z.  eval/hessian work on z; the reduced gradient is Z^T g.
+ *   - full: eval_full/hessian_full on x plus the equality constraints in
+ *     CSR form, for backends that take constraints (Ipopt).
+ * `minimize` always receives and returns z; a full-space backend expands it,
+ * solves, and restricts the answer back.
+ *
+ * Stopping: the host owns the one stopping rule shared by every backend.
+ * A backend calls report() once per iteration (or, if it has no iterations
+ * of its own, once per accepted evaluation); a positive return value is a
+ * stop reason that the backend must honour by returning it as its status.
+ * Energies are in J (N m); gradients in N; z and x in m.
+ */
+#ifndef LCEM_SOLVER_H
+#define LCEM_SOLVER_H
+
+#include "lcem/common.h"
+#include "lcem/param.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define LCEM_SOLVER_ABI_VERSION 1u
+
+/* Why a backend stopped: positive = a normal stop, negative = a failure. */
+typedef enum lcem_solver_status {
+    LCEM_RUNNING = 0,
+    LCEM_CONVERGED_GRAD = 1,    /* gradient norm below gtol (see report) */
+    LCEM_CONVERGED_ENERGY = 2,  /* relative energy change below ftol */
+    LCEM_STOP_MAXITER = 3,      /* iteration limit */
+    LCEM_STOP_MAXEVAL = 4,      /* evaluation limit */
+    LCEM_STOP_TIME = 5,         /* wall-time limit */
+    LCEM_STOP_INTERRUPTED = 6,  /* SIGINT or a user request */
+    LCEM_FAIL_STALLED = -20,    /* no progress possible (line search failed,
+                                   NLopt's generic failure): best point kept */
+    LCEM_FAIL_NONFINITE = -21,  /* energy or gradient non-finite at the start
+                                   or everywhere the backend tried */
+    LCEM_FAIL_LINALG = -22,     /* factorisation failed beyond repair */
+    LCEM_FAIL_BACKEND = -23     /* the library behind the backend failed */
+} lcem_solver_status;
+
+/* A sparse matrix in compressed sparse column form.  For symmetric
+ * matrices (upper = 1) only entries with row <= col are stored.  Row
+ * indices are sorted within each column.  The pattern is owned by the core
+ * and fixed for the lifetime of the problem. */
+typedef struct lcem_csc {
+    int nrow, ncol;
+    const int *colptr; /* ncol + 1 */
+    const int *rowind; /* colptr[ncol] */
+    int upper;         /* 1: symmetric, upper triangle stored */
+} lcem_csc;
+
+/* Flags for hessian()/hessian_full(). */
+enum lcem_hess_flags {
+    LCEM_HESS_PSD = 1u << 0 /* project every point's kernel Hessian onto its
+                               positive semidefinite part before assembly
+                               (a definite Newton model; exact at minima where
+                               the kernels are convex) */
+};
+
+/* One iteration as reported to the monitor. */
+typedef struct lcem_iterate {
+    long iter;       /* iterations so far (backend's own count) */
+    long nevals;     /* energy/gradient evaluations so far */
+    double f;        /* energy at z (J) */
+    const double *g; /* reduced gradient at z (N), or NULL (host computes it) */
+    double step;     /* step length |dz| of the last step (m), or 0 */
+} lcem_iterate;
+
+typedef struct lcem_problem {
+    uint32_t struct_size;
+    void *ctx; /* host context, pass back to every service */
+
+    int64_t n;      /* free variables */
+    int64_t n_full; /* all coordinates: 3 per control point */
+
+    /* Reduced energy and gradient.  f is +INFINITY where the configuration is
+     * inadmissible (an inverted element); g (n, may be NULL) is then
+     * unspecified.  Returns 0 or a negative error (then stop). */
+    int (*eval)(void *ctx, const double *z, double *f, double *g, lcem_error *err);
+
+    /* Reduced Hessian: values for hess_pattern (upper).  hess_pattern is NULL
+     * if some term has no Hessian. */
+    const lcem_csc *hess_pattern;
+    int (*hessian)(void *ctx, const double *z, double *val, unsigned flags, lcem_error *err);
+
+    /* Full-space view. */
+    int (*eval_full)(void *ctx, const double *x, double *f, double *g, lcem_error *err);
+    const lcem_csc *hess_full_pattern;
+    int (*hessian_full)(void *ctx, const double *x, double *val, unsigned flags, lcem_error *err);
+    int64_t m;            /* number of equality constraints */
+    const int *A_rowptr;  /* CSR of A: m + 1 */
+    const int *A_colind;
+    const double *A_val;
+    const double *b;      /* m */
+
+    void (*expand)(void *ctx, const double *z, double *x);   /* x = x_p + Z z */
+    void (*restrict_to)(void *ctx, const double *x, double *z); /* free part of x */
+
+    /* Scales.  mass_lumped[k] = integral of the basis function of the
+     * control point behind z_k over the reference sheet (m^2): the row-sum
+     * lumped mass matrix with unit areal density.  mass (upper, reduced) is
+     * the consistent mass matrix int B_i B_j dA, or NULL. */
+    const double *mass_lumped;
+    const lcem_csc *mass_pattern;
+    const double *mass_val;
+
+    /* The gradient norm used by the shared stopping rule (dimensionless):
+     *   sqrt(sum_k g_k^2 / mass_lumped[k]) * L / (sigma * sqrt(A)),
+     * the RMS force density of the free control points relative to sigma/L,
+     * with A the reference area, L = sqrt(A) and sigma the scene's stress
+     * scale (N/m).  Backends print it; the host tests it. */
+    double (*gnorm)(void *ctx, const double *g);
+
+    /* Monitor.  Returns 0 to continue, or a positive lcem_solver_status. */
+    int (*report)(void *ctx, const lcem_iterate *it, const double *z);
+
+    /* Log a line (no newline needed); level 0 = info, 1 = warning. */
+    void (*log)(void *ctx, int level, const char *msg);
+
+    /* The shared stopping tolerances, for backends whose library wants its
+     * own (Ipopt's tol, NLopt's ftol_rel): gtol is the bound on gnorm(),
+     * ftol on the relative energy change; max_iter/max_evals (0 = none) and
+     * max_time (s, 0 = none). */
+    double gtol, ftol, max_time;
+    long max_iter, max_evals;
+} lcem_problem;
+
+/* What minimize reports back. */
+typedef struct lcem_solver_result {
+    int status;           /* lcem_solver_status */
+    long iterations;
+    long evaluations;     /* energy or gradient evaluations */
+    long hessians;        /* Hessian evaluations */
+    double f;             /* energy at the returned z (J) */
+    char message[256];    /* human-readable reason, e.g. "NLopt: roundoff" */
+    double *multipliers;  /* m, allocated by the host or NULL: a full-space
+                             backend stores its constraint multipliers here */
+    int have_multipliers; /* set to 1 by the backend if it filled them */
+} lcem_solver_result;
+
+enum lcem_solver_requires {
+    LCEM_SOLVER_NEEDS_HESSIAN = 1u << 0,
+    LCEM_SOLVER_FULL_SPACE = 1u << 1,   /* uses eval_full + constraints */
+    LCEM_SOLVER_NEEDS_DEFINITE = 1u << 2 /* needs a problem with no free
+                                            rigid-body motions */
+};
+
+typedef struct lcem_solver_ops {
+    uint32_t abi_version; /* LCEM_SOLVER_ABI_VERSION */
+    uint32_t struct_size; /* sizeof(lcem_solver_ops) when built */
+    const char *name;     /* as used in Lua: backend = "lbfgs" */
+    const char *summary;
+    const lcem_param_spec *params;
+    size_t n_params;
+    unsigned requires;    /* lcem_solver_requires */
+
+    int (*create)(void **state, const lcem_param_value *values, lcem_error *err);
+    void (*destroy)(void *state);
+    /* z: in = start (satisfies the constraints by construction), out = the
+     * best point found (also on failure).  Returns res->status; negative
+     * returns with err filled are failures. */
+    int (*minimize)(void *state, const lcem_problem *prob, double *z, lcem_solver_result *res,
+                    lcem_error *err);
+} lcem_solver_ops;
+
+#ifdef __cplusplus
+}
+#endif
+#endif
