@@ -1,0 +1,228 @@
+/*
+ * core/json.c - the tiny JSON writer and the atomic file writer.
+ */
+#define _GNU_SOURCE
+#include "json.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+void lcem_json_init(lcem_json *j, FILE *f)
+{
+    memset(j, 0, sizeof *j);
+    j->f = f;
+}
+
+static void put_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+        switch (*p) {
+        case '"': fputs("\\\"", f); break;
+        case '\\': fputs("\\\\", f); break;
+        case '\n': fputs("\\n", f); break;
+        case '\r': fputs("\\r", f); break;
+        case '\t': fputs("\\t", f); break;
+        case '\b': fputs("\\b", f); break;
+        case '\f': fputs("\\f", f); break;
+        default:
+            if (*p < 0x20 || *p == 0x7f)
+                fprintf(f, "\\u%04x", *p);
+            else
+                fputc(*p, f);
+        }
+    }
+    fputc('"', f);
+}
+
+static void indent(lcem_json *j)
+{
+    fputc('\n', j->f);
+    for (int k = 0; k < j->depth; k++) fputs("  ", j->f);
+}
+
+/* Separator, indentation and key before a value. */
+static int prefix(lcem_json *j, const char *key)
+{
+    if (j->misuse) return 0;
+    if (j->depth == 0) {
+        if (key || j->top_done) {
+            j->misuse = 1;
+            return 0;
+        }
+        return 1;
+    }
+    int in_obj = j->kind[j->depth - 1] == '{';
+    if (in_obj != (key != NULL)) {
+        j->misuse = 1;
+        return 0;
+    }
+    if (j->count[j->depth - 1]++) fputc(',', j->f);
+    indent(j);
+    if (key) {
+        put_string(j->f, key);
+        fputs(": ", j->f);
+    }
+    return 1;
+}
+
+static void done_value(lcem_json *j)
+{
+    if (j->depth == 0) j->top_done = 1;
+}
+
+static void begin(lcem_json *j, const char *key, char kind)
+{
+    if (!prefix(j, key)) return;
+    if (j->depth >= LCEM_JSON_MAX_DEPTH) {
+        j->misuse = 1;
+        return;
+    }
+    fputc(kind, j->f);
+    j->kind[j->depth] = kind;
+    j->count[j->depth] = 0;
+    j->depth++;
+}
+
+static void end(lcem_json *j, char kind)
+{
+    if (j->misuse) return;
+    if (j->depth == 0 || j->kind[j->depth - 1] != kind) {
+        j->misuse = 1;
+        return;
+    }
+    int had = j->count[j->depth - 1];
+    j->depth--;
+    if (had) indent(j);
+    fputc(kind == '{' ? '}' : ']', j->f);
+    done_value(j);
+}
+
+void lcem_json_begin_object(lcem_json *j, const char *key) { begin(j, key, '{'); }
+void lcem_json_end_object(lcem_json *j) { end(j, '{'); }
+void lcem_json_begin_array(lcem_json *j, const char *key) { begin(j, key, '['); }
+void lcem_json_end_array(lcem_json *j) { end(j, '['); }
+
+void lcem_json_string(lcem_json *j, const char *key, const char *s)
+{
+    if (!prefix(j, key)) return;
+    if (s)
+        put_string(j->f, s);
+    else
+        fputs("null", j->f);
+    done_value(j);
+}
+
+void lcem_json_number(lcem_json *j, const char *key, double v)
+{
+    if (!prefix(j, key)) return;
+    if (isfinite(v)) {
+        char buf[40];
+        snprintf(buf, sizeof buf, "%.17g", v);
+        /* shortest of %.15g / %.16g / %.17g that reads back exactly */
+        for (int prec = 15; prec < 17; prec++) {
+            char b2[40];
+            snprintf(b2, sizeof b2, "%.*g", prec, v);
+            if (strtod(b2, NULL) == v) {
+                memcpy(buf, b2, sizeof buf);
+                break;
+            }
+        }
+        fputs(buf, j->f);
+    } else {
+        fputs("null", j->f);
+    }
+    done_value(j);
+}
+
+void lcem_json_int(lcem_json *j, const char *key, long long v)
+{
+    if (!prefix(j, key)) return;
+    fprintf(j->f, "%lld", v);
+    done_value(j);
+}
+
+void lcem_json_bool(lcem_json *j, const char *key, int v)
+{
+    if (!prefix(j, key)) return;
+    fputs(v ? "true" : "false", j->f);
+    done_value(j);
+}
+
+void lcem_json_null(lcem_json *j, const char *key)
+{
+    if (!prefix(j, key)) return;
+    fputs("null", j->f);
+    done_value(j);
+}
+
+int lcem_json_finish(lcem_json *j, lcem_error *err)
+{
+    if (j->misuse || j->depth != 0 || !j->top_done)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "JSON writer misused (depth %d, misuse %d)", j->depth,
+                              j->misuse);
+    fputc('\n', j->f);
+    if (fflush(j->f) != 0 || ferror(j->f))
+        return lcem_error_set(err, LCEM_ERR_IO, "JSON write failed: %s", strerror(errno));
+    return 0;
+}
+
+/* Temporary name next to path: "<dir>/.<base>.tmp.XXXXXX". */
+static int temp_name(const char *path, char *buf, size_t size)
+{
+    const char *slash = strrchr(path, '/');
+    size_t dlen = slash ? (size_t)(slash - path) + 1 : 0;
+    const char *base = slash ? slash + 1 : path;
+    int n = snprintf(buf, size, "%.*s.%s.tmp.XXXXXX", (int)dlen, path, base);
+    return n > 0 && (size_t)n < size && *base ? 0 : -1;
+}
+
+int lcem_json_check_writable(const char *path, lcem_error *err)
+{
+    char tmp[4096];
+    if (temp_name(path, tmp, sizeof tmp))
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': not a file name", path);
+    int fd = mkstemp(tmp);
+    if (fd < 0)
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': %s", path, strerror(errno));
+    close(fd);
+    unlink(tmp);
+    return 0;
+}
+
+int lcem_json_write_atomic(const char *path, lcem_json_fill_fn fill, void *ud, lcem_error *err)
+{
+    char tmp[4096];
+    if (temp_name(path, tmp, sizeof tmp))
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': not a file name", path);
+    int fd = mkstemp(tmp);
+    if (fd < 0)
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': %s", path, strerror(errno));
+    /* mkstemp creates 0600; give the summary the usual umask-governed mode. */
+    mode_t mask = umask(0);
+    umask(mask);
+    (void)fchmod(fd, 0666 & ~mask);
+    FILE *f = fdopen(fd, "w");
+    if (!f) {
+        int e = errno;
+        close(fd);
+        unlink(tmp);
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': %s", path, strerror(e));
+    }
+    lcem_json j;
+    lcem_json_init(&j, f);
+    int rc = fill(&j, ud, err);
+    if (rc == 0) rc = lcem_json_finish(&j, err);
+    if (rc == 0 && fsync(fileno(f)) != 0)
+        rc = lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': fsync: %s", path, strerror(errno));
+    if (fclose(f) != 0 && rc == 0)
+        rc = lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': %s", path, strerror(errno));
+    if (rc == 0 && rename(tmp, path) != 0)
+        rc = lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': rename: %s", path, strerror(errno));
+    if (rc) unlink(tmp);
+    return rc;
+}

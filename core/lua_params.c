@@ -1,0 +1,516 @@
+/*
+ * core/lua_params.c - Lua tables -> validated lcem_param_value arrays.
+ * See lua_params.h for the rules and the error contract.
+ */
+#include "lua_params.h"
+#include "plugin_loader.h"
+
+#include <lauxlib.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- messages ----------------------------------------------------------- */
+
+const char *lcem_fmt_number(double v, char *buf, size_t size)
+{
+    if (isnan(v)) {
+        snprintf(buf, size, "nan");
+        return buf;
+    }
+    if (isinf(v)) {
+        snprintf(buf, size, v > 0 ? "inf" : "-inf");
+        return buf;
+    }
+    for (int prec = 6; prec <= 17; prec++) {
+        snprintf(buf, size, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    return buf;
+}
+
+const char *lcem_lua_describe(lua_State *L, int idx, char *buf, size_t size)
+{
+    switch (lua_type(L, idx)) {
+    case LUA_TNIL: snprintf(buf, size, "nil"); break;
+    case LUA_TBOOLEAN: snprintf(buf, size, "%s", lua_toboolean(L, idx) ? "true" : "false"); break;
+    case LUA_TNUMBER:
+        if (lua_isinteger(L, idx))
+            snprintf(buf, size, "%lld", (long long)lua_tointeger(L, idx));
+        else
+            lcem_fmt_number(lua_tonumber(L, idx), buf, size);
+        break;
+    case LUA_TSTRING: {
+        size_t len;
+        const char *s = lua_tolstring(L, idx, &len);
+        if (len > 40)
+            snprintf(buf, size, "'%.37s...'", s);
+        else
+            snprintf(buf, size, "'%s'", s);
+        break;
+    }
+    default: snprintf(buf, size, "a %s", luaL_typename(L, idx)); break;
+    }
+    return buf;
+}
+
+int lcem_lua_raise(lua_State *L, int level, const char *where, const char *fmt, ...)
+{
+    char msg[LCEM_ERROR_MSG_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (where)
+        lua_pushstring(L, where);
+    else
+        luaL_where(L, level);
+    lua_pushstring(L, msg);
+    lua_concat(L, 2);
+    return lua_error(L);
+}
+
+static size_t edit_distance(const char *a, const char *b)
+{
+    size_t la = strlen(a), lb = strlen(b);
+    if (la > 63 || lb > 63) return (size_t)-1;
+    size_t row[64];
+    for (size_t j = 0; j <= lb; j++) row[j] = j;
+    for (size_t i = 1; i <= la; i++) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= lb; j++) {
+            size_t up = row[j];
+            size_t best = diag + (a[i - 1] != b[j - 1]);
+            if (up + 1 < best) best = up + 1;
+            if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
+            row[j] = best;
+            diag = up;
+        }
+    }
+    return row[lb];
+}
+
+static const char *type_noun(const lcem_param_spec *p)
+{
+    switch (p->type) {
+    case LCEM_PARAM_REAL: return "a number";
+    case LCEM_PARAM_INT: return "an integer";
+    case LCEM_PARAM_BOOL: return "a boolean (true or false)";
+    case LCEM_PARAM_ENUM: return "a string";
+    case LCEM_PARAM_FIELD2: return "a table {a, b} of two numbers or a function (X1, X2) -> a, b";
+    }
+    return "?";
+}
+
+static void range_text(const lcem_param_spec *p, char *buf, size_t size)
+{
+    char a[40], b[40];
+    snprintf(buf, size, "%s%s, %s%s", (p->flags & LCEM_PARAM_MIN_OPEN) ? "(" : "[", lcem_fmt_number(p->min, a, sizeof a),
+             lcem_fmt_number(p->max, b, sizeof b), (p->flags & LCEM_PARAM_MAX_OPEN) ? ")" : "]");
+}
+
+static int in_range(double v, const lcem_param_spec *p)
+{
+    int lo = (p->flags & LCEM_PARAM_MIN_OPEN) ? v > p->min : v >= p->min;
+    int hi = (p->flags & LCEM_PARAM_MAX_OPEN) ? v < p->max : v <= p->max;
+    return lo && hi;
+}
+
+static const char *unit_of(const lcem_param_spec *p) { return p->unit && *p->unit ? p->unit : "1"; }
+
+/* ---- the userdata ------------------------------------------------------- */
+
+static size_t align_up(size_t n)
+{
+    size_t a = _Alignof(max_align_t);
+    return (n + a - 1) / a * a;
+}
+
+static int params_gc(lua_State *L)
+{
+    lcem_lua_params *p = luaL_checkudata(L, 1, LCEM_LUA_PARAMS_MT);
+    for (size_t k = 0; k < p->n; k++) {
+        if (p->fields[k].ref != LUA_NOREF) {
+            luaL_unref(L, LUA_REGISTRYINDEX, p->fields[k].ref);
+            p->fields[k].ref = LUA_NOREF;
+        }
+    }
+    return 0;
+}
+
+static void set_default(lcem_lua_params *p, size_t k)
+{
+    const lcem_param_spec *s = &p->spec[k];
+    lcem_param_value *v = &p->values[k];
+    memset(v, 0, sizeof *v);
+    switch (s->type) {
+    case LCEM_PARAM_REAL: v->r = s->def; break;
+    case LCEM_PARAM_INT:
+    case LCEM_PARAM_BOOL:
+        v->i = isfinite(s->def) ? (long long)s->def : 0;
+        v->r = (double)v->i;
+        break;
+    case LCEM_PARAM_ENUM:
+        v->i = isfinite(s->def) ? (long long)s->def : 0;
+        if (!lcem_enum_name(s->choices, (int)v->i, p->enum_names[k], sizeof p->enum_names[k]))
+            p->enum_names[k][0] = '\0';
+        v->s = p->enum_names[k];
+        break;
+    case LCEM_PARAM_FIELD2: {
+        v->v[0] = s->def_vec[0];
+        v->v[1] = s->def_vec[1];
+        double nrm = hypot(v->v[0], v->v[1]);
+        if ((s->flags & LCEM_PARAM_UNIT_VEC) && nrm > 0) {
+            v->v[0] /= nrm;
+            v->v[1] /= nrm;
+        }
+        break;
+    }
+    }
+}
+
+lcem_lua_params *lcem_lua_params_new(lua_State *L, const lcem_param_spec *spec, size_t n, const char *owner)
+{
+    size_t off_values = align_up(sizeof(lcem_lua_params));
+    size_t off_fields = off_values + align_up(n * sizeof(lcem_param_value));
+    size_t off_names = off_fields + align_up(n * sizeof(lcem_lua_field));
+    size_t total = off_names + n * 64;
+    char *block = lua_newuserdatauv(L, total, 0);
+    memset(block, 0, total);
+    lcem_lua_params *p = (lcem_lua_params *)block;
+    p->spec = spec;
+    p->n = n;
+    snprintf(p->owner, sizeof p->owner, "%s", owner);
+    p->values = (lcem_param_value *)(block + off_values);
+    p->fields = (lcem_lua_field *)(block + off_fields);
+    p->enum_names = (char(*)[64])(block + off_names);
+    for (size_t k = 0; k < n; k++) {
+        p->fields[k].ref = LUA_NOREF;
+        p->fields[k].key = spec[k].key;
+        p->fields[k].owner = p->owner;
+        p->fields[k].unit_vec = (spec[k].flags & LCEM_PARAM_UNIT_VEC) != 0;
+        set_default(p, k);
+    }
+    if (luaL_newmetatable(L, LCEM_LUA_PARAMS_MT)) {
+        lua_pushcfunction(L, params_gc);
+        lua_setfield(L, -2, "__gc");
+        lua_pushliteral(L, "lcem.params");
+        lua_setfield(L, -2, "__name");
+    }
+    lua_setmetatable(L, -2);
+    return p;
+}
+
+/* ---- validation --------------------------------------------------------- */
+
+typedef struct pending {
+    lcem_param_value v;
+    int given;
+    int is_function;
+} pending;
+
+static int find_key(const lcem_lua_params *p, const char *key)
+{
+    for (size_t k = 0; k < p->n; k++)
+        if (strcmp(p->spec[k].key, key) == 0) return (int)k;
+    return -1;
+}
+
+static void unknown_key(lua_State *L, const lcem_lua_params *p, const char *key, int vidx, int level,
+                        const char *where)
+{
+    char known[512] = "", val[64], hint[96] = "";
+    size_t best = (size_t)-1;
+    const char *best_key = NULL;
+    for (size_t k = 0; k < p->n; k++) {
+        size_t used = strlen(known);
+        snprintf(known + used, sizeof known - used, "%s%s", k ? ", " : "", p->spec[k].key);
+        size_t d = edit_distance(key, p->spec[k].key);
+        if (d < best) {
+            best = d;
+            best_key = p->spec[k].key;
+        }
+    }
+    if (best_key && best <= 2 && best < strlen(key)) snprintf(hint, sizeof hint, "; did you mean '%s'?", best_key);
+    lcem_lua_raise(L, level, where, "%s: unknown key '%s' (= %s); known keys: %s%s", p->owner, key,
+                   lcem_lua_describe(L, vidx, val, sizeof val), p->n ? known : "none", hint);
+}
+
+/* Validate the value at vidx for spec k into *out (raises on error). */
+static void check_value(lua_State *L, const lcem_lua_params *p, size_t k, int vidx, pending *out, int level,
+                        const char *where)
+{
+    const lcem_param_spec *s = &p->spec[k];
+    char val[64], rng[96];
+    int t = lua_type(L, vidx);
+    memset(out, 0, sizeof *out);
+    out->given = 1;
+    switch (s->type) {
+    case LCEM_PARAM_REAL:
+    case LCEM_PARAM_INT: {
+        if (t != LUA_TNUMBER)
+            lcem_lua_raise(L, level, where, "%s: '%s' must be %s (%s), got %s", p->owner, s->key, type_noun(s),
+                           unit_of(s), lcem_lua_describe(L, vidx, val, sizeof val));
+        double x = lua_tonumber(L, vidx);
+        if (!isfinite(x))
+            lcem_lua_raise(L, level, where, "%s: '%s' = %s is not a finite number", p->owner, s->key,
+                           lcem_lua_describe(L, vidx, val, sizeof val));
+        if (s->type == LCEM_PARAM_INT) {
+            int isnum = 0;
+            lua_Integer i = lua_tointegerx(L, vidx, &isnum);
+            if (!isnum)
+                lcem_lua_raise(L, level, where, "%s: '%s' must be an integer, got %s", p->owner, s->key,
+                               lcem_lua_describe(L, vidx, val, sizeof val));
+            out->v.i = (long long)i;
+            x = (double)i;
+        }
+        if (!in_range(x, s)) {
+            range_text(s, rng, sizeof rng);
+            lcem_lua_raise(L, level, where, "%s: '%s' = %s is out of range %s (%s)", p->owner, s->key,
+                           lcem_lua_describe(L, vidx, val, sizeof val), rng, s->doc ? s->doc : unit_of(s));
+        }
+        out->v.r = x;
+        break;
+    }
+    case LCEM_PARAM_BOOL:
+        if (t != LUA_TBOOLEAN)
+            lcem_lua_raise(L, level, where, "%s: '%s' must be a boolean (true or false), got %s", p->owner, s->key,
+                           lcem_lua_describe(L, vidx, val, sizeof val));
+        out->v.i = lua_toboolean(L, vidx);
+        out->v.r = (double)out->v.i;
+        break;
+    case LCEM_PARAM_ENUM: {
+        char name[64], list[256] = "";
+        int nc = lcem_enum_count(s->choices);
+        if (t == LUA_TSTRING) {
+            const char *str = lua_tostring(L, vidx);
+            for (int c = 0; c < nc; c++) {
+                lcem_enum_name(s->choices, c, name, sizeof name);
+                if (strcmp(name, str) == 0) {
+                    out->v.i = c;
+                    return;
+                }
+            }
+        }
+        for (int c = 0; c < nc; c++) {
+            size_t used = strlen(list);
+            lcem_enum_name(s->choices, c, name, sizeof name);
+            snprintf(list + used, sizeof list - used, "%s'%s'", c ? ", " : "", name);
+        }
+        lcem_lua_raise(L, level, where, "%s: '%s' = %s is not one of %s", p->owner, s->key,
+                       lcem_lua_describe(L, vidx, val, sizeof val), list);
+        break;
+    }
+    case LCEM_PARAM_FIELD2: {
+        if (t == LUA_TFUNCTION) {
+            out->is_function = 1;
+            out->v.is_field = 1;
+            break;
+        }
+        if (t != LUA_TTABLE)
+            lcem_lua_raise(L, level, where, "%s: '%s' must be %s, got %s", p->owner, s->key, type_noun(s),
+                           lcem_lua_describe(L, vidx, val, sizeof val));
+        /* exactly the entries 1 and 2, both finite numbers */
+        lua_Integer len = luaL_len(L, vidx);
+        int extra = 0;
+        lua_pushnil(L);
+        while (lua_next(L, vidx)) {
+            lua_pop(L, 1);
+            if (!lua_isinteger(L, -1) || lua_tointeger(L, -1) < 1 || lua_tointeger(L, -1) > 2) extra = 1;
+        }
+        if (len != 2 || extra)
+            lcem_lua_raise(L, level, where, "%s: '%s' must be a table of exactly two numbers {a, b}, got a table of %lld entries%s",
+                           p->owner, s->key, (long long)len, extra ? " (and other keys)" : "");
+        for (int c = 0; c < 2; c++) {
+            lua_rawgeti(L, vidx, c + 1);
+            if (lua_type(L, -1) != LUA_TNUMBER)
+                lcem_lua_raise(L, level, where, "%s: '%s'[%d] must be a number, got %s", p->owner, s->key, c + 1,
+                               lcem_lua_describe(L, -1, val, sizeof val));
+            out->v.v[c] = lua_tonumber(L, -1);
+            if (!isfinite(out->v.v[c]))
+                lcem_lua_raise(L, level, where, "%s: '%s'[%d] = %s is not a finite number", p->owner, s->key, c + 1,
+                               lcem_lua_describe(L, -1, val, sizeof val));
+            lua_pop(L, 1);
+        }
+        if (s->flags & LCEM_PARAM_UNIT_VEC) {
+            double nrm = hypot(out->v.v[0], out->v.v[1]);
+            if (!(nrm > 0)) {
+                char a[40], b[40];
+                lcem_lua_raise(L, level, where, "%s: '%s' = {%s, %s} is the zero vector; a direction is needed",
+                               p->owner, s->key, lcem_fmt_number(out->v.v[0], a, sizeof a),
+                               lcem_fmt_number(out->v.v[1], b, sizeof b));
+            }
+            out->v.v[0] /= nrm;
+            out->v.v[1] /= nrm;
+        }
+        break;
+    }
+    default:
+        lcem_lua_raise(L, level, where, "%s: '%s' has an unknown type %d", p->owner, s->key, (int)s->type);
+    }
+}
+
+void lcem_lua_params_read(lua_State *L, lcem_lua_params *p, int idx, const lcem_lua_params *base, int level,
+                          const char *where)
+{
+    idx = lua_absindex(L, idx);
+    int t = lua_type(L, idx);
+    char val[64];
+    if (t != LUA_TNIL && t != LUA_TNONE && t != LUA_TTABLE)
+        lcem_lua_raise(L, level, where, "%s: parameters must be a table, got %s", p->owner,
+                       lcem_lua_describe(L, idx, val, sizeof val));
+
+    /* Pass 1: validate into Lua-owned scratch; may raise. */
+    pending *pend = lua_newuserdatauv(L, (p->n ? p->n : 1) * sizeof *pend, 0);
+    int scratch = lua_gettop(L);
+    memset(pend, 0, (p->n ? p->n : 1) * sizeof *pend);
+    if (t == LUA_TTABLE) {
+        lua_pushnil(L);
+        while (lua_next(L, idx)) {
+            if (lua_type(L, -2) != LUA_TSTRING) {
+                char key[64];
+                lcem_lua_raise(L, level, where, "%s: keys must be names (key = value), got the key %s (= %s)",
+                               p->owner, lcem_lua_describe(L, -2, key, sizeof key),
+                               lcem_lua_describe(L, -1, val, sizeof val));
+            }
+            const char *key = lua_tostring(L, -2);
+            int k = find_key(p, key);
+            if (k < 0) unknown_key(L, p, key, lua_gettop(L), level, where);
+            check_value(L, p, (size_t)k, lua_gettop(L), &pend[k], level, where);
+            lua_pop(L, 1);
+        }
+    }
+    if (!base) {
+        for (size_t k = 0; k < p->n; k++) {
+            const lcem_param_spec *s = &p->spec[k];
+            if ((s->flags & LCEM_PARAM_REQUIRED) && !pend[k].given)
+                lcem_lua_raise(L, level, where, "%s: required key '%s' is missing (%s, %s)", p->owner, s->key,
+                               unit_of(s), s->doc ? s->doc : "no description");
+        }
+    }
+
+    /* Pass 2: commit; nothing below raises except on memory exhaustion,
+     * which leaves p consistent (refs are replaced one at a time). */
+    char here[LCEM_LUA_WHERE_MAX];
+    if (where) {
+        snprintf(here, sizeof here, "%s", where);
+    } else {
+        luaL_where(L, level);
+        snprintf(here, sizeof here, "%s", lua_tostring(L, -1));
+        lua_pop(L, 1);
+    }
+    for (size_t len = strlen(here); len > 0 && (here[len - 1] == ' ' || here[len - 1] == ':'); len--)
+        here[len - 1] = '\0';
+    if (!here[0]) snprintf(here, sizeof here, "?");
+    p->any_function = 0;
+    for (size_t k = 0; k < p->n; k++) {
+        lcem_lua_field *f = &p->fields[k];
+        int newref = LUA_NOREF;
+        if (pend[k].given && pend[k].is_function) {
+            lua_getfield(L, idx, p->spec[k].key);
+            newref = luaL_ref(L, LUA_REGISTRYINDEX);
+            snprintf(f->where, sizeof f->where, "%s", here);
+        } else if (!pend[k].given && base && base->fields[k].ref != LUA_NOREF) {
+            lua_rawgeti(L, LUA_REGISTRYINDEX, base->fields[k].ref);
+            newref = luaL_ref(L, LUA_REGISTRYINDEX);
+            snprintf(f->where, sizeof f->where, "%s", base->fields[k].where);
+        }
+        if (f->ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, f->ref);
+        f->ref = newref;
+        if (pend[k].given) {
+            p->values[k] = pend[k].v;
+        } else if (base) {
+            p->values[k] = base->values[k];
+        } else {
+            set_default(p, k);
+        }
+        if (p->spec[k].type == LCEM_PARAM_ENUM) {
+            if (!lcem_enum_name(p->spec[k].choices, (int)p->values[k].i, p->enum_names[k], sizeof p->enum_names[k]))
+                p->enum_names[k][0] = '\0';
+            p->values[k].s = p->enum_names[k];
+        }
+        p->values[k].is_field = f->ref != LUA_NOREF;
+        if (p->values[k].is_field) p->any_function = 1;
+    }
+    lua_remove(L, scratch);
+}
+
+/* ---- field functions ---------------------------------------------------- */
+
+int lcem_lua_field_call(void *ud, const double X[2], double out[2], lcem_error *err)
+{
+    lcem_lua_field *f = ud;
+    lua_State *L = f->L;
+    char a[40], b[40];
+    if (!L || f->ref == LUA_NOREF)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "%s: field '%s' called without a Lua function", f->owner,
+                              f->key);
+    if (!lua_checkstack(L, 8))
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "%s: field '%s': Lua stack exhausted", f->owner, f->key);
+    int top = lua_gettop(L);
+    lua_rawgeti(L, LUA_REGISTRYINDEX, f->ref);
+    lua_pushnumber(L, X[0]);
+    lua_pushnumber(L, X[1]);
+    if (lua_pcall(L, 2, LUA_MULTRET, 0) != LUA_OK) {
+        const char *msg = lua_tostring(L, -1);
+        lcem_error_set(err, LCEM_ERR_CALLBACK, "%s: field '%s' (given at %s) failed at X = (%s, %s): %s", f->owner,
+                       f->key, f->where, lcem_fmt_number(X[0], a, sizeof a), lcem_fmt_number(X[1], b, sizeof b),
+                       msg ? msg : "(error object is not a string)");
+        lua_settop(L, top);
+        return LCEM_ERR_CALLBACK;
+    }
+    int nret = lua_gettop(L) - top;
+    int rc = 0;
+    char got[64];
+    if (nret != 2) {
+        rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
+                            "%s: field '%s' (given at %s) returned %d value%s at X = (%s, %s); expected 2 numbers",
+                            f->owner, f->key, f->where, nret, nret == 1 ? "" : "s", lcem_fmt_number(X[0], a, sizeof a),
+                            lcem_fmt_number(X[1], b, sizeof b));
+    } else {
+        for (int c = 0; c < 2 && rc == 0; c++) {
+            int i = top + 1 + c;
+            if (lua_type(L, i) != LUA_TNUMBER || !isfinite(lua_tonumber(L, i)))
+                rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
+                                    "%s: field '%s' (given at %s) returned %s as value %d at X = (%s, %s); expected a "
+                                    "finite number",
+                                    f->owner, f->key, f->where, lcem_lua_describe(L, i, got, sizeof got), c + 1,
+                                    lcem_fmt_number(X[0], a, sizeof a), lcem_fmt_number(X[1], b, sizeof b));
+            else
+                out[c] = lua_tonumber(L, i);
+        }
+        if (rc == 0 && f->unit_vec) {
+            double nrm = hypot(out[0], out[1]);
+            if (!(nrm > 0))
+                rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
+                                    "%s: field '%s' (given at %s) returned the zero vector at X = (%s, %s); a "
+                                    "direction is needed",
+                                    f->owner, f->key, f->where, lcem_fmt_number(X[0], a, sizeof a),
+                                    lcem_fmt_number(X[1], b, sizeof b));
+            else {
+                out[0] /= nrm;
+                out[1] /= nrm;
+            }
+        }
+    }
+    lua_settop(L, top);
+    return rc;
+}
+
+int lcem_lua_params_bind(lcem_lua_params *p, lua_State *L, const double centre[2], lcem_error *err)
+{
+    for (size_t k = 0; k < p->n; k++) {
+        p->fields[k].L = L;
+        if (p->fields[k].ref == LUA_NOREF) continue;
+        double v[2];
+        int rc = lcem_lua_field_call(&p->fields[k], centre, v, err);
+        if (rc) return rc;
+        p->values[k].v[0] = v[0];
+        p->values[k].v[1] = v[1];
+    }
+    return 0;
+}
