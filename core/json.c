@@ -1,7 +1,9 @@
 /*
  * core/json.c - the tiny JSON writer and the atomic file writer.
  */
+#ifndef _GNU_SOURCE
 #define _GNU_SOURCE
+#endif
 #include "json.h"
 
 #include <errno.h>

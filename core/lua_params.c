@@ -65,7 +65,7 @@ int lcem_lua_raise(lua_State *L, int level, const char *where, const char *fmt, 
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
     if (where)
-        lua_pushstring(L, where);
+        lua_pushfstring(L, "%s: ", where);
     else
         luaL_where(L, level);
     lua_pushstring(L, msg);

@@ -16,8 +16,8 @@
  * level 1 = the Lua code calling the C function that validates.  A call
  * whose table constructor spans several lines reports the line where the
  * call expression starts (Lua records no line per table field).  A `where`
- * string, if not NULL, is used instead (e.g. the position recorded by a
- * geometry helper).
+ * string ("file:line"), if not NULL, is used instead (e.g. the position
+ * recorded by a geometry helper).
  *
  * Rules, per type (after `nil` = "not given"):
  *   REAL   a number, finite, in range ([min, max], open ends per the
@@ -97,8 +97,8 @@ const char *lcem_lua_describe(lua_State *L, int idx, char *buf, size_t size);
  * "nan", "inf"). */
 const char *lcem_fmt_number(double v, char *buf, size_t size);
 
-/* Raise a Lua error "where<message>" (where = luaL_where(L, level) when
- * NULL).  The message is formatted with vsnprintf (all printf formats). */
+/* Raise a Lua error "file:line: message": the position is `where`
+ * ("file:line", no trailing colon) or, when NULL, luaL_where(L, level).  The message is formatted with vsnprintf (all printf formats). */
 LCEM_PRINTF(4, 5) int lcem_lua_raise(lua_State *L, int level, const char *where, const char *fmt, ...);
 
 #endif

@@ -2,7 +2,9 @@
  * core/plugin_loader.c - dlopen, descriptor checks, and the search-path
  * registry.  See plugin_loader.h for the contract.
  */
+#ifndef _GNU_SOURCE
 #define _GNU_SOURCE
+#endif
 #include "plugin_loader.h"
 
 #include <dirent.h>
@@ -369,7 +371,7 @@ static int add_path_list(lcem_registry *r, const char *list)
 }
 
 /* Is the running executable inside `root`?  Compares real paths. */
-#if defined(LCEM_BUILD_ROOT) && defined(LCEM_BUILD_PLUGIN_DIR)
+#ifdef LCEM_BUILD_ROOT
 static int running_from(const char *root)
 {
     char exe[PATH_MAX], rroot[PATH_MAX];
@@ -381,6 +383,15 @@ static int running_from(const char *root)
     return strncmp(exe, rroot, len) == 0 && (exe[len] == '/' || len == 1);
 }
 #endif
+
+int lcem_running_in_build_tree(void)
+{
+#ifdef LCEM_BUILD_ROOT
+    return running_from(LCEM_BUILD_ROOT);
+#else
+    return 0;
+#endif
+}
 
 int lcem_registry_create(lcem_registry **out, const lcem_registry_opts *opts, lcem_error *err)
 {
@@ -395,8 +406,8 @@ int lcem_registry_create(lcem_registry **out, const lcem_registry_opts *opts, lc
     else if (opts->use_env)
         bad |= add_path_list(r, getenv("LCEM_PLUGIN_PATH"));
     if (opts->use_builtin) {
-#if defined(LCEM_BUILD_ROOT) && defined(LCEM_BUILD_PLUGIN_DIR)
-        if (running_from(LCEM_BUILD_ROOT)) bad |= add_dir(r, LCEM_BUILD_PLUGIN_DIR);
+#ifdef LCEM_BUILD_PLUGIN_DIR
+        if (lcem_running_in_build_tree()) bad |= add_dir(r, LCEM_BUILD_PLUGIN_DIR);
 #endif
 #ifdef LCEM_INSTALL_PLUGIN_DIR
         bad |= add_dir(r, LCEM_INSTALL_PLUGIN_DIR);

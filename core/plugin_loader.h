@@ -82,6 +82,11 @@ int lcem_plugin_open(const char *path, lcem_plugin_kind kind, lcem_plugin_handle
 /* "energy term" / "backend" (for messages). */
 const char *lcem_plugin_kind_noun(lcem_plugin_kind kind);
 
+/* 1 if the running executable (/proc/self/exe) lies inside the build tree
+ * LCEM_BUILD_ROOT (compile-time macro; 0 when the macro is not defined).
+ * Used to decide whether build-tree plugin and share directories apply. */
+int lcem_running_in_build_tree(void);
+
 /* ---- registry ----------------------------------------------------------- */
 
 typedef struct lcem_registry lcem_registry;

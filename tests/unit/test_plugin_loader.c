@@ -8,7 +8,9 @@
  * lcem_energy_shortops.so).  Every refusal must name the file and, where
  * versions are involved, both versions.
  */
+#ifndef _GNU_SOURCE
 #define _GNU_SOURCE
+#endif
 #include "plugin_loader.h"
 #include "../common/test_util.h"
 

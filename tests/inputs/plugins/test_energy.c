@@ -1,6 +1,6 @@
 /*
  * tests/inputs/plugins/test_energy.c - a small, valid energy plugin used by
- * the loader and Lua-validation tests: w = mu/2 (tr Cbar - 2) - p n0.Cbar n0
+ * the loader and Lua-validation tests: w = mu_t/2 (tr Cbar - 2) - p n0.Cbar n0
  * with one parameter of every schema type.  Built as lcem_energy_testterm.so.
  */
 #include <lcem/energy.h>
@@ -14,7 +14,7 @@ typedef struct state {
 } state;
 
 static const lcem_param_spec params[] = {
-    {.key = "mu", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 1.0, .min = 0.0, .max = INFINITY,
+    {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 1.0, .min = 0.0, .max = INFINITY,
      .flags = LCEM_PARAM_MIN_OPEN, .doc = "stiffness (> 0)"},
     {.key = "p", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 0.0, .min = -1.0, .max = 1.0,
      .doc = "weight of the n0 stretch, in [-1, 1]"},
@@ -64,7 +64,7 @@ static const lcem_energy_ops ops = {
     .abi_version = LCEM_ENERGY_ABI_VERSION,
     .struct_size = sizeof(lcem_energy_ops),
     .name = "testterm",
-    .summary = "test energy: mu/2 (tr Cbar - 2) - p n0.Cbar n0",
+    .summary = "test energy: mu_t/2 (tr Cbar - 2) - p n0.Cbar n0",
     .params = params,
     .n_params = sizeof params / sizeof params[0],
     .inputs = LCEM_IN_CBAR,

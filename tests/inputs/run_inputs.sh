@@ -1,0 +1,75 @@
+#!/bin/bash
+# tests/inputs/run_inputs.sh - run `lcem run` on every scenario in this
+# directory and check that it fails cleanly with the expected message.
+#
+# Usage: run_inputs.sh LCEM TEST_PLUGIN_DIR [SCENARIO.lua ...]
+#   LCEM             the lcem executable
+#   TEST_PLUGIN_DIR  directory of the plugins built from tests/inputs/plugins/
+#                    (put first on LCEM_PLUGIN_PATH: testterm, testdescent, ...)
+#
+# Each scenario states what must happen in comment lines:
+#   -- expect: FRAGMENT   stderr must contain FRAGMENT (every such line)
+#   -- args: ARGS         extra command-line arguments (word-split)
+#   -- command: check     run `lcem check` instead of `lcem run`
+#   -- exit: N            the exit code must be N (default: any non-zero,
+#                         but never a crash: 1 or 2)
+#   -- json: FRAGMENT     the --json file (ARGS must give it) must contain FRAGMENT
+# Scenarios run with the scenario's directory as working directory and by
+# base name, so messages read "name.lua:LINE: ...".
+set -u
+lcem=$(realpath "$1")
+plugdir=$(realpath "$2")
+shift 2
+here=$(cd "$(dirname "$0")" && pwd)
+if [ $# -eq 0 ]; then set -- "$here"/*.lua; fi
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+cp "$here"/*.lua "$work"/
+pass=0
+fail=0
+for f in "$@"; do
+    name=$(basename "$f")
+    cp "$f" "$work/$name" 2>/dev/null
+    cmd=$(sed -n 's/^-- command: *//p' "$f" | head -1)
+    args=$(sed -n 's/^-- args: *//p' "$f" | head -1)
+    want_exit=$(sed -n 's/^-- exit: *//p' "$f" | head -1)
+    json=""
+    # shellcheck disable=SC2086
+    set -- $args
+    while [ $# -gt 0 ]; do
+        if [ "$1" = "--json" ]; then json=$2; fi
+        shift
+    done
+    # shellcheck disable=SC2086
+    (cd "$work" && LCEM_PLUGIN_PATH="$plugdir${LCEM_PLUGIN_PATH:+:$LCEM_PLUGIN_PATH}" \
+        timeout 120 "$lcem" "${cmd:-run}" "$name" $args) >"$work/out" 2>"$work/err"
+    code=$?
+    ok=1
+    why=""
+    if [ -n "$want_exit" ]; then
+        [ "$code" -eq "$want_exit" ] || { ok=0; why="exit code $code, want $want_exit"; }
+    elif [ "$code" -ne 1 ] && [ "$code" -ne 2 ]; then
+        ok=0
+        why="exit code $code, want 1 or 2 (a clean failure)"
+    fi
+    while IFS= read -r frag; do
+        grep -qF -- "$frag" "$work/err" || { ok=0; why="$why${why:+; }stderr lacks: $frag"; }
+    done < <(sed -n 's/^-- expect: *//p' "$f")
+    while IFS= read -r frag; do
+        if [ -z "$json" ] || [ ! -f "$work/$json" ]; then
+            ok=0; why="$why${why:+; }no JSON file '$json'"
+            break
+        fi
+        grep -qF -- "$frag" "$work/$json" || { ok=0; why="$why${why:+; }JSON lacks: $frag"; }
+    done < <(sed -n 's/^-- json: *//p' "$f")
+    if [ $ok -eq 1 ]; then
+        pass=$((pass + 1))
+        echo "ok   $name"
+    else
+        fail=$((fail + 1))
+        echo "FAIL $name: $why"
+        sed 's/^/     | /' "$work/err" | head -20
+    fi
+done
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ] && [ $pass -gt 0 ]

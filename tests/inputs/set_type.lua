@@ -1,0 +1,6 @@
+-- args: --set n=abc
+-- expect: set_type.lua:4: --set n=abc: 'n' must be an integer (its default is 4)
+local lcem = require "lcem"
+local P = lcem.parameters {
+  n = { default = 4, doc = "increments", min = 1 },
+}

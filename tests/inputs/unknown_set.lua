@@ -1,0 +1,7 @@
+-- args: --set cels=10
+-- expect: unknown_set.lua:4: --set cels=10: unknown key 'cels'; this scenario declares: angle, cells
+local lcem = require "lcem"
+local P = lcem.parameters {
+  cells = { default = "8x4", doc = "mesh" },
+  angle = { default = 80.0, doc = "opening angle (degrees)", min = 0, max = 180 },
+}
