@@ -1,0 +1,313 @@
+/*
+ * plugins/energy/common/membrane.h - what the two membrane terms, frozen (26)
+ * and unconstrained (25), share: the common parameters and their checks, the
+ * reference-state transform, 1/det C and its derivatives, the batch driver,
+ * and the (24) validity test.
+ *
+ * Header-only (everything static inline) because each plugin is one .c file
+ * compiled alone.  Nothing here is exported.
+ *
+ * Variables: a symmetric 2x2 tensor is packed as (C11, C22, C12) with C12 ONE
+ * variable (see lcem/energy.h); every gradient (3) and Hessian (3x3,
+ * row-major) below is with respect to these three numbers.
+ *
+ * Reference states (docs/energies.md):
+ *   isotropic  W(C)                           (as written in the paper, 2.2.1)
+ *   nematic    W(g0 C g0) - W(g0 g0),  g0 = a^(-1/6) (I + (a^(1/2) - 1) n0 n0^T)
+ * g0 is symmetric and constant, so C' = g0 C g0 is linear in the packed C:
+ * C' = T C with the 3x3 matrix T of membrane_transform; then dW = T^T dW'
+ * and d2W = T^T d2W' T exactly.
+ */
+#ifndef LCEM_PLUGIN_MEMBRANE_H
+#define LCEM_PLUGIN_MEMBRANE_H
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "lcem/energy.h"
+#include "lcem/param.h"
+#include "lcem/tensor2.h"
+
+/* Positions of the common parameters in both schemas (the unconstrained
+ * term appends `smoothing`). */
+enum {
+    MEMBRANE_P_MU_T = 0,
+    MEMBRANE_P_A = 1,
+    MEMBRANE_P_BETA = 2,
+    MEMBRANE_P_N0 = 3,
+    MEMBRANE_P_REFERENCE = 4,
+    MEMBRANE_P_COUNT = 5
+};
+
+enum { MEMBRANE_REF_ISOTROPIC = 0, MEMBRANE_REF_NEMATIC = 1 };
+
+/* n0 is the first (and only) FIELD2 parameter: columns 0-1 of in->field. */
+#define MEMBRANE_N0_FIELD_COL 0
+
+/* The (24) test lam1 lam2^2 >= 1 is applied with this relative allowance:
+ * the flat sheet sits exactly on the boundary lam1 lam2^2 = 1 in both
+ * reference states (C = I; C' = g0 g0), and round-off must not flag it. */
+#define MEMBRANE_WRINKLE_TOL 1e-10
+
+typedef struct membrane_state membrane_state;
+
+/* A W2D in the packed variables, for the unit preferred director n.  c must
+ * be positive definite.  g (3) and H (3x3) may be NULL.  Returns J/m^2. */
+typedef double (*membrane_density_fn)(const membrane_state *s, const double c[3],
+                                      const double n[2], double *g, double *H);
+
+struct membrane_state {
+    double mu_t, a, beta; /* as given */
+    double k;             /* mu_t a^(1/3) / 2 (N/m) */
+    double alpha;         /* 1 - 1/a */
+    double eps;           /* smoothing of lambda_max (unconstrained only; 0 for frozen) */
+    int reference;        /* MEMBRANE_REF_* */
+    double n0[2];         /* the constant preferred director, unit */
+    double g0_scale;      /* a^(-1/6) */
+    double g0_stretch;    /* a^(1/2) - 1 */
+    double T[9];          /* C' = T C for the constant n0 (identity if isotropic) */
+    double w_ref;         /* W(g0 g0), subtracted in the nematic reference; else 0 */
+};
+
+/* g0 = a^(-1/6) (I + (a^(1/2) - 1) n n^T), packed (g11, g22, g12). */
+static inline void membrane_g0(const membrane_state *st, const double n[2], double g[3])
+{
+    const double s = st->g0_scale, t = st->g0_stretch;
+    g[0] = s * (1.0 + t * n[0] * n[0]);
+    g[1] = s * (1.0 + t * n[1] * n[1]);
+    g[2] = s * t * n[0] * n[1];
+}
+
+/* The packed form of C' = g C g for a symmetric g: C' = T C. */
+static inline void membrane_transform(const double g[3], double T[9])
+{
+    const double g11 = g[0], g22 = g[1], g12 = g[2];
+    T[0] = g11 * g11, T[1] = g12 * g12, T[2] = 2.0 * g11 * g12;
+    T[3] = g12 * g12, T[4] = g22 * g22, T[5] = 2.0 * g12 * g22;
+    T[6] = g11 * g12, T[7] = g12 * g22, T[8] = g11 * g22 + g12 * g12;
+}
+
+static inline void membrane_matvec(const double T[9], const double x[3], double y[3])
+{
+    for (int i = 0; i < 3; i++) y[i] = T[3 * i] * x[0] + T[3 * i + 1] * x[1] + T[3 * i + 2] * x[2];
+}
+
+/* g = T^T gp */
+static inline void membrane_pull_grad(const double T[9], const double gp[3], double g[3])
+{
+    for (int j = 0; j < 3; j++) g[j] = T[j] * gp[0] + T[3 + j] * gp[1] + T[6 + j] * gp[2];
+}
+
+/* H = T^T Hp T */
+static inline void membrane_pull_hess(const double T[9], const double Hp[9], double H[9])
+{
+    double HT[9];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            HT[3 * i + j] = Hp[3 * i] * T[j] + Hp[3 * i + 1] * T[3 + j] + Hp[3 * i + 2] * T[6 + j];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            H[3 * i + j] = T[i] * HT[j] + T[3 + i] * HT[3 + j] + T[6 + i] * HT[6 + j];
+}
+
+/* Finite and positive definite; anything else has no energy (+inf). */
+static inline int membrane_admissible(const double c[3])
+{
+    if (!isfinite(c[0]) || !isfinite(c[1]) || !isfinite(c[2])) return 0;
+    return c[0] > 0.0 && c[1] > 0.0 && lcem_sym2_det(c) > 0.0;
+}
+
+/* 1/det C with gradient and Hessian (either may be NULL). */
+static inline double membrane_inv_det(const double c[3], double *g, double *H)
+{
+    const double D = lcem_sym2_det(c), iD = 1.0 / D;
+    const double dD[3] = {c[1], c[0], -2.0 * c[2]};
+    if (g)
+        for (int i = 0; i < 3; i++) g[i] = -dD[i] * iD * iD;
+    if (H) {
+        static const double d2D[9] = {0, 1, 0, 1, 0, 0, 0, 0, -2};
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                H[3 * i + j] = 2.0 * dD[i] * dD[j] * iD * iD * iD - d2D[3 * i + j] * iD * iD;
+    }
+    return iD;
+}
+
+/* The preferred director at point q: the per-point field if the host passed
+ * one, else the constant.  Renormalised (the host already did; this keeps a
+ * slightly off value from leaking into g0). */
+static inline int membrane_director(const membrane_state *s, const lcem_qp_data *in, size_t q,
+                                    double n[2], const char *term, lcem_error *err)
+{
+    if (!in->field) {
+        n[0] = s->n0[0], n[1] = s->n0[1];
+        return 0;
+    }
+    const double *f = in->field + q * (size_t)in->nfield + MEMBRANE_N0_FIELD_COL;
+    const double len = hypot(f[0], f[1]);
+    if (!(len > 0.0) || !isfinite(len)) {
+        n[0] = n[1] = 0.0;
+        lcem_error_set(err, LCEM_ERR_INVALID, "%s: n0 at point %zu is (%g, %g), not a direction",
+                       term, q, f[0], f[1]);
+        return LCEM_ERR_INVALID;
+    }
+    n[0] = f[0] / len, n[1] = f[1] / len;
+    return 0;
+}
+
+/* The tensor at which W is evaluated: C itself, or g0 C g0.  Tloc receives
+ * the transform if it had to be built for a per-point n; returns T. */
+static inline const double *membrane_effective(const membrane_state *s, const lcem_qp_data *in,
+                                               const double n[2], const double c[3], double cp[3],
+                                               double Tloc[9])
+{
+    if (s->reference != MEMBRANE_REF_NEMATIC) {
+        cp[0] = c[0], cp[1] = c[1], cp[2] = c[2];
+        return NULL;
+    }
+    const double *T = s->T;
+    if (in->field) {
+        double g[3];
+        membrane_g0(s, n, g);
+        membrane_transform(g, Tloc);
+        T = Tloc;
+    }
+    membrane_matvec(T, c, cp);
+    return T;
+}
+
+static inline void membrane_zero(double *dw, double *d2w)
+{
+    if (dw) memset(dw, 0, 3 * sizeof *dw);
+    if (d2w) memset(d2w, 0, 9 * sizeof *d2w);
+}
+
+/* The batch driver of eval: +inf outside the admissible set, the reference
+ * transform, the chain rule through T. */
+static inline int membrane_eval(const membrane_state *s, const lcem_qp_data *in, lcem_qp_out *out,
+                                membrane_density_fn fn, const char *term, lcem_error *err)
+{
+    if (in->nin != 3)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nin = %d, expected 3 (CBAR)", term, in->nin);
+    if (in->field && in->nfield < 2)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nfield = %d, expected 2 (n0)", term,
+                              in->nfield);
+    for (size_t q = 0; q < in->n; q++) {
+        const double *c = in->u + 3 * q;
+        double *dw = out->dw ? out->dw + 3 * q : NULL;
+        double *d2w = out->d2w ? out->d2w + 9 * q : NULL;
+        double n[2], cp[3], Tloc[9], gp[3], Hp[9];
+        int rc = membrane_director(s, in, q, n, term, err);
+        if (rc) return rc;
+        if (!membrane_admissible(c)) {
+            out->w[q] = INFINITY;
+            membrane_zero(dw, d2w);
+            continue;
+        }
+        const double *T = membrane_effective(s, in, n, c, cp, Tloc);
+        double w;
+        if (T) {
+            w = fn(s, cp, n, dw ? gp : NULL, d2w ? Hp : NULL) - s->w_ref;
+            if (dw) membrane_pull_grad(T, gp, dw);
+            if (d2w) membrane_pull_hess(T, Hp, d2w);
+        } else {
+            w = fn(s, cp, n, dw, d2w);
+        }
+        /* det C so small that 1/det overflows: still "no energy". */
+        int bad = !isfinite(w);
+        for (int i = 0; dw && i < 3; i++) bad |= !isfinite(dw[i]);
+        for (int i = 0; d2w && i < 9; i++) bad |= !isfinite(d2w[i]);
+        if (bad) {
+            w = INFINITY;
+            membrane_zero(dw, d2w);
+        }
+        out->w[q] = w;
+    }
+    return 0;
+}
+
+/* Checks and derived constants of the common parameters; then W(g0 g0)
+ * with the term's own density (so the flat sheet is exactly 0 in the
+ * nematic reference, smoothing included). */
+static inline int membrane_create(void **state, const lcem_param_value *v, double eps,
+                                  membrane_density_fn fn, const char *term, lcem_error *err)
+{
+    *state = NULL;
+    const double mu_t = v[MEMBRANE_P_MU_T].r, a = v[MEMBRANE_P_A].r, beta = v[MEMBRANE_P_BETA].r;
+    const double *n0 = v[MEMBRANE_P_N0].v;
+    const long long ref = v[MEMBRANE_P_REFERENCE].i;
+    if (!(mu_t > 0.0) || !isfinite(mu_t))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: mu_t = %g must be > 0", term, mu_t);
+    if (!(a > 1.0) || !isfinite(a))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: a = %g must be > 1", term, a);
+    if (!(beta >= 0.0 && beta < 1.0))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: beta = %g must be in [0, 1)", term, beta);
+    /* Along n0, W grows like k (1 - alpha - beta) C_nn = k (1/a - beta) C_nn:
+     * beta >= 1/a makes W2D unbounded below (both (25) and (26)). */
+    if (!(beta < 1.0 / a))
+        return lcem_error_set(err, LCEM_ERR_INVALID,
+                              "%s: beta = %g must be < 1/a = %g (a = %g), else W2D is unbounded "
+                              "below under stretch along n0",
+                              term, beta, 1.0 / a, a);
+    const double len = hypot(n0[0], n0[1]);
+    if (!(len > 0.0) || !isfinite(len))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: n0 = {%g, %g} is not a direction", term,
+                              n0[0], n0[1]);
+    if (ref != MEMBRANE_REF_ISOTROPIC && ref != MEMBRANE_REF_NEMATIC)
+        return lcem_error_set(err, LCEM_ERR_INVALID,
+                              "%s: reference = %lld must be 0 (isotropic) or 1 (nematic)", term, ref);
+
+    membrane_state *s = malloc(sizeof *s);
+    if (!s) return lcem_error_set(err, LCEM_ERR_NOMEM, "%s: out of memory for the state", term);
+    s->mu_t = mu_t, s->a = a, s->beta = beta;
+    s->k = 0.5 * mu_t * cbrt(a);
+    s->alpha = 1.0 - 1.0 / a;
+    s->eps = eps;
+    s->reference = (int)ref;
+    s->n0[0] = n0[0] / len, s->n0[1] = n0[1] / len;
+    s->g0_scale = pow(a, -1.0 / 6.0);
+    s->g0_stretch = sqrt(a) - 1.0;
+    s->w_ref = 0.0;
+    if (s->reference == MEMBRANE_REF_NEMATIC) {
+        double g[3], gg[3];
+        static const double I[3] = {1.0, 1.0, 0.0};
+        membrane_g0(s, s->n0, g);
+        membrane_transform(g, s->T);
+        membrane_matvec(s->T, I, gg);
+        s->w_ref = fn(s, gg, s->n0, NULL, NULL);
+    } else {
+        static const double Id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        memcpy(s->T, Id, sizeof Id);
+    }
+    *state = s;
+    return 0;
+}
+
+static inline void membrane_destroy(void *state) { free(state); }
+
+/* 1.0 where (24) lam1 >= lam2 >= 1/(lam1 lam2) fails, i.e. lam1 lam2^2 < 1,
+ * for the tensor W is evaluated at; 1.0 also where C is not admissible. */
+static inline double membrane_wrinkle(const double cp[3])
+{
+    if (!membrane_admissible(cp)) return 1.0;
+    double l1, l2, e[2];
+    lcem_sym2_eig(cp, &l1, &l2, e);
+    return sqrt(l1) * l2 < 1.0 - MEMBRANE_WRINKLE_TOL ? 1.0 : 0.0;
+}
+
+/* The spatial image F v / |F v| of a reference direction v; zeros when F is
+ * not available or F v = 0. */
+static inline void membrane_push(const lcem_qp_data *in, size_t q, const double v[2], double d[3])
+{
+    d[0] = d[1] = d[2] = 0.0;
+    if (!in->F) return;
+    const double *f = in->F + 6 * q;
+    double y[3], len;
+    for (int i = 0; i < 3; i++) y[i] = v[0] * f[i] + v[1] * f[3 + i];
+    len = sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
+    if (!(len > 0.0) || !isfinite(len)) return;
+    for (int i = 0; i < 3; i++) d[i] = y[i] / len;
+}
+
+#endif
