@@ -205,7 +205,10 @@ static void stop_hook(lua_State *L, lua_Debug *ar)
 {
     (void)ar;
     lua_sethook(L, NULL, 0, 0);
-    luaL_error(L, LCEM_LUA_INTERRUPTED_MSG);
+    luaL_where(L, 0); /* in a hook, level 0 is the interrupted Lua function */
+    lua_pushliteral(L, LCEM_LUA_INTERRUPTED_MSG);
+    lua_concat(L, 2);
+    lua_error(L);
 }
 
 /* First SIGINT: stop the running solve cleanly (or the script at its next

@@ -14,6 +14,7 @@
 #   -- exit: N            the exit code must be N (default: any non-zero,
 #                         but never a crash: 1 or 2)
 #   -- json: FRAGMENT     the --json file (ARGS must give it) must contain FRAGMENT
+#   -- sigint: SECONDS    send SIGINT to lcem after SECONDS (a clean stop is expected)
 # Scenarios run with the scenario's directory as working directory and by
 # base name, so messages read "name.lua:LINE: ...".
 set -u
@@ -33,6 +34,7 @@ for f in "$@"; do
     cmd=$(sed -n 's/^-- command: *//p' "$f" | head -1)
     args=$(sed -n 's/^-- args: *//p' "$f" | head -1)
     want_exit=$(sed -n 's/^-- exit: *//p' "$f" | head -1)
+    sigint=$(sed -n 's/^-- sigint: *//p' "$f" | head -1)
     json=""
     # shellcheck disable=SC2086
     set -- $args
@@ -40,10 +42,23 @@ for f in "$@"; do
         if [ "$1" = "--json" ]; then json=$2; fi
         shift
     done
-    # shellcheck disable=SC2086
-    (cd "$work" && LCEM_PLUGIN_PATH="$plugdir${LCEM_PLUGIN_PATH:+:$LCEM_PLUGIN_PATH}" \
-        timeout 120 "$lcem" "${cmd:-run}" "$name" $args) >"$work/out" 2>"$work/err"
-    code=$?
+    if [ -n "$sigint" ]; then
+        # shellcheck disable=SC2086
+        (cd "$work" && LCEM_PLUGIN_PATH="$plugdir${LCEM_PLUGIN_PATH:+:$LCEM_PLUGIN_PATH}" \
+            exec "$lcem" "${cmd:-run}" "$name" $args) >"$work/out" 2>"$work/err" &
+        pid=$!
+        sleep "$sigint"
+        kill -INT "$pid" 2>/dev/null
+        for _ in $(seq 600); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+        kill -KILL "$pid" 2>/dev/null
+        wait "$pid"
+        code=$?
+    else
+        # shellcheck disable=SC2086
+        (cd "$work" && LCEM_PLUGIN_PATH="$plugdir${LCEM_PLUGIN_PATH:+:$LCEM_PLUGIN_PATH}" \
+            timeout 120 "$lcem" "${cmd:-run}" "$name" $args) >"$work/out" 2>"$work/err"
+        code=$?
+    fi
     ok=1
     why=""
     if [ -n "$want_exit" ]; then
