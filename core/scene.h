@@ -12,7 +12,9 @@
 #include "lcem/energy.h"
 #include "lcem/solver.h"
 
-#define LCEM_MAX_TERMS 16
+#ifndef LCEM_MAX_TERMS
+#define LCEM_MAX_TERMS 16 /* energy terms per scene */
+#endif
 
 typedef struct lcem_scene lcem_scene;
 
@@ -140,9 +142,19 @@ typedef struct lcem_solve_result {
     lcem_eval_result energy;   /* at the final point */
     double wall_time;          /* s */
     long history_rows;
+    double reaction[4][3];     /* total force each edge exerts on the sheet (N),
+                                  edges in lcem_edge order */
 } lcem_solve_result;
 
 int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r, lcem_error *err);
+
+/* Total reaction force (N) each prescribed edge exerts on the sheet at the
+ * current configuration: the gradient at the constrained coordinates, i.e.
+ * A^T lambda with lambda the constraint multipliers. */
+int lcem_scene_reactions(lcem_scene *s, double total[4][3], lcem_error *err);
+
+/* A readable name of a solver status ("converged (gradient)", ...). */
+const char *lcem_status_name(int status);
 
 /* Request that a running solve stop at its next report (async-signal-safe:
  * sets a flag). */

@@ -14,6 +14,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <string.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -80,13 +81,17 @@ static inline void lcem_error_clear(lcem_error *err)
 static inline LCEM_PRINTF(2, 3) void lcem_error_prefix(lcem_error *err, const char *fmt, ...)
 {
     if (err) {
-        char head[LCEM_ERROR_MSG_MAX], tail[LCEM_ERROR_MSG_MAX];
+        char head[LCEM_ERROR_MSG_MAX];
         va_list ap;
         va_start(ap, fmt);
         vsnprintf(head, sizeof head, fmt, ap);
         va_end(ap);
-        snprintf(tail, sizeof tail, "%s", err->msg);
-        snprintf(err->msg, sizeof err->msg, "%s%s", head, tail);
+        size_t hl = strlen(head), tl = strnlen(err->msg, sizeof err->msg - 1);
+        if (hl > sizeof err->msg - 1) hl = sizeof err->msg - 1;
+        if (tl > sizeof err->msg - 1 - hl) tl = sizeof err->msg - 1 - hl;
+        memmove(err->msg + hl, err->msg, tl);
+        memcpy(err->msg, head, hl);
+        err->msg[hl + tl] = '\0';
     }
 }
 

@@ -119,10 +119,13 @@ typedef struct lcem_problem {
     const double *mass_val;
 
     /* The gradient norm used by the shared stopping rule (dimensionless):
-     *   sqrt(sum_k g_k^2 / mass_lumped[k]) * L / (sigma * sqrt(A)),
-     * the RMS force density of the free control points relative to sigma/L,
-     * with A the reference area, L = sqrt(A) and sigma the scene's stress
-     * scale (N/m).  Backends print it; the host tests it. */
+     *   sqrt(sum_k g_k^2 / mass_lumped[k]) / sigma,
+     * i.e. the L2 norm over the sheet of the force density g_k/m_k (N/m^2)
+     * divided by sigma/sqrt(A): the RMS force density of the free control
+     * points relative to the scene's stress scale sigma (N/m) over the
+     * sheet's size.  Independent of the mesh size h.  Backends may print
+     * it; the host tests it.  The consistent mass (mass_pattern, mass_val)
+     * is provided only to backends declaring LCEM_SOLVER_USES_MASS. */
     double (*gnorm)(void *ctx, const double *g);
 
     /* Monitor.  Returns 0 to continue, or a positive lcem_solver_status. */
@@ -155,8 +158,10 @@ typedef struct lcem_solver_result {
 enum lcem_solver_requires {
     LCEM_SOLVER_NEEDS_HESSIAN = 1u << 0,
     LCEM_SOLVER_FULL_SPACE = 1u << 1,   /* uses eval_full + constraints */
-    LCEM_SOLVER_NEEDS_DEFINITE = 1u << 2 /* needs a problem with no free
-                                            rigid-body motions */
+    LCEM_SOLVER_NEEDS_DEFINITE = 1u << 2, /* needs a problem with no free
+                                             rigid-body motions */
+    LCEM_SOLVER_USES_MASS = 1u << 3       /* wants the consistent mass matrix
+                                             (mass_pattern / mass_val) */
 };
 
 typedef struct lcem_solver_ops {

@@ -1,0 +1,500 @@
+/* core/assembly.c - one pass over the elements for energy, gradient and
+ * Hessian (see assembly.h).  The chain rule from the kernels' inputs to the
+ * control points lives here and only here. */
+#include "assembly.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "dense.h"
+#include "lcem/solver.h"
+#include "lcem/tensor2.h"
+
+#define MAXQ 64
+#define MAXIN 15
+#define NP 12 /* primal scalars per point: x, f1, f2, lap x */
+
+enum { B_POS = 0, B_F1 = 1, B_F2 = 2, B_LAP = 3 };
+
+typedef struct work {
+    double xe[36];
+    double P[MAXQ][NP];
+    double dP[MAXQ][NP];
+    double dPP[MAXQ][NP * NP];
+    double u[MAXQ * MAXIN], dw[MAXQ * MAXIN], d2w[MAXQ * MAXIN * MAXIN], w[MAXQ];
+    double X[MAXQ * 2], eig[MAXQ * 4], F[MAXQ * 6], nrm[MAXQ * 3];
+    double G[MAXIN * NP], T[MAXIN * NP];
+    double ge[36], He[36 * 36];
+    double psd[3 * NP * NP + NP], sub[NP * NP];
+    lcem_error err;
+} work;
+
+typedef struct job {
+    const lcem_assembler *a;
+    const double *x;
+    lcem_asm_out *out;
+    int nstrips, phase;
+    atomic_int next;
+    atomic_int failed;
+    atomic_int inadmissible;
+    double *strip_energy; /* nstrips x nterms */
+    int blocks;           /* bitmask of active primal blocks */
+    unsigned inputs;
+    work *wk;             /* one per thread */
+    int rc;
+    lcem_error err;
+    pthread_mutex_t lock;
+    int64_t bad_element;
+} job;
+
+unsigned lcem_assembly_inputs(const lcem_assembler *a)
+{
+    unsigned in = 0;
+    for (int t = 0; t < a->nterms; t++)
+        if (a->terms[t]->enabled) in |= a->terms[t]->ops->inputs;
+    return in;
+}
+
+int64_t lcem_assembly_points(const lcem_assembler *a) { return a->mesh->nelem * a->tab->nq; }
+
+static inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/* Chain rule for one term at one point: add s * (G^T dw) to dP and
+ * s * (G^T d2w G + sum_c dw_c d2C_c/dP2) to dPP. */
+static void chain(work *wk, int q, unsigned inputs, int nin, const double *dw, const double *d2w, double s,
+                  int want_hess)
+{
+    const double *P = wk->P[q];
+    double *dP = wk->dP[q];
+    int off = 0, oc = -1;
+    if (inputs & LCEM_IN_POS) {
+        for (int c = 0; c < 3; c++) dP[c] += s * dw[off + c];
+        off += 3;
+    }
+    if (inputs & LCEM_IN_GRAD) {
+        for (int c = 0; c < 6; c++) dP[3 + c] += s * dw[off + c];
+        off += 6;
+    }
+    if (inputs & LCEM_IN_CBAR) {
+        oc = off;
+        double w11 = s * dw[off], w22 = s * dw[off + 1], w12 = s * dw[off + 2];
+        for (int c = 0; c < 3; c++) {
+            dP[3 + c] += 2 * w11 * P[3 + c] + w12 * P[6 + c];
+            dP[6 + c] += 2 * w22 * P[6 + c] + w12 * P[3 + c];
+        }
+        off += 3;
+    }
+    if (inputs & LCEM_IN_LAPX) {
+        for (int c = 0; c < 3; c++) dP[9 + c] += s * dw[off + c];
+        off += 3;
+    }
+    if (!want_hess) return;
+
+    /* G = du/dP, nin x NP */
+    double *G = wk->G;
+    memset(G, 0, sizeof(double) * (size_t)nin * NP);
+    off = 0;
+    if (inputs & LCEM_IN_POS) {
+        for (int c = 0; c < 3; c++) G[(off + c) * NP + c] = 1;
+        off += 3;
+    }
+    if (inputs & LCEM_IN_GRAD) {
+        for (int c = 0; c < 6; c++) G[(off + c) * NP + 3 + c] = 1;
+        off += 6;
+    }
+    if (inputs & LCEM_IN_CBAR) {
+        for (int c = 0; c < 3; c++) {
+            G[off * NP + 3 + c] = 2 * P[3 + c];       /* C11 = f1.f1 */
+            G[(off + 1) * NP + 6 + c] = 2 * P[6 + c]; /* C22 = f2.f2 */
+            G[(off + 2) * NP + 3 + c] = P[6 + c];     /* C12 = f1.f2 */
+            G[(off + 2) * NP + 6 + c] = P[3 + c];
+        }
+        off += 3;
+    }
+    if (inputs & LCEM_IN_LAPX) {
+        for (int c = 0; c < 3; c++) G[(off + c) * NP + 9 + c] = 1;
+        off += 3;
+    }
+    /* T = d2w G, then dPP += s G^T T (only the columns G touches) */
+    double *T = wk->T;
+    for (int i = 0; i < nin; i++)
+        for (int p = 0; p < NP; p++) {
+            double v = 0;
+            for (int k = 0; k < nin; k++) v += d2w[i * nin + k] * G[k * NP + p];
+            T[i * NP + p] = v;
+        }
+    double *dPP = wk->dPP[q];
+    for (int p = 0; p < NP; p++)
+        for (int r = 0; r < NP; r++) {
+            double v = 0;
+            for (int i = 0; i < nin; i++) v += G[i * NP + p] * T[i * NP + r];
+            dPP[p * NP + r] += s * v;
+        }
+    if (oc >= 0) { /* second derivatives of Cbar with respect to f1, f2 */
+        double w11 = s * dw[oc], w22 = s * dw[oc + 1], w12 = s * dw[oc + 2];
+        for (int c = 0; c < 3; c++) {
+            dPP[(3 + c) * NP + 3 + c] += 2 * w11;
+            dPP[(6 + c) * NP + 6 + c] += 2 * w22;
+            dPP[(3 + c) * NP + 6 + c] += w12;
+            dPP[(6 + c) * NP + 3 + c] += w12;
+        }
+    }
+}
+
+/* Returns 0, 1 if inadmissible, or a negative error. */
+static int element(job *jb, work *wk, int64_t e, double *eterm)
+{
+    const lcem_assembler *a = jb->a;
+    const lcem_mesh *m = a->mesh;
+    const lcem_tables *tab = a->tab;
+    const int nq = tab->nq;
+    const int want_grad = jb->out->grad != NULL, want_hess = jb->out->hval != NULL;
+    int64_t nodes[12];
+    int ci, cj, o;
+    for (int t = 0; t < a->nterms; t++) eterm[t] = 0;
+    lcem_mesh_element(m, e, &ci, &cj, &o);
+    lcem_mesh_patch(m, e, nodes);
+    for (int k = 0; k < 12; k++)
+        for (int c = 0; c < 3; c++) wk->xe[3 * k + c] = jb->x[3 * nodes[k] + c];
+    const int64_t cls = lcem_tables_class(tab, e);
+    const double *W = tab->W + (size_t)cls * nq * 12 * LCEM_NBLOCK;
+    const double *dA = tab->dA + (size_t)cls * nq;
+    const double *Xr = tab->X + (size_t)cls * nq * 2;
+    const int blocks = jb->blocks;
+
+    for (int q = 0; q < nq; q++) {
+        const double *Wq = W + (size_t)q * 12 * LCEM_NBLOCK;
+        double *P = wk->P[q];
+        memset(P, 0, sizeof(double) * NP);
+        for (int b = 0; b < LCEM_NBLOCK; b++) {
+            if (!(blocks >> b & 1)) continue;
+            double v0 = 0, v1 = 0, v2 = 0;
+            for (int k = 0; k < 12; k++) {
+                double wkb = Wq[4 * k + b];
+                v0 += wkb * wk->xe[3 * k];
+                v1 += wkb * wk->xe[3 * k + 1];
+                v2 += wkb * wk->xe[3 * k + 2];
+            }
+            P[3 * b] = v0;
+            P[3 * b + 1] = v1;
+            P[3 * b + 2] = v2;
+        }
+        wk->X[2 * q] = ci * m->h1 + Xr[2 * q];
+        wk->X[2 * q + 1] = cj * m->h2 + Xr[2 * q + 1];
+        if (blocks & (1 << B_F1)) {
+            memcpy(wk->F + 6 * q, P + 3, 6 * sizeof(double));
+            double *n = wk->nrm + 3 * q;
+            n[0] = P[4] * P[8] - P[5] * P[7];
+            n[1] = P[5] * P[6] - P[3] * P[8];
+            n[2] = P[3] * P[7] - P[4] * P[6];
+            double l = sqrt(dot3(n, n));
+            if (l > 0)
+                for (int c = 0; c < 3; c++) n[c] /= l;
+        }
+        if (want_grad) memset(wk->dP[q], 0, sizeof(double) * NP);
+        if (want_hess) memset(wk->dPP[q], 0, sizeof(double) * NP * NP);
+    }
+
+    for (int t = 0; t < a->nterms; t++) {
+        const lcem_term *term = a->terms[t];
+        eterm[t] = 0;
+        if (!term->enabled) continue;
+        const unsigned in = term->ops->inputs;
+        const int nin = term->nin;
+        for (int q = 0; q < nq; q++) {
+            const double *P = wk->P[q];
+            double *u = wk->u + (size_t)q * nin;
+            int off = 0;
+            if (in & LCEM_IN_POS) {
+                memcpy(u + off, P, 3 * sizeof(double));
+                off += 3;
+            }
+            if (in & LCEM_IN_GRAD) {
+                memcpy(u + off, P + 3, 6 * sizeof(double));
+                off += 6;
+            }
+            if (in & LCEM_IN_CBAR) {
+                u[off] = dot3(P + 3, P + 3);
+                u[off + 1] = dot3(P + 6, P + 6);
+                u[off + 2] = dot3(P + 3, P + 6);
+                if (in & LCEM_IN_EIG) {
+                    double *g = wk->eig + 4 * q;
+                    lcem_sym2_eig(u + off, &g[0], &g[1], g + 2);
+                }
+                off += 3;
+            }
+            if (in & LCEM_IN_LAPX) {
+                memcpy(u + off, P + 9, 3 * sizeof(double));
+                off += 3;
+            }
+        }
+        lcem_qp_data d = {
+            .n = (size_t)nq,
+            .nin = nin,
+            .u = wk->u,
+            .X = wk->X,
+            .nfield = term->nfield,
+            .field = term->field ? term->field + (size_t)e * nq * term->nfield : NULL,
+            .eig = (in & LCEM_IN_EIG) ? wk->eig : NULL,
+            .F = (blocks & (1 << B_F1)) ? wk->F : NULL,
+            .normal = (blocks & (1 << B_F1)) ? wk->nrm : NULL,
+        };
+        lcem_qp_out out = {wk->w, want_grad ? wk->dw : NULL, want_hess ? wk->d2w : NULL};
+        int rc = term->ops->eval(term->state, &d, &out, &wk->err);
+        if (rc < 0) {
+            lcem_error_prefix(&wk->err, "energy term '%s' in element %lld: ", term->label, (long long)e);
+            return rc;
+        }
+        double et = 0;
+        for (int q = 0; q < nq; q++) {
+            double wq = wk->w[q];
+            if (!(wq < INFINITY)) { /* +inf, or a NaN that a kernel let through */
+                eterm[t] = INFINITY;
+                return 1;
+            }
+            et += dA[q] * wq;
+        }
+        eterm[t] = et;
+        if (want_grad)
+            for (int q = 0; q < nq; q++)
+                chain(wk, q, in, nin, wk->dw + (size_t)q * nin, wk->d2w + (size_t)q * nin * nin, dA[q],
+                      want_hess);
+    }
+    if (!want_grad) return 0;
+
+    int act[NP], na = 0;
+    for (int b = 0; b < LCEM_NBLOCK; b++)
+        if (blocks >> b & 1)
+            for (int c = 0; c < 3; c++) act[na++] = 3 * b + c;
+
+    if (want_hess && (jb->out->hflags & LCEM_HESS_PSD)) {
+        for (int q = 0; q < nq; q++) {
+            double *D = wk->dPP[q];
+            for (int i = 0; i < na; i++)
+                for (int j = 0; j < na; j++) wk->sub[i * na + j] = D[act[i] * NP + act[j]];
+            if (lcem_dense_psd_project(na, wk->sub, wk->psd))
+                for (int i = 0; i < na; i++)
+                    for (int j = 0; j < na; j++) D[act[i] * NP + act[j]] = wk->sub[i * na + j];
+        }
+    }
+
+    /* element gradient: g_k = sum_q sum_b W[q][k][b] dP_b */
+    double *ge = wk->ge;
+    memset(ge, 0, sizeof wk->ge);
+    for (int q = 0; q < nq; q++) {
+        const double *Wq = W + (size_t)q * 12 * LCEM_NBLOCK;
+        const double *dP = wk->dP[q];
+        for (int k = 0; k < 12; k++)
+            for (int b = 0; b < LCEM_NBLOCK; b++) {
+                if (!(blocks >> b & 1)) continue;
+                double wkb = Wq[4 * k + b];
+                ge[3 * k] += wkb * dP[3 * b];
+                ge[3 * k + 1] += wkb * dP[3 * b + 1];
+                ge[3 * k + 2] += wkb * dP[3 * b + 2];
+            }
+    }
+    double *g = jb->out->grad;
+    for (int k = 0; k < 12; k++)
+        for (int c = 0; c < 3; c++) g[3 * nodes[k] + c] += ge[3 * k + c];
+
+    if (!want_hess) return 0;
+    /* element Hessian: H_kl = sum_q W_q[k]^T dPP_q W_q[l] (3 x 3 blocks) */
+    double *He = wk->He;
+    memset(He, 0, sizeof wk->He);
+    for (int q = 0; q < nq; q++) {
+        const double *Wq = W + (size_t)q * 12 * LCEM_NBLOCK;
+        const double *D = wk->dPP[q];
+        double Tq[12][NP][3]; /* Tq[l][p][d] = sum_b' D[p][3b'+d] W[l][b'] */
+        for (int l = 0; l < 12; l++)
+            for (int i = 0; i < na; i++) {
+                int p = act[i];
+                double t0 = 0, t1 = 0, t2 = 0;
+                for (int b = 0; b < LCEM_NBLOCK; b++) {
+                    if (!(blocks >> b & 1)) continue;
+                    double wlb = Wq[4 * l + b];
+                    t0 += D[p * NP + 3 * b] * wlb;
+                    t1 += D[p * NP + 3 * b + 1] * wlb;
+                    t2 += D[p * NP + 3 * b + 2] * wlb;
+                }
+                Tq[l][p][0] = t0;
+                Tq[l][p][1] = t1;
+                Tq[l][p][2] = t2;
+            }
+        for (int k = 0; k < 12; k++)
+            for (int l = 0; l < 12; l++) {
+                double blk[3][3] = {{0}};
+                for (int b = 0; b < LCEM_NBLOCK; b++) {
+                    if (!(blocks >> b & 1)) continue;
+                    double wkb = Wq[4 * k + b];
+                    for (int c = 0; c < 3; c++)
+                        for (int d = 0; d < 3; d++) blk[c][d] += wkb * Tq[l][3 * b + c][d];
+                }
+                for (int c = 0; c < 3; c++)
+                    for (int d = 0; d < 3; d++) He[(3 * k + c) * 36 + 3 * l + d] += blk[c][d];
+            }
+    }
+    const lcem_pattern *pat = a->pat;
+    double *hv = jb->out->hval;
+    for (int kb = 0; kb < 12; kb++)
+        for (int ka = 0; ka < 12; ka++) {
+            int oo = pat->pairoff[o][ka][kb];
+            if (ka == kb) {
+                for (int d = 0; d < 3; d++)
+                    for (int c = 0; c <= d; c++)
+                        hv[lcem_pattern_pos(pat, nodes[kb], d, oo, c)] += He[(3 * ka + c) * 36 + 3 * kb + d];
+            } else if (pat->lower[o][ka][kb]) {
+                for (int d = 0; d < 3; d++)
+                    for (int c = 0; c < 3; c++)
+                        hv[lcem_pattern_pos(pat, nodes[kb], d, oo, c)] += He[(3 * ka + c) * 36 + 3 * kb + d];
+            }
+        }
+    return 0;
+}
+
+static void run_strip(job *jb, work *wk, int s)
+{
+    const lcem_assembler *a = jb->a;
+    const lcem_mesh *m = a->mesh;
+    double eterm[LCEM_MAX_TERMS];
+    double *se = jb->strip_energy + (size_t)s * a->nterms;
+    int j0 = s * LCEM_STRIP, j1 = j0 + LCEM_STRIP < m->ny ? j0 + LCEM_STRIP : m->ny;
+    for (int t = 0; t < a->nterms; t++) se[t] = 0;
+    for (int j = j0; j < j1; j++)
+        for (int i = 0; i < m->nx; i++)
+            for (int o = 0; o < 2; o++) {
+                int64_t e = 2 * ((int64_t)j * m->nx + i) + o;
+                if (atomic_load(&jb->failed)) return;
+                int rc = element(jb, wk, e, eterm);
+                if (rc < 0) {
+                    pthread_mutex_lock(&jb->lock);
+                    if (!jb->rc) {
+                        jb->rc = rc;
+                        jb->err = wk->err;
+                    }
+                    pthread_mutex_unlock(&jb->lock);
+                    atomic_store(&jb->failed, 1);
+                    return;
+                }
+                if (rc == 1) {
+                    pthread_mutex_lock(&jb->lock);
+                    if (jb->bad_element < 0 || e < jb->bad_element) jb->bad_element = e;
+                    pthread_mutex_unlock(&jb->lock);
+                    atomic_store(&jb->inadmissible, 1);
+                    for (int t = 0; t < a->nterms; t++)
+                        if (eterm[t] == INFINITY) se[t] = INFINITY;
+                    if (jb->out->grad || jb->out->hval) {
+                        /* derivatives are meaningless now: stop early */
+                        atomic_store(&jb->failed, 1);
+                        return;
+                    }
+                    continue;
+                }
+                for (int t = 0; t < a->nterms; t++) se[t] += eterm[t];
+                if (jb->out->elem_energy)
+                    for (int t = 0; t < a->nterms; t++) jb->out->elem_energy[e * a->nterms + t] = eterm[t];
+            }
+}
+
+typedef struct thread_arg {
+    job *jb;
+    work *wk;
+} thread_arg;
+
+static void *worker(void *p)
+{
+    thread_arg *ta = p;
+    job *jb = ta->jb;
+    for (;;) {
+        int k = atomic_fetch_add(&jb->next, 1);
+        int s = 2 * k + jb->phase;
+        if (s >= jb->nstrips) break;
+        run_strip(jb, ta->wk, s);
+    }
+    return NULL;
+}
+
+int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, lcem_error *err)
+{
+    const lcem_mesh *m = a->mesh;
+    if (a->tab->nq > MAXQ)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "quadrature rule has %d points, assembly supports %d",
+                              a->tab->nq, MAXQ);
+    if (a->nterms > LCEM_MAX_TERMS)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%d energy terms, at most %d", a->nterms,
+                              LCEM_MAX_TERMS);
+    for (int t = 0; t < a->nterms; t++)
+        if (a->terms[t]->nin > MAXIN)
+            return lcem_error_set(err, LCEM_ERR_INTERNAL, "term '%s' has %d inputs", a->terms[t]->label,
+                                  a->terms[t]->nin);
+    if (out->hval && !a->pat)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "Hessian requested without a pattern");
+
+    job jb;
+    memset(&jb, 0, sizeof jb);
+    jb.a = a;
+    jb.x = x;
+    jb.out = out;
+    jb.nstrips = (m->ny + LCEM_STRIP - 1) / LCEM_STRIP;
+    jb.bad_element = -1;
+    jb.inputs = lcem_assembly_inputs(a);
+    unsigned in = jb.inputs;
+    jb.blocks = ((in & LCEM_IN_POS) ? 1 << B_POS : 0) |
+                ((in & (LCEM_IN_GRAD | LCEM_IN_CBAR)) ? (1 << B_F1) | (1 << B_F2) : 0) |
+                ((in & LCEM_IN_LAPX) ? 1 << B_LAP : 0);
+    int nth = a->threads < 1 ? 1 : a->threads;
+    if (nth > (jb.nstrips + 1) / 2) nth = (jb.nstrips + 1) / 2;
+    if (nth < 1) nth = 1;
+    jb.strip_energy = calloc((size_t)jb.nstrips * (a->nterms ? a->nterms : 1), sizeof(double));
+    jb.wk = malloc(sizeof(work) * (size_t)nth);
+    if (!jb.strip_energy || !jb.wk) {
+        free(jb.strip_energy);
+        free(jb.wk);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for assembly work space");
+    }
+    pthread_mutex_init(&jb.lock, NULL);
+    if (out->grad) memset(out->grad, 0, sizeof(double) * 3 * (size_t)m->nnodes);
+    if (out->hval) memset(out->hval, 0, sizeof(double) * (size_t)a->pat->nnz);
+    if (out->elem_energy) memset(out->elem_energy, 0, sizeof(double) * (size_t)(m->nelem * a->nterms));
+
+    thread_arg ta[64];
+    pthread_t th[64];
+    if (nth > 64) nth = 64;
+    for (int phase = 0; phase < 2 && !atomic_load(&jb.failed); phase++) {
+        jb.phase = phase;
+        atomic_store(&jb.next, 0);
+        int started = 0;
+        for (int t = 1; t < nth; t++) {
+            ta[t].jb = &jb;
+            ta[t].wk = &jb.wk[t];
+            if (pthread_create(&th[t], NULL, worker, &ta[t]) != 0) break;
+            started++;
+        }
+        ta[0].jb = &jb;
+        ta[0].wk = &jb.wk[0];
+        worker(&ta[0]);
+        for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
+    }
+    pthread_mutex_destroy(&jb.lock);
+
+    int rc = jb.rc;
+    if (rc < 0) {
+        if (err) *err = jb.err;
+    } else {
+        for (int t = 0; t < a->nterms; t++) {
+            double s = 0;
+            for (int k = 0; k < jb.nstrips; k++) s += jb.strip_energy[(size_t)k * a->nterms + t];
+            out->energy[t] = s;
+        }
+        out->admissible = !atomic_load(&jb.inadmissible);
+        out->bad_element = jb.bad_element;
+        if (!out->admissible)
+            for (int t = 0; t < a->nterms; t++)
+                if (!(out->energy[t] < INFINITY)) out->energy[t] = INFINITY;
+    }
+    free(jb.strip_energy);
+    free(jb.wk);
+    return rc;
+}

@@ -1,0 +1,54 @@
+/*
+ * core/assembly.h - energy, gradient and Hessian of the discrete problem in
+ * one pass over the elements: gather the 12 control points, evaluate the
+ * kinematic blocks the enabled terms declared, call each kernel on the
+ * element's quadrature points, apply the chain rule (all of it lives here),
+ * scatter.
+ *
+ * Threads: elements are processed in strips of LCEM_STRIP square rows; even
+ * strips first, then odd ones, so concurrently processed strips never touch
+ * the same control point, and every global entry receives its contributions
+ * in an order that does not depend on the number of threads.  1 and N
+ * threads give identical bits.
+ */
+#ifndef LCEM_ASSEMBLY_H
+#define LCEM_ASSEMBLY_H
+
+#include "lcem/common.h"
+#include "mesh.h"
+#include "pattern.h"
+#include "tables.h"
+#include "term.h"
+
+#define LCEM_STRIP 4
+
+typedef struct lcem_assembler {
+    const lcem_mesh *mesh;
+    const lcem_tables *tab;
+    const lcem_pattern *pat; /* needed for Hessians */
+    lcem_term *const *terms;
+    int nterms;
+    int threads; /* >= 1 */
+} lcem_assembler;
+
+typedef struct lcem_asm_out {
+    double *energy;       /* nterms: J (only enabled terms are nonzero) */
+    double *grad;         /* 3 nnodes, or NULL */
+    double *hval;         /* pat->nnz, or NULL */
+    unsigned hflags;      /* LCEM_HESS_PSD */
+    double *elem_energy;  /* nelem x nterms: element energies (J), or NULL */
+    int admissible;       /* out: 0 if some point had infinite energy */
+    int64_t bad_element;  /* out: first inadmissible element, or -1 */
+} lcem_asm_out;
+
+/* Evaluate at control points x (3 per node).  The outputs are overwritten
+ * (not accumulated).  Energies are +INFINITY when inadmissible. */
+int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, lcem_error *err);
+
+/* The union of the enabled terms' declared inputs. */
+unsigned lcem_assembly_inputs(const lcem_assembler *a);
+
+/* Number of quadrature points evaluated per call (for throughput reports). */
+int64_t lcem_assembly_points(const lcem_assembler *a);
+
+#endif

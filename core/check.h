@@ -1,0 +1,29 @@
+/*
+ * core/check.h - Taylor tests of a scene's assembled energy, term by term:
+ *   r1(eps) = |Pi(z + eps d) - Pi(z) - eps g.d|              ~ eps^2
+ *   r2(eps) = |Pi(z + eps d) - Pi(z) - eps g.d - eps^2/2 d.H d| ~ eps^3
+ * at a randomly perturbed copy of the current configuration, over the free
+ * variables (so constraints and elimination are checked too).  The printed
+ * slopes are the fitted log-log slopes; a term passes with r1 slope >= 1.9
+ * and (if it has a Hessian) r2 slope >= 2.9.
+ */
+#ifndef LCEM_CHECK_H
+#define LCEM_CHECK_H
+
+#include <stdio.h>
+
+#include "scene.h"
+
+typedef struct lcem_check_result {
+    int nterms;
+    double slope1[LCEM_MAX_TERMS], slope2[LCEM_MAX_TERMS]; /* slope2 NaN: no Hessian */
+    int pass[LCEM_MAX_TERMS];
+} lcem_check_result;
+
+/* Run the test on every term (each alone); out may be NULL.  n_bad gets the
+ * number of failing terms.  The configuration is restored afterwards. */
+int lcem_scene_check(lcem_scene *s, FILE *out, int *n_bad, lcem_error *err);
+int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, FILE *out, lcem_check_result *res,
+                        lcem_error *err);
+
+#endif

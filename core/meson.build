@@ -1,0 +1,34 @@
+core_src = files(
+  'assembly.c', 'boxspline.c', 'check.c', 'constraints.c', 'dense.c', 'json.c',
+  'mass.c', 'mesh.c', 'pattern.c', 'plugin_loader.c', 'problem.c', 'quadrature.c',
+  'reduce.c', 'scene.c', 'tables.c')
+
+core_args = [
+  '-DLCEM_BUILD_ROOT="' + meson.project_build_root() + '"',
+  '-DLCEM_BUILD_PLUGIN_DIR="' + build_plugin_dir + '"',
+  '-DLCEM_INSTALL_PLUGIN_DIR="' + (prefix / plugin_install_dir) + '"',
+  '-DLCEM_SOURCE_SHARE_DIR="' + (meson.project_source_root() / 'share') + '"',
+  '-DLCEM_INSTALL_SHARE_DIR="' + (prefix / get_option('datadir')) + '"',
+  '-DLCEM_NOT_BUILT="' + ', '.join(not_built) + '"',
+]
+
+liblcem = static_library('lcem_core', core_src,
+  include_directories: [public_inc, core_inc],
+  c_args: core_args,
+  dependencies: [m_dep, dl_dep, thread_dep],
+  install: false)
+
+lcem_core_dep = declare_dependency(link_with: liblcem,
+  include_directories: [public_inc, core_inc],
+  dependencies: [m_dep, dl_dep, thread_dep])
+
+install_headers(
+  'include/lcem/common.h', 'include/lcem/energy.h', 'include/lcem/param.h',
+  'include/lcem/plugin.h', 'include/lcem/solver.h', 'include/lcem/tensor2.h',
+  subdir: 'lcem')
+
+lua_src = files('lua_lcem.c', 'lua_params.c', 'main.c')
+lcem_exe = executable('lcem', lua_src,
+  c_args: core_args,
+  dependencies: [lcem_core_dep, lua_dep],
+  install: true)

@@ -1,0 +1,133 @@
+/* core/pattern.c - the Hessian's sparsity pattern (see pattern.h). */
+#include "pattern.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "boxspline.h"
+
+int lcem_pattern_offset(const lcem_pattern *p, int di, int dj)
+{
+    for (int o = 0; o < p->noff; o++)
+        if (p->offdi[o] == di && p->offdj[o] == dj) return o;
+    return -1;
+}
+
+static int cmp_off(const void *a, const void *b)
+{
+    const int *x = a, *y = b;
+    if (x[1] != y[1]) return x[1] - y[1];
+    return x[0] - y[0];
+}
+
+int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
+{
+    memset(p, 0, sizeof *p);
+    /* the stencil: all differences of patch offsets, sorted by (dj, di) so
+     * that it follows the global node order */
+    int di[2][12], dj[2][12], list[2 * 144][2], nl = 0;
+    for (int o = 0; o < 2; o++) lcem_boxspline_offsets(o, di[o], dj[o]);
+    for (int o = 0; o < 2; o++)
+        for (int a = 0; a < 12; a++)
+            for (int b = 0; b < 12; b++) {
+                int d0 = di[o][a] - di[o][b], d1 = dj[o][a] - dj[o][b], seen = 0;
+                for (int k = 0; k < nl; k++)
+                    if (list[k][0] == d0 && list[k][1] == d1) seen = 1;
+                if (!seen) {
+                    list[nl][0] = d0;
+                    list[nl][1] = d1;
+                    nl++;
+                }
+            }
+    if (nl != LCEM_STENCIL)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "box-spline stencil has %d offsets, expected %d",
+                              nl, LCEM_STENCIL);
+    qsort(list, (size_t)nl, sizeof list[0], cmp_off);
+    p->noff = nl;
+    for (int k = 0; k < nl; k++) {
+        p->offdi[k] = list[k][0];
+        p->offdj[k] = list[k][1];
+    }
+    for (int o = 0; o < 2; o++)
+        for (int a = 0; a < 12; a++)
+            for (int b = 0; b < 12; b++) {
+                int dd0 = di[o][a] - di[o][b], dd1 = dj[o][a] - dj[o][b];
+                p->pairoff[o][a][b] = (int8_t)lcem_pattern_offset(p, dd0, dd1);
+                p->lower[o][a][b] = (int8_t)(dd1 < 0 || (dd1 == 0 && dd0 < 0));
+            }
+
+    int64_t nn = m->nnodes;
+    uint64_t *mask = calloc((size_t)nn, sizeof *mask);
+    p->rank = malloc((size_t)nn * LCEM_STENCIL);
+    p->n = (int)(3 * nn);
+    p->colptr = malloc(sizeof(int) * ((size_t)p->n + 1));
+    if (!mask || !p->rank || !p->colptr) {
+        free(mask);
+        lcem_pattern_free(p);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the Hessian pattern");
+    }
+    int self = lcem_pattern_offset(p, 0, 0);
+    for (int64_t c = 0; c < nn; c++) mask[c] = 1ull << self;
+    for (int64_t e = 0; e < m->nelem; e++) {
+        int64_t nodes[12];
+        int o = (int)(e & 1);
+        lcem_mesh_patch(m, e, nodes);
+        for (int a = 0; a < 12; a++)
+            for (int b = 0; b < 12; b++) mask[nodes[b]] |= 1ull << p->pairoff[o][a][b];
+    }
+    /* ranks and column sizes */
+    int64_t nnz = 0;
+    for (int64_t c = 0; c < nn; c++) {
+        int r = 0, nlow = 0;
+        for (int o = 0; o < LCEM_STENCIL; o++) {
+            if (mask[c] >> o & 1) {
+                p->rank[c * LCEM_STENCIL + o] = (int8_t)r++;
+                if (o < self) nlow++;
+            } else {
+                p->rank[c * LCEM_STENCIL + o] = -1;
+            }
+        }
+        for (int b = 0; b < 3; b++) {
+            p->colptr[3 * c + b] = (int)nnz;
+            nnz += 3 * nlow + b + 1;
+        }
+    }
+    if (nnz > 2147483000LL) {
+        free(mask);
+        lcem_pattern_free(p);
+        return lcem_error_set(err, LCEM_ERR_INVALID, "Hessian pattern of %lld entries is too large",
+                              (long long)nnz);
+    }
+    p->colptr[p->n] = (int)nnz;
+    p->nnz = (int)nnz;
+    p->rowind = malloc(sizeof(int) * (size_t)(nnz ? nnz : 1));
+    if (!p->rowind) {
+        free(mask);
+        lcem_pattern_free(p);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the Hessian pattern");
+    }
+    for (int64_t c = 0; c < nn; c++) {
+        int ci, cj;
+        lcem_mesh_node_ij(m, c, &ci, &cj);
+        for (int b = 0; b < 3; b++) {
+            int k = p->colptr[3 * c + b];
+            for (int o = 0; o <= self; o++) {
+                if (!(mask[c] >> o & 1)) continue;
+                int64_t r = lcem_mesh_node(m, ci + p->offdi[o], cj + p->offdj[o]);
+                int na = o == self ? b + 1 : 3;
+                for (int a = 0; a < na; a++) p->rowind[k++] = (int)(3 * r + a);
+            }
+        }
+    }
+    free(mask);
+    return LCEM_OK;
+}
+
+void lcem_pattern_free(lcem_pattern *p)
+{
+    free(p->colptr);
+    free(p->rowind);
+    free(p->rank);
+    p->colptr = p->rowind = NULL;
+    p->rank = NULL;
+}

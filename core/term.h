@@ -1,0 +1,27 @@
+/*
+ * core/term.h - an energy term instance inside a scene: the plugin's ops,
+ * its state, its validated parameter values and, for parameters given as
+ * functions of the reference point, their values at every quadrature point.
+ * Owned by the scene.
+ */
+#ifndef LCEM_TERM_H
+#define LCEM_TERM_H
+
+#include "lcem/energy.h"
+
+#ifndef LCEM_MAX_TERMS
+#define LCEM_MAX_TERMS 16 /* energy terms per scene */
+#endif
+
+typedef struct lcem_term {
+    char label[64];
+    const lcem_energy_ops *ops; /* static, owned by the plugin */
+    void *state;                /* from ops->create, owned */
+    lcem_param_value *values;   /* ops->n_params, owned copy */
+    int nin;                    /* packed input length */
+    int nfield;                 /* 2 x number of FIELD2 parameters */
+    double *field;              /* nelem x nq x nfield, or NULL if all constant */
+    int enabled;
+} lcem_term;
+
+#endif

@@ -1,0 +1,50 @@
+test_inc = include_directories('common')
+
+# ---- unit tests: one executable per core module ---------------------------
+unit_tests = {
+  'boxspline': files('unit/test_boxspline.c'),
+  'quadrature': files('unit/test_quadrature.c'),
+  'assembly': files('unit/test_assembly.c'),
+  'constraints': files('unit/test_constraints.c'),
+}
+foreach name, src : unit_tests
+  exe = executable('test_' + name, src,
+    include_directories: test_inc,
+    dependencies: [lcem_core_dep])
+  test('unit/' + name, exe, suite: 'unit', timeout: 300)
+endforeach
+
+test_lua_params = executable('test_lua_params', files('unit/test_lua_params.c', '../core/lua_params.c'),
+  include_directories: test_inc, dependencies: [lcem_core_dep, lua_dep])
+test('unit/lua_params', test_lua_params, suite: 'unit')
+
+subdir('inputs/plugins')
+test_plugin_loader = executable('test_plugin_loader', files('unit/test_plugin_loader.c'),
+  include_directories: test_inc, dependencies: [lcem_core_dep])
+test('unit/plugin_loader', test_plugin_loader, args: [meson.current_build_dir() / 'inputs' / 'plugins'],
+  depends: test_plugin_modules, suite: 'unit')
+
+# ---- every public header compiles on its own --------------------------------
+foreach h : ['common', 'param', 'energy', 'solver', 'plugin', 'tensor2']
+  src = configure_file(output: 'header_' + h + '.c',
+    configuration: {'H': h},
+    input: 'unit/header_alone.c.in')
+  test('header/' + h, executable('header_' + h, src, include_directories: public_inc),
+    suite: 'unit')
+endforeach
+
+# ---- plugins: descriptor-driven kernel Taylor tests, backends on mock problems
+test_kernels = executable('test_kernels', files('plugins/test_kernels.c'),
+  include_directories: [test_inc, public_inc], dependencies: [m_dep, dl_dep])
+foreach name, mod : energy_plugins
+  test('plugins/kernels-' + name, test_kernels, args: [mod.full_path()], depends: mod, suite: 'plugins')
+endforeach
+
+if import('fs').exists('plugins/test_backends.c')
+  test_backends = executable('test_backends', files('plugins/test_backends.c'),
+    include_directories: [test_inc, public_inc], dependencies: [m_dep, dl_dep])
+  foreach name, mod : solver_plugins
+    test('plugins/backend-' + name, test_backends, args: [mod.full_path()], depends: mod,
+      suite: 'plugins', timeout: 300)
+  endforeach
+endif

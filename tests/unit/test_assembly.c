@@ -1,0 +1,479 @@
+/* tests/unit/test_assembly.c - the discretisation end to end, with energy
+ * kernels defined here (no plugins): exact area, polynomial reproduction of
+ * the kinematic blocks, exact int |lap x|^2 for quadratic fields, the
+ * Laplacian energy of a cylinder under refinement, L2-projection order,
+ * Taylor tests of the assembled chain rule, and bit-identical threads. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "assembly.h"
+#include "check.h"
+#include "mass.h"
+#include "scene.h"
+#include "scene_impl.h"
+#include "test_util.h"
+
+/* ---- local kernels ---------------------------------------------------------- */
+
+/* A cubic map and its derivatives. */
+static void cubic(const double X[2], double x[3], double d1[3], double d2[3], double lap[3])
+{
+    double a = X[0], b = X[1];
+    x[0] = a + 0.3 * a * a * b - 0.2 * b * b * b;
+    x[1] = b + 0.1 * a * a * a + 0.5 * a * b;
+    x[2] = 0.7 * a * a - 0.4 * a * b * b + 0.2;
+    d1[0] = 1 + 0.6 * a * b;
+    d1[1] = 0.3 * a * a + 0.5 * b;
+    d1[2] = 1.4 * a - 0.4 * b * b;
+    d2[0] = 0.3 * a * a - 0.6 * b * b;
+    d2[1] = 1 + 0.5 * a;
+    d2[2] = -0.8 * a * b;
+    lap[0] = 0.6 * b - 1.2 * b;
+    lap[1] = 0.6 * a;
+    lap[2] = 1.4 - 0.8 * a;
+}
+
+static int map_cubic(void *ud, const double X[2], double out[3], lcem_error *err)
+{
+    (void)ud;
+    (void)err;
+    double d1[3], d2[3], l[3];
+    cubic(X, out, d1, d2, l);
+    return 0;
+}
+
+/* w = |x - q|^2 + |f1 - q_1|^2 + |f2 - q_2|^2 + |lap - lap q|^2: zero iff the
+ * spline reproduces the cubic and its derivatives at every point. */
+static int k_repro(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *u = in->u + q * in->nin;
+        double x[3], d1[3], d2[3], l[3], w = 0;
+        cubic(in->X + 2 * q, x, d1, d2, l);
+        for (int c = 0; c < 3; c++) {
+            w += pow(u[c] - x[c], 2) + pow(u[3 + c] - d1[c], 2) + pow(u[6 + c] - d2[c], 2) +
+                 pow(u[9 + c] - l[c], 2);
+        }
+        out->w[q] = w;
+        if (out->dw) memset(out->dw + q * in->nin, 0, sizeof(double) * (size_t)in->nin);
+    }
+    return 0;
+}
+
+static double g_cbar = 1.0;
+/* w = cbar |lap x|^2 */
+static int k_lap(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *L = in->u + q * 3;
+        out->w[q] = g_cbar * (L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+        if (out->dw)
+            for (int c = 0; c < 3; c++) out->dw[q * 3 + c] = 2 * g_cbar * L[c];
+        if (out->d2w)
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) out->d2w[q * 9 + i * 3 + j] = i == j ? 2 * g_cbar : 0;
+    }
+    return 0;
+}
+
+/* A nonlinear membrane-like kernel on Cbar: w = (C11 + C22)^2/4 + 1/det - C12 C11,
+ * +inf for det <= 0. */
+static int k_mem(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *C = in->u + q * 3;
+        double a = C[0], b = C[1], c = C[2], det = a * b - c * c;
+        double *g = out->dw ? out->dw + q * 3 : NULL, *H = out->d2w ? out->d2w + q * 9 : NULL;
+        if (!(det > 0)) {
+            out->w[q] = INFINITY;
+            if (g) g[0] = g[1] = g[2] = 0;
+            if (H) memset(H, 0, 9 * sizeof(double));
+            continue;
+        }
+        out->w[q] = (a + b) * (a + b) / 4 + 1 / det - c * a;
+        double id2 = 1 / (det * det), id3 = id2 / det;
+        double dd[3] = {b, a, -2 * c};
+        if (g) {
+            g[0] = (a + b) / 2 - b * id2 - c;
+            g[1] = (a + b) / 2 - a * id2;
+            g[2] = 2 * c * id2 - a;
+        }
+        if (H) {
+            /* d2(1/det) = 2 dd dd^T / det^3 - d2det / det^2 */
+            double d2det[9] = {0, 1, 0, 1, 0, 0, 0, 0, -2};
+            for (int i = 0; i < 3; i++)
+                for (int j = 0; j < 3; j++) H[i * 3 + j] = 2 * dd[i] * dd[j] * id3 - d2det[i * 3 + j] * id2;
+            H[0] += 0.5;
+            H[1] += 0.5;
+            H[3] += 0.5;
+            H[4] += 0.5;
+            H[2] -= 1;
+            H[6] -= 1;
+        }
+    }
+    return 0;
+}
+
+/* A load-like kernel on position and gradient: w = x3 (f1 x f2)_3 + |x|^2 |f1|^2 */
+static int k_pos(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *u = in->u + q * 9, *x = u, *a = u + 3, *b = u + 6;
+        double n3 = a[0] * b[1] - a[1] * b[0];
+        double xx = x[0] * x[0] + x[1] * x[1] + x[2] * x[2], aa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+        out->w[q] = x[2] * n3 + xx * aa;
+        if (out->dw) {
+            double *g = out->dw + q * 9;
+            memset(g, 0, 9 * sizeof(double));
+            for (int c = 0; c < 3; c++) g[c] = 2 * x[c] * aa;
+            g[2] += n3;
+            for (int c = 0; c < 3; c++) g[3 + c] = 2 * a[c] * xx;
+            g[3] += x[2] * b[1];
+            g[4] -= x[2] * b[0];
+            g[6] -= x[2] * a[1];
+            g[7] += x[2] * a[0];
+        }
+        if (out->d2w) {
+            double *H = out->d2w + q * 81;
+            memset(H, 0, 81 * sizeof(double));
+#define HH(i, j, v)                       \
+    do {                                  \
+        H[(i) * 9 + (j)] += (v);          \
+        if ((i) != (j)) H[(j) * 9 + (i)] += (v); \
+    } while (0)
+            for (int c = 0; c < 3; c++) HH(c, c, 2 * aa);
+            for (int c = 0; c < 3; c++)
+                for (int d = 0; d < 3; d++) HH(c, 3 + d, 4 * x[c] * a[d]);
+            for (int c = 0; c < 3; c++) HH(3 + c, 3 + c, 2 * xx);
+            HH(2, 3, b[1]);
+            HH(2, 4, -b[0]);
+            HH(2, 6, -a[1]);
+            HH(2, 7, a[0]);
+            HH(3, 7, x[2]);
+            HH(4, 6, -x[2]);
+#undef HH
+        }
+    }
+    return 0;
+}
+
+static int k_create(void **st, const lcem_param_value *v, lcem_error *err)
+{
+    (void)v;
+    (void)err;
+    *st = (void *)1;
+    return 0;
+}
+static void k_destroy(void *st) { (void)st; }
+
+#define OPS(nm, in, kern) \
+    {LCEM_ENERGY_ABI_VERSION, sizeof(lcem_energy_ops), nm, "test", NULL, 0, in, LCEM_ENERGY_HESSIAN, k_create, k_destroy, kern, NULL, 0, NULL}
+static const lcem_energy_ops ops_repro = OPS("repro", LCEM_IN_POS | LCEM_IN_GRAD | LCEM_IN_LAPX, k_repro);
+static const lcem_energy_ops ops_lap = OPS("lap", LCEM_IN_LAPX, k_lap);
+static const lcem_energy_ops ops_mem = OPS("mem", LCEM_IN_CBAR, k_mem);
+static const lcem_energy_ops ops_pos = OPS("pos", LCEM_IN_POS | LCEM_IN_GRAD, k_pos);
+
+static lcem_scene *make(double l1, double l2, int nx, int ny, int deg, int threads)
+{
+    lcem_scene_opts o = LCEM_SCENE_OPTS_DEFAULT;
+    o.size[0] = l1;
+    o.size[1] = l2;
+    o.cells[0] = nx;
+    o.cells[1] = ny;
+    o.quad_degree = deg;
+    o.threads = threads;
+    lcem_scene *s = NULL;
+    lcem_error err;
+    if (lcem_scene_create(&s, &o, &err)) {
+        fprintf(stderr, "scene: %s\n", err.msg);
+        exit(1);
+    }
+    return s;
+}
+
+static double energy_of(lcem_scene *s)
+{
+    lcem_eval_result r;
+    lcem_error err;
+    if (lcem_scene_evaluate(s, &r, NULL, &err)) {
+        fprintf(stderr, "evaluate: %s\n", err.msg);
+        exit(1);
+    }
+    return r.total;
+}
+
+/* ---- tests -------------------------------------------------------------------- */
+
+static void test_area(void)
+{
+    for (int deg = 1; deg <= 8; deg++) {
+        lcem_scene *s = make(1.3, 0.7, 7, 5, deg, 1);
+        CHECK_REL(s->tab.area, 1.3 * 0.7, 1e-14);
+        /* lumped masses sum to the area (partition of unity) */
+        double sum = 0;
+        for (int64_t k = 0; k < s->mesh.nnodes; k++) sum += s->lumped[k];
+        CHECK_REL(sum, 1.3 * 0.7, 1e-13);
+        lcem_scene_destroy(&s);
+    }
+}
+
+static void test_reproduction(void)
+{
+    lcem_scene *s = make(1.0, 0.8, 6, 5, 6, 2);
+    lcem_error err;
+    CHECK(lcem_scene_add_term(s, "repro", &ops_repro, NULL, NULL, NULL, &err) == 0);
+    CHECK(lcem_scene_set_configuration(s, map_cubic, NULL, &err) == 0);
+    double e = energy_of(s);
+    CHECK_ABS(e, 0.0, 1e-24); /* squares of errors: 1e-12 per component */
+    lcem_scene_destroy(&s);
+}
+
+static int map_quad(void *ud, const double X[2], double out[3], lcem_error *err)
+{
+    (void)ud;
+    (void)err;
+    out[0] = X[0] + 0.5 * X[0] * X[0];
+    out[1] = X[1] - 0.25 * X[1] * X[1] + X[0] * X[1];
+    out[2] = 1.5 * X[0] * X[0] + 0.75 * X[1] * X[1];
+    return 0;
+}
+
+static void test_lap_quadratic(void)
+{
+    /* lap x = (1, -0.5, 3 + 1.5): constant, int |lap x|^2 = |.|^2 A exactly */
+    for (int deg = 4; deg <= 8; deg += 2) {
+        lcem_scene *s = make(1.0, 0.6, 5, 3, deg, 1);
+        lcem_error err;
+        g_cbar = 1.0;
+        lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
+        lcem_scene_set_configuration(s, map_quad, NULL, &err);
+        double expect = (1.0 + 0.25 + 4.5 * 4.5) * 0.6;
+        CHECK_REL(energy_of(s), expect, 1e-13);
+        lcem_scene_destroy(&s);
+    }
+}
+
+static double R_cyl = 2.8648e-3;
+static int map_cyl(void *ud, const double X[2], double out[3], lcem_error *err)
+{
+    (void)ud;
+    (void)err;
+    double phi = (X[1] - 2e-3) / R_cyl;
+    out[0] = X[0];
+    out[1] = 2e-3 + R_cyl * sin(phi);
+    out[2] = R_cyl * (cos(phi) - 1);
+    return 0;
+}
+
+static void test_cylinder(void)
+{
+    /* the paper's Up-Up cylinder: cbar t A / R^2, cbar t = mu t ell^2 */
+    const double mut = 7.937, ell = 0.2806e-3, A = 10e-3 * 4e-3;
+    g_cbar = mut * ell * ell;
+    double exact = g_cbar * A / (R_cyl * R_cyl), err_prev = 0;
+    int cells[3][2] = {{10, 4}, {20, 8}, {40, 16}};
+    for (int k = 0; k < 3; k++) {
+        lcem_scene *s = make(10e-3, 4e-3, cells[k][0], cells[k][1], 6, 2);
+        lcem_error err;
+        lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
+        lcem_scene_set_configuration(s, map_cyl, NULL, &err);
+        double e = energy_of(s), er = fabs(e - exact) / exact;
+        fprintf(stderr, "cylinder %dx%d: E = %.12e J, exact %.12e, rel err %.3e", cells[k][0], cells[k][1], e,
+                exact, er);
+        if (k) fprintf(stderr, ", order %.2f", log(err_prev / er) / log(2.0));
+        fprintf(stderr, "\n");
+        if (k) CHECK(log(err_prev / er) / log(2.0) > 3.5);
+        err_prev = er;
+        lcem_scene_destroy(&s);
+    }
+    CHECK(err_prev < 1e-4);
+    g_cbar = 1.0;
+}
+
+static double smooth(double a, double b) { return sin(2.0 * a) * cos(1.5 * b) + 0.3 * exp(a * b); }
+
+/* L2 projection of a smooth scalar: solve M c = (f, B) by CG on component 0. */
+static double l2_error(int nx, int ny)
+{
+    lcem_scene *s = make(1.0, 1.0, nx, ny, 8, 1);
+    lcem_error err;
+    lcem_scene_need_pattern(s, &err);
+    const lcem_pattern *p = &s->pat;
+    double *M = malloc(sizeof(double) * (size_t)p->nnz);
+    lcem_mass_consistent(&s->mesh, &s->tab, p, M);
+    int64_t nn = s->mesh.nnodes;
+    double *rhs = calloc((size_t)nn, sizeof(double)), *c = calloc((size_t)nn, sizeof(double));
+    const int nq = s->tab.nq;
+    for (int64_t e = 0; e < s->mesh.nelem; e++) {
+        int64_t nodes[12];
+        int ci, cj, o;
+        lcem_mesh_element(&s->mesh, e, &ci, &cj, &o);
+        lcem_mesh_patch(&s->mesh, e, nodes);
+        const double *W = s->tab.W + (size_t)(e & 1) * nq * 48, *dA = s->tab.dA + (size_t)(e & 1) * nq;
+        const double *Xr = s->tab.X + (size_t)(e & 1) * nq * 2;
+        for (int q = 0; q < nq; q++) {
+            double f = smooth(ci * s->mesh.h1 + Xr[2 * q], cj * s->mesh.h2 + Xr[2 * q + 1]);
+            for (int k = 0; k < 12; k++) rhs[nodes[k]] += dA[q] * W[(q * 12 + k) * 4] * f;
+        }
+    }
+    /* scalar matrix: the (0,0) coordinate block of M (x) I3 */
+    double *Ap = malloc(sizeof(double) * (size_t)nn), *r = malloc(sizeof(double) * (size_t)nn),
+           *d = malloc(sizeof(double) * (size_t)nn);
+#define MATVEC(x, y)                                                                  \
+    do {                                                                              \
+        memset(y, 0, sizeof(double) * (size_t)nn);                                    \
+        for (int64_t col = 0; col < nn; col++)                                        \
+            for (int q2 = p->colptr[3 * col]; q2 < p->colptr[3 * col + 1]; q2++) {    \
+                int row = p->rowind[q2];                                              \
+                if (row % 3) continue;                                                \
+                y[row / 3] += M[q2] * x[col];                                         \
+                if (row / 3 != col) y[col] += M[q2] * x[row / 3];                     \
+            }                                                                         \
+        for (int64_t k2 = 0; k2 < nn; k2++)                                           \
+            if (s->lumped[k2] == 0) y[k2] = x[k2];                                    \
+    } while (0)
+    memcpy(r, rhs, sizeof(double) * (size_t)nn);
+    memcpy(d, r, sizeof(double) * (size_t)nn);
+    double rr = 0, r0;
+    for (int64_t k = 0; k < nn; k++) rr += r[k] * r[k];
+    r0 = rr;
+    for (int it = 0; it < 5000 && rr > 1e-30 * r0; it++) {
+        MATVEC(d, Ap);
+        double dAd = 0;
+        for (int64_t k = 0; k < nn; k++) dAd += d[k] * Ap[k];
+        double al = rr / dAd, rn = 0;
+        for (int64_t k = 0; k < nn; k++) {
+            c[k] += al * d[k];
+            r[k] -= al * Ap[k];
+            rn += r[k] * r[k];
+        }
+        for (int64_t k = 0; k < nn; k++) d[k] = r[k] + rn / rr * d[k];
+        rr = rn;
+    }
+#undef MATVEC
+    double e2 = 0;
+    for (int64_t e = 0; e < s->mesh.nelem; e++) {
+        int64_t nodes[12];
+        int ci, cj, o;
+        lcem_mesh_element(&s->mesh, e, &ci, &cj, &o);
+        lcem_mesh_patch(&s->mesh, e, nodes);
+        const double *W = s->tab.W + (size_t)(e & 1) * nq * 48, *dA = s->tab.dA + (size_t)(e & 1) * nq;
+        const double *Xr = s->tab.X + (size_t)(e & 1) * nq * 2;
+        for (int q = 0; q < nq; q++) {
+            double f = smooth(ci * s->mesh.h1 + Xr[2 * q], cj * s->mesh.h2 + Xr[2 * q + 1]), fh = 0;
+            for (int k = 0; k < 12; k++) fh += W[(q * 12 + k) * 4] * c[nodes[k]];
+            e2 += dA[q] * (f - fh) * (f - fh);
+        }
+    }
+    free(M);
+    free(rhs);
+    free(c);
+    free(Ap);
+    free(r);
+    free(d);
+    lcem_scene_destroy(&s);
+    return sqrt(e2);
+}
+
+static void test_l2_projection(void)
+{
+    double e1 = l2_error(4, 4), e2 = l2_error(8, 8), e3 = l2_error(16, 16);
+    double o1 = log(e1 / e2) / log(2.0), o2 = log(e2 / e3) / log(2.0);
+    fprintf(stderr, "L2 projection errors %.3e %.3e %.3e, orders %.2f %.2f\n", e1, e2, e3, o1, o2);
+    CHECK(o2 >= 3.8);
+}
+
+static int map_wavy(void *ud, const double X[2], double out[3], lcem_error *err)
+{
+    (void)ud;
+    (void)err;
+    out[0] = X[0] * (1 + 0.05 * sin(3 * X[1]));
+    out[1] = X[1] * (1 - 0.03 * cos(2 * X[0]));
+    out[2] = 0.1 * sin(X[0] + 2 * X[1]);
+    return 0;
+}
+
+static void test_taylor(void)
+{
+    lcem_scene *s = make(1.0, 0.7, 6, 4, 4, 2);
+    lcem_error err;
+    lcem_scene_add_term(s, "mem", &ops_mem, NULL, NULL, NULL, &err);
+    lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
+    lcem_scene_add_term(s, "pos", &ops_pos, NULL, NULL, NULL, &err);
+    lcem_scene_set_configuration(s, map_wavy, NULL, &err);
+    lcem_check_result r;
+    int rc = lcem_scene_check_ex(s, 7u, 0.05, stderr, &r, &err);
+    CHECK(rc == 0);
+    for (int t = 0; t < 3; t++) CHECK(r.pass[t]);
+    lcem_scene_destroy(&s);
+}
+
+static void test_threads_identical(void)
+{
+    double *g[2], *h[2], e[2];
+    int nnz = 0;
+    for (int k = 0; k < 2; k++) {
+        lcem_scene *s = make(1.0, 0.7, 9, 13, 4, k + 1);
+        lcem_error err;
+        lcem_scene_add_term(s, "mem", &ops_mem, NULL, NULL, NULL, &err);
+        lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
+        lcem_scene_set_configuration(s, map_wavy, NULL, &err);
+        lcem_scene_need_pattern(s, &err);
+        nnz = s->pat.nnz;
+        size_t nf = 3 * (size_t)s->mesh.nnodes;
+        g[k] = malloc(sizeof(double) * nf);
+        h[k] = malloc(sizeof(double) * (size_t)nnz);
+        lcem_assembler a;
+        lcem_scene_assembler(s, &a);
+        double et[LCEM_MAX_TERMS];
+        lcem_asm_out out = {et, g[k], h[k], 0, NULL, 1, -1};
+        CHECK(lcem_assemble(&a, s->x, &out, &err) == 0);
+        e[k] = et[0] + et[1];
+        if (k == 1) CHECK(memcmp(g[0], g[1], sizeof(double) * nf) == 0);
+        lcem_scene_destroy(&s);
+    }
+    CHECK(e[0] == e[1]);
+    CHECK(memcmp(h[0], h[1], sizeof(double) * (size_t)nnz) == 0);
+    for (int k = 0; k < 2; k++) {
+        free(g[k]);
+        free(h[k]);
+    }
+}
+
+static void test_inversion(void)
+{
+    lcem_scene *s = make(1.0, 1.0, 4, 4, 4, 1);
+    lcem_error err;
+    lcem_scene_add_term(s, "mem", &ops_mem, NULL, NULL, NULL, &err);
+    /* squash the sheet flat along X1 in its middle: det Cbar = 0 there */
+    double *x = lcem_scene_x(s);
+    for (int j = -1; j <= 5; j++)
+        for (int i = 1; i <= 3; i++) x[3 * lcem_mesh_node(&s->mesh, i, j)] = 0.5;
+    lcem_eval_result r;
+    CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
+    CHECK(r.admissible == 0);
+    CHECK(isinf(r.total) && r.total > 0);
+    lcem_scene_destroy(&s);
+}
+
+int main(void)
+{
+    test_area();
+    test_reproduction();
+    test_lap_quadratic();
+    test_cylinder();
+    test_l2_projection();
+    test_taylor();
+    test_threads_identical();
+    test_inversion();
+    return test_summary("test_assembly");
+}

@@ -1,0 +1,379 @@
+/* tests/unit/test_constraints.c - boundary conditions: accuracy of
+ * positioned and clamped edges under refinement, elimination versus
+ * equality constraints (KKT) on a convex problem, reaction forces of a
+ * homogeneous stretch, pinning, and clear errors. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "constraints.h"
+#include "scene.h"
+#include "scene_impl.h"
+#include "test_util.h"
+
+static const double L1 = 10e-3, L2 = 4e-3, ANG = 80.0 * M_PI / 180.0;
+
+/* the paper's arc (share/lcem/geometry.lua does the same in Lua) */
+typedef struct arc {
+    double x, sign;
+} arc;
+static int arc_fn(void *ud, double s, double out[3], lcem_error *err)
+{
+    (void)err;
+    const arc *a = ud;
+    double R = L2 / ANG, phi = (s - L2 / 2) / R;
+    out[0] = a->x;
+    out[1] = L2 / 2 + R * sin(phi);
+    out[2] = a->sign * R * (cos(phi) - cos(ANG / 2));
+    return 0;
+}
+
+static lcem_scene *make(int nx, int ny)
+{
+    lcem_scene_opts o = LCEM_SCENE_OPTS_DEFAULT;
+    o.cells[0] = nx;
+    o.cells[1] = ny;
+    o.quad_degree = 4;
+    o.threads = 1;
+    lcem_scene *s;
+    lcem_error err;
+    if (lcem_scene_create(&s, &o, &err)) {
+        fprintf(stderr, "%s\n", err.msg);
+        exit(1);
+    }
+    return s;
+}
+
+static void test_edge_accuracy(int clamped)
+{
+    double prev = 0;
+    int cells[3][2] = {{10, 4}, {20, 8}, {40, 16}};
+    arc left = {0, -1}, right = {L1, 1};
+    for (int k = 0; k < 3; k++) {
+        lcem_scene *s = make(cells[k][0], cells[k][1]);
+        lcem_error err;
+        int kind = clamped ? LCEM_BC_CLAMPED : LCEM_BC_POSITIONED;
+        CHECK(lcem_scene_set_edge(s, LCEM_EDGE_LEFT, kind, arc_fn, &left, NULL, NULL, &err) == 0);
+        CHECK(lcem_scene_set_edge(s, LCEM_EDGE_RIGHT, kind, arc_fn, &right, NULL, NULL, &err) == 0);
+        int rcs = lcem_scene_set_configuration(s, NULL, NULL, &err);
+        if (rcs) fprintf(stderr, "error: %s\n", err.msg);
+        CHECK(rcs == 0);
+        CHECK(lcem_dofmap_residual(&s->map, s->x) < 1e-15);
+        double dmax = 0, smax = 0;
+        for (int e = 0; e < 2; e++)
+            for (int i = 0; i <= 400; i++) {
+                double sa = L2 * i / 400.0, p[3], dn[3], g[3];
+                lcem_edge_trace(&s->mesh, e, s->x, sa, p, dn);
+                arc_fn(e ? (void *)&right : (void *)&left, sa, g, &err);
+                double d = sqrt(pow(p[0] - g[0], 2) + pow(p[1] - g[1], 2) + pow(p[2] - g[2], 2));
+                if (d > dmax) dmax = d;
+                double ref[3] = {e ? -1.0 : 1.0, 0, 0};
+                double ds = sqrt(pow(dn[0] - ref[0], 2) + pow(dn[1] - ref[1], 2) + pow(dn[2] - ref[2], 2));
+                if (ds > smax) smax = ds;
+            }
+        fprintf(stderr, "%s arc %dx%d: max |trace - gamma| = %.3e m", clamped ? "clamped" : "positioned",
+                cells[k][0], cells[k][1], dmax);
+        if (clamped) fprintf(stderr, ", max slope error %.3e", smax);
+        if (k) fprintf(stderr, ", order %.2f", log(prev / dmax) / log(2.0));
+        fprintf(stderr, "\n");
+        if (k) CHECK(log(prev / dmax) / log(2.0) > 3.0);
+        prev = dmax;
+        lcem_scene_destroy(&s);
+    }
+    CHECK(prev < 1e-8);
+}
+
+/* ---- convex problem: elimination versus KKT ---------------------------------- */
+
+static int k_convex(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    /* w = 1e-8 |lap x|^2 + |x - (X1, X2, 0)|^2 */
+    for (size_t q = 0; q < in->n; q++) {
+        const double *u = in->u + q * 6, *X = in->X + 2 * q;
+        double dx[3] = {u[0] - X[0], u[1] - X[1], u[2]};
+        out->w[q] = 1e-8 * (u[3] * u[3] + u[4] * u[4] + u[5] * u[5]) + dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
+        if (out->dw)
+            for (int c = 0; c < 3; c++) {
+                out->dw[q * 6 + c] = 2 * dx[c];
+                out->dw[q * 6 + 3 + c] = 2e-8 * u[3 + c];
+            }
+        if (out->d2w) {
+            memset(out->d2w + q * 36, 0, 36 * sizeof(double));
+            for (int c = 0; c < 3; c++) {
+                out->d2w[q * 36 + c * 6 + c] = 2;
+                out->d2w[q * 36 + (3 + c) * 6 + 3 + c] = 2e-8;
+            }
+        }
+    }
+    return 0;
+}
+static int k_create(void **st, const lcem_param_value *v, lcem_error *err)
+{
+    (void)v;
+    (void)err;
+    *st = (void *)1;
+    return 0;
+}
+static void k_destroy(void *st) { (void)st; }
+static const lcem_energy_ops ops_convex = {LCEM_ENERGY_ABI_VERSION, sizeof(lcem_energy_ops), "convex", "test", NULL, 0,
+                                           LCEM_IN_POS | LCEM_IN_LAPX, LCEM_ENERGY_HESSIAN, k_create, k_destroy,
+                                           k_convex, NULL, 0, NULL};
+
+/* dense solve with partial pivoting; A n x n row-major, destroyed */
+static int dense_solve(int n, double *A, double *b)
+{
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        for (int i = k + 1; i < n; i++)
+            if (fabs(A[i * n + k]) > fabs(A[p * n + k])) p = i;
+        if (A[p * n + k] == 0) return -1;
+        if (p != k) {
+            for (int j = 0; j < n; j++) {
+                double t = A[k * n + j];
+                A[k * n + j] = A[p * n + j];
+                A[p * n + j] = t;
+            }
+            double t = b[k];
+            b[k] = b[p];
+            b[p] = t;
+        }
+        for (int i = k + 1; i < n; i++) {
+            double f = A[i * n + k] / A[k * n + k];
+            if (f == 0) continue;
+            for (int j = k; j < n; j++) A[i * n + j] -= f * A[k * n + j];
+            b[i] -= f * b[k];
+        }
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        double s = b[i];
+        for (int j = i + 1; j < n; j++) s -= A[i * n + j] * b[j];
+        b[i] = s / A[i * n + i];
+    }
+    return 0;
+}
+
+static void dense_from_upper(int n, const int *cp, const int *ri, const double *v, double *D)
+{
+    memset(D, 0, sizeof(double) * (size_t)n * n);
+    for (int c = 0; c < n; c++)
+        for (int p = cp[c]; p < cp[c + 1]; p++) {
+            D[ri[p] * n + c] += v[p];
+            if (ri[p] != c) D[c * n + ri[p]] += v[p];
+        }
+}
+
+static void test_elimination_vs_kkt(void)
+{
+    lcem_scene *s = make(5, 3);
+    lcem_error err;
+    arc left = {0, -1}, right = {L1, 1};
+    lcem_scene_add_term(s, "convex", &ops_convex, NULL, NULL, NULL, &err);
+    lcem_scene_set_edge(s, LCEM_EDGE_LEFT, LCEM_BC_POSITIONED, arc_fn, &left, NULL, NULL, &err);
+    lcem_scene_set_edge(s, LCEM_EDGE_RIGHT, LCEM_BC_CLAMPED, arc_fn, &right, NULL, NULL, &err);
+    CHECK(lcem_scene_set_configuration(s, NULL, NULL, &err) == 0);
+    CHECK(lcem_scene_need_reduced(s, &err) == 0);
+    const lcem_dofmap *d = &s->map;
+    int n = (int)d->n_free, N = (int)d->n_full, m = (int)d->m;
+    /* reduced: the quadratic's minimiser z = z0 - H^-1 g */
+    double *z = malloc(sizeof(double) * n), *g = malloc(sizeof(double) * N), *gz = malloc(sizeof(double) * n);
+    double *Hr = malloc(sizeof(double) * s->red.nnz), *D = malloc(sizeof(double) * (size_t)n * n);
+    double f;
+    int adm;
+    lcem_scene_eval_x(s, s->x, NULL, &f, g, &adm, &err);
+    lcem_dofmap_reduce(d, g, gz);
+    lcem_dofmap_restrict(d, s->x, z);
+    lcem_assembler a;
+    lcem_scene_assembler(s, &a);
+    double e[LCEM_MAX_TERMS];
+    lcem_asm_out out = {e, g, s->hfull, 0, NULL, 1, -1};
+    CHECK(lcem_assemble(&a, s->x, &out, &err) == 0);
+    lcem_reduced_apply(&s->red, s->hfull, Hr);
+    dense_from_upper(n, s->red.colptr, s->red.rowind, Hr, D);
+    CHECK(dense_solve(n, D, gz) == 0);
+    for (int k = 0; k < n; k++) z[k] -= gz[k];
+    double *xr = malloc(sizeof(double) * N);
+    lcem_dofmap_expand(d, z, xr);
+    /* full: [H A^T; A 0] [dx; lam] = [-g; b - A x0] */
+    int K = N + m;
+    double *KKT = calloc((size_t)K * K, sizeof(double)), *rhs = calloc((size_t)K, sizeof(double));
+    double *Hf = malloc(sizeof(double) * (size_t)N * N);
+    dense_from_upper(N, s->pat.colptr, s->pat.rowind, s->hfull, Hf);
+    for (int i = 0; i < N; i++)
+        for (int j = 0; j < N; j++) KKT[(size_t)i * K + j] = Hf[(size_t)i * N + j];
+    for (int r = 0; r < m; r++)
+        for (int q = d->rowptr[r]; q < d->rowptr[r + 1]; q++) {
+            KKT[(size_t)(N + r) * K + d->colind[q]] = d->val[q];
+            KKT[(size_t)d->colind[q] * K + N + r] = d->val[q];
+        }
+    lcem_scene_eval_x(s, s->x, NULL, &f, g, &adm, &err);
+    for (int i = 0; i < N; i++) rhs[i] = -g[i];
+    for (int r = 0; r < m; r++) {
+        double ax = 0;
+        for (int q = d->rowptr[r]; q < d->rowptr[r + 1]; q++) ax += d->val[q] * s->x[d->colind[q]];
+        rhs[N + r] = d->b[r] - ax;
+    }
+    CHECK(dense_solve(K, KKT, rhs) == 0);
+    double dmax = 0, scale = 0;
+    for (int i = 0; i < N; i++) {
+        double xk = s->x[i] + rhs[i];
+        if (fabs(xk - xr[i]) > dmax) dmax = fabs(xk - xr[i]);
+        if (fabs(xr[i]) > scale) scale = fabs(xr[i]);
+    }
+    fprintf(stderr, "elimination vs KKT: max |x_elim - x_kkt| = %.3e (scale %.3e), %d free, %d constraints\n",
+            dmax, scale, n, m);
+    CHECK(dmax <= 1e-10 * scale);
+    /* the multipliers are the gradient at the pivots: reactions */
+    lcem_scene_eval_x(s, xr, NULL, &f, g, &adm, &err);
+    double lmax = 0, lerr = 0;
+    for (int r = 0; r < m; r++) {
+        double lam = -rhs[N + r]; /* KKT sign: H dx + A^T lam' = -g  ->  g = -A^T lam' */
+        lerr = fmax(lerr, fabs(lam - g[d->row_dof[r]]));
+        lmax = fmax(lmax, fabs(lam));
+    }
+    fprintf(stderr, "multipliers vs gradient at pivots: max diff %.3e (scale %.3e)\n", lerr, lmax);
+    CHECK(lerr <= 1e-8 * lmax);
+    free(z);
+    free(g);
+    free(gz);
+    free(Hr);
+    free(D);
+    free(xr);
+    free(KKT);
+    free(rhs);
+    free(Hf);
+    lcem_scene_destroy(&s);
+}
+
+/* ---- reactions of a homogeneous stretch -------------------------------------- */
+
+static double LAM1 = 1.1, LAM2 = 0.95;
+static int line_fn(void *ud, double s, double out[3], lcem_error *err)
+{
+    (void)err;
+    int e = *(const int *)ud;
+    switch (e) {
+    case 0: out[0] = 0; out[1] = LAM2 * s; break;
+    case 1: out[0] = LAM1 * L1; out[1] = LAM2 * s; break;
+    case 2: out[0] = LAM1 * s; out[1] = 0; break;
+    default: out[0] = LAM1 * s; out[1] = LAM2 * L2; break;
+    }
+    out[2] = 0;
+    return 0;
+}
+static int map_stretch(void *ud, const double X[2], double out[3], lcem_error *err)
+{
+    (void)ud;
+    (void)err;
+    out[0] = LAM1 * X[0];
+    out[1] = LAM2 * X[1];
+    out[2] = 0;
+    return 0;
+}
+/* neo-Hookean-like W = (C11 + C22 - 2)/2 - log(det)/2 + C12^2 (shear), stress S = dW/dC */
+static int k_nh(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *C = in->u + 3 * q;
+        double det = C[0] * C[1] - C[2] * C[2];
+        out->w[q] = det > 0 ? 0.5 * (C[0] + C[1] - 2) - 0.5 * log(det) + C[2] * C[2] : INFINITY;
+        if (out->dw) {
+            out->dw[3 * q] = 0.5 - 0.5 * C[1] / det;
+            out->dw[3 * q + 1] = 0.5 - 0.5 * C[0] / det;
+            out->dw[3 * q + 2] = C[2] / det + 2 * C[2];
+        }
+    }
+    return 0;
+}
+static const lcem_energy_ops ops_nh = {LCEM_ENERGY_ABI_VERSION, sizeof(lcem_energy_ops), "nh", "test", NULL, 0,
+                                       LCEM_IN_CBAR, 0, k_create, k_destroy, k_nh, NULL, 0, NULL};
+
+static void test_reactions(void)
+{
+    lcem_scene *s = make(8, 4);
+    lcem_error err;
+    static int ids[4] = {0, 1, 2, 3};
+    lcem_scene_add_term(s, "nh", &ops_nh, NULL, NULL, NULL, &err);
+    for (int e = 0; e < 4; e++)
+        CHECK(lcem_scene_set_edge(s, (lcem_edge)e, LCEM_BC_POSITIONED, line_fn, &ids[e], NULL, NULL, &err) == 0);
+    CHECK(lcem_scene_set_configuration(s, map_stretch, NULL, &err) == 0);
+    for (int e = 0; e < 4; e++) {
+        double dmax = 0, L = e < 2 ? L2 : L1;
+        for (int i = 0; i <= 200; i++) {
+            double sa = L * i / 200.0, p[3], dn[3], g[3];
+            lcem_edge_trace(&s->mesh, e, s->x, sa, p, dn);
+            line_fn(&ids[e], sa, g, &err);
+            for (int c = 0; c < 3; c++) dmax = fmax(dmax, fabs(p[c] - g[c]));
+        }
+        fprintf(stderr, "homogeneous stretch: edge %d trace error %.3e m\n", e, dmax);
+        CHECK(dmax < 1e-12); /* relative 1e-10 of the sheet size */
+    }
+    lcem_eval_result r;
+    CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
+    fprintf(stderr, "homogeneous stretch: gnorm %.3e (should vanish), corner mismatch %.3e m\n", r.gnorm,
+            s->map.mismatch);
+    CHECK(r.gnorm < 1e-8);
+    double R[4][3];
+    CHECK(lcem_scene_reactions(s, R, &err) == 0);
+    for (int c = 0; c < 3; c++) CHECK_ABS(R[0][c] + R[1][c] + R[2][c] + R[3][c], 0.0, 1e-11); /* balance, forces ~1e-3 N */
+    lcem_scene_destroy(&s);
+
+    /* uniaxial stretch, top and bottom free: S22 = 0 needs lam2 = 1 for this
+     * W, so the homogeneous state is the equilibrium; the traction on the
+     * right edge is P e1 = 2 F S e1 and its total is P11 times the edge's
+     * reference length */
+    LAM2 = 1.0;
+    s = make(8, 4);
+    lcem_scene_add_term(s, "nh", &ops_nh, NULL, NULL, NULL, &err);
+    lcem_scene_set_edge(s, LCEM_EDGE_LEFT, LCEM_BC_POSITIONED, line_fn, &ids[0], NULL, NULL, &err);
+    lcem_scene_set_edge(s, LCEM_EDGE_RIGHT, LCEM_BC_POSITIONED, line_fn, &ids[1], NULL, NULL, &err);
+    CHECK(lcem_scene_set_configuration(s, map_stretch, NULL, &err) == 0);
+    CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
+    CHECK(r.gnorm < 1e-8);
+    CHECK(lcem_scene_reactions(s, R, &err) == 0);
+    double S11 = 0.5 - 0.5 / (LAM1 * LAM1), fx = 2 * LAM1 * S11 * L2;
+    fprintf(stderr, "uniaxial stretch %.2f: gnorm %.3e, right-edge reaction %.15e N, exact P11 l2 = %.15e N\n", LAM1,
+            r.gnorm, R[1][0], fx);
+    CHECK_ABS(R[1][0], fx, 1e-9 * fx);
+    CHECK_ABS(R[0][0], -fx, 1e-9 * fx);
+    CHECK_ABS(R[1][1], 0.0, 1e-9 * fx);
+    CHECK_ABS(R[1][2], 0.0, 1e-9 * fx);
+    LAM2 = 0.95;
+    lcem_scene_destroy(&s);
+}
+
+static void test_errors_and_pinning(void)
+{
+    lcem_scene *s = make(6, 4);
+    lcem_error err;
+    arc left = {0, 1};
+    static int bottom = 2;
+    CHECK(lcem_scene_set_edge(s, LCEM_EDGE_LEFT, LCEM_BC_POSITIONED, arc_fn, &left, NULL, NULL, &err) == 0);
+    CHECK(lcem_scene_set_edge(s, LCEM_EDGE_LEFT, LCEM_BC_CLAMPED, arc_fn, &left, NULL, NULL, &err) != 0);
+    CHECK(strstr(err.msg, "left edge is prescribed twice") != NULL);
+    /* the stretch's bottom line starts at (0,0,0); the arc at (0, 0.1586e-3, 0) */
+    CHECK(lcem_scene_set_edge(s, LCEM_EDGE_BOTTOM, LCEM_BC_POSITIONED, line_fn, &bottom, NULL, NULL, &err) == 0);
+    CHECK(lcem_scene_build_constraints(s, &err) != 0);
+    fprintf(stderr, "expected error: %s\n", err.msg);
+    CHECK(strstr(err.msg, "contradictory constraints") != NULL);
+    lcem_scene_destroy(&s);
+
+    s = make(6, 4);
+    CHECK(lcem_scene_set_pinning(s, 1, &err) == 0);
+    CHECK(lcem_scene_build_constraints(s, &err) == 0);
+    CHECK(s->map.m == 6 + 6); /* 3-2-1 pinning + two unused ghost corners */
+    lcem_scene_destroy(&s);
+}
+
+int main(void)
+{
+    test_edge_accuracy(0);
+    test_edge_accuracy(1);
+    test_elimination_vs_kkt();
+    test_reactions();
+    test_errors_and_pinning();
+    return test_summary("test_constraints");
+}
