@@ -62,6 +62,27 @@ int64_t lcem_assembly_points(const lcem_assembler *a) { return a->mesh->nelem * 
 
 static inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+void lcem_assembly_pack(unsigned in, const double *P, double *u, double *eig)
+{
+    int off = 0;
+    if (in & LCEM_IN_POS) {
+        memcpy(u + off, P, 3 * sizeof(double));
+        off += 3;
+    }
+    if (in & LCEM_IN_GRAD) {
+        memcpy(u + off, P + 3, 6 * sizeof(double));
+        off += 6;
+    }
+    if (in & LCEM_IN_CBAR) {
+        u[off] = dot3(P + 3, P + 3);
+        u[off + 1] = dot3(P + 6, P + 6);
+        u[off + 2] = dot3(P + 3, P + 6);
+        if (in & LCEM_IN_EIG) lcem_sym2_eig(u + off, &eig[0], &eig[1], eig + 2);
+        off += 3;
+    }
+    if (in & LCEM_IN_LAPX) memcpy(u + off, P + 9, 3 * sizeof(double));
+}
+
 /* Chain rule for one term at one point: add s * (G^T dw) to dP and
  * s * (G^T d2w G + sum_c dw_c d2C_c/dP2) to dPP. */
 static void chain(work *wk, int q, unsigned inputs, int nin, const double *dw, const double *d2w, double s,
@@ -204,33 +225,7 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
         if (!term->enabled) continue;
         const unsigned in = term->ops->inputs;
         const int nin = term->nin;
-        for (int q = 0; q < nq; q++) {
-            const double *P = wk->P[q];
-            double *u = wk->u + (size_t)q * nin;
-            int off = 0;
-            if (in & LCEM_IN_POS) {
-                memcpy(u + off, P, 3 * sizeof(double));
-                off += 3;
-            }
-            if (in & LCEM_IN_GRAD) {
-                memcpy(u + off, P + 3, 6 * sizeof(double));
-                off += 6;
-            }
-            if (in & LCEM_IN_CBAR) {
-                u[off] = dot3(P + 3, P + 3);
-                u[off + 1] = dot3(P + 6, P + 6);
-                u[off + 2] = dot3(P + 3, P + 6);
-                if (in & LCEM_IN_EIG) {
-                    double *g = wk->eig + 4 * q;
-                    lcem_sym2_eig(u + off, &g[0], &g[1], g + 2);
-                }
-                off += 3;
-            }
-            if (in & LCEM_IN_LAPX) {
-                memcpy(u + off, P + 9, 3 * sizeof(double));
-                off += 3;
-            }
-        }
+        for (int q = 0; q < nq; q++) lcem_assembly_pack(in, wk->P[q], wk->u + (size_t)q * nin, wk->eig + 4 * q);
         lcem_qp_data d = {
             .n = (size_t)nq,
             .nin = nin,

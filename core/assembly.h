@@ -45,6 +45,11 @@ typedef struct lcem_asm_out {
  * (not accumulated).  Energies are +INFINITY when inadmissible. */
 int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, lcem_error *err);
 
+/* Pack one point's kernel inputs (declared set `in`, canonical order) from
+ * the primal blocks P = [x, f1, f2, lap x] (12 numbers); eig (4) receives
+ * the spectral data of Cbar when LCEM_IN_EIG is declared. */
+void lcem_assembly_pack(unsigned in, const double *P, double *u, double *eig);
+
 /* The union of the enabled terms' declared inputs. */
 unsigned lcem_assembly_inputs(const lcem_assembler *a);
 

@@ -28,16 +28,12 @@ static void cross3(const double a[3], const double b[3], double c[3])
 
 static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-/* Tabulate one element: patch control points P (12 x 3) of the reference,
- * or P == NULL for the flat sheet (then A_alpha = e_alpha exactly). */
-static int tabulate(const lcem_mesh *m, int orient, const lcem_quad_rule *rule, const double *P,
-                    double *W, double *dA, double *X, int64_t e, lcem_error *err)
+int lcem_tables_weights(const lcem_mesh *m, int orient, double s, double t, const double *P, double *Wq,
+                        double *J_out, int64_t e, lcem_error *err)
 {
     double N[12], dN[12][2], d2N[12][3];
     const double h[2] = {m->h1, m->h2};
-    for (int q = 0; q < rule->n; q++) {
-        double s, t;
-        lcem_tables_point(orient, rule->bary + 3 * q, &s, &t);
+    {
         lcem_boxspline_eval(orient, s, t, N, dN, d2N);
         /* derivatives with respect to theta = lattice coordinate x h */
         double Nt[12][2], Ntt[12][3];
@@ -85,7 +81,6 @@ static int tabulate(const lcem_mesh *m, int orient, const lcem_quad_rule *rule, 
         for (int g = 0; g < 2; g++)
             for (int r = 0; r < 3; r++) Gam[g][r] = dot3(Ad[g], A2[r]);
         const double Gup[3] = {G11, 2 * G12, G22}; /* A^{ab} weights for 11, 12(+21), 22 */
-        double *Wq = W + (size_t)q * 12 * LCEM_NBLOCK;
         for (int k = 0; k < 12; k++) {
             double *w = Wq + 4 * k;
             w[0] = N[k];
@@ -96,6 +91,21 @@ static int tabulate(const lcem_mesh *m, int orient, const lcem_quad_rule *rule, 
                 lap += Gup[r] * (Ntt[k][r] - Gam[0][r] * Nt[k][0] - Gam[1][r] * Nt[k][1]);
             w[3] = lap;
         }
+        *J_out = J;
+    }
+    return LCEM_OK;
+}
+
+/* Tabulate one element: patch control points P (12 x 3) of the reference,
+ * or P == NULL for the flat sheet (then A_alpha = e_alpha exactly). */
+static int tabulate(const lcem_mesh *m, int orient, const lcem_quad_rule *rule, const double *P,
+                    double *W, double *dA, double *X, int64_t e, lcem_error *err)
+{
+    for (int q = 0; q < rule->n; q++) {
+        double s, t, J;
+        lcem_tables_point(orient, rule->bary + 3 * q, &s, &t);
+        int rc = lcem_tables_weights(m, orient, s, t, P, W + (size_t)q * 12 * LCEM_NBLOCK, &J, e, err);
+        if (rc) return rc;
         dA[q] = rule->w[q] * 0.5 * m->h1 * m->h2 * J;
         /* the parameter point, relative to the square's corner: director
          * fields and reports are functions of (theta1, theta2) */

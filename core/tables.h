@@ -49,6 +49,12 @@ static inline int64_t lcem_tables_class(const lcem_tables *t, int64_t e)
     return t->flat ? (e & 1) : e;
 }
 
+/* The 12 x 4 weights (see above) at local point (s, t) of an element of
+ * orientation `orient` with reference patch P (12 x 3, or NULL = flat), and
+ * the area element J = |A_1 x A_2|.  e only names the element in errors. */
+int lcem_tables_weights(const lcem_mesh *m, int orient, double s, double t, const double *P, double *W,
+                        double *J, int64_t e, lcem_error *err);
+
 /* Quadrature point (s, t) in the unit square of barycentric point b of an
  * element of orientation o. */
 void lcem_tables_point(int orient, const double b[3], double *s, double *t);

@@ -86,7 +86,8 @@ static inline LCEM_PRINTF(2, 3) void lcem_error_prefix(lcem_error *err, const ch
         va_start(ap, fmt);
         vsnprintf(head, sizeof head, fmt, ap);
         va_end(ap);
-        size_t hl = strlen(head), tl = strnlen(err->msg, sizeof err->msg - 1);
+        size_t hl = strlen(head), tl = 0;
+        while (tl < sizeof err->msg - 1 && err->msg[tl]) tl++;
         if (hl > sizeof err->msg - 1) hl = sizeof err->msg - 1;
         if (tl > sizeof err->msg - 1 - hl) tl = sizeof err->msg - 1 - hl;
         memmove(err->msg + hl, err->msg, tl);

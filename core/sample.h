@@ -1,0 +1,38 @@
+/*
+ * core/sample.h - the limit surface and every field sampled on a structured
+ * lattice of the reference rectangle, for writers (VTU, CSV) and figures.
+ *
+ * Points: (i h1 / sub, j h2 / sub) for i = 0 .. nx sub, j = 0 .. ny sub,
+ * row by row (i fastest).  Cells: each lattice square split along its (1,1)
+ * diagonal, like the mesh.  Fields at every point:
+ *   "energy_density.<label>"  1  J/m^2 per reference area, each term
+ *   "<label>.<field>"         n  each term's own output fields
+ * plus the position x, the displacement x - X and the unit normal.
+ */
+#ifndef LCEM_SAMPLE_H
+#define LCEM_SAMPLE_H
+
+#include "scene.h"
+
+#define LCEM_SAMPLE_MAX_FIELDS 64
+
+typedef struct lcem_sample {
+    int nu, nv;          /* points per direction */
+    int64_t npoints;
+    double *X;           /* npoints x 2 reference point (m) */
+    double *x;           /* npoints x 3 position (m) */
+    double *normal;      /* npoints x 3 */
+    int nfields;
+    char names[LCEM_SAMPLE_MAX_FIELDS][96];
+    char units[LCEM_SAMPLE_MAX_FIELDS][16];
+    int ncomp[LCEM_SAMPLE_MAX_FIELDS];
+    double *data[LCEM_SAMPLE_MAX_FIELDS]; /* npoints x ncomp */
+} lcem_sample;
+
+/* Sample the current configuration with `sub` points per cell edge (>= 1). */
+int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err);
+void lcem_sample_free(lcem_sample *smp);
+/* Index of a field by name, or -1. */
+int lcem_sample_field(const lcem_sample *smp, const char *name);
+
+#endif
