@@ -457,7 +457,7 @@ static void test_inversion(void)
     /* squash the sheet flat along X1 in its middle: det Cbar = 0 there */
     double *x = lcem_scene_x(s);
     for (int j = -1; j <= 5; j++)
-        for (int i = 1; i <= 3; i++) x[3 * lcem_mesh_node(&s->mesh, i, j)] = 0.5;
+        for (int i = 0; i <= 4; i++) x[3 * lcem_mesh_node(&s->mesh, i, j)] = 0.5;
     lcem_eval_result r;
     CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
     CHECK(r.admissible == 0);

@@ -1,0 +1,147 @@
+--[[
+share/lcem/paper.lua - the paper's two scenarios (section 4), Up-Up and
+Down-Up, with every open choice of MODEL.md as a documented parameter.
+
+    local paper = require "lcem.paper"
+    paper.run("down_up")      -- from scripts/down_up.lua
+
+The sheet: 10 mm x 4 mm, t = 0.1 mm, n0 = (0, 1); a = 2, beta = 0.05,
+mu t = 7.937 N/m, ell = sqrt(c/mu) = 0.2806 mm.  The left (X1 = 0) and right
+(X1 = l1) edges are circular arcs of length l2 and opening angle 80 degrees;
+Up-Up bends both up, Down-Up the left one down.
+
+Stages: if `pressure` is not 0, stage 1 ("imperfection") minimises with the
+pressure load on, then stage 2 ("relaxed") with it removed, starting from
+stage 1's result -- the paper's transient imperfection (4.2).  Otherwise one
+stage from the initial guess, which blends the two prescribed arcs linearly
+in X1 (it satisfies the boundary conditions exactly once they are imposed).
+
+Outputs go to <out>/<case>_<model>.* : the history CSV of every stage, the
+JSON summary if `lcem run --json` asks for it, and (if the writers are
+available) VTU files and the PNG figures.
+]]
+
+local lcem = require "lcem"
+local geo = require "lcem.geometry"
+
+local M = {}
+
+-- the paper's data (4.1)
+M.l1, M.l2 = 10e-3, 4e-3
+M.mu_t, M.a, M.beta, M.ell = 7.937, 2.0, 0.05, 0.2806e-3
+M.angle = math.rad(80)
+-- the paper's reported energies (1e-6 N m), fig. 10 and fig. 13
+M.reported = {
+  frozen_up_up = { membrane = 1.01, laplacian = 3.50 },
+  frozen_down_up = { membrane = 9.41, laplacian = 4.59 },
+  unconstrained_down_up = { membrane = 4.30, laplacian = 4.76 },
+}
+
+function M.declare(case)
+  return lcem.parameters {
+    model = { default = "unconstrained", choices = { "frozen", "unconstrained" },
+              doc = "director model: frozen (26) or unconstrained (25)" },
+    cells = { default = "400x160", doc = "mesh cells nx x ny (paper: 400x160, h = 0.025 mm)" },
+    quadrature = { default = 4, min = 1, max = 10, doc = "triangle quadrature exactness degree" },
+    prescribed = { default = "positioned", choices = { "positioned", "clamped" },
+                   doc = "left/right edges: surface through the arc, or also the slope across it" },
+    top_bottom = { default = "free", choices = { "free", "straight" },
+                   doc = "top/bottom edges: free, or held straight between the arcs' end points" },
+    reference = { default = "isotropic", choices = { "isotropic", "nematic" },
+                  doc = "reference state of W2D (MODEL.md): isotropic as written, or stress-free nematic" },
+    pressure = { default = 0.0, doc = "imperfection pressure (Pa) of stage 1; 0 = no imperfection stage" },
+    pressure_mode = { default = "dead", choices = { "follower", "dead" },
+                      doc = "imperfection load: normal (follower) or along +X3 (dead)" },
+    smoothing = { default = 1e-8, min = 0, max = 1e-2, doc = "unconstrained: smoothing of lambda_max at C = I" },
+    ell = { default = M.ell, min = 0, doc = "nematic penetration depth sqrt(c/mu) (m)" },
+    backend = { default = "newton", doc = "minimisation backend (lcem plugins)" },
+    gtol = { default = 1e-9, min = 0, doc = "stopping rule: relative gradient norm" },
+    max_iter = { default = 0, min = 0, doc = "iteration limit per stage (0 = none)" },
+    max_time = { default = 0.0, min = 0, doc = "wall-time limit per stage (s, 0 = none)" },
+    out = { default = "out", doc = "output directory" },
+    threads = { default = 0, min = 0, max = 64, doc = "assembly threads (0 = all cores)" },
+  }
+end
+
+-- the arc of a left (X1 = 0) or right (X1 = l1) edge
+local function arc(bulge, kind)
+  return geo.arc { length = M.l2, angle = M.angle, bulge = bulge, kind = kind }
+end
+
+-- end points of the arcs are at X2 = l2/2 -+ R sin(angle/2), z = 0
+local function straight(y)
+  return geo.line { from = { 0, y, 0 }, to = { M.l1, y, 0 } }
+end
+
+function M.build(case, P)
+  local model = P.model
+  local bulge_left = case == "up_up" and "up" or "down"
+  local R = M.l2 / M.angle
+  local y0, y1 = M.l2 / 2 - R * math.sin(M.angle / 2), M.l2 / 2 + R * math.sin(M.angle / 2)
+  local membrane = lcem.term(model, {
+    mu_t = M.mu_t, a = M.a, beta = M.beta, n0 = { 0, 1 }, reference = P.reference,
+    smoothing = model == "unconstrained" and P.smoothing or nil,
+  }, "membrane")
+  local terms = { membrane, lcem.term("laplacian", { mu_t = M.mu_t, ell = P.ell }, "laplacian") }
+  if P.pressure ~= 0 then
+    terms[#terms + 1] = lcem.term("pressure", { p = P.pressure, mode = P.pressure_mode }, "pressure")
+  end
+  local boundary = {
+    left = arc(bulge_left, P.prescribed),
+    right = arc("up", P.prescribed),
+  }
+  if P.top_bottom == "straight" then
+    boundary.bottom, boundary.top = straight(y0), straight(y1)
+  end
+  local scene = lcem.scene {
+    size = { M.l1, M.l2 }, cells = P.cells, quadrature = P.quadrature, threads = P.threads,
+    terms = terms, boundary = boundary,
+  }
+  -- initial guess: the two arcs blended linearly in X1
+  local left, right = boundary.left.curve, boundary.right.curve
+  scene:set_configuration(function(X1, X2)
+    local xi = X1 / M.l1
+    local _, yl, zl = left(X2, 0, X2)
+    local _, yr, zr = right(X2, M.l1, X2)
+    return X1, (1 - xi) * yl + xi * yr, (1 - xi) * zl + xi * zr
+  end)
+  return scene
+end
+
+local function e6(x) return x * 1e6 end
+
+function M.run(case)
+  local P = M.declare(case)
+  os.execute(("mkdir -p '%s'"):format(P.out))
+  local scene = M.build(case, P)
+  local tag = ("%s/%s_%s"):format(P.out, case, P.model)
+  local info = scene:info()
+  print(("lcem: %s, %s model, %s reference, %s edges, top/bottom %s; mesh %s cells, %d control points, %d unknowns")
+    :format(case, P.model, P.reference, P.prescribed, P.top_bottom, P.cells, info.control_points, info.dofs))
+  local function solve(name, gtol)
+    local r = scene:solve {
+      backend = P.backend, gtol = gtol, max_iter = P.max_iter, max_time = P.max_time,
+      history = tag .. "_" .. name .. ".csv", name = name,
+    }
+    print(("lcem: stage %-12s %-24s %5d iterations %7.1f s  membrane %.6f  laplacian %.6f  (1e-6 N m)  gnorm %.2e")
+      :format(name, r.status, r.iterations, r.wall_time, e6(r.energy.terms.membrane),
+              e6(r.energy.terms.laplacian), r.gnorm))
+    return r
+  end
+  local result
+  if P.pressure ~= 0 then
+    solve("imperfection", math.max(P.gtol, 1e-6))
+    scene:enable_term("pressure", false)
+  end
+  result = solve("relaxed", P.gtol)
+  local ref = M.reported[P.model .. "_" .. case]
+  if ref then
+    print(("lcem: paper reports membrane %.2f, laplacian %.2f (1e-6 N m)"):format(ref.membrane, ref.laplacian))
+  end
+  if scene.write then
+    scene:write { vtu = tag .. ".vtu", net = tag .. "_net.vtu", csv = tag .. "_points.csv", sub = 2 }
+  end
+  return scene, result, P
+end
+
+return M
