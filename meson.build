@@ -39,6 +39,8 @@ endif
 public_inc = include_directories('core/include')
 core_inc = include_directories('core')
 
+install_subdir('share/lcem', install_dir: get_option('datadir'))
+
 subdir('core')
 subdir('plugins')
 subdir('tests')

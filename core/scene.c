@@ -125,7 +125,9 @@ static int eval_fields(lcem_scene *s, lcem_term *t, const lcem_field_fn *fields,
     t->nfield = nfield;
     free(t->field);
     t->field = NULL;
-    if (!anyfn) return LCEM_OK;
+    (void)anyfn;
+    if (!nfield) return LCEM_OK;
+    /* always per point, constants replicated: one contract for kernels */
     const lcem_mesh *m = &s->mesh;
     const int nq = s->tab.nq;
     t->field = malloc(sizeof(double) * (size_t)m->nelem * nq * nfield);

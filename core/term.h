@@ -20,7 +20,7 @@ typedef struct lcem_term {
     lcem_param_value *values;   /* ops->n_params, owned copy */
     int nin;                    /* packed input length */
     int nfield;                 /* 2 x number of FIELD2 parameters */
-    double *field;              /* nelem x nq x nfield, or NULL if all constant */
+    double *field;              /* nelem x nq x nfield, or NULL if nfield = 0 */
     int enabled;
 } lcem_term;
 

@@ -5,12 +5,14 @@ energy_common = include_directories('energy/common')
 solver_common = include_directories('solver/common')
 
 energy_plugins = {}
+all_plugins = []
 foreach name : ['frozen', 'unconstrained', 'laplacian', 'pressure']
   energy_plugins += {name: shared_module('lcem_energy_' + name, 'energy' / name / name + '.c',
     name_prefix: '',
     include_directories: [public_inc, energy_common],
     dependencies: [m_dep],
     install: true, install_dir: plugin_install_dir)}
+  all_plugins += energy_plugins[name]
 endforeach
 
 solver_plugins = {}
@@ -27,5 +29,6 @@ foreach name : ['dynrelax', 'fire', 'lbfgs', 'ipopt', 'newton']
       include_directories: [public_inc, solver_common],
       dependencies: solver_deps[name],
       install: true, install_dir: plugin_install_dir)}
+    all_plugins += solver_plugins[name]
   endif
 endforeach

@@ -48,3 +48,15 @@ if import('fs').exists('plugins/test_backends.c')
       suite: 'plugins', timeout: 300)
   endforeach
 endif
+
+# ---- bad input: every scenario in tests/inputs fails cleanly with its message
+test('inputs/bad-scenarios', find_program('inputs/run_inputs.sh'),
+  args: [lcem_exe.full_path(), meson.current_build_dir() / 'inputs' / 'plugins'],
+  depends: [lcem_exe] + test_plugin_modules + all_plugins,
+  suite: 'inputs', timeout: 300)
+
+# ---- a user's energy term, built from one .c file against the installed headers
+test('outoftree/plugin', find_program('outoftree/run.sh'),
+  args: [meson.project_build_root(), meson.project_source_root()],
+  depends: [lcem_exe] + all_plugins,
+  suite: 'outoftree', timeout: 300)

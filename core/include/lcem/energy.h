@@ -94,7 +94,9 @@ typedef struct lcem_qp_data {
     const double *u;     /* n x nin packed inputs */
     const double *X;     /* n x 2 reference point in the frame (m) */
     int nfield;          /* 2 x number of FIELD2 parameters */
-    const double *field; /* n x nfield, in schema order; NULL if nfield = 0 */
+    const double *field; /* n x nfield: the FIELD2 parameters' values at each
+                            point, 2 per parameter in schema order (constants
+                            replicated); NULL only if nfield = 0 */
     const double *eig;   /* n x 4: lam1^2 >= lam2^2 (eigenvalues of Cbar) and
                             the unit eigenvector E1 of lam1^2 (2 numbers);
                             NULL unless LCEM_IN_EIG was declared */
