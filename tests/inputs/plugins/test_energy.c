@@ -11,6 +11,7 @@
 
 typedef struct state {
     double mu, p;
+    double n0[2]; /* the constant value, used when the host passes no per-point field */
 } state;
 
 static const lcem_param_spec params[] = {
@@ -33,6 +34,8 @@ static int create(void **st, const lcem_param_value *v, lcem_error *err)
     if (!s) return lcem_error_set(err, LCEM_ERR_NOMEM, "testterm: out of memory");
     s->mu = v[0].r;
     s->p = v[1].r;
+    s->n0[0] = v[5].v[0];
+    s->n0[1] = v[5].v[1];
     *st = s;
     return 0;
 }
@@ -45,7 +48,7 @@ static int eval(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_e
     const state *s = st;
     for (size_t q = 0; q < in->n; q++) {
         const double *c = in->u + q * (size_t)in->nin;
-        const double *n = in->field + q * (size_t)in->nfield;
+        const double *n = in->field ? in->field + q * (size_t)in->nfield : s->n0;
         double ncn = n[0] * n[0] * c[0] + n[1] * n[1] * c[1] + 2 * n[0] * n[1] * c[2];
         out->w[q] = 0.5 * s->mu * (c[0] + c[1] - 2.0) - s->p * ncn;
         if (out->dw) {
