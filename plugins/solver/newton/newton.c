@@ -1,0 +1,342 @@
+/*
+ * plugins/solver/newton/newton.c - line-search Newton on the reduced
+ * problem with sparse Cholesky factorisations from CHOLMOD.
+ *
+ * The reduced Hessian (prob->hess_pattern, upper CSC) is handed to CHOLMOD
+ * as a symmetric matrix (stype = 1).  The pattern is fixed, so
+ * cholmod_analyze (fill-reducing ordering, supernodal symbolic factor) runs
+ * once per minimize and cholmod_factorize_p once per iteration.
+ *
+ * Definiteness: by default the Hessian is requested with LCEM_HESS_PSD
+ * (every point kernel projected onto its positive semidefinite part, exact
+ * at minima where the kernels are convex).  If CHOLMOD still reports
+ * CHOLMOD_NOT_POSDEF (singular PSD matrix, or hessian = exact on a
+ * nonconvex energy) the matrix is shifted, H + tau d I with d the mean
+ * |H_kk|, tau = shift_min, x10 until it factors; the next iteration starts
+ * from tau / 10, so the shift fades as the iterates reach a convex region.
+ * Globalisation: the +inf-aware backtracking Armijo search of the common
+ * header (an inadmissible trial halves the step).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <suitesparse/cholmod.h>
+
+#include "lcem/plugin.h"
+#include "lcem/solver.h"
+#include "linesearch.h"
+
+enum { P_HESSIAN, P_ORDERING, P_SUPERNODAL, P_SHIFT_MIN, P_ARMIJO, P_COUNT };
+
+static const lcem_param_spec nt_params[P_COUNT] = {
+    [P_HESSIAN] = {"hessian", LCEM_PARAM_ENUM, "1", 0, 0, 0, "psd|exact", {0, 0}, 0,
+                   "Hessian model: psd (each point kernel projected onto its positive "
+                   "semidefinite part, LCEM_HESS_PSD) or exact (indefinite where the energy is "
+                   "nonconvex; then the diagonal shift makes it definite)"},
+    [P_ORDERING] = {"ordering", LCEM_PARAM_ENUM, "1", 2, 0, 0, "amd|metis|auto", {0, 0}, 0,
+                    "fill-reducing ordering of the Cholesky factor: AMD, METIS nested "
+                    "dissection, or auto (CHOLMOD's default: AMD, and METIS too when AMD's fill "
+                    "is poor, keeping the better)"},
+    [P_SUPERNODAL] = {"supernodal", LCEM_PARAM_BOOL, "1", 1, 0, 1, NULL, {0, 0}, 0,
+                      "supernodal factorisation (dense BLAS blocks); false: simplicial"},
+    [P_SHIFT_MIN] = {"shift_min", LCEM_PARAM_REAL, "1", 1e-8, 0.0, 1.0, NULL, {0, 0},
+                     LCEM_PARAM_MIN_OPEN,
+                     "first diagonal shift tried when the Hessian is not positive definite, "
+                     "relative to the mean |H_kk| (then x10 until CHOLMOD factors it)"},
+    [P_ARMIJO] = {"armijo", LCEM_PARAM_REAL, "1", 1e-4, 0.0, 0.5, NULL, {0, 0},
+                  LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN,
+                  "sufficient-decrease constant c1 of the backtracking line search"},
+};
+
+typedef struct nt_opts {
+    int psd, ordering, supernodal;
+    double shift_min, armijo;
+} nt_opts;
+
+enum { ORD_AMD = 0, ORD_METIS = 1, ORD_AUTO = 2 };
+
+static int nt_create(void **state, const lcem_param_value *v, lcem_error *err)
+{
+    nt_opts *o = calloc(1, sizeof *o);
+    if (!o) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for newton options");
+    o->psd = (int)v[P_HESSIAN].i == 0;
+    o->ordering = (int)v[P_ORDERING].i;
+    o->supernodal = (int)v[P_SUPERNODAL].i != 0;
+    o->shift_min = v[P_SHIFT_MIN].r;
+    o->armijo = v[P_ARMIJO].r;
+    *state = o;
+    return 0;
+}
+
+static void nt_destroy(void *state) { free(state); }
+
+static const char *ordering_name(int ord)
+{
+    switch (ord) {
+    case CHOLMOD_NATURAL: return "natural";
+    case CHOLMOD_GIVEN: return "given";
+    case CHOLMOD_AMD: return "AMD";
+    case CHOLMOD_METIS: return "METIS";
+    case CHOLMOD_NESDIS: return "NESDIS";
+    case CHOLMOD_COLAMD: return "COLAMD";
+    case CHOLMOD_POSTORDERED: return "postordered";
+    default: return "unknown";
+    }
+}
+
+static const char *cholmod_status_name(int s)
+{
+    switch (s) {
+    case CHOLMOD_OK: return "ok";
+    case CHOLMOD_NOT_INSTALLED: return "method not installed";
+    case CHOLMOD_OUT_OF_MEMORY: return "out of memory";
+    case CHOLMOD_TOO_LARGE: return "integer overflow (matrix too large)";
+    case CHOLMOD_INVALID: return "invalid input";
+    case CHOLMOD_GPU_PROBLEM: return "GPU problem";
+    case CHOLMOD_NOT_POSDEF: return "not positive definite";
+    case CHOLMOD_DSMALL: return "tiny diagonal entry";
+    default: return "unknown status";
+    }
+}
+
+/* Positive definite as factored: CHOLMOD's verdict for LL' (supernodal, or
+ * simplicial LL'); a simplicial LDL' factor also needs every D_jj > 0
+ * (CHOLMOD's LDL' does not stop at negative pivots). */
+static int factor_posdef(const cholmod_factor *L, const cholmod_common *c)
+{
+    if (c->status == CHOLMOD_NOT_POSDEF || L->minor < L->n) return 0;
+    if (!L->is_super && !L->is_ll) {
+        const int *lp = L->p;
+        const double *lx = L->x;
+        for (size_t j = 0; j < L->n; j++)
+            if (!(lx[lp[j]] > 0.0)) return 0;
+    }
+    return 1;
+}
+
+enum { W_X, W_G, W_D, W_XT, W_GT, W_RHS, W_COUNT };
+
+static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res,
+                       lcem_error *err)
+{
+    const nt_opts *o = state;
+    int64_t n = p->n;
+    double *w[W_COUNT] = {0}, *hval = NULL;
+    int *colptr = NULL, *rowind = NULL;
+    cholmod_common c;
+    cholmod_factor *L = NULL;
+    cholmod_dense *X = NULL, *Y = NULL, *E = NULL;
+    int started = 0, status = 0;
+    long nev = 0, nh = 0, iter = 0, shifted = 0;
+    double f = INFINITY, tau = 0.0;
+
+    sc_res_init(res);
+    if (!p->hess_pattern || !p->hessian) {
+        status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                                "the 'newton' backend needs Hessians; some energy term of this "
+                                "scene provides none");
+        goto out;
+    }
+    const lcem_csc *H = p->hess_pattern;
+    if (H->ncol != n || H->nrow != n || !H->upper || n > 0x7fffffff) {
+        status = lcem_error_set(err, LCEM_ERR_INVALID,
+                                "newton: reduced Hessian pattern is %d x %d (upper = %d), expected "
+                                "%lld x %lld upper", H->nrow, H->ncol, H->upper, (long long)n,
+                                (long long)n);
+        goto out;
+    }
+    int nnz = H->colptr[n];
+    for (int k = 0; k < W_COUNT; k++)
+        if (!(w[k] = sc_alloc(n))) goto nomem;
+    if (!(hval = sc_alloc(nnz))) goto nomem;
+    /* private copies: CHOLMOD's matrix type has no const */
+    colptr = malloc(sizeof(int) * (size_t)(n + 1));
+    rowind = malloc(sizeof(int) * (size_t)(nnz > 0 ? nnz : 1));
+    if (!colptr || !rowind) goto nomem;
+    memcpy(colptr, H->colptr, sizeof(int) * (size_t)(n + 1));
+    if (nnz > 0) memcpy(rowind, H->rowind, sizeof(int) * (size_t)nnz);
+    double *x = w[W_X], *g = w[W_G], *d = w[W_D], *xt = w[W_XT], *gt = w[W_GT], *rhs = w[W_RHS];
+
+    sc_vec_copy(x, z, n);
+    if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
+    if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
+        if (!status) status = LCEM_CONVERGED_GRAD;
+        goto out;
+    }
+
+    cholmod_start(&c);
+    started = 1;
+    c.print = 0; /* no printing inside the library; status codes carry the news */
+    c.error_handler = NULL;
+    c.supernodal = o->supernodal ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+    if (o->ordering != ORD_AUTO) {
+        c.nmethods = 1;
+        c.method[0].ordering = o->ordering == ORD_AMD ? CHOLMOD_AMD : CHOLMOD_METIS;
+        c.postorder = 1;
+    }
+    cholmod_sparse A = {0};
+    A.nrow = A.ncol = (size_t)n;
+    A.nzmax = (size_t)nnz;
+    A.p = colptr;
+    A.i = rowind;
+    A.x = hval;
+    A.stype = 1;
+    A.itype = CHOLMOD_INT;
+    A.xtype = CHOLMOD_REAL;
+    A.dtype = CHOLMOD_DOUBLE;
+    A.sorted = 1;
+    A.packed = 1;
+    L = cholmod_analyze(&A, &c);
+    if (!L) {
+        if (c.status == CHOLMOD_NOT_INSTALLED)
+            status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                                    "newton: ordering = 'metis' but this CHOLMOD build has no "
+                                    "METIS (Partition module); use 'amd' or 'auto'");
+        else
+            status = lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_analyze failed: %s",
+                                    cholmod_status_name(c.status));
+        goto out;
+    }
+    {
+        char msg[200];
+        snprintf(msg, sizeof msg, "newton: %s ordering, %s factor, nnz(L) = %.0f, %.3g Mflop per factorisation",
+                 ordering_name(L->ordering), L->is_super ? "supernodal" : "simplicial", c.lnz,
+                 1e-6 * c.fl);
+        sc_log(p, 0, msg);
+    }
+
+    sc_ls_opts ls = {.c1 = o->armijo, .fnoise = 0.0, .max_trials = 60};
+    cholmod_dense B = {0};
+    B.nrow = B.d = B.nzmax = (size_t)n;
+    B.ncol = 1;
+    B.x = rhs;
+    B.xtype = CHOLMOD_REAL;
+    B.dtype = CHOLMOD_DOUBLE;
+
+    for (;;) {
+        int rc = p->hessian(p->ctx, x, hval, o->psd ? LCEM_HESS_PSD : 0u, err);
+        nh++;
+        if (rc < 0) {
+            status = rc;
+            goto out;
+        }
+        if (!sc_vec_finite(hval, nnz)) {
+            status = lcem_error_set(err, LCEM_FAIL_NONFINITE, "newton: the Hessian has non-finite entries");
+            goto out;
+        }
+        double dscale = 0.0, amax = 0.0;
+        for (int j = 0; j < n; j++)
+            for (int q = colptr[j]; q < colptr[j + 1]; q++) {
+                amax = fmax(amax, fabs(hval[q]));
+                if (rowind[q] == j) dscale += fabs(hval[q]) / (double)n;
+            }
+        if (!(dscale > 0.0)) dscale = amax > 0.0 ? amax : 1.0;
+
+        /* factorise H + tau dscale I, tau from the last iteration / 10 */
+        double t = tau / 10.0 >= o->shift_min ? tau / 10.0 : 0.0;
+        int ls_retries = 0, ok = 0;
+        double alpha = 0.0, ft = INFINITY;
+        for (;;) {
+            double beta[2] = {t * dscale, 0.0};
+            if (!cholmod_factorize_p(&A, beta, NULL, 0, L, &c) || c.status < 0) {
+                status = lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_factorize failed: %s",
+                                        cholmod_status_name(c.status));
+                goto out;
+            }
+            int pd = factor_posdef(L, &c);
+            if (pd) {
+                for (int64_t k = 0; k < n; k++) rhs[k] = -g[k];
+                if (!cholmod_solve2(CHOLMOD_A, L, &B, NULL, &X, NULL, &Y, &E, &c)) {
+                    status = lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_solve failed: %s",
+                                            cholmod_status_name(c.status));
+                    goto out;
+                }
+                sc_vec_copy(d, X->x, n);
+                pd = sc_vec_finite(d, n) && sc_vec_dot(g, d, n) < 0.0;
+            }
+            if (pd) {
+                ls.fnoise = 16.0 * DBL_EPSILON * fabs(f);
+                rc = sc_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &alpha, &nev, err);
+                if (rc < 0 && rc != LCEM_FAIL_STALLED) {
+                    status = rc;
+                    goto out;
+                }
+                if (rc == 0) {
+                    ok = 1;
+                    break;
+                }
+                /* no acceptable step along this direction: lean towards the
+                 * (mass-free) gradient direction with a bigger shift */
+                if (++ls_retries > 3) break;
+                t = fmax(100.0 * t, 1e-2);
+                continue;
+            }
+            t = t > 0.0 ? 10.0 * t : o->shift_min;
+            if (t > 1e12) {
+                sc_message(res, "newton: no positive definite shift of the Hessian up to tau = 1e12 "
+                                "(iteration %ld)", iter + 1);
+                status = lcem_error_set(err, LCEM_FAIL_LINALG, "%s", res->message);
+                goto out;
+            }
+        }
+        if (!ok) {
+            sc_message(res, "newton: stalled: the line search finds no decrease (iteration %ld, "
+                            "gnorm %.3e), best point kept", iter + 1, sc_gnorm(p, g));
+            status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
+            goto out;
+        }
+        tau = t;
+        if (t > 0.0) shifted++;
+        double step = alpha * sc_vec_norm(d, n);
+        sc_vec_copy(x, xt, n);
+        sc_vec_copy(g, gt, n);
+        f = ft;
+        iter++;
+        if ((status = sc_report(p, iter, nev, f, g, step, x)) != 0) break;
+    }
+    goto out;
+
+nomem:
+    status = lcem_error_set(err, LCEM_ERR_NOMEM, "newton: out of memory (n = %lld)", (long long)n);
+out:
+    /* Newton is monotone: the current point is the best one */
+    if (w[W_X] && f < INFINITY) sc_vec_copy(z, w[W_X], n);
+    res->status = status;
+    res->iterations = iter;
+    res->evaluations = nev;
+    res->hessians = nh;
+    res->f = f;
+    if (status > 0)
+        sc_message(res, "newton: %s after %ld iterations (%s ordering; %ld shifted, last tau %.1e)",
+                   sc_status_name(status), iter, L ? ordering_name(L->ordering) : "no", shifted, tau);
+    sc_finish_message(res, "newton", status, iter, err);
+    if (started) {
+        cholmod_free_dense(&X, &c);
+        cholmod_free_dense(&Y, &c);
+        cholmod_free_dense(&E, &c);
+        cholmod_free_factor(&L, &c);
+        cholmod_finish(&c);
+    }
+    free(colptr);
+    free(rowind);
+    free(hval);
+    for (int k = 0; k < W_COUNT; k++) free(w[k]);
+    return status;
+}
+
+static const lcem_solver_ops nt_ops = {
+    .abi_version = LCEM_SOLVER_ABI_VERSION,
+    .struct_size = sizeof(lcem_solver_ops),
+    .name = "newton",
+    .summary = "line-search Newton with CHOLMOD sparse Cholesky: PSD-projected (or shifted "
+               "exact) Hessian, +inf-aware backtracking Armijo",
+    .params = nt_params,
+    .n_params = P_COUNT,
+    .requires = LCEM_SOLVER_NEEDS_HESSIAN,
+    .create = nt_create,
+    .destroy = nt_destroy,
+    .minimize = nt_minimize,
+};
+
+LCEM_PLUGIN_DEFINE(LCEM_PLUGIN_SOLVER, LCEM_SOLVER_ABI_VERSION, &nt_ops)
