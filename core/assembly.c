@@ -320,6 +320,8 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
             }
         for (int k = 0; k < 12; k++)
             for (int l = 0; l < 12; l++) {
+                /* only the blocks the upper-triangle scatter below reads */
+                if (l != k && !a->pat->lower[o][k][l]) continue;
                 double blk[3][3] = {{0}};
                 for (int b = 0; b < LCEM_NBLOCK; b++) {
                     if (!(blocks >> b & 1)) continue;

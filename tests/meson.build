@@ -60,3 +60,8 @@ test('outoftree/plugin', find_program('outoftree/run.sh'),
   args: [meson.project_build_root(), meson.project_source_root()],
   depends: [lcem_exe] + all_plugins,
   suite: 'outoftree', timeout: 300)
+
+# ---- benchmarks (meson test --benchmark, or run the executables): measure, never assert
+bench_assembly = executable('bench_assembly', files('bench/bench_assembly.c'),
+  dependencies: [lcem_core_dep])
+benchmark('assembly', bench_assembly, args: ['400', '160', '3'], depends: all_plugins, timeout: 1800)
