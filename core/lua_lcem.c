@@ -44,6 +44,8 @@
  *   scene:enable_term(label | index, on)
  *   scene:info() -> { control_points, nodes, dofs, elements, cells, size, terms }
  *   scene:close()  (also <close> and garbage collection)
+ *   scene:write{...}, scene:write_pvd{...}  (output methods: lua_output.h;
+ *       they rely on the scene userdata starting with its lcem_scene *)
  *
  *   lcem.parameters{ key = { default = v, doc = "...", choices = {...},
  *                            min = a, max = b }, ... } -> { key = value }
@@ -63,6 +65,7 @@
 #include "lua_lcem.h"
 
 #include "check.h"
+#include "lua_output.h"
 #include "lua_params.h"
 
 #include <errno.h>
@@ -310,7 +313,7 @@ typedef struct edge_bc {
 } edge_bc;
 
 typedef struct scene_ud {
-    lcem_scene *s;          /* NULL: empty or closed */
+    lcem_scene *s;          /* NULL: empty or closed; MUST stay the first member (lua_output.c) */
     lcem_lua_host *host;
     lua_State *L;           /* the thread of the current method call */
     lcem_scene_opts opts;
@@ -1472,6 +1475,7 @@ static int open_lcem(lua_State *L)
         lua_setfield(L, -2, "__tostring");
         luaL_newlib(L, scene_methods);
         lua_setfield(L, -2, "__index");
+        lcem_lua_output_register(L, lua_gettop(L)); /* scene:write, scene:write_pvd */
     }
     lua_pop(L, 1);
     luaL_newlib(L, module_fns);
