@@ -268,6 +268,17 @@ int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curv
     return LCEM_OK;
 }
 
+int lcem_scene_replace_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_fn gamma, void *gamma_ud,
+                            lcem_curve_fn slope, void *slope_ud, lcem_error *err)
+{
+    if ((int)e < 0 || e > LCEM_EDGE_TOP) return lcem_error_set(err, LCEM_ERR_INVALID, "no edge number %d", (int)e);
+    lcem_edge_spec old = s->edges[e];
+    s->edges[e].kind = LCEM_BC_FREE;
+    int rc = lcem_scene_set_edge(s, e, kind, gamma, gamma_ud, slope, slope_ud, err);
+    if (rc) s->edges[e] = old;
+    return rc;
+}
+
 int lcem_scene_set_pinning(lcem_scene *s, int on, lcem_error *err)
 {
     (void)err;
@@ -282,6 +293,8 @@ int lcem_scene_build_constraints(lcem_scene *s, lcem_error *err)
     int rc = lcem_dofmap_build(&s->map, &s->mesh, s->edges, s->pin, s->xref, err);
     if (rc) return rc;
     s->have_map = 1;
+    /* the configuration follows the (new) boundary data at once */
+    lcem_dofmap_apply(&s->map, s->x);
     return LCEM_OK;
 }
 

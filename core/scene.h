@@ -85,6 +85,13 @@ typedef enum lcem_bc_kind {
 int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_fn gamma,
                         void *gamma_ud, lcem_curve_fn slope, void *slope_ud, lcem_error *err);
 
+/* A new stage's curve for an edge (continuation of the boundary motion):
+ * like lcem_scene_set_edge but replacing what the edge had.  The next
+ * evaluation or solve rebuilds the constraints and moves the constrained
+ * control points onto the new curve, keeping the free ones. */
+int lcem_scene_replace_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_fn gamma, void *gamma_ud,
+                            lcem_curve_fn slope, void *slope_ud, lcem_error *err);
+
 /* Pin the six rigid-body motions of a sheet with no prescribed edge. */
 int lcem_scene_set_pinning(lcem_scene *s, int on, lcem_error *err);
 
