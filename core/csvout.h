@@ -1,0 +1,30 @@
+/*
+ * core/csvout.h - the sampled surface and its fields as a CSV table for
+ * gnuplot (and spreadsheets, numpy, ...).
+ *
+ * Layout.  A header line, then one row per sample point in lattice order
+ * (X1 fastest), with a BLANK line after each lattice row (constant X2), so
+ * that gnuplot's splot / pm3d read the file as a grid
+ * (`set datafile separator comma`); the file ends with that blank line.
+ * Columns:
+ *   X1,X2          reference point (m)
+ *   x,y,z          deformed position (m)
+ *   then every field of the sample in order (see sample.h): a scalar under
+ *   its name ("energy_density.frozen"), a vector as <name>_1, <name>_2
+ *   [, <name>_3] ("displacement_3", "unconstrained.director_ref_1").
+ * Numbers are written with 12 significant digits ("%.12g"); non-finite
+ * values as inf, -inf or nan.  Field names with characters that would break
+ * the table (comma, quote, whitespace, control characters) are an error.
+ *
+ * The file is written atomically (see vtu.h: temporary + rename, never a
+ * partial file); errors name the path and the system's reason.
+ */
+#ifndef LCEM_CSVOUT_H
+#define LCEM_CSVOUT_H
+
+#include "lcem/common.h"
+#include "sample.h"
+
+int lcem_write_sample_csv(const char *path, const lcem_sample *smp, lcem_error *err);
+
+#endif

@@ -1,0 +1,342 @@
+/*
+ * core/lua_output.c - scene:write and scene:write_pvd (see lua_output.h).
+ *
+ * Binding-layer code: arguments are validated completely before any C
+ * resource is acquired; the sample is freed before an error is raised; the
+ * scratch of write_pvd lives in Lua-owned memory (STYLE habit 4).
+ */
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE
+#endif
+#include "lua_output.h"
+
+#include "csvout.h"
+#include "lua_params.h"
+#include "sample.h"
+#include "scene.h"
+#include "vtu.h"
+
+#include <errno.h>
+#include <lauxlib.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#ifndef PATH_MAX
+#define PATH_MAX 4096
+#endif
+
+#define SUB_DEFAULT 2
+#define SUB_MAX 16
+
+/* "file:line" of the caller `level` up, without the trailing ": ". */
+static void where_of(lua_State *L, int level, char *buf, size_t size)
+{
+    luaL_where(L, level);
+    snprintf(buf, size, "%s", lua_tostring(L, -1));
+    lua_pop(L, 1);
+    for (size_t n = strlen(buf); n > 0 && (buf[n - 1] == ' ' || buf[n - 1] == ':'); n--) buf[n - 1] = '\0';
+    if (!buf[0]) snprintf(buf, size, "?");
+}
+
+#define RAISE_AT(L, at, ...) lcem_lua_raise((L), 0, (at), __VA_ARGS__)
+
+/* The scene at index 1: its userdata must carry the metatable in upvalue 1;
+ * the userdata begins with the lcem_scene * (NULL = closed). */
+static lcem_scene *self_scene(lua_State *L, const char *method, const char *at)
+{
+    char val[64];
+    void *ud = lua_touserdata(L, 1);
+    int ok = 0;
+    if (ud && lua_type(L, 1) == LUA_TUSERDATA && lua_getmetatable(L, 1)) {
+        ok = lua_rawequal(L, -1, lua_upvalueindex(1));
+        lua_pop(L, 1);
+    }
+    if (!ok)
+        RAISE_AT(L, at, "scene:%s: expects a scene (call it as scene:%s{ ... }), got %s", method, method,
+                 lcem_lua_describe(L, 1, val, sizeof val));
+    lcem_scene *s = *(lcem_scene **)ud;
+    if (!s) RAISE_AT(L, at, "scene:%s: the scene is closed", method);
+    return s;
+}
+
+/* Every key of the table at idx must be a string among keys[] (NULL-ended). */
+static void check_keys(lua_State *L, int idx, const char *const *keys, const char *owner, const char *at)
+{
+    idx = lua_absindex(L, idx);
+    lua_pushnil(L);
+    while (lua_next(L, idx)) {
+        char val[64], key[64];
+        if (lua_type(L, -2) != LUA_TSTRING)
+            RAISE_AT(L, at, "%s: keys must be names (key = value), got the key %s (= %s)", owner,
+                     lcem_lua_describe(L, -2, key, sizeof key), lcem_lua_describe(L, -1, val, sizeof val));
+        const char *k = lua_tostring(L, -2);
+        int ok = 0;
+        for (const char *const *p = keys; *p; p++)
+            if (strcmp(*p, k) == 0) ok = 1;
+        if (!ok) {
+            char list[256] = "";
+            for (const char *const *p = keys; *p; p++) {
+                size_t used = strlen(list);
+                snprintf(list + used, sizeof list - used, "%s%s", p == keys ? "" : ", ", *p);
+            }
+            RAISE_AT(L, at, "%s: unknown key '%s' (= %s); known keys: %s", owner, k,
+                     lcem_lua_describe(L, -1, val, sizeof val), list);
+        }
+        lua_pop(L, 1);
+    }
+}
+
+/* Optional file name: a non-empty string; NULL if absent.  The string stays
+ * referenced by the table. */
+static const char *opt_path(lua_State *L, int t, const char *key, const char *owner, const char *at)
+{
+    char val[64];
+    int ty = lua_getfield(L, t, key);
+    if (ty == LUA_TNIL) {
+        lua_pop(L, 1);
+        return NULL;
+    }
+    if (ty != LUA_TSTRING)
+        RAISE_AT(L, at, "%s: '%s' must be a file name (a string), got %s", owner, key,
+                 lcem_lua_describe(L, -1, val, sizeof val));
+    size_t len;
+    const char *s = lua_tolstring(L, -1, &len);
+    if (len == 0) RAISE_AT(L, at, "%s: '%s' is an empty file name", owner, key);
+    if (strlen(s) != len) RAISE_AT(L, at, "%s: '%s' contains a NUL character", owner, key);
+    if (len >= PATH_MAX) RAISE_AT(L, at, "%s: '%s' is longer than %d characters", owner, key, PATH_MAX - 1);
+    lua_pop(L, 1);
+    return s;
+}
+
+/* ---- scene:write ------------------------------------------------------------- */
+
+static int scene_write(lua_State *L)
+{
+    static const char *const keys[] = {"vtu", "net", "csv", "sub", NULL};
+    static const char *const owner = "scene:write";
+    char at[LCEM_LUA_WHERE_MAX], val[64];
+    where_of(L, 1, at, sizeof at);
+    lcem_scene *s = self_scene(L, "write", at);
+    if (lua_type(L, 2) != LUA_TTABLE)
+        return RAISE_AT(L, at, "scene:write: expects a table { vtu = \"out/x.vtu\", net = ..., csv = ..., sub = %d }, got %s",
+                        SUB_DEFAULT, lcem_lua_describe(L, 2, val, sizeof val));
+    lua_settop(L, 2);
+    check_keys(L, 2, keys, owner, at);
+    const char *path[3] = {opt_path(L, 2, "vtu", owner, at), opt_path(L, 2, "net", owner, at),
+                           opt_path(L, 2, "csv", owner, at)};
+    static const char *const pkey[3] = {"vtu", "net", "csv"};
+    int sub = SUB_DEFAULT;
+    int ty = lua_getfield(L, 2, "sub");
+    if (ty != LUA_TNIL) {
+        int isnum = 0;
+        lua_Integer i = ty == LUA_TNUMBER ? lua_tointegerx(L, -1, &isnum) : 0;
+        if (!isnum)
+            return RAISE_AT(L, at, "scene:write: 'sub' must be an integer (points per cell edge), got %s",
+                            lcem_lua_describe(L, -1, val, sizeof val));
+        if (i < 1 || i > SUB_MAX)
+            return RAISE_AT(L, at, "scene:write: 'sub' = %lld is out of range [1, %d]", (long long)i, SUB_MAX);
+        sub = (int)i;
+    }
+    lua_pop(L, 1);
+    if (!path[0] && !path[1] && !path[2])
+        return RAISE_AT(L, at, "scene:write: nothing to write: give at least one of 'vtu', 'net', 'csv'");
+    for (int a = 0; a < 3; a++)
+        for (int b = a + 1; b < 3; b++)
+            if (path[a] && path[b] && !strcmp(path[a], path[b]))
+                return RAISE_AT(L, at, "scene:write: '%s' and '%s' name the same file '%s'", pkey[a], pkey[b], path[a]);
+
+    /* C resources from here on: no raise until they are released */
+    lcem_error err;
+    lcem_error_clear(&err);
+    int rc = 0;
+    lcem_sample smp;
+    memset(&smp, 0, sizeof smp);
+    int sampled = 0;
+    long long npoints = 0, ncells = 0;
+    if (path[0] || path[2]) {
+        rc = lcem_scene_sample(s, sub, &smp, &err);
+        if (!rc) {
+            sampled = 1;
+            npoints = (long long)smp.npoints;
+            ncells = 2LL * (smp.nu - 1) * (smp.nv - 1);
+        } else {
+            lcem_error_prefix(&err, "sampling the surface: ");
+        }
+    }
+    if (!rc && path[0]) rc = lcem_write_vtu(path[0], &smp, &err);
+    if (!rc && path[2]) rc = lcem_write_sample_csv(path[2], &smp, &err);
+    if (sampled) lcem_sample_free(&smp);
+    if (!rc && path[1]) rc = lcem_write_net_vtu(path[1], s, &err);
+    if (rc) return RAISE_AT(L, at, "scene:write: %s", err.msg);
+
+    lua_createtable(L, 0, 6);
+    for (int k = 0; k < 3; k++)
+        if (path[k]) {
+            lua_pushstring(L, path[k]);
+            lua_setfield(L, -2, pkey[k]);
+        }
+    lua_pushinteger(L, sub);
+    lua_setfield(L, -2, "sub");
+    if (sampled) {
+        lua_pushinteger(L, (lua_Integer)npoints);
+        lua_setfield(L, -2, "points");
+        lua_pushinteger(L, (lua_Integer)ncells);
+        lua_setfield(L, -2, "cells");
+    }
+    return 1;
+}
+
+/* ---- scene:write_pvd ------------------------------------------------------------ */
+
+/* `target` (canonical, absolute) relative to directory `base` (canonical,
+ * absolute), as a Lua string pushed on the stack. */
+static void push_relative(lua_State *L, const char *target, const char *base)
+{
+    if (!strcmp(base, "/")) {
+        lua_pushstring(L, target + 1);
+        return;
+    }
+    /* common leading components */
+    size_t common = 0, k = 0;
+    for (;; k++) {
+        char a = target[k], b = base[k];
+        if ((a == '/' || a == '\0') && (b == '/' || b == '\0')) common = k;
+        if (a == '\0' || b == '\0' || a != b) break;
+    }
+    luaL_Buffer buf;
+    luaL_buffinit(L, &buf);
+    for (const char *p = base + common; *p; p++)
+        if (*p == '/') luaL_addstring(&buf, "../");
+    const char *rest = target + common;
+    if (*rest == '/') rest++;
+    luaL_addstring(&buf, rest);
+    luaL_pushresult(&buf);
+}
+
+static int scene_write_pvd(lua_State *L)
+{
+    static const char *const keys[] = {"file", "datasets", "times", NULL};
+    static const char *const owner = "scene:write_pvd";
+    char at[LCEM_LUA_WHERE_MAX], val[64];
+    where_of(L, 1, at, sizeof at);
+    (void)self_scene(L, "write_pvd", at);
+    if (lua_type(L, 2) != LUA_TTABLE)
+        return RAISE_AT(L, at,
+                        "scene:write_pvd: expects a table { file = \"out/run.pvd\", datasets = { \"out/a.vtu\", ... }, "
+                        "times = { ... } }, got %s",
+                        lcem_lua_describe(L, 2, val, sizeof val));
+    lua_settop(L, 2);
+    check_keys(L, 2, keys, owner, at);
+    const char *file = opt_path(L, 2, "file", owner, at);
+    if (!file) return RAISE_AT(L, at, "scene:write_pvd: 'file' (the .pvd to write) is missing");
+
+    if (lua_getfield(L, 2, "datasets") != LUA_TTABLE) /* 3 */
+        return RAISE_AT(L, at, "scene:write_pvd: 'datasets' must be a list of file names, got %s",
+                        lcem_lua_describe(L, 3, val, sizeof val));
+    lua_Integer n = luaL_len(L, 3);
+    if (n > 100000) return RAISE_AT(L, at, "scene:write_pvd: 'datasets' has %lld entries, at most 100000", (long long)n);
+    lua_pushnil(L);
+    while (lua_next(L, 3)) {
+        int isnum = 0;
+        lua_Integer i = lua_tointegerx(L, -2, &isnum);
+        if (lua_type(L, -2) != LUA_TNUMBER || !isnum || i < 1 || i > n)
+            return RAISE_AT(L, at, "scene:write_pvd: 'datasets' must be a list { \"a.vtu\", \"b.vtu\", ... }; it has the key %s",
+                            lcem_lua_describe(L, -2, val, sizeof val));
+        if (lua_type(L, -1) != LUA_TSTRING || lua_rawlen(L, -1) == 0)
+            return RAISE_AT(L, at, "scene:write_pvd: datasets[%lld] must be a file name (a string), got %s", (long long)i,
+                            lcem_lua_describe(L, -1, val, sizeof val));
+        lua_pop(L, 1);
+    }
+    if (n < 1) return RAISE_AT(L, at, "scene:write_pvd: 'datasets' is empty");
+
+    int tty = lua_getfield(L, 2, "times"); /* 4 */
+    if (tty != LUA_TNIL) {
+        if (tty != LUA_TTABLE)
+            return RAISE_AT(L, at, "scene:write_pvd: 'times' must be a list of numbers, got %s",
+                            lcem_lua_describe(L, 4, val, sizeof val));
+        if (luaL_len(L, 4) != n)
+            return RAISE_AT(L, at, "scene:write_pvd: 'times' has %lld entries but 'datasets' has %lld",
+                            (long long)luaL_len(L, 4), (long long)n);
+        lua_pushnil(L);
+        while (lua_next(L, 4)) {
+            int isnum = 0;
+            lua_Integer i = lua_tointegerx(L, -2, &isnum);
+            if (lua_type(L, -2) != LUA_TNUMBER || !isnum || i < 1 || i > n)
+                return RAISE_AT(L, at, "scene:write_pvd: 'times' must be a list of numbers; it has the key %s",
+                                lcem_lua_describe(L, -2, val, sizeof val));
+            if (lua_type(L, -1) != LUA_TNUMBER || !isfinite(lua_tonumber(L, -1)))
+                return RAISE_AT(L, at, "scene:write_pvd: times[%lld] must be a finite number, got %s", (long long)i,
+                                lcem_lua_describe(L, -1, val, sizeof val));
+            lua_pop(L, 1);
+        }
+    }
+
+    /* Lua-owned scratch: names relative to the PVD's directory, times */
+    char *dir = lua_newuserdatauv(L, PATH_MAX, 0); /* 5 */
+    char *real = lua_newuserdatauv(L, PATH_MAX, 0); /* 6 */
+    const char **names = lua_newuserdatauv(L, sizeof(char *) * (size_t)n, 0); /* 7 */
+    double *times = lua_newuserdatauv(L, sizeof(double) * (size_t)n, 0);  /* 8 */
+    lua_createtable(L, (int)n, 0);                                        /* 9: keeps the names alive */
+    const char *slash = strrchr(file, '/');
+    char pdir[PATH_MAX];
+    if (!slash)
+        snprintf(pdir, sizeof pdir, ".");
+    else if (slash == file)
+        snprintf(pdir, sizeof pdir, "/");
+    else
+        snprintf(pdir, sizeof pdir, "%.*s", (int)(slash - file), file);
+    if (!realpath(pdir, dir))
+        return RAISE_AT(L, at, "scene:write_pvd: cannot write PVD file '%s': directory '%s': %s", file, pdir, strerror(errno));
+    for (lua_Integer k = 1; k <= n; k++) {
+        lua_rawgeti(L, 3, k);
+        const char *ds = lua_tostring(L, -1);
+        struct stat st;
+        if (stat(ds, &st) != 0)
+            return RAISE_AT(L, at, "scene:write_pvd: datasets[%lld] '%s': %s", (long long)k, ds, strerror(errno));
+        if (!S_ISREG(st.st_mode))
+            return RAISE_AT(L, at, "scene:write_pvd: datasets[%lld] '%s' is not a regular file", (long long)k, ds);
+        if (!realpath(ds, real))
+            return RAISE_AT(L, at, "scene:write_pvd: datasets[%lld] '%s': %s", (long long)k, ds, strerror(errno));
+        lua_pop(L, 1);
+        push_relative(L, real, dir);
+        names[k - 1] = lua_tostring(L, -1);
+        lua_rawseti(L, 9, k);
+        if (tty != LUA_TNIL) {
+            lua_rawgeti(L, 4, k);
+            times[k - 1] = lua_tonumber(L, -1);
+            lua_pop(L, 1);
+        } else {
+            times[k - 1] = (double)(k - 1);
+        }
+    }
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_write_pvd(file, names, times, (int)n, &err)) return RAISE_AT(L, at, "scene:write_pvd: %s", err.msg);
+    lua_pushstring(L, file);
+    return 1;
+}
+
+/* ---- registration ----------------------------------------------------------------- */
+
+int lcem_lua_output_register(lua_State *L, int scene_mt_index)
+{
+    static const luaL_Reg methods[] = {
+        {"write", scene_write},
+        {"write_pvd", scene_write_pvd},
+        {NULL, NULL},
+    };
+    scene_mt_index = lua_absindex(L, scene_mt_index);
+    if (lua_getfield(L, scene_mt_index, "__index") != LUA_TTABLE)
+        return luaL_error(L, "lcem: the scene metatable has no __index table to add output methods to");
+    for (const luaL_Reg *m = methods; m->name; m++) {
+        lua_pushvalue(L, scene_mt_index); /* upvalue 1: the metatable, to recognise scenes */
+        lua_pushcclosure(L, m->func, 1);
+        lua_setfield(L, -2, m->name);
+    }
+    lua_pop(L, 1);
+    return 0;
+}

@@ -1,0 +1,505 @@
+/*
+ * core/vtu.c - VTK XML UnstructuredGrid / PVD writers and the atomic output
+ * file they (and csvout.c) write through.  See vtu.h.
+ */
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE
+#endif
+#include "vtu.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "scene_impl.h"
+
+/* ---- atomic output files ---------------------------------------------------- */
+
+int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_error *err)
+{
+    memset(o, 0, sizeof *o);
+    o->what = what;
+    if (!path || !*path) return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write %s: empty file name", what);
+    const char *slash = strrchr(path, '/');
+    const char *base = slash ? slash + 1 : path;
+    size_t dlen = slash ? (size_t)(slash - path) + 1 : 0;
+    if (!*base || !strcmp(base, ".") || !strcmp(base, ".."))
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': not a file name", what, path);
+    int n1 = snprintf(o->path, sizeof o->path, "%s", path);
+    int n2 = snprintf(o->tmp, sizeof o->tmp, "%.*s.%s.tmp.XXXXXX", (int)dlen, path, base);
+    if (n1 < 0 || (size_t)n1 >= sizeof o->path || n2 < 0 || (size_t)n2 >= sizeof o->tmp)
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%.200s...': path too long", what, path);
+    int fd = mkstemp(o->tmp);
+    if (fd < 0) return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
+    /* mkstemp creates 0600; give the file the mode fopen would. */
+    mode_t mask = umask(0);
+    umask(mask);
+    (void)fchmod(fd, 0666 & ~mask);
+    o->f = fdopen(fd, "wb");
+    if (!o->f) {
+        int e = errno;
+        close(fd);
+        unlink(o->tmp);
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(e));
+    }
+    return LCEM_OK;
+}
+
+int lcem_outfile_write(lcem_outfile *o, const void *data, size_t n)
+{
+    if (n == 0) return 0;
+    if (o->errnum) return -1;
+    errno = 0;
+    if (fwrite(data, 1, n, o->f) != n) {
+        o->errnum = errno ? errno : EIO;
+        return -1;
+    }
+    return 0;
+}
+
+void lcem_outfile_abort(lcem_outfile *o)
+{
+    if (o->f) {
+        fclose(o->f);
+        o->f = NULL;
+        unlink(o->tmp);
+    }
+}
+
+int lcem_outfile_commit(lcem_outfile *o, lcem_error *err)
+{
+    const char *step = "";
+    int e = o->errnum;
+    if (!e && (fflush(o->f) != 0 || ferror(o->f))) e = errno ? errno : EIO;
+    if (!e && fsync(fileno(o->f)) != 0) {
+        e = errno;
+        step = "fsync: ";
+    }
+    int rc = fclose(o->f);
+    o->f = NULL;
+    if (!e && rc != 0) e = errno ? errno : EIO;
+    if (!e && rename(o->tmp, o->path) != 0) {
+        e = errno;
+        step = "rename: ";
+    }
+    if (e) {
+        unlink(o->tmp);
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s%s", o->what, o->path, step, strerror(e));
+    }
+    return LCEM_OK;
+}
+
+/* ---- formatted text ----------------------------------------------------------- */
+
+static LCEM_PRINTF(2, 3) void out_printf(lcem_outfile *o, const char *fmt, ...)
+{
+    char buf[1024];
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    if (n < 0) {
+        if (!o->errnum) o->errnum = EINVAL;
+        return;
+    }
+    if ((size_t)n < sizeof buf) {
+        lcem_outfile_write(o, buf, (size_t)n);
+        return;
+    }
+    char *big = malloc((size_t)n + 1);
+    if (!big) {
+        if (!o->errnum) o->errnum = ENOMEM;
+        return;
+    }
+    va_start(ap, fmt);
+    vsnprintf(big, (size_t)n + 1, fmt, ap);
+    va_end(ap);
+    lcem_outfile_write(o, big, (size_t)n);
+    free(big);
+}
+
+/* XML attribute value: & < > " ' escaped. */
+static const char *xml_escape(const char *s, char *buf, size_t size)
+{
+    size_t k = 0;
+    for (; *s && k + 7 < size; s++) {
+        const char *rep = NULL;
+        switch (*s) {
+        case '&': rep = "&amp;"; break;
+        case '<': rep = "&lt;"; break;
+        case '>': rep = "&gt;"; break;
+        case '"': rep = "&quot;"; break;
+        case '\'': rep = "&apos;"; break;
+        default: break;
+        }
+        if (rep) {
+            size_t l = strlen(rep);
+            memcpy(buf + k, rep, l);
+            k += l;
+        } else {
+            buf[k++] = *s;
+        }
+    }
+    buf[k] = '\0';
+    return buf;
+}
+
+/* Text for an XML comment: no "--" inside, no control characters. */
+static const char *comment_safe(const char *s, char *buf, size_t size)
+{
+    size_t k = 0;
+    for (; *s && k + 2 < size; s++) {
+        char c = (unsigned char)*s < 0x20 ? ' ' : *s;
+        if (c == '-' && k > 0 && buf[k - 1] == '-') buf[k++] = ' ';
+        buf[k++] = c;
+    }
+    if (k > 0 && buf[k - 1] == '-') buf[k++] = ' ';
+    buf[k] = '\0';
+    return buf;
+}
+
+static int host_little_endian(void)
+{
+    const uint16_t one = 1;
+    unsigned char b;
+    memcpy(&b, &one, 1);
+    return b == 1;
+}
+
+/* ---- appended binary arrays ------------------------------------------------------ */
+
+enum { SEC_POINTDATA, SEC_POINTS, SEC_CELLS };
+
+typedef struct array_desc {
+    const char *name;
+    const char *type; /* VTK type name */
+    size_t elsize;
+    int ncomp;
+    int64_t ntuples;
+    int section;
+    const char *unit; /* for the header comment; NULL = none */
+} array_desc;
+
+#define MAX_ARRAYS (LCEM_SAMPLE_MAX_FIELDS + 8)
+#define BUF_BYTES 65536
+
+typedef struct vtu_writer {
+    lcem_outfile o;
+    array_desc a[MAX_ARRAYS];
+    uint64_t off[MAX_ARRAYS];
+    int n;          /* arrays declared */
+    int next;       /* next array to emit */
+    uint64_t pos;   /* bytes of appended data emitted */
+    uint64_t end;   /* where the current array ends */
+    int misuse;     /* emission out of step with the declaration */
+    size_t nb;
+    unsigned char buf[BUF_BYTES];
+} vtu_writer;
+
+static uint64_t array_bytes(const array_desc *a)
+{
+    return (uint64_t)a->ntuples * (uint64_t)a->ncomp * a->elsize;
+}
+
+static void declare(vtu_writer *w, int section, const char *name, const char *type, size_t elsize, int ncomp,
+                    int64_t ntuples, const char *unit)
+{
+    if (w->n >= MAX_ARRAYS) {
+        w->misuse = 1;
+        return;
+    }
+    /* declarations must come section by section: the offsets follow the list */
+    if (w->n && w->a[w->n - 1].section > section) w->misuse = 1;
+    w->a[w->n++] = (array_desc){name, type, elsize, ncomp, ntuples, section, unit};
+}
+
+static void flush_buf(vtu_writer *w)
+{
+    lcem_outfile_write(&w->o, w->buf, w->nb);
+    w->nb = 0;
+}
+
+static void put_bytes(vtu_writer *w, const void *p, size_t n)
+{
+    if (w->nb + n > BUF_BYTES) flush_buf(w);
+    memcpy(w->buf + w->nb, p, n);
+    w->nb += n;
+    w->pos += n;
+}
+
+static void put_f64(vtu_writer *w, double v) { put_bytes(w, &v, sizeof v); }
+static void put_i64(vtu_writer *w, int64_t v) { put_bytes(w, &v, sizeof v); }
+static void put_i32(vtu_writer *w, int32_t v) { put_bytes(w, &v, sizeof v); }
+static void put_u8(vtu_writer *w, uint8_t v) { put_bytes(w, &v, sizeof v); }
+
+/* Start the next declared array: its byte-count header. */
+static void begin_array(vtu_writer *w)
+{
+    if (w->next >= w->n || w->pos != w->off[w->next]) {
+        w->misuse = 1;
+        return;
+    }
+    uint64_t nbytes = array_bytes(&w->a[w->next]);
+    put_bytes(w, &nbytes, sizeof nbytes);
+    w->end = w->pos + nbytes;
+}
+
+static void end_array(vtu_writer *w)
+{
+    if (w->pos != w->end) w->misuse = 1;
+    w->next++;
+}
+
+/* An array of doubles with src_nc components per tuple, padded with zeros
+ * to the declared ncomp. */
+static void emit_f64(vtu_writer *w, const double *src, int src_nc)
+{
+    begin_array(w);
+    if (w->misuse) return;
+    const array_desc *a = &w->a[w->next];
+    for (int64_t t = 0; t < a->ntuples; t++)
+        for (int c = 0; c < a->ncomp; c++) put_f64(w, c < src_nc ? src[t * src_nc + c] : 0.0);
+    end_array(w);
+}
+
+/* The XML part, with the offsets of the declared arrays. */
+static void write_header(vtu_writer *w, int64_t npoints, int64_t ncells, const char *what)
+{
+    uint64_t off = 0;
+    for (int k = 0; k < w->n; k++) {
+        w->off[k] = off;
+        off += sizeof(uint64_t) + array_bytes(&w->a[k]);
+    }
+    lcem_outfile *o = &w->o;
+    const char *bo = host_little_endian() ? "LittleEndian" : "BigEndian";
+    char esc[6 * 128], com[256], ucom[64];
+    out_printf(o, "<?xml version=\"1.0\"?>\n<!-- lcem %s: %s -->\n", LCEM_VERSION_STRING, what);
+    for (int k = 0; k < w->n; k++)
+        if (w->a[k].unit && w->a[k].section == SEC_POINTDATA)
+            out_printf(o, "<!-- %s: %s -->\n", comment_safe(w->a[k].name, com, sizeof com),
+                       comment_safe(w->a[k].unit[0] ? w->a[k].unit : "1", ucom, sizeof ucom));
+    out_printf(o, "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"%s\" header_type=\"UInt64\">\n", bo);
+    out_printf(o, "  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"%lld\" NumberOfCells=\"%lld\">\n",
+               (long long)npoints, (long long)ncells);
+    static const char *const open_tag[] = {"      <PointData>\n", "      <Points>\n", "      <Cells>\n"};
+    static const char *const close_tag[] = {"      </PointData>\n", "      </Points>\n", "      </Cells>\n"};
+    for (int sec = SEC_POINTDATA; sec <= SEC_CELLS; sec++) {
+        out_printf(o, "%s", open_tag[sec]);
+        for (int k = 0; k < w->n; k++) {
+            const array_desc *a = &w->a[k];
+            if (a->section != sec) continue;
+            out_printf(o,
+                       "        <DataArray type=\"%s\" Name=\"%s\" NumberOfComponents=\"%d\" format=\"appended\" "
+                       "offset=\"%llu\"/>\n",
+                       a->type, xml_escape(a->name, esc, sizeof esc), a->ncomp, (unsigned long long)w->off[k]);
+        }
+        out_printf(o, "%s", close_tag[sec]);
+    }
+    out_printf(o, "    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n_");
+}
+
+static void write_footer(vtu_writer *w)
+{
+    flush_buf(w);
+    if (w->next != w->n) w->misuse = 1;
+    out_printf(&w->o, "\n  </AppendedData>\n</VTKFile>\n");
+}
+
+static int finish(vtu_writer *w, lcem_error *err)
+{
+    if (w->misuse) {
+        lcem_outfile_abort(&w->o);
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "%s '%s': the writer emitted its arrays out of step",
+                              w->o.what, w->o.path);
+    }
+    return lcem_outfile_commit(&w->o, err);
+}
+
+/* ---- the sampled surface ----------------------------------------------------------- */
+
+int lcem_write_vtu(const char *path, const lcem_sample *smp, lcem_error *err)
+{
+    if (!smp || smp->nu < 2 || smp->nv < 2 || smp->npoints != (int64_t)smp->nu * smp->nv || !smp->X || !smp->x ||
+        !smp->normal || smp->nfields < 0 || smp->nfields > LCEM_SAMPLE_MAX_FIELDS)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write VTU file '%s': not a valid sample", path ? path : "");
+    for (int f = 0; f < smp->nfields; f++)
+        if (!smp->data[f] || smp->ncomp[f] < 1 || smp->ncomp[f] > 9)
+            return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write VTU file '%s': sample field '%s' has %d components",
+                                  path ? path : "", smp->names[f], smp->ncomp[f]);
+    vtu_writer *w = calloc(1, sizeof *w);
+    if (!w) return lcem_error_set(err, LCEM_ERR_NOMEM, "cannot write VTU file '%s': out of memory", path ? path : "");
+    int rc = lcem_outfile_open(&w->o, path, "VTU file", err);
+    if (rc) {
+        free(w);
+        return rc;
+    }
+    const int64_t np = smp->npoints, ncell = 2 * (int64_t)(smp->nu - 1) * (smp->nv - 1);
+    declare(w, SEC_POINTDATA, "X_ref", "Float64", 8, 3, np, "m");
+    declare(w, SEC_POINTDATA, "normal", "Float64", 8, 3, np, "1");
+    for (int f = 0; f < smp->nfields; f++)
+        declare(w, SEC_POINTDATA, smp->names[f], "Float64", 8, smp->ncomp[f] == 2 ? 3 : smp->ncomp[f], np,
+                smp->units[f]);
+    declare(w, SEC_POINTS, "Points", "Float64", 8, 3, np, NULL);
+    declare(w, SEC_CELLS, "connectivity", "Int64", 8, 1, 3 * ncell, NULL);
+    declare(w, SEC_CELLS, "offsets", "Int64", 8, 1, ncell, NULL);
+    declare(w, SEC_CELLS, "types", "UInt8", 1, 1, ncell, NULL);
+
+    write_header(w, np, ncell, "sampled limit surface (points: deformed position x, m)");
+    emit_f64(w, smp->X, 2);
+    emit_f64(w, smp->normal, 3);
+    for (int f = 0; f < smp->nfields; f++) emit_f64(w, smp->data[f], smp->ncomp[f]);
+    emit_f64(w, smp->x, 3);
+    /* each lattice square split along (1,1), counter-clockwise in X */
+    const int64_t nu = smp->nu;
+    begin_array(w);
+    for (int j = 0; j + 1 < smp->nv && !w->misuse; j++)
+        for (int i = 0; i + 1 < smp->nu; i++) {
+            int64_t p = (int64_t)j * nu + i;
+            put_i64(w, p);
+            put_i64(w, p + 1);
+            put_i64(w, p + nu + 1);
+            put_i64(w, p);
+            put_i64(w, p + nu + 1);
+            put_i64(w, p + nu);
+        }
+    end_array(w);
+    begin_array(w);
+    for (int64_t c = 0; c < ncell && !w->misuse; c++) put_i64(w, 3 * (c + 1));
+    end_array(w);
+    begin_array(w);
+    for (int64_t c = 0; c < ncell && !w->misuse; c++) put_u8(w, 5); /* VTK_TRIANGLE */
+    end_array(w);
+    write_footer(w);
+    rc = finish(w, err);
+    free(w);
+    return rc;
+}
+
+/* ---- the control net ----------------------------------------------------------------- */
+
+static int square_used(const lcem_mesh *m, int i, int j)
+{
+    return lcem_mesh_node_used(m, i, j) && lcem_mesh_node_used(m, i + 1, j) && lcem_mesh_node_used(m, i + 1, j + 1) &&
+           lcem_mesh_node_used(m, i, j + 1);
+}
+
+int lcem_write_net_vtu(const char *path, lcem_scene *s, lcem_error *err)
+{
+    if (!s) return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write VTU file '%s': no scene", path ? path : "");
+    const lcem_mesh *m = &s->mesh;
+    const int64_t np = m->nnodes;
+    int64_t nquad = 0;
+    for (int j = -1; j <= m->ny; j++)
+        for (int i = -1; i <= m->nx; i++) nquad += square_used(m, i, j);
+    double *disp = malloc(sizeof(double) * 3 * (size_t)np);
+    vtu_writer *w = calloc(1, sizeof *w);
+    if (!w || !disp) {
+        free(w);
+        free(disp);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "cannot write VTU file '%s': out of memory", path ? path : "");
+    }
+    for (int64_t k = 0; k < 3 * np; k++) disp[k] = s->x[k] - s->xref[k];
+    int rc = lcem_outfile_open(&w->o, path, "VTU file", err);
+    if (rc) {
+        free(w);
+        free(disp);
+        return rc;
+    }
+    declare(w, SEC_POINTDATA, "ghost", "UInt8", 1, 1, np, "1");
+    declare(w, SEC_POINTDATA, "used", "UInt8", 1, 1, np, "1");
+    declare(w, SEC_POINTDATA, "index", "Int32", 4, 2, np, "1");
+    declare(w, SEC_POINTDATA, "X_ref", "Float64", 8, 3, np, "m");
+    declare(w, SEC_POINTDATA, "displacement", "Float64", 8, 3, np, "m");
+    declare(w, SEC_POINTS, "Points", "Float64", 8, 3, np, NULL);
+    declare(w, SEC_CELLS, "connectivity", "Int64", 8, 1, 4 * nquad, NULL);
+    declare(w, SEC_CELLS, "offsets", "Int64", 8, 1, nquad, NULL);
+    declare(w, SEC_CELLS, "types", "UInt8", 1, 1, nquad, NULL);
+
+    write_header(w, np, nquad, "box-spline control net with the ghost ring (points: control points x, m)");
+    int i, j;
+    begin_array(w);
+    for (int64_t n = 0; n < np; n++) {
+        lcem_mesh_node_ij(m, n, &i, &j);
+        put_u8(w, (uint8_t)!lcem_mesh_is_physical(m, i, j));
+    }
+    end_array(w);
+    begin_array(w);
+    for (int64_t n = 0; n < np; n++) {
+        lcem_mesh_node_ij(m, n, &i, &j);
+        put_u8(w, (uint8_t)(lcem_mesh_node_used(m, i, j) != 0));
+    }
+    end_array(w);
+    begin_array(w);
+    for (int64_t n = 0; n < np; n++) {
+        lcem_mesh_node_ij(m, n, &i, &j);
+        put_i32(w, i);
+        put_i32(w, j);
+    }
+    end_array(w);
+    emit_f64(w, s->xref, 3);
+    emit_f64(w, disp, 3);
+    emit_f64(w, s->x, 3);
+    begin_array(w);
+    for (j = -1; j <= m->ny; j++)
+        for (i = -1; i <= m->nx; i++)
+            if (square_used(m, i, j)) {
+                put_i64(w, lcem_mesh_node(m, i, j));
+                put_i64(w, lcem_mesh_node(m, i + 1, j));
+                put_i64(w, lcem_mesh_node(m, i + 1, j + 1));
+                put_i64(w, lcem_mesh_node(m, i, j + 1));
+            }
+    end_array(w);
+    begin_array(w);
+    for (int64_t c = 0; c < nquad; c++) put_i64(w, 4 * (c + 1));
+    end_array(w);
+    begin_array(w);
+    for (int64_t c = 0; c < nquad; c++) put_u8(w, 9); /* VTK_QUAD */
+    end_array(w);
+    write_footer(w);
+    rc = finish(w, err);
+    free(w);
+    free(disp);
+    return rc;
+}
+
+/* ---- PVD collections ---------------------------------------------------------------------- */
+
+int lcem_write_pvd(const char *path, const char *const *files, const double *times, int n, lcem_error *err)
+{
+    if (n < 1 || !files)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write PVD file '%s': the collection is empty",
+                              path ? path : "");
+    for (int k = 0; k < n; k++) {
+        if (!files[k] || !*files[k])
+            return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write PVD file '%s': dataset %d has no file name",
+                                  path ? path : "", k + 1);
+        if (strlen(files[k]) > 4000)
+            return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write PVD file '%s': dataset %d's name is too long",
+                                  path ? path : "", k + 1);
+        if (times && !isfinite(times[k]))
+            return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write PVD file '%s': time %g of '%s' is not finite",
+                                  path ? path : "", times[k], files[k]);
+    }
+    lcem_outfile o;
+    int rc = lcem_outfile_open(&o, path, "PVD file", err);
+    if (rc) return rc;
+    out_printf(&o, "<?xml version=\"1.0\"?>\n<!-- lcem %s: collection of %d datasets -->\n", LCEM_VERSION_STRING, n);
+    out_printf(&o, "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"%s\">\n  <Collection>\n",
+               host_little_endian() ? "LittleEndian" : "BigEndian");
+    char *esc = malloc(6 * 4001);
+    if (!esc) {
+        lcem_outfile_abort(&o);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "cannot write PVD file '%s': out of memory", path);
+    }
+    for (int k = 0; k < n; k++)
+        out_printf(&o, "    <DataSet timestep=\"%.17g\" group=\"\" part=\"0\" file=\"%s\"/>\n", times ? times[k] : (double)k,
+                   xml_escape(files[k], esc, 6 * 4001));
+    free(esc);
+    out_printf(&o, "  </Collection>\n</VTKFile>\n");
+    return lcem_outfile_commit(&o, err);
+}

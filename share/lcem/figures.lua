@@ -1,0 +1,653 @@
+--[[
+share/lcem/figures.lua - PNG figures of lcem results with gnuplot (the paper's
+figures 8-15).
+
+    local fig = require "lcem.figures"
+    scene:write { csv = "out/du.csv", vtu = "out/du.vtu" }
+    fig.shape    { csv = "out/du.csv", png = "out/du_shape.png", title = "Down-Up" }     -- fig. 8
+    fig.isolines { csv = "out/du.csv", png = "out/du_z.png" }                           -- figs. 9, 12
+    fig.history  { csv = "out/du_history.csv", png = "out/du_history.png",
+                   terms = { "unconstrained", "laplacian" } }                           -- figs. 10, 13
+    fig.density  { csv = "out/du.csv", field = "energy_density.unconstrained",
+                   png = "out/du_membrane.png" }                                        -- figs. 11, 14
+    fig.director { csv = "out/du.csv", field = "unconstrained.director_ref",
+                   png = "out/du_director.png", every = 8 }                             -- fig. 15
+
+Inputs: the grid CSV written by scene:write{csv = ...} (X1,X2,x,y,z,<fields>, a
+blank line after each lattice row; see docs/outputs.md), or for `history` the
+CSV written by scene:solve{history = ...} (stage,iteration,evaluations,wall_s,
+energy_J,<label>_J...,gnorm,step_m).  Lengths are plotted in mm, energies in
+1e-6 N m, densities in the field's own units.
+
+Each function checks every key of its table (unknown keys, wrong types and
+out-of-range values are errors at the caller's file:line), writes a gnuplot
+script (the template share/lcem/plots/<name>.gp after a generated preamble of
+variables), runs gnuplot on it (terminal pngcairo if this gnuplot has it, else
+png), checks gnuplot's exit status and that the PNG exists and is not empty,
+and returns the PNG's path.  The PNG is written to a temporary name next to
+it and renamed, so a failed run leaves no partial picture.  The gnuplot
+program is $LCEM_GNUPLOT if set, else `gnuplot` on the PATH.  Output
+directories are not created.
+
+Common keys: csv (input, required), png (output, required), title (string),
+size = {width, height} (pixels).
+]]
+
+local M = {}
+
+-- ---- where things are ---------------------------------------------------------
+
+local function module_dir()
+  local path = package.searchpath("lcem.figures", package.path)
+  if not path then
+    local src = debug.getinfo(1, "S").source
+    if src:sub(1, 1) == "@" then path = src:sub(2) end
+  end
+  if not path then return "." end
+  return path:match("^(.*)/[^/]*$") or "."
+end
+
+local PLOTS = module_dir() .. "/plots"
+
+-- ---- errors --------------------------------------------------------------------
+
+-- "file:line" of the script line that called a figures function (level 3
+-- from here: 1 = caller(), 2 = the figures function, 3 = the script).
+local function caller()
+  local info = debug.getinfo(3, "Sl")
+  if not info then return "?" end
+  return info.short_src .. ":" .. (info.currentline or 0)
+end
+
+local function describe(v)
+  if type(v) == "string" then return "'" .. v .. "'" end
+  if type(v) == "number" or type(v) == "boolean" or v == nil then return tostring(v) end
+  return "a " .. type(v)
+end
+
+local function fail(at, fname, fmt, ...)
+  error(("%s: figures.%s: " .. fmt):format(at, fname, ...), 0)
+end
+
+-- Strict argument table.  schema[key] = { kind, required = bool, min, max }
+-- with kind one of "string", "number", "integer", "boolean", "size",
+-- "angles", "strings", "range".
+local function check_args(at, fname, t, schema)
+  if type(t) ~= "table" then
+    fail(at, fname, "expects a table { csv = ..., png = ..., ... }, got %s", describe(t))
+  end
+  local known = {}
+  for k in pairs(schema) do known[#known + 1] = k end
+  table.sort(known)
+  for k, v in pairs(t) do
+    if type(k) ~= "string" or not schema[k] then
+      fail(at, fname, "unknown key %s (= %s); known keys: %s",
+           type(k) == "string" and "'" .. k .. "'" or describe(k), describe(v), table.concat(known, ", "))
+    end
+  end
+  for _, k in ipairs(known) do
+    local s, v = schema[k], t[k]
+    if v == nil then
+      if s.required then fail(at, fname, "'%s' is missing", k) end
+    elseif s[1] == "string" then
+      if type(v) ~= "string" then fail(at, fname, "'%s' must be a string, got %s", k, describe(v)) end
+      if v == "" and s.nonempty then fail(at, fname, "'%s' is empty", k) end
+      if s.path and v:find("[\n\r%z]") then fail(at, fname, "'%s' = %s contains a newline or NUL", k, describe(v)) end
+    elseif s[1] == "boolean" then
+      if type(v) ~= "boolean" then fail(at, fname, "'%s' must be true or false, got %s", k, describe(v)) end
+    elseif s[1] == "number" or s[1] == "integer" then
+      if type(v) ~= "number" then fail(at, fname, "'%s' must be a number, got %s", k, describe(v)) end
+      if s[1] == "integer" and math.type(v) ~= "integer" and v ~= math.floor(v) then
+        fail(at, fname, "'%s' must be an integer, got %s", k, describe(v))
+      end
+      if v ~= v or v == math.huge or v == -math.huge then
+        fail(at, fname, "'%s' = %s is not a finite number", k, tostring(v))
+      end
+      if (s.min and v < s.min) or (s.max and v > s.max) then
+        fail(at, fname, "'%s' = %s is out of range [%s, %s]", k, tostring(v), tostring(s.min or "-inf"),
+             tostring(s.max or "inf"))
+      end
+    elseif s[1] == "size" or s[1] == "angles" or s[1] == "range" then
+      local what = ({ size = "{width, height} in pixels", angles = "{rot_x, rot_z} in degrees",
+                      range = "{min, max}" })[s[1]]
+      if type(v) ~= "table" or #v ~= 2 or type(v[1]) ~= "number" or type(v[2]) ~= "number" then
+        fail(at, fname, "'%s' must be %s, got %s", k, what, describe(v))
+      end
+      for kk in pairs(v) do
+        if kk ~= 1 and kk ~= 2 then fail(at, fname, "'%s' must be %s with exactly two entries", k, what) end
+      end
+      for i = 1, 2 do
+        local c = v[i]
+        if c ~= c or c == math.huge or c == -math.huge then
+          fail(at, fname, "'%s'[%d] = %s is not a finite number", k, i, tostring(c))
+        end
+      end
+      if s[1] == "size" and (v[1] < 100 or v[2] < 100 or v[1] > 10000 or v[2] > 10000
+                             or v[1] ~= math.floor(v[1]) or v[2] ~= math.floor(v[2])) then
+        fail(at, fname, "'%s' = {%s, %s}: width and height must be integers in [100, 10000]", k,
+             tostring(v[1]), tostring(v[2]))
+      end
+      if s[1] == "angles" and (v[1] < 0 or v[1] > 180 or v[2] < 0 or v[2] > 360) then
+        fail(at, fname, "'%s' = {%s, %s}: rot_x must be in [0, 180] and rot_z in [0, 360]", k,
+             tostring(v[1]), tostring(v[2]))
+      end
+      if s[1] == "range" and not (v[1] < v[2]) then
+        fail(at, fname, "'%s' = {%s, %s}: min must be < max", k, tostring(v[1]), tostring(v[2]))
+      end
+    elseif s[1] == "strings" then
+      if type(v) ~= "table" or #v < 1 then
+        fail(at, fname, "'%s' must be a non-empty list of strings, got %s", k, describe(v))
+      end
+      for kk, c in pairs(v) do
+        if math.type(kk) ~= "integer" or kk < 1 or kk > #v then
+          fail(at, fname, "'%s' must be a list { \"a\", \"b\", ... }; it has the key %s", k, describe(kk))
+        end
+        if type(c) ~= "string" or c == "" then
+          fail(at, fname, "'%s'[%d] must be a non-empty string, got %s", k, kk, describe(c))
+        end
+      end
+    end
+  end
+  return t
+end
+
+-- ---- reading the CSV files -----------------------------------------------------
+
+-- The comma-separated fields of line (the first `max` of them if given).
+local function split(line, max)
+  local out, pos, n = {}, 1, 0
+  max = max or math.huge
+  while n < max do
+    local c = line:find(",", pos, true)
+    n = n + 1
+    if not c then
+      out[n] = line:sub(pos)
+      return out
+    end
+    out[n] = line:sub(pos, c - 1)
+    pos = c + 1
+  end
+  return out
+end
+
+-- io.open's message without the leading "<path>: ".
+local function reason(msg, path)
+  msg = tostring(msg)
+  if msg:sub(1, #path + 2) == path .. ": " then return msg:sub(#path + 3) end
+  return msg
+end
+
+local function is_finite(v) return v ~= nil and v == v and v ~= math.huge and v ~= -math.huge end
+
+-- Scan a grid CSV of scene:write: the header, the grid size (nu points per
+-- row, nv rows), the lattice spacing, and min/max of the finite values of
+-- the columns in `want` (names).
+local function scan_grid(at, fname, path, want)
+  local f, msg = io.open(path, "r")
+  if not f then fail(at, fname, "cannot read CSV '%s': %s", path, reason(msg, path)) end
+  local header = f:read("l")
+  if not header or not header:match("^X1,X2,x,y,z") then
+    f:close()
+    fail(at, fname, "'%s' is not a grid CSV written by scene:write{csv = ...} (its header must start with X1,X2,x,y,z)",
+         path)
+  end
+  local names = split(header)
+  local col = {}
+  for i, n in ipairs(names) do col[n] = i end
+  local idx, maxcol = {}, 2
+  for _, n in ipairs(want) do
+    if not col[n] then
+      f:close()
+      if col[n .. "_1"] then
+        fail(at, fname, "'%s' in '%s' is a vector field; give one component (%s_1, %s_2, ...)", n, path, n, n)
+      end
+      local list = table.concat(names, ", ", 6)
+      fail(at, fname, "'%s' has no column '%s'; its columns after X1,X2,x,y,z: %s", path, n,
+           list ~= "" and list or "none")
+    end
+    idx[#idx + 1] = col[n]
+    if col[n] > maxcol then maxcol = col[n] end
+  end
+  local lo, hi = {}, {}
+  local nu, nv, inrow, rows = nil, 0, 0, 0
+  local X1a, X1b, X2a, X2b
+  for line in f:lines() do
+    if line == "" then
+      if inrow > 0 then
+        if nu == nil then nu = inrow end
+        if inrow ~= nu then
+          f:close()
+          fail(at, fname, "'%s' is not a grid: lattice row %d has %d points, the first has %d", path, nv + 1, inrow, nu)
+        end
+        nv = nv + 1
+        inrow = 0
+      end
+    else
+      rows = rows + 1
+      inrow = inrow + 1
+      local v = split(line, maxcol)
+      if #v < maxcol then
+        f:close()
+        fail(at, fname, "'%s' line %d has %d columns, the header %d", path, rows + nv + 1, #v, #names)
+      end
+      if rows == 1 then X1a, X2a = tonumber(v[1]), tonumber(v[2]) end
+      if rows == 2 then X1b = tonumber(v[1]) end
+      if nu and inrow == 1 and nv == 1 then X2b = tonumber(v[2]) end
+      for k, c in ipairs(idx) do
+        local x = tonumber(v[c])
+        if is_finite(x) then
+          if lo[k] == nil or x < lo[k] then lo[k] = x end
+          if hi[k] == nil or x > hi[k] then hi[k] = x end
+        end
+      end
+    end
+  end
+  f:close()
+  if inrow > 0 then fail(at, fname, "'%s' does not end with a blank line after its last lattice row", path) end
+  if not nu or nu < 2 or nv < 2 then
+    fail(at, fname, "'%s' is not a grid of at least 2 x 2 points (found %s x %d)", path, tostring(nu), nv)
+  end
+  local g = { nu = nu, nv = nv, col = col, names = names, min = {}, max = {},
+              h1 = (X1b or 0) - (X1a or 0), h2 = (X2b or 0) - (X2a or 0) }
+  for k, n in ipairs(want) do g.min[n], g.max[n] = lo[k], hi[k] end
+  return g
+end
+
+-- ---- running gnuplot -------------------------------------------------------------
+
+local function shell_quote(s) return "'" .. s:gsub("'", "'\\''") .. "'" end
+local function gp_string(s) return "'" .. tostring(s):gsub("[\n\r]", " "):gsub("'", "''") .. "'" end
+local function gp_number(x) return ("%.17g"):format(x) end
+
+local function gnuplot_program() return os.getenv("LCEM_GNUPLOT") or "gnuplot" end
+
+local terminal_cache = {}
+
+local function terminal(at, fname)
+  local prog = gnuplot_program()
+  if terminal_cache[prog] then return terminal_cache[prog] end
+  local ok = os.execute("command -v " .. shell_quote(prog) .. " >/dev/null 2>&1")
+  if not ok then
+    if prog == "gnuplot" then fail(at, fname, "gnuplot not found: apt-get install gnuplot-nox") end
+    fail(at, fname, "gnuplot not found (LCEM_GNUPLOT = '%s'): apt-get install gnuplot-nox", prog)
+  end
+  local cairo = os.execute(shell_quote(prog) .. " -e 'set terminal pngcairo' >/dev/null 2>&1")
+  terminal_cache[prog] = cairo and "pngcairo" or "png"
+  return terminal_cache[prog]
+end
+
+local function read_all(path)
+  local f = io.open(path, "rb")
+  if not f then return nil end
+  local s = f:read("a")
+  f:close()
+  return s
+end
+
+local function file_size(path)
+  local f = io.open(path, "rb")
+  if not f then return nil end
+  local n = f:seek("end")
+  f:close()
+  return n
+end
+
+-- Run template `name` with the preamble lines; output to png (atomically).
+local function run(at, fname, name, png, size, preamble)
+  local term = terminal(at, fname)
+  local template_path = PLOTS .. "/" .. name .. ".gp"
+  local template = read_all(template_path)
+  if not template then fail(at, fname, "plot template '%s' not found", template_path) end
+  local dir, base = png:match("^(.*)/([^/]*)$")
+  if not dir then dir, base = ".", png end
+  if base == "" then fail(at, fname, "png = '%s' is not a file name", png) end
+  local tmp_png = (dir == "." and not png:find("/", 1, true) and "" or dir .. "/") .. "." .. base .. ".tmp." ..
+                  tostring(math.random(0, 0x7fffffff)) .. ".png"
+  local probe, msg = io.open(tmp_png, "wb")
+  if not probe then fail(at, fname, "cannot write PNG '%s': %s", png, reason(msg, tmp_png)) end
+  probe:close()
+  local lines = {
+    "# generated by lcem.figures." .. fname .. " from " .. template_path,
+    term == "pngcairo" and ("set terminal pngcairo size %d,%d enhanced font ',11'"):format(size[1], size[2])
+      or ("set terminal png size %d,%d enhanced"):format(size[1], size[2]),
+    "set output " .. gp_string(tmp_png),
+    "set datafile separator comma",
+  }
+  for _, l in ipairs(preamble) do lines[#lines + 1] = l end
+  lines[#lines + 1] = "# ---- template " .. name .. ".gp ----"
+  lines[#lines + 1] = template
+  lines[#lines + 1] = "set output"
+  local script = os.tmpname()
+  local errfile = os.tmpname()
+  local sf = io.open(script, "w")
+  if not sf then
+    os.remove(tmp_png)
+    fail(at, fname, "cannot write the gnuplot script '%s'", script)
+  end
+  sf:write(table.concat(lines, "\n"), "\n")
+  sf:close()
+  local ok, how, code = os.execute(shell_quote(gnuplot_program()) .. " " .. shell_quote(script) .. " >/dev/null 2>" ..
+                                   shell_quote(errfile))
+  local errtext = (read_all(errfile) or ""):gsub("%s+$", "")
+  os.remove(script)
+  os.remove(errfile)
+  if not ok then
+    os.remove(tmp_png)
+    if how == "exit" and code == 127 then fail(at, fname, "gnuplot not found: apt-get install gnuplot-nox") end
+    fail(at, fname, "gnuplot failed (%s %s) making '%s' with %s%s", tostring(how), tostring(code), png, template_path,
+         errtext ~= "" and (":\n" .. errtext) or "")
+  end
+  local n = file_size(tmp_png)
+  if not n or n == 0 then
+    os.remove(tmp_png)
+    fail(at, fname, "gnuplot made no picture for '%s'%s", png, errtext ~= "" and (":\n" .. errtext) or "")
+  end
+  local rok, rmsg = os.rename(tmp_png, png)
+  if not rok then
+    os.remove(tmp_png)
+    fail(at, fname, "cannot write PNG '%s': %s", png, reason(rmsg, tmp_png))
+  end
+  return png
+end
+
+-- ---- shared bits -------------------------------------------------------------------
+
+local COMMON = {
+  csv = { "string", required = true, nonempty = true, path = true },
+  png = { "string", required = true, nonempty = true, path = true },
+  title = { "string" },
+  size = { "size" },
+}
+
+local function schema(extra)
+  local s = {}
+  for k, v in pairs(COMMON) do s[k] = v end
+  for k, v in pairs(extra) do s[k] = v end
+  return s
+end
+
+-- Largest stride d <= want dividing both n1 and n2 (so that a subsampled
+-- grid keeps its last row and column); else `want`.
+local function stride(n1, n2, want)
+  if want <= 1 then return 1 end
+  for d = want, 2, -1 do
+    if n1 % d == 0 and n2 % d == 0 then return d end
+  end
+  return want
+end
+
+local function symmetric(lo, hi)
+  local m = math.max(math.abs(lo or 0), math.abs(hi or 0))
+  if m == 0 then m = 1 end
+  return -m, m
+end
+
+-- A round step (1, 2 or 5 times a power of ten) near x > 0.
+local function nice_step(x)
+  if not (x > 0) then return 1 end
+  local p = 10 ^ math.floor(math.log(x, 10))
+  local m = x / p
+  return (m < 1.5 and 1 or m < 3.5 and 2 or m < 7.5 and 5 or 10) * p
+end
+
+local function title_lines(t) return { "title_text = " .. gp_string(t or "") } end
+
+-- ---- fig. 8: the deformed shape ------------------------------------------------------
+
+--- figures.shape{ csv, png, title, size = {1100, 650}, view = {60, 30} (rot_x, rot_z in degrees),
+---                every = auto (grid stride; about 200 quads along X1) }
+--- A 3-D view of the deformed surface (x, y, z in mm, to scale), coloured by z.
+function M.shape(t)
+  local at = caller()
+  t = check_args(at, "shape", t, schema { view = { "angles" }, every = { "integer", min = 1, max = 10000 } })
+  local g = scan_grid(at, "shape", t.csv, { "x", "y", "z" })
+  local ev = t.every or stride(g.nu - 1, g.nv - 1, math.max(1, (g.nu - 1) // 200))
+  local zlo, zhi = symmetric(g.min.z and g.min.z * 1e3, g.max.z and g.max.z * 1e3)
+  local view = t.view or { 60, 30 }
+  local pre = title_lines(t.title)
+  pre[#pre + 1] = "datafile = " .. gp_string(t.csv)
+  pre[#pre + 1] = ("cx = %d; cy = %d; cz = %d"):format(g.col.x, g.col.y, g.col.z)
+  pre[#pre + 1] = ("ev = %d"):format(ev)
+  pre[#pre + 1] = ("zlo = %s; zhi = %s"):format(gp_number(zlo), gp_number(zhi))
+  local zspan = ((g.max.z or 0) - (g.min.z or 0)) * 1e3
+  pre[#pre + 1] = ("zstep = %s"):format(gp_number(nice_step(zspan > 0 and zspan / 2 or 1)))
+  pre[#pre + 1] = ("rot_x = %s; rot_z = %s"):format(gp_number(view[1]), gp_number(view[2]))
+  return run(at, "shape", "shape", t.png, t.size or { 1100, 650 }, pre)
+end
+
+-- ---- figs. 9, 12: isolines of the out-of-plane displacement --------------------------
+
+--- figures.isolines{ csv, png, title, size = {1100, 560}, field = "z", levels = 15,
+---                   background = true (colour map under the lines),
+---                   every = auto (grid stride; at most about 400 points along X1) }
+--- Contours of a scalar column (default z, the out-of-plane displacement, in mm;
+--- other fields in their own units) over the reference rectangle (X1, X2 in mm):
+--- `levels` equally spaced contour lines strictly inside the data range; for z and
+--- displacement_3 the range is symmetric about 0 and the zero line is always drawn
+--- (an even `levels` gets one more line).
+function M.isolines(t)
+  local at = caller()
+  t = check_args(at, "isolines", t, schema {
+    field = { "string", nonempty = true }, levels = { "integer", min = 1, max = 200 }, background = { "boolean" },
+    every = { "integer", min = 1, max = 10000 } })
+  local field = t.field or "z"
+  local g = scan_grid(at, "isolines", t.csv, { field })
+  local lengthy = field == "z" or field:match("^displacement_%d$") or field == "x" or field == "y"
+  local scale = lengthy and 1e3 or 1
+  local lo, hi = g.min[field], g.max[field]
+  if lo == nil then fail(at, "isolines", "column '%s' of '%s' has no finite value", field, t.csv) end
+  lo, hi = lo * scale, hi * scale
+  local signed = field == "z" or field == "displacement_3"
+  if signed then lo, hi = symmetric(lo, hi) end
+  if hi <= lo then hi = lo + 1 end
+  local n = t.levels or 15
+  if signed and n % 2 == 0 then n = n + 1 end
+  local step = (hi - lo) / (n + 1)
+  local pre = title_lines(t.title)
+  pre[#pre + 1] = "datafile = " .. gp_string(t.csv)
+  pre[#pre + 1] = ("cX1 = %d; cX2 = %d; cf = %d; fscale = %s"):format(g.col.X1, g.col.X2, g.col[field], gp_number(scale))
+  pre[#pre + 1] = ("ev = %d"):format(t.every or stride(g.nu - 1, g.nv - 1, math.ceil((g.nu - 1) / 400)))
+  pre[#pre + 1] = ("flo = %s; fhi = %s; fstep = %s"):format(gp_number(lo), gp_number(hi), gp_number(step))
+  pre[#pre + 1] = "field_label = " .. gp_string(lengthy and (field .. " (mm)") or field)
+  pre[#pre + 1] = ("background = %d"):format(t.background == false and 0 or 1)
+  pre[#pre + 1] = ("diverging = %d"):format(signed and 1 or 0)
+  return run(at, "isolines", "isolines", t.png, t.size or { 1100, 560 }, pre)
+end
+
+-- ---- figs. 10, 13: energy histories ----------------------------------------------------
+
+--- figures.history{ csv = "h.csv" | { "stage1.csv", "stage2.csv", ... }, png, title, size = {1000, 600},
+---                  terms = { labels } (default: every term column), total = false (also the total
+---                  energy), log = false (log y) }
+--- Energy of each term (the <label>_J columns) in 1e-6 N m against the iteration,
+--- counted on across stages and files (each stage's start is marked).
+function M.history(t)
+  local at = caller()
+  local sch = schema { terms = { "strings" }, total = { "boolean" }, log = { "boolean" } }
+  local files
+  if type(t) == "table" and type(t.csv) == "table" then
+    sch.csv = { "strings", required = true }
+    files = t.csv
+  end
+  t = check_args(at, "history", t, sch)
+  files = files or { t.csv }
+  local names, col, labels
+  local series, titles = {}, {}
+  local data = os.tmpname()
+  local out = io.open(data, "w")
+  if not out then fail(at, "history", "cannot write a temporary file '%s'", data) end
+  local function bail(fmt, ...)
+    out:close()
+    os.remove(data)
+    fail(at, "history", fmt, ...)
+  end
+  local offset, last_iter, rows = 0, nil, 0
+  local stage_x, stage_name = {}, {}
+  local positive = true
+  for fi, path in ipairs(files) do
+    local f, msg = io.open(path, "r")
+    if not f then bail("cannot read CSV '%s': %s", path, reason(msg, path)) end
+    local header = f:read("l")
+    local hn = header and split(header) or {}
+    if hn[1] ~= "stage" or hn[2] ~= "iteration" or hn[5] ~= "energy_J" then
+      f:close()
+      bail("'%s' is not a history CSV of scene:solve{history = ...} (header: stage,iteration,"
+           .. "evaluations,wall_s,energy_J,<label>_J...,gnorm,step_m)", path)
+    end
+    if fi == 1 then
+      names, col, labels = hn, {}, {}
+      for i, n in ipairs(names) do
+        col[n] = i
+        local l = n:match("^(.+)_J$")
+        if l and i > 5 then labels[#labels + 1] = l end
+      end
+      if t.total then
+        series[#series + 1] = col.energy_J
+        titles[#titles + 1] = "total"
+      end
+      for _, l in ipairs(t.terms or labels) do
+        if not col[l .. "_J"] then
+          f:close()
+          bail("'%s' has no energy column for the term '%s'; its terms: %s", path, l,
+               #labels > 0 and table.concat(labels, ", ") or "none")
+        end
+        series[#series + 1] = col[l .. "_J"]
+        titles[#titles + 1] = l
+      end
+      if #series == 0 then
+        f:close()
+        bail("nothing to plot: '%s' has no term columns and total = false", path)
+      end
+    elseif header ~= table.concat(names, ",") then
+      f:close()
+      bail("'%s' has other columns than '%s' (%s)", path, files[1], header)
+    end
+    -- x = iteration counted on across stages and files
+    local stage, line_no = nil, 1
+    for line in f:lines() do
+      line_no = line_no + 1
+      if line ~= "" then
+        local v = split(line)
+        if #v ~= #names then
+          f:close()
+          bail("'%s' line %d has %d columns, the header %d", path, line_no, #v, #names)
+        end
+        local it = tonumber(v[2]) or 0
+        if v[1] ~= stage then
+          if last_iter then offset = offset + last_iter end
+          stage = v[1]
+          stage_x[#stage_x + 1] = offset + it
+          stage_name[#stage_name + 1] = stage
+        end
+        last_iter = it
+        local row = { gp_number(offset + it) }
+        for _, c in ipairs(series) do
+          local e = tonumber(v[c])
+          if is_finite(e) then
+            row[#row + 1] = gp_number(e * 1e6)
+            if e <= 0 then positive = false end
+          else
+            row[#row + 1] = "NaN"
+          end
+        end
+        out:write(table.concat(row, ","), "\n")
+        rows = rows + 1
+      end
+    end
+    f:close()
+  end
+  out:close()
+  if rows == 0 then
+    os.remove(data)
+    fail(at, "history", "'%s' has no rows", table.concat(files, "', '"))
+  end
+  if t.log and not positive then
+    os.remove(data)
+    fail(at, "history", "log = true, but some plotted energies are <= 0")
+  end
+  local pre = title_lines(t.title)
+  pre[#pre + 1] = "datafile = " .. gp_string(data)
+  pre[#pre + 1] = ("nseries = %d"):format(#series)
+  pre[#pre + 1] = ("array series_title[%d]"):format(#series)
+  for i, s in ipairs(titles) do pre[#pre + 1] = ("series_title[%d] = %s"):format(i, gp_string(s)) end
+  pre[#pre + 1] = ("nstages = %d"):format(#stage_x)
+  pre[#pre + 1] = ("array stage_x[%d]; array stage_name[%d]"):format(#stage_x, #stage_x)
+  for i = 1, #stage_x do
+    pre[#pre + 1] = ("stage_x[%d] = %s; stage_name[%d] = %s"):format(i, gp_number(stage_x[i]), i,
+                                                                   gp_string(stage_name[i]))
+  end
+  pre[#pre + 1] = ("logy = %d"):format(t.log and 1 or 0)
+  local ok, res = pcall(run, at, "history", "history", t.png, t.size or { 1000, 600 }, pre)
+  os.remove(data)
+  if not ok then error(res, 0) end
+  return res
+end
+
+-- ---- figs. 11, 14: energy-density maps ----------------------------------------------------
+
+--- figures.density{ csv, png, title, size = {1100, 560}, field = "energy_density.<label>" (required),
+---                  unit = "J/m^2" for energy densities, else "", range = {min, max} (colour range),
+---                  log = false (log colour scale),
+---                  every = auto (grid stride; at most about 400 points along X1) }
+--- A map of a scalar field over the reference rectangle (X1, X2 in mm).
+function M.density(t)
+  local at = caller()
+  t = check_args(at, "density", t, schema {
+    field = { "string", required = true, nonempty = true }, unit = { "string" }, range = { "range" },
+    log = { "boolean" }, every = { "integer", min = 1, max = 10000 } })
+  local g = scan_grid(at, "density", t.csv, { t.field })
+  local lo, hi = g.min[t.field], g.max[t.field]
+  if lo == nil then fail(at, "density", "column '%s' of '%s' has no finite value", t.field, t.csv) end
+  if t.range then lo, hi = t.range[1], t.range[2] end
+  if t.log then
+    if not (lo > 0) then
+      fail(at, "density", "log = true, but '%s' has values <= 0 (min %s); give range = {min, max} with min > 0",
+           t.field, tostring(lo))
+    end
+  end
+  if hi <= lo then hi = lo + math.max(math.abs(lo) * 1e-6, 1e-300) end
+  local unit = t.unit
+  if unit == nil then unit = t.field:match("^energy_density%.") and "J/m^2" or "" end
+  local pre = title_lines(t.title)
+  pre[#pre + 1] = "datafile = " .. gp_string(t.csv)
+  pre[#pre + 1] = ("cX1 = %d; cX2 = %d; cf = %d"):format(g.col.X1, g.col.X2, g.col[t.field])
+  pre[#pre + 1] = ("ev = %d"):format(t.every or stride(g.nu - 1, g.nv - 1, math.ceil((g.nu - 1) / 400)))
+  pre[#pre + 1] = ("flo = %s; fhi = %s"):format(gp_number(lo), gp_number(hi))
+  pre[#pre + 1] = "field_label = " .. gp_string(unit ~= "" and (t.field .. " (" .. unit .. ")") or t.field)
+  pre[#pre + 1] = ("logc = %d"):format(t.log and 1 or 0)
+  return run(at, "density", "density", t.png, t.size or { 1100, 560 }, pre)
+end
+
+-- ---- fig. 15: the director field ------------------------------------------------------------
+
+--- figures.director{ csv, png, title, size = {1100, 560}, field = "<label>.director_ref" (required),
+---                   every = auto (every N-th lattice point in both directions; about 40 along X1) }
+--- The in-plane director as headless segments over the reference rectangle (X1, X2 in mm),
+--- coloured by its angle from X1 (0 = along X1, 90 degrees = along X2).
+function M.director(t)
+  local at = caller()
+  t = check_args(at, "director", t, schema {
+    field = { "string", required = true, nonempty = true }, every = { "integer", min = 1, max = 10000 } })
+  local c1, c2 = t.field .. "_1", t.field .. "_2"
+  local g = scan_grid(at, "director", t.csv, { "X1", "X2" })
+  if not g.col[c1] or not g.col[c2] then
+    local vec = {}
+    for _, n in ipairs(g.names) do
+      local b = n:match("^(.+)_2$")
+      if b and g.col[b .. "_1"] then vec[#vec + 1] = b end
+    end
+    fail(at, "director", "'%s' has no vector field '%s' (columns %s, %s); its vector fields: %s", t.csv, t.field, c1, c2,
+         #vec > 0 and table.concat(vec, ", ") or "none")
+  end
+  local ev = t.every or math.max(1, (g.nu - 1) // 40)
+  local h = math.min(math.abs(g.h1), math.abs(g.h2) > 0 and math.abs(g.h2) or math.abs(g.h1))
+  local len = 0.8 * ev * h * 1e3 -- mm
+  local pre = title_lines(t.title)
+  pre[#pre + 1] = "datafile = " .. gp_string(t.csv)
+  pre[#pre + 1] = ("cX1 = %d; cX2 = %d; cd1 = %d; cd2 = %d"):format(g.col.X1, g.col.X2, g.col[c1], g.col[c2])
+  pre[#pre + 1] = ("ev = %d; seg = %s"):format(ev, gp_number(len))
+  pre[#pre + 1] = "field_label = " .. gp_string(t.field)
+  return run(at, "director", "director", t.png, t.size or { 1100, 560 }, pre)
+end
+
+return M
