@@ -1,7 +1,7 @@
 core_src = files(
   'assembly.c', 'boxspline.c', 'check.c', 'constraints.c', 'dense.c', 'json.c',
   'mass.c', 'mesh.c', 'pattern.c', 'plugin_loader.c', 'problem.c', 'quadrature.c',
-  'reduce.c', 'scene.c', 'tables.c')
+  'reduce.c', 'sample.c', 'scene.c', 'tables.c', 'vtu.c', 'csvout.c')
 
 core_args = [
   '-DLCEM_BUILD_ROOT="' + meson.project_build_root() + '"',
@@ -27,7 +27,7 @@ install_headers(
   'include/lcem/plugin.h', 'include/lcem/solver.h', 'include/lcem/tensor2.h',
   subdir: 'lcem')
 
-lua_src = files('lua_lcem.c', 'lua_params.c', 'main.c')
+lua_src = files('lua_lcem.c', 'lua_output.c', 'lua_params.c', 'main.c')
 lcem_exe = executable('lcem', lua_src,
   c_args: core_args,
   dependencies: [lcem_core_dep, lua_dep],

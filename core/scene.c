@@ -178,7 +178,7 @@ static int term_setup(lcem_scene *s, lcem_term *t, const lcem_param_value *value
     const lcem_energy_ops *ops = t->ops;
     lcem_param_value *v = malloc(sizeof *v * (ops->n_params ? ops->n_params : 1));
     if (!v) return alloc_fail(err, "term parameters");
-    memcpy(v, values, sizeof *v * ops->n_params);
+    if (ops->n_params) memcpy(v, values, sizeof *v * ops->n_params);
     void *state = NULL;
     int rc = ops->create(&state, v, err);
     if (rc < 0) {

@@ -6,6 +6,8 @@ unit_tests = {
   'quadrature': files('unit/test_quadrature.c'),
   'assembly': files('unit/test_assembly.c'),
   'constraints': files('unit/test_constraints.c'),
+  'mesh': files('unit/test_mesh.c'),
+  'writers': files('unit/test_writers.c'),
 }
 foreach name, src : unit_tests
   exe = executable('test_' + name, src,
