@@ -60,6 +60,7 @@ function M.declare(case)
     max_time = { default = 0.0, min = 0, doc = "wall-time limit per stage (s, 0 = none)" },
     out = { default = "out", doc = "output directory" },
     threads = { default = 0, min = 0, max = 64, doc = "assembly threads (0 = all cores)" },
+    figures = { default = true, doc = "write VTU/CSV outputs and the PNG figures (gnuplot)" },
   }
 end
 
@@ -110,6 +111,27 @@ end
 
 local function e6(x) return x * 1e6 end
 
+-- VTU files for ParaView and the paper's figures (8-15) as PNG
+function M.outputs(scene, case, P, tag, stages)
+  local fig = require "lcem.figures"
+  local title = ("%s, %s director, %s reference, %s cells"):format(
+    case == "up_up" and "Up-Up" or "Down-Up", P.model, P.reference, P.cells)
+  scene:write { vtu = tag .. ".vtu", net = tag .. "_net.vtu", csv = tag .. "_points.csv", sub = 2 }
+  local csv = tag .. "_points.csv"
+  fig.shape { csv = csv, png = tag .. "_shape.png", title = "deformed shape (fig. 8): " .. title }
+  fig.isolines { csv = csv, png = tag .. "_isolines.png", title = "out-of-plane displacement (figs. 9, 12): " .. title }
+  fig.history { csv = stages, png = tag .. "_history.png", terms = { "membrane", "laplacian" },
+                title = "energy history (figs. 10, 13): " .. title }
+  fig.density { csv = csv, field = "energy_density.membrane", png = tag .. "_membrane_density.png",
+                title = "membrane energy density (figs. 11, 14): " .. title }
+  fig.density { csv = csv, field = "energy_density.laplacian", png = tag .. "_laplacian_density.png",
+                title = "Laplacian energy density (figs. 11, 14): " .. title }
+  if P.model == "unconstrained" then
+    fig.director { csv = csv, field = "membrane.director_ref", png = tag .. "_director.png",
+                   title = "director (fig. 15): " .. title }
+  end
+end
+
 function M.run(case)
   local P = M.declare(case)
   os.execute(("mkdir -p '%s'"):format(P.out))
@@ -118,7 +140,9 @@ function M.run(case)
   local info = scene:info()
   print(("lcem: %s, %s model, %s reference, %s edges, top/bottom %s; mesh %s cells, %d control points, %d unknowns")
     :format(case, P.model, P.reference, P.prescribed, P.top_bottom, P.cells, info.control_points, info.dofs))
+  local stages = {}
   local function solve(name, gtol)
+    stages[#stages + 1] = tag .. "_" .. name .. ".csv"
     local r = scene:solve {
       backend = P.backend, gtol = gtol, max_iter = P.max_iter, max_time = P.max_time,
       history = tag .. "_" .. name .. ".csv", name = name,
@@ -138,9 +162,7 @@ function M.run(case)
   if ref then
     print(("lcem: paper reports membrane %.2f, laplacian %.2f (1e-6 N m)"):format(ref.membrane, ref.laplacian))
   end
-  if scene.write then
-    scene:write { vtu = tag .. ".vtu", net = tag .. "_net.vtu", csv = tag .. "_points.csv", sub = 2 }
-  end
+  if P.figures then M.outputs(scene, case, P, tag, stages) end
   return scene, result, P
 end
 
