@@ -42,6 +42,8 @@
  *   scene:set_term(label | index, {params})  new values; keys not given keep
  *                                            their current value
  *   scene:enable_term(label | index, on)
+ *   scene:set_boundary{ left = B, ... }      new curves for the named edges (a
+ *                                            stage; continuation); others kept
  *   scene:info() -> { control_points, nodes, dofs, elements, cells, size, terms }
  *   scene:close()  (also <close> and garbage collection)
  *   scene:write{...}, scene:write_pvd{...}  (output methods: lua_output.h;
@@ -986,6 +988,63 @@ static int scene_enable_term(lua_State *L)
     return 0;
 }
 
+/* scene:set_boundary{ left = B, ... }: new curves for some edges (a new
+ * stage, e.g. continuation of the boundary motion); edges not named keep
+ * theirs.  The next evaluate/solve moves the constrained points. */
+static int scene_set_boundary(lua_State *L)
+{
+    static const char *const bkeys[] = {"left", "right", "bottom", "top", NULL};
+    scene_ud *sc = check_scene(L, 1);
+    char at[LCEM_LUA_WHERE_MAX], val[64];
+    where_of(L, 1, at, sizeof at);
+    if (lua_type(L, 2) != LUA_TTABLE)
+        return RAISE_AT(L, at, "scene:set_boundary: expects a table { left = ..., right = ..., bottom = ..., top = ... }, "
+                        "got %s", lcem_lua_describe(L, 2, val, sizeof val));
+    lua_settop(L, 2);
+    luaL_checkstack(L, 24, "scene:set_boundary");
+    check_keys(L, 2, bkeys, "scene:set_boundary", at);
+    bc_spec bc[4];
+    int given[4];
+    for (int e = 0; e < 4; e++) {
+        given[e] = lua_getfield(L, 2, edge_names[e]) != LUA_TNIL;
+        read_boundary(L, lua_gettop(L), e, sc->opts.size, &bc[e], at);
+    }
+    lcem_error err;
+    lcem_error_clear(&err);
+    for (int e = 0; e < 4; e++) {
+        if (!given[e]) continue;
+        edge_bc *b = &sc->edge[e], old = *b;
+        b->kind = bc[e].kind;
+        snprintf(b->where, sizeof b->where, "%s", bc[e].where);
+        snprintf(b->name, sizeof b->name, "%s", bc[e].name);
+        b->gamma_ref = b->slope_ref = LUA_NOREF;
+        if (b->kind != LCEM_BC_FREE) {
+            lua_pushvalue(L, bc[e].curve_idx);
+            b->gamma_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+            if (bc[e].slope_idx) {
+                lua_pushvalue(L, bc[e].slope_idx);
+                b->slope_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+            }
+        }
+        b->gamma_ctx = (curve_ctx){sc, e, 0};
+        b->slope_ctx = (curve_ctx){sc, e, 1};
+        int free_edge = b->kind == LCEM_BC_FREE;
+        int rc = lcem_scene_replace_edge(sc->s, (lcem_edge)e, (lcem_bc_kind)b->kind, free_edge ? NULL : curve_call,
+                                         free_edge ? NULL : &b->gamma_ctx, bc[e].slope_idx ? curve_call : NULL,
+                                         bc[e].slope_idx ? &b->slope_ctx : NULL, &err);
+        if (rc) {
+            /* the scene keeps the old edge: restore its record */
+            if (b->gamma_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, b->gamma_ref);
+            if (b->slope_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, b->slope_ref);
+            *b = old;
+            return RAISE_AT(L, bc[e].where, "scene:set_boundary: boundary '%s': %s", edge_names[e], err.msg);
+        }
+        if (old.gamma_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, old.gamma_ref);
+        if (old.slope_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, old.slope_ref);
+    }
+    return 0;
+}
+
 static int scene_info(lua_State *L)
 {
     scene_ud *sc = check_scene(L, 1);
@@ -1447,6 +1506,7 @@ static const luaL_Reg scene_methods[] = {
     {"solve", scene_solve},
     {"set_term", scene_set_term},
     {"enable_term", scene_enable_term},
+    {"set_boundary", scene_set_boundary},
     {"info", scene_info},
     {"close", scene_close},
     {NULL, NULL},

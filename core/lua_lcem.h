@@ -14,7 +14,8 @@
  *   lcem.parameters{ key = {default, doc, choices, min, max}, ... } -> values
  *   scene:set_configuration(fn|nil)  scene:apply_constraints()
  *   scene:evaluate()  scene:solve{...}  scene:set_term(t, {params})
- *   scene:enable_term(t, on)  scene:info()  scene:close()
+ *   scene:enable_term(t, on)  scene:set_boundary{...}  scene:info()
+ *   scene:close()
  *
  * Errors in user input are Lua errors "file:line: what, key, value".  No C
  * resource is live when one is raised: every C object (a scene, validated

@@ -52,6 +52,16 @@ assert(not ok and msg:find("no term labelled 'nope'; the scene has: membrane, ot
 ok, msg = pcall(scene.enable_term, scene, 1, 1)
 assert(not ok and msg:find("expects true or false, got 1"), msg)
 
+-- a new stage's boundary (continuation): the clamped left edge becomes an arc
+local before = scene:evaluate().total
+scene:set_boundary { left = geo.arc { length = 4e-3, angle = math.rad(40), bulge = "up", kind = "clamped" } }
+local after = scene:evaluate().total
+assert(after ~= before, "the new arc changed nothing")
+ok, msg = pcall(scene.set_boundary, scene, { left = geo.arc { length = 5e-3, angle = 1, bulge = "up" } })
+assert(not ok and msg:find("ok_api.lua:%d+: boundary 'left': arc length 0.005 differs"), msg)
+ok, msg = pcall(scene.set_boundary, scene, { lft = "free" })
+assert(not ok and msg:find("unknown key 'lft'"), msg)
+
 scene:close()
 assert(tostring(scene) == "lcem.scene (closed)")
 ok, msg = pcall(scene.evaluate, scene)
