@@ -1075,6 +1075,22 @@ static int scene_info(lua_State *L)
         lua_rawseti(L, -2, k + 1);
     }
     lua_setfield(L, -2, "terms");
+    lcem_scene_counts cnt;
+    lcem_error err;
+    if (lcem_scene_counts_get(sc->s, &cnt, &err) == 0) {
+        lua_pushinteger(L, (lua_Integer)cnt.free);
+        lua_setfield(L, -2, "free");
+        lua_pushinteger(L, (lua_Integer)cnt.constraints);
+        lua_setfield(L, -2, "constraints");
+        lua_pushinteger(L, (lua_Integer)cnt.quad_points);
+        lua_setfield(L, -2, "quad_points");
+        lua_pushinteger(L, cnt.quad_degree);
+        lua_setfield(L, -2, "quad_degree");
+        lua_pushnumber(L, cnt.residual);
+        lua_setfield(L, -2, "constraint_residual");
+        lua_pushnumber(L, cnt.corner_mismatch);
+        lua_setfield(L, -2, "corner_mismatch");
+    }
     return 1;
 }
 

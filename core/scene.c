@@ -325,6 +325,22 @@ int lcem_scene_need_reduced(lcem_scene *s, lcem_error *err)
     return LCEM_OK;
 }
 
+int lcem_scene_counts_get(lcem_scene *s, lcem_scene_counts *c, lcem_error *err)
+{
+    memset(c, 0, sizeof *c);
+    int rc = lcem_scene_need_map(s, err);
+    if (rc) return rc;
+    c->control_points = s->mesh.nnodes;
+    c->unknowns = s->map.n_full;
+    c->free = s->map.n_free;
+    c->constraints = s->map.m;
+    c->quad_points = s->mesh.nelem * s->tab.nq;
+    c->quad_degree = s->rule.degree;
+    c->residual = lcem_dofmap_residual(&s->map, s->x);
+    c->corner_mismatch = s->map.mismatch;
+    return LCEM_OK;
+}
+
 /* ---- configuration ------------------------------------------------------------- */
 
 int64_t lcem_scene_ncontrol(const lcem_scene *s) { return s->mesh.nnodes; }

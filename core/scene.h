@@ -100,6 +100,21 @@ int lcem_scene_set_pinning(lcem_scene *s, int on, lcem_error *err);
  * explicitly to get errors early.  Calling it again rebuilds (new curves). */
 int lcem_scene_build_constraints(lcem_scene *s, lcem_error *err);
 
+/* Sizes of the discrete problem and the state of its constraints. */
+typedef struct lcem_scene_counts {
+    int64_t control_points;  /* including the ghost ring */
+    int64_t unknowns;        /* 3 per control point */
+    int64_t free;            /* after eliminating the constraints */
+    int64_t constraints;     /* rows of A x = b */
+    int64_t quad_points;     /* per evaluation */
+    int quad_degree;         /* exactness degree of the rule in use */
+    double residual;         /* max |A x - b| at the current configuration (m) */
+    double corner_mismatch;  /* largest disagreement dropped at corners (m) */
+} lcem_scene_counts;
+
+/* Fill c (builds the constraints if needed). */
+int lcem_scene_counts_get(lcem_scene *s, lcem_scene_counts *c, lcem_error *err);
+
 /* ---- configuration ------------------------------------------------------ */
 
 /* Number of control points (including the ghost ring) and the coordinates

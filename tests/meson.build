@@ -16,6 +16,9 @@ foreach name, src : unit_tests
   test('unit/' + name, exe, suite: 'unit', timeout: 300)
 endforeach
 
+test('unit/json', executable('test_json', files('unit/test_json.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep]), suite: 'unit')
+
 test_lua_params = executable('test_lua_params', files('unit/test_lua_params.c', '../core/lua_params.c'),
   include_directories: test_inc, dependencies: [lcem_core_dep, lua_dep])
 test('unit/lua_params', test_lua_params, suite: 'unit')
@@ -67,3 +70,7 @@ test('outoftree/plugin', find_program('outoftree/run.sh'),
 bench_assembly = executable('bench_assembly', files('bench/bench_assembly.c'),
   dependencies: [lcem_core_dep])
 benchmark('assembly', bench_assembly, args: ['400', '160', '3'], depends: all_plugins, timeout: 1800)
+
+# ---- boundary data of the paper's scenarios, exact constraints, continuation
+test('scenarios/boundary_data', lcem_exe, args: ['run', files('scenarios/boundary_data.lua'), '--quiet'],
+  depends: all_plugins, suite: 'scenarios', timeout: 300)

@@ -138,8 +138,8 @@ function M.run(case)
   local scene = M.build(case, P)
   local tag = ("%s/%s_%s"):format(P.out, case, P.model)
   local info = scene:info()
-  print(("lcem: %s, %s model, %s reference, %s edges, top/bottom %s; mesh %s cells, %d control points, %d unknowns")
-    :format(case, P.model, P.reference, P.prescribed, P.top_bottom, P.cells, info.control_points, info.dofs))
+  print(("lcem: %s, %s model, %s reference, %s edges, top/bottom %s; mesh %s cells, %d control points, %d unknowns, %d free")
+    :format(case, P.model, P.reference, P.prescribed, P.top_bottom, P.cells, info.control_points, info.dofs, info.free))
   local stages = {}
   local function solve(name, gtol)
     stages[#stages + 1] = tag .. "_" .. name .. ".csv"
