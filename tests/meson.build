@@ -74,3 +74,24 @@ benchmark('assembly', bench_assembly, args: ['400', '160', '3'], depends: all_pl
 # ---- boundary data of the paper's scenarios, exact constraints, continuation
 test('scenarios/boundary_data', lcem_exe, args: ['run', files('scenarios/boundary_data.lua'), '--quiet'],
   depends: all_plugins, suite: 'scenarios', timeout: 300)
+
+# ---- scenarios: Lua scenarios asserting with error() (a failure exits non-zero)
+test('scenarios/homogeneous', lcem_exe, args: ['run', files('scenarios/homogeneous.lua')],
+  depends: all_plugins, suite: 'scenarios')
+test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua')],
+  depends: all_plugins, suite: 'scenarios')
+test('scenarios/check_paper', lcem_exe,
+  args: ['check', files('scenarios/check_paper.lua'),
+         '--set', 'cells=20x8', '--set', 'pressure=50', '--set', 'smoothing=1e-2'],
+  depends: all_plugins, suite: 'scenarios')
+
+# ---- discretisation tables for docs/discretisation.md (tools/make_docs_discretisation.sh)
+bench_discretisation = executable('bench_discretisation', files('bench/bench_discretisation.c'),
+  dependencies: [lcem_core_dep])
+benchmark('discretisation', bench_discretisation, depends: all_plugins, timeout: 1800)
+
+# ---- every backend on the real problem: same final energy from the same start
+test('scenarios/backends_agree', lcem_exe, args: ['run', files('scenarios/backends_agree.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 600)
+test('scenarios/backends_convex', lcem_exe, args: ['run', files('scenarios/backends_convex.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 600)

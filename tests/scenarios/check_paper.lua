@@ -1,0 +1,84 @@
+--[[
+tests/scenarios/check_paper.lua - Taylor tests of the assembled paper
+problem, term by term, for both director models and both reference
+states, with an imperfection pressure term.
+
+    lcem check tests/scenarios/check_paper.lua --set cells=20x8 --set pressure=50 --set smoothing=1e-2
+
+Under `lcem check` every scene:solve runs lcem_scene_check instead of a
+minimisation: at a randomly perturbed copy of the Down-Up initial guess
+(the two prescribed arcs blended linearly in X1), over the free variables
+after the elimination of the edge constraints, it fits the slopes of
+  r1(eps) = |Pi(z + eps d) - Pi(z) - eps g.d|               (>= 1.9)
+  r2(eps) = |Pi(z + eps d) - Pi(z) - eps g.d - eps^2/2 d.H d|  (>= 2.9)
+for each term alone, prints them, and `lcem check` exits non-zero if any
+term fails.  The scenario's parameters are the paper's (share/lcem/paper.lua,
+paper.declare); `model`, `reference` and `pressure_mode` are overridden
+here (with `prescribed` and `top_bottom`) because every combination is
+checked.  `pressure` must not be 0 (the pressure term is checked too).
+
+Why smoothing = 1e-2 in the test suite (tests/meson.build): with the
+default 1e-8, the unconstrained term in the isotropic reference is not
+smooth on the scale of the check's fixed steps.  Its lambda_max has a
+conical kink at isotropic Cbar (MODEL.md, hard spot 1), and the check's
+random perturbation (0.05 h per free coordinate) puts some quadrature
+point within |dev Cbar| ~ 1e-3 of it (positioned edges, 20x8: 9.4e-4,
+40x16: 1.1e-3), while
+the steps eps = 1e-2 ... 3.1e-4 move dev Cbar there by up to ~3e-3.  The
+Taylor expansion of lambda_max has a radius ~ |dev Cbar|, so the Hessian
+remainder only reaches its eps^3 law below eps ~ 1.5e-4 (measured on
+20x8: local slopes 2.80, 2.90, 2.95, 2.97, 3.05 for eps = 1.6e-4 ... 9.8e-6),
+outside the check's range, and the fitted slope comes out ~2.0.  With
+smoothing = 1e-2 lambda_max_eps is smooth on the step scale and the
+check tests the assembled chain rule, constraints and elimination of the
+same code paths.  The other terms do not depend on the smoothing.
+
+Why 20x8 cells: the check fits one slope over all six steps, and for
+some meshes the remainders are still pre-asymptotic at the large steps,
+even for the smooth terms.  Measured with these combinations: 30x12 gives
+a frozen/isotropic Hessian slope 2.74 (local slopes 2.04, 2.69, 2.87,
+2.94, 2.98 from eps = 1e-2 down, then 3.01 and round-off), 40x16 a
+frozen/nematic 2.89; 20x8 passes every term (lowest: 1.976 and 2.913).
+That is a limit of the check's fixed step range, not of the derivatives.
+
+Run with `lcem run` instead, the solves are real (one iteration of the
+`fire` backend each) and the scenario fails: it is meant for `lcem check`.
+]]
+
+local paper = require "lcem.paper"
+
+local P = paper.declare("down_up")
+if P.pressure == 0 then
+  error("check_paper: pressure = 0 leaves the pressure term out; pass --set pressure=VALUE (Pa)")
+end
+
+-- every model x reference; pressure modes and edge readings alternate
+local combos = {
+  { model = "frozen", reference = "isotropic", pressure_mode = "follower", prescribed = "positioned", top_bottom = "free" },
+  { model = "frozen", reference = "nematic", pressure_mode = "dead", prescribed = "clamped", top_bottom = "straight" },
+  { model = "unconstrained", reference = "isotropic", pressure_mode = "dead", prescribed = "clamped", top_bottom = "free" },
+  { model = "unconstrained", reference = "nematic", pressure_mode = "follower", prescribed = "positioned", top_bottom = "straight" },
+}
+
+local checked = 0
+for _, c in ipairs(combos) do
+  local Q = {}
+  for key, v in pairs(P) do Q[key] = v end
+  for key, v in pairs(c) do Q[key] = v end
+  local scene <close> = paper.build("down_up", Q)
+  local info = scene:info()
+  local nterms = 0
+  for _ in pairs(info.terms) do nterms = nterms + 1 end
+  if nterms ~= 3 then error(("check_paper: expected 3 terms (membrane, laplacian, pressure), the scene has %d"):format(nterms)) end
+  print(("check_paper: down_up, %s model, %s reference, %s pressure %g Pa, %s edges, top/bottom %s, %s cells, %d unknowns")
+    :format(Q.model, Q.reference, Q.pressure_mode, Q.pressure, Q.prescribed, Q.top_bottom, Q.cells, info.dofs))
+  local r = scene:solve { backend = "fire", max_iter = 1, name = Q.model .. "/" .. Q.reference, progress = false }
+  if r.status ~= "checked" then
+    error("check_paper: scene:solve returned '" .. r.status .. "': run this scenario with `lcem check`, not `lcem run`")
+  end
+  if r.bad ~= 0 then
+    print(("check_paper: %d term(s) FAILED for %s / %s"):format(r.bad, Q.model, Q.reference))
+  end
+  checked = checked + 1
+end
+print(("check_paper: %d scenes checked (lcem check fails the run if any term failed)"):format(checked))
