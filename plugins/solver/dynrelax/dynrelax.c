@@ -9,10 +9,11 @@
  * (default) or the consistent mass int B_i B_j dA (M^-1 by PCG).
  *
  * No hand-tuned step: dt = safety * 2 / sqrt(lambda_max(M^-1 K)) with
- * lambda_max from Gershgorin on the Hessian or Lanczos; eta is
- * critical damping of the lowest mode, 2 omega_min, with omega_min^2 the
- * secant Rayleigh quotient of the displacement from the start (Underwood's
- * adaptive DR), refreshed every damping_every steps.  Kinetic damping
+ * lambda_max from Lanczos (Hessian products, or gradient differences) or,
+ * on request, Gershgorin on the Hessian; eta is critical damping of the
+ * lowest mode, 2 omega_min, with omega_min^2 the secant Rayleigh quotient of
+ * the displacement over the last damping_every steps (a windowed variant of
+ * Underwood's adaptive DR), refreshed every damping_every steps.  Kinetic damping
  * (velocity reset at every kinetic-energy peak) is the alternative.
  *
  * Safety net (the step is stable by construction on the quadratic model;
@@ -58,9 +59,9 @@ static const lcem_param_spec dr_params[P_COUNT] = {
                   "sqrt(lambda_max(M^-1 K))"},
     [P_ESTIMATE] = {"estimate", LCEM_PARAM_ENUM, "1", 0, 0, 0, "auto|gershgorin|lanczos", {0, 0}, 0,
                     "how lambda_max(M^-1 K) is estimated: Gershgorin bound on the Hessian "
-                    "(rigorous; needs Hessians and the lumped mass), Lanczos with the Zhou-Li "
-                    "upper estimate (Hessian products, or gradient differences without "
-                    "Hessians), or auto (Gershgorin when possible)"},
+                    "(rigorous but 3x high on the sheet; needs Hessians and the lumped mass), "
+                    "Lanczos with the Zhou-Li upper estimate plus 5 % (Hessian products, or "
+                    "gradient differences without Hessians), or auto (= lanczos)"},
     [P_LANCZOS_STEPS] = {"lanczos_steps", LCEM_PARAM_INT, "1", 30, 2, 1000, NULL, {0, 0}, 0,
                          "Lanczos steps per estimate (each costs a Hessian product, or a "
                          "gradient evaluation without Hessians)"},
@@ -68,7 +69,8 @@ static const lcem_param_spec dr_params[P_COUNT] = {
                    "accepted steps between re-estimates of lambda_max during the motion (0: "
                    "only after a rejected step)"},
     [P_DAMPING] = {"damping", LCEM_PARAM_ENUM, "1", 0, 0, 0, "critical|kinetic", {0, 0}, 0,
-                   "critical: viscous c = eta M with eta = 2 omega_min adapted during the run; "
+                   "critical: viscous c = eta M with eta = 2 omega_min adapted during the run "
+                   "(omega_min^2 from the secant Rayleigh quotient of the last damping_every steps); "
                    "kinetic: no viscous damping, velocities reset at every kinetic-energy peak"},
     [P_DAMPING_FACTOR] = {"damping_factor", LCEM_PARAM_REAL, "1", 1.0, 0.0, 100.0, NULL, {0, 0}, 0,
                           "multiplier of the critical damping estimate: eta = factor * 2 * "
@@ -246,14 +248,24 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             }
             KEprev = KE;
         } else if (iter % o->damping_every == 0) {
-            /* secant Rayleigh quotient of the displacement u = x - x_start:
-             * u.(g - g_start) / u.M u, exact for a quadratic energy */
+            /* secant Rayleigh quotient of the displacement over the last
+             * damping_every steps, u = x - x_window_start:
+             * u.(g - g_window_start) / u.M u, exact for a quadratic energy.
+             * Over a window, the high modes only oscillate while the slow
+             * ones keep moving, so u is dominated by the slowest modes and
+             * the quotient tends to omega_min^2 (the more so the more
+             * overdamped the run is, which makes the estimate self-correcting).
+             * From the start instead (Underwood), u is the whole, nonlinear
+             * path: on the Down-Up sheet that gave 300 x omega_min^2 and a
+             * 17 x overdamped run (30790 steps instead of 973 at 20 x 8). */
             for (int64_t k = 0; k < n; k++) {
                 xt[k] = x[k] - xs[k];
                 gt[k] = g[k] - gs[k];
             }
             double umu = sc_mass_norm2(&mass, xt), q = sc_vec_dot(xt, gt, n);
             if (umu > 0.0 && q > 0.0) eta = o->damping_factor * 2.0 * sqrt(fmin(q / umu, lam));
+            sc_vec_copy(xs, x, n);
+            sc_vec_copy(gs, g, n);
         }
         if (o->refresh > 0 && iter % o->refresh == 0) {
             if ((status = sc_stiff_at(&st, x, g, err)) != 0) goto out;

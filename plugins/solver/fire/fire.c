@@ -64,8 +64,8 @@ static const lcem_param_spec fire_params[P_COUNT] = {
                    "factor by which alpha shrinks after n_min steps with P > 0"},
     [P_ESTIMATE] = {"estimate", LCEM_PARAM_ENUM, "1", 0, 0, 0, "auto|gershgorin|lanczos", {0, 0}, 0,
                     "how lambda_max(M^-1 K) for dt0 is estimated: Gershgorin bound on the Hessian, "
-                    "Lanczos (Hessian products or gradient differences), auto (Gershgorin when "
-                    "the problem has Hessians)"},
+                    "Lanczos with the Zhou-Li upper estimate plus 5 % (Hessian products or "
+                    "gradient differences), auto (= lanczos: Gershgorin is 3x high on the sheet)"},
     [P_LANCZOS_STEPS] = {"lanczos_steps", LCEM_PARAM_INT, "1", 30, 2, 1000, NULL, {0, 0}, 0,
                          "Lanczos steps of the estimate"},
     [P_ENERGY_TOL] = {"energy_tol", LCEM_PARAM_REAL, "1", 1e-4, 0.0, 1.0, NULL, {0, 0}, 0,

@@ -498,8 +498,19 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         sc_vec_copy(c.zb, c.zr, n);
         c.fb = c.fr;
     }
-    sc_message(res, "ipopt: %s after %ld iterations (Ipopt: %s%s)", sc_status_name(status), c.iter,
-               ip_status_name(st), why);
+    /* feasibility of Ipopt's own final x (the returned z is feasible by
+     * construction: expand(z) satisfies A x = b exactly) */
+    double viol = 0.0;
+    if (sc_vec_finite(x, nf))
+        for (int r = 0; r < m; r++) {
+            double sres = -p->b[r];
+            for (int q = p->A_rowptr[r]; q < p->A_rowptr[r + 1]; q++) sres += p->A_val[q] * x[p->A_colind[q]];
+            viol = fmax(viol, fabs(sres));
+        }
+    else
+        viol = INFINITY;
+    sc_message(res, "ipopt: %s after %ld iterations (Ipopt: %s%s; final |Ax - b|_inf = %.1e m)",
+               sc_status_name(status), c.iter, ip_status_name(st), why, viol);
     if (status < 0) lcem_error_set(err, status, "%s", res->message);
 
 out:

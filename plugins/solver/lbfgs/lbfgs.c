@@ -21,7 +21,11 @@
  * NLopt has no iteration callback: report() is called after every
  * evaluation that lowers the best energy (its count is the iteration count),
  * and a positive return forces NLopt to stop ("lower" within the rounding of
- * the energy means a lower gradient norm).  Inadmissible points (+inf)
+ * the energy means a lower gradient norm).  That rounding is measured once at
+ * the start (sc_fnoise, 8 evaluations): on the sheet it is ~7e-21 J whatever
+ * the energy, 60 times 8 eps |Pi| at a Down-Up minimum (|Pi| ~ 1e-7 J, a sum
+ * of point densities of ~15 N/m); with 8 eps |Pi| alone the best point was
+ * chosen by rounding noise and the run stalled at gnorm 7e-9 (40 x 16).  Inadmissible points (+inf)
  * go to NLopt as HUGE_VAL with a zero gradient: its line search then
  * bisects.  The best evaluated point is kept here (NLopt's x need not be
  * it) and returned.  docs/backends.md has the result-code table.
@@ -78,6 +82,7 @@ typedef struct lb_run {
     double *zb, *gb, fb, gnb; /* best point so far, its gradient norm */
     double *zr, *gr;  /* reference point of the surrogate objective */
     int sur;          /* 1: NLopt sees the surrogate (see lb_objective) */
+    double fnoise;    /* rounding noise of the energy (J), sc_fnoise at the start */
     long nev, iter;
     int stop;   /* positive status from report() */
     int failed; /* negative host error */
@@ -119,7 +124,7 @@ static double lb_objective(unsigned n, const double *y, double *grad, void *data
     /* "better": lower energy, or, within the rounding of the energy, a lower
      * gradient norm (near a minimiser the energy stops resolving progress
      * long before the gradient does) */
-    double noise = 8.0 * DBL_EPSILON * fabs(r->fb), gn = -1.0;
+    double noise = fmax(8.0 * DBL_EPSILON * fabs(r->fb), 2.0 * r->fnoise), gn = -1.0;
     int better = f < r->fb - noise;
     if (!better && f <= r->fb + noise) better = (gn = sc_gnorm(p, r->g)) < r->gnb;
     if (better) {
@@ -242,6 +247,7 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     for (int64_t k = 0; k < n; k++)
         r.D[k] = o->mass_metric && p->mass_lumped ? sqrt(mbar / p->mass_lumped[k]) : 1.0;
     if ((status = sc_stiff_init(&st, p, p->hess_pattern && p->hessian, &r.nev, &nh, err)) != 0) goto out;
+    if ((status = sc_fnoise(p, r.zb, r.fb, &r.nev, &r.fnoise, err)) != 0) goto out;
 
     nlopt_result nr = NLOPT_FAILURE;
     int capped = 0;
@@ -291,11 +297,12 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         if (!own_stop || !(r.fb < f_before || r.gnb < gn_before) || run == o->restarts) break;
         /* progress hidden in the rounding of the energy: go on with the
          * surrogate objective */
-        if (!r.sur && f_before - r.fb <= 1e3 * 8.0 * DBL_EPSILON * fabs(f_before)) r.sur = 1;
-        char msg[200];
+        if (!r.sur && f_before - r.fb <= 1e3 * fmax(8.0 * DBL_EPSILON * fabs(f_before), r.fnoise)) r.sur = 1;
+        char msg[300];
         snprintf(msg, sizeof msg,
-                 "lbfgs: NLopt stopped (%s) before the host's rule; restart %d from the best point%s",
-                 nlopt_name(nr), run + 1, r.sur ? " (energy differences by the trapezoidal rule)" : "");
+                 "lbfgs: NLopt stopped (%s) before the host's rule (gnorm %.3e, %ld evaluations so far); "
+                 "restart %d from the best point%s",
+                 nlopt_name(nr), r.gnb, r.nev, run + 1, r.sur ? " (energy differences by the trapezoidal rule)" : "");
         sc_log(p, 0, msg);
     }
 
