@@ -273,17 +273,16 @@ static int fit_edge(builder *b, int edge, const lcem_edge_spec *sp, lcem_error *
             }
         }
     double *Gr = NULL, *u = NULL, *res = NULL, *G0 = NULL;
-    int pinned[2] = {-1, -1};
     if (!rc) {
-        /* The traces of the unknowns are not independent (2n+5 functions
-         * span the 2n+3-dimensional space of C2 quartic traces), so the
-         * normal equations are singular.  Iterated Tikhonov: factor G + D
-         * with D = 1e-4 diag(G), start at the obvious guess g (each control
-         * point at gamma of its own reference position, off the edge along
-         * the slope) and refine u <- u + (G + D)^-1 (r - G u).  This
-         * converges to the least-squares fit nearest to g: the invisible
-         * components stay at the guess, the fitted curve is the exact L2
-         * fit, and the factor stays well conditioned. */
+        /* The traces of the unknowns are not independent (for a positioned
+         * edge 2n+5 functions span the 2n+3-dimensional space of C2 quartic
+         * traces), so the normal equations are singular.  The Cholesky
+         * factorisation pins every unknown whose pivot vanishes (it depends
+         * on earlier ones) at the obvious guess g -- each control point at
+         * gamma of its own reference position, off the edge along the slope
+         * -- and solves for the rest; a few steps of iterative refinement
+         * u <- u + L^-T L^-1 (r - G u) on the unpinned unknowns then give the
+         * exact least-squares fit to round-off. */
         Gr = malloc(sizeof(double) * (size_t)nu * (bw + 1));
         G0 = malloc(sizeof(double) * (size_t)nu * (bw + 1));
         u = malloc(sizeof(double) * (size_t)nu * 3);
@@ -294,8 +293,6 @@ static int fit_edge(builder *b, int edge, const lcem_edge_spec *sp, lcem_error *
         const double hp = edge < 2 ? m->h1 : m->h2;
         memcpy(Gr, G, sizeof(double) * (size_t)nu * (bw + 1));
         memcpy(G0, G, sizeof(double) * (size_t)nu * (bw + 1));
-        double gmax = 0;
-        for (int i = 0; i < nu; i++) gmax = fmax(gmax, G[(size_t)i * (bw + 1)]);
         for (int k = -1; k <= n + 1 && !rc; k++)
             for (int slot = 0; slot < per && !rc; slot++) {
                 int i = per * (k + 1) + slot, line = clamped ? slot - 1 : (slot ? -1 : 0);
@@ -309,27 +306,38 @@ static int fit_edge(builder *b, int edge, const lcem_edge_spec *sp, lcem_error *
                         memcpy(sl, ref_slope, sizeof sl);
                     for (int c = 0; c < 3; c++) u[(size_t)i * 3 + c] += line * hp * sl[c];
                 }
-                Gr[(size_t)i * (bw + 1)] += (clamped ? 1e-4 : 1e-12) * gmax;
             }
-        /* positioned: the two end pairs d_{-1}, d_n carry the two dependent
-         * directions; hold them at the guess so that G is regular */
-        if (!clamped && !rc)
+        int *dep = rc ? NULL : calloc((size_t)nu, sizeof(int));
+        /* positioned: the two end pairs d_{-1}, d_n (first and last existing
+         * ghosts) carry the two dependent directions; hold them at the guess */
+        if (!clamped && dep)
             for (int e2 = 0; e2 < 2; e2++) {
-                int kend = shift > 0 ? (e2 ? n : -1) : (e2 ? n + 1 : 0); /* first/last existing ghost */
+                int kend = shift > 0 ? (e2 ? n : -1) : (e2 ? n + 1 : 0);
                 int i = per * (kend + 1) + 1;
                 for (int k = 0; k <= bw; k++) {
-                    if (k <= i) G[(size_t)i * (bw + 1) + k] = k ? 0 : 1;
-                    if (i + k < nu && k) G[(size_t)(i + k) * (bw + 1) + k] = 0;
                     if (k <= i) Gr[(size_t)i * (bw + 1) + k] = k ? 0 : 1;
                     if (i + k < nu && k) Gr[(size_t)(i + k) * (bw + 1) + k] = 0;
                 }
-                pinned[e2] = i;
             }
-        int bad = rc ? 0 : lcem_dense_band_cholesky(nu, bw, Gr);
+        if (!rc && !dep) rc = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory fitting the %s", owner_name[edge]);
+        /* clamped: no exact null space is known; a small Tikhonov shift
+         * (1e-4 of the largest diagonal) keeps the factor regular and the
+         * refinement below removes its bias (iterated Tikhonov) */
+        if (clamped && !rc) {
+            double gmax = 0;
+            for (int i = 0; i < nu; i++) gmax = fmax(gmax, G[(size_t)i * (bw + 1)]);
+            for (int i = 0; i < nu; i++) Gr[(size_t)i * (bw + 1)] += 1e-4 * gmax;
+        }
+        int bad = rc ? 0 : lcem_dense_band_cholesky_pinned(nu, bw, Gr, 0.0, dep);
+        if (!clamped && dep)
+            for (int e2 = 0; e2 < 2; e2++) dep[per * ((shift > 0 ? (e2 ? n : -1) : (e2 ? n + 1 : 0)) + 1) + 1] = 1;
         if (bad)
             rc = lcem_error_set(err, LCEM_ERR_NUMERIC, "fitting the %s: singular normal equations (pivot %d)",
                                 owner_name[edge], bad);
-        for (int it = 0; it < 200 && !rc; it++) {
+        int converged = 0;
+        double rprev = INFINITY, ufin = 0;
+        const int maxit = clamped ? 20000 : 1000;
+        for (int it = 0; it < maxit && !rc && !converged; it++) {
             /* res = r - G u with G symmetric banded (lower storage) */
             double rn = 0, un = 0;
             for (int i = 0; i < nu; i++)
@@ -344,18 +352,36 @@ static int fit_edge(builder *b, int edge, const lcem_edge_spec *sp, lcem_error *
                         if (k) res[(size_t)j * 3 + c] -= gv * u[(size_t)i * 3 + c];
                     }
                 }
-            for (int e2 = 0; e2 < 2; e2++)
-                if (pinned[e2] >= 0)
-                    for (int c = 0; c < 3; c++) res[(size_t)pinned[e2] * 3 + c] = 0;
+            for (int i = 0; i < nu; i++)
+                if (dep[i])
+                    for (int c = 0; c < 3; c++) res[(size_t)i * 3 + c] = 0;
             lcem_dense_band_solve(nu, bw, Gr, 3, res);
             for (int i = 0; i < 3 * nu; i++) {
-                u[i] += res[i];
                 rn = fmax(rn, fabs(res[i]));
                 un = fmax(un, fabs(u[i]));
             }
-            if (rn <= 1e-16 * un) break;
+            /* stop when the corrections stop shrinking (round-off reached):
+             * that last correction is noise and is not applied */
+            if (it > 0 && rn > (clamped ? 0.9999 : 0.5) * rprev && rprev <= 1e-9 * un) {
+                converged = 1;
+                break;
+            }
+            for (int i = 0; i < 3 * nu; i++) u[i] += res[i];
+            rprev = rn;
+            ufin = un;
+            if (rn <= 1e-15 * un) converged = 1;
         }
+        /* round-off noise in the last corrections of an ill-conditioned fit
+         * is accepted below 1e-6 of the control points' size; beyond that
+         * the fit failed */
+        if (!converged && rprev <= 1e-6 * ufin) converged = 1;
+        if (!rc && !converged)
+            rc = lcem_error_set(err, LCEM_ERR_NUMERIC,
+                                "fitting the %s: the least-squares refinement did not converge in %d steps "
+                                "(a degenerate curve or mesh?)",
+                                owner_name[edge], maxit);
         if (!rc) memcpy(r, u, sizeof(double) * (size_t)nu * 3);
+        free(dep);
     }
     free(Gr);
     free(G0);

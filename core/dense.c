@@ -63,17 +63,31 @@ int lcem_dense_psd_project(int n, double *A, double *work)
     return neg;
 }
 
-int lcem_dense_band_cholesky(int n, int bw, double *G)
+int lcem_dense_band_cholesky(int n, int bw, double *G) { return lcem_dense_band_cholesky_pinned(n, bw, G, 0, NULL); }
+
+int lcem_dense_band_cholesky_pinned(int n, int bw, double *G, double tol, int *pinned)
 {
     const int w = bw + 1;
 #define Gb(i, k) G[(size_t)(i) * w + (k)] /* entry (i, i-k) */
     for (int i = 0; i < n; i++) {
+        if (pinned) pinned[i] = 0;
+        double d0 = Gb(i, 0);
         int j0 = i - bw < 0 ? 0 : i - bw;
         for (int j = j0; j <= i; j++) {
+            if (j < i && pinned && pinned[j]) { /* decoupled from pinned unknowns */
+                Gb(i, i - j) = 0;
+                continue;
+            }
             double s = Gb(i, i - j);
             int k0 = i - bw < 0 ? 0 : i - bw;
             for (int k = k0; k < j; k++) s -= Gb(i, i - k) * Gb(j, j - k);
             if (j == i) {
+                if (pinned && !(s > tol * d0)) { /* dependent on earlier unknowns: pin it */
+                    pinned[i] = 1;
+                    for (int k = j0; k < i; k++) Gb(i, i - k) = 0;
+                    Gb(i, 0) = 1;
+                    break;
+                }
                 if (!(s > 0)) return i + 1;
                 Gb(i, 0) = sqrt(s);
             } else {

@@ -20,6 +20,11 @@ int lcem_dense_psd_project(int n, double *A, double *work);
  * G: n x (bw + 1) lower band storage, G[i][k] = G(i, i - k).  Returns 0, or
  * the 1-based index of a non-positive pivot. */
 int lcem_dense_band_cholesky(int n, int bw, double *G);
+/* The same for a positive semidefinite G: an unknown whose pivot falls to
+ * <= tol times its diagonal depends on the earlier ones; it is decoupled
+ * (its row and column of the factor become the identity's) and flagged in
+ * pinned[n].  Never fails for tol > 0 on a semidefinite G. */
+int lcem_dense_band_cholesky_pinned(int n, int bw, double *G, double tol, int *pinned);
 /* Solve L L^T y = r in place with the factor from lcem_dense_band_cholesky;
  * r: n x nrhs row-major. */
 void lcem_dense_band_solve(int n, int bw, const double *L, int nrhs, double *r);
