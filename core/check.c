@@ -25,21 +25,19 @@ static void symv(const lcem_reduced *r, const double *v, const double *x, double
         }
 }
 
-static double fit_slope(const double *eps, const double *r, int n)
+/* The slope of log r against log eps in the asymptotic range: the mean of
+ * the pairwise slopes of the (up to) three smallest steps whose remainders
+ * are both well above the round-off floor.  NaN if there are none. */
+static double asymptotic_slope(const double *eps, const double *r, int n, double floor_)
 {
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    double sum = 0;
     int k = 0;
-    for (int i = 0; i < n; i++) {
-        if (!(r[i] > 0)) continue;
-        double x = log(eps[i]), y = log(r[i]);
-        sx += x;
-        sy += y;
-        sxx += x * x;
-        sxy += x * y;
+    for (int i = n - 2; i >= 0 && k < 3; i--) {
+        if (!(r[i] > 100 * floor_) || !(r[i + 1] > 100 * floor_)) continue;
+        sum += log(r[i] / r[i + 1]) / log(eps[i] / eps[i + 1]);
         k++;
     }
-    if (k < 2) return NAN;
-    return (k * sxy - sx * sy) / (k * sxx - sx * sx);
+    return k ? sum / k : NAN;
 }
 
 static int eval_z(lcem_scene *s, const double *z, double *f, double *gz, lcem_error *err)
@@ -98,9 +96,13 @@ int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, FILE *out,
             symv(&s->red, hv, d, Hd);
             for (int64_t k = 0; k < n; k++) dHd += d[k] * Hd[k];
         }
-        double eps[6], r1[6], r2[6];
+        /* steps from 1e-2 down to 3e-7 of d: kinks of the energy (the
+         * smoothed lambda_max near isotropic Cbar) spoil the large steps, round-off
+         * the small ones; the slope is taken in between (see asymptotic_slope) */
+        enum { NE = 16 };
+        double eps[NE], r1[NE], r2[NE];
         double e0 = 1e-2;
-        for (int i = 0; i < 6; i++) {
+        for (int i = 0; i < NE; i++) {
             eps[i] = e0 * pow(0.5, i);
             for (int64_t k = 0; k < n; k++) zt[k] = z[k] + eps[i] * d[k];
             double f;
@@ -109,15 +111,11 @@ int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, FILE *out,
             r2[i] = fabs(f - f0 - eps[i] * gd - 0.5 * eps[i] * eps[i] * dHd);
         }
         if (rc) break;
-        /* round-off floor: ignore remainders below 1e-13 of the energy scale */
-        double floor_ = 1e-13 * (fabs(f0) + fabs(eps[0] * gd) + 1e-300);
-        for (int i = 0; i < 6; i++) {
-            if (r1[i] < floor_) r1[i] = 0;
-            if (r2[i] < floor_) r2[i] = 0;
-        }
-        res->slope1[t] = fit_slope(eps, r1, 6);
-        res->slope2[t] = has_h ? fit_slope(eps, r2, 6) : NAN;
-        int exact1 = r1[0] == 0, exact2 = has_h && r2[0] == 0; /* linear/quadratic terms */
+        /* round-off floor of the energy differences */
+        double floor_ = 1e-14 * (fabs(f0) + fabs(eps[0] * gd) + 1e-300);
+        res->slope1[t] = asymptotic_slope(eps, r1, NE, floor_);
+        res->slope2[t] = has_h ? asymptotic_slope(eps, r2, NE, floor_) : NAN;
+        int exact1 = r1[0] <= floor_, exact2 = has_h && r2[0] <= floor_; /* linear/quadratic terms */
         res->pass[t] = (exact1 || res->slope1[t] >= 1.9) && (!has_h || exact2 || res->slope2[t] >= 2.9);
         if (out) {
             fprintf(out, "check %-16s energy %.6e J  gradient slope %s%.3f", s->terms[t]->label, f0,

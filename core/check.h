@@ -3,9 +3,11 @@
  *   r1(eps) = |Pi(z + eps d) - Pi(z) - eps g.d|              ~ eps^2
  *   r2(eps) = |Pi(z + eps d) - Pi(z) - eps g.d - eps^2/2 d.H d| ~ eps^3
  * at a randomly perturbed copy of the current configuration, over the free
- * variables (so constraints and elimination are checked too).  The printed
- * slopes are the fitted log-log slopes; a term passes with r1 slope >= 1.9
- * and (if it has a Hessian) r2 slope >= 2.9.
+ * variables (so constraints and elimination are checked too), with steps
+ * eps = 1e-2 .. 3e-7 (times a random direction of size h).  The printed
+ * slopes are the asymptotic log-log slopes: the mean pairwise slope of the
+ * smallest steps whose remainders stand clear of round-off.  A term passes
+ * with r1 slope >= 1.9 and (if it has a Hessian) r2 slope >= 2.9.
  */
 #ifndef LCEM_CHECK_H
 #define LCEM_CHECK_H

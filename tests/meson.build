@@ -82,7 +82,7 @@ test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/check_paper', lcem_exe,
   args: ['check', files('scenarios/check_paper.lua'),
-         '--set', 'cells=20x8', '--set', 'pressure=50', '--set', 'smoothing=1e-2'],
+         '--set', 'cells=20x8', '--set', 'pressure=50'],
   depends: all_plugins, suite: 'scenarios')
 
 # ---- discretisation tables for docs/discretisation.md (tools/make_docs_discretisation.sh)

@@ -3,7 +3,7 @@ tests/scenarios/check_paper.lua - Taylor tests of the assembled paper
 problem, term by term, for both director models and both reference
 states, with an imperfection pressure term.
 
-    lcem check tests/scenarios/check_paper.lua --set cells=20x8 --set pressure=50 --set smoothing=1e-2
+    lcem check tests/scenarios/check_paper.lua --set cells=20x8 --set pressure=50
 
 Under `lcem check` every scene:solve runs lcem_scene_check instead of a
 minimisation: at a randomly perturbed copy of the Down-Up initial guess
@@ -17,32 +17,14 @@ paper.declare); `model`, `reference` and `pressure_mode` are overridden
 here (with `prescribed` and `top_bottom`) because every combination is
 checked.  `pressure` must not be 0 (the pressure term is checked too).
 
-Why smoothing = 1e-2 in the test suite (tests/meson.build): with the
-default 1e-8, the unconstrained term in the isotropic reference is not
-smooth on the scale of the check's fixed steps.  Its lambda_max has a
-conical kink at isotropic Cbar (MODEL.md, hard spot 1), and the check's
-random perturbation (0.05 h per free coordinate) puts some quadrature
-point within |dev Cbar| ~ 1e-3 of it (positioned edges, 20x8: 9.4e-4,
-40x16: 1.1e-3), while
-the steps eps = 1e-2 ... 3.1e-4 move dev Cbar there by up to ~3e-3.  The
-Taylor expansion of lambda_max has a radius ~ |dev Cbar|, so the Hessian
-remainder only reaches its eps^3 law below eps ~ 1.5e-4 (measured on
-20x8: local slopes 2.80, 2.90, 2.95, 2.97, 3.05 for eps = 1.6e-4 ... 9.8e-6),
-outside the check's range, and the fitted slope comes out ~2.0.  With
-smoothing = 1e-2 lambda_max_eps is smooth on the step scale and the
-check tests the assembled chain rule, constraints and elimination of the
-same code paths.  The other terms do not depend on the smoothing.
-
-Why 20x8 cells: the check fits one slope over all six steps, and for
-some meshes the remainders are still pre-asymptotic at the large steps,
-even for the smooth terms.  Measured with these combinations: 30x12 gives
-a frozen/isotropic Hessian slope 2.74 (local slopes 2.04, 2.69, 2.87,
-2.94, 2.98 from eps = 1e-2 down, then 3.01 and round-off), 40x16 a
-frozen/nematic 2.89; 20x8 passes every term (lowest: 1.976 and 2.913).
-That is a limit of the check's fixed step range, not of the derivatives.
-
-Run with `lcem run` instead, the solves are real (one iteration of the
-`fire` backend each) and the scenario fails: it is meant for `lcem check`.
+The check's steps run from 1e-2 down to 3e-7 and it reports the
+asymptotic slope (the smallest steps whose remainders stand clear of
+round-off; core/check.h).  That matters for the unconstrained term in the
+isotropic reference: its lambda_max has a conical kink at isotropic Cbar
+(MODEL.md, hard spot 1), smoothed at the scale `smoothing` = 1e-8, and the
+random perturbation puts some quadrature point within |dev Cbar| ~ 1e-3 of
+it, so only steps below ~1e-4 are in the Taylor regime; the default
+smoothing is checked as it is used.
 ]]
 
 local paper = require "lcem.paper"
