@@ -41,6 +41,7 @@ enum {
     P_LANCZOS_STEPS,
     P_ENERGY_TOL,
     P_N_NEG_MAX,
+    P_REFRESH,
     P_COUNT
 };
 
@@ -73,11 +74,14 @@ static const lcem_param_spec fire_params[P_COUNT] = {
                       "(|Pi| + energy released so far) is not taken"},
     [P_N_NEG_MAX] = {"n_neg_max", LCEM_PARAM_INT, "1", 2000, 1, 1e9, NULL, {0, 0}, 0,
                      "consecutive steps with P <= 0 after which the run counts as stalled"},
+    [P_REFRESH] = {"refresh", LCEM_PARAM_INT, "1", 500, 0, 1e9, NULL, {0, 0}, 0,
+                   "accepted steps between re-estimates of lambda_max, which reset dt0, dt_max and "
+                   "dt_min (0 = only at the start)"},
 };
 
 typedef struct fire_opts {
     double dt0_factor, dt_max_factor, f_inc, f_dec, alpha_start, f_alpha, energy_tol;
-    long n_min, n_neg_max;
+    long n_min, n_neg_max, refresh;
     int estimate, lanczos_steps;
 } fire_opts;
 
@@ -96,6 +100,7 @@ static int fire_create(void **state, const lcem_param_value *v, lcem_error *err)
     o->lanczos_steps = (int)v[P_LANCZOS_STEPS].i;
     o->energy_tol = v[P_ENERGY_TOL].r;
     o->n_neg_max = (long)v[P_N_NEG_MAX].i;
+    o->refresh = (long)v[P_REFRESH].i;
     *state = o;
     return 0;
 }
@@ -142,8 +147,9 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
     if ((status = sc_stiff_at(&st, x, g, err)) != 0) goto out;
     if ((status = sc_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_EST], &lam, err)) != 0)
         goto out;
-    const double dt0 = o->dt0_factor * 2.0 / sqrt(lam);
-    const double dt_max = o->dt_max_factor * dt0, dt_min = 0.02 * dt0, f_start = f;
+    double dt0 = o->dt0_factor * 2.0 / sqrt(lam);
+    double dt_max = o->dt_max_factor * dt0, dt_min = 0.02 * dt0;
+    const double f_start = f;
     double alpha = o->alpha_start, fa = f; /* fa: energy at xa, the last evaluated point */
     dt = dt0;
     sc_vec_zero(v, n);
@@ -213,6 +219,18 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
             sc_vec_copy(xb, x, n);
         }
         if ((status = sc_report(p, iter, nev, f, g, sqrt(step), x)) != 0) break;
+        /* The start's stiffness can be far from the run's: at C = I the kinked
+         * lambda_max of the unconstrained term puts 1/smoothing into the
+         * Hessian, and dt_max fixed there stalls the run (scripts/hard/flat_start.lua). */
+        if (o->refresh > 0 && iter % o->refresh == 0) {
+            if ((status = sc_stiff_at(&st, x, g, err)) != 0) goto out;
+            if ((status = sc_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_EST], &lam, err)) != 0)
+                goto out;
+            dt0 = o->dt0_factor * 2.0 / sqrt(lam);
+            dt_max = o->dt_max_factor * dt0;
+            dt_min = 0.02 * dt0;
+            dt = fmin(fmax(dt, dt_min), dt_max);
+        }
     }
 
 out:
