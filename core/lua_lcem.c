@@ -69,6 +69,7 @@
 #include "check.h"
 #include "lua_output.h"
 #include "lua_params.h"
+#include "stability.h"
 
 #include <errno.h>
 #include <lauxlib.h>
@@ -96,45 +97,8 @@ static lcem_lua_host *get_host(lua_State *L)
     return h;
 }
 
-/* "file:line" of the caller `level` up, without the trailing ": ". */
-static void where_of(lua_State *L, int level, char *buf, size_t size)
-{
-    luaL_where(L, level);
-    snprintf(buf, size, "%s", lua_tostring(L, -1));
-    lua_pop(L, 1);
-    for (size_t n = strlen(buf); n > 0 && (buf[n - 1] == ' ' || buf[n - 1] == ':'); n--) buf[n - 1] = '\0';
-    if (!buf[0]) snprintf(buf, size, "?");
-}
-
 /* Raise at an explicit "file:line" (no trailing colon). */
 #define RAISE_AT(L, at, ...) lcem_lua_raise((L), 0, (at), __VA_ARGS__)
-
-/* Every key of the table at idx must be a string among keys[] (NULL-ended). */
-static void check_keys(lua_State *L, int idx, const char *const *keys, const char *owner, const char *at)
-{
-    idx = lua_absindex(L, idx);
-    lua_pushnil(L);
-    while (lua_next(L, idx)) {
-        char val[64], key[64];
-        if (lua_type(L, -2) != LUA_TSTRING)
-            RAISE_AT(L, at, "%s: keys must be names (key = value), got the key %s (= %s)", owner,
-                     lcem_lua_describe(L, -2, key, sizeof key), lcem_lua_describe(L, -1, val, sizeof val));
-        const char *k = lua_tostring(L, -2);
-        int ok = 0;
-        for (const char *const *p = keys; *p; p++)
-            if (strcmp(*p, k) == 0) ok = 1;
-        if (!ok) {
-            char list[512] = "";
-            for (const char *const *p = keys; *p; p++) {
-                size_t used = strlen(list);
-                snprintf(list + used, sizeof list - used, "%s%s", p == keys ? "" : ", ", *p);
-            }
-            RAISE_AT(L, at, "%s: unknown key '%s' (= %s); known keys: %s", owner, k,
-                     lcem_lua_describe(L, -1, val, sizeof val), list);
-        }
-        lua_pop(L, 1);
-    }
-}
 
 /* Optional number field in [lo, hi] (finite); returns 1 if present. */
 static int opt_number(lua_State *L, int t, const char *key, double lo, double hi, int lo_open, double *out,
@@ -286,7 +250,7 @@ static int l_term(lua_State *L)
     memset(t, 0, sizeof *t);
     t->ops = ops;
     snprintf(t->label, sizeof t->label, "%s", label);
-    where_of(L, 1, t->where, sizeof t->where);
+    lcem_lua_where(L, 1, t->where, sizeof t->where);
     luaL_setmetatable(L, TERM_MT);
     char owner[LCEM_LUA_OWNER_MAX];
     snprintf(owner, sizeof owner, "term '%s'", name);
@@ -479,7 +443,7 @@ static void read_boundary(lua_State *L, int idx, int e, const double size[2], bc
                  lcem_lua_describe(L, -1, val, sizeof val));
     lua_pop(L, 1);
     const char *at = b->where;
-    check_keys(L, idx, keys, owner, at);
+    lcem_lua_check_keys(L, idx, keys, owner, at);
     const char *kind = opt_string(L, idx, "kind", owner, at);
     if (!kind)
         RAISE_AT(L, at, "%s: 'kind' is missing; use \"positioned\" or \"clamped\"", owner);
@@ -661,13 +625,13 @@ static int l_scene(lua_State *L)
     static const char *const bkeys[] = {"left", "right", "bottom", "top", NULL};
     lcem_lua_host *host = get_host(L);
     char at[LCEM_LUA_WHERE_MAX], val[64];
-    where_of(L, 1, at, sizeof at);
+    lcem_lua_where(L, 1, at, sizeof at);
     if (lua_type(L, 1) != LUA_TTABLE)
         return RAISE_AT(L, at, "lcem.scene: expects a table { size = ..., cells = ..., terms = ..., boundary = ... }, "
                         "got %s", lcem_lua_describe(L, 1, val, sizeof val));
     lua_settop(L, 1);
     luaL_checkstack(L, 48, "lcem.scene");
-    check_keys(L, 1, keys, "lcem.scene", at);
+    lcem_lua_check_keys(L, 1, keys, "lcem.scene", at);
 
     /* 1. Validate everything while no C resource exists. */
     lcem_scene_opts opts = LCEM_SCENE_OPTS_DEFAULT;
@@ -722,7 +686,7 @@ static int l_scene(lua_State *L)
     if (ty != LUA_TNIL && ty != LUA_TTABLE)
         return RAISE_AT(L, at, "lcem.scene: 'boundary' must be a table { left = ..., right = ..., bottom = ..., top = ... }, "
                         "got %s", lcem_lua_describe(L, -1, val, sizeof val));
-    if (ty == LUA_TTABLE) check_keys(L, 3, bkeys, "lcem.scene: boundary", at);
+    if (ty == LUA_TTABLE) lcem_lua_check_keys(L, 3, bkeys, "lcem.scene: boundary", at);
     for (int e = 0; e < 4; e++) {
         if (ty == LUA_TTABLE)
             lua_getfield(L, 3, edge_names[e]);
@@ -922,6 +886,61 @@ static int scene_evaluate(lua_State *L)
     return 1;
 }
 
+/* scene:stability{ k = 4 } -> { eigenvalues = {...} (N/m^3, ascending),
+ * positive_definite, negative, zero, shift, residuals = {...}, converged,
+ * iterations, time } : the smallest eigenvalues of the constrained exact
+ * Hessian in the lumped-mass metric (core/stability.h). */
+static int scene_stability(lua_State *L)
+{
+    static const char *const keys[] = {"k", NULL};
+    scene_ud *sc = check_scene(L, 1);
+    char at[LCEM_LUA_WHERE_MAX];
+    lcem_lua_where(L, 1, at, sizeof at);
+    long long k = 4;
+    if (!lua_isnoneornil(L, 2)) {
+        if (lua_type(L, 2) != LUA_TTABLE) return RAISE_AT(L, at, "scene:stability: expects a table { k = ... } or nothing");
+        lcem_lua_check_keys(L, 2, keys, "scene:stability", at);
+        opt_integer(L, 2, "k", 1, LCEM_STABILITY_MAX_K, &k, "scene:stability", at);
+    }
+    double lam[LCEM_STABILITY_MAX_K];
+    lcem_stability_info info;
+    lcem_error err;
+    lcem_error_clear(&err);
+    memset(&info, 0, sizeof info);
+    int rc = lcem_scene_stability(sc->s, (int)k, lam, &info, &err);
+    if (rc < 0) return RAISE_AT(L, at, "scene:stability: %s", err.msg);
+    lua_createtable(L, 0, 10);
+    lua_createtable(L, (int)k, 0);
+    for (int i = 0; i < info.k; i++) {
+        lua_pushnumber(L, lam[i]);
+        lua_rawseti(L, -2, i + 1);
+    }
+    lua_setfield(L, -2, "eigenvalues");
+    lua_createtable(L, (int)k, 0);
+    for (int i = 0; i < info.k; i++) {
+        lua_pushnumber(L, info.residual[i]);
+        lua_rawseti(L, -2, i + 1);
+    }
+    lua_setfield(L, -2, "residuals");
+    lua_pushboolean(L, info.positive_definite);
+    lua_setfield(L, -2, "positive_definite");
+    lua_pushinteger(L, info.negative);
+    lua_setfield(L, -2, "negative");
+    lua_pushinteger(L, info.zero);
+    lua_setfield(L, -2, "zero");
+    lua_pushnumber(L, info.shift);
+    lua_setfield(L, -2, "shift");
+    lua_pushinteger(L, info.converged);
+    lua_setfield(L, -2, "converged");
+    lua_pushinteger(L, info.iterations);
+    lua_setfield(L, -2, "iterations");
+    lua_pushnumber(L, info.time_hessian + info.time_factor + info.time_lanczos);
+    lua_setfield(L, -2, "time");
+    lua_pushboolean(L, rc == 0);
+    lua_setfield(L, -2, "ok");
+    return 1;
+}
+
 static int find_term(lua_State *L, scene_ud *sc, int idx, const char *method)
 {
     char val[64];
@@ -996,13 +1015,13 @@ static int scene_set_boundary(lua_State *L)
     static const char *const bkeys[] = {"left", "right", "bottom", "top", NULL};
     scene_ud *sc = check_scene(L, 1);
     char at[LCEM_LUA_WHERE_MAX], val[64];
-    where_of(L, 1, at, sizeof at);
+    lcem_lua_where(L, 1, at, sizeof at);
     if (lua_type(L, 2) != LUA_TTABLE)
         return RAISE_AT(L, at, "scene:set_boundary: expects a table { left = ..., right = ..., bottom = ..., top = ... }, "
                         "got %s", lcem_lua_describe(L, 2, val, sizeof val));
     lua_settop(L, 2);
     luaL_checkstack(L, 24, "scene:set_boundary");
-    check_keys(L, 2, bkeys, "scene:set_boundary", at);
+    lcem_lua_check_keys(L, 2, bkeys, "scene:set_boundary", at);
     bc_spec bc[4];
     int given[4];
     for (int e = 0; e < 4; e++) {
@@ -1141,12 +1160,12 @@ static int scene_solve(lua_State *L)
     scene_ud *sc = check_scene(L, 1);
     lcem_lua_host *host = sc->host;
     char at[LCEM_LUA_WHERE_MAX], val[64];
-    where_of(L, 1, at, sizeof at);
+    lcem_lua_where(L, 1, at, sizeof at);
     if (lua_type(L, 2) != LUA_TTABLE)
         return RAISE_AT(L, at, "scene:solve: expects a table { backend = \"...\", gtol = ..., ... }, got %s",
                         lcem_lua_describe(L, 2, val, sizeof val));
     lua_settop(L, 2);
-    check_keys(L, 2, keys, "scene:solve", at);
+    lcem_lua_check_keys(L, 2, keys, "scene:solve", at);
     const char *backend = opt_string(L, 2, "backend", "scene:solve", at);
     if (!backend) return RAISE_AT(L, at, "scene:solve: 'backend' is missing (see `lcem plugins` for the backends)");
     const lcem_solver_ops *ops;
@@ -1264,6 +1283,8 @@ static int scene_solve(lua_State *L)
     snprintf(r->message, sizeof r->message, "%s", res.solver.message[0] ? res.solver.message : (rc < 0 ? err.msg : ""));
     push_energy(L, sc, &res.energy, &r->energy);
     push_result(L, r, lua_gettop(L));
+    lua_pushinteger(L, res.inadmissible); /* trial points the backend backed off from */
+    lua_setfield(L, -2, "inadmissible");
     if (host->interrupted) return RAISE_AT(L, at, "%s during '%s'", LCEM_LUA_INTERRUPTED_MSG, stage);
     if (status < 0)
         fprintf(stderr, "lcem: warning: %s: stage '%s' (%s) ended %s%s%s\n", at, stage, ops->name, r->status,
@@ -1371,7 +1392,7 @@ static int l_parameters(lua_State *L)
     static const char *const dkeys[] = {"default", "doc", "choices", "min", "max", NULL};
     lcem_lua_host *host = get_host(L);
     char at[LCEM_LUA_WHERE_MAX], val[64], msg[512];
-    where_of(L, 1, at, sizeof at);
+    lcem_lua_where(L, 1, at, sizeof at);
     if (lua_type(L, 1) != LUA_TTABLE)
         return RAISE_AT(L, at, "lcem.parameters: expects a table { key = { default = ..., doc = \"...\" }, ... }, got %s",
                         lcem_lua_describe(L, 1, val, sizeof val));
@@ -1409,7 +1430,7 @@ static int l_parameters(lua_State *L)
             return RAISE_AT(L, at, "%s must be a table { default = ..., doc = \"...\" }, got %s", owner,
                             lcem_lua_describe(L, -1, val, sizeof val));
         int decl = lua_gettop(L);
-        check_keys(L, decl, dkeys, owner, at);
+        lcem_lua_check_keys(L, decl, dkeys, owner, at);
         int dt = lua_getfield(L, decl, "default");
         char t;
         if (dt == LUA_TNUMBER)
@@ -1524,6 +1545,7 @@ static const luaL_Reg scene_methods[] = {
     {"enable_term", scene_enable_term},
     {"set_boundary", scene_set_boundary},
     {"info", scene_info},
+    {"stability", scene_stability},
     {"close", scene_close},
     {NULL, NULL},
 };

@@ -32,15 +32,6 @@
 #define SUB_DEFAULT 2
 #define SUB_MAX 16
 
-/* "file:line" of the caller `level` up, without the trailing ": ". */
-static void where_of(lua_State *L, int level, char *buf, size_t size)
-{
-    luaL_where(L, level);
-    snprintf(buf, size, "%s", lua_tostring(L, -1));
-    lua_pop(L, 1);
-    for (size_t n = strlen(buf); n > 0 && (buf[n - 1] == ' ' || buf[n - 1] == ':'); n--) buf[n - 1] = '\0';
-    if (!buf[0]) snprintf(buf, size, "?");
-}
 
 #define RAISE_AT(L, at, ...) lcem_lua_raise((L), 0, (at), __VA_ARGS__)
 
@@ -63,32 +54,6 @@ static lcem_scene *self_scene(lua_State *L, const char *method, const char *at)
     return s;
 }
 
-/* Every key of the table at idx must be a string among keys[] (NULL-ended). */
-static void check_keys(lua_State *L, int idx, const char *const *keys, const char *owner, const char *at)
-{
-    idx = lua_absindex(L, idx);
-    lua_pushnil(L);
-    while (lua_next(L, idx)) {
-        char val[64], key[64];
-        if (lua_type(L, -2) != LUA_TSTRING)
-            RAISE_AT(L, at, "%s: keys must be names (key = value), got the key %s (= %s)", owner,
-                     lcem_lua_describe(L, -2, key, sizeof key), lcem_lua_describe(L, -1, val, sizeof val));
-        const char *k = lua_tostring(L, -2);
-        int ok = 0;
-        for (const char *const *p = keys; *p; p++)
-            if (strcmp(*p, k) == 0) ok = 1;
-        if (!ok) {
-            char list[256] = "";
-            for (const char *const *p = keys; *p; p++) {
-                size_t used = strlen(list);
-                snprintf(list + used, sizeof list - used, "%s%s", p == keys ? "" : ", ", *p);
-            }
-            RAISE_AT(L, at, "%s: unknown key '%s' (= %s); known keys: %s", owner, k,
-                     lcem_lua_describe(L, -1, val, sizeof val), list);
-        }
-        lua_pop(L, 1);
-    }
-}
 
 /* Optional file name: a non-empty string; NULL if absent.  The string stays
  * referenced by the table. */
@@ -119,13 +84,13 @@ static int scene_write(lua_State *L)
     static const char *const keys[] = {"vtu", "net", "csv", "sub", NULL};
     static const char *const owner = "scene:write";
     char at[LCEM_LUA_WHERE_MAX], val[64];
-    where_of(L, 1, at, sizeof at);
+    lcem_lua_where(L, 1, at, sizeof at);
     lcem_scene *s = self_scene(L, "write", at);
     if (lua_type(L, 2) != LUA_TTABLE)
         return RAISE_AT(L, at, "scene:write: expects a table { vtu = \"out/x.vtu\", net = ..., csv = ..., sub = %d }, got %s",
                         SUB_DEFAULT, lcem_lua_describe(L, 2, val, sizeof val));
     lua_settop(L, 2);
-    check_keys(L, 2, keys, owner, at);
+    lcem_lua_check_keys(L, 2, keys, owner, at);
     const char *path[3] = {opt_path(L, 2, "vtu", owner, at), opt_path(L, 2, "net", owner, at),
                            opt_path(L, 2, "csv", owner, at)};
     static const char *const pkey[3] = {"vtu", "net", "csv"};
@@ -222,7 +187,7 @@ static int scene_write_pvd(lua_State *L)
     static const char *const keys[] = {"file", "datasets", "times", NULL};
     static const char *const owner = "scene:write_pvd";
     char at[LCEM_LUA_WHERE_MAX], val[64];
-    where_of(L, 1, at, sizeof at);
+    lcem_lua_where(L, 1, at, sizeof at);
     (void)self_scene(L, "write_pvd", at);
     if (lua_type(L, 2) != LUA_TTABLE)
         return RAISE_AT(L, at,
@@ -230,7 +195,7 @@ static int scene_write_pvd(lua_State *L)
                         "times = { ... } }, got %s",
                         lcem_lua_describe(L, 2, val, sizeof val));
     lua_settop(L, 2);
-    check_keys(L, 2, keys, owner, at);
+    lcem_lua_check_keys(L, 2, keys, owner, at);
     const char *file = opt_path(L, 2, "file", owner, at);
     if (!file) return RAISE_AT(L, at, "scene:write_pvd: 'file' (the .pvd to write) is missing");
 

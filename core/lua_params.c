@@ -514,3 +514,41 @@ int lcem_lua_params_bind(lcem_lua_params *p, lua_State *L, const double centre[2
     }
     return 0;
 }
+
+/* "file:line" of the caller `level` up, without the trailing ": ". */
+void lcem_lua_where(lua_State *L, int level, char *buf, size_t size)
+{
+    luaL_where(L, level);
+    snprintf(buf, size, "%s", lua_tostring(L, -1));
+    lua_pop(L, 1);
+    for (size_t n = strlen(buf); n > 0 && (buf[n - 1] == ' ' || buf[n - 1] == ':'); n--) buf[n - 1] = '\0';
+    if (!buf[0]) snprintf(buf, size, "?");
+}
+
+/* Every key of the table at idx must be a string among keys[] (NULL-ended). */
+void lcem_lua_check_keys(lua_State *L, int idx, const char *const *keys, const char *owner, const char *at)
+{
+    idx = lua_absindex(L, idx);
+    lua_pushnil(L);
+    while (lua_next(L, idx)) {
+        char val[64], key[64];
+        if (lua_type(L, -2) != LUA_TSTRING)
+            lcem_lua_raise(L, 0, at, "%s: keys must be names (key = value), got the key %s (= %s)", owner,
+                     lcem_lua_describe(L, -2, key, sizeof key), lcem_lua_describe(L, -1, val, sizeof val));
+        const char *k = lua_tostring(L, -2);
+        int ok = 0;
+        for (const char *const *p = keys; *p; p++)
+            if (strcmp(*p, k) == 0) ok = 1;
+        if (!ok) {
+            char list[512] = "";
+            for (const char *const *p = keys; *p; p++) {
+                size_t used = strlen(list);
+                snprintf(list + used, sizeof list - used, "%s%s", p == keys ? "" : ", ", *p);
+            }
+            lcem_lua_raise(L, 0, at, "%s: unknown key '%s' (= %s); known keys: %s", owner, k,
+                     lcem_lua_describe(L, -1, val, sizeof val), list);
+        }
+        lua_pop(L, 1);
+    }
+}
+

@@ -101,4 +101,11 @@ const char *lcem_fmt_number(double v, char *buf, size_t size);
  * ("file:line", no trailing colon) or, when NULL, luaL_where(L, level).  The message is formatted with vsnprintf (all printf formats). */
 LCEM_PRINTF(4, 5) int lcem_lua_raise(lua_State *L, int level, const char *where, const char *fmt, ...);
 
+/* "file:line" of the Lua caller `level` up (luaL_where without the ": "). */
+void lcem_lua_where(lua_State *L, int level, char *buf, size_t size);
+
+/* Every key of the table at idx must be a string among keys[] (NULL-ended);
+ * otherwise raise "<at>: <owner>: unknown key 'k' (= v); known keys: ...". */
+void lcem_lua_check_keys(lua_State *L, int idx, const char *const *keys, const char *owner, const char *at);
+
 #endif

@@ -1,7 +1,7 @@
 core_src = files(
   'assembly.c', 'boxspline.c', 'check.c', 'constraints.c', 'dense.c', 'json.c',
   'mass.c', 'mesh.c', 'pattern.c', 'plugin_loader.c', 'problem.c', 'quadrature.c',
-  'reduce.c', 'sample.c', 'scene.c', 'tables.c', 'vtu.c', 'csvout.c')
+  'reduce.c', 'sample.c', 'scene.c', 'stability.c', 'tables.c', 'vtu.c', 'csvout.c')
 
 core_args = [
   '-DLCEM_BUILD_ROOT="' + meson.project_build_root() + '"',
@@ -12,15 +12,18 @@ core_args = [
   '-DLCEM_NOT_BUILT="' + ', '.join(not_built) + '"',
 ]
 
+if cholmod_dep.found()
+  core_args += '-DLCEM_HAVE_CHOLMOD'
+endif
 liblcem = static_library('lcem_core', core_src,
   include_directories: [public_inc, core_inc],
   c_args: core_args,
-  dependencies: [m_dep, dl_dep, thread_dep],
+  dependencies: [m_dep, dl_dep, thread_dep, cholmod_dep],
   install: false)
 
 lcem_core_dep = declare_dependency(link_with: liblcem,
   include_directories: [public_inc, core_inc],
-  dependencies: [m_dep, dl_dep, thread_dep])
+  dependencies: [m_dep, dl_dep, thread_dep, cholmod_dep])
 
 install_headers(
   'include/lcem/common.h', 'include/lcem/energy.h', 'include/lcem/param.h',

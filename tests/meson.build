@@ -7,6 +7,7 @@ unit_tests = {
   'assembly': files('unit/test_assembly.c'),
   'constraints': files('unit/test_constraints.c'),
   'mesh': files('unit/test_mesh.c'),
+  'stability': files('unit/test_stability.c'),
   'writers': files('unit/test_writers.c'),
 }
 foreach name, src : unit_tests

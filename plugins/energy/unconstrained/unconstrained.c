@@ -117,25 +117,7 @@ static int unconstrained_fields(const void *state, const lcem_qp_data *in, doubl
 }
 
 static const lcem_param_spec params[] = {
-    [MEMBRANE_P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 7.937,
-                         .min = 0.0, .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN,
-                         .doc = "Shear modulus times thickness, mu t."},
-    [MEMBRANE_P_A] = {.key = "a", .type = LCEM_PARAM_REAL, .unit = "1", .def = 2.0, .min = 1.0,
-                      .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN,
-                      .doc = "Anisotropy of the step-length tensor g (10); alpha = 1 - 1/a."},
-    [MEMBRANE_P_BETA] = {.key = "beta", .type = LCEM_PARAM_REAL, .unit = "1", .def = 0.05,
-                         .min = 0.0, .max = 1.0, .flags = LCEM_PARAM_MAX_OPEN,
-                         .doc = "Non-ideality (13), a preference for stretch along n0; must also "
-                                "be < 1/a."},
-    [MEMBRANE_P_N0] = {.key = "n0", .type = LCEM_PARAM_FIELD2, .unit = "1", .def_vec = {0.0, 1.0},
-                       .flags = LCEM_PARAM_UNIT_VEC,
-                       .doc = "Preferred (initial) in-plane director, a constant or a function of "
-                              "(X1, X2)."},
-    [MEMBRANE_P_REFERENCE] = {.key = "reference", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 0,
-                              .choices = "isotropic|nematic",
-                              .doc = "Reference state: W at C itself (isotropic), or "
-                                     "W(g0 C g0) - W(g0 g0) (nematic: the flat sheet has zero "
-                                     "energy)."},
+    MEMBRANE_PARAM_SPECS
     [P_SMOOTHING] = {.key = "smoothing", .type = LCEM_PARAM_REAL, .unit = "1", .def = 1e-8,
                      .min = 0.0, .max = 1e-2,
                      .doc = "eps of lmax_eps = tr/2 + sqrt(dev^2 + eps^2), smooth at isotropic C; "

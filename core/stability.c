@@ -1,0 +1,605 @@
+/* core/stability.c - the smallest eigenvalues of the constrained Hessian by
+ * shift-invert Lanczos on CHOLMOD factors (see stability.h). */
+#include "stability.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "dense.h"
+#include "scene_impl.h"
+
+/* Checks shared by both builds, so that a build without CHOLMOD still
+ * reports bad arguments first. */
+static int check_args(lcem_scene *s, int k, const double *lam, lcem_error *err)
+{
+    if (k < 1 || k > LCEM_STABILITY_MAX_K)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "stability: k = %d eigenvalues asked, must be in [1, %d]", k,
+                              LCEM_STABILITY_MAX_K);
+    if (!lam) return lcem_error_set(err, LCEM_ERR_INVALID, "stability: no array for the eigenvalues");
+    int nen = 0;
+    for (int t = 0; t < s->nterms; t++) {
+        if (!s->terms[t]->enabled) continue;
+        nen++;
+        if (!(s->terms[t]->ops->caps & LCEM_ENERGY_HESSIAN))
+            return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                                  "stability: the Hessian is needed; the energy term '%s' provides none",
+                                  s->terms[t]->label);
+    }
+    if (!nen) return lcem_error_set(err, LCEM_ERR_INVALID, "stability: the scene has no enabled energy term");
+    return LCEM_OK;
+}
+
+#ifndef LCEM_HAVE_CHOLMOD
+
+int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info, lcem_error *err)
+{
+    if (info) memset(info, 0, sizeof *info);
+    int rc = check_args(s, k, lam, err);
+    if (rc) return rc;
+    return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                          "stability: this lcem was built without CHOLMOD (sparse Cholesky, package "
+                          "libsuitesparse-dev): install it and rebuild to get the eigenvalues of the Hessian");
+}
+
+#else
+
+#include <suitesparse/cholmod.h>
+
+#define LANCZOS_TOL 1e-10    /* Ritz residual relative to theta */
+#define MAX_RESTARTS 300
+#define ZERO_REL 1e-12       /* zero_tol / G */
+#define SHIFT_START_REL 1e-9 /* first negative shift / G, unless the probe says more */
+#define ROW_BLOCK 256
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+static const char *status_name(int st)
+{
+    switch (st) {
+    case CHOLMOD_OK: return "ok";
+    case CHOLMOD_NOT_INSTALLED: return "method not installed";
+    case CHOLMOD_OUT_OF_MEMORY: return "out of memory";
+    case CHOLMOD_TOO_LARGE: return "integer overflow (matrix too large)";
+    case CHOLMOD_INVALID: return "invalid input";
+    case CHOLMOD_GPU_PROBLEM: return "GPU problem";
+    case CHOLMOD_NOT_POSDEF: return "not positive definite";
+    case CHOLMOD_DSMALL: return "tiny diagonal entry";
+    default: return "unknown status";
+    }
+}
+
+typedef struct ws {
+    int64_t n;
+    int m;                 /* Krylov dimension */
+    const int *colptr, *rowind;
+    double *h;             /* reduced Hessian values (upper CSC) */
+    double *a;             /* H - sigma M, same pattern */
+    int *colp, *rowi;      /* private pattern copies for CHOLMOD (no const there) */
+    int *diag;             /* position of (j, j) */
+    double *ml, *sq;       /* lumped mass per free variable and its square root */
+    double *V;             /* (m + 1) x n, vector j at V + j n */
+    double *T, *Tc, *Y, *theta, *hc, *tmp, *w;
+    int *idx;
+    cholmod_common c;
+    int started;
+    cholmod_sparse A;
+    cholmod_dense B;
+    cholmod_factor *L;
+    cholmod_dense *X, *Yw, *E;
+    uint64_t rng;
+    int plain; /* expand with C = M^-1/2 H M^-1/2 itself instead */
+} ws;
+
+static void ws_free(ws *w)
+{
+    if (w->started) {
+        cholmod_free_dense(&w->X, &w->c);
+        cholmod_free_dense(&w->Yw, &w->c);
+        cholmod_free_dense(&w->E, &w->c);
+        cholmod_free_factor(&w->L, &w->c);
+        cholmod_finish(&w->c);
+    }
+    free(w->h);
+    free(w->a);
+    free(w->colp);
+    free(w->rowi);
+    free(w->diag);
+    free(w->ml);
+    free(w->sq);
+    free(w->V);
+    free(w->T);
+    free(w->Tc);
+    free(w->Y);
+    free(w->theta);
+    free(w->hc);
+    free(w->tmp);
+    free(w->w);
+    free(w->idx);
+}
+
+static double dot(const double *x, const double *y, int64_t n)
+{
+    double s = 0;
+    for (int64_t i = 0; i < n; i++) s += x[i] * y[i];
+    return s;
+}
+
+/* y = H x, H symmetric given by its upper CSC */
+static void symv(const ws *w, const double *val, const double *x, double *y)
+{
+    memset(y, 0, sizeof(double) * (size_t)w->n);
+    for (int64_t j = 0; j < w->n; j++) {
+        double xj = x[j], yj = 0;
+        for (int p = w->colptr[j]; p < w->colptr[j + 1]; p++) {
+            int i = w->rowind[p];
+            y[i] += val[p] * xj;
+            if (i != j) yj += val[p] * x[i];
+        }
+        y[j] += yj;
+    }
+}
+
+/* Factorise H - sigma M; *pd = 1 if positive definite. */
+static int factor(ws *w, double sigma, int *pd, lcem_stability_info *info, lcem_error *err)
+{
+    memcpy(w->a, w->h, sizeof(double) * (size_t)w->colptr[w->n]);
+    for (int64_t j = 0; j < w->n; j++) w->a[w->diag[j]] -= sigma * w->ml[j];
+    info->factorizations++;
+    if (!cholmod_factorize(&w->A, w->L, &w->c) || w->c.status < 0)
+        return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_factorize failed at shift %g: %s", sigma,
+                              status_name(w->c.status));
+    /* LL^T stops at the first non-positive pivot; an LDL^T factor (only if
+     * CHOLMOD ignored final_ll) needs every D_jj > 0 */
+    *pd = w->c.status != CHOLMOD_NOT_POSDEF && w->L->minor >= w->L->n;
+    if (*pd && !w->L->is_super && !w->L->is_ll) {
+        const int *lp = w->L->p;
+        const double *lx = w->L->x;
+        for (size_t j = 0; j < w->L->n; j++)
+            if (!(lx[lp[j]] > 0.0)) *pd = 0;
+    }
+    return LCEM_OK;
+}
+
+/* w = M^1/2 (H - sigma M)^-1 M^1/2 v */
+static int apply_op(ws *w, const double *v, double *out, lcem_error *err)
+{
+    double *b = w->B.x;
+    for (int64_t i = 0; i < w->n; i++) b[i] = w->sq[i] * v[i];
+    if (!cholmod_solve2(CHOLMOD_A, w->L, &w->B, NULL, &w->X, NULL, &w->Yw, &w->E, &w->c))
+        return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_solve failed: %s", status_name(w->c.status));
+    const double *x = w->X->x;
+    for (int64_t i = 0; i < w->n; i++) out[i] = w->sq[i] * x[i];
+    return LCEM_OK;
+}
+
+/* w = M^-1/2 H M^-1/2 v */
+static void apply_c(ws *w, const double *v, double *out)
+{
+    double *b = w->B.x;
+    for (int64_t i = 0; i < w->n; i++) b[i] = v[i] / w->sq[i];
+    symv(w, w->h, b, out);
+    for (int64_t i = 0; i < w->n; i++) out[i] /= w->sq[i];
+}
+
+/* w -= V_j (V_j^T w), twice (classical Gram-Schmidt with reorthogonalisation);
+ * h (j) receives the coefficients. */
+static void orthogonalise(const ws *w, int j, double *v, double *h)
+{
+    int64_t n = w->n;
+    for (int i = 0; i < j; i++) h[i] = 0;
+    for (int pass = 0; pass < 2; pass++)
+        for (int i = 0; i < j; i++) {
+            double c = dot(w->V + (size_t)i * n, v, n);
+            h[i] += c;
+            const double *vi = w->V + (size_t)i * n;
+            for (int64_t r = 0; r < n; r++) v[r] -= c * vi[r];
+        }
+}
+
+static double uniform(uint64_t *st)
+{
+    uint64_t x = *st;
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    *st = x;
+    return (double)(x >> 11) * 0x1.0p-53 - 0.5;
+}
+
+/* A random unit vector orthogonal to V_j, into V_j. */
+static int random_vector(ws *w, int j, lcem_error *err)
+{
+    int64_t n = w->n;
+    double *v = w->V + (size_t)j * n;
+    for (int attempt = 0; attempt < 8; attempt++) {
+        for (int64_t r = 0; r < n; r++) v[r] = uniform(&w->rng);
+        double n0 = sqrt(dot(v, v, n));
+        orthogonalise(w, j, v, w->hc);
+        double nv = sqrt(dot(v, v, n));
+        if (nv > 1e-8 * n0) {
+            for (int64_t r = 0; r < n; r++) v[r] /= nv;
+            return LCEM_OK;
+        }
+    }
+    return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: no start vector independent of %d Lanczos vectors (n = %lld)",
+                          j, (long long)n);
+}
+
+/* Lanczos steps j = j0 .. m-1: V_{j+1} and T (m x m) grow; *beta is the
+ * coupling of the last vector to V_m. */
+static int expand(ws *w, int j0, double *beta, lcem_stability_info *info, lcem_error *err)
+{
+    int64_t n = w->n;
+    const int m = w->m;
+    for (int j = j0; j < m; j++) {
+        double *v = w->V + (size_t)j * n, *next = w->V + (size_t)(j + 1) * n;
+        int rc = LCEM_OK;
+        if (w->plain) {
+            apply_c(w, v, next);
+        } else {
+            if ((rc = apply_op(w, v, next, err))) return rc;
+            info->iterations++;
+        }
+        double n0 = sqrt(dot(next, next, n));
+        orthogonalise(w, j + 1, next, w->hc);
+        w->T[j * m + j] = w->hc[j];
+        double b = sqrt(dot(next, next, n));
+        if (!isfinite(b))
+            return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: non-finite Lanczos vector at step %d", j);
+        if (b <= 1e-12 * n0) { /* invariant subspace: start a new block */
+            b = 0;
+            if (j + 1 < m) {
+                if ((rc = random_vector(w, j + 1, err))) return rc;
+            } else {
+                memset(next, 0, sizeof(double) * (size_t)n);
+            }
+        } else {
+            for (int64_t r = 0; r < n; r++) next[r] /= b;
+        }
+        if (j + 1 < m) {
+            w->T[j * m + j + 1] = w->T[(j + 1) * m + j] = b;
+        } else {
+            *beta = b;
+        }
+    }
+    return LCEM_OK;
+}
+
+/* Eigen-decomposition of T; idx: eigenvalues by decreasing theta. */
+static void ritz(ws *w)
+{
+    const int m = w->m;
+    memcpy(w->Tc, w->T, sizeof(double) * (size_t)m * m);
+    lcem_dense_symeig(m, w->Tc, w->theta, w->Y);
+    for (int i = 0; i < m; i++) w->idx[i] = i;
+    for (int i = 1; i < m; i++) { /* insertion sort: deterministic, m <= 80 */
+        int t = w->idx[i], q = i;
+        while (q > 0 && w->theta[w->idx[q - 1]] < w->theta[t]) {
+            w->idx[q] = w->idx[q - 1];
+            q--;
+        }
+        w->idx[q] = t;
+    }
+}
+
+/* V_i <- sum_j V_j Y[j][idx_i] for i < p, by blocks of rows. */
+static void rotate(ws *w, int p)
+{
+    int64_t n = w->n;
+    const int m = w->m;
+    for (int64_t r0 = 0; r0 < n; r0 += ROW_BLOCK) {
+        int nb = (int)(n - r0 < ROW_BLOCK ? n - r0 : ROW_BLOCK);
+        for (int i = 0; i < p; i++) {
+            double *t = w->tmp + (size_t)i * ROW_BLOCK;
+            memset(t, 0, sizeof(double) * (size_t)nb);
+            for (int j = 0; j < m; j++) {
+                double y = w->Y[j * m + w->idx[i]];
+                const double *vj = w->V + (size_t)j * n + r0;
+                for (int r = 0; r < nb; r++) t[r] += y * vj[r];
+            }
+        }
+        for (int i = 0; i < p; i++)
+            memcpy(w->V + (size_t)i * n + r0, w->tmp + (size_t)i * ROW_BLOCK, sizeof(double) * (size_t)nb);
+    }
+}
+
+#define ALLOC(p, count)                                                  \
+    do {                                                                 \
+        (p) = malloc(sizeof(*(p)) * ((size_t)(count) > 0 ? (size_t)(count) : 1)); \
+        if (!(p)) goto nomem;                                            \
+    } while (0)
+
+int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info_out, lcem_error *err)
+{
+    lcem_stability_info info_local, *info = info_out ? info_out : &info_local;
+    memset(info, 0, sizeof *info);
+    int rc = check_args(s, k, lam, err);
+    if (rc) return rc;
+    if ((rc = lcem_scene_need_reduced(s, err))) return rc;
+    const lcem_reduced *red = &s->red;
+    const int64_t n = red->n;
+    info->n = n;
+    if (k > n)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "stability: k = %d eigenvalues asked, but only %lld free variables",
+                              k, (long long)n);
+    info->k = k;
+
+    ws w;
+    memset(&w, 0, sizeof w);
+    w.n = n;
+    w.colptr = red->colptr;
+    w.rowind = red->rowind;
+    w.rng = 0x9e3779b97f4a7c15ull;
+    int m = 3 * k + 20;
+    if (m > n) m = (int)n;
+    w.m = m;
+    const int nnz = red->nnz;
+    int status = LCEM_OK;
+
+    /* ---- H at the configuration with the constraints applied ---- */
+    double t0 = now();
+    memcpy(s->xs, s->x, sizeof(double) * 3 * (size_t)s->mesh.nnodes);
+    lcem_dofmap_apply(&s->map, s->xs);
+    {
+        lcem_assembler a;
+        lcem_scene_assembler(s, &a);
+        double e[LCEM_MAX_TERMS];
+        lcem_asm_out out = {e, s->gx, s->hfull, 0u, NULL, 1, -1};
+        if ((rc = lcem_assemble(&a, s->xs, &out, err))) return rc;
+        if (!out.admissible)
+            return lcem_error_set(err, LCEM_ERR_NUMERIC,
+                                  "stability: the configuration is inadmissible (infinite energy in element %lld)",
+                                  (long long)out.bad_element);
+    }
+    ALLOC(w.h, nnz);
+    lcem_reduced_apply(red, s->hfull, w.h);
+    info->time_hessian = now() - t0;
+    for (int p = 0; p < nnz; p++)
+        if (!isfinite(w.h[p])) {
+            status = lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: the Hessian has a non-finite entry (%g)", w.h[p]);
+            goto out;
+        }
+
+    ALLOC(w.ml, n);
+    ALLOC(w.sq, n);
+    ALLOC(w.diag, n);
+    for (int64_t j = 0; j < n; j++) {
+        w.ml[j] = s->lumped[s->map.free_dof[j] / 3];
+        w.sq[j] = sqrt(w.ml[j]);
+        int last = w.colptr[j + 1] - 1;
+        if (last < w.colptr[j] || w.rowind[last] != j || !(w.ml[j] > 0)) {
+            status = lcem_error_set(err, LCEM_ERR_INTERNAL,
+                                    "stability: free variable %lld has no diagonal Hessian entry or mass %g", (long long)j,
+                                    w.ml[j]);
+            goto out;
+        }
+        w.diag[j] = last;
+    }
+
+    /* ---- Gershgorin scale of C = M^-1/2 H M^-1/2 ---- */
+    double G = 0, glo = INFINITY;
+    {
+        double *rad;
+        ALLOC(rad, n);
+        memset(rad, 0, sizeof(double) * (size_t)n);
+        for (int64_t j = 0; j < n; j++)
+            for (int p = w.colptr[j]; p < w.colptr[j + 1]; p++) {
+                int i = w.rowind[p];
+                if (i == j) continue;
+                double c = fabs(w.h[p]) / (w.sq[i] * w.sq[j]);
+                rad[i] += c;
+                rad[j] += c;
+            }
+        for (int64_t j = 0; j < n; j++) {
+            double d = w.h[w.diag[j]] / w.ml[j];
+            G = fmax(G, fabs(d) + rad[j]);
+            glo = fmin(glo, d - rad[j]);
+        }
+        free(rad);
+    }
+    info->gershgorin = G;
+    info->zero_tol = ZERO_REL * G;
+    if (!(G > 0)) {
+        status = lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: the constrained Hessian is zero");
+        goto out;
+    }
+
+    /* ---- CHOLMOD: analyse once ---- */
+    t0 = now();
+    ALLOC(w.a, nnz);
+    ALLOC(w.colp, n + 1);
+    ALLOC(w.rowi, nnz);
+    memcpy(w.colp, w.colptr, sizeof(int) * (size_t)(n + 1));
+    memcpy(w.rowi, w.rowind, sizeof(int) * (size_t)nnz);
+    ALLOC(w.w, n);
+    cholmod_start(&w.c);
+    w.started = 1;
+    w.c.print = 0; /* no printing inside the library */
+    w.c.error_handler = NULL;
+    w.c.final_ll = 1; /* simplicial factors as LL^T too: they stop at a non-positive pivot */
+    w.c.quick_return_if_not_posdef = 1;
+    w.A.nrow = w.A.ncol = (size_t)n;
+    w.A.nzmax = (size_t)nnz;
+    w.A.p = w.colp;
+    w.A.i = w.rowi;
+    w.A.x = w.a;
+    w.A.stype = 1;
+    w.A.itype = CHOLMOD_INT;
+    w.A.xtype = CHOLMOD_REAL;
+    w.A.dtype = CHOLMOD_DOUBLE;
+    w.A.sorted = 1;
+    w.A.packed = 1;
+    w.B.nrow = w.B.d = w.B.nzmax = (size_t)n;
+    w.B.ncol = 1;
+    w.B.x = w.w;
+    w.B.xtype = CHOLMOD_REAL;
+    w.B.dtype = CHOLMOD_DOUBLE;
+    w.L = cholmod_analyze(&w.A, &w.c);
+    if (!w.L) {
+        status = lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_analyze failed: %s", status_name(w.c.status));
+        goto out;
+    }
+
+    ALLOC(w.V, (size_t)(m + 1) * n);
+    ALLOC(w.T, (size_t)m * m);
+    ALLOC(w.Tc, (size_t)m * m);
+    ALLOC(w.Y, (size_t)m * m);
+    ALLOC(w.theta, m);
+    ALLOC(w.hc, m + 1);
+    ALLOC(w.idx, m);
+    ALLOC(w.tmp, (size_t)(m + 1) * ROW_BLOCK);
+
+    /* ---- the shift ---- */
+    int pd = 0;
+    double sigma = 0;
+    if ((status = factor(&w, 0.0, &pd, info, err))) goto out;
+    info->positive_definite = pd;
+    if (!pd) {
+        /* m plain Lanczos steps on C: the smallest Ritz value rq bounds
+         * lam_1 from above, so no shift above rq factors; when rq < 0 the
+         * search starts at 2 rq */
+        double beta = 0;
+        memset(w.T, 0, sizeof(double) * (size_t)m * m);
+        w.plain = 1;
+        if ((status = random_vector(&w, 0, err)) || (status = expand(&w, 0, &beta, info, err))) goto out;
+        w.plain = 0;
+        ritz(&w);
+        info->ritz_bound = w.theta[w.idx[m - 1]];
+        int from_ritz = -info->ritz_bound > SHIFT_START_REL * G;
+        double mag = from_ritz ? -2 * info->ritz_bound : SHIFT_START_REL * G;
+        const double cap = 4 * fmax(G, -glo);
+        if ((status = factor(&w, -mag, &pd, info, err))) goto out;
+        if (pd && !from_ritz) {
+            /* the start may be far below lam_1: come back up while it factors */
+            int back = 0;
+            while (mag / 2 >= info->zero_tol) {
+                if ((status = factor(&w, -mag / 2, &pd, info, err))) goto out;
+                if (!pd) {
+                    back = 1;
+                    break;
+                }
+                mag /= 2;
+            }
+            if (back && (status = factor(&w, -mag, &pd, info, err))) goto out;
+        } else {
+            while (!pd) {
+                mag *= 2;
+                if (mag > cap) {
+                    status = lcem_error_set(err, LCEM_ERR_NUMERIC,
+                                            "stability: H - sigma M does not factor even for sigma = %g N/m^3, below the "
+                                            "Gershgorin lower bound %g of the spectrum",
+                                            -mag / 2, glo);
+                    goto out;
+                }
+                if ((status = factor(&w, -mag, &pd, info, err))) goto out;
+            }
+        }
+        if (!pd) {
+            status = lcem_error_set(err, LCEM_ERR_INTERNAL, "stability: shift search ended without a factor");
+            goto out;
+        }
+        sigma = -mag;
+    }
+    info->shift = sigma;
+    info->nnz_factor = w.c.lnz;
+    info->time_factor = now() - t0;
+
+    /* ---- thick-restart Lanczos ---- */
+    t0 = now();
+    memset(w.T, 0, sizeof(double) * (size_t)m * m);
+    if ((status = random_vector(&w, 0, err))) goto out;
+    int keep = 2 * k + 10;
+    if (keep > m - 2) keep = m - 2;
+    /* A single-vector Krylov space misses copies of a multiple eigenvalue
+     * (and, by bad luck, modes the start vector lacks): a converged set is
+     * accepted only when one more cycle, from a random vector orthogonal to
+     * it, converges to the same values. */
+    int j0 = 0, nconv = 0, verifying = 0;
+    double prev[LCEM_STABILITY_MAX_K];
+    for (;;) {
+        double beta = 0;
+        if ((status = expand(&w, j0, &beta, info, err))) goto out;
+        ritz(&w);
+        double tmax = w.theta[w.idx[0]];
+        nconv = 0;
+        for (int i = 0; i < k; i++) {
+            double th = w.theta[w.idx[i]], r = fabs(beta * w.Y[(m - 1) * m + w.idx[i]]);
+            if (r <= fmax(LANCZOS_TOL * fabs(th), 64 * DBL_EPSILON * fabs(tmax))) nconv++;
+        }
+        if (info->restarts >= MAX_RESTARTS) break;
+        if (nconv == k) {
+            int same = verifying;
+            for (int i = 0; i < k && same; i++) same = fabs(w.theta[w.idx[i]] - prev[i]) <= 1e-8 * fabs(prev[i]);
+            if (same || m == n) break; /* m = n: the Krylov space is the whole space */
+            for (int i = 0; i < k; i++) prev[i] = w.theta[w.idx[i]];
+            rotate(&w, k);
+            memset(w.T, 0, sizeof(double) * (size_t)m * m);
+            for (int i = 0; i < k; i++) w.T[i * m + i] = prev[i];
+            if ((status = random_vector(&w, k, err))) goto out;
+            j0 = k;
+            verifying = 1;
+            info->restarts++;
+            continue;
+        }
+        if (keep < k) break;
+        /* keep the best Ritz pairs; T becomes diagonal plus an arrow */
+        rotate(&w, keep);
+        memcpy(w.V + (size_t)keep * n, w.V + (size_t)m * n, sizeof(double) * (size_t)n);
+        memset(w.T, 0, sizeof(double) * (size_t)m * m);
+        for (int i = 0; i < keep; i++) {
+            w.T[i * m + i] = w.theta[w.idx[i]];
+            w.T[i * m + keep] = w.T[keep * m + i] = beta * w.Y[(m - 1) * m + w.idx[i]];
+        }
+        j0 = keep;
+        verifying = 0;
+        info->restarts++;
+    }
+    info->converged = nconv;
+
+    /* ---- eigenvalues, and residuals with H itself ---- */
+    rotate(&w, k);
+    double *hv = w.V + (size_t)m * n; /* the last slot is free now */
+    for (int i = 0; i < k; i++) {
+        double th = w.theta[w.idx[i]];
+        if (!(th > 0)) {
+            status = lcem_error_set(err, LCEM_ERR_NUMERIC,
+                                    "stability: Ritz value %g of the shift-inverted operator is not positive", th);
+            goto out;
+        }
+        lam[i] = sigma + 1 / th;
+        double *u = w.V + (size_t)i * n;
+        for (int64_t r = 0; r < n; r++) u[r] /= w.sq[r]; /* v = M^-1/2 u */
+        symv(&w, w.h, u, hv);
+        double rr = 0, mm = 0;
+        for (int64_t r = 0; r < n; r++) {
+            double mv = w.ml[r] * u[r], d = hv[r] - lam[i] * mv;
+            rr += d * d;
+            mm += mv * mv;
+        }
+        info->residual[i] = sqrt(rr) / (fmax(fabs(lam[i]), info->zero_tol) * sqrt(mm));
+        if (lam[i] < -info->zero_tol)
+            info->negative++;
+        else if (lam[i] <= info->zero_tol)
+            info->zero++;
+    }
+    info->time_lanczos = now() - t0;
+    status = nconv == k ? LCEM_OK : LCEM_STOP_MAXITER;
+    goto out;
+
+nomem:
+    status = lcem_error_set(err, LCEM_ERR_NOMEM, "stability: out of memory (n = %lld, Krylov dimension %d)",
+                            (long long)n, m);
+out:
+    ws_free(&w);
+    return status;
+}
+
+#endif
