@@ -1,11 +1,16 @@
 --[[
 tests/scenarios/backends_agree.lua - every backend that is built solves the
-same small Down-Up problem (the paper's saddle, frozen director, nematic
-reference, 20 x 8 cells) from the same start, converges by the shared rule
-and lands on the same final energy to 1e-8 relative.
+same small Down-Up problem (the paper's saddle at 20 x 8 cells, by default
+twice: frozen director with the nematic reference, and the paper's own
+unconstrained director with the isotropic reference) from the same start,
+converges by the shared rule and lands on the same final energy to 1e-8
+relative.
 
 The problem is non-convex, so a common start far from the minimum could
-send two methods to two different minima.  The start is therefore a small,
+send two methods to two different minima; it does: from the paper's initial
+guess (the arcs blended in X1), the unconstrained/isotropic case ends at
+4.63905e-4 J with newton, 4.63743e-4 J with ipopt and 4.637424e-4 J with the
+other three (20 x 8).  The start is therefore a small,
 deterministic perturbation of a minimiser: stage 1 minimises with a dead
 pressure load (imperfection_pressure, along +X3) with Newton (or the first
 backend built), stage 2 removes the load and each backend relaxes from that
@@ -28,26 +33,21 @@ local bc = dofile(here .. "/backends_check.lua")
 
 local A = lcem.parameters {
   cells = { default = "20x8", doc = "mesh cells" },
-  model = { default = "frozen", choices = { "frozen", "unconstrained" }, doc = "director model" },
-  reference = { default = "nematic", choices = { "isotropic", "nematic" }, doc = "reference state" },
+  cases = { default = "frozen:nematic,unconstrained:isotropic",
+            doc = "comma-separated model:reference pairs (models frozen|unconstrained, references nematic|isotropic)" },
   imperfection_pressure = { default = 20.0, doc = "dead pressure (Pa) of the perturbing stage 1" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of every backend (stage 2)" },
   rtol = { default = 1e-8, min = 0, doc = "required relative agreement of the final energies" },
   max_time = { default = 60.0, min = 0, doc = "time limit per backend (s)" },
 }
 
-local P = {
-  model = A.model, cells = A.cells, quadrature = 4, prescribed = "positioned", top_bottom = "free",
-  reference = A.reference, pressure = A.imperfection_pressure, pressure_mode = "dead",
-  smoothing = 1e-8, ell = paper.ell, threads = 0,
-}
 local labels = { "membrane", "laplacian", "pressure" }
 local base = os.tmpname()
 
 -- stage 1 with the first of these that is built
 local perturbers = { "newton", "ipopt", "lbfgs", "fire", "dynrelax" }
 
-local function perturbed_scene()
+local function perturbed_scene(P)
   local scene = paper.build("down_up", P)
   for _, b in ipairs(perturbers) do
     local r = bc.try_solve(scene, { backend = b, gtol = 1e-10, max_time = A.max_time, name = "perturb", progress = false })
@@ -60,36 +60,54 @@ local function perturbed_scene()
   bc.fail("none of %s is built", table.concat(perturbers, ", "))
 end
 
-print(("backends_agree: Down-Up, %s model, %s reference, %s cells; start = stage 1 with a dead pressure of %g Pa")
-  :format(A.model, A.reference, A.cells, A.imperfection_pressure))
-local results, order, missing, lines = {}, {}, {}, {}
-local t_all = os.clock()
-for _, b in ipairs(bc.ALL) do
-  local scene, by = perturbed_scene()
-  local start = scene:evaluate()
-  local hist = ("%s_%s.csv"):format(base, b)
-  local r = bc.try_solve(scene, {
-    backend = b, gtol = A.gtol, max_time = A.max_time, history = hist, name = "relax", progress = false,
-  })
-  if r == nil then
-    missing[#missing + 1] = b
-  else
-    bc.check_result(r, b, A.gtol)
-    local rows = bc.check_history(hist, b, labels, r)
-    os.remove(hist)
-    results[b] = r
-    order[#order + 1] = b
-    lines[#lines + 1] = bc.row(b, r, rows)
-    print(lines[#lines] .. ("  (start %.6e J after stage 1 by %s)"):format(start.total, by))
+local function run_case(model, reference)
+  local P = {
+    model = model, cells = A.cells, quadrature = 4, prescribed = "positioned", top_bottom = "free",
+    reference = reference, pressure = A.imperfection_pressure, pressure_mode = "dead",
+    smoothing = 1e-8, ell = paper.ell, threads = 0,
+  }
+  print(("backends_agree: Down-Up, %s model, %s reference, %s cells; start = stage 1 with a dead pressure of %g Pa")
+    :format(model, reference, A.cells, A.imperfection_pressure))
+  local results, order, missing = {}, {}, {}
+  local t_case = os.clock()
+  for _, b in ipairs(bc.ALL) do
+    local scene, by = perturbed_scene(P)
+    local start = scene:evaluate()
+    local hist = ("%s_%s.csv"):format(base, b)
+    local r = bc.try_solve(scene, {
+      backend = b, gtol = A.gtol, max_time = A.max_time, history = hist, name = "relax", progress = false,
+    })
+    if r == nil then
+      missing[#missing + 1] = b
+    else
+      local what = ("%s (%s, %s)"):format(b, model, reference)
+      bc.check_result(r, what, A.gtol)
+      local rows = bc.check_history(hist, what, labels, r)
+      os.remove(hist)
+      results[b] = r
+      order[#order + 1] = b
+      print(bc.row(b, r, rows) .. ("  (start %.6e J after stage 1 by %s)"):format(start.total, by))
+    end
+    scene:close()
   end
-  scene:close()
+  if #order < 2 then bc.fail("only %d backend(s) built (%s); nothing to compare", #order, table.concat(order, ", ")) end
+  for _, b in ipairs({ "fire", "dynrelax" }) do
+    if not results[b] then bc.fail("the '%s' backend has no external dependency and must be built", b) end
+  end
+  local worst = bc.check_agree(results, order, A.rtol)
+  print(("backends_agree: %s/%s: %d backends (%s) agree to %.1e relative (tolerance %.0e)%s; %.1f s CPU")
+    :format(model, reference, #order, table.concat(order, ", "), worst, A.rtol,
+            #missing > 0 and ("; not built: " .. table.concat(missing, ", ")) or "", os.clock() - t_case))
+end
+
+local ncase = 0
+for pair in A.cases:gmatch("[^,]+") do
+  local model, reference = pair:match("^%s*(%a+):(%a+)%s*$")
+  if not (model == "frozen" or model == "unconstrained") or not (reference == "nematic" or reference == "isotropic") then
+    bc.fail("cases: '%s' is not model:reference with model frozen|unconstrained and reference nematic|isotropic", pair)
+  end
+  run_case(model, reference)
+  ncase = ncase + 1
 end
 os.remove(base)
-if #order < 2 then bc.fail("only %d backend(s) built (%s); nothing to compare", #order, table.concat(order, ", ")) end
-for _, b in ipairs({ "fire", "dynrelax" }) do
-  if not results[b] then bc.fail("the '%s' backend has no external dependency and must be built", b) end
-end
-local worst = bc.check_agree(results, order, A.rtol)
-print(("backends_agree: %d backends (%s) agree to %.1e relative (tolerance %.0e)%s; %.1f s CPU")
-  :format(#order, table.concat(order, ", "), worst, A.rtol,
-          #missing > 0 and ("; not built: " .. table.concat(missing, ", ")) or "", os.clock() - t_all))
+if ncase == 0 then bc.fail("cases = '%s' names no case", A.cases) end

@@ -396,7 +396,16 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     ip_str(nlp, "sb", "yes", &ok); /* no banner */
     ip_int(nlp, "print_level", o->print_level, &ok);
     ip_str(nlp, "hessian_approximation", o->exact ? "exact" : "limited-memory", &ok);
-    if (!o->exact) ip_int(nlp, "limited_memory_max_history", o->memory, &ok);
+    if (!o->exact) {
+        ip_int(nlp, "limited_memory_max_history", o->memory, &ok);
+        /* scalar2 (the Barzilai-Borwein-like s.y / y.y scaling of the
+         * initial matrix) instead of Ipopt's default scalar1: on the Down-Up
+         * sheet (20 x 8) scalar1 ends in Restoration_Failed at gnorm 2e-4,
+         * scalar2 gets to 7e-8 before the energy's rounding stops the filter
+         * line search (at 40 x 16 it is still slow: 1762 iterations, gnorm
+         * 3e-6 after 120 s; use hessian = exact there) */
+        ip_str(nlp, "limited_memory_initialization", "scalar2", &ok);
+    }
     ip_str(nlp, "jac_c_constant", "yes", &ok);
     ip_str(nlp, "jac_d_constant", "yes", &ok);
     ip_str(nlp, "nlp_scaling_method", "none", &ok);

@@ -298,6 +298,14 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
      * minimiser), the PSD-projected one where it is not; after a failure
      * the exact one is tried again after 1, 2, 4, 8 iterations */
     int skip_exact = 0, backoff = 1;
+    /* the rounding floor of the gradient: on fine meshes (8e-9 at 400 x 160
+     * for the Down-Up sheet) the host's gnorm cannot go below a level set by
+     * the rounding of the assembled gradient, and Newton steps there only
+     * shuffle noise.  Progress = gnorm below 0.9 x its best, or an energy
+     * decrease beyond the energy's rounding; 5 iterations without either
+     * end the run as stalled. */
+    double gn_best = sc_gnorm(p, g), f_best = f;
+    int no_progress = 0;
 
     for (;;) {
         int have_d = 0, used_exact = 0, ls_retries = 0, ok = 0, fallback = 0;
@@ -404,6 +412,18 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         f = ft;
         iter++;
         if ((status = sc_report(p, iter, nev, f, g, step, x)) != 0) break;
+        double gn = sc_gnorm(p, g);
+        if (gn < 0.9 * gn_best || f < f_best - 4.0 * fnoise) {
+            no_progress = 0;
+            gn_best = fmin(gn_best, gn);
+            f_best = fmin(f_best, f);
+        } else if (++no_progress >= 5) {
+            sc_message(res, "newton: stalled at the gradient's rounding floor: no progress in 5 iterations "
+                            "(gnorm %.3e, best %.3e, gtol %.1e; energy change below its rounding %.1e J), "
+                            "best point kept", gn, gn_best, p->gtol, fnoise);
+            status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
+            goto out;
+        }
     }
     goto out;
 
