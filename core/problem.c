@@ -17,6 +17,7 @@ typedef struct run {
     double sigma;
     double t0, last_print;
     long reports, evals, hessians;
+    long inadmissible; /* evaluations that came back +inf */
     double fprev;
     int have_fprev;
     double *zc;   /* z of the cached per-term energies */
@@ -52,6 +53,7 @@ static int svc_eval(void *ctx, const double *z, double *f, double *g, lcem_error
     int rc = lcem_scene_eval_x(s, s->xs, terms, f, g ? s->gx : NULL, &adm, err);
     r->evals++;
     if (rc) return rc;
+    if (!adm) r->inadmissible++;
     if (g) {
         if (adm)
             lcem_dofmap_reduce(&s->map, s->gx, g);
@@ -70,6 +72,7 @@ static int svc_eval_full(void *ctx, const double *x, double *f, double *g, lcem_
     int adm;
     r->evals++;
     int rc = lcem_scene_eval_x(r->s, x, NULL, f, g, &adm, err);
+    if (!rc && !adm) r->inadmissible++;
     if (!rc && g && !adm) memset(g, 0, sizeof(double) * (size_t)r->s->map.n_full);
     return rc;
 }
@@ -377,6 +380,7 @@ int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result 
     }
     res->solver.f = res->energy.total;
     res->history_rows = r.rows;
+    res->inadmissible = r.inadmissible;
     if (!res->solver.message[0]) snprintf(res->solver.message, sizeof res->solver.message, "%s", status_word(st));
     int rc3 = close_history(&r, 1, st < 0 && !err ? NULL : &e2);
     if (rc3 && st >= 0) {

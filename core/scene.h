@@ -166,6 +166,8 @@ typedef struct lcem_solve_result {
     long history_rows;
     double reaction[4][3];     /* total force each edge exerts on the sheet (N),
                                   edges in lcem_edge order */
+    long inadmissible;         /* evaluations at inadmissible points (+inf: an
+                                  inverted element) the backend had to back off from */
 } lcem_solve_result;
 
 int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r, lcem_error *err);
