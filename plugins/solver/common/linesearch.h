@@ -337,15 +337,15 @@ static inline double sc_length_scale(const lcem_problem *p, const double *z)
  * j = 0..7, along a fixed pseudo-random direction s (|s|_inf = 1); the
  * k-th differences of those values, scaled by gamma_k = (k!)^2/(2k)!, have
  * the variance of the noise once the smooth part is negligible.  The
- * estimate is the first level k (1..6) that agrees to a factor 4 with its
- * neighbours and whose differences change sign.  h starts at 1e-9 times the
+ * estimate is the first level k in 2..5 that agrees to a factor 4 with the
+ * levels k - 1 and k + 1 and whose differences change sign.  h starts at 1e-9 times the
  * length scale; too few distinct values multiply it by 100, a smooth trend
  * divides it by 100 (at most 4 tries).
  *
  * Why backends need it: Pi is a sum over quadrature points of densities
  * that are differences of O(1) terms (the nematic reference subtracts
- * W(g0) at every point), so its rounding error is eps * sum |w_q W_q|,
- * which can be 10^3 eps |Pi| and more.  An energy-based comparison with a
+ * W(g0) at every point), so its rounding error is eps * sum |w_q W_q|:
+ * 7e-21 J on the Down-Up sheet, 240 eps |Pi| at its minimum.  An energy-based comparison with a
  * noise allowance of a few eps |Pi| then ranks points by rounding noise.
  * Returns 0 (then *noise >= 8 eps |f0|), or a negative error. */
 static inline int sc_fnoise(const lcem_problem *p, const double *z, double f0, long *nevals,
