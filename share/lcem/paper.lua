@@ -47,8 +47,10 @@ function M.declare(case)
                    doc = "left/right edges: surface through the arc, or also the slope across it" },
     top_bottom = { default = "free", choices = { "free", "straight" },
                    doc = "top/bottom edges: free, or held straight between the arcs' end points" },
-    reference = { default = "isotropic", choices = { "isotropic", "nematic" },
-                  doc = "reference state of W2D (MODEL.md): isotropic as written, or stress-free nematic" },
+    reference = { default = "nematic", choices = { "isotropic", "nematic" },
+                  doc = "reference state of W2D (MODEL.md): nematic (flat sheet stress-free up to beta; the default: "
+                        .. "the isotropic reading, as written in 2.2.1, prestresses the flat sheet and reports "
+                        .. "energies two orders above the paper's; docs/paper.md compares both), or isotropic" },
     pressure = { default = 0.0, doc = "imperfection pressure (Pa) of stage 1; 0 = no imperfection stage" },
     pressure_mode = { default = "dead", choices = { "follower", "dead" },
                       doc = "imperfection load: normal (follower) or along +X3 (dead)" },
