@@ -96,3 +96,9 @@ test('scenarios/backends_agree', lcem_exe, args: ['run', files('scenarios/backen
   depends: all_plugins, suite: 'scenarios', timeout: 600)
 test('scenarios/backends_convex', lcem_exe, args: ['run', files('scenarios/backends_convex.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 600)
+
+# ---- hard cases (scripts/hard/): every backend per scenario, expected outcome asserted
+foreach name : ['flat_start', 'downup_ell', 'compression', 'boundary_motion', 'inversion', 'cone', 'params']
+  test('hard/' + name, lcem_exe, args: ['run', meson.project_source_root() / 'scripts' / 'hard' / name + '.lua', '--quiet'],
+    depends: all_plugins, suite: 'hard', timeout: 300)
+endforeach
