@@ -461,8 +461,9 @@ static const lcem_solver_ops nt_ops = {
     .abi_version = LCEM_SOLVER_ABI_VERSION,
     .struct_size = sizeof(lcem_solver_ops),
     .name = "newton",
-    .summary = "line-search Newton with CHOLMOD sparse Cholesky: PSD-projected (or shifted "
-               "exact) Hessian, +inf-aware backtracking Armijo",
+    .summary = "line-search Newton with CHOLMOD sparse Cholesky: exact Hessian where positive "
+               "definite, else PSD-projected (or shifted), +inf-aware backtracking Armijo with "
+               "steepest-descent fallback",
     .params = nt_params,
     .n_params = P_COUNT,
     .requires = LCEM_SOLVER_NEEDS_HESSIAN,
