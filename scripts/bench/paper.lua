@@ -74,6 +74,14 @@ table.sort(meshes, function(a, b) return nx_of(a) < nx_of(b) end)
 local TOLS = { 1e-3, 1e-6 }
 
 os.execute(("mkdir -p '%s'"):format(S.out))
+do -- the parameters of this run, for tools/make_docs_benchmarks.sh
+  local keys = {}
+  for k in pairs(S) do keys[#keys + 1] = k end
+  table.sort(keys)
+  local f = assert(io.open(S.out .. "/settings.txt", "w"))
+  for _, k in ipairs(keys) do f:write(k, " = ", tostring(S[k]), "\n") end
+  f:close()
+end
 local function shq(s) return "'" .. tostring(s):gsub("'", "'\\''") .. "'" end
 
 -- one child process; returns the summary table
