@@ -20,6 +20,7 @@ configuration (to the last bits where stage 1 is bit-reproducible, and to
 stage 1's gtol in any case).
 
 Also checked for every backend: status converged-gradient, finite energies,
+for ipopt its final constraint violation |Ax - b|_inf <= 1e-12 m,
 the history CSV (columns, finite energies, terms adding up to the total, last
 row = the returned energy).  Iterations, evaluations and time are printed.
 
@@ -82,6 +83,7 @@ local function run_case(model, reference)
     else
       local what = ("%s (%s, %s)"):format(b, model, reference)
       bc.check_result(r, what, A.gtol)
+      if b == "ipopt" then bc.check_ipopt(r, what) end
       local rows = bc.check_history(hist, what, labels, r)
       os.remove(hist)
       results[b] = r

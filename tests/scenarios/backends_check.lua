@@ -95,6 +95,16 @@ function M.check_result(r, backend, gtol)
   if not (r.gnorm <= gtol) then fail("%s: final gnorm %.3e above gtol %.1e", backend, r.gnorm, gtol) end
 end
 
+-- ipopt works on the full space with A x = b as equality constraints: its
+-- own final x must satisfy them to 1e-12 m (its message reports the
+-- violation; the returned point is feasible by construction).
+function M.check_ipopt(r, what)
+  local v = tonumber(r.message:match("|Ax %- b|_inf = ([^ ]+) m"))
+  if not v then fail("%s: the message does not report the constraint violation (%s)", what, r.message) end
+  if not (v <= 1e-12) then fail("%s: final constraint violation |Ax - b|_inf = %.3e m above 1e-12 m", what, v) end
+  return v
+end
+
 -- Pairwise agreement of the final total energies with the first result.
 function M.check_agree(results, order, rtol)
   local ref = results[order[1]].energy.total

@@ -76,6 +76,7 @@ for _, b in ipairs(bc.ALL) do
     missing[#missing + 1] = b
   else
     bc.check_result(r, b, A.gtol)
+    if b == "ipopt" then bc.check_ipopt(r, b) end
     local rows = bc.check_history(hist, b, labels, r)
     os.remove(hist)
     if b == "newton" then
