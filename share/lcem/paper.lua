@@ -57,7 +57,7 @@ function M.declare(case)
     smoothing = { default = 1e-8, min = 0, max = 1e-2, doc = "unconstrained: smoothing of lambda_max at C = I" },
     ell = { default = M.ell, min = 0, doc = "nematic penetration depth sqrt(c/mu) (m)" },
     backend = { default = "newton", doc = "minimisation backend (lcem plugins)" },
-    gtol = { default = 1e-9, min = 0, doc = "stopping rule: relative gradient norm" },
+    gtol = { default = 1e-8, min = 0, doc = "stopping rule: relative gradient norm (docs/backends.md)" },
     max_iter = { default = 0, min = 0, doc = "iteration limit per stage (0 = none)" },
     max_time = { default = 0.0, min = 0, doc = "wall-time limit per stage (s, 0 = none)" },
     out = { default = "out", doc = "output directory" },
