@@ -177,9 +177,11 @@ function M.expect(R, e)
   end
   for _, b in ipairs(R.order) do
     local r = R[b]
+    local rel = (r.energy.total - ref) / math.abs(ref)
     if e.distinct and e.distinct[b] and M.converged(r) then
-      r.note = (r.note and r.note .. "; " or "") ..
-        ("another local minimum, %+.2e relative"):format((r.energy.total - ref) / math.abs(ref))
+      r.note = (r.note and r.note .. "; " or "") .. ("another local minimum, %+.2e relative"):format(rel)
+    elseif M.converged(r) and math.abs(rel) > 1e-9 then
+      r.note = (r.note and r.note .. "; " or "") .. ("%+.2e relative to the reference"):format(rel)
     end
   end
   lines()
