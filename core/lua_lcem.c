@@ -830,6 +830,23 @@ static int scene_set_configuration(lua_State *L)
     return 0;
 }
 
+/* scene:set_reference(function(X1, X2) return x, y, z end): a curved
+ * reference surface over the parameter rectangle (core/scene.h); the
+ * configuration is reset to it. */
+static int scene_set_reference(lua_State *L)
+{
+    scene_ud *sc = check_scene(L, 1);
+    char val[64];
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lua_type(L, 2) != LUA_TFUNCTION)
+        return lcem_lua_raise(L, 1, NULL, "scene:set_reference: expects a function(X1, X2) -> x, y, z, got %s",
+                              lcem_lua_describe(L, 2, val, sizeof val));
+    map_ctx m = {L, 2};
+    if (lcem_scene_set_reference(sc->s, map_call, &m, &err)) return raise_err(L, "scene:set_reference: ", &err);
+    return 0;
+}
+
 static int scene_apply_constraints(lua_State *L)
 {
     scene_ud *sc = check_scene(L, 1);
@@ -1545,6 +1562,7 @@ static const luaL_Reg scene_methods[] = {
     {"enable_term", scene_enable_term},
     {"set_boundary", scene_set_boundary},
     {"info", scene_info},
+    {"set_reference", scene_set_reference},
     {"stability", scene_stability},
     {"close", scene_close},
     {NULL, NULL},

@@ -354,38 +354,36 @@ int lcem_scene_apply_constraints(lcem_scene *s, lcem_error *err)
     return LCEM_OK;
 }
 
-int lcem_scene_set_configuration(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error *err)
+/* Control points dst (3 per node) of the box-spline quasi-interpolant of
+ * the map f: c = q - (q_ss + q_tt + q_st)/6 with the second derivatives by
+ * central differences of unit lattice step, exact for cubics, so the spline
+ * reproduces every cubic map.  The two dead ghost corners get keep[]. */
+static int interpolate(lcem_scene *s, lcem_map_fn f, void *ud, double *dst, const double *keep, const char *what,
+                       lcem_error *err)
 {
     const lcem_mesh *m = &s->mesh;
-    if (!f) {
-        memcpy(s->x, s->xref, sizeof(double) * 3 * (size_t)m->nnodes);
-        return lcem_scene_apply_constraints(s, err);
-    }
     /* the map on the lattice extended by one more ring: (nx+5) x (ny+5) */
     int W = m->nx + 5, H = m->ny + 5;
     double *q = malloc(sizeof(double) * 3 * (size_t)W * H);
-    if (!q) return alloc_fail(err, "the configuration map");
+    if (!q) return alloc_fail(err, what);
     for (int j = -2; j <= m->ny + 2; j++)
         for (int i = -2; i <= m->nx + 2; i++) {
             double X[2] = {i * m->h1, j * m->h2}, *v = q + 3 * ((size_t)(j + 2) * W + (i + 2));
             int rc = f(ud, X, v, err);
             if (rc < 0) {
                 free(q);
-                lcem_error_prefix(err, "configuration at X = (%g, %g): ", X[0], X[1]);
+                lcem_error_prefix(err, "%s at X = (%g, %g): ", what, X[0], X[1]);
                 return rc;
             }
             for (int c = 0; c < 3; c++)
                 if (!isfinite(v[c])) {
-                    lcem_error_set(err, LCEM_ERR_INVALID, "configuration at X = (%g, %g): component %d is %g", X[0],
-                                   X[1], c + 1, v[c]);
+                    lcem_error_set(err, LCEM_ERR_INVALID, "%s at X = (%g, %g): component %d is %g", what, X[0], X[1],
+                                   c + 1, v[c]);
                     free(q);
                     return LCEM_ERR_INVALID;
                 }
         }
 #define Q(i, j, c) q[3 * ((size_t)((j) + 2) * W + ((i) + 2)) + (c)]
-    /* box-spline quasi-interpolant: c = q - (q_ss + q_tt + q_st)/6 with the
-     * second derivatives by central differences of unit lattice step, exact
-     * for cubics, so the spline reproduces every cubic map */
     for (int j = -1; j <= m->ny + 1; j++)
         for (int i = -1; i <= m->nx + 1; i++) {
             int64_t n = lcem_mesh_node(m, i, j);
@@ -393,19 +391,48 @@ int lcem_scene_set_configuration(lcem_scene *s, lcem_map_fn f, void *ud, lcem_er
                 double qss = Q(i + 1, j, c) - 2 * Q(i, j, c) + Q(i - 1, j, c);
                 double qtt = Q(i, j + 1, c) - 2 * Q(i, j, c) + Q(i, j - 1, c);
                 double qst = 0.25 * (Q(i + 1, j + 1, c) - Q(i + 1, j - 1, c) - Q(i - 1, j + 1, c) + Q(i - 1, j - 1, c));
-                s->x[3 * n + c] = Q(i, j, c) - (qss + qtt + qst) / 6.0;
+                dst[3 * n + c] = lcem_mesh_node_used(m, i, j) ? Q(i, j, c) - (qss + qtt + qst) / 6.0 : keep[3 * n + c];
             }
         }
 #undef Q
     free(q);
-    /* the dead ghost corners carry no patch: keep them at the reference */
-    for (int j = -1; j <= m->ny + 1; j++)
-        for (int i = -1; i <= m->nx + 1; i++)
-            if (!lcem_mesh_node_used(m, i, j)) {
-                int64_t n = lcem_mesh_node(m, i, j);
-                for (int c = 0; c < 3; c++) s->x[3 * n + c] = s->xref[3 * n + c];
-            }
-    return lcem_scene_apply_constraints(s, err);
+    return LCEM_OK;
+}
+
+int lcem_scene_set_configuration(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error *err)
+{
+    if (!f) {
+        memcpy(s->x, s->xref, sizeof(double) * 3 * (size_t)s->mesh.nnodes);
+        return lcem_scene_apply_constraints(s, err);
+    }
+    int rc = interpolate(s, f, ud, s->x, s->xref, "configuration", err);
+    return rc ? rc : lcem_scene_apply_constraints(s, err);
+}
+
+int lcem_scene_set_reference(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error *err)
+{
+    const lcem_mesh *m = &s->mesh;
+    size_t nf = 3 * (size_t)m->nnodes;
+    double *xr = malloc(sizeof(double) * nf);
+    if (!xr) return alloc_fail(err, "the reference surface");
+    memcpy(xr, s->xref, sizeof(double) * nf);
+    int rc = interpolate(s, f, ud, xr, s->xref, "reference surface", err);
+    lcem_tables tab;
+    if (!rc) rc = lcem_tables_build(&tab, m, &s->rule, xr, err);
+    if (rc) {
+        free(xr);
+        return rc;
+    }
+    lcem_tables_free(&s->tab);
+    s->tab = tab;
+    memcpy(s->xref, xr, sizeof(double) * nf);
+    memcpy(s->x, xr, sizeof(double) * nf);
+    free(xr);
+    lcem_mass_lumped(m, &s->tab, s->lumped);
+    drop_map(s);
+    /* parameter fields live per quadrature point of the (unchanged) flat
+     * parameter domain, so terms added before keep their values */
+    return LCEM_OK;
 }
 
 /* ---- evaluation ----------------------------------------------------------------- */

@@ -127,6 +127,14 @@ double *lcem_scene_x(lcem_scene *s);
  * impose the constraints.  f == NULL: the flat reference x = (X1, X2, 0). */
 int lcem_scene_set_configuration(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error *err);
 
+/* A curved reference surface: X(theta) for theta in the flat rectangle
+ * (the map from the parameter point to the reference position in space),
+ * by the same quasi-interpolant.  Fbar, Cbar and lap x are then taken on that
+ * surface (A_alpha, A^alpha, the curvilinear terms of (B.2)); energies are
+ * per unit reference AREA of the curved sheet.  Resets the configuration to
+ * the reference.  Output sampling (sample.h) supports flat references only. */
+int lcem_scene_set_reference(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error *err);
+
 /* Make the current control points satisfy A x = b exactly (keeps the free
  * part, resets fixed and dependent points). */
 int lcem_scene_apply_constraints(lcem_scene *s, lcem_error *err);

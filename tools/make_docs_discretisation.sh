@@ -182,8 +182,10 @@ a membrane-only scene never touches the Δx weights, and its Hessian works on th
 (f₁, f₂) instead of the 9 of (f₁, f₂, Δx), which is what the throughput table below measures.
 
 **Curved references.** The tables accept reference control points of a curved surface
-(`lcem_tables_build` with Xref); `lcem_scene_create` currently builds the flat reference only,
-so the curved path is exercised here directly. The measurement takes a spherical cap in graph
+(`lcem_tables_build` with Xref); a scene gets one from `lcem_scene_set_reference` (Lua:
+`scene:set_reference(function(X1, X2) return x, y, z end)`, the quasi-interpolant of the map;
+`unit/assembly` checks a cylindrical reference: C̄ = I to rounding and ∫|Δx|² → A/R² at order 4).
+The measurement here builds the tables directly. It takes a spherical cap in graph
 parametrisation — a non-orthogonal, non-uniform metric, so every term of (B.2) matters — and
 the identity deformation x = X. Exactly, F̄ is the identity of the tangent plane (C̄ = I) and
 Δx is the mean-curvature vector 2H N of the sphere, of length 2/R:

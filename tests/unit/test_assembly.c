@@ -465,6 +465,52 @@ static void test_inversion(void)
     lcem_scene_destroy(&s);
 }
 
+/* w = (C11 - 1)^2 + (C22 - 1)^2 + C12^2: zero iff Cbar = I */
+static int k_iso(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *C = in->u + 3 * q;
+        out->w[q] = (C[0] - 1) * (C[0] - 1) + (C[1] - 1) * (C[1] - 1) + C[2] * C[2];
+        if (out->dw)
+            for (int k = 0; k < 3; k++) out->dw[3 * q + k] = k < 2 ? 2 * (C[k] - 1) : 2 * C[2];
+    }
+    return 0;
+}
+static const lcem_energy_ops ops_iso = {LCEM_ENERGY_ABI_VERSION, sizeof(lcem_energy_ops), "iso", "test", NULL, 0,
+                                        LCEM_IN_CBAR, 0, k_create, k_destroy, k_iso, NULL, 0, NULL};
+
+/* A curved reference: the cylinder itself.  The identity deformation has
+ * Cbar = I, and lap x is the mean-curvature vector (Laplace-Beltrami of the
+ * position, (B.2)), |lap x| = 1/R, so int |lap x|^2 dA = A / R^2 with A the
+ * curved sheet's area. */
+static void test_curved_reference(void)
+{
+    double prev = 0;
+    int cells[3][2] = {{10, 4}, {20, 8}, {40, 16}};
+    for (int k = 0; k < 3; k++) {
+        lcem_scene *s = make(10e-3, 4e-3, cells[k][0], cells[k][1], 6, 2);
+        lcem_error err;
+        g_cbar = 1.0;
+        CHECK(lcem_scene_set_reference(s, map_cyl, NULL, &err) == 0);
+        lcem_scene_add_term(s, "iso", &ops_iso, NULL, NULL, NULL, &err);
+        lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
+        CHECK(lcem_scene_set_configuration(s, map_cyl, NULL, &err) == 0);
+        lcem_eval_result r;
+        CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
+        double A = 10e-3 * 4e-3, exact = A / (R_cyl * R_cyl), er = fabs(r.term[1] - exact) / exact;
+        fprintf(stderr, "curved reference %dx%d: area %.12e (exact %.12e), int (Cbar - I)^2 %.3e, int |lap x|^2 rel err %.3e",
+                cells[k][0], cells[k][1], s->tab.area, A, r.term[0], er);
+        if (k) fprintf(stderr, ", order %.2f", log(prev / er) / log(2.0));
+        fprintf(stderr, "\n");
+        CHECK(r.term[0] < 1e-12);
+        if (k) CHECK(log(prev / er) / log(2.0) > 1.8);
+        prev = er;
+        lcem_scene_destroy(&s);
+    }
+}
+
 int main(void)
 {
     test_area();
@@ -475,5 +521,6 @@ int main(void)
     test_taylor();
     test_threads_identical();
     test_inversion();
+    test_curved_reference();
     return test_summary("test_assembly");
 }
