@@ -39,7 +39,7 @@ local A = lcem.parameters {
   imperfection_pressure = { default = 20.0, doc = "dead pressure (Pa) of the perturbing stage 1" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of every backend (stage 2)" },
   rtol = { default = 1e-8, min = 0, doc = "required relative agreement of the final energies" },
-  max_time = { default = 60.0, min = 0, doc = "time limit per backend (s)" },
+  max_time = { default = 600.0, min = 0, doc = "time limit per backend solve (s; a debug sanitizer build is 10-30x slower than the release build)" },
 }
 
 local labels = { "membrane", "laplacian", "pressure" }

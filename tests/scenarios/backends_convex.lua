@@ -37,7 +37,7 @@ local A = lcem.parameters {
   pressure = { default = 0.5, doc = "dead pressure along +X3 (Pa)" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of every backend" },
   rtol = { default = 1e-8, min = 0, doc = "required relative agreement of the final energies" },
-  max_time = { default = 60.0, min = 0, doc = "time limit per backend (s)" },
+  max_time = { default = 600.0, min = 0, doc = "time limit per backend solve (s; a debug sanitizer build is 10-30x slower than the release build)" },
 }
 
 local l1, l2, mu_t = 10e-3, 4e-3, 7.937
