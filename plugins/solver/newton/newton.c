@@ -466,7 +466,7 @@ static const lcem_solver_ops nt_ops = {
                "steepest-descent fallback",
     .params = nt_params,
     .n_params = P_COUNT,
-    .requires = LCEM_SOLVER_NEEDS_HESSIAN,
+    .requires = LCEM_SOLVER_NEEDS_HESSIAN | LCEM_SOLVER_NEEDS_DEFINITE, /* a free sheet's rigid motions make H singular */
     .create = nt_create,
     .destroy = nt_destroy,
     .minimize = nt_minimize,
