@@ -178,7 +178,7 @@ if best then
     best.reading.pressure and "on" or "none", best.base, best.sum / (2 * best.n))
   if best.sum / (2 * best.n) > 0.25 then
     out("")
-    out("**No reading matches the paper**: even the closest is off by more than 25 %% per number on average. Our minimisers sit far below the paper's Laplacian energies; see the facts below.")
+    out("**No reading matches the paper**: even the closest is off by more than 25 % per number on average. Our minimisers sit far below the paper's Laplacian energies; see the facts below.")
   end
 end
 out("")
