@@ -926,6 +926,15 @@ static int scene_stability(lua_State *L)
     memset(&info, 0, sizeof info);
     int rc = lcem_scene_stability(sc->s, (int)k, lam, &info, &err);
     if (rc < 0) return RAISE_AT(L, at, "scene:stability: %s", err.msg);
+    /* record it with this scene's latest solve, for the JSON summary */
+    lcem_run_record *rec = &sc->host->record;
+    for (size_t i = rec->n_solves; i-- > 0;)
+        if (rec->solves[i].scene == sc->record) {
+            rec->solves[i].n_stability = info.k;
+            for (int q = 0; q < info.k; q++) rec->solves[i].stability[q] = lam[q];
+            rec->solves[i].stability_definite = info.positive_definite;
+            break;
+        }
     lua_createtable(L, 0, 10);
     lua_createtable(L, (int)k, 0);
     for (int i = 0; i < info.k; i++) {

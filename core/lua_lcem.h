@@ -89,6 +89,9 @@ typedef struct lcem_rec_solve {
     int check_bad;           /* check mode: failed comparisons */
     double reaction[4][3];   /* total force of each edge on the sheet (N), lcem_edge order */
     int have_reaction;
+    int n_stability;         /* eigenvalues recorded by scene:stability after this solve */
+    double stability[20];    /* smallest eigenvalues of the constrained Hessian (N/m^3) */
+    int stability_definite;  /* 1 if the Hessian factored: a strict local minimum */
     char message[LCEM_ERROR_MSG_MAX];
 } lcem_rec_solve;
 

@@ -405,6 +405,14 @@ static int fill_json(lcem_json *j, void *ud, lcem_error *err)
                 lcem_json_end_array(j);
             }
         lcem_json_end_object(j);
+        if (s->n_stability > 0) {
+            lcem_json_begin_object(j, "stability");
+            lcem_json_begin_array(j, "eigenvalues_N_per_m3");
+            for (int k = 0; k < s->n_stability; k++) lcem_json_number(j, NULL, s->stability[k]);
+            lcem_json_end_array(j);
+            lcem_json_bool(j, "positive_definite", s->stability_definite);
+            lcem_json_end_object(j);
+        }
         if (strcmp(s->status, "checked") == 0) lcem_json_int(j, "check_failures", s->check_bad);
         lcem_json_end_object(j);
     }

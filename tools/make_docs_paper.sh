@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# Regenerate docs/paper.md and docs/img/paper_*.png: the interpretation
-# study of the paper's section 4 (scripts/study/paper_study.lua).
-# Usage: bash tools/make_docs_paper.sh [RESOLUTIONS]   (default 50x20,100x40)
+# Reproduce the paper's computations: the main job (the Down-Up scenario at
+# the paper's resolution, everything in out/) and the interpretation study
+# (docs/paper.md and docs/img/paper_*.png, scripts/study/paper_study.lua).
+# Usage: bash tools/make_docs_paper.sh [RESOLUTIONS]   (default 24x10,48x20)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/setup.sh
-res=${1:-50x20,100x40}
-build/core/lcem run scripts/study/paper_study.lua --set resolutions="$res" --quiet
+res=${1:-24x10,48x20}
+mkdir -p out
+build/core/lcem run scripts/down_up.lua --json out/down_up.json
+build/core/lcem run scripts/study/paper_study.lua --set resolutions="$res" --set dynrelax_cells=24x10 --set dynrelax_time=60 --quiet

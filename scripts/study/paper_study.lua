@@ -12,7 +12,7 @@ local lcem = require "lcem"
 local paper = require "lcem.paper"
 
 local S = lcem.parameters {
-  resolutions = { default = "50x20,100x40", doc = "comma-separated mesh sizes, coarse to fine" },
+  resolutions = { default = "24x10,48x20", doc = "comma-separated mesh sizes, coarse to fine" },
   backend = { default = "newton", doc = "backend for the table" },
   pressure = { default = 100.0, doc = "imperfection pressure (Pa, dead load) of the 'pressure' reading" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of every solve" },
@@ -136,7 +136,7 @@ for _, s in pairs(score) do if not best or s.sum < best.sum then best = s end en
 
 out("# The paper's computations: interpretation study")
 out("")
-out("Regenerate with `bash tools/make_docs_paper.sh` (runs `build/core/lcem run scripts/study/paper_study.lua --set resolutions=%s`). Every number below is produced by that run; nothing is typed by hand.", S.resolutions)
+out("Regenerate with `bash tools/make_docs_paper.sh` (runs the main job into `out/` and `build/core/lcem run scripts/study/paper_study.lua --set resolutions=%s`). Every number below is produced by that run; nothing is typed by hand.", S.resolutions)
 out("")
 out("Model and data as in `../shared/MODEL.md`: sheet %g mm x %g mm, mu t = %g N/m, a = %g, beta = %g, ell = %g mm; edges X1 = 0 and X1 = l1 prescribed as circular arcs of length l2 and opening angle 80 degrees (R = %.4f mm). Backend `%s`, stopping rule: relative gradient norm <= %g (see `docs/backends.md`), at most %g s per stage. Energies in 1e-6 N m.",
   l1 * 1e3, l2 * 1e3, paper.mu_t, paper.a, paper.beta, paper.ell * 1e3, R * 1e3, S.backend, S.gtol, S.max_time)

@@ -160,6 +160,16 @@ function M.run(case)
     scene:enable_term("pressure", false)
   end
   result = solve("relaxed", P.gtol)
+  if scene.stability then
+    local ok, st = pcall(scene.stability, scene, { k = 4 })
+    if ok then
+      print(("lcem: smallest eigenvalues of the constrained Hessian (N/m^3): %s -> %s")
+        :format(table.concat((function() local t = {} for i, v in ipairs(st.eigenvalues) do t[i] = ("%.4e"):format(v) end return t end)(), ", "),
+                st.positive_definite and "a strict local minimum" or "NOT a minimum (saddle or degenerate)"))
+    else
+      print("lcem: stability analysis unavailable: " .. tostring(st))
+    end
+  end
   local ref = M.reported[P.model .. "_" .. case]
   if ref then
     print(("lcem: paper reports membrane %.2f, laplacian %.2f (1e-6 N m)"):format(ref.membrane, ref.laplacian))
