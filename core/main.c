@@ -18,7 +18,6 @@
 #include "lua_params.h"
 #include "plugin_loader.h"
 
-#include <dlfcn.h>
 #include <lauxlib.h>
 #include <lualib.h>
 #include <math.h>
@@ -627,21 +626,8 @@ done:
     return rc;
 }
 
-/* OpenBLAS's worker threads spin while CHOLMOD's supernodal factorisations
- * and solves alternate with lcem's own threaded assembly on the same cores:
- * measured at 400x160, one BLAS thread is twice as fast (docs/backends.md).
- * Unless the user set OPENBLAS_NUM_THREADS, use one.  Looked up at run time
- * so that lcem neither links nor requires OpenBLAS itself. */
-static void quiet_blas_threads(void)
-{
-    if (getenv("OPENBLAS_NUM_THREADS") || getenv("OMP_NUM_THREADS")) return;
-    void (*set)(int) = (void (*)(int))dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
-    if (set) set(1);
-}
-
 int main(int argc, char **argv)
 {
-    quiet_blas_threads();
     if (argc < 2) {
         usage(stderr);
         return 2;
