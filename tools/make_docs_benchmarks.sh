@@ -17,6 +17,19 @@ lcem=$build/core/lcem
 [ -x "$lcem" ] || { echo "make_docs_benchmarks: $lcem not built (ninja -C $build)" >&2; exit 1; }
 command -v gnuplot >/dev/null || { echo "make_docs_benchmarks: gnuplot not found (apt-get install gnuplot-nox)" >&2; exit 1; }
 
+# Run from a snapshot of the executable, the plugins and the Lua modules: a
+# rebuild of the build tree during the run (other work on the same checkout)
+# would otherwise swap the binary under the bench or fail a child with
+# "Permission denied" while the linker writes it.
+snap=$(mktemp -d "${TMPDIR:-/tmp}/lcem_bench.XXXXXX")
+trap 'rm -rf "$snap"' EXIT
+mkdir -p "$snap/plugins" "$snap/share"
+cp "$lcem" "$snap/lcem"
+cp "$build"/plugins/lcem_*.so "$snap/plugins/"
+cp -r share/lcem "$snap/share/"
+export LCEM_PLUGIN_PATH="$snap/plugins"
+export LUA_PATH="$snap/share/?.lua;;"
+
 resolutions=25x10,50x20,100x40
 backends=dynrelax,fire,lbfgs,ipopt,newton
 cases=frozen_up_up,frozen_down_up,unconstrained_down_up
@@ -29,7 +42,7 @@ load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 start=$(date -u '+%Y-%m-%d %H:%M UTC')
 t0=$(date +%s)
 # shellcheck disable=SC2086
-$lcem run scripts/bench/paper.lua --quiet $sets
+"$snap/lcem" run scripts/bench/paper.lua --quiet $sets --set "lcem=$snap/lcem"
 t1=$(date +%s)
 load_after=$(cut -d' ' -f1-3 /proc/loadavg)
 

@@ -10,10 +10,10 @@ set ylabel "|E_h - E_{Richardson}| / |E_{Richardson}|"
 set grid
 set key bottom right
 n = words(cases)
-set multiplot layout 1, n title "discretisation error against h (log-log)"
+set multiplot layout 1, n title "discretisation error against h (log-log)" font ",12"
 do for [i = 1:n] {
   c = word(cases, i)
-  set title c noenhanced
+  set title sprintf("%s", c) noenhanced
   f = sprintf("%s/disc_%s.dat", dir, c)
   plot f using 1:2 with linespoints pt 7 lw 2 title "membrane", \
        f using 1:3 with linespoints pt 5 lw 2 title "Laplacian", \

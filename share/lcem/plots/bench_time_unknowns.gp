@@ -10,10 +10,10 @@ set ylabel "wall time to 1e-6 (s)"
 set grid
 set key top left
 n = words(cases)
-set multiplot layout 1, n title "time to relative energy error 1e-6 against problem size (log-log)"
+set multiplot layout 1, n title "time to relative energy error 1e-6 against problem size (log-log)" font ",12"
 do for [i = 1:n] {
   c = word(cases, i)
-  set title c noenhanced
+  set title sprintf("%s", c) noenhanced
   file(b) = sprintf("%s/growth_%s_%s.dat", dir, c, b)
   plot for [b in backends] file(b) using 1:2 with linespoints pt 7 lw 2 title b
 }
