@@ -54,6 +54,9 @@ function M.declare(case)
     pressure = { default = 0.0, doc = "imperfection pressure (Pa) of stage 1; 0 = no imperfection stage" },
     pressure_mode = { default = "dead", choices = { "follower", "dead" },
                       doc = "imperfection load: normal (follower) or along +X3 (dead)" },
+    pressure_stage = { default = "first", choices = { "first", "all" },
+                       doc = "the pressure acts in the first stage only (then removed: the paper's imperfection), "
+                             .. "or in every stage (a loaded equilibrium)" },
     smoothing = { default = 1e-8, min = 0, max = 1e-2, doc = "unconstrained: smoothing of lambda_max at C = I" },
     ell = { default = M.ell, min = 0, doc = "nematic penetration depth sqrt(c/mu) (m)" },
     backend = { default = "newton", doc = "minimisation backend (lcem plugins)" },
@@ -119,6 +122,8 @@ function M.outputs(scene, case, P, tag, stages)
   local title = ("%s, %s director, %s reference, %s cells"):format(
     case == "up_up" and "Up-Up" or "Down-Up", P.model, P.reference, P.cells)
   scene:write { vtu = tag .. ".vtu", net = tag .. "_net.vtu", csv = tag .. "_points.csv", sub = 2 }
+  -- a ParaView collection of the final surface and its control net
+  scene:write_pvd { file = tag .. ".pvd", datasets = { tag .. ".vtu", tag .. "_net.vtu" } }
   local csv = tag .. "_points.csv"
   fig.shape { csv = csv, png = tag .. "_shape.png", title = "deformed shape (fig. 8): " .. title }
   fig.isolines { csv = csv, png = tag .. "_isolines.png", title = "out-of-plane displacement (figs. 9, 12): " .. title }
@@ -157,7 +162,7 @@ function M.run(case)
   local result
   if P.pressure ~= 0 then
     solve("imperfection", math.max(P.gtol, 1e-6))
-    scene:enable_term("pressure", false)
+    if P.pressure_stage == "first" then scene:enable_term("pressure", false) end
   end
   result = solve("relaxed", P.gtol)
   if scene.stability then
