@@ -387,9 +387,24 @@ int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result 
         if (err) *err = e2;
         st = rc3;
     }
-    /* reactions from the gradient at the final point (equal to a
-     * full-space backend's multipliers at convergence) */
-    lcem_scene_reactions(s, res->reaction, NULL);
+    /* reactions: a full-space backend's constraint multipliers (Ipopt's
+     * convention grad Pi + A^T lambda = 0, so the force the edges exert is
+     * -A^T lambda), otherwise the gradient at the constrained coordinates;
+     * the two agree at convergence (unit/constraints checks the KKT case) */
+    if (res->solver.have_multipliers && mult) {
+        memset(res->reaction, 0, sizeof res->reaction);
+        const lcem_dofmap *d = &s->map;
+        for (int64_t r = 0; r < d->m; r++) {
+            int64_t k = d->row_dof[r];
+            int ow = d->owner[k];
+            if (ow < 0 || ow > LCEM_OWNER_TOP || !isfinite(mult[r])) continue;
+            double w = 0;
+            for (int q = d->rowptr[r]; q < d->rowptr[r + 1]; q++) w += d->val[q];
+            res->reaction[ow][k % 3] -= mult[r] * w;
+        }
+    } else {
+        lcem_scene_reactions(s, res->reaction, NULL);
+    }
     free(mult);
     res->solver.multipliers = NULL;
     free(z);
