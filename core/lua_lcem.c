@@ -1229,6 +1229,37 @@ static int scene_solve(lua_State *L)
     snprintf(stage, sizeof stage, "%s", name ? name : "");
     if (!name) snprintf(stage, sizeof stage, "stage %zu", host->record.n_solves + 1);
     so.stage_name = stage;
+    so.checkpoint = host->checkpoint_every > 0 ? host->checkpoint : NULL;
+    so.checkpoint_every = host->checkpoint_every;
+    if (host->restart && !host->restarted) {
+        /* --restart: this stage starts from the checkpoint if it is the one
+         * the checkpoint was taken in (earlier stages run as usual) */
+        char ck_stage[128];
+        long ck_it = 0;
+        lcem_scene_counts cnt;
+        if (lcem_scene_counts_get(sc->s, &cnt, &err) < 0) return RAISE_AT(L, at, "scene:solve: %s", err.msg);
+        lcem_scene *probe = sc->s;
+        double *save = malloc(sizeof(double) * 3 * (size_t)cnt.control_points);
+        if (!save) return RAISE_AT(L, at, "scene:solve: out of memory");
+        memcpy(save, lcem_scene_x(probe), sizeof(double) * 3 * (size_t)cnt.control_points);
+        int rrc = lcem_scene_read_checkpoint(probe, host->restart, ck_stage, sizeof ck_stage, &ck_it, &err);
+        if (rrc < 0) {
+            free(save);
+            return RAISE_AT(L, at, "scene:solve: --restart: %s", err.msg);
+        }
+        if (strcmp(ck_stage, stage) == 0) {
+            host->restarted = 1;
+            if (lcem_scene_apply_constraints(probe, &err) < 0) {
+                free(save);
+                return RAISE_AT(L, at, "scene:solve: --restart: %s", err.msg);
+            }
+            if (!host->quiet)
+                fprintf(stderr, "lcem: stage '%s' restarts from %s (iteration %ld)\n", stage, host->restart, ck_it);
+        } else {
+            memcpy(lcem_scene_x(probe), save, sizeof(double) * 3 * (size_t)cnt.control_points);
+        }
+        free(save);
+    }
 
     /* The record entry first (its memory is host-owned, not on this stack). */
     lcem_run_record *rec = &host->record;

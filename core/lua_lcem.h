@@ -125,6 +125,10 @@ typedef struct lcem_lua_host {
     const char *const *set_values;
     size_t n_set;
     lcem_run_record record;    /* filled by the module; freed by the owner */
+    const char *checkpoint;    /* --checkpoint FILE (with --checkpoint-every) or NULL */
+    double checkpoint_every;   /* s; 0 = no checkpoints */
+    const char *restart;       /* --restart FILE: the stage it names starts from it */
+    int restarted;             /* set once the restart file has been used */
     int n_check_bad;           /* check mode: sum over all checks */
     /* Signal interplay (main.c's SIGINT handler): the scene inside
      * lcem_scene_solve, and whether SIGINT arrived. */

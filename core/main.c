@@ -46,6 +46,9 @@ static void usage(FILE *f)
           "                   lcem.parameters{...} (repeatable)\n"
           "  --json FILE      write a JSON summary of the run (written atomically)\n"
           "  --quiet          no progress output\n"
+          "  --checkpoint-every S  write the running stage's configuration every S seconds\n"
+          "  --checkpoint FILE     where (default lcem.checkpoint), atomically\n"
+          "  --restart FILE   the stage named in FILE starts from its configuration\n"
           "\n"
           "Plugins are searched in LCEM_PLUGIN_PATH (colon-separated), then the build\n"
           "tree (when run from it), then the install directory; earlier directories\n"
@@ -442,6 +445,8 @@ static int cmd_run(const char *command, int argc, char **argv)
 {
     const char *script = NULL, *json = NULL;
     int quiet = 0;
+    double ckpt_every = 0;
+    const char *ckpt_path = "lcem.checkpoint", *restart = NULL;
     const char **keys = calloc((size_t)argc + 1, sizeof *keys), **vals = calloc((size_t)argc + 1, sizeof *vals);
     char **owned = calloc((size_t)argc + 1, sizeof *owned);
     size_t nset = 0;
@@ -482,6 +487,25 @@ static int cmd_run(const char *command, int argc, char **argv)
             }
         } else if (strcmp(a, "--quiet") == 0 || strcmp(a, "-q") == 0) {
             quiet = 1;
+        } else if (strcmp(a, "--checkpoint-every") == 0 || strcmp(a, "--checkpoint") == 0 ||
+                   strcmp(a, "--restart") == 0) {
+            const char *v = i + 1 < argc ? argv[++i] : NULL;
+            if (!v || !*v) {
+                fprintf(stderr, "lcem: %s expects a value\n", a);
+                goto usage_error;
+            }
+            if (strcmp(a, "--checkpoint-every") == 0) {
+                char *end;
+                ckpt_every = strtod(v, &end);
+                if (*end || !(ckpt_every > 0) || !isfinite(ckpt_every)) {
+                    fprintf(stderr, "lcem: --checkpoint-every expects a positive number of seconds, got '%s'\n", v);
+                    goto usage_error;
+                }
+            } else if (strcmp(a, "--checkpoint") == 0) {
+                ckpt_path = v;
+            } else {
+                restart = v;
+            }
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "lcem: unknown option '%s'\n", a);
             goto usage_error;
@@ -517,6 +541,9 @@ static int cmd_run(const char *command, int argc, char **argv)
     host.check_mode = strcmp(command, "check") == 0;
     host.check_out = stdout;
     host.quiet = quiet;
+    host.checkpoint = ckpt_path;
+    host.checkpoint_every = ckpt_every;
+    host.restart = restart;
     host.set_keys = keys;
     host.set_values = vals;
     host.n_set = nset;

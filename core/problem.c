@@ -27,6 +27,8 @@ typedef struct run {
     double *ml;   /* lumped mass per free variable */
     FILE *hist;
     char hist_tmp[4096];
+    double last_ckpt;
+    int ckpt_failed;
     int tty;
     long rows;
 } run;
@@ -176,6 +178,14 @@ static int svc_report(void *ctx, const lcem_iterate *it, const double *z)
         else
             fprintf(stderr, "  %s it %ld evals %ld E = %.10e J |g| = %.3e t = %.1f s\n",
                     o->stage_name ? o->stage_name : "", it->iter, it->nevals, it->f, gn, wall);
+    }
+    if (o->checkpoint && o->checkpoint_every > 0 && wall - r->last_ckpt >= o->checkpoint_every && !r->ckpt_failed) {
+        r->last_ckpt = wall;
+        lcem_dofmap_expand(&s->map, z, s->xs);
+        if (lcem_scene_write_checkpoint(s, o->checkpoint, o->stage_name, it->iter, s->xs, &err) < 0) {
+            r->ckpt_failed = 1; /* said once; the solve goes on */
+            svc_log(r, 1, err.msg);
+        }
     }
     int st = 0;
     if (s->interrupt)
@@ -417,6 +427,65 @@ int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result 
 }
 
 const char *lcem_status_name(int st) { return status_word(st); }
+
+/* ---- checkpoints: "LCEMCKP1", nx, ny, nnodes, iteration, stage[128], x ---- */
+
+int lcem_scene_write_checkpoint(lcem_scene *s, const char *path, const char *stage, long iteration,
+                                const double *x, lcem_error *err)
+{
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    FILE *f = fopen(tmp, "wb");
+    if (!f) return lcem_error_set(err, LCEM_ERR_IO, "cannot write checkpoint '%s': %s", path, strerror(errno));
+    int64_t head[4] = {s->mesh.nx, s->mesh.ny, s->mesh.nnodes, iteration};
+    char name[128] = {0};
+    snprintf(name, sizeof name, "%s", stage ? stage : "");
+    size_t n = 3 * (size_t)s->mesh.nnodes;
+    int bad = fwrite("LCEMCKP1", 1, 8, f) != 8 || fwrite(head, sizeof head, 1, f) != 1 ||
+              fwrite(name, sizeof name, 1, f) != 1 || fwrite(x, sizeof(double), n, f) != n;
+    bad |= fclose(f) != 0;
+    if (bad || rename(tmp, path) != 0) {
+        remove(tmp);
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write checkpoint '%s': %s", path, strerror(errno));
+    }
+    return LCEM_OK;
+}
+
+int lcem_scene_read_checkpoint(lcem_scene *s, const char *path, char *stage, size_t stage_size, long *iteration,
+                               lcem_error *err)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return lcem_error_set(err, LCEM_ERR_IO, "cannot read checkpoint '%s': %s", path, strerror(errno));
+    char magic[8];
+    int64_t head[4];
+    char name[128];
+    size_t n = 3 * (size_t)s->mesh.nnodes;
+    int rc = LCEM_OK;
+    if (fread(magic, 1, 8, f) != 8 || memcmp(magic, "LCEMCKP1", 8) != 0 || fread(head, sizeof head, 1, f) != 1 ||
+        fread(name, sizeof name, 1, f) != 1)
+        rc = lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' is not an lcem checkpoint (or truncated)", path);
+    else if (head[0] != s->mesh.nx || head[1] != s->mesh.ny || head[2] != s->mesh.nnodes)
+        rc = lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' is of a %lldx%lld mesh, this scene has %dx%d cells", path,
+                            (long long)head[0], (long long)head[1], s->mesh.nx, s->mesh.ny);
+    else {
+        double *x = malloc(sizeof(double) * n);
+        if (!x)
+            rc = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory reading checkpoint '%s'", path);
+        else if (fread(x, sizeof(double), n, f) != n)
+            rc = lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' is truncated", path);
+        else {
+            for (size_t k = 0; k < n && !rc; k++)
+                if (!isfinite(x[k])) rc = lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' holds a non-finite coordinate", path);
+            if (!rc) memcpy(s->x, x, sizeof(double) * n);
+        }
+        free(x);
+        name[sizeof name - 1] = '\0';
+        if (!rc && stage) snprintf(stage, stage_size, "%s", name);
+        if (!rc && iteration) *iteration = (long)head[3];
+    }
+    fclose(f);
+    return rc;
+}
 
 int lcem_scene_reactions(lcem_scene *s, double total[4][3], lcem_error *err)
 {

@@ -165,7 +165,18 @@ typedef struct lcem_solve_opts {
     const char *history_csv; /* NULL = none */
     int progress;     /* 0 quiet, 1 progress on stderr */
     const char *stage_name;  /* for messages and history */
+    const char *checkpoint;  /* file written every checkpoint_every s during the
+                                solve (atomically), or NULL */
+    double checkpoint_every; /* s */
 } lcem_solve_opts;
+
+/* Checkpoints: the control points of a running stage, with the mesh and the
+ * stage name, written atomically (temp file + rename).  Loading checks the
+ * mesh; stage (optional, >= 128 bytes) receives the stage name. */
+int lcem_scene_write_checkpoint(lcem_scene *s, const char *path, const char *stage, long iteration,
+                                const double *x, lcem_error *err);
+int lcem_scene_read_checkpoint(lcem_scene *s, const char *path, char *stage, size_t stage_size, long *iteration,
+                               lcem_error *err);
 
 typedef struct lcem_solve_result {
     lcem_solver_result solver; /* status, counts, message */

@@ -102,3 +102,7 @@ foreach name : ['flat_start', 'downup_ell', 'compression', 'boundary_motion', 'i
   test('hard/' + name, lcem_exe, args: ['run', meson.project_source_root() / 'scripts' / 'hard' / name + '.lua', '--quiet'],
     depends: all_plugins, suite: 'hard', timeout: 300)
 endforeach
+
+# ---- checkpoint/restart: interrupt a run that writes checkpoints, restart it
+test('inputs/restart', find_program('restart/run.sh'), args: [lcem_exe.full_path()],
+  depends: [lcem_exe] + all_plugins, suite: 'inputs', timeout: 600)
