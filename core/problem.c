@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "mass.h"
+#include "vtu.h" /* lcem_outfile: atomic files */
 #include "scene_impl.h"
 
 typedef struct run {
@@ -433,22 +434,17 @@ const char *lcem_status_name(int st) { return status_word(st); }
 int lcem_scene_write_checkpoint(lcem_scene *s, const char *path, const char *stage, long iteration,
                                 const double *x, lcem_error *err)
 {
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "wb");
-    if (!f) return lcem_error_set(err, LCEM_ERR_IO, "cannot write checkpoint '%s': %s", path, strerror(errno));
+    lcem_outfile o;
+    int rc = lcem_outfile_open(&o, path, "checkpoint", err);
+    if (rc) return rc;
     int64_t head[4] = {s->mesh.nx, s->mesh.ny, s->mesh.nnodes, iteration};
     char name[128] = {0};
     snprintf(name, sizeof name, "%s", stage ? stage : "");
-    size_t n = 3 * (size_t)s->mesh.nnodes;
-    int bad = fwrite("LCEMCKP1", 1, 8, f) != 8 || fwrite(head, sizeof head, 1, f) != 1 ||
-              fwrite(name, sizeof name, 1, f) != 1 || fwrite(x, sizeof(double), n, f) != n;
-    bad |= fclose(f) != 0;
-    if (bad || rename(tmp, path) != 0) {
-        remove(tmp);
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write checkpoint '%s': %s", path, strerror(errno));
-    }
-    return LCEM_OK;
+    lcem_outfile_write(&o, "LCEMCKP1", 8);
+    lcem_outfile_write(&o, head, sizeof head);
+    lcem_outfile_write(&o, name, sizeof name);
+    lcem_outfile_write(&o, x, sizeof(double) * 3 * (size_t)s->mesh.nnodes);
+    return lcem_outfile_commit(&o, err);
 }
 
 int lcem_scene_read_checkpoint(lcem_scene *s, const char *path, char *stage, size_t stage_size, long *iteration,

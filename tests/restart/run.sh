@@ -18,7 +18,7 @@ kill -INT "$pid"
 wait "$pid"
 code=$?
 [ -s ck.bin ] || { cat int.out; echo "FAIL: no checkpoint written"; exit 1; }
-ls ck.bin.tmp.* >/dev/null 2>&1 && { echo "FAIL: a temporary checkpoint file was left behind"; exit 1; }
+ls .ck.bin.tmp.* >/dev/null 2>&1 && { echo "FAIL: a temporary checkpoint file was left behind"; exit 1; }
 echo "interrupted run exited $code"
 "$lcem" "${args[@]}" --restart ck.bin --json rst.json > rst.out 2>&1 || { cat rst.out; echo "FAIL: restart run"; exit 1; }
 # the restart run is --quiet: the JSON shows the stage and its iterations
