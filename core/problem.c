@@ -26,8 +26,8 @@ typedef struct run {
     int cache_ok;
     double *gz;   /* scratch reduced gradient */
     double *ml;   /* lumped mass per free variable */
-    FILE *hist;
-    char hist_tmp[4096];
+    FILE *hist;        /* hout.f while a history is open */
+    lcem_outfile hout;
     double last_ckpt;
     int ckpt_failed;
     int tty;
@@ -211,14 +211,15 @@ static int svc_report(void *ctx, const lcem_iterate *it, const double *z)
 
 /* ---- solve ----------------------------------------------------------------- */
 
+/* The history is written through the shared atomic writer: a temporary
+ * next to the file, renamed only when the stage ends (never a partial CSV). */
 static int open_history(run *r, lcem_error *err)
 {
     const char *path = r->o->history_csv;
     if (!path || !*path) return LCEM_OK;
-    snprintf(r->hist_tmp, sizeof r->hist_tmp, "%s.tmp.%ld", path, (long)getpid());
-    r->hist = fopen(r->hist_tmp, "w");
-    if (!r->hist)
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write history '%s': %s", path, strerror(errno));
+    int rc = lcem_outfile_open(&r->hout, path, "history", err);
+    if (rc) return rc;
+    r->hist = r->hout.f;
     fprintf(r->hist, "stage,iteration,evaluations,wall_s,energy_J");
     for (int t = 0; t < r->s->nterms; t++) fprintf(r->hist, ",%s_J", r->s->terms[t]->label);
     fprintf(r->hist, ",gnorm,step_m\n");
@@ -228,17 +229,12 @@ static int open_history(run *r, lcem_error *err)
 static int close_history(run *r, int keep, lcem_error *err)
 {
     if (!r->hist) return LCEM_OK;
-    int bad = fclose(r->hist) != 0;
     r->hist = NULL;
-    if (!keep || bad) {
-        remove(r->hist_tmp);
-        return bad ? lcem_error_set(err, LCEM_ERR_IO, "cannot write history '%s'", r->o->history_csv) : LCEM_OK;
+    if (!keep) {
+        lcem_outfile_abort(&r->hout);
+        return LCEM_OK;
     }
-    if (rename(r->hist_tmp, r->o->history_csv) != 0) {
-        remove(r->hist_tmp);
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write history '%s': %s", r->o->history_csv, strerror(errno));
-    }
-    return LCEM_OK;
+    return lcem_outfile_commit(&r->hout, err);
 }
 
 int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *res, lcem_error *err)
