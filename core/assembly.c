@@ -265,7 +265,33 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
         if (blocks >> b & 1)
             for (int c = 0; c < 3; c++) act[na++] = 3 * b + c;
 
-    if (want_hess && (jb->out->hflags & LCEM_HESS_PSD)) {
+    if (want_hess && (jb->out->hflags & LCEM_HESS_SCALAR)) {
+        /* coordinate average of each block pair, PSD-projected, times I3
+         * (see LCEM_HESS_SCALAR): a reference operator without coupling
+         * between coordinates */
+        int bl[LCEM_NBLOCK], nb = 0;
+        for (int b = 0; b < LCEM_NBLOCK; b++)
+            if (blocks >> b & 1) bl[nb++] = b;
+        for (int q = 0; q < nq; q++) {
+            double *D = wk->dPP[q];
+            for (int i = 0; i < nb; i++)
+                for (int j = 0; j < nb; j++) {
+                    double v = 0;
+                    for (int c = 0; c < 3; c++) v += D[(3 * bl[i] + c) * NP + 3 * bl[j] + c];
+                    wk->sub[i * nb + j] = v / 3.0;
+                }
+            for (int i = 0; i < nb; i++) /* symmetrise before the projection */
+                for (int j = 0; j < i; j++) {
+                    double v = 0.5 * (wk->sub[i * nb + j] + wk->sub[j * nb + i]);
+                    wk->sub[i * nb + j] = wk->sub[j * nb + i] = v;
+                }
+            lcem_dense_psd_project(nb, wk->sub, wk->psd);
+            memset(D, 0, sizeof(double) * NP * NP);
+            for (int i = 0; i < nb; i++)
+                for (int j = 0; j < nb; j++)
+                    for (int c = 0; c < 3; c++) D[(3 * bl[i] + c) * NP + 3 * bl[j] + c] = wk->sub[i * nb + j];
+        }
+    } else if (want_hess && (jb->out->hflags & LCEM_HESS_PSD)) {
         for (int q = 0; q < nq; q++) {
             double *D = wk->dPP[q];
             for (int i = 0; i < na; i++)

@@ -30,7 +30,7 @@ fire and dynrelax have no external dependency and must always be built.
 
 local M = {}
 
-M.ALL = { "newton", "ipopt", "lbfgs", "fire", "dynrelax" }
+M.ALL = { "newton", "plbfgs", "ipopt", "lbfgs", "fire", "dynrelax" }
 
 local STATUSES = {
   ["converged-gradient"] = true, ["converged-energy"] = true, ["max-iterations"] = true,

@@ -12,7 +12,9 @@ the hard case has two faces, both run on every backend:
                        descent and Newton steps point through det C = 0.
                        Expected: every backend converges to the unfolded
                        minimiser (newton's energy, rtol 1e-8) with no folded
-                       element at the end.
+                       element at the end -- except plbfgs, whose first
+                       preconditioned step jumps into a folded stationary
+                       point (3.8 % folded; see below).
   fold-start/amp=1.3   the same with amp = 1.3: a band of elements starts
                        folded (det F < 0 in the plane, det C > 0, energy
                        finite).  Measured and expected: no backend unfolds
@@ -20,8 +22,8 @@ the hard case has two faces, both run on every backend:
                        so the barrier det C = 0 separates the folded states
                        from the unfolded minimiser and the energy cannot
                        see a fold.  fire and dynrelax converge to a folded
-                       minimum (the reference), newton to another folded
-                       stationary point; ipopt (100) and lbfgs (2000) end
+                       minimum (the reference), newton and plbfgs to other
+                       folded stationary points; ipopt (100) and lbfgs (2000) end
                        max-iterations (lbfgs measured: 20000 iterations
                        without converging, ipopt 3000 in 60 s).
 
@@ -119,17 +121,28 @@ end
 
 local R = hard.sweep { case = "fold-near/amp=0.99", build = build(0.99),
   solve = { gtol = 1e-8, max_time = A.max_time }, limits = limits, note = note }
-hard.expect(R, { ref = "newton", rtol = 1e-8 })
+-- plbfgs's first step, -P^-1 g with P the coordinate-averaged Hessian of the
+-- start (LCEM_HESS_SCALAR), is too long in the compressed in-plane
+-- direction (the average spreads the 1/det C stiffness over the three
+-- coordinates) and jumps over det C = 0 into a folded stationary point,
+-- which the energy cannot tell from an unfolded one (measured: 3.8 % folded,
+-- 5.6e-5 J against -3.8e-7 J).  Asserted as measured, so that a change shows.
+local folds_here = { plbfgs = true }
+hard.expect(R, { ref = "newton", rtol = 1e-8, distinct = folds_here })
 for _, b in ipairs(R.order) do
-  if folded[b] ~= 0 then hard.fail("fold-near/%s: %.3f of the sheet folded at the end", b, folded[b]) end
+  if folds_here[b] then
+    if not (folded[b] > 0) then hard.fail("fold-near/%s: unfolded now (update the expectation)", b) end
+  elseif folded[b] ~= 0 then
+    hard.fail("fold-near/%s: %.3f of the sheet folded at the end", b, folded[b])
+  end
 end
 
 local R2
-local lim2 = { newton = { max_iter = 2000 }, ipopt = { max_iter = 100 }, lbfgs = { max_iter = 2000 },
+local lim2 = { newton = { max_iter = 2000 }, plbfgs = { max_iter = 2000 }, ipopt = { max_iter = 100 }, lbfgs = { max_iter = 2000 },
   fire = { max_iter = A.max_iter }, dynrelax = { max_iter = A.max_iter } }
 R2 = hard.sweep { case = "fold-start/amp=1.3", build = build(1.3),
   solve = { gtol = 1e-8, max_time = A.max_time }, limits = lim2, note = note }
-hard.expect(R2, { ref = "fire", rtol = 1e-8, distinct = { newton = true },
+hard.expect(R2, { ref = "fire", rtol = 1e-8, distinct = { newton = true, plbfgs = true },
   status = { ipopt = "max-iterations", lbfgs = "max-iterations" } })
 for _, b in ipairs(R2.order) do
   if not (folded[b] > 0.2) then hard.fail("fold-start/%s: only %.3f of the sheet left folded; the energy cannot see folds", b, folded[b]) end

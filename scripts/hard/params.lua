@@ -57,7 +57,7 @@ end
 local limits = { fire = { max_iter = A.max_iter }, dynrelax = { max_iter = A.max_iter } }
 for _, model in ipairs { "frozen", "unconstrained" } do
   for _, c in ipairs {
-    { a = 1.0001, beta = 0.05 }, { a = 10, beta = 0.05 }, { a = 2, beta = 0, distinct = { unconstrained = { ipopt = true } } }, { a = 1.5, beta = 0.5 },
+    { a = 1.0001, beta = 0.05 }, { a = 10, beta = 0.05 }, { a = 2, beta = 0, distinct = { unconstrained = { ipopt = true, plbfgs = true } } }, { a = 1.5, beta = 0.5 },
   } do
     local case = ("params-%s/a=%g,beta=%g"):format(model, c.a, c.beta)
     local R = hard.sweep { case = case, build = build(model, c.a, c.beta),

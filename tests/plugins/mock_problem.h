@@ -173,7 +173,8 @@ static int mock_eval(void *ctx, const double *z, double *f, double *g, lcem_erro
 static void mock_hessian_values(mock_problem *mp, const double *x, double *val, unsigned flags)
 {
     double f, *hd = mp->hw, *ho = mp->hw + mp->nn;
-    mock_energy(mp, x, &f, NULL, flags & LCEM_HESS_PSD, hd, ho);
+    /* LCEM_HESS_SCALAR: one coordinate, so the coordinate average is the PSD part */
+    mock_energy(mp, x, &f, NULL, flags & (LCEM_HESS_PSD | LCEM_HESS_SCALAR), hd, ho);
     for (int j = 0; j < mp->nn; j++) {
         int q = mp->hfull_colptr[j];
         if (j > 0) val[q++] = ho[j - 1];

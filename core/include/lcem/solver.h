@@ -65,10 +65,23 @@ typedef struct lcem_csc {
 
 /* Flags for hessian()/hessian_full(). */
 enum lcem_hess_flags {
-    LCEM_HESS_PSD = 1u << 0 /* project every point's kernel Hessian onto its
-                               positive semidefinite part before assembly
-                               (a definite Newton model; exact at minima where
-                               the kernels are convex) */
+    LCEM_HESS_PSD = 1u << 0, /* project every point's kernel Hessian onto its
+                                positive semidefinite part before assembly
+                                (a definite Newton model; exact at minima where
+                                the kernels are convex) */
+    LCEM_HESS_SCALAR = 1u << 1 /* an isotropic reference operator instead of
+                                  the Hessian: at every point, the second
+                                  derivative with respect to the primal blocks
+                                  (x, dx/dX1, dx/dX2, lap x) is replaced by its
+                                  average over the three coordinates,
+                                  S_ab = (1/3) sum_c D_(a,c),(b,c), projected
+                                  onto its positive semidefinite part, times
+                                  the 3 x 3 identity.  The assembled matrix is
+                                  K (x) I3: no entry couples two different
+                                  coordinates (they are exact zeros), so its
+                                  Cholesky factor splits into three scalar
+                                  factors -- the preconditioner of plbfgs.
+                                  Implies LCEM_HESS_PSD's definiteness. */
 };
 
 /* One iteration as reported to the monitor. */

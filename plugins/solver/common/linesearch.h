@@ -694,9 +694,20 @@ static inline int sc_lambda_max(sc_stiff *s, sc_mass *m, int method, int lanczos
  * if d is not a descent direction or max_trials trials fail; negative: a
  * host error. */
 typedef struct sc_ls_opts {
-    double c1;      /* sufficient decrease, e.g. 1e-4 */
-    double fnoise;  /* rounding level of f (J), e.g. 16 eps |f| */
-    int max_trials; /* e.g. 60 */
+    double c1;        /* sufficient decrease, e.g. 1e-4 */
+    double fnoise;    /* rounding level of f (J), e.g. 16 eps |f| */
+    int max_trials;   /* e.g. 60 */
+    double wolfe_eps; /* > 0: also accept a trial with f <= f0 + wolfe_eps
+                         whose slope along d lies in Hager and Zhang's
+                         approximate Wolfe band 0.9 g0.d <= gt.d <= -0.8 g0.d
+                         (SIAM J. Optim. 16, 2005; for a quadratic: 0.1 to 1.8
+                         times the exact line minimiser).  The slope is
+                         accurate long after f stops resolving the steps, so
+                         this keeps quasi-Newton steps of the right length
+                         where the Armijo test only sees rounding noise;
+                         unlike the gradient-norm test it also accepts the
+                         good steps that raise |g| on the way down.
+                         0: off */
 } sc_ls_opts;
 
 static inline int sc_armijo(const lcem_problem *p, const sc_ls_opts *o, const double *z, double f0,
@@ -716,6 +727,13 @@ static inline int sc_armijo(const lcem_problem *p, const sc_ls_opts *o, const do
             if (*ft <= f0 + o->c1 * a * gd) {
                 *alpha = a;
                 return 0;
+            }
+            if (o->wolfe_eps > 0.0 && *ft <= f0 + o->wolfe_eps) {
+                double gtd = sc_vec_dot(gt, d, n);
+                if (gtd >= 0.9 * gd && gtd <= -0.8 * gd) {
+                    *alpha = a;
+                    return 0;
+                }
             }
             if (*ft <= f0 + o->fnoise) {
                 if (gn0 < 0.0) gn0 = sc_gnorm(p, g0);

@@ -49,6 +49,7 @@
 
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
+#include "cholmod_util.h"
 #include "linesearch.h"
 
 enum { P_HESSIAN, P_ORDERING, P_SUPERNODAL, P_SHIFT_MIN, P_ARMIJO, P_COUNT };
@@ -81,7 +82,6 @@ typedef struct nt_opts {
     double shift_min, armijo;
 } nt_opts;
 
-enum { ORD_AMD = 0, ORD_METIS = 1, ORD_AUTO = 2 };
 
 static int nt_create(void **state, const lcem_param_value *v, lcem_error *err)
 {
@@ -97,51 +97,6 @@ static int nt_create(void **state, const lcem_param_value *v, lcem_error *err)
 }
 
 static void nt_destroy(void *state) { free(state); }
-
-static const char *ordering_name(int ord)
-{
-    switch (ord) {
-    case CHOLMOD_NATURAL: return "natural";
-    case CHOLMOD_GIVEN: return "given";
-    case CHOLMOD_AMD: return "AMD";
-    case CHOLMOD_METIS: return "METIS";
-    case CHOLMOD_NESDIS: return "NESDIS";
-    case CHOLMOD_COLAMD: return "COLAMD";
-    case CHOLMOD_POSTORDERED: return "postordered";
-    default: return "unknown";
-    }
-}
-
-static const char *cholmod_status_name(int s)
-{
-    switch (s) {
-    case CHOLMOD_OK: return "ok";
-    case CHOLMOD_NOT_INSTALLED: return "method not installed";
-    case CHOLMOD_OUT_OF_MEMORY: return "out of memory";
-    case CHOLMOD_TOO_LARGE: return "integer overflow (matrix too large)";
-    case CHOLMOD_INVALID: return "invalid input";
-    case CHOLMOD_GPU_PROBLEM: return "GPU problem";
-    case CHOLMOD_NOT_POSDEF: return "not positive definite";
-    case CHOLMOD_DSMALL: return "tiny diagonal entry";
-    default: return "unknown status";
-    }
-}
-
-/* Positive definite as factored: CHOLMOD's verdict for LL' (supernodal, or
- * simplicial LL'); a simplicial LDL' factor also needs every D_jj > 0
- * (CHOLMOD's LDL' does not stop at negative pivots). */
-static int factor_posdef(const cholmod_factor *L, const cholmod_common *c)
-{
-    if (c->status == CHOLMOD_NOT_POSDEF || L->minor < L->n) return 0;
-    if (!L->is_super && !L->is_ll) {
-        const int *lp = L->p;
-        const double *lx = L->x;
-        for (size_t j = 0; j < L->n; j++)
-            if (!(lx[lp[j]] > 0.0)) return 0;
-    }
-    return 1;
-}
-
 
 /* The reduced Hessian at x (flags: LCEM_HESS_PSD or 0), counted in *nh. */
 static int nt_assemble(const lcem_problem *p, const double *x, double *hval, int nnz, unsigned flags, long *nh,
@@ -179,12 +134,12 @@ static int nt_direction(cholmod_sparse *A, cholmod_factor *L, cholmod_common *c,
     *ok = 0;
     if (!cholmod_factorize_p(A, beta, NULL, 0, L, c) || c->status < 0)
         return lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_factorize failed: %s",
-                              cholmod_status_name(c->status));
-    if (!factor_posdef(L, c)) return 0;
+                              sc_chol_status_name(c->status));
+    if (!sc_chol_posdef(L, c)) return 0;
     for (int64_t k = 0; k < n; k++) rhs[k] = -g[k];
     if (!cholmod_solve2(CHOLMOD_A, L, B, NULL, X, NULL, Y, E, c))
         return lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_solve failed: %s",
-                              cholmod_status_name(c->status));
+                              sc_chol_status_name(c->status));
     sc_vec_copy(d, (*X)->x, n);
     *ok = sc_vec_finite(d, n) && sc_vec_dot(g, d, n) < 0.0;
     return 0;
@@ -240,28 +195,9 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         goto out;
     }
 
-    cholmod_start(&c);
+    sc_chol_start(&c, o->ordering, o->supernodal);
     started = 1;
-    c.print = 0; /* no printing inside the library; status codes carry the news */
-    c.error_handler = NULL;
-    c.supernodal = o->supernodal ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
-    if (o->ordering != ORD_AUTO) {
-        c.nmethods = 1;
-        c.method[0].ordering = o->ordering == ORD_AMD ? CHOLMOD_AMD : CHOLMOD_METIS;
-        c.postorder = 1;
-    }
-    cholmod_sparse A = {0};
-    A.nrow = A.ncol = (size_t)n;
-    A.nzmax = (size_t)nnz;
-    A.p = colptr;
-    A.i = rowind;
-    A.x = hval;
-    A.stype = 1;
-    A.itype = CHOLMOD_INT;
-    A.xtype = CHOLMOD_REAL;
-    A.dtype = CHOLMOD_DOUBLE;
-    A.sorted = 1;
-    A.packed = 1;
+    cholmod_sparse A = sc_chol_view((size_t)n, colptr, rowind, hval);
     L = cholmod_analyze(&A, &c);
     if (!L) {
         if (c.status == CHOLMOD_NOT_INSTALLED)
@@ -270,24 +206,19 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                                     "METIS (Partition module); use 'amd' or 'auto'");
         else
             status = lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_analyze failed: %s",
-                                    cholmod_status_name(c.status));
+                                    sc_chol_status_name(c.status));
         goto out;
     }
     {
         char msg[200];
         snprintf(msg, sizeof msg, "newton: %s ordering, %s factor, nnz(L) = %.0f, %.3g Mflop per factorisation",
-                 ordering_name(L->ordering), L->is_super ? "supernodal" : "simplicial", c.lnz,
+                 sc_chol_ordering_name(L->ordering), L->is_super ? "supernodal" : "simplicial", c.lnz,
                  1e-6 * c.fl);
         sc_log(p, 0, msg);
     }
 
     sc_ls_opts ls = {.c1 = o->armijo, .fnoise = 0.0, .max_trials = 60};
-    cholmod_dense B = {0};
-    B.nrow = B.d = B.nzmax = (size_t)n;
-    B.ncol = 1;
-    B.x = rhs;
-    B.xtype = CHOLMOD_REAL;
-    B.dtype = CHOLMOD_DOUBLE;
+    cholmod_dense B = sc_chol_dense_view((size_t)n, rhs);
     /* the rounding level of the energy, for the line search's acceptance of
      * steps whose decrease is below it (sc_fnoise: 8 extra evaluations) */
     double fnoise = 0.0;
@@ -440,7 +371,7 @@ out:
     if (status > 0)
         sc_message(res, "newton: %s after %ld iterations (%s ordering; %ld exact, %ld shifted, %ld "
                         "steepest-descent steps, last tau %.1e)",
-                   sc_status_name(status), iter, L ? ordering_name(L->ordering) : "no", nexact, shifted,
+                   sc_status_name(status), iter, L ? sc_chol_ordering_name(L->ordering) : "no", nexact, shifted,
                    nsteep, tau);
     sc_finish_message(res, "newton", status, iter, err);
     if (started) {

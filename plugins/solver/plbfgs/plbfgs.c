@@ -1,0 +1,521 @@
+/*
+ * plugins/solver/plbfgs/plbfgs.c - limited-memory BFGS preconditioned with
+ * a fixed sparse Cholesky factor of a reference operator.
+ *
+ * Plain L-BFGS on this fourth-order problem needs of order L/h iterations
+ * per digit: its initial inverse Hessian (a multiple of I) knows nothing of
+ * the operator's h^-4 spread.  Here the initial inverse Hessian is
+ * gamma P^-1, with P a sparse symmetric positive definite matrix that has
+ * the Hessian's scaling in h -- the fourth-order (Laplacian) part and the
+ * second-order (membrane) part -- factorised ONCE per solve by CHOLMOD.
+ * The quasi-Newton pairs then only have to learn what P misses (anisotropy,
+ * the director's rotation, prestress), which is mesh-independent, so the
+ * iteration count stays roughly constant as the mesh is refined while every
+ * iteration costs one gradient and one pair of triangular solves.
+ *
+ * reference = scalar (default): P is the host's LCEM_HESS_SCALAR operator at
+ *   the start point: at every quadrature point the second derivative with
+ *   respect to (x, dx/dX1, dx/dX2, lap x) averaged over the three
+ *   coordinates and projected onto its positive semidefinite part, times the
+ *   3 x 3 identity.  For the Laplacian term that is exactly its Hessian (the
+ *   same scalar matrix for each coordinate); for the membrane terms it is the
+ *   coordinate average of their stiffness at the start (the linearised
+ *   membrane stiffness when starting from the reference state).  No entry of
+ *   P couples two coordinates, so the factor is three scalar factors: on the
+ *   400 x 160 sheet about 1/3 of newton's nnz(L) and 1/9 of its flops
+ *   (measured in docs/benchmarks.md).
+ * reference = psd: P is the full PSD-projected Hessian at the start (one
+ *   coupled factor, as expensive as one Newton factorisation; better where
+ *   the coordinates are strongly coupled).
+ * refactor = k > 0 (30) recomputes and refactorises P at the current point
+ *   (same symbolic analysis, memory cleared) when the gradient norm has not
+ *   fallen tenfold within k iterations: where the start's operator is a poor
+ *   model (30 % compression, the kinked unconstrained energy at a flat start,
+ *   a nearly folded sheet) this cut the iterations from 1000-20000 to
+ *   120-200 (scripts/hard); where it is good (Down-Up: a decade per ~18
+ *   iterations) it never triggers.  0 keeps the start's P throughout.
+ *
+ * Iteration: the two-loop recursion with H0 = gamma P^-1, gamma =
+ * s.y / y.P^-1 y of the newest pair (Shanno and Phua's scaling in the P
+ * metric: H = c P gives gamma = 1 / c; one extra solve per iteration.  The
+ * other quotient, s.P s / s.y, needs no solve but is larger by
+ * Cauchy-Schwarz: on the Down-Up sheet its steps were cut back in one
+ * iteration out of two, 35 % more evaluations to the same error); the +inf-aware
+ * backtracking Armijo search of the common header from alpha = 1, which
+ * also accepts a step in the approximate-Wolfe slope band if f rose by at
+ * most max(its rounding, 1e-12 |f|) (steps that f can no longer resolve); a pair is
+ * kept only if s.y > 1e-12 |s| |y| (BFGS needs positive curvature; Armijo
+ * does not enforce it).  If no step is found along the quasi-Newton
+ * direction the memory is cleared and the preconditioned gradient step
+ * -P^-1 g is tried; if that fails too the run has stalled.  As in newton,
+ * 10 iterations without progress (gradient norm below 0.9 x its best, or an
+ * energy decrease beyond the energy's rounding) end the run as stalled at
+ * the gradient's rounding floor.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <suitesparse/cholmod.h>
+
+#include "lcem/plugin.h"
+#include "lcem/solver.h"
+#include "cholmod_util.h"
+#include "linesearch.h"
+
+enum { P_MEMORY, P_REFERENCE, P_REFACTOR, P_ORDERING, P_SUPERNODAL, P_ARMIJO, P_BLAS_THREADS, P_STALL, P_COUNT };
+
+static const lcem_param_spec pl_params[P_COUNT] = {
+    [P_MEMORY] = {"memory", LCEM_PARAM_INT, "1", 12, 1, 500, NULL, {0, 0}, 0,
+                  "number of correction pairs (s, y) kept"},
+    [P_REFERENCE] = {"reference", LCEM_PARAM_ENUM, "1", 0, 0, 0, "scalar|psd", {0, 0}, 0,
+                     "the preconditioner P: scalar (the coordinate-averaged PSD Hessian at the "
+                     "start times I3, LCEM_HESS_SCALAR: three scalar factors) or psd (the full "
+                     "PSD-projected Hessian at the start: one coupled factor)"},
+    [P_REFACTOR] = {"refactor", LCEM_PARAM_INT, "1", 30, 0, 1000000, NULL, {0, 0}, 0,
+                    "recompute and refactorise P at the current point when the gradient norm "
+                    "has not fallen tenfold within this many iterations (0: never, P from the "
+                    "start only)"},
+    [P_ORDERING] = {"ordering", LCEM_PARAM_ENUM, "1", 2, 0, 0, "amd|metis|auto", {0, 0}, 0,
+                    "fill-reducing ordering of the Cholesky factor of P (as in newton)"},
+    [P_SUPERNODAL] = {"supernodal", LCEM_PARAM_BOOL, "1", 1, 0, 1, NULL, {0, 0}, 0,
+                      "supernodal factorisation (dense BLAS blocks); false: simplicial"},
+    [P_ARMIJO] = {"armijo", LCEM_PARAM_REAL, "1", 1e-4, 0.0, 0.5, NULL, {0, 0},
+                  LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN,
+                  "sufficient-decrease constant c1 of the backtracking line search"},
+    [P_BLAS_THREADS] = {"blas_threads", LCEM_PARAM_INT, "1", 1, 0, 1024, NULL, {0, 0}, 0,
+                        "OpenBLAS threads during the solve (0: the library's default); 1 keeps "
+                        "idle BLAS threads from spinning against the assembly threads"},
+    [P_STALL] = {"stall", LCEM_PARAM_INT, "1", 30, 1, 1000000, NULL, {0, 0}, 0,
+                 "iterations without progress (gradient norm below 0.9 x its best, or an energy "
+                 "decrease beyond its rounding) after which the run ends as stalled"},
+};
+
+enum { REF_SCALAR = 0, REF_PSD = 1 };
+
+typedef struct pl_opts {
+    int memory, reference, refactor, ordering, supernodal, blas_threads, stall;
+    double armijo;
+} pl_opts;
+
+static int pl_create(void **state, const lcem_param_value *v, lcem_error *err)
+{
+    pl_opts *o = calloc(1, sizeof *o);
+    if (!o) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for plbfgs options");
+    o->memory = (int)v[P_MEMORY].i;
+    o->reference = (int)v[P_REFERENCE].i;
+    o->refactor = (int)v[P_REFACTOR].i;
+    o->ordering = (int)v[P_ORDERING].i;
+    o->supernodal = (int)v[P_SUPERNODAL].i != 0;
+    o->armijo = v[P_ARMIJO].r;
+    o->blas_threads = (int)v[P_BLAS_THREADS].i;
+    o->stall = (int)v[P_STALL].i;
+    *state = o;
+    return 0;
+}
+
+static void pl_destroy(void *state) { free(state); }
+
+/* The preconditioner: P on a compact pattern (the host's reduced Hessian
+ * pattern without the entries that are exactly zero at the first
+ * assembly: with LCEM_HESS_SCALAR, every entry coupling two coordinates),
+ * its CHOLMOD factor, and solve work space. */
+typedef struct precond {
+    int64_t n;
+    int nnz_full;          /* host pattern */
+    double *hfull;         /* host values */
+    int *keep;             /* nnz_full: compact position or -1 */
+    int *colptr, *rowind;  /* compact pattern */
+    double *val;
+    cholmod_common c;
+    int started;
+    cholmod_sparse A;
+    cholmod_factor *L;
+    cholmod_dense *X, *Y, *E;
+    double shift;          /* diagonal shift that made P factor (absolute) */
+    double t_factor;       /* s, last factorisation */
+} precond;
+
+static void pc_free(precond *pc)
+{
+    if (pc->started) {
+        cholmod_free_dense(&pc->X, &pc->c);
+        cholmod_free_dense(&pc->Y, &pc->c);
+        cholmod_free_dense(&pc->E, &pc->c);
+        cholmod_free_factor(&pc->L, &pc->c);
+        cholmod_finish(&pc->c);
+    }
+    free(pc->hfull);
+    free(pc->keep);
+    free(pc->colptr);
+    free(pc->rowind);
+    free(pc->val);
+    memset(pc, 0, sizeof *pc);
+}
+
+/* Assemble the reference operator at z into pc->val (compact). */
+static int pc_values(precond *pc, const lcem_problem *p, const pl_opts *o, const double *z, long *nh,
+                     lcem_error *err)
+{
+    unsigned flags = o->reference == REF_SCALAR ? LCEM_HESS_SCALAR : LCEM_HESS_PSD;
+    int rc = p->hessian(p->ctx, z, pc->hfull, flags, err);
+    (*nh)++;
+    if (rc < 0) return rc;
+    if (!sc_vec_finite(pc->hfull, pc->nnz_full))
+        return lcem_error_set(err, LCEM_FAIL_NONFINITE, "plbfgs: the reference operator has non-finite entries");
+    for (int q = 0; q < pc->nnz_full; q++)
+        if (pc->keep[q] >= 0) pc->val[pc->keep[q]] = pc->hfull[q];
+    return 0;
+}
+
+/* First assembly: values on the host pattern, then the compact pattern. */
+static int pc_build(precond *pc, const lcem_problem *p, const pl_opts *o, const double *z, long *nh,
+                    lcem_error *err)
+{
+    const lcem_csc *H = p->hess_pattern;
+    int64_t n = p->n;
+    pc->n = n;
+    pc->nnz_full = H->colptr[n];
+    pc->hfull = sc_alloc(pc->nnz_full);
+    pc->keep = malloc(sizeof(int) * (size_t)(pc->nnz_full > 0 ? pc->nnz_full : 1));
+    pc->colptr = malloc(sizeof(int) * (size_t)(n + 1));
+    if (!pc->hfull || !pc->keep || !pc->colptr)
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "plbfgs: out of memory for the reference operator");
+    for (int q = 0; q < pc->nnz_full; q++) pc->keep[q] = q; /* all, for the first values */
+    pc->val = sc_alloc(pc->nnz_full);
+    if (!pc->val) return lcem_error_set(err, LCEM_ERR_NOMEM, "plbfgs: out of memory for the reference operator");
+    int rc = pc_values(pc, p, o, z, nh, err);
+    if (rc < 0) return rc;
+    int nk = 0;
+    pc->colptr[0] = 0;
+    for (int64_t j = 0; j < n; j++) {
+        for (int q = H->colptr[j]; q < H->colptr[j + 1]; q++) {
+            if (pc->hfull[q] != 0.0 || H->rowind[q] == j) pc->keep[q] = nk++;
+            else pc->keep[q] = -1;
+        }
+        pc->colptr[j + 1] = nk;
+    }
+    pc->rowind = malloc(sizeof(int) * (size_t)(nk > 0 ? nk : 1));
+    if (!pc->rowind) return lcem_error_set(err, LCEM_ERR_NOMEM, "plbfgs: out of memory for the reference operator");
+    for (int64_t j = 0; j < n; j++)
+        for (int q = H->colptr[j]; q < H->colptr[j + 1]; q++)
+            if (pc->keep[q] >= 0) {
+                pc->rowind[pc->keep[q]] = H->rowind[q];
+                pc->val[pc->keep[q]] = pc->hfull[q];
+            }
+    pc->A = sc_chol_view((size_t)n, pc->colptr, pc->rowind, pc->val);
+    return 0;
+}
+
+/* Numeric factorisation of P (+ shift d I until positive definite). */
+static int pc_factor(precond *pc, const lcem_problem *p, lcem_error *err)
+{
+    double dmean = 0.0;
+    for (int64_t j = 0; j < pc->n; j++) {
+        int last = pc->colptr[j + 1] - 1; /* sorted rows: the diagonal is last */
+        if (last >= pc->colptr[j] && pc->rowind[last] == j) dmean += fabs(pc->val[last]) / (double)pc->n;
+    }
+    if (!(dmean > 0.0)) dmean = 1.0;
+    double t0 = sc_wall(), tau = 0.0;
+    for (;;) {
+        double beta[2] = {tau * dmean, 0.0};
+        if (!cholmod_factorize_p(&pc->A, beta, NULL, 0, pc->L, &pc->c) || pc->c.status < 0)
+            return lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_factorize failed: %s",
+                                  sc_chol_status_name(pc->c.status));
+        if (sc_chol_posdef(pc->L, &pc->c)) break;
+        tau = tau > 0.0 ? 10.0 * tau : 1e-12;
+        if (tau > 1e6)
+            return lcem_error_set(err, LCEM_FAIL_LINALG,
+                                  "plbfgs: the reference operator is not positive definite even "
+                                  "shifted by 1e6 x its mean diagonal");
+    }
+    pc->shift = tau * dmean;
+    pc->t_factor = sc_wall() - t0;
+    if (tau > 0.0) {
+        char msg[160];
+        snprintf(msg, sizeof msg, "plbfgs: reference operator shifted by %.1e x its mean diagonal to factor", tau);
+        sc_log(p, 0, msg);
+    }
+    return 0;
+}
+
+/* y = P^-1 b */
+static int pc_solve(precond *pc, const double *b, double *y, lcem_error *err)
+{
+    cholmod_dense B = sc_chol_dense_view((size_t)pc->n, (double *)b);
+    if (!cholmod_solve2(CHOLMOD_A, pc->L, &B, NULL, &pc->X, NULL, &pc->Y, &pc->E, &pc->c))
+        return lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_solve failed: %s",
+                              sc_chol_status_name(pc->c.status));
+    sc_vec_copy(y, pc->X->x, pc->n);
+    return 0;
+}
+
+/* The correction pairs, a ring buffer of the newest `cap`. */
+typedef struct pairs {
+    int cap, len, head; /* head: slot of the newest */
+    double **s, **y, *rho;
+    double gamma;
+} pairs;
+
+static void pairs_free(pairs *m)
+{
+    for (int k = 0; k < m->cap; k++) {
+        if (m->s) free(m->s[k]);
+        if (m->y) free(m->y[k]);
+    }
+    free(m->s);
+    free(m->y);
+    free(m->rho);
+}
+
+static int pairs_init(pairs *m, int cap, int64_t n)
+{
+    memset(m, 0, sizeof *m);
+    m->cap = cap;
+    m->gamma = 1.0;
+    m->s = calloc((size_t)cap, sizeof(double *));
+    m->y = calloc((size_t)cap, sizeof(double *));
+    m->rho = calloc((size_t)cap, sizeof(double));
+    if (!m->s || !m->y || !m->rho) return -1;
+    for (int k = 0; k < cap; k++)
+        if (!(m->s[k] = sc_alloc(n)) || !(m->y[k] = sc_alloc(n))) return -1;
+    return 0;
+}
+
+/* d = -H g by the two-loop recursion, H0 = gamma P^-1; alpha: cap doubles. */
+static int two_loop(pairs *m, precond *pc, const double *g, double *d, double *q, double *alpha,
+                    lcem_error *err)
+{
+    int64_t n = pc->n;
+    sc_vec_copy(q, g, n);
+    for (int k = 0; k < m->len; k++) { /* newest to oldest */
+        int i = (m->head - k + m->cap) % m->cap;
+        alpha[i] = m->rho[i] * sc_vec_dot(m->s[i], q, n);
+        sc_vec_axpy(q, -alpha[i], m->y[i], n);
+    }
+    int rc = pc_solve(pc, q, d, err);
+    if (rc < 0) return rc;
+    if (m->len > 0) sc_vec_scale(d, m->gamma, n);
+    for (int k = m->len - 1; k >= 0; k--) { /* oldest to newest */
+        int i = (m->head - k + m->cap) % m->cap;
+        double beta = m->rho[i] * sc_vec_dot(m->y[i], d, n);
+        sc_vec_axpy(d, alpha[i] - beta, m->s[i], n);
+    }
+    sc_vec_scale(d, -1.0, n);
+    return 0;
+}
+
+enum { W_X, W_G, W_D, W_XT, W_GT, W_Q, W_COUNT };
+
+static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res, lcem_error *err)
+{
+    const pl_opts *o = state;
+    int64_t n = p->n;
+    double *w[W_COUNT] = {0}, *alpha = NULL;
+    precond pc;
+    pairs mem;
+    memset(&pc, 0, sizeof pc);
+    memset(&mem, 0, sizeof mem);
+    int status = 0;
+    long nev = 0, nh = 0, iter = 0, resets = 0, skipped = 0, refactors = 0;
+    double f = INFINITY;
+    sc_blas_threads blas;
+    sc_blas_threads_limit(&blas, o->blas_threads);
+
+    sc_res_init(res);
+    if (!p->hess_pattern || !p->hessian) {
+        status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                                "the 'plbfgs' backend builds its preconditioner from Hessian "
+                                "values; some energy term of this scene provides none");
+        goto out;
+    }
+    const lcem_csc *H = p->hess_pattern;
+    if (H->ncol != n || H->nrow != n || !H->upper || n > 0x7fffffff) {
+        status = lcem_error_set(err, LCEM_ERR_INVALID,
+                                "plbfgs: reduced Hessian pattern is %d x %d (upper = %d), expected "
+                                "%lld x %lld upper", H->nrow, H->ncol, H->upper, (long long)n, (long long)n);
+        goto out;
+    }
+    for (int k = 0; k < W_COUNT; k++)
+        if (!(w[k] = sc_alloc(n))) goto nomem;
+    if (pairs_init(&mem, o->memory, n) || !(alpha = sc_alloc(o->memory))) goto nomem;
+    double *x = w[W_X], *g = w[W_G], *d = w[W_D], *xt = w[W_XT], *gt = w[W_GT], *q = w[W_Q];
+
+    sc_vec_copy(x, z, n);
+    if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
+    if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
+        if (!status) status = LCEM_CONVERGED_GRAD;
+        goto out;
+    }
+
+    double t0 = sc_wall();
+    if ((status = pc_build(&pc, p, o, x, &nh, err)) != 0) goto out;
+    sc_chol_start(&pc.c, o->ordering, o->supernodal);
+    pc.started = 1;
+    pc.L = cholmod_analyze(&pc.A, &pc.c);
+    if (!pc.L) {
+        if (pc.c.status == CHOLMOD_NOT_INSTALLED)
+            status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                                    "plbfgs: ordering = 'metis' but this CHOLMOD build has no METIS; "
+                                    "use 'amd' or 'auto'");
+        else
+            status = lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_analyze failed: %s",
+                                    sc_chol_status_name(pc.c.status));
+        goto out;
+    }
+    double lnz = pc.c.lnz, fl = pc.c.fl;
+    if ((status = pc_factor(&pc, p, err)) != 0) goto out;
+    {
+        char msg[260];
+        snprintf(msg, sizeof msg,
+                 "plbfgs: %s reference operator: nnz(P) = %d of the Hessian's %d, %s ordering, "
+                 "nnz(L) = %.0f, %.3g Mflop, set-up %.2f s (factorisation %.2f s)",
+                 o->reference == REF_SCALAR ? "scalar" : "PSD", pc.colptr[n], pc.nnz_full,
+                 sc_chol_ordering_name(pc.L->ordering), lnz, 1e-6 * fl, sc_wall() - t0, pc.t_factor);
+        sc_log(p, 0, msg);
+    }
+
+    double fnoise = 0.0;
+    if ((status = sc_fnoise(p, x, f, &nev, &fnoise, err)) < 0) goto out;
+    status = 0;
+    sc_ls_opts ls = {.c1 = o->armijo, .fnoise = 0.0, .max_trials = 60, .wolfe_eps = 0.0};
+    double gn_best = sc_gnorm(p, g), f_best = f;
+    int no_progress = 0;
+    long it_mark = 0; /* iteration of the last factorisation or tenfold drop of gnorm */
+    double gn_mark = gn_best;
+
+    for (;;) {
+        if (o->refactor > 0 && iter - it_mark >= o->refactor) {
+            /* slow progress: the operator at the current point is the better model */
+            if ((status = pc_values(&pc, p, o, x, &nh, err)) != 0) goto out;
+            if ((status = pc_factor(&pc, p, err)) != 0) goto out;
+            mem.len = 0; /* the pairs were scaled for the old P */
+            refactors++;
+            it_mark = iter;
+            gn_mark = sc_gnorm(p, g);
+            no_progress = 0;
+        }
+        if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
+        if (!(sc_vec_dot(g, d, n) < 0.0) || !sc_vec_finite(d, n)) {
+            mem.len = 0;
+            resets++;
+            if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
+        }
+        ls.fnoise = fmax(16.0 * DBL_EPSILON * fabs(f), 4.0 * fnoise);
+        /* an uphill slack of 1e-12 |f| for slope-accepted steps: well above
+         * the rounding of f (whose ECnoise estimate at the start can be low
+         * by a factor of a few), far below any energy digit that matters */
+        ls.wolfe_eps = fmax(ls.fnoise, 1e-12 * fabs(f));
+        double a = 0.0, ft = INFINITY;
+        int rc = sc_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &a, &nev, err);
+        if (rc < 0 && rc != LCEM_FAIL_STALLED) {
+            status = rc;
+            goto out;
+        }
+        if (rc != 0 && mem.len > 0) {
+            /* the quasi-Newton model misleads: start afresh from P^-1 */
+            mem.len = 0;
+            resets++;
+            if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
+            rc = sc_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &a, &nev, err);
+            if (rc < 0 && rc != LCEM_FAIL_STALLED) {
+                status = rc;
+                goto out;
+            }
+        }
+        if (rc != 0) {
+            sc_message(res, "plbfgs: stalled: no decrease along the preconditioned gradient "
+                            "(iteration %ld, gnorm %.3e), best point kept", iter + 1, sc_gnorm(p, g));
+            status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
+            goto out;
+        }
+        double step = a * sc_vec_norm(d, n);
+        /* the new pair s = xt - x, y = gt - g (in d and q, free now; copied
+         * into the ring only if kept, so a skipped pair never overwrites the
+         * oldest one) */
+        double *s = d, *y = q;
+        for (int64_t k = 0; k < n; k++) {
+            s[k] = xt[k] - x[k];
+            y[k] = gt[k] - g[k];
+        }
+        sc_vec_copy(x, xt, n);
+        sc_vec_copy(g, gt, n);
+        f = ft;
+        double sy = sc_vec_dot(s, y, n);
+        if (sy > 1e-12 * sc_vec_norm(s, n) * sc_vec_norm(y, n)) {
+            int slot = (mem.head + 1) % mem.cap;
+            sc_vec_copy(mem.s[slot], s, n);
+            sc_vec_copy(mem.y[slot], y, n);
+            mem.head = slot;
+            mem.rho[slot] = 1.0 / sy;
+            if (mem.len < mem.cap) mem.len++;
+            /* gamma = s.y / y.P^-1 y (xt is free now) */
+            if ((status = pc_solve(&pc, y, xt, err)) != 0) goto out;
+            double ypy = sc_vec_dot(y, xt, n);
+            mem.gamma = ypy > 0.0 ? sy / ypy : 1.0;
+        } else {
+            skipped++;
+        }
+        iter++;
+        if ((status = sc_report(p, iter, nev, f, g, step, x)) != 0) break;
+        double gn = sc_gnorm(p, g);
+        if (gn < 0.1 * gn_mark) {
+            gn_mark = gn;
+            it_mark = iter;
+        }
+        if (gn < 0.9 * gn_best || f < f_best - 4.0 * fnoise) {
+            no_progress = 0;
+            gn_best = fmin(gn_best, gn);
+            f_best = fmin(f_best, f);
+        } else if (++no_progress >= o->stall) {
+            sc_message(res, "plbfgs: stalled at the gradient's rounding floor: no progress in %d iterations "
+                            "(gnorm %.3e, best %.3e, gtol %.1e; energy change below its rounding %.1e J), "
+                            "best point kept", o->stall, gn, gn_best, p->gtol, fnoise);
+            status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
+            goto out;
+        }
+    }
+    goto out;
+
+nomem:
+    status = lcem_error_set(err, LCEM_ERR_NOMEM, "plbfgs: out of memory (n = %lld, memory = %d)", (long long)n,
+                            o->memory);
+out:
+    /* monotone (Armijo): the current point is the best one */
+    if (w[W_X] && f < INFINITY) sc_vec_copy(z, w[W_X], n);
+    res->status = status;
+    res->iterations = iter;
+    res->evaluations = nev;
+    res->hessians = nh;
+    res->f = f;
+    if (status > 0)
+        sc_message(res, "plbfgs: %s after %ld iterations (%s reference, %ld memory resets, %ld pairs "
+                        "skipped, %ld refactorisations)",
+                   sc_status_name(status), iter, o->reference == REF_SCALAR ? "scalar" : "PSD", resets, skipped,
+                   refactors);
+    sc_finish_message(res, "plbfgs", status, iter, err);
+    pc_free(&pc);
+    sc_blas_threads_restore(&blas);
+    pairs_free(&mem);
+    free(alpha);
+    for (int k = 0; k < W_COUNT; k++) free(w[k]);
+    return status;
+}
+
+static const lcem_solver_ops pl_ops = {
+    .abi_version = LCEM_SOLVER_ABI_VERSION,
+    .struct_size = sizeof(lcem_solver_ops),
+    .name = "plbfgs",
+    .summary = "L-BFGS preconditioned by a fixed CHOLMOD factor of a reference operator (the "
+               "coordinate-averaged PSD Hessian at the start: Laplacian + membrane stiffness), "
+               "+inf-aware backtracking Armijo",
+    .params = pl_params,
+    .n_params = P_COUNT,
+    /* the reference operator is singular along free rigid-body motions */
+    .requires = LCEM_SOLVER_NEEDS_HESSIAN | LCEM_SOLVER_NEEDS_DEFINITE,
+    .create = pl_create,
+    .destroy = pl_destroy,
+    .minimize = pl_minimize,
+};
+
+LCEM_PLUGIN_DEFINE(LCEM_PLUGIN_SOLVER, LCEM_SOLVER_ABI_VERSION, &pl_ops)
