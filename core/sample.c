@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "boxspline.h"
 #include "scene_impl.h"
 
 void lcem_sample_free(lcem_sample *p)
@@ -14,6 +15,30 @@ void lcem_sample_free(lcem_sample *p)
     free(p->normal);
     for (int f = 0; f < p->nfields; f++) free(p->data[f]);
     memset(p, 0, sizeof *p);
+}
+
+void lcem_surface_eval(const lcem_mesh *m, const double *ctrl, const double X[2], double d[6][3])
+{
+    double u = X[0] / m->h1, v = X[1] / m->h2;
+    int ci = (int)floor(u), cj = (int)floor(v);
+    if (ci < 0) ci = 0;
+    if (ci > m->nx - 1) ci = m->nx - 1;
+    if (cj < 0) cj = 0;
+    if (cj > m->ny - 1) cj = m->ny - 1;
+    double s = u - ci, t = v - cj;
+    int o = t <= s ? 0 : 1;
+    double N[LCEM_BS_NLOCAL], dN[LCEM_BS_NLOCAL][2], d2N[LCEM_BS_NLOCAL][3];
+    int di[LCEM_BS_NLOCAL], dj[LCEM_BS_NLOCAL];
+    lcem_boxspline_eval(o, s, t, N, dN, d2N);
+    lcem_boxspline_offsets(o, di, dj);
+    memset(d, 0, 6 * sizeof d[0]);
+    for (int k = 0; k < LCEM_BS_NLOCAL; k++) {
+        const double *x = ctrl + 3 * lcem_mesh_node(m, ci + di[k], cj + dj[k]);
+        double w[6] = {N[k], dN[k][0] / m->h1, dN[k][1] / m->h2, d2N[k][0] / (m->h1 * m->h1),
+                       d2N[k][1] / (m->h1 * m->h2), d2N[k][2] / (m->h2 * m->h2)};
+        for (int r = 0; r < 6; r++)
+            for (int c = 0; c < 3; c++) d[r][c] += w[r] * x[c];
+    }
 }
 
 int lcem_sample_field(const lcem_sample *p, const char *name)

@@ -12,6 +12,7 @@
 #ifndef LCEM_SAMPLE_H
 #define LCEM_SAMPLE_H
 
+#include "mesh.h"
 #include "scene.h"
 
 #define LCEM_SAMPLE_MAX_FIELDS 64
@@ -28,6 +29,13 @@ typedef struct lcem_sample {
     int ncomp[LCEM_SAMPLE_MAX_FIELDS];
     double *data[LCEM_SAMPLE_MAX_FIELDS]; /* npoints x ncomp */
 } lcem_sample;
+
+/* The limit surface of the control points ctrl (3 per node of m) at the
+ * reference point X (m), with its derivatives with respect to X:
+ * d[0] position, d[1] d/dX1, d[2] d/dX2, d[3] d2/dX1^2, d[4] d2/dX1dX2,
+ * d[5] d2/dX2^2.  Points outside the rectangle use the polynomial piece of
+ * the nearest element (an extrapolation; no error).  Pure. */
+void lcem_surface_eval(const lcem_mesh *m, const double *ctrl, const double X[2], double d[6][3]);
 
 /* Sample the current configuration with `sub` points per cell edge (>= 1). */
 int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err);

@@ -9,6 +9,7 @@ unit_tests = {
   'mesh': files('unit/test_mesh.c'),
   'stability': files('unit/test_stability.c'),
   'writers': files('unit/test_writers.c'),
+  'refine': files('unit/test_refine.c'),
 }
 foreach name, src : unit_tests
   exe = executable('test_' + name, src,

@@ -1,0 +1,116 @@
+/* core/refine.c - exact refinement of the control net and the transfers
+ * between mesh levels (see refine.h). */
+#include "refine.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "sample.h"
+#include "scene_impl.h"
+
+/* The coarse node (i, j), or NULL if it lies outside the ghost ring or is a
+ * dead corner: the refinement stencils must never reach one. */
+static const double *coarse_at(const lcem_mesh *c, const double *xc, int i, int j)
+{
+    if (!lcem_mesh_node_used(c, i, j)) return NULL;
+    return xc + 3 * lcem_mesh_node(c, i, j);
+}
+
+/* Fine node (I, J) by the even or the edge rule; -1 if a stencil point is
+ * missing (an internal error: the mesh layout guarantees it is not). */
+static int refine_node(const lcem_mesh *c, const double *xc, int I, int J, double out[3])
+{
+    const double *p[7];
+    double w[7];
+    int n;
+    int i = I >> 1, j = J >> 1; /* floor division, also for -1 */
+    if (!(I & 1) && !(J & 1)) {
+        static const int nb[6][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, -1}};
+        p[0] = coarse_at(c, xc, i, j);
+        w[0] = 10.0 / 16.0;
+        for (int k = 0; k < 6; k++) {
+            p[k + 1] = coarse_at(c, xc, i + nb[k][0], j + nb[k][1]);
+            w[k + 1] = 1.0 / 16.0;
+        }
+        n = 7;
+    } else {
+        /* edge p--q from (i, j) in direction (di, dj); opposites r, s */
+        int di = I & 1, dj = J & 1;
+        int r[2], s[2];
+        if (di && !dj) { /* (1,0): triangles above (i+1,j+1) and below (i,j-1) */
+            r[0] = i + 1, r[1] = j + 1, s[0] = i, s[1] = j - 1;
+        } else if (!di && dj) { /* (0,1): right (i+1,j+1) and left (i-1,j) */
+            r[0] = i + 1, r[1] = j + 1, s[0] = i - 1, s[1] = j;
+        } else { /* (1,1) diagonal: the lower and upper triangles' third vertices */
+            r[0] = i + 1, r[1] = j, s[0] = i, s[1] = j + 1;
+        }
+        p[0] = coarse_at(c, xc, i, j);
+        p[1] = coarse_at(c, xc, i + di, j + dj);
+        p[2] = coarse_at(c, xc, r[0], r[1]);
+        p[3] = coarse_at(c, xc, s[0], s[1]);
+        w[0] = w[1] = 3.0 / 8.0;
+        w[2] = w[3] = 1.0 / 8.0;
+        n = 4;
+    }
+    for (int k = 0; k < n; k++)
+        if (!p[k]) return -1;
+    for (int d = 0; d < 3; d++) {
+        double v = 0;
+        for (int k = 0; k < n; k++) v += w[k] * p[k][d];
+        out[d] = v;
+    }
+    return 0;
+}
+
+int lcem_refine_net(const lcem_mesh *c, const double *xc, const lcem_mesh *f, double *xf, lcem_error *err)
+{
+    if (f->nx != 2 * c->nx || f->ny != 2 * c->ny || f->l1 != c->l1 || f->l2 != c->l2)
+        return lcem_error_set(err, LCEM_ERR_INVALID,
+                              "refine: a %dx%d mesh of %g x %g m is not the refinement of a %dx%d mesh of %g x %g m",
+                              f->nx, f->ny, f->l1, f->l2, c->nx, c->ny, c->l1, c->l2);
+    for (int J = -1; J <= f->ny + 1; J++)
+        for (int I = -1; I <= f->nx + 1; I++) {
+            if (!lcem_mesh_node_used(f, I, J)) continue;
+            if (refine_node(c, xc, I, J, xf + 3 * lcem_mesh_node(f, I, J)))
+                return lcem_error_set(err, LCEM_ERR_INTERNAL,
+                                      "refine: fine node (%d, %d) of %dx%d needs a coarse node outside the ghost ring",
+                                      I, J, f->nx, f->ny);
+        }
+    /* dead corners: complete the parallelogram of their used neighbours */
+    const int dead[2][4] = {{f->nx + 1, -1, -1, 1}, {-1, f->ny + 1, 1, -1}}; /* I, J, step to the inside */
+    for (int k = 0; k < 2; k++) {
+        int I = dead[k][0], J = dead[k][1], sI = dead[k][2], sJ = dead[k][3];
+        double *o = xf + 3 * lcem_mesh_node(f, I, J);
+        const double *a = xf + 3 * lcem_mesh_node(f, I + sI, J), *b = xf + 3 * lcem_mesh_node(f, I, J + sJ);
+        const double *m = xf + 3 * lcem_mesh_node(f, I + sI, J + sJ);
+        for (int d = 0; d < 3; d++) o[d] = a[d] + b[d] - m[d];
+    }
+    return LCEM_OK;
+}
+
+int lcem_scene_refine_from(lcem_scene *fine, lcem_scene *coarse, lcem_error *err)
+{
+    int rc = lcem_refine_net(&coarse->mesh, coarse->x, &fine->mesh, fine->x, err);
+    return rc ? rc : lcem_scene_apply_constraints(fine, err);
+}
+
+/* lcem_map_fn: the limit surface of a scene's current control points. */
+static int surface_map(void *ud, const double X[2], double out[3], lcem_error *err)
+{
+    (void)err;
+    lcem_scene *src = ud;
+    double d[6][3];
+    lcem_surface_eval(&src->mesh, src->x, X, d);
+    memcpy(out, d[0], 3 * sizeof(double));
+    return LCEM_OK;
+}
+
+int lcem_scene_interpolate_from(lcem_scene *dst, lcem_scene *src, lcem_error *err)
+{
+    if (dst->mesh.l1 != src->mesh.l1 || dst->mesh.l2 != src->mesh.l2)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "interpolate: rectangles %g x %g m and %g x %g m differ",
+                              dst->mesh.l1, dst->mesh.l2, src->mesh.l1, src->mesh.l2);
+    if (!dst->tab.flat || !src->tab.flat)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "interpolate: needs flat references");
+    return lcem_scene_set_configuration(dst, surface_map, src, err);
+}

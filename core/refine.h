@@ -1,0 +1,47 @@
+/*
+ * core/refine.h - moving a configuration between mesh levels, for
+ * coarse-to-fine continuation.
+ *
+ * Refinement is exact: the quartic three-direction box spline (boxspline.h)
+ * of a mesh of spacing h is a combination of those of spacing h/2, with the
+ * coefficients of one step of regular Loop subdivision.  Refining the
+ * control net of an nx x ny mesh to 2nx x 2ny therefore leaves the limit
+ * surface unchanged on the whole rectangle (to rounding).  Fine node
+ * (I, J):
+ *   I, J even (2i, 2j):  10/16 x(i,j) + 1/16 (its six mesh neighbours
+ *                        (i+-1,j), (i,j+-1), (i+1,j+1), (i-1,j-1));
+ *   otherwise:           the midpoint of the coarse edge p--q,
+ *                        3/8 (x_p + x_q) + 1/8 (x_r + x_s), r and s the
+ *                        opposite vertices of the two triangles sharing it.
+ * Every fine node of some patch needs only coarse nodes of the ghost ring
+ * (never a dead corner); the two fine dead corners get the parallelogram
+ * completion of their neighbours (they belong to no patch).
+ *
+ * Ownership: nothing is allocated or kept; arrays are the caller's.
+ */
+#ifndef LCEM_REFINE_H
+#define LCEM_REFINE_H
+
+#include "lcem/common.h"
+#include "mesh.h"
+#include "scene.h"
+
+/* Refine the control net xc (3 per node of `coarse`) into xf (3 per node of
+ * `fine`).  fine must have 2 nx x 2 ny cells of the same rectangle as
+ * coarse (LCEM_ERR_INVALID otherwise).  xc and xf must not overlap. */
+int lcem_refine_net(const lcem_mesh *coarse, const double *xc, const lcem_mesh *fine, double *xf,
+                    lcem_error *err);
+
+/* Set fine's control points to the exact refinement of coarse's current
+ * ones, then impose fine's constraints (lcem_scene_apply_constraints: the
+ * fine edge fit differs from the coarse one by O(h^4); the free part is
+ * kept).  The meshes must be related as in lcem_refine_net. */
+int lcem_scene_refine_from(lcem_scene *fine, lcem_scene *coarse, lcem_error *err);
+
+/* Set dst's configuration to the box-spline quasi-interpolant (on dst's
+ * mesh) of src's current limit surface, then impose dst's constraints: the
+ * start of the coarsest level.  Both scenes must cover the same rectangle
+ * and have flat references. */
+int lcem_scene_interpolate_from(lcem_scene *dst, lcem_scene *src, lcem_error *err);
+
+#endif
