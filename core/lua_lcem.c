@@ -15,7 +15,7 @@
  *               quadrature = 4, threads = 0, stress_scale = 0 (N/m),
  *               terms = { term, ... },
  *               boundary = { left = B, right = B, bottom = B, top = B },
- *               pin = false } -> scene
+ *               pin = false, levels = 1 } -> scene
  *       B = "free" | { kind = "positioned" | "clamped",
  *                      curve = function(s, X1, X2) return x, y, z end,
  *                      slope = function(s, X1, X2) return dx, dy, dz end (clamped only),
@@ -24,6 +24,7 @@
  *       s is the reference arc length along the edge (with X2 on left/right,
  *       with X1 on bottom/top).  Edges not given are free.  The initial
  *       configuration is the flat reference with the constraints applied.
+ *       levels: the default of scene:solve{levels} (integer 1..8).
  *
  *   scene:set_configuration(fn | nil)   fn(X1, X2) -> x, y, z; nil = flat
  *   scene:apply_constraints()
@@ -31,10 +32,29 @@
  *   scene:solve{ backend = "lbfgs", options = { backend params },
  *                gtol = 1e-8, ftol = 0, max_iter = 0, max_evals = 0,
  *                max_time = 0, history = "file.csv", name = "stage 1",
- *                progress = not --quiet }
+ *                progress = not --quiet, levels = scene's levels }
  *       -> { status = "converged-gradient" | ..., code, iterations,
  *            evaluations, hessians, wall_time, gnorm, admissible,
- *            energy = { total, terms = { label = J } }, message, stage }
+ *            energy = { total, terms = { label = J } }, message, stage,
+ *            total_iterations, total_evaluations, total_hessians,
+ *            levels = { { cells = {nx, ny}, status, iterations, evaluations,
+ *                         hessians, wall_time, energy }, ... } }
+ *       levels = N > 1: coarse-to-fine continuation.  The same problem (the
+ *       terms with their current parameters and enabled flags, the current
+ *       edge curves, pinning) is solved first on cells / 2^(N-1), starting
+ *       from the quasi-interpolant of the current surface, then on each
+ *       finer mesh from the exact refinement of the coarser result (the
+ *       box-spline surface is unchanged: core/refine.h), with the
+ *       constraints re-imposed, and last on the scene's own mesh.  Same
+ *       backend, options, gtol, ftol, max_iter, max_evals on every level;
+ *       max_time is the budget of all levels (once spent, the remaining
+ *       levels are "skipped", the refined point is the result and the
+ *       status is "max-time").  cells must be divisible by 2^(N-1) and the
+ *       reference flat.  history, progress and checkpoints are of the final
+ *       level only; iterations/evaluations/hessians are the final level's,
+ *       the total_* sums over all levels, wall_time the whole call.  Without
+ *       continuation `levels` has one entry.  Ignored under `lcem check` and
+ *       when --restart resumes this stage (the checkpoint is the final mesh).
  *       A backend failure (status "failed-...") is returned, not raised; a
  *       failure of lcem itself (a callback error, bad constraints) raises.
  *       Under `lcem check` it runs lcem_scene_check instead (status
@@ -69,6 +89,7 @@
 #include "check.h"
 #include "lua_output.h"
 #include "lua_params.h"
+#include "refine.h"
 #include "stability.h"
 
 #include <errno.h>
@@ -286,6 +307,8 @@ typedef struct scene_ud {
     edge_bc edge[4];
     int nterms;
     int pin;
+    int levels;             /* default of scene:solve{levels} (1 = no continuation) */
+    int curved;             /* 1 once scene:set_reference gave a curved reference */
     int record;             /* index into host->record.scenes */
     char where[LCEM_LUA_WHERE_MAX];
 } scene_ud;
@@ -617,11 +640,28 @@ static void record_scene(lua_State *L, scene_ud *sc)
     }
 }
 
+/* Coarse-to-fine continuation needs every level to be a mesh: cells
+ * divisible by 2^(levels-1), and (refinement being exact only for the flat
+ * parametrisation the transfers use) a flat reference. */
+static void check_levels(lua_State *L, int levels, const int cells[2], int curved, const char *owner, const char *at)
+{
+    if (levels <= 1) return;
+    int f = 1 << (levels - 1);
+    if (cells[0] < f || cells[1] < f)
+        RAISE_AT(L, at, "%s: levels = %d makes the coarsest mesh %dx%d / %d, fewer than 1 cell; cells = %dx%d", owner,
+                 levels, cells[0], cells[1], f, cells[0], cells[1]);
+    if (cells[0] % f || cells[1] % f)
+        RAISE_AT(L, at, "%s: levels = %d needs cells divisible by %d; cells = %dx%d", owner, levels, f, cells[0],
+                 cells[1]);
+    if (curved)
+        RAISE_AT(L, at, "%s: levels > 1 needs a flat reference; this scene's was set by scene:set_reference", owner);
+}
+
 /* lcem.scene{...} */
 static int l_scene(lua_State *L)
 {
     static const char *const keys[] = {"size", "cells", "quadrature", "threads", "stress_scale",
-                                       "terms", "boundary", "pin", NULL};
+                                       "terms", "boundary", "pin", "levels", NULL};
     static const char *const bkeys[] = {"left", "right", "bottom", "top", NULL};
     lcem_lua_host *host = get_host(L);
     char at[LCEM_LUA_WHERE_MAX], val[64];
@@ -644,6 +684,9 @@ static int l_scene(lua_State *L)
     if (opt_integer(L, 1, "threads", 0, 4096, &ll, "lcem.scene", at)) opts.threads = (int)ll;
     if (opt_number(L, 1, "stress_scale", 0.0, INFINITY, 0, &d, "lcem.scene", at)) opts.stress_scale = d;
     opt_boolean(L, 1, "pin", &pin, "lcem.scene", at);
+    int levels = 1;
+    if (opt_integer(L, 1, "levels", 1, LCEM_MAX_LEVELS, &ll, "lcem.scene", at)) levels = (int)ll;
+    check_levels(L, levels, opts.cells, 0, "lcem.scene", at);
 
     int ty = lua_getfield(L, 1, "terms"); /* index 2 */
     if (ty != LUA_TTABLE)
@@ -755,6 +798,7 @@ static int l_scene(lua_State *L)
             return RAISE_AT(L, b->where, "boundary '%s': %s", edge_names[e], err.msg);
     }
     sc->pin = pin;
+    sc->levels = levels;
     if (pin && lcem_scene_set_pinning(sc->s, 1, &err)) return RAISE_AT(L, at, "lcem.scene: pin: %s", err.msg);
     if (lcem_scene_build_constraints(sc->s, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
     if (lcem_scene_apply_constraints(sc->s, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
@@ -844,6 +888,7 @@ static int scene_set_reference(lua_State *L)
                               lcem_lua_describe(L, 2, val, sizeof val));
     map_ctx m = {L, 2};
     if (lcem_scene_set_reference(sc->s, map_call, &m, &err)) return raise_err(L, "scene:set_reference: ", &err);
+    sc->curved = 1;
     return 0;
 }
 
@@ -1177,12 +1222,219 @@ static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
     }
     lua_pushvalue(L, energy_idx);
     lua_setfield(L, -2, "energy");
+    lua_pushinteger(L, r->total_iterations);
+    lua_setfield(L, -2, "total_iterations");
+    lua_pushinteger(L, r->total_evaluations);
+    lua_setfield(L, -2, "total_evaluations");
+    lua_pushinteger(L, r->total_hessians);
+    lua_setfield(L, -2, "total_hessians");
+    lua_createtable(L, r->n_levels, 0);
+    for (int k = 0; k < r->n_levels; k++) {
+        const lcem_rec_level *lv = &r->level[k];
+        lua_createtable(L, 0, 7);
+        lua_createtable(L, 2, 0);
+        lua_pushinteger(L, lv->cells[0]);
+        lua_rawseti(L, -2, 1);
+        lua_pushinteger(L, lv->cells[1]);
+        lua_rawseti(L, -2, 2);
+        lua_setfield(L, -2, "cells");
+        lua_pushstring(L, lv->status);
+        lua_setfield(L, -2, "status");
+        lua_pushinteger(L, lv->iterations);
+        lua_setfield(L, -2, "iterations");
+        lua_pushinteger(L, lv->evaluations);
+        lua_setfield(L, -2, "evaluations");
+        lua_pushinteger(L, lv->hessians);
+        lua_setfield(L, -2, "hessians");
+        lua_pushnumber(L, lv->wall_time);
+        lua_setfield(L, -2, "wall_time");
+        lua_pushnumber(L, lv->energy);
+        lua_setfield(L, -2, "energy");
+        lua_rawseti(L, -2, k + 1);
+    }
+    lua_setfield(L, -2, "levels");
+}
+
+/* ---- coarse-to-fine continuation ------------------------------------------- */
+
+/* A copy of sc on `cells`: the same options, terms with their current
+ * parameters (functions bound as l_scene does) and enabled flags, the
+ * current edge curves (new registry references, owned by the copy) and
+ * pinning; constraints built.  Pushes the copy's userdata (a scene with
+ * __gc, so a Lua error never leaks it) and returns it; raises on error.
+ * sc_idx: the stack index of sc. */
+static scene_ud *level_scene(lua_State *L, scene_ud *sc, int sc_idx, const int cells[2], const char *at)
+{
+    luaL_checkstack(L, 16, "scene:solve");
+    sc_idx = lua_absindex(L, sc_idx);
+    scene_ud *lv = lua_newuserdatauv(L, sizeof *lv, 1);
+    memset(lv, 0, sizeof *lv);
+    int lv_idx = lua_gettop(L);
+    lv->host = sc->host;
+    lv->L = L;
+    lv->opts = sc->opts;
+    lv->opts.cells[0] = cells[0];
+    lv->opts.cells[1] = cells[1];
+    lv->record = -1;
+    lv->levels = 1;
+    snprintf(lv->where, sizeof lv->where, "%s", sc->where);
+    for (int e = 0; e < 4; e++) lv->edge[e].gamma_ref = lv->edge[e].slope_ref = LUA_NOREF;
+    luaL_setmetatable(L, SCENE_MT);
+    lua_newtable(L);
+    lua_setiuservalue(L, lv_idx, 1);
+
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_scene_create(&lv->s, &lv->opts, &err))
+        RAISE_AT(L, at, "scene:solve: level %dx%d: %s", cells[0], cells[1], err.msg);
+    lcem_field_fn fns[64];
+    void *uds[64];
+    lua_getiuservalue(L, sc_idx, 1); /* the current parameters of sc's terms */
+    lua_getiuservalue(L, lv_idx, 1);
+    int fuv = lua_gettop(L) - 1, luv = lua_gettop(L);
+    for (int k = 0; k < sc->nterms; k++) {
+        lua_rawgeti(L, fuv, k + 1);
+        lcem_lua_params *p = lua_touserdata(L, -1);
+        const char *label = lcem_scene_term_label(sc->s, k);
+        int idx = scene_bind_params(L, lv, p, fns, uds, &err);
+        if (idx == 0)
+            idx = lcem_scene_add_term(lv->s, label, lcem_scene_term_ops(sc->s, k), p->values,
+                                      p->any_function ? fns : NULL, p->any_function ? uds : NULL, &err);
+        if (idx >= 0) idx = lcem_scene_enable_term(lv->s, idx, lcem_scene_term_enabled(sc->s, k), &err) ? -1 : idx;
+        if (idx < 0) RAISE_AT(L, at, "scene:solve: level %dx%d: term '%s': %s", cells[0], cells[1], label, err.msg);
+        lua_rawseti(L, luv, k + 1); /* keeps the parameters (and functions) alive */
+        lv->nterms++;
+    }
+    lua_pop(L, 2);
+    for (int e = 0; e < 4; e++) {
+        const edge_bc *b = &sc->edge[e];
+        edge_bc *c = &lv->edge[e];
+        c->kind = b->kind;
+        snprintf(c->where, sizeof c->where, "%s", b->where);
+        snprintf(c->name, sizeof c->name, "%s", b->name);
+        if (b->kind == LCEM_BC_FREE) continue;
+        lua_rawgeti(L, LUA_REGISTRYINDEX, b->gamma_ref);
+        c->gamma_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+        c->gamma_ctx = (curve_ctx){lv, e, 0};
+        if (b->slope_ref != LUA_NOREF) {
+            lua_rawgeti(L, LUA_REGISTRYINDEX, b->slope_ref);
+            c->slope_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+            c->slope_ctx = (curve_ctx){lv, e, 1};
+        }
+        int slope = c->slope_ref != LUA_NOREF;
+        if (lcem_scene_set_edge(lv->s, (lcem_edge)e, (lcem_bc_kind)c->kind, curve_call, &c->gamma_ctx,
+                                slope ? curve_call : NULL, slope ? &c->slope_ctx : NULL, &err))
+            RAISE_AT(L, c->where, "scene:solve: level %dx%d: boundary '%s': %s", cells[0], cells[1], edge_names[e],
+                     err.msg);
+    }
+    lv->pin = sc->pin;
+    if ((lv->pin && lcem_scene_set_pinning(lv->s, 1, &err)) || lcem_scene_build_constraints(lv->s, &err))
+        RAISE_AT(L, at, "scene:solve: level %dx%d: %s", cells[0], cells[1], err.msg);
+    return lv;
+}
+
+/* Mark solve record ri failed with err and raise (nothing C-side is live
+ * outside userdata). */
+static int level_fail(lua_State *L, size_t ri, int code, const char *status, const char *at, const char *fmt,
+                      const char *stage, const int cells[2], const char *msg)
+{
+    lcem_rec_solve *r = &get_host(L)->record.solves[ri];
+    snprintf(r->status, sizeof r->status, "%s", status);
+    r->code = code;
+    snprintf(r->message, sizeof r->message, "%s", msg);
+    return RAISE_AT(L, at, fmt, stage, cells[0], cells[1], msg);
+}
+
+/* scene:solve{levels = N}: solve on cells / 2^(N-1), ..., cells / 2 (the
+ * coarsest from the quasi-interpolant of sc's current surface, each next
+ * one from the exact refinement of the previous), then leave the exact
+ * refinement of the last in sc with sc's constraints applied.  Records
+ * levels 0 .. N-2 of solve ri.  so->max_time is the budget of all levels
+ * (t0: the start); returns 1 if it is spent (the later levels are skipped),
+ * else 0.  Raises on an lcem error or SIGINT. */
+static int solve_coarse_levels(lua_State *L, scene_ud *sc, const lcem_solve_opts *so, int nlev, size_t ri,
+                               double t0, const char *at)
+{
+    lcem_lua_host *host = sc->host;
+    lcem_error err;
+    lcem_error_clear(&err);
+    int base = lua_gettop(L), spent = 0;
+    scene_ud *prev = NULL;
+    char name[160];
+    for (int k = 0; k < nlev - 1; k++) {
+        int cells[2] = {sc->opts.cells[0] >> (nlev - 1 - k), sc->opts.cells[1] >> (nlev - 1 - k)};
+        scene_ud *cur = level_scene(L, sc, 1, cells, at);
+        int rc = prev ? lcem_scene_refine_from(cur->s, prev->s, &err) : lcem_scene_interpolate_from(cur->s, sc->s, &err);
+        if (prev) { /* the coarser level is done: free it now, not at the next collection */
+            scene_release(L, prev);
+            lua_remove(L, -2);
+        }
+        prev = cur;
+        if (rc) return level_fail(L, ri, rc, "failed", at, "scene:solve '%s': level %dx%d: %s", so->stage_name, cells, err.msg);
+        lcem_rec_solve *r = &host->record.solves[ri];
+        lcem_rec_level *lv = &r->level[k];
+        lv->cells[0] = cells[0];
+        lv->cells[1] = cells[1];
+        lv->energy = NAN;
+        double left = so->max_time > 0 ? so->max_time - (now_s() - t0) : 0;
+        if (spent || (so->max_time > 0 && left <= 0)) {
+            spent = 1;
+            snprintf(lv->status, sizeof lv->status, "skipped");
+            continue;
+        }
+        if (host->interrupted)
+            return level_fail(L, ri, LCEM_STOP_INTERRUPTED, "interrupted", at, LCEM_LUA_INTERRUPTED_MSG " during '%s' (level %dx%d)%s",
+                              so->stage_name, cells, "");
+        lcem_solve_opts lo = *so;
+        snprintf(name, sizeof name, "%s (level %d/%d, %dx%d)", so->stage_name, k + 1, nlev, cells[0], cells[1]);
+        lo.stage_name = name;
+        lo.max_time = so->max_time > 0 ? left : 0;
+        lo.history_csv = NULL;
+        lo.progress = 0;
+        lo.checkpoint = NULL;
+        lcem_solve_result res;
+        memset(&res, 0, sizeof res);
+        host->running = cur->s;
+        rc = lcem_scene_solve(cur->s, &lo, &res, &err);
+        host->running = NULL;
+        r = &host->record.solves[ri];
+        lv = &r->level[k];
+        if (rc < 0 && rc >= LCEM_ERR_INTERNAL)
+            return level_fail(L, ri, rc, host->interrupted ? "interrupted" : "failed", at,
+                              "scene:solve '%s': level %dx%d: %s", so->stage_name, cells, err.msg);
+        int status = res.solver.status != 0 ? res.solver.status : rc;
+        if (host->interrupted) status = LCEM_STOP_INTERRUPTED;
+        snprintf(lv->status, sizeof lv->status, "%s", lcem_lua_status_key(status));
+        lv->iterations = res.solver.iterations;
+        lv->evaluations = res.solver.evaluations;
+        lv->hessians = res.solver.hessians;
+        lv->wall_time = res.wall_time;
+        lv->energy = res.energy.total;
+        r->total_iterations += lv->iterations;
+        r->total_evaluations += lv->evaluations;
+        r->total_hessians += lv->hessians;
+        if (host->interrupted)
+            return level_fail(L, ri, LCEM_STOP_INTERRUPTED, "interrupted", at, LCEM_LUA_INTERRUPTED_MSG " during '%s' (level %dx%d)%s",
+                              so->stage_name, cells, "");
+        if (so->progress)
+            fprintf(stderr, "lcem: %s: %s, %ld iterations, %.2f s, E = %.10e J\n", name, lv->status, lv->iterations,
+                    lv->wall_time, lv->energy);
+        if (status < 0)
+            fprintf(stderr, "lcem: warning: %s: %s ended %s%s%s; continuing on the finer mesh\n", at, name, lv->status,
+                    res.solver.message[0] ? ": " : "", res.solver.message);
+        if (status == LCEM_STOP_TIME) spent = 1;
+    }
+    int rc = lcem_scene_refine_from(sc->s, prev->s, &err);
+    scene_release(L, prev);
+    lua_settop(L, base);
+    if (rc) return level_fail(L, ri, rc, "failed", at, "scene:solve '%s': level %dx%d: %s", so->stage_name, sc->opts.cells, err.msg);
+    return spent;
 }
 
 static int scene_solve(lua_State *L)
 {
     static const char *const keys[] = {"backend", "options", "gtol", "ftol", "max_iter", "max_evals",
-                                       "max_time", "history", "name", "progress", NULL};
+                                       "max_time", "history", "name", "progress", "levels", NULL};
     scene_ud *sc = check_scene(L, 1);
     lcem_lua_host *host = sc->host;
     char at[LCEM_LUA_WHERE_MAX], val[64];
@@ -1224,6 +1476,10 @@ static int scene_solve(lua_State *L)
     if (so.history_csv && !*so.history_csv) return RAISE_AT(L, at, "scene:solve: 'history' is an empty file name");
     int prog;
     if (opt_boolean(L, 2, "progress", &prog, "scene:solve", at)) so.progress = prog && !host->quiet;
+    int nlev = sc->levels;
+    if (opt_integer(L, 2, "levels", 1, LCEM_MAX_LEVELS, &ll, "scene:solve", at)) nlev = (int)ll;
+    if (host->check_mode) nlev = 1; /* lcem check compares derivatives on the given mesh only */
+    check_levels(L, nlev, sc->opts.cells, sc->curved, "scene:solve", at);
     char stage[128];
     const char *name = opt_string(L, 2, "name", "scene:solve", at);
     snprintf(stage, sizeof stage, "%s", name ? name : "");
@@ -1231,6 +1487,7 @@ static int scene_solve(lua_State *L)
     so.stage_name = stage;
     so.checkpoint = host->checkpoint_every > 0 ? host->checkpoint : NULL;
     so.checkpoint_every = host->checkpoint_every;
+    int restarted_here = 0;
     if (host->restart && !host->restarted) {
         /* --restart: this stage starts from the checkpoint if it is the one
          * the checkpoint was taken in (earlier stages run as usual) */
@@ -1249,6 +1506,7 @@ static int scene_solve(lua_State *L)
         }
         if (strcmp(ck_stage, stage) == 0) {
             host->restarted = 1;
+            restarted_here = 1; /* the checkpoint is of the final level: no coarse levels */
             if (lcem_scene_apply_constraints(probe, &err) < 0) {
                 free(save);
                 return RAISE_AT(L, at, "scene:solve: --restart: %s", err.msg);
@@ -1285,6 +1543,10 @@ static int scene_solve(lua_State *L)
     r->max_time = so.max_time;
     snprintf(r->history, sizeof r->history, "%s", so.history_csv ? so.history_csv : "");
     snprintf(r->status, sizeof r->status, "running");
+    if (restarted_here) nlev = 1;
+    r->n_levels = nlev;
+    r->level[nlev - 1].cells[0] = sc->opts.cells[0];
+    r->level[nlev - 1].cells[1] = sc->opts.cells[1];
 
     double t0 = now_s();
     int rc;
@@ -1304,6 +1566,7 @@ static int scene_solve(lua_State *L)
             return RAISE_AT(L, at, "scene:solve (check): %s", err.msg);
         }
         snprintf(r->status, sizeof r->status, "checked");
+        snprintf(r->level[0].status, sizeof r->level[0].status, "checked");
         snprintf(r->message, sizeof r->message, "%d bad comparison%s", bad, bad == 1 ? "" : "s");
         lcem_eval_result ev;
         memset(&ev, 0, sizeof ev);
@@ -1315,11 +1578,35 @@ static int scene_solve(lua_State *L)
         return 1;
     }
 
+    if (nlev > 1 && solve_coarse_levels(L, sc, &so, nlev, ri, t0, at)) {
+        /* the time budget went on the coarse levels: the refined point is the result */
+        r = &rec->solves[ri];
+        lcem_rec_level *lv = &r->level[nlev - 1];
+        lv->cells[0] = sc->opts.cells[0];
+        lv->cells[1] = sc->opts.cells[1];
+        snprintf(lv->status, sizeof lv->status, "skipped");
+        lcem_eval_result ev;
+        memset(&ev, 0, sizeof ev);
+        double *g = grad_buffer(L, sc);
+        if (lcem_scene_evaluate(sc->s, &ev, g, &err)) return RAISE_AT(L, at, "scene:solve '%s': %s", stage, err.msg);
+        lua_pop(L, 1);
+        lv->energy = ev.total;
+        r = &rec->solves[ri];
+        r->wall_time = now_s() - t0;
+        snprintf(r->status, sizeof r->status, "%s", lcem_lua_status_key(LCEM_STOP_TIME));
+        r->code = LCEM_STOP_TIME;
+        snprintf(r->message, sizeof r->message, "max_time = %g s spent on the coarse levels", so.max_time);
+        push_energy(L, sc, &ev, &r->energy);
+        push_result(L, r, lua_gettop(L));
+        return 1;
+    }
+    if (nlev > 1 && so.max_time > 0) so.max_time = fmax(so.max_time - (now_s() - t0), 1e-3);
+
     host->running = sc->s;
     rc = lcem_scene_solve(sc->s, &so, &res, &err);
     host->running = NULL;
     r = &rec->solves[ri];
-    r->wall_time = res.wall_time > 0 ? res.wall_time : now_s() - t0;
+    r->wall_time = nlev > 1 ? now_s() - t0 : res.wall_time > 0 ? res.wall_time : now_s() - t0;
     if (rc < 0 && rc >= LCEM_ERR_INTERNAL) { /* an lcem error, not a backend status */
         snprintf(r->status, sizeof r->status, "%s", host->interrupted ? "interrupted" : "failed");
         r->code = rc;
@@ -1334,6 +1621,20 @@ static int scene_solve(lua_State *L)
     r->iterations = res.solver.iterations;
     r->evaluations = res.solver.evaluations;
     r->hessians = res.solver.hessians;
+    r->total_iterations += r->iterations;
+    r->total_evaluations += r->evaluations;
+    r->total_hessians += r->hessians;
+    {
+        lcem_rec_level *lv = &r->level[nlev - 1];
+        lv->cells[0] = sc->opts.cells[0];
+        lv->cells[1] = sc->opts.cells[1];
+        snprintf(lv->status, sizeof lv->status, "%s", r->status);
+        lv->iterations = r->iterations;
+        lv->evaluations = r->evaluations;
+        lv->hessians = r->hessians;
+        lv->wall_time = res.wall_time;
+        lv->energy = res.energy.total;
+    }
     for (int e = 0; e < 4; e++)
         for (int c = 0; c < 3; c++) r->reaction[e][c] = res.reaction[e][c];
     r->have_reaction = 1;

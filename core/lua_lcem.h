@@ -10,7 +10,7 @@
  *   lcem.version                        "0.1.0"
  *   lcem.term(name, {params} [, label]) -> term descriptor (validated now)
  *   lcem.scene{ size, cells, quadrature, threads, stress_scale, terms,
- *               boundary = {left, right, bottom, top}, pin } -> scene
+ *               boundary = {left, right, bottom, top}, pin, levels } -> scene
  *   lcem.parameters{ key = {default, doc, choices, min, max}, ... } -> values
  *   scene:set_configuration(fn|nil)  scene:apply_constraints()
  *   scene:evaluate()  scene:solve{...}  scene:set_term(t, {params})
@@ -69,6 +69,17 @@ typedef struct lcem_rec_scene {
     int pin;
 } lcem_rec_scene;
 
+/* One mesh level of a coarse-to-fine solve (scene:solve{levels = N}). */
+typedef struct lcem_rec_level {
+    int cells[2];
+    char status[32];         /* lcem_lua_status_key, or "skipped" (no time left) */
+    long iterations, evaluations, hessians;
+    double wall_time;        /* s, this level's solve */
+    double energy;           /* J, total at the level's final point */
+} lcem_rec_level;
+
+#define LCEM_MAX_LEVELS 8
+
 typedef struct lcem_rec_solve {
     int scene;               /* index into lcem_run_record.scenes */
     char stage[128];
@@ -83,8 +94,11 @@ typedef struct lcem_rec_solve {
     char status[32];         /* The machine-readable status key of the JSON summary and of Lua results:
  * "converged-gradient", ..., "interrupted", "failed", "checked" */
     int code;                /* lcem_solver_status or the lcem error code */
-    long iterations, evaluations, hessians;
-    double wall_time;        /* s */
+    long iterations, evaluations, hessians; /* of the final (finest) level */
+    double wall_time;        /* s, all levels and the transfers between them */
+    int n_levels;            /* mesh levels, coarsest first (1 = no continuation) */
+    lcem_rec_level level[LCEM_MAX_LEVELS];
+    long total_iterations, total_evaluations, total_hessians; /* over all levels */
     lcem_rec_energy energy;
     int check_bad;           /* check mode: failed comparisons */
     double reaction[4][3];   /* total force of each edge on the sheet (N), lcem_edge order */

@@ -384,6 +384,26 @@ static int fill_json(lcem_json *j, void *ud, lcem_error *err)
         lcem_json_int(j, "evaluations", s->evaluations);
         lcem_json_int(j, "hessians", s->hessians);
         lcem_json_number(j, "wall_time", s->wall_time);
+        lcem_json_int(j, "total_iterations", s->total_iterations);
+        lcem_json_int(j, "total_evaluations", s->total_evaluations);
+        lcem_json_int(j, "total_hessians", s->total_hessians);
+        lcem_json_begin_array(j, "levels");
+        for (int k = 0; k < s->n_levels && k < LCEM_MAX_LEVELS; k++) {
+            const lcem_rec_level *lv = &s->level[k];
+            lcem_json_begin_object(j, NULL);
+            lcem_json_begin_array(j, "cells");
+            lcem_json_int(j, NULL, lv->cells[0]);
+            lcem_json_int(j, NULL, lv->cells[1]);
+            lcem_json_end_array(j);
+            lcem_json_string(j, "status", lv->status);
+            lcem_json_int(j, "iterations", lv->iterations);
+            lcem_json_int(j, "evaluations", lv->evaluations);
+            lcem_json_int(j, "hessians", lv->hessians);
+            lcem_json_number(j, "wall_time", lv->wall_time);
+            lcem_json_number(j, "energy", lv->energy);
+            lcem_json_end_object(j);
+        }
+        lcem_json_end_array(j);
         if (s->energy.nterms > 0) {
             lcem_json_begin_object(j, "energy");
             lcem_json_number(j, "total", s->energy.total);

@@ -243,6 +243,11 @@ int lcem_scene_enable_term(lcem_scene *s, int term, int on, lcem_error *err)
 }
 
 int lcem_scene_term_count(const lcem_scene *s) { return s->nterms; }
+
+int lcem_scene_term_enabled(const lcem_scene *s, int term)
+{
+    return term >= 0 && term < s->nterms && s->terms[term]->enabled;
+}
 const char *lcem_scene_term_label(const lcem_scene *s, int t) { return t >= 0 && t < s->nterms ? s->terms[t]->label : NULL; }
 const lcem_energy_ops *lcem_scene_term_ops(const lcem_scene *s, int t) { return t >= 0 && t < s->nterms ? s->terms[t]->ops : NULL; }
 

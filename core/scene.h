@@ -62,6 +62,8 @@ int lcem_scene_set_term_params(lcem_scene *s, int term, const lcem_param_value *
 int lcem_scene_enable_term(lcem_scene *s, int term, int on, lcem_error *err);
 
 int lcem_scene_term_count(const lcem_scene *s);
+/* 1 if the term is enabled (lcem_scene_enable_term), 0 if not or no such term. */
+int lcem_scene_term_enabled(const lcem_scene *s, int term);
 const char *lcem_scene_term_label(const lcem_scene *s, int term);
 const lcem_energy_ops *lcem_scene_term_ops(const lcem_scene *s, int term);
 

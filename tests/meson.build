@@ -95,6 +95,8 @@ benchmark('discretisation', bench_discretisation, depends: all_plugins, timeout:
 # ---- every backend on the real problem: same final energy from the same start
 test('scenarios/backends_agree', lcem_exe, args: ['run', files('scenarios/backends_agree.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 600)
+test('scenarios/levels', lcem_exe, args: ['run', files('scenarios/levels.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 300)
 test('scenarios/backends_convex', lcem_exe, args: ['run', files('scenarios/backends_convex.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 600)
 

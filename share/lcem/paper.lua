@@ -63,6 +63,7 @@ function M.declare(case)
     gtol = { default = 1e-8, min = 0, doc = "stopping rule: relative gradient norm (docs/backends.md)" },
     max_iter = { default = 0, min = 0, doc = "iteration limit per stage (0 = none)" },
     max_time = { default = 0.0, min = 0, doc = "wall-time limit per stage (s, 0 = none)" },
+    levels = { default = 1, min = 1, max = 8, doc = "coarse-to-fine continuation levels (1 = none)" },
     out = { default = "out", doc = "output directory" },
     threads = { default = 0, min = 0, max = 64, doc = "assembly threads (0 = all cores)" },
     figures = { default = true, doc = "write VTU/CSV outputs and the PNG figures (gnuplot)" },
@@ -151,7 +152,7 @@ function M.run(case)
   local function solve(name, gtol)
     stages[#stages + 1] = tag .. "_" .. name .. ".csv"
     local r = scene:solve {
-      backend = P.backend, gtol = gtol, max_iter = P.max_iter, max_time = P.max_time,
+      backend = P.backend, gtol = gtol, max_iter = P.max_iter, max_time = P.max_time, levels = P.levels,
       history = tag .. "_" .. name .. ".csv", name = name,
     }
     print(("lcem: stage %-12s %-24s %5d iterations %7.1f s  membrane %.6f  laplacian %.6f  (1e-6 N m)  gnorm %.2e")
