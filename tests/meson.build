@@ -9,6 +9,7 @@ unit_tests = {
   'mesh': files('unit/test_mesh.c'),
   'stability': files('unit/test_stability.c'),
   'writers': files('unit/test_writers.c'),
+  'refine': files('unit/test_refine.c'),
 }
 foreach name, src : unit_tests
   exe = executable('test_' + name, src,
@@ -94,6 +95,8 @@ benchmark('discretisation', bench_discretisation, depends: all_plugins, timeout:
 # ---- every backend on the real problem: same final energy from the same start
 test('scenarios/backends_agree', lcem_exe, args: ['run', files('scenarios/backends_agree.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 600)
+test('scenarios/levels', lcem_exe, args: ['run', files('scenarios/levels.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 300)
 test('scenarios/backends_convex', lcem_exe, args: ['run', files('scenarios/backends_convex.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 600)
 
