@@ -71,6 +71,10 @@ test('outoftree/plugin', find_program('outoftree/run.sh'),
 bench_assembly = executable('bench_assembly', files('bench/bench_assembly.c'),
   dependencies: [lcem_core_dep])
 benchmark('assembly', bench_assembly, args: ['400', '160', '3'], depends: all_plugins, timeout: 1800)
+# docs/benchmarks.md, the whole speed-against-error report (issues 8, 9; about 70 min):
+#   ninja -C build bench-report     (options: BENCH_SET="--set sections=B ..." in the environment)
+run_target('bench-report', command: [find_program('sh'), meson.project_source_root() / 'tools' / 'make_docs_benchmarks.sh',
+  meson.project_build_root()], depends: [lcem_exe, bench_assembly] + all_plugins)
 
 # ---- boundary data of the paper's scenarios, exact constraints, continuation
 test('scenarios/boundary_data', lcem_exe, args: ['run', files('scenarios/boundary_data.lua'), '--quiet'],

@@ -1,18 +1,29 @@
 #!/bin/sh
-# tools/make_docs_benchmarks.sh - regenerate docs/benchmarks.md and docs/img/bench_*.png.
+# tools/make_docs_benchmarks.sh - regenerate docs/benchmarks.md and docs/img/bench_*.png
+# (issues 8 and 9: speed against error, cost growth, discretisation error).
 #
-#   bash tools/make_docs_benchmarks.sh [BUILD_DIR]
+#   bash tools/make_docs_benchmarks.sh [BUILD_DIR]        (or: ninja -C BUILD_DIR bench-report)
 #
-# Runs `BUILD_DIR/core/lcem run scripts/bench/paper.lua` (defaults below, small
-# enough for about 15 minutes on a 2-core machine; add options with
-# BENCH_SET="--set resolutions=100x40,200x80 --set max_time=120"; the output
-# directory is BENCH_OUT, default out/bench), then
-# BUILD_DIR/tests/bench_assembly at the finest mesh for the assembly throughput,
-# and draws the plots with gnuplot from the CSV/DAT files the bench writes.
-# Everything in docs/benchmarks.md except the prose comes from that run.
+# One command for the whole report.  It runs
+# `BUILD_DIR/core/lcem run scripts/bench/paper.lua` with that script's defaults
+# (sections A, B, C: about 70 minutes on an idle 2-core machine with the
+# default `newton` references; see the top of scripts/bench/paper.lua), then
+# BUILD_DIR/tests/bench_assembly on the finest mesh run (section A's mesh if A
+# ran) for the assembly throughput at 1 and 2 threads, and draws the plots with
+# gnuplot as the bench lists them in its plots.txt.  Options go to the bench
+# with BENCH_SET, e.g. a quick check:
+#
+#   BENCH_SET="--set sections=B,C --set resolutions=12x5,24x10 --set max_time=5
+#              --set disc_resolutions=12x5,24x10,48x20" bash tools/make_docs_benchmarks.sh
+#
+# or the faster references once they exist: BENCH_SET="--set ref_backend=plbfgs
+# --set ref_levels=3".  The output directory is BENCH_OUT (default out/bench).
+# Everything in docs/benchmarks.md except the prose comes from that run; the
+# prose is in this script and in scripts/bench/paper.lua.
 set -eu
 build=${1:-build}
 cd "$(dirname "$0")/.."
+build=${build#"$PWD"/} # as the report names it: relative to the checkout when inside it
 lcem=$build/core/lcem
 [ -x "$lcem" ] || { echo "make_docs_benchmarks: $lcem not built (ninja -C $build)" >&2; exit 1; }
 command -v gnuplot >/dev/null || { echo "make_docs_benchmarks: gnuplot not found (apt-get install gnuplot-nox)" >&2; exit 1; }
@@ -30,12 +41,8 @@ cp -r share/lcem "$snap/share/"
 export LCEM_PLUGIN_PATH="$snap/plugins"
 export LUA_PATH="$snap/share/?.lua;;"
 
-resolutions=25x10,50x20,100x40
-backends=dynrelax,fire,lbfgs,ipopt,newton
-cases=frozen_up_up,frozen_down_up,unconstrained_down_up
-max_time=45
 outdir=${BENCH_OUT:-out/bench}
-sets="--set resolutions=$resolutions --set backends=$backends --set cases=$cases --set max_time=$max_time --set out=$outdir ${BENCH_SET:-}"
+sets="--set out=$outdir ${BENCH_SET:-}"
 cmd="$lcem run scripts/bench/paper.lua $sets"
 
 load_before=$(cut -d' ' -f1-3 /proc/loadavg)
@@ -48,28 +55,28 @@ load_after=$(cut -d' ' -f1-3 /proc/loadavg)
 
 # the parameters the bench actually used (BENCH_SET may override the defaults)
 setting() { sed -n "s/^$1 = //p" "$outdir/settings.txt"; }
-res_used=$(setting resolutions)
-cases_used=$(setting cases | tr ',' ' ')
-backends_used=$(setting backends | tr ',' ' ')
-finest=${res_used##*,}
-nxf=${finest%x*}
-nyf=${finest#*x}
+sections=$(setting sections)
+last() { echo "$1" | tr ',' '\n' | grep . | tail -n1; }
+case ",$sections," in
+  *,A,*) acells=$(setting paper_cells) ;;
+  *,B,*) acells=$(last "$(setting resolutions)") ;;
+  *) acells=$(last "$(setting disc_resolutions)") ;;
+esac
+nxa=${acells%x*}
+nya=${acells#*x}
 
 asm=""
 if [ -x "$build/tests/bench_assembly" ]; then
-  asm=$("$build/tests/bench_assembly" "$nxf" "$nyf" 3 | grep '^|')
+  asm=$(LCEM_PLUGIN_PATH="$snap/plugins" "$build/tests/bench_assembly" "$nxa" "$nya" 3 | grep '^|')
 fi
 
 mkdir -p docs/img
 rm -f docs/img/bench_*.png
-plots=share/lcem/plots
-imgs=""
-for c in $cases_used; do
-  png=docs/img/bench_error_time_${c}.png
-  gnuplot -e "dir='$outdir'; case='$c'; cells='$finest'; backends='$backends_used'; title='$c, $finest cells: relative energy error against wall time'; out='$png'" "$plots/bench_error_time.gp"
-done
-gnuplot -e "dir='$outdir'; cases='$cases_used'; out='docs/img/bench_error_h.png'" "$plots/bench_error_h.gp"
-gnuplot -e "dir='$outdir'; cases='$cases_used'; backends='$backends_used'; out='docs/img/bench_time_unknowns.png'" "$plots/bench_time_unknowns.gp"
+# plots.txt: script <TAB> gnuplot variables <TAB> PNG name, one plot a line
+tab=$(printf '\t')
+while IFS="$tab" read -r gp vars png; do
+  gnuplot -e "dir='$outdir'; out='docs/img/$png'; $vars" "share/lcem/plots/$gp.gp"
+done < "$outdir/plots.txt"
 
 cc_version=$(cc --version | head -n1)
 blas=$(dpkg-query -W -f='${Package} ${Version}\n' 'libopenblas0*' 2>/dev/null | tr '\n' ';' | sed 's/;$//; s/;/, /g')
@@ -82,16 +89,21 @@ dirty=$(git status --porcelain --untracked-files=no 2>/dev/null | grep -c . || t
 out=docs/benchmarks.md
 tmp=$out.tmp
 {
-printf 'Regenerate with `bash tools/make_docs_benchmarks.sh` (it runs `%s`); edit the prose in that script, never this file.\n\n' "$cmd"
+printf 'Regenerate with `bash tools/make_docs_benchmarks.sh` (it runs `%s`, then `%s/tests/bench_assembly %s %s 3` and gnuplot); edit the prose in that script and in scripts/bench/paper.lua, never this file.\n\n' "$cmd" "$build" "$nxa" "$nya"
 cat <<'EOF'
 # Benchmarks: speed against error
 
 Which backend, which mesh, for which tolerance? Every backend minimises the same discrete
 problem from the same initial guess (the two prescribed arcs blended linearly in X1); the
 error of a run at time t is the relative distance of its energy from a tightly converged
-`newton` solution **on the same mesh**, |E(t) − E_ref| / |E_ref|, read off the history CSV of
-the solve. This separates the solver error (this page's first tables) from the
-discretisation error (the last table), which does not depend on the backend.
+reference solution **on the same mesh**, |E(t) − E_ref| / |E_ref|, read off the history CSV
+of the solve. This separates the solver error (sections A and B) from the discretisation
+error (section C), which does not depend on the backend. Section A is the paper's
+resolution on the unconstrained Down-Up case (issue 8: `newton` and `plbfgs`, with and
+without coarse-to-fine continuation, and every backend's peak memory); section B every
+backend on the three cases on coarser meshes, with the growth of the cost with the number
+of unknowns; section C the energies on meshes halving h, their observed order and a
+Richardson-extrapolated continuum value.
 
 EOF
 printf '## Machine\n\n'
@@ -108,38 +120,32 @@ between backends are measured on the same case and mesh within minutes of each o
 is the most this machine allows; compare ratios, not absolute seconds, across reports.
 
 EOF
-cat "$outdir/tables.md"
-printf '\n## Error against wall time\n\n'
-printf 'Relative energy error against the wall time of the solve on the finest mesh (%s), one plot per case; the dashed lines are 1e-3 and 1e-6. An error of exactly 0 is drawn at 1e-17; the data of every mesh are in `%s/err_<case>_<mesh>_<backend>.dat`.\n\n' "$finest" "$outdir"
-for c in $cases_used; do
-  printf '![%s, %s](img/bench_error_time_%s.png)\n\n' "$c" "$finest" "$c"
-done
-printf '## Error against h and time against unknowns\n\n'
-printf '![discretisation error against h](img/bench_error_h.png)\n\n'
-printf '![time to 1e-6 against unknowns](img/bench_time_unknowns.png)\n\n'
+cat "$outdir/report.md"
 if [ -n "$asm" ]; then
-  printf '## Assembly throughput at %s\n\n' "$finest"
-  printf 'Quadrature points per second for energy + gradient and for energy + gradient + Hessian on the Down-Up initial guess, 1 and 2 threads, best of 3 (`%s/tests/bench_assembly %s %s 3`, run right after the bench):\n\n' "$build" "$nxf" "$nyf"
-  printf '%s\n\n' "$asm"
+  printf '\n## Assembly throughput at %s\n\n' "$acells"
+  printf 'Quadrature points per second for energy + gradient and for energy + gradient + Hessian on the Down-Up initial guess, 1 and 2 threads, best of 3 (`%s/tests/bench_assembly %s %s 3`, run right after the bench):\n\n' "$build" "$nxa" "$nya"
+  printf '%s\n' "$asm"
 fi
 cat <<'EOF'
+
 ## How to read this and what it does not show
 
-- *Reference.* The reference is `newton` stopped at a relative gradient norm of `ref_gtol`.
-  On the finer meshes Newton can stop a little above it, at the rounding floor of the
-  gradient (status `failed-stalled`, gnorm in the table); its energy is then converged to
-  rounding, which is what the error needs. A backend that ends on a *different* local
-  minimum shows a final error that levels off instead of falling.
+- *Reference.* The reference backend (`ref_backend`, with `ref_levels`) is stopped at a
+  relative gradient norm that grows like h^-4 with the mesh (the gradient's rounding floor
+  does). If it stops at that floor first (status `failed-stalled`, "rounding floor" in its
+  message) its energy is converged to rounding, which is what the error needs; the table
+  gives its gnorm. A backend that ends on a *different* local minimum shows a final error
+  that levels off instead of falling.
 - *Time.* The solve's own clock: the first Newton iteration includes CHOLMOD's symbolic
-  analysis; process start-up and the scene's construction are not counted.
+  analysis; process start-up and the scene's construction are not counted. A run
+  `backend@N` (N levels of coarse-to-fine continuation) includes the coarse levels: its
+  history covers the final level, shifted by their total wall time.
 - *Memory.* VmHWM of the child process that ran the solve: the whole process (Lua, the
   scene, the backend's buffers and factor), so on small meshes it is dominated by the fixed
-  size of the process and the exponents understate the backends' own growth.
+  size of the process and the exponents understate the backends' own growth. A capped run
+  gives the peak up to the cap.
 - *Exponents* come from at most as many points as meshes ran, with only the runs that
-  reached 1e-6; an exponent from two points is a slope, not a fit.
-- Not yet here: `plbfgs` and coarse-to-fine continuation (issue 8) and the paper's 400x160
-  mesh (`BENCH_SET="--set resolutions=100x40,200x80,400x160 --set max_time=600"`, hours with
-  `dynrelax`).
+  reached the error; an exponent from two points is a slope, not a fit.
 EOF
 } > "$tmp"
 mv "$tmp" "$out"

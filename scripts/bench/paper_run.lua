@@ -7,6 +7,12 @@
 -- the peak memory belong to one backend on one mesh: VmHWM never decreases, so
 -- read in one long-lived process it would only report the largest run so far.
 --
+-- With `levels` > 1 the solve is a coarse-to-fine continuation (scene:solve's
+-- `levels`); its history covers the final level only, so the summary gives
+-- `levels_offset`, the coarse levels' total wall time (from the result's
+-- `levels` list; 0 when the result has none), which the bench adds to the
+-- history's times.
+--
 --   build/core/lcem run scripts/bench/paper_run.lua --set case=unconstrained_down_up \
 --       --set cells=50x20 --set backend=lbfgs --set history=h.csv --set summary=s.txt
 local lcem = require "lcem"
@@ -17,7 +23,8 @@ local S = lcem.parameters {
            choices = { "frozen_up_up", "frozen_down_up", "unconstrained_down_up" },
            doc = "paper case: director model and edge bending" },
   cells = { default = "50x20", doc = "mesh cells nx x ny" },
-  backend = { default = "newton", doc = "minimisation backend" },
+  backend = { default = "newton", doc = "minimisation backend (any installed backend)" },
+  levels = { default = 1, min = 1, max = 16, doc = "coarse-to-fine levels of the solve (1 = none)" },
   reference = { default = "nematic", choices = { "isotropic", "nematic" }, doc = "reference state of W2D" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule: relative gradient norm" },
   max_time = { default = 60.0, min = 0, doc = "wall-time limit of the solve (s, 0 = none)" },
@@ -34,8 +41,26 @@ local P = {
 }
 local scene = paper.build(case, P)
 local info = scene:info()
-local r = scene:solve { backend = S.backend, gtol = S.gtol, max_time = S.max_time, history = S.history,
-                        name = "relaxed", progress = false }
+local opts = { backend = S.backend, gtol = S.gtol, max_time = S.max_time, history = S.history,
+               name = "relaxed", progress = false }
+if S.levels > 1 then opts.levels = S.levels end
+local r = scene:solve(opts)
+
+-- the coarse levels: every entry of r.levels on a mesh other than this one
+-- (the list may or may not include the final level); cells as "NXxNY" or {nx, ny}
+local function cells_str(c)
+  if type(c) == "table" then return ("%sx%s"):format(c[1] or c.nx, c[2] or c.ny) end
+  return tostring(c)
+end
+local offset, coarse = 0.0, {}
+for _, l in ipairs(type(r.levels) == "table" and r.levels or {}) do
+  local c = cells_str(l.cells or l[1])
+  if c ~= S.cells then
+    local t = tonumber(l.wall_time or l[3]) or 0
+    offset = offset + t
+    coarse[#coarse + 1] = ("%s %s it %.3g s %s"):format(c, tostring(l.iterations or l[2]), t, tostring(l.status or l[4]))
+  end
+end
 
 local hwm
 do
@@ -52,6 +77,9 @@ local tmp = S.summary .. ".tmp"
 local f = assert(io.open(tmp, "w"))
 local function kv(k, v) f:write(k, " = ", tostring(v), "\n") end
 kv("status", r.status)
+kv("message", (tostring(r.message or "")):gsub("[\r\n]+", " "))
+kv("levels_offset", ("%.17g"):format(offset))
+kv("levels_coarse", table.concat(coarse, "; "))
 kv("iterations", r.iterations)
 kv("evaluations", r.evaluations)
 kv("hessians", r.hessians)
