@@ -632,8 +632,8 @@ if sec.A or sec.B then
   out("")
   header { "case", "run", "meshes", "points 1e-3 / 1e-6", "time exponent 1e-3", "time exponent 1e-6", "evaluations exponent 1e-6", "memory exponent" }
   local gcases = {}
-  for _, c in ipairs(cases) do if growth[c] then gcases[#gcases + 1] = c end end
-  if growth[pcase] and not sec.B then gcases = { pcase } end
+  for _, c in ipairs(cases) do if growth[c] and c ~= pcase then gcases[#gcases + 1] = c end end
+  if growth[pcase] then gcases[#gcases + 1] = pcase end
   local plotted = {}
   for _, case in ipairs(gcases) do
     local tags, nm = {}, {}
