@@ -70,6 +70,8 @@ local S = lcem.parameters {
   reference = { default = "nematic", choices = { "isotropic", "nematic" }, doc = "reference state of W2D" },
   ref_backend = { default = "newton", doc = "backend of the reference solves" },
   ref_levels = { default = 1, min = 1, max = 16, doc = "coarse-to-fine levels of the reference solves" },
+  ref_override = { default = "800x320=plbfgs@1",
+                   doc = "per-mesh reference backends, comma-separated cells=backend@levels (newton's factorisation at 800x320 costs ~1.4 Tflop per iteration)" },
   ref_gtol = { default = 1e-10, min = 0, doc = "reference stopping rule on a 100-cell-wide mesh" },
   ref_gtol_power = { default = 4.0, min = 0, doc = "reference gtol scales as max(nx / 100, 1)^power (0 = fixed)" },
   ref_max_time = { default = 3600.0, min = 0, doc = "wall-time limit of each reference solve (s)" },
@@ -129,6 +131,14 @@ local disc_meshes = sorted_meshes(list(S.disc_resolutions))
 local pcase, pcells = check_case(S.paper_case), S.paper_cells
 nx_of(pcells)
 local REF = spec(S.ref_backend .. "@" .. S.ref_levels)
+local REF_AT = {}
+for _, item in ipairs(list(S.ref_override)) do
+  local cells, sp = item:match("^([%dx]+)=(.+)$")
+  if not cells then error(("bench: ref_override entry '%s' is not cells=backend@levels"):format(item)) end
+  nx_of(cells)
+  REF_AT[cells] = spec(sp)
+end
+local function ref_spec(cells) return REF_AT[cells] or REF end
 local TOLS = { 1e-3, 1e-6 }
 
 os.execute(("mkdir -p '%s'"):format(S.out))
@@ -218,12 +228,12 @@ local function reference(case, cells)
   local key = case .. " " .. cells
   if refs[key] then return refs[key] end
   local g = ref_gtol(cells)
-  local r = child(case, cells, REF, g, S.ref_max_time, ("ref_%s_%s"):format(case, cells))
+  local r = child(case, cells, ref_spec(cells), g, S.ref_max_time, ("ref_%s_%s"):format(case, cells))
   if r.failed then error(("bench: reference %s %s failed: %s"):format(case, cells, r.message)) end
   r.case, r.cells, r.gtol = case, cells, g
   refs[key] = r
   ref_order[#ref_order + 1] = r
-  log("reference %s %s (%s): %s, %d iterations, %.2f s, E = %.15e J, gnorm %.2e (gtol %.2e)", case, cells, REF.name,
+  log("reference %s %s (%s): %s, %d iterations, %.2f s, E = %.15e J, gnorm %.2e (gtol %.2e)", case, cells, ref_spec(cells).name,
       r.status, r.iterations, r.wall_time, r.energy, r.gnorm, g)
   if not usable(r) then log("warning: reference %s %s is not converged (%s)", case, cells, r.message) end
   return r
@@ -311,7 +321,7 @@ do
   local f = assert(io.open(S.out .. "/refs.csv", "w"))
   f:write("case,cells,run,gtol,status,usable,iterations,wall_s,levels_offset_s,energy_J,membrane_J,laplacian_J,gnorm,free,vmhwm_kb\n")
   for _, r in ipairs(ref_order) do
-    f:write(("%s,%s,%s,%.3e,%s,%s,%d,%.6g,%.6g,%.15e,%.15e,%.15e,%.3e,%d,%d\n"):format(r.case, r.cells, REF.name, r.gtol,
+    f:write(("%s,%s,%s,%.3e,%s,%s,%d,%.6g,%.6g,%.15e,%.15e,%.15e,%.3e,%d,%d\n"):format(r.case, r.cells, ref_spec(r.cells).name, r.gtol,
       r.status, tostring(usable(r)), r.iterations, r.wall_time, r.levels_offset, r.energy, r.membrane, r.laplacian,
       r.gnorm, r.free, r.vmhwm_kb))
   end
@@ -511,16 +521,16 @@ end
 
 out("## Setup of this run")
 out("")
-out("Sections run: %s. Edges positioned, top/bottom free, `%s` reference, quadrature degree 4; every run starts from the two arcs blended in X1. Backend runs stop at a relative gradient norm gtol = %g or their wall-time limit. References: `%s` on the same mesh to gtol = %g x max(nx/100, 1)^%g (the gradient's rounding floor grows like h^-4), limit %g s; a reference that stalls at the rounding floor is converged to rounding and used. Threads: %s. Each solve runs in its own `lcem run` child process (`scripts/bench/paper_run.lua`); peak memory is that process's VmHWM after the solve (whole process: Lua, mesh, scene, backend). Times are the solve's own clock (history column `wall_s`) without process start-up and scene construction; a run `backend@N` is a coarse-to-fine continuation over N levels and its times include the coarse levels. Evaluations count the final level only.",
+out("Sections run: %s. Edges positioned, top/bottom free, `%s` reference, quadrature degree 4; every run starts from the two arcs blended in X1. Backend runs stop at a relative gradient norm gtol = %g or their wall-time limit. References: `%s` on the same mesh (other backends where the references table says so) to gtol = %g x max(nx/100, 1)^%g (the gradient's rounding floor grows like h^-4), limit %g s; a reference that stalls at the rounding floor is converged to rounding and used. Threads: %s. Each solve runs in its own `lcem run` child process (`scripts/bench/paper_run.lua`); peak memory is that process's VmHWM after the solve (whole process: Lua, mesh, scene, backend). Times are the solve's own clock (history column `wall_s`) without process start-up and scene construction; a run `backend@N` is a coarse-to-fine continuation over N levels and its times include the coarse levels. Evaluations count the final level only.",
   S.sections, S.reference, S.gtol, REF.name, S.ref_gtol, S.ref_gtol_power, S.ref_max_time,
   S.threads == 0 and "all cores (threads = 0)" or tostring(S.threads))
 
 out("")
 out("## References")
 out("")
-header { "case", "mesh", "free unknowns", "gtol", "status", "iterations", "wall s", "energy (1e-6 N m)", "gnorm", "peak memory MB" }
+header { "case", "mesh", "free unknowns", "backend", "gtol", "status", "iterations", "wall s", "energy (1e-6 N m)", "gnorm", "peak memory MB" }
 for _, r in ipairs(ref_order) do
-  row { known[r.case], r.cells, tostring(r.free), ("%.1e"):format(r.gtol), status_of(r), tostring(r.iterations),
+  row { known[r.case], r.cells, tostring(r.free), ref_spec(r.cells).name, ("%.1e"):format(r.gtol), status_of(r), tostring(r.iterations),
         g3(r.wall_time), e6(r.energy), ("%.2e"):format(r.gnorm), mb(r) }
 end
 do
