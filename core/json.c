@@ -1,17 +1,17 @@
 /*
- * core/json.c - the tiny JSON writer and the atomic file writer.
+ * core/json.c - the tiny JSON writer, and the summary written atomically
+ * through lcem_outfile (vtu.h).
  */
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
 #include "json.h"
+#include "vtu.h"
 
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 void lcem_json_init(lcem_json *j, FILE *f)
 {
@@ -173,58 +173,30 @@ int lcem_json_finish(lcem_json *j, lcem_error *err)
     return 0;
 }
 
-/* Temporary name next to path: "<dir>/.<base>.tmp.XXXXXX". */
-static int temp_name(const char *path, char *buf, size_t size)
-{
-    const char *slash = strrchr(path, '/');
-    size_t dlen = slash ? (size_t)(slash - path) + 1 : 0;
-    const char *base = slash ? slash + 1 : path;
-    int n = snprintf(buf, size, "%.*s.%s.tmp.XXXXXX", (int)dlen, path, base);
-    return n > 0 && (size_t)n < size && *base ? 0 : -1;
-}
-
+/* Both go through the shared atomic writer (vtu.h: lcem_outfile), so the
+ * summary gets the same temporary name, mode, fsync and rename as every
+ * other result file. */
 int lcem_json_check_writable(const char *path, lcem_error *err)
 {
-    char tmp[4096];
-    if (temp_name(path, tmp, sizeof tmp))
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': not a file name", path);
-    int fd = mkstemp(tmp);
-    if (fd < 0)
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': %s", path, strerror(errno));
-    close(fd);
-    unlink(tmp);
+    lcem_outfile o;
+    int rc = lcem_outfile_open(&o, path, "JSON summary", err);
+    if (rc) return rc;
+    lcem_outfile_abort(&o);
     return 0;
 }
 
 int lcem_json_write_atomic(const char *path, lcem_json_fill_fn fill, void *ud, lcem_error *err)
 {
-    char tmp[4096];
-    if (temp_name(path, tmp, sizeof tmp))
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': not a file name", path);
-    int fd = mkstemp(tmp);
-    if (fd < 0)
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': %s", path, strerror(errno));
-    /* mkstemp creates 0600; give the summary the usual umask-governed mode. */
-    mode_t mask = umask(0);
-    umask(mask);
-    (void)fchmod(fd, 0666 & ~mask);
-    FILE *f = fdopen(fd, "w");
-    if (!f) {
-        int e = errno;
-        close(fd);
-        unlink(tmp);
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': %s", path, strerror(e));
-    }
+    lcem_outfile o;
+    int rc = lcem_outfile_open(&o, path, "JSON summary", err);
+    if (rc) return rc;
     lcem_json j;
-    lcem_json_init(&j, f);
-    int rc = fill(&j, ud, err);
+    lcem_json_init(&j, o.f);
+    rc = fill(&j, ud, err);
     if (rc == 0) rc = lcem_json_finish(&j, err);
-    if (rc == 0 && fsync(fileno(f)) != 0)
-        rc = lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': fsync: %s", path, strerror(errno));
-    if (fclose(f) != 0 && rc == 0)
-        rc = lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': %s", path, strerror(errno));
-    if (rc == 0 && rename(tmp, path) != 0)
-        rc = lcem_error_set(err, LCEM_ERR_IO, "cannot write JSON summary '%s': rename: %s", path, strerror(errno));
-    if (rc) unlink(tmp);
-    return rc;
+    if (rc) {
+        lcem_outfile_abort(&o);
+        return rc;
+    }
+    return lcem_outfile_commit(&o, err);
 }
