@@ -355,6 +355,20 @@ static int fit_edge(builder *b, int edge, const lcem_edge_spec *sp, lcem_error *
             for (int i = 0; i < nu; i++)
                 if (dep[i])
                     for (int c = 0; c < 3; c++) res[(size_t)i * 3 + c] = 0;
+            /* converged when the normal equations hold to round-off: the
+             * corrections computed after that only move u along the
+             * (near-)null directions of G, which leave the fitted curve
+             * unchanged; on fine meshes (800 x 320) that noise is 3e-6 of
+             * |u| and would defeat the correction-size tests below */
+            double nres = 0, rmax = 0;
+            for (int i = 0; i < 3 * nu; i++) {
+                nres = fmax(nres, fabs(res[i]));
+                rmax = fmax(rmax, fabs(r[i]));
+            }
+            if (it > 0 && nres <= 1e-13 * rmax) {
+                converged = 1;
+                break;
+            }
             lcem_dense_band_solve(nu, bw, Gr, 3, res);
             for (int i = 0; i < 3 * nu; i++) {
                 rn = fmax(rn, fabs(res[i]));
