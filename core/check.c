@@ -115,7 +115,16 @@ int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, FILE *out,
         double floor_ = 1e-14 * (fabs(f0) + fabs(eps[0] * gd) + 1e-300);
         res->slope1[t] = asymptotic_slope(eps, r1, NE, floor_);
         res->slope2[t] = has_h ? asymptotic_slope(eps, r2, NE, floor_) : NAN;
-        int exact1 = r1[0] <= floor_, exact2 = has_h && r2[0] <= floor_; /* linear/quadratic terms */
+        /* linear/quadratic terms: the remainder is round-off at every step,
+         * largest step included (no slope exists; 100 x the floor because a
+         * sum with cancellation, such as a dead load on a saddle, rounds
+         * above 1e-14 of its small result) */
+        double r1max = 0, r2max = 0;
+        for (int i = 0; i < NE; i++) {
+            r1max = fmax(r1max, r1[i]);
+            r2max = fmax(r2max, r2[i]);
+        }
+        int exact1 = r1max <= 100 * floor_, exact2 = has_h && r2max <= 100 * floor_;
         res->pass[t] = (exact1 || res->slope1[t] >= 1.9) && (!has_h || exact2 || res->slope2[t] >= 2.9);
         if (out) {
             fprintf(out, "check %-16s energy %.6e J  gradient slope %s%.3f", s->terms[t]->label, f0,

@@ -320,13 +320,22 @@ static int fit_edge(builder *b, int edge, const lcem_edge_spec *sp, lcem_error *
                 }
             }
         if (!rc && !dep) rc = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory fitting the %s", owner_name[edge]);
-        /* clamped: no exact null space is known; a small Tikhonov shift
-         * (1e-4 of the largest diagonal) keeps the factor regular and the
-         * refinement below removes its bias (iterated Tikhonov) */
-        if (clamped && !rc) {
-            double gmax = 0;
+        /* A small Tikhonov shift keeps the factor regular, and the
+         * refinement below removes its bias (iterated Tikhonov) in every
+         * direction that the fitted curve can see, stopping once the normal
+         * equations hold to round-off.  clamped: no exact null space is
+         * known, 1e-4 of the largest diagonal.  positioned: the two exact
+         * null directions are pinned above, but the rest is ill-conditioned
+         * too: near-null ghost/edge oscillations, invisible in the trace,
+         * grow with n; without a shift (1e-8) the right edge's middle ghost
+         * left its guess by 2.4e-7 m at n = 160 and 3.1e-6 m at n = 320,
+         * which raised the Laplacian energy of the Up-Up start by 0.3 % at
+         * 400 x 160 and 6x at 800 x 320; with it the start's energy agrees
+         * between the two meshes to 3e-4. */
+        if (!rc) {
+            double gmax = 0, delta = clamped ? 1e-4 : 1e-8;
             for (int i = 0; i < nu; i++) gmax = fmax(gmax, G[(size_t)i * (bw + 1)]);
-            for (int i = 0; i < nu; i++) Gr[(size_t)i * (bw + 1)] += 1e-4 * gmax;
+            for (int i = 0; i < nu; i++) Gr[(size_t)i * (bw + 1)] += delta * gmax;
         }
         int bad = rc ? 0 : lcem_dense_band_cholesky_pinned(nu, bw, Gr, 0.0, dep);
         if (!clamped && dep)

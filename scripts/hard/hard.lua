@@ -195,7 +195,11 @@ function M.expect(R, e)
     elseif M.converged(r) and e.distinct and e.distinct[b] then
       -- noted above
     elseif e.distinct and e.distinct[b] then
-      fail("%s/%s: ended %s (%s); expected convergence (to another minimum)", R.case, b, r.status, r.message)
+      local ok = false
+      for _, s in ipairs((e.allow or {})[b] or {}) do if s == r.status then ok = true end end
+      if not ok then
+        fail("%s/%s: ended %s (%s); expected convergence (to another minimum)", R.case, b, r.status, r.message)
+      end
     elseif M.converged(r) then
       local rel = math.abs(r.energy.total - ref) / math.abs(ref)
       if not (rel <= rtol) then

@@ -23,7 +23,8 @@ the hard case has two faces, both run on every backend:
                        from the unfolded minimiser and the energy cannot
                        see a fold.  fire and dynrelax converge to a folded
                        minimum (the reference), newton and plbfgs to other
-                       folded stationary points; ipopt (100) and lbfgs (2000) end
+                       folded stationary points (newton may also stall on
+                       the way); ipopt (100) and lbfgs (2000) end
                        max-iterations (lbfgs measured: 20000 iterations
                        without converging, ipopt 3000 in 60 s).
 
@@ -142,7 +143,10 @@ local lim2 = { newton = { max_iter = 2000 }, plbfgs = { max_iter = 2000 }, ipopt
   fire = { max_iter = A.max_iter }, dynrelax = { max_iter = A.max_iter } }
 R2 = hard.sweep { case = "fold-start/amp=1.3", build = build(1.3),
   solve = { gtol = 1e-8, max_time = A.max_time }, limits = lim2, note = note }
+-- newton: another folded stationary point, or stalled on the way there
+-- (which of the two depends on the last bits of the edge fit: both seen)
 hard.expect(R2, { ref = "fire", rtol = 1e-8, distinct = { newton = true, plbfgs = true },
+  allow = { newton = { "failed-stalled" } },
   status = { ipopt = "max-iterations", lbfgs = "max-iterations" } })
 for _, b in ipairs(R2.order) do
   if not (folded[b] > 0.2) then hard.fail("fold-start/%s: only %.3f of the sheet left folded; the energy cannot see folds", b, folded[b]) end

@@ -57,11 +57,14 @@ end
 local limits = { fire = { max_iter = A.max_iter }, dynrelax = { max_iter = A.max_iter } }
 for _, model in ipairs { "frozen", "unconstrained" } do
   for _, c in ipairs {
-    { a = 1.0001, beta = 0.05 }, { a = 10, beta = 0.05 }, { a = 2, beta = 0, distinct = { unconstrained = { ipopt = true, plbfgs = true } } }, { a = 1.5, beta = 0.5 },
+    { a = 1.0001, beta = 0.05 }, { a = 10, beta = 0.05 }, { a = 2, beta = 0, rtol = { unconstrained = 1e-6 } }, { a = 1.5, beta = 0.5 },
   } do
     local case = ("params-%s/a=%g,beta=%g"):format(model, c.a, c.beta)
     local R = hard.sweep { case = case, build = build(model, c.a, c.beta),
       solve = { gtol = 1e-8, max_time = A.max_time }, limits = limits }
-    hard.expect(R, { ref = "newton", rtol = 1e-8, distinct = c.distinct and c.distinct[model] })
+    -- unconstrained, beta = 0: the relaxed energy's tension field is
+    -- degenerate, the valley nearly flat: newton meets gtol = 1e-8 at
+    -- 7.7e-7 above the energy that the five others agree on to 1e-13
+    hard.expect(R, { ref = "newton", rtol = c.rtol and c.rtol[model] or 1e-8, distinct = c.distinct and c.distinct[model] })
   end
 end
