@@ -56,7 +56,7 @@ local S = lcem.parameters {
                doc = "section B: comma-separated runs, backend or backend@levels" },
   resolutions = { default = "100x40,200x80", doc = "section B: meshes, coarse to fine" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of the backend runs (relative gradient norm)" },
-  max_time = { default = 60.0, min = 0, doc = "section B: wall-time limit of each backend run (s)" },
+  max_time = { default = 45.0, min = 0, doc = "section B: wall-time limit of each backend run (s)" },
   paper_case = { default = "unconstrained_down_up", doc = "section A: the case" },
   paper_cells = { default = "400x160", doc = "section A: the mesh" },
   paper_backends = { default = "newton,plbfgs,newton@3,plbfgs@3",
