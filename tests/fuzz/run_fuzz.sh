@@ -15,10 +15,11 @@ clang -fsanitize=fuzzer "$out/probe.c" -o "$out/probe" >/dev/null 2>&1 || { echo
 # the plugins the scenarios name, from the normal build
 plugdir="$top/build/plugins"
 [ -d "$plugdir" ] || { echo "fuzz: build/plugins missing (build lcem first)"; exit 1; }
+# every core source but the CLI's main (the harness has libFuzzer's), so a
+# new core file cannot be forgotten here
 srcs=()
-for f in assembly boxspline check constraints csvout dense json mass mesh pattern plugin_loader problem quadrature \
-         reduce sample scene stability tables vtu lua_lcem lua_output lua_params; do
-  srcs+=("$top/core/$f.c")
+for f in "$top"/core/*.c; do
+  [ "$(basename "$f")" = main.c ] || srcs+=("$f")
 done
 flags=(-std=c11 -g -O1 -D_GNU_SOURCE "-I$top/core/include" "-I$top/core" $(pkg-config --cflags lua5.4)
        "-DLCEM_BUILD_ROOT=\"/nonexistent\"" "-DLCEM_BUILD_PLUGIN_DIR=\"$plugdir\""
