@@ -158,6 +158,11 @@ end
   Raises on the first violation; returns the reference energy. ]]
 function M.expect(R, e)
   local rtol = e.rtol or 1e-8
+  -- e.allow[b]: the non-converged statuses accepted for backend b
+  local function allowed(b, status)
+    for _, s in ipairs((e.allow or {})[b] or {}) do if s == status then return true end end
+    return false
+  end
   local ref = e.ref_energy
   local function lines()
     for _, b in ipairs(R.order) do M.line(R.case, b, R[b], R[b].note) end
@@ -195,9 +200,7 @@ function M.expect(R, e)
     elseif M.converged(r) and e.distinct and e.distinct[b] then
       -- noted above
     elseif e.distinct and e.distinct[b] then
-      local ok = false
-      for _, s in ipairs((e.allow or {})[b] or {}) do if s == r.status then ok = true end end
-      if not ok then
+      if not allowed(b, r.status) then
         fail("%s/%s: ended %s (%s); expected convergence (to another minimum)", R.case, b, r.status, r.message)
       end
     elseif M.converged(r) then
@@ -207,9 +210,7 @@ function M.expect(R, e)
              R.case, b, r.energy.total, ref, rel, rtol)
       end
     else
-      local ok = false
-      for _, s in ipairs((e.allow or {})[b] or {}) do if s == r.status then ok = true end end
-      if not ok then
+      if not allowed(b, r.status) then
         fail("%s/%s: ended %s (%s) after %d iterations; expected convergence", R.case, b, r.status, r.message, r.iterations)
       end
       if not (r.energy.total >= ref - rtol * math.abs(ref)) then
