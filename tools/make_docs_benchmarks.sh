@@ -110,7 +110,9 @@ printf '## Machine\n\n'
 printf -- '- CPU: %s, %s logical CPUs (`nproc`), memory %s\n' "$cpu" "$(nproc)" "$mem"
 printf -- '- compiler: %s\n' "$cc_version"
 printf -- '- BLAS: %s\n' "$blas"
-printf -- '- assembly threads: %s (threads = 0 means all %s cores); CHOLMOD/OpenBLAS threads: library default\n' "$(setting threads)" "$(nproc)"
+printf -- '- assembly threads: %s (threads = 0 means all %s cores)\n' "$(setting threads)" "$(nproc)"
+printf -- '- OpenBLAS threads (CHOLMOD supernodal factorisations of newton and ipopt): %s; plbfgs sets 1 for its solve (its `blas_threads` option, default 1: its three small scalar factors run faster on one)\n' \
+  "${OPENBLAS_NUM_THREADS:+OPENBLAS_NUM_THREADS=$OPENBLAS_NUM_THREADS}${OPENBLAS_NUM_THREADS:-library default (OPENBLAS_NUM_THREADS unset: one per CPU)}"
 printf -- '- date: %s; the bench took %s s; lcem at git %s (%s tracked files modified in the working tree)\n' "$start" "$((t1 - t0))" "$rev" "$dirty"
 printf -- '- load average (1, 5, 15 min): %s before, %s after the run\n\n' "$load_before" "$load_after"
 cat <<'EOF'
@@ -145,7 +147,11 @@ cat <<'EOF'
   size of the process and the exponents understate the backends' own growth. A capped run
   gives the peak up to the cap.
 - *Exponents* come from at most as many points as meshes ran, with only the runs that
-  reached the error; an exponent from two points is a slope, not a fit.
+  reached the error; an exponent from two points is a slope, not a fit. Where a finer run
+  hit its wall-time cap first, the table adds the lower bound that run measures on the
+  slope from the finest mesh that reached the error; the explicit and gradient backends
+  (dynrelax, fire, lbfgs) need of order (L/h)^2 iterations, so expect their exponents
+  near 2 against about 1 for the backends that use the Hessian.
 EOF
 } > "$tmp"
 mv "$tmp" "$out"

@@ -54,7 +54,7 @@ local S = lcem.parameters {
             doc = "comma-separated paper cases (model_case) of sections B and C" },
   backends = { default = "dynrelax,fire,lbfgs,ipopt,newton,plbfgs",
                doc = "section B: comma-separated runs, backend or backend@levels" },
-  resolutions = { default = "100x40,200x80", doc = "section B: meshes, coarse to fine" },
+  resolutions = { default = "50x20,100x40,200x80", doc = "section B: meshes, coarse to fine" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of the backend runs (relative gradient norm)" },
   max_time = { default = 45.0, min = 0, doc = "section B: wall-time limit of each backend run (s)" },
   paper_case = { default = "unconstrained_down_up", doc = "section A: the case" },
@@ -353,6 +353,22 @@ local function series(case, name)
   table.sort(t, function(a, b) return a.free < b.free end)
   return t
 end
+-- A run stopped by its wall-time cap before reaching error TOLS[k] on a mesh
+-- finer than the finest that reached it still measures something: its time to
+-- the error exceeds its wall time T, so the slope of time against unknowns
+-- from the coarse point (n_c, t_c) to it is p > log(T / t_c) / log(n_f / n_c).
+-- Only a max-time stop counts: a run that stalled or failed would not reach
+-- the error at any cost.  Returns { p, cells } or nil.
+local function slope_bound(s, k)
+  local c
+  for _, r in ipairs(s) do if r.reach[k] and r.reach[k].t > 0 then c = r end end
+  if not c then return nil end
+  for _, r in ipairs(s) do
+    if r.free > c.free and not r.reach[k] and r.status == "max-time" and r.wall_time > c.reach[k].t then
+      return { p = math.log(r.wall_time / c.reach[k].t) / math.log(r.free / c.free), cells = r.cells }
+    end
+  end
+end
 local growth, growth_specs = {}, {}
 do -- every spec that ran on a case in B or A, B's first (the same colours in every panel)
   local seen = {}
@@ -369,7 +385,8 @@ do -- every spec that ran on a case in B or A, B's first (the same colours in ev
   end
 end
 local gcsv = assert(io.open(S.out .. "/growth.csv", "w"))
-gcsv:write("case,run,meshes,points_1e-3,points_1e-6,exp_time_1e-3,exp_time_1e-6,exp_evals_1e-6,exp_vmhwm\n")
+gcsv:write("case,run,meshes,points_1e-3,points_1e-6,exp_time_1e-3,exp_time_1e-6,exp_evals_1e-6,exp_vmhwm,",
+           "bound_time_1e-3,bound_time_1e-6\n")
 if sec.B then for _, case in ipairs(cases) do growth[case] = {} end end
 if sec.A then growth[pcase] = growth[pcase] or {} end
 for case, g in pairs(growth) do
@@ -390,11 +407,13 @@ for case, g in pairs(growth) do
     local meshes = {}
     for i, r in ipairs(s) do meshes[i] = r.cells end
     local x = { meshes = table.concat(meshes, ", "), n = #s, p3 = #n3, p6 = #n6, time3 = fit(n3, t3),
-                time6 = fit(n6, t6), evals = fit(n6, e6), mem = fit(mn, mm), plotted = #n6 > 0 }
+                time6 = fit(n6, t6), evals = fit(n6, e6), mem = fit(mn, mm), plotted = #n6 > 0,
+                bound3 = slope_bound(s, 1), bound6 = slope_bound(s, 2) }
     g[sp.name] = x
     local function f(v) return v and ("%.3f"):format(v) or "" end
-    gcsv:write(("%s,%s,%s,%d,%d,%s,%s,%s,%s\n"):format(case, sp.name, x.meshes:gsub(", ", " "), x.p3, x.p6, f(x.time3),
-      f(x.time6), f(x.evals), f(x.mem)))
+    local function b(v) return v and ("%.3f %s"):format(v.p, v.cells) or "" end
+    gcsv:write(("%s,%s,%s,%d,%d,%s,%s,%s,%s,%s,%s\n"):format(case, sp.name, x.meshes:gsub(", ", " "), x.p3, x.p6,
+      f(x.time3), f(x.time6), f(x.evals), f(x.mem), b(x.bound3), b(x.bound6)))
   end
 end
 gcsv:close()
@@ -638,7 +657,7 @@ if sec.A or sec.B then
   out("")
   out("## Growth with the number of unknowns")
   out("")
-  out("Exponent p of a log-log least-squares fit y ~ n^p (n = free unknowns) over the meshes each run was measured on (section B, plus section A's mesh for its case): wall time to the relative error 1e-3 and 1e-6 and evaluations to 1e-6 (only the runs that reached it; `points` says how many), and peak memory (every run; it includes the process's fixed size, so its exponent understates the backend's own growth). An exponent from two points is a slope, not a fit.")
+  out("Exponent p of a log-log least-squares fit y ~ n^p (n = free unknowns) over the meshes each run was measured on (section B, plus section A's mesh for its case): wall time to the relative error 1e-3 and 1e-6 and evaluations to 1e-6 (only the runs that reached it; `points` says how many), and peak memory (every run; it includes the process's fixed size, so its exponent understates the backend's own growth). An exponent from two points is a slope, not a fit. \"> p to M (capped)\": the run on the finer mesh M hit its wall-time cap T before the error, so its time to the error exceeds T and the slope from the finest mesh that reached it, log(T / t) / log(n_M / n), is a measured lower bound on the exponent there.")
   out("")
   header { "case", "run", "meshes", "points 1e-3 / 1e-6", "time exponent 1e-3", "time exponent 1e-6", "evaluations exponent 1e-6", "memory exponent" }
   local gcases = {}
@@ -650,7 +669,13 @@ if sec.A or sec.B then
     for _, sp in ipairs(growth_specs[case] or {}) do
       local g = growth[case][sp.name]
       local function s(x) return x and ("%.2f"):format(x) or "-" end
-      row { known[case], sp.name, g.n > 0 and g.meshes or "- (no run completed)", ("%d / %d of %d"):format(g.p3, g.p6, g.n), s(g.time3), s(g.time6), s(g.evals), s(g.mem) }
+      -- a fit, a bound from a capped finer run, or both
+      local function tb(x, bd)
+        if not bd then return s(x) end
+        local b = ("> %.2f to %s (capped)"):format(bd.p, bd.cells)
+        return x and ("%s; %s"):format(s(x), b) or b
+      end
+      row { known[case], sp.name, g.n > 0 and g.meshes or "- (no run completed)", ("%d / %d of %d"):format(g.p3, g.p6, g.n), tb(g.time3, g.bound3), tb(g.time6, g.bound6), s(g.evals), s(g.mem) }
       if g.plotted then tags[#tags + 1], nm[#nm + 1] = sp.tag, sp.name end
     end
     if #tags > 0 then plotted[#plotted + 1] = { case = case, tags = tags, names = nm } end
