@@ -45,6 +45,10 @@ outdir=${BENCH_OUT:-out/bench}
 sets="--set out=$outdir ${BENCH_SET:-}"
 cmd="$lcem run scripts/bench/paper.lua $sets"
 
+# the code that ran: taken before the run, whose own outputs (docs/benchmarks.md,
+# docs/img/bench_*.png) are tracked files that it rewrites
+rev=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+dirty=$(git status --porcelain --untracked-files=no 2>/dev/null | grep -c . || true)
 load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 start=$(date -u '+%Y-%m-%d %H:%M UTC')
 t0=$(date +%s)
@@ -79,12 +83,12 @@ while IFS="$tab" read -r gp vars png; do
 done < "$outdir/plots.txt"
 
 cc_version=$(cc --version | head -n1)
-blas=$(dpkg-query -W -f='${Package} ${Version}\n' 'libopenblas0*' 2>/dev/null | tr '\n' ';' | sed 's/;$//; s/;/, /g')
+# installed variants only (dpkg-query also lists the known, uninstalled ones)
+blas=$(dpkg-query -W -f='${db:Status-Abbrev} ${Package} ${Version}\n' 'libopenblas0*' 2>/dev/null |
+       awk '$1 == "ii" { printf "%s%s %s", sep, $2, $3; sep = ", " }')
 [ -n "$blas" ] || blas="no OpenBLAS package found by dpkg"
 cpu=$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')
 mem=$(awk '/MemTotal/ {printf "%.1f GiB", $2 / 1048576}' /proc/meminfo)
-rev=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
-dirty=$(git status --porcelain --untracked-files=no 2>/dev/null | grep -c . || true)
 
 out=docs/benchmarks.md
 tmp=$out.tmp
