@@ -32,13 +32,14 @@
  *   scene:solve{ backend = "lbfgs", options = { backend params },
  *                gtol = 1e-8, ftol = 0, max_iter = 0, max_evals = 0,
  *                max_time = 0, history = "file.csv", name = "stage 1",
- *                progress = not --quiet, levels = scene's levels }
+ *                progress = not --quiet, levels = scene's levels,
+ *                coarse_gtol = gtol }
  *       -> { status = "converged-gradient" | ..., code, iterations,
  *            evaluations, hessians, wall_time, gnorm, admissible,
  *            energy = { total, terms = { label = J } }, message, stage,
  *            total_iterations, total_evaluations, total_hessians,
  *            levels = { { cells = {nx, ny}, status, iterations, evaluations,
- *                         hessians, wall_time, energy }, ... } }
+ *                         hessians, gtol, wall_time, energy }, ... } }
  *       levels = N > 1: coarse-to-fine continuation.  The same problem (the
  *       terms with their current parameters and enabled flags, the current
  *       edge curves, pinning) is solved first on cells / 2^(N-1), starting
@@ -46,7 +47,11 @@
  *       finer mesh from the exact refinement of the coarser result (the
  *       box-spline surface is unchanged: core/refine.h), with the
  *       constraints re-imposed, and last on the scene's own mesh.  Same
- *       backend, options, gtol, ftol, max_iter, max_evals on every level;
+ *       backend, options, ftol, max_iter, max_evals on every level, and
+ *       gtol on the last; the coarse levels stop at coarse_gtol (default
+ *       gtol): a coarse solution is only a starting point, and the fine
+ *       mesh's minimiser differs from it by the discretisation error, so
+ *       converging it beyond that buys nothing on the final level;
  *       max_time is the budget of all levels (once spent, the remaining
  *       levels are "skipped", the refined point is the result and the
  *       status is "max-time").  cells must be divisible by 2^(N-1) and the
@@ -1231,7 +1236,7 @@ static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
     lua_createtable(L, r->n_levels, 0);
     for (int k = 0; k < r->n_levels; k++) {
         const lcem_rec_level *lv = &r->level[k];
-        lua_createtable(L, 0, 7);
+        lua_createtable(L, 0, 8);
         lua_createtable(L, 2, 0);
         lua_pushinteger(L, lv->cells[0]);
         lua_rawseti(L, -2, 1);
@@ -1246,6 +1251,8 @@ static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
         lua_setfield(L, -2, "evaluations");
         lua_pushinteger(L, lv->hessians);
         lua_setfield(L, -2, "hessians");
+        lua_pushnumber(L, lv->gtol);
+        lua_setfield(L, -2, "gtol");
         lua_pushnumber(L, lv->wall_time);
         lua_setfield(L, -2, "wall_time");
         lua_pushnumber(L, lv->energy);
@@ -1349,11 +1356,11 @@ static int level_fail(lua_State *L, size_t ri, int code, const char *status, con
  * coarsest from the quasi-interpolant of sc's current surface, each next
  * one from the exact refinement of the previous), then leave the exact
  * refinement of the last in sc with sc's constraints applied.  Records
- * levels 0 .. N-2 of solve ri.  so->max_time is the budget of all levels
+ * levels 0 .. N-2 of solve ri, each solved to coarse_gtol.  so->max_time is the budget of all levels
  * (t0: the start); returns 1 if it is spent (the later levels are skipped),
  * else 0.  Raises on an lcem error or SIGINT. */
-static int solve_coarse_levels(lua_State *L, scene_ud *sc, const lcem_solve_opts *so, int nlev, size_t ri,
-                               double t0, const char *at)
+static int solve_coarse_levels(lua_State *L, scene_ud *sc, const lcem_solve_opts *so, double coarse_gtol, int nlev,
+                               size_t ri, double t0, const char *at)
 {
     lcem_lua_host *host = sc->host;
     lcem_error err;
@@ -1375,6 +1382,7 @@ static int solve_coarse_levels(lua_State *L, scene_ud *sc, const lcem_solve_opts
         lcem_rec_level *lv = &r->level[k];
         lv->cells[0] = cells[0];
         lv->cells[1] = cells[1];
+        lv->gtol = coarse_gtol;
         lv->energy = NAN;
         double left = so->max_time > 0 ? so->max_time - (now_s() - t0) : 0;
         if (spent || (so->max_time > 0 && left <= 0)) {
@@ -1388,6 +1396,7 @@ static int solve_coarse_levels(lua_State *L, scene_ud *sc, const lcem_solve_opts
         lcem_solve_opts lo = *so;
         snprintf(name, sizeof name, "%s (level %d/%d, %dx%d)", so->stage_name, k + 1, nlev, cells[0], cells[1]);
         lo.stage_name = name;
+        lo.gtol = coarse_gtol;
         lo.max_time = so->max_time > 0 ? left : 0;
         lo.history_csv = NULL;
         lo.progress = 0;
@@ -1434,7 +1443,7 @@ static int solve_coarse_levels(lua_State *L, scene_ud *sc, const lcem_solve_opts
 static int scene_solve(lua_State *L)
 {
     static const char *const keys[] = {"backend", "options", "gtol", "ftol", "max_iter", "max_evals",
-                                       "max_time", "history", "name", "progress", "levels", NULL};
+                                       "max_time", "history", "name", "progress", "levels", "coarse_gtol", NULL};
     scene_ud *sc = check_scene(L, 1);
     lcem_lua_host *host = sc->host;
     char at[LCEM_LUA_WHERE_MAX], val[64];
@@ -1468,6 +1477,8 @@ static int scene_solve(lua_State *L)
     double d;
     long long ll;
     if (opt_number(L, 2, "gtol", 0.0, INFINITY, 1, &d, "scene:solve", at)) so.gtol = d;
+    double coarse_gtol = so.gtol;
+    if (opt_number(L, 2, "coarse_gtol", 0.0, INFINITY, 1, &d, "scene:solve", at)) coarse_gtol = d;
     if (opt_number(L, 2, "ftol", 0.0, 1.0, 0, &d, "scene:solve", at)) so.ftol = d;
     if (opt_integer(L, 2, "max_iter", 0, LLONG_MAX, &ll, "scene:solve", at)) so.max_iter = (long)ll;
     if (opt_integer(L, 2, "max_evals", 0, LLONG_MAX, &ll, "scene:solve", at)) so.max_evals = (long)ll;
@@ -1547,6 +1558,7 @@ static int scene_solve(lua_State *L)
     r->n_levels = nlev;
     r->level[nlev - 1].cells[0] = sc->opts.cells[0];
     r->level[nlev - 1].cells[1] = sc->opts.cells[1];
+    r->level[nlev - 1].gtol = so.gtol;
 
     double t0 = now_s();
     int rc;
@@ -1578,7 +1590,7 @@ static int scene_solve(lua_State *L)
         return 1;
     }
 
-    if (nlev > 1 && solve_coarse_levels(L, sc, &so, nlev, ri, t0, at)) {
+    if (nlev > 1 && solve_coarse_levels(L, sc, &so, coarse_gtol, nlev, ri, t0, at)) {
         /* the time budget went on the coarse levels: the refined point is the result */
         r = &rec->solves[ri];
         lcem_rec_level *lv = &r->level[nlev - 1];

@@ -74,6 +74,7 @@ typedef struct lcem_rec_level {
     int cells[2];
     char status[32];         /* lcem_lua_status_key, or "skipped" (no time left) */
     long iterations, evaluations, hessians;
+    double gtol;             /* the level's stopping rule (relative gradient norm) */
     double wall_time;        /* s, this level's solve */
     double energy;           /* J, total at the level's final point */
 } lcem_rec_level;

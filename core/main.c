@@ -399,6 +399,7 @@ static int fill_json(lcem_json *j, void *ud, lcem_error *err)
             lcem_json_int(j, "iterations", lv->iterations);
             lcem_json_int(j, "evaluations", lv->evaluations);
             lcem_json_int(j, "hessians", lv->hessians);
+            lcem_json_number(j, "gtol", lv->gtol);
             lcem_json_number(j, "wall_time", lv->wall_time);
             lcem_json_number(j, "energy", lv->energy);
             lcem_json_end_object(j);

@@ -64,6 +64,7 @@ function M.declare(case)
     max_iter = { default = 0, min = 0, doc = "iteration limit per stage (0 = none)" },
     max_time = { default = 0.0, min = 0, doc = "wall-time limit per stage (s, 0 = none)" },
     levels = { default = 1, min = 1, max = 8, doc = "coarse-to-fine continuation levels (1 = none)" },
+    coarse_gtol = { default = 0.0, min = 0, doc = "with levels > 1: gtol of the coarse levels (0 = the stage's gtol)" },
     out = { default = "out", doc = "output directory" },
     threads = { default = 0, min = 0, max = 64, doc = "assembly threads (0 = all cores)" },
     figures = { default = true, doc = "write VTU/CSV outputs and the PNG figures (gnuplot)" },
@@ -153,7 +154,7 @@ function M.run(case)
     stages[#stages + 1] = tag .. "_" .. name .. ".csv"
     local r = scene:solve {
       backend = P.backend, gtol = gtol, max_iter = P.max_iter, max_time = P.max_time, levels = P.levels,
-      history = tag .. "_" .. name .. ".csv", name = name,
+      coarse_gtol = P.coarse_gtol > 0 and P.coarse_gtol or nil, history = tag .. "_" .. name .. ".csv", name = name,
     }
     print(("lcem: stage %-12s %-24s %5d iterations %7.1f s  membrane %.6f  laplacian %.6f  (1e-6 N m)  gnorm %.2e")
       :format(name, r.status, r.iterations, r.wall_time, e6(r.energy.terms.membrane),

@@ -13,7 +13,9 @@ looser energy check (1e-7; a gradient method's iteration count is set by
 the conditioning of the finest mesh, so none is asserted).  Also: the
 scene's `levels` default, levels = 1 giving one level, and a scene changed
 by set_term / enable_term / set_boundary is continued with its current
-data (same energy as without continuation).
+data (same energy as without continuation), and coarse_gtol: each level
+records its gtol (coarse_gtol on the coarse levels, default gtol), a looser
+coarse_gtol takes fewer coarse iterations and ends on the same minimum.
 
     build/core/lcem run tests/scenarios/levels.lua
 ]]
@@ -72,6 +74,33 @@ if n3.iterations > n1.iterations then
   fail("newton: the finest level took %d iterations after continuation, %d without", n3.iterations, n1.iterations)
 end
 if n3.levels[1].energy == n3.levels[3].energy then fail("newton: the coarse level's energy equals the fine one's") end
+for k, l in ipairs(n3.levels) do
+  if l.gtol ~= 1e-10 then fail("newton levels=3: level %d gtol %g, expected gtol 1e-10 (coarse_gtol's default)", k, l.gtol) end
+end
+
+-- coarse_gtol: the coarse levels stop earlier, the final level at gtol, the same minimum
+do
+  local scene <close> = paper.build("down_up", params("32x16"))
+  local r = scene:solve { backend = "newton", gtol = 1e-10, coarse_gtol = 1e-4, levels = 3, progress = false,
+                          max_time = 300, name = "newton coarse_gtol" }
+  if r.status ~= "converged-gradient" then fail("coarse_gtol: %s (%s)", r.status, r.message) end
+  check_levels(r, { "8x4", "16x8", "32x16" }, "newton coarse_gtol = 1e-4")
+  local want = { 1e-4, 1e-4, 1e-10 }
+  for k, l in ipairs(r.levels) do
+    if l.gtol ~= want[k] then fail("coarse_gtol: level %d gtol %g, expected %g", k, l.gtol, want[k]) end
+  end
+  local coarse, coarse_full = 0, 0
+  for k = 1, 2 do coarse, coarse_full = coarse + r.levels[k].iterations, coarse_full + n3.levels[k].iterations end
+  if coarse >= coarse_full then
+    fail("coarse_gtol = 1e-4: the coarse levels took %d iterations, %d at gtol 1e-10", coarse, coarse_full)
+  end
+  if rel(r.energy.total, n1.energy.total) > 1e-9 then
+    fail("coarse_gtol: energy %.15e vs %.15e (rel. %.1e > 1e-9)", r.energy.total, n1.energy.total,
+         rel(r.energy.total, n1.energy.total))
+  end
+  print(("levels: newton 32x16 levels=3 coarse_gtol=1e-4: E = %.15e J, coarse levels %d iterations (%d at gtol)")
+    :format(r.energy.total, coarse, coarse_full))
+end
 
 -- a gradient backend
 local f1 = run("fire", "16x8", 1, 1e-8)
