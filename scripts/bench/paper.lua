@@ -57,6 +57,8 @@ local S = lcem.parameters {
   resolutions = { default = "50x20,100x40,200x80", doc = "section B: meshes, coarse to fine" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of the backend runs (relative gradient norm)" },
   max_time = { default = 45.0, min = 0, doc = "section B: wall-time limit of each backend run (s)" },
+  coarse_gtol = { default = 1e-6, min = 0,
+                  doc = "gtol of the coarse levels of a backend@N run and of a levels reference (0 = its own gtol)" },
   paper_case = { default = "unconstrained_down_up", doc = "section A: the case" },
   paper_cells = { default = "400x160", doc = "section A: the mesh" },
   paper_backends = { default = "newton,plbfgs,newton@3,plbfgs@3",
@@ -162,7 +164,7 @@ local function child(case, cells, sp, gtol, max_time, tag)
   local cmd = table.concat({
     shq(S.lcem), "run", "scripts/bench/paper_run.lua", "--quiet",
     "--set", shq("case=" .. case), "--set", shq("cells=" .. cells), "--set", shq("backend=" .. sp.backend),
-    "--set", ("levels=%d"):format(sp.levels),
+    "--set", ("levels=%d"):format(sp.levels), "--set", ("coarse_gtol=%.17g"):format(S.coarse_gtol),
     "--set", shq("reference=" .. S.reference), "--set", ("gtol=%.17g"):format(gtol),
     "--set", ("max_time=%.17g"):format(max_time), "--set", ("threads=%d"):format(S.threads),
     "--set", shq("history=" .. hist), "--set", shq("summary=" .. summ), "2>" .. shq(errf),
@@ -540,9 +542,10 @@ end
 
 out("## Setup of this run")
 out("")
-out("Sections run: %s. Edges positioned, top/bottom free, `%s` reference, quadrature degree 4; every run starts from the two arcs blended in X1. Backend runs stop at a relative gradient norm gtol = %g or their wall-time limit. References: `%s` on the same mesh (other backends where the references table says so) to gtol = %g x max(nx/100, 1)^%g (the gradient's rounding floor grows like h^-4), limit %g s; a reference that stalls at the rounding floor is converged to rounding and used. Threads: %s. Each solve runs in its own `lcem run` child process (`scripts/bench/paper_run.lua`); peak memory is that process's VmHWM after the solve (whole process: Lua, mesh, scene, backend). Times are the solve's own clock (history column `wall_s`) without process start-up and scene construction; a run `backend@N` is a coarse-to-fine continuation over N levels and its times include the coarse levels. Evaluations count the final level only.",
+out("Sections run: %s. Edges positioned, top/bottom free, `%s` reference, quadrature degree 4; every run starts from the two arcs blended in X1. Backend runs stop at a relative gradient norm gtol = %g or their wall-time limit. References: `%s` on the same mesh (other backends where the references table says so) to gtol = %g x max(nx/100, 1)^%g (the gradient's rounding floor grows like h^-4), limit %g s; a reference that stalls at the rounding floor is converged to rounding and used. Threads: %s. Each solve runs in its own `lcem run` child process (`scripts/bench/paper_run.lua`); peak memory is that process's VmHWM after the solve (whole process: Lua, mesh, scene, backend). Times are the solve's own clock (history column `wall_s`) without process start-up and scene construction; a run `backend@N` is a coarse-to-fine continuation over N levels, its coarse levels stopped at gtol = %s, and its times include them. Evaluations count the final level only.",
   S.sections, S.reference, S.gtol, REF.name, S.ref_gtol, S.ref_gtol_power, S.ref_max_time,
-  S.threads == 0 and "all cores (threads = 0)" or tostring(S.threads))
+  S.threads == 0 and "all cores (threads = 0)" or tostring(S.threads),
+  S.coarse_gtol > 0 and ("%g"):format(S.coarse_gtol) or "the run's own")
 
 out("")
 out("## References")
@@ -657,7 +660,7 @@ if sec.A or sec.B then
   out("")
   out("## Growth with the number of unknowns")
   out("")
-  out("Exponent p of a log-log least-squares fit y ~ n^p (n = free unknowns) over the meshes each run was measured on (section B, plus section A's mesh for its case): wall time to the relative error 1e-3 and 1e-6 and evaluations to 1e-6 (only the runs that reached it; `points` says how many), and peak memory (every run; it includes the process's fixed size, so its exponent understates the backend's own growth). An exponent from two points is a slope, not a fit. \"> p to M (capped)\": the run on the finer mesh M hit its wall-time cap T before the error, so its time to the error exceeds T and the slope from the finest mesh that reached it, log(T / t) / log(n_M / n), is a measured lower bound on the exponent there.")
+  out("Exponent p of a log-log least-squares fit y ~ n^p (n = free unknowns) over the meshes each run was measured on (section B, plus section A's mesh for its case): wall time to the relative error 1e-3 and 1e-6 and evaluations to 1e-6 (only the runs that reached it; `points` says how many), and peak memory (every run; it includes the process's fixed size, so its exponent understates the backend's own growth). An exponent from two points is a slope, not a fit. \"> p to M (capped)\": the run on the finer mesh M hit its wall-time cap T before the error, so its time to the error exceeds T and the slope from the finest mesh that reached it, log(T / t) / log(n_M / n), is a measured lower bound on the exponent there (shown where no fit exists or where it is steeper than the fit).")
   out("")
   header { "case", "run", "meshes", "points 1e-3 / 1e-6", "time exponent 1e-3", "time exponent 1e-6", "evaluations exponent 1e-6", "memory exponent" }
   local gcases = {}
@@ -671,7 +674,7 @@ if sec.A or sec.B then
       local function s(x) return x and ("%.2f"):format(x) or "-" end
       -- a fit, a bound from a capped finer run, or both
       local function tb(x, bd)
-        if not bd then return s(x) end
+        if not bd or (x and bd.p <= x) then return s(x) end
         local b = ("> %.2f to %s (capped)"):format(bd.p, bd.cells)
         return x and ("%s; %s"):format(s(x), b) or b
       end

@@ -25,6 +25,7 @@ local S = lcem.parameters {
   cells = { default = "50x20", doc = "mesh cells nx x ny" },
   backend = { default = "newton", doc = "minimisation backend (any installed backend)" },
   levels = { default = 1, min = 1, max = 16, doc = "coarse-to-fine levels of the solve (1 = none)" },
+  coarse_gtol = { default = 0.0, min = 0, doc = "with levels > 1: gtol of the coarse levels (0 = gtol)" },
   reference = { default = "nematic", choices = { "isotropic", "nematic" }, doc = "reference state of W2D" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule: relative gradient norm" },
   max_time = { default = 60.0, min = 0, doc = "wall-time limit of the solve (s, 0 = none)" },
@@ -43,7 +44,10 @@ local scene = paper.build(case, P)
 local info = scene:info()
 local opts = { backend = S.backend, gtol = S.gtol, max_time = S.max_time, history = S.history,
                name = "relaxed", progress = false }
-if S.levels > 1 then opts.levels = S.levels end
+if S.levels > 1 then
+  opts.levels = S.levels
+  if S.coarse_gtol > 0 then opts.coarse_gtol = S.coarse_gtol end
+end
 local r = scene:solve(opts)
 
 -- the coarse levels: every entry of r.levels on a mesh other than this one
