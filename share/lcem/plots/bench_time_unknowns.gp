@@ -9,13 +9,14 @@ set format y "10^{%L}"
 set xlabel "free unknowns"
 set ylabel "wall time to 1e-6 (s)"
 set grid
-set key top left noenhanced
+set key bottom right noenhanced font ",9"
 set multiplot layout 1, n title "time to relative energy error 1e-6 against problem size (log-log)" font ",12"
 do for [i = 1:n] {
   c = value(sprintf("case%d", i))
   tags = value(sprintf("tags%d", i))
   names = value(sprintf("names%d", i))
-  set title c noenhanced
+  # sprintf: a bare one-letter variable after `set title` is not read as the title
+  set title sprintf("%s", c) noenhanced
   file(t) = sprintf("%s/growth_%s_%s.dat", dir, c, t)
   plot for [j = 1:words(tags)] file(word(tags, j)) using 1:2 with linespoints pt 7 lw 2 title word(names, j)
 }
