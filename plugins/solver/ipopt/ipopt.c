@@ -23,6 +23,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "IpStdCInterface.h"
 #include "lcem/plugin.h"
@@ -74,7 +75,15 @@ typedef struct ip_ctx {
     double *hval;
     long nev, nh, iter;
     int stop, failed;
+    double t0; /* s, IpoptSolve's start (the wall-time limit's backstop) */
 } ip_ctx;
+
+static double ip_now(void)
+{
+    struct timespec ts;
+    if (timespec_get(&ts, TIME_UTC) != TIME_UTC) return 0.0;
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 /* f and g at x, cached (Ipopt asks for f and grad f at the same points). */
 static int ip_ensure(ip_ctx *c, const double *x)
@@ -212,8 +221,15 @@ static Bool ip_intermediate(Index alg_mod, Index iter, Number obj, Number inf_pr
     if (c->failed) return FALSE;
     if (iter > c->iter) c->iter = iter;
     /* the iterate is the point of the last gradient evaluation; report it
-     * once (restoration phases keep it) */
-    if (!c->have_g || memcmp(c->xg, c->xr, sizeof(double) * (size_t)c->nf) == 0) return TRUE;
+     * once (restoration phases keep it).  report() applies max_time to a
+     * new iterate; while the iterate stays, the wall clock is checked here */
+    if (!c->have_g || memcmp(c->xg, c->xr, sizeof(double) * (size_t)c->nf) == 0) {
+        if (p->max_time > 0 && ip_now() - c->t0 >= p->max_time) {
+            c->stop = LCEM_STOP_TIME;
+            return FALSE;
+        }
+        return TRUE;
+    }
     memcpy(c->xr, c->xg, sizeof(double) * (size_t)c->nf);
     p->restrict_to(p->ctx, c->xg, c->z);
     double f;
@@ -421,12 +437,15 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     ip_num(nlp, "acceptable_constr_viol_tol", 1e-8 * lscale, &ok);
     int max_iter = p->max_iter > 0 && p->max_iter < 2000000000L ? (int)p->max_iter : 2000000000;
     ip_int(nlp, "max_iter", max_iter, &ok);
-    if (p->max_time > 0.0) ip_num(nlp, "max_cpu_time", p->max_time, &ok);
+    /* max_time is a wall-time limit, applied by report() and ip_intermediate:
+     * Ipopt 3.11 (Debian 12) has only max_cpu_time, which counts every
+     * assembly thread and stopped 2-thread runs at 0.8 of the limit */
     if (!ok) {
         status = lcem_error_set(err, LCEM_FAIL_BACKEND, "ipopt: setting an Ipopt option failed");
         goto out;
     }
     SetIntermediateCallback(nlp, ip_intermediate);
+    c.t0 = ip_now();
 
     double obj = NAN;
     enum ApplicationReturnStatus st = IpoptSolve(nlp, x, NULL, &obj, mult, NULL, NULL, &c);
