@@ -23,7 +23,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "IpStdCInterface.h"
 #include "lcem/plugin.h"
@@ -78,12 +77,6 @@ typedef struct ip_ctx {
     double t0; /* s, IpoptSolve's start (the wall-time limit's backstop) */
 } ip_ctx;
 
-static double ip_now(void)
-{
-    struct timespec ts;
-    if (timespec_get(&ts, TIME_UTC) != TIME_UTC) return 0.0;
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* f and g at x, cached (Ipopt asks for f and grad f at the same points). */
 static int ip_ensure(ip_ctx *c, const double *x)
@@ -224,7 +217,7 @@ static Bool ip_intermediate(Index alg_mod, Index iter, Number obj, Number inf_pr
      * once (restoration phases keep it).  report() applies max_time to a
      * new iterate; while the iterate stays, the wall clock is checked here */
     if (!c->have_g || memcmp(c->xg, c->xr, sizeof(double) * (size_t)c->nf) == 0) {
-        if (p->max_time > 0 && ip_now() - c->t0 >= p->max_time) {
+        if (p->max_time > 0 && sc_wall() - c->t0 >= p->max_time) {
             c->stop = LCEM_STOP_TIME;
             return FALSE;
         }
@@ -445,7 +438,7 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         goto out;
     }
     SetIntermediateCallback(nlp, ip_intermediate);
-    c.t0 = ip_now();
+    c.t0 = sc_wall();
 
     double obj = NAN;
     enum ApplicationReturnStatus st = IpoptSolve(nlp, x, NULL, &obj, mult, NULL, NULL, &c);
