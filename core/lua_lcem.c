@@ -94,6 +94,7 @@
 #include "check.h"
 #include "lua_output.h"
 #include "lua_params.h"
+#include "outfile.h"
 #include "refine.h"
 #include "stability.h"
 
@@ -1904,6 +1905,19 @@ static int l_parameters(lua_State *L)
     return 1;
 }
 
+/* lcem.mkdir(dir): create dir and its missing parents (no shell: a path
+ * is never interpreted).  Errors name the directory. */
+static int l_mkdir(lua_State *L)
+{
+    size_t len;
+    const char *dir = luaL_checklstring(L, 1, &len);
+    if (strlen(dir) != len) return luaL_error(L, "lcem.mkdir: directory name contains a NUL byte");
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_mkdirs(dir, "files", &err)) return luaL_error(L, "lcem.mkdir: %s", err.msg);
+    return 0;
+}
+
 /* ---- registration --------------------------------------------------------- */
 
 static const luaL_Reg scene_methods[] = {
@@ -1925,6 +1939,7 @@ static const luaL_Reg module_fns[] = {
     {"term", l_term},
     {"scene", l_scene},
     {"parameters", l_parameters},
+    {"mkdir", l_mkdir},
     {NULL, NULL},
 };
 

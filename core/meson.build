@@ -1,5 +1,5 @@
 core_src = files(
-  'assembly.c', 'boxspline.c', 'check.c', 'constraints.c', 'dense.c', 'json.c',
+  'assembly.c', 'boxspline.c', 'outfile.c', 'check.c', 'constraints.c', 'dense.c', 'json.c',
   'mass.c', 'mesh.c', 'pattern.c', 'plugin_loader.c', 'problem.c', 'quadrature.c',
   'reduce.c', 'refine.c', 'sample.c', 'scene.c', 'stability.c', 'tables.c', 'vtu.c', 'csvout.c')
 

@@ -18,82 +18,6 @@
 
 #include "scene_impl.h"
 
-/* ---- atomic output files ---------------------------------------------------- */
-
-int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_error *err)
-{
-    memset(o, 0, sizeof *o);
-    o->what = what;
-    if (!path || !*path) return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write %s: empty file name", what);
-    const char *slash = strrchr(path, '/');
-    const char *base = slash ? slash + 1 : path;
-    size_t dlen = slash ? (size_t)(slash - path) + 1 : 0;
-    if (!*base || !strcmp(base, ".") || !strcmp(base, ".."))
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': not a file name", what, path);
-    int n1 = snprintf(o->path, sizeof o->path, "%s", path);
-    int n2 = snprintf(o->tmp, sizeof o->tmp, "%.*s.%s.tmp.XXXXXX", (int)dlen, path, base);
-    if (n1 < 0 || (size_t)n1 >= sizeof o->path || n2 < 0 || (size_t)n2 >= sizeof o->tmp)
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%.200s...': path too long", what, path);
-    int fd = mkstemp(o->tmp);
-    if (fd < 0) return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
-    /* mkstemp creates 0600; give the file the mode fopen would. */
-    mode_t mask = umask(0);
-    umask(mask);
-    (void)fchmod(fd, 0666 & ~mask);
-    o->f = fdopen(fd, "wb");
-    if (!o->f) {
-        int e = errno;
-        close(fd);
-        unlink(o->tmp);
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(e));
-    }
-    return LCEM_OK;
-}
-
-int lcem_outfile_write(lcem_outfile *o, const void *data, size_t n)
-{
-    if (n == 0) return 0;
-    if (o->errnum) return -1;
-    errno = 0;
-    if (fwrite(data, 1, n, o->f) != n) {
-        o->errnum = errno ? errno : EIO;
-        return -1;
-    }
-    return 0;
-}
-
-void lcem_outfile_abort(lcem_outfile *o)
-{
-    if (o->f) {
-        fclose(o->f);
-        o->f = NULL;
-        unlink(o->tmp);
-    }
-}
-
-int lcem_outfile_commit(lcem_outfile *o, lcem_error *err)
-{
-    const char *step = "";
-    int e = o->errnum;
-    if (!e && (fflush(o->f) != 0 || ferror(o->f))) e = errno ? errno : EIO;
-    if (!e && fsync(fileno(o->f)) != 0) {
-        e = errno;
-        step = "fsync: ";
-    }
-    int rc = fclose(o->f);
-    o->f = NULL;
-    if (!e && rc != 0) e = errno ? errno : EIO;
-    if (!e && rename(o->tmp, o->path) != 0) {
-        e = errno;
-        step = "rename: ";
-    }
-    if (e) {
-        unlink(o->tmp);
-        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s%s", o->what, o->path, step, strerror(e));
-    }
-    return LCEM_OK;
-}
-
 /* ---- formatted text ----------------------------------------------------------- */
 
 static LCEM_PRINTF(2, 3) void out_printf(lcem_outfile *o, const char *fmt, ...)
@@ -315,7 +239,7 @@ static int finish(vtu_writer *w, lcem_error *err)
     if (w->misuse) {
         lcem_outfile_abort(&w->o);
         return lcem_error_set(err, LCEM_ERR_INTERNAL, "%s '%s': the writer emitted its arrays out of step",
-                              w->o.what, w->o.path);
+                              w->o.what, w->o.shown);
     }
     return lcem_outfile_commit(&w->o, err);
 }

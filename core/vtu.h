@@ -20,6 +20,7 @@
 #define LCEM_VTU_H
 
 #include "lcem/common.h"
+#include "outfile.h"
 #include "sample.h"
 #include "scene.h"
 
@@ -59,31 +60,5 @@ int lcem_write_net_vtu(const char *path, lcem_scene *s, lcem_error *err);
  * ParaView resolves relative names against the PVD file's directory.  The
  * files need not exist yet. */
 int lcem_write_pvd(const char *path, const char *const *files, const double *times, int n, lcem_error *err);
-
-/* ---- atomic output files (shared by the writers in vtu.c and csvout.c) ---- */
-
-/* An output file being written: f is the temporary.  `what` names the kind
- * of file in messages ("VTU file", "CSV file"); it must outlive the object
- * (a literal). */
-typedef struct lcem_outfile {
-    FILE *f;
-    const char *what;
-    int errnum;        /* errno of the first failed write, 0 if none */
-    char path[4096];
-    char tmp[4096];
-} lcem_outfile;
-
-/* Create the temporary next to path, with the umask-governed mode an
- * ordinary fopen would give. */
-int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_error *err);
-/* Write n bytes; returns 0, or -1 after remembering errno (the first
- * failure is reported by commit, so writers may go on and check once). */
-int lcem_outfile_write(lcem_outfile *o, const void *data, size_t n);
-/* Flush, fsync, close and rename over path; on failure (including an
- * earlier failed write) removes the temporary and reports the first
- * system error. */
-int lcem_outfile_commit(lcem_outfile *o, lcem_error *err);
-/* Close and remove the temporary (after an error of the writer). */
-void lcem_outfile_abort(lcem_outfile *o);
 
 #endif

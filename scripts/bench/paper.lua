@@ -143,7 +143,7 @@ end
 local function ref_spec(cells) return REF_AT[cells] or REF end
 local TOLS = { 1e-3, 1e-6 }
 
-os.execute(("mkdir -p '%s'"):format(S.out))
+lcem.mkdir(S.out)
 do -- the parameters of this run, for tools/make_docs_benchmarks.sh
   local keys = {}
   for k in pairs(S) do keys[#keys + 1] = k end

@@ -27,7 +27,8 @@ local resolutions = {}
 for r in S.resolutions:gmatch("[^,]+") do resolutions[#resolutions + 1] = r end
 assert(#resolutions >= 1, "no resolution given")
 local finest = resolutions[#resolutions]
-os.execute(("mkdir -p '%s/img' out/study"):format(S.docs))
+lcem.mkdir(S.docs .. "/img")
+lcem.mkdir("out/study")
 
 local l1, l2 = paper.l1, paper.l2
 local k = paper.mu_t * paper.a ^ (1 / 3) / 2

@@ -143,7 +143,7 @@ end
 
 function M.run(case)
   local P = M.declare(case)
-  os.execute(("mkdir -p '%s'"):format(P.out))
+  lcem.mkdir(P.out)
   local scene = M.build(case, P)
   local tag = ("%s/%s_%s"):format(P.out, case, P.model)
   local info = scene:info()

@@ -1,4 +1,4 @@
--- args: --json /nonexistent-lcem-dir/out.json
--- expect: cannot write JSON summary '/nonexistent-lcem-dir/out.json'
+-- args: --json /dev/null/out.json
+-- expect: cannot write JSON summary: '/dev/null' exists and is a character device, not a directory
 local lcem = require "lcem"
 local x = 1

@@ -95,9 +95,15 @@ int main(void)
     CHECK(system(cmd) == 0);
 
     /* an unwritable place is reported with the path */
-    CHECK(lcem_json_check_writable("/nonexistent-lcem-dir/x.json", &err) == LCEM_ERR_IO);
-    CHECK(strstr(err.msg, "/nonexistent-lcem-dir/x.json") != NULL);
-    CHECK(lcem_json_write_atomic("/nonexistent-lcem-dir/x.json", fill_ok, "", &err) == LCEM_ERR_IO);
+    CHECK(lcem_json_check_writable("/dev/null/x.json", &err) == LCEM_ERR_IO);
+    CHECK(strstr(err.msg, "/dev/null") != NULL && strstr(err.msg, "not a directory") != NULL);
+    CHECK(lcem_json_write_atomic("/dev/null", fill_ok, "", &err) == LCEM_ERR_IO);
+    CHECK(strstr(err.msg, "character device") != NULL);
+    /* a missing directory is created */
+    char deep[600];
+    snprintf(deep, sizeof deep, "%s/new/sub/x.json", dir);
+    CHECK(lcem_json_check_writable(deep, &err) == 0);
+    CHECK(lcem_json_write_atomic(deep, fill_ok, "", &err) == 0);
 
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
     CHECK(system(cmd) == 0);

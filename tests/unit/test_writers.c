@@ -611,9 +611,10 @@ static int w_pvd(const char *path, void *c, lcem_error *err)
     return lcem_write_pvd(path, f, NULL, 1, err);
 }
 
-/* Unwritable paths: a missing directory, a "directory" that is a file, and a
- * target that is a directory (rename fails after the data was written: the
- * temporary must be gone). */
+/* The path rules of outfile.h for every writer: a missing directory is
+ * created; a "directory" that is a file, a target that is a directory or a
+ * device are refused before anything is written; a symlink is written
+ * through (the link stays a link); no temporary is ever left behind. */
 static void test_unwritable(void)
 {
     char dir[600];
@@ -623,45 +624,89 @@ static void test_unwritable(void)
         const char *name;
         write_fn fn;
     } w[] = {{"VTU", w_vtu}, {"net", w_net}, {"CSV", w_csv}, {"PVD", w_pvd}};
-    char plain[700], isdir[700], path[800];
+    char plain[700], isdir[700], path[800], link[700], real[700];
     snprintf(plain, sizeof plain, "%s/plain_file", dir);
     FILE *f = fopen(plain, "w");
     fputs("x\n", f);
     fclose(f);
     snprintf(isdir, sizeof isdir, "%s/a_directory", dir);
     mkdir(isdir, 0755);
+    snprintf(real, sizeof real, "%s/real_target", dir);
+    snprintf(link, sizeof link, "%s/the_link", dir);
     for (size_t k = 0; k < sizeof w / sizeof w[0]; k++) {
         lcem_error err;
-        /* missing directory */
+        /* missing directories are created */
         snprintf(path, sizeof path, "%s/no/such/dir/out.x", dir);
         lcem_error_clear(&err);
         int rc = w[k].fn(path, NULL, &err);
-        CHECK(rc == LCEM_ERR_IO);
-        CHECK(strstr(err.msg, path) != NULL);
-        CHECK(strstr(err.msg, strerror(ENOENT)) != NULL);
-        if (rc != LCEM_ERR_IO || !strstr(err.msg, path)) fprintf(stderr, "  %s: '%s'\n", w[k].name, err.msg);
+        CHECK(rc == 0);
+        struct stat st;
+        CHECK(stat(path, &st) == 0 && S_ISREG(st.st_mode));
+        if (rc) fprintf(stderr, "  %s: '%s'\n", w[k].name, err.msg);
+        unlink(path);
         /* parent is a regular file */
         snprintf(path, sizeof path, "%s/out.x", plain);
         lcem_error_clear(&err);
         CHECK(w[k].fn(path, NULL, &err) == LCEM_ERR_IO);
-        CHECK(strstr(err.msg, path) != NULL && strstr(err.msg, strerror(ENOTDIR)) != NULL);
-        /* the target is a directory: written, then rename fails */
+        CHECK(strstr(err.msg, plain) != NULL && strstr(err.msg, "not a directory") != NULL);
+        /* the target is a directory: refused, the directory untouched */
         lcem_error_clear(&err);
         CHECK(w[k].fn(isdir, NULL, &err) == LCEM_ERR_IO);
-        CHECK(strstr(err.msg, isdir) != NULL && strstr(err.msg, "rename") != NULL);
+        CHECK(strstr(err.msg, isdir) != NULL && strstr(err.msg, "a directory") != NULL);
         if (k == 0) fprintf(stderr, "  e.g. %s\n", err.msg);
-        struct stat st;
         CHECK(stat(isdir, &st) == 0 && S_ISDIR(st.st_mode));
         CHECK(count_prefixed(dir, ".a_directory.tmp.") == 0);
+        /* a device node: refused, never replaced */
+        lcem_error_clear(&err);
+        CHECK(w[k].fn("/dev/null", NULL, &err) == LCEM_ERR_IO);
+        CHECK(strstr(err.msg, "character device") != NULL);
+        CHECK(stat("/dev/null", &st) == 0 && S_ISCHR(st.st_mode));
+        /* a symlink to a regular file is written through */
+        f = fopen(real, "w");
+        fputs("old\n", f);
+        fclose(f);
+        unlink(link);
+        CHECK(symlink("real_target", link) == 0);
+        lcem_error_clear(&err);
+        CHECK(w[k].fn(link, NULL, &err) == 0);
+        CHECK(lstat(link, &st) == 0 && S_ISLNK(st.st_mode));
+        CHECK(stat(real, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 4);
+        /* a dangling symlink is refused */
+        unlink(real);
+        lcem_error_clear(&err);
+        CHECK(w[k].fn(link, NULL, &err) == LCEM_ERR_IO);
+        CHECK(strstr(err.msg, link) != NULL);
+        unlink(link);
         /* empty file name */
         lcem_error_clear(&err);
         CHECK(w[k].fn("", NULL, &err) < 0);
         CHECK(err.msg[0] != '\0');
     }
+    /* a temporary of a dead process (a SIGKILLed run) is removed by the next
+     * write of the same file; one of a live process is kept */
+    {
+        char stale[800], live[800], target[700];
+        snprintf(target, sizeof target, "%s/res.csv", dir);
+        snprintf(stale, sizeof stale, "%s/.res.csv.tmp.%d.AbCdEf", dir, 999999999);
+        snprintf(live, sizeof live, "%s/.res.csv.tmp.%d.AbCdEf", dir, 1);
+        fclose(fopen(stale, "w"));
+        fclose(fopen(live, "w"));
+        lcem_error err;
+        lcem_error_clear(&err);
+        CHECK(w_csv(target, NULL, &err) == 0);
+        struct stat st;
+        CHECK(stat(stale, &st) != 0);
+        CHECK(stat(live, &st) == 0);
+        unlink(live);
+        unlink(target);
+    }
     CHECK(count_prefixed(dir, ".") == 2); /* only "." and "..": no temporary left */
+    char cmd[800];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s/no'", dir);
+    CHECK(system(cmd) == 0);
     rmdir(isdir);
     unlink(plain);
-    rmdir(dir);
+    CHECK(rmdir(dir) == 0);
 }
 
 static void cleanup(void)

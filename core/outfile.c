@@ -1,0 +1,207 @@
+/*
+ * core/outfile.c - atomic output files and the path rules of outfile.h.
+ */
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE
+#endif
+#include "outfile.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+static const char *kind_of(mode_t m)
+{
+    if (S_ISDIR(m)) return "a directory";
+    if (S_ISCHR(m)) return "a character device";
+    if (S_ISBLK(m)) return "a block device";
+    if (S_ISFIFO(m)) return "a FIFO";
+    if (S_ISSOCK(m)) return "a socket";
+    return "not a regular file";
+}
+
+int lcem_mkdirs(const char *dir, const char *what, lcem_error *err)
+{
+    char buf[4096];
+    size_t n = strlen(dir);
+    if (n == 0) return LCEM_OK;
+    if (n >= sizeof buf)
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s: directory '%.200s...' too long", what, dir);
+    memcpy(buf, dir, n + 1);
+    /* Walk the components left to right; each prefix must be, or become, a
+     * directory.  mkdir's EEXIST is then checked with stat, which follows
+     * symlinks to directories as a user expects. */
+    for (size_t i = 1; i <= n; i++) {
+        if (buf[i] != '/' && buf[i] != '\0') continue;
+        if (buf[i - 1] == '/') continue; /* "a//b" */
+        char c = buf[i];
+        buf[i] = '\0';
+        if (mkdir(buf, 0777) != 0) {
+            int e = errno;
+            struct stat st;
+            if (stat(buf, &st) != 0)
+                return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s: cannot create directory '%s': %s", what,
+                                      buf, strerror(e));
+            if (!S_ISDIR(st.st_mode))
+                return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s: '%s' exists and is %s, not a directory",
+                                      what, buf, kind_of(st.st_mode));
+        }
+        buf[i] = c;
+    }
+    return LCEM_OK;
+}
+
+/* Remove ".<base>.tmp.<pid>.*" in dir whose pid is not a live process. */
+static void remove_stale(const char *dir, const char *base)
+{
+    DIR *d = opendir(*dir ? dir : ".");
+    if (!d) return;
+    char prefix[512];
+    int pl = snprintf(prefix, sizeof prefix, ".%s.tmp.", base);
+    if (pl < 0 || (size_t)pl >= sizeof prefix) {
+        closedir(d);
+        return;
+    }
+    struct dirent *de;
+    while ((de = readdir(d)) != NULL) {
+        if (strncmp(de->d_name, prefix, (size_t)pl) != 0) continue;
+        char *end = NULL;
+        long pid = strtol(de->d_name + pl, &end, 10);
+        if (pid <= 0 || end == de->d_name + pl || *end != '.') continue;
+        if (pid == (long)getpid()) continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH) continue; /* alive, or not ours to judge */
+        char full[4096 + 256];
+        snprintf(full, sizeof full, "%s%s", dir, de->d_name);
+        unlink(full);
+    }
+    closedir(d);
+}
+
+int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_error *err)
+{
+    memset(o, 0, sizeof *o);
+    o->what = what;
+    if (!path || !*path) return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write %s: empty file name", what);
+    int n0 = snprintf(o->shown, sizeof o->shown, "%s", path);
+    if (n0 < 0 || (size_t)n0 >= sizeof o->shown)
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%.200s...': path too long", what, path);
+    const char *slash = strrchr(path, '/');
+    const char *base = slash ? slash + 1 : path;
+    if (!*base || !strcmp(base, ".") || !strcmp(base, ".."))
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': not a file name", what, path);
+    if (slash && slash > path) {
+        char dir[4096];
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+        int rc = lcem_mkdirs(dir, what, err);
+        if (rc) return rc;
+    }
+
+    /* The file commit will replace: the user's path, or what its link
+     * resolves to. */
+    const char *target = path;
+    char resolved[PATH_MAX];
+    struct stat st;
+    if (lstat(path, &st) == 0) {
+        if (S_ISLNK(st.st_mode)) {
+            if (!realpath(path, resolved))
+                return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': a symbolic link that does not resolve (%s)",
+                                      what, path, strerror(errno));
+            if (stat(resolved, &st) != 0)
+                return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
+            target = resolved;
+        }
+        if (!S_ISREG(st.st_mode))
+            return lcem_error_set(err, LCEM_ERR_IO,
+                                  "cannot write %s '%s': it is %s; lcem writes only regular files (never replaces "
+                                  "anything else)",
+                                  what, path, kind_of(st.st_mode));
+    } else if (errno != ENOENT) {
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
+    }
+
+    const char *tslash = strrchr(target, '/');
+    const char *tbase = tslash ? tslash + 1 : target;
+    size_t dlen = tslash ? (size_t)(tslash - target) + 1 : 0;
+    int n1 = snprintf(o->path, sizeof o->path, "%s", target);
+    int n2 = snprintf(o->tmp, sizeof o->tmp, "%.*s.%s.tmp.%ld.XXXXXX", (int)dlen, target, tbase, (long)getpid());
+    if (n1 < 0 || (size_t)n1 >= sizeof o->path || n2 < 0 || (size_t)n2 >= sizeof o->tmp)
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%.200s...': path too long", what, path);
+    {
+        char dir[4096];
+        snprintf(dir, sizeof dir, "%.*s", (int)dlen, target);
+        remove_stale(dir, tbase);
+    }
+    int fd = mkstemp(o->tmp);
+    if (fd < 0) return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
+    /* mkstemp creates 0600; give the file the mode fopen would. */
+    mode_t mask = umask(0);
+    umask(mask);
+    (void)fchmod(fd, 0666 & ~mask);
+    o->f = fdopen(fd, "wb");
+    if (!o->f) {
+        int e = errno;
+        close(fd);
+        unlink(o->tmp);
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(e));
+    }
+    return LCEM_OK;
+}
+
+int lcem_outfile_write(lcem_outfile *o, const void *data, size_t n)
+{
+    if (n == 0) return 0;
+    if (o->errnum) return -1;
+    errno = 0;
+    if (fwrite(data, 1, n, o->f) != n) {
+        o->errnum = errno ? errno : EIO;
+        return -1;
+    }
+    return 0;
+}
+
+void lcem_outfile_abort(lcem_outfile *o)
+{
+    if (o->f) {
+        fclose(o->f);
+        o->f = NULL;
+        unlink(o->tmp);
+    }
+}
+
+int lcem_outfile_commit(lcem_outfile *o, lcem_error *err)
+{
+    const char *step = "";
+    int e = o->errnum;
+    if (!e && (fflush(o->f) != 0 || ferror(o->f))) e = errno ? errno : EIO;
+    if (!e && fsync(fileno(o->f)) != 0) {
+        e = errno;
+        step = "fsync: ";
+    }
+    int rc = fclose(o->f);
+    o->f = NULL;
+    if (!e && rc != 0) e = errno ? errno : EIO;
+    if (!e && rename(o->tmp, o->path) != 0) {
+        e = errno;
+        step = "rename: ";
+    }
+    if (e) {
+        unlink(o->tmp);
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s%s", o->what, o->shown, step, strerror(e));
+    }
+    return LCEM_OK;
+}
+
+int lcem_outfile_check(const char *path, const char *what, lcem_error *err)
+{
+    lcem_outfile o;
+    int rc = lcem_outfile_open(&o, path, what, err);
+    if (rc) return rc;
+    lcem_outfile_abort(&o);
+    return LCEM_OK;
+}

@@ -1,0 +1,64 @@
+/*
+ * core/outfile.h - the one way lcem writes an output file: atomically
+ * (a temporary next to the target, then rename), so that a reader never
+ * sees a partial file and a failed or killed run leaves the previous file,
+ * or none, in place.
+ *
+ * Rules every writer follows through this object:
+ *   - Missing parent directories are created (mode 0777 & ~umask), one
+ *     component at a time with mkdir(2); no shell is involved.  A
+ *     component that exists and is not a directory is an error naming it.
+ *   - An existing target must be a regular file.  A directory, device
+ *     node, FIFO or socket is refused (so `--json /dev/null` is an error,
+ *     never a replaced /dev/null).
+ *   - A symbolic link is written THROUGH: the temporary is made next to the
+ *     file the link resolves to and renamed over that file, so the link
+ *     stays a link.  A dangling link is refused.
+ *   - Temporaries are named ".<base>.tmp.<pid>.XXXXXX".  Opening a file
+ *     removes the temporaries of the same target left by processes that no
+ *     longer exist (a SIGKILLed run), so they never accumulate.
+ */
+#ifndef LCEM_OUTFILE_H
+#define LCEM_OUTFILE_H
+
+#include <stdio.h>
+
+#include "lcem/common.h"
+
+/* An output file being written: f is the temporary.  `what` names the kind
+ * of file in messages ("VTU file", "CSV file"); it must outlive the object
+ * (a literal).  path is the file that commit replaces (the symlink's target
+ * when the user's path is a symlink); shown is the user's path, for
+ * messages. */
+typedef struct lcem_outfile {
+    FILE *f;
+    const char *what;
+    int errnum;        /* errno of the first failed write, 0 if none */
+    char path[4096];
+    char shown[4096];
+    char tmp[4096];
+} lcem_outfile;
+
+/* Check the path under the rules above, create its parent directories and
+ * the temporary, with the umask-governed mode an ordinary fopen would give. */
+int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_error *err);
+/* Write n bytes; returns 0, or -1 after remembering errno (the first
+ * failure is reported by commit, so writers may go on and check once). */
+int lcem_outfile_write(lcem_outfile *o, const void *data, size_t n);
+/* Flush, fsync, close and rename over path; on failure (including an
+ * earlier failed write) removes the temporary and reports the first
+ * system error. */
+int lcem_outfile_commit(lcem_outfile *o, lcem_error *err);
+/* Close and remove the temporary (after an error of the writer). */
+void lcem_outfile_abort(lcem_outfile *o);
+
+/* Validate an output path before a long run: the rules above, parent
+ * directories created, a temporary created and removed.  Nothing is left
+ * behind but the directories. */
+int lcem_outfile_check(const char *path, const char *what, lcem_error *err);
+
+/* Create the directory dir and its missing parents (like mkdir -p, without
+ * a shell).  An existing directory is fine. */
+int lcem_mkdirs(const char *dir, const char *what, lcem_error *err);
+
+#endif
