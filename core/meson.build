@@ -1,7 +1,12 @@
+# The library, by layer (dependencies point down: solve/io -> scene -> bc -> fem).
 core_src = files(
-  'assembly.c', 'boxspline.c', 'outfile.c', 'check.c', 'constraints.c', 'dense.c', 'json.c',
-  'mass.c', 'mesh.c', 'pattern.c', 'plugin_loader.c', 'problem.c', 'quadrature.c',
-  'reduce.c', 'refine.c', 'sample.c', 'scene.c', 'stability.c', 'tables.c', 'vtu.c', 'csvout.c')
+  'fem/assembly.c', 'fem/boxspline.c', 'fem/dense.c', 'fem/mass.c', 'fem/mesh.c',
+  'fem/pattern.c', 'fem/quadrature.c', 'fem/refine.c', 'fem/sample.c', 'fem/tables.c',
+  'bc/constraints.c', 'bc/reduce.c',
+  'scene/scene.c',
+  'solve/problem.c', 'solve/check.c', 'solve/stability.c',
+  'io/outfile.c', 'io/vtu.c', 'io/csvout.c', 'io/json.c',
+  'plugin/plugin_loader.c')
 
 core_args = [
   '-DLCEM_BUILD_ROOT="' + meson.project_build_root() + '"',
@@ -30,7 +35,7 @@ install_headers(
   'include/lcem/plugin.h', 'include/lcem/solver.h', 'include/lcem/tensor2.h',
   subdir: 'lcem')
 
-lua_src = files('lua_lcem.c', 'lua_output.c', 'lua_params.c', 'main.c')
+lua_src = files('lua/lua_lcem.c', 'lua/lua_output.c', 'lua/lua_params.c', 'cli/main.c')
 lcem_exe = executable('lcem', lua_src,
   c_args: core_args,
   dependencies: [lcem_core_dep, lua_dep],

@@ -21,7 +21,7 @@ endforeach
 test('unit/json', executable('test_json', files('unit/test_json.c'), include_directories: test_inc,
   dependencies: [lcem_core_dep]), suite: 'unit')
 
-test_lua_params = executable('test_lua_params', files('unit/test_lua_params.c', '../core/lua_params.c'),
+test_lua_params = executable('test_lua_params', files('unit/test_lua_params.c', '../core/lua/lua_params.c'),
   include_directories: test_inc, dependencies: [lcem_core_dep, lua_dep])
 test('unit/lua_params', test_lua_params, suite: 'unit')
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generate the exact tables behind core/boxspline.c and core/quadrature.c.
+"""Generate the exact tables behind core/fem/boxspline.c and core/fem/quadrature.c.
 
     python3 tools/gen_boxspline.py boxspline [--write]
     python3 tools/gen_boxspline.py quadrature [--write] [--maxdeg N] [--tries N]
@@ -596,10 +596,10 @@ def main():
     args = ap.parse_args()
     if args.what == "boxspline":
         text = boxspline_table()
-        path = os.path.join(ROOT, "core", "boxspline.c")
+        path = os.path.join(ROOT, "core", "fem", "boxspline.c")
     else:
         text = quadrature_table(args.maxdeg, args.tries)
-        path = os.path.join(ROOT, "core", "quadrature.c")
+        path = os.path.join(ROOT, "core", "fem", "quadrature.c")
     if args.write:
         write_block(path, text)
     else:

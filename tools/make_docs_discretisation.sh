@@ -56,13 +56,13 @@ h₁ = l₁/nx, h₂ = l₂/ny, and each square is split along its (1,1) diagona
 triangle (orientation 0: vertices (0,0), (1,0), (1,1) in local lattice coordinates) and an
 upper one (orientation 1: (0,0), (1,1), (0,1)). Every mesh edge runs along (1,0), (0,1) or
 (1,1): a three-direction mesh. At the paper's resolution, NX_PAPER × NY_PAPER squares, that is
-NTRI_PAPER triangles and NNODE_PAPER physical nodes (`core/mesh.h`). Nothing about the mesh is
+NTRI_PAPER triangles and NNODE_PAPER physical nodes (`core/fem/mesh.h`). Nothing about the mesh is
 stored: node (i, j) has index (j + 1)(nx + 3) + (i + 1), and element e lies in square ⌊e/2⌋
 with orientation e mod 2.
 
 **Basis functions.** Node p = (i, j) carries B_p(y) = M(y − p), where y = (θ¹/h₁, θ²/h₂) are
 lattice coordinates and M is the centred box spline of the direction matrix
-{e₁, e₁, e₂, e₂, e₁+e₂, e₁+e₂} (`core/boxspline.h`). M is piecewise quartic on the
+{e₁, e₁, e₂, e₂, e₁+e₂, e₁+e₂} (`core/fem/boxspline.h`). M is piecewise quartic on the
 three-direction mesh, C² everywhere, supported on the hexagon with vertices (±2, 0), (0, ±2),
 (2, 2), (−2, −2), and symmetric under (x, y) → (−x, −y), (y, x) and (x, x − y). On one triangle
 exactly 12 basis functions are nonzero — those of the union of the 1-rings of its three
@@ -102,7 +102,7 @@ nothing, so they are fixed at their reference position (`set_configuration` keep
 the constraint map fixes them as `LCEM_OWNER_UNUSED` rows) and never become unknowns or
 zero rows of the Hessian. On a free edge the ghosts are ordinary unknowns: the energy decides
 them, which gives the natural boundary condition. On a prescribed edge they enter the
-constraints (`core/constraints.h`, `docs/boundary.md`): a positioned edge ties each ghost to its
+constraints (`core/bc/constraints.h`, `docs/boundary.md`): a positioned edge ties each ghost to its
 mirror partner inside, whose trace on the edge is the same, and fixes the edge line; a clamped
 edge fixes the ghost, edge and first interior lines, fitted jointly to the curve and to the
 slope across it.
@@ -110,7 +110,7 @@ slope across it.
 ## Quadrature
 
 Each element integrates with one triangle rule, chosen per scene by its degree of exactness
-(`quadrature = 4` by default in `lcem.scene`). The rules (`core/quadrature.h`) are fully
+(`quadrature = 4` by default in `lcem.scene`). The rules (`core/fem/quadrature.h`) are fully
 symmetric — invariant under the six permutations of the barycentric coordinates, so the two
 triangle orientations are integrated alike — with all points strictly inside the triangle and
 all weights positive, and each is the rule with the fewest points known to have these
@@ -150,7 +150,7 @@ cat <<'EOF'
 ## Kinematics at quadrature points
 
 For each element class and quadrature point the 12 patch functions are tabulated once
-(`core/tables.h`) as 12 × 4 scalar weights W[q][k][b] that turn the element's control points
+(`core/fem/tables.h`) as 12 × 4 scalar weights W[q][k][b] that turn the element's control points
 x_k into four kinematic blocks,
 
   x = Σ W[q][k][0] x_k,  f₁ = Σ W[q][k][1] x_k,  f₂ = Σ W[q][k][2] x_k,  Δx = Σ W[q][k][3] x_k,
@@ -200,7 +200,7 @@ derivative of an order-4 approximation).
 
 ## Assembly
 
-`lcem_assemble` (`core/assembly.h`) computes Π, ∇Π and the sparse Hessian in one pass over the
+`lcem_assemble` (`core/fem/assembly.h`) computes Π, ∇Π and the sparse Hessian in one pass over the
 elements. Per element: gather the 12 control points; evaluate the active kinematic blocks at
 all quadrature points; for each enabled term pack its declared inputs and call its kernel once
 on the element's batch of points; apply the chain rule; scatter. **The chain rule lives in the
@@ -217,7 +217,7 @@ in 3 × 3 blocks, and only the blocks that the upper-triangle scatter reads are 
 Hessian pattern is built once per mesh: two control points couple when some patch holds both,
 a 37-node stencil around each node, 3 coordinates per node, stored as the upper triangle in
 CSC (CHOLMOD takes it as is; the Ipopt backend hands the same entries over as triplets),
-with entry positions precomputed so that the scatter never searches (`core/pattern.h`).
+with entry positions precomputed so that the scatter never searches (`core/fem/pattern.h`).
 
 **Threads with a fixed reduction order.** Elements are processed in strips of `LCEM_STRIP` = 4
 square rows. A strip's patches reach one control row below and two above it, so two strips
@@ -275,7 +275,7 @@ cat <<'EOF'
 
 An entry in this list means that an edge fit stopped short of its least-squares solution or
 hit round-off early. Clamped rows listed here come from the iteration cap of the fit:
-`core/constraints.c` refines the regularised normal equations by a fixed number of iterated
+`core/bc/constraints.c` refines the regularised normal equations by a fixed number of iterated
 Tikhonov steps and keeps the last iterate without reporting that it did not converge (raising
 the cap, tried by hand outside this document, restores the orders of the coarse meshes on the
 fine ones). The positioned rows level off at the round-off of the fit.

@@ -259,7 +259,7 @@ fr.scene:close(); un.scene:close(); uu.scene:close()
 -- ---- dynamic relaxation the paper's way versus the other backends --------------
 out("## Which equilibrium each backend reaches")
 out("")
-out("From the same start (the arcs blended in X1) on %s cells, reading as above but with the transient pressure (%g Pa, dead) of the paper's procedure: the paper's dynamic relaxation against the other backends. lambda_min is the smallest eigenvalue of the constrained Hessian at the final state (lumped-mass metric, see `core/stability.h`): positive = a strict local minimum, negative = a saddle.", S.dynrelax_cells, S.pressure)
+out("From the same start (the arcs blended in X1) on %s cells, reading as above but with the transient pressure (%g Pa, dead) of the paper's procedure: the paper's dynamic relaxation against the other backends. lambda_min is the smallest eigenvalue of the constrained Hessian at the final state (lumped-mass metric, see `core/solve/stability.h`): positive = a strict local minimum, negative = a saddle.", S.dynrelax_cells, S.pressure)
 out("")
 out("| case | model | backend | status | iterations | wall s | membrane rel | Laplacian | lambda_min |")
 out("|---|---|---|---|---|---|---|---|---|")

@@ -15,13 +15,16 @@ clang -fsanitize=fuzzer "$out/probe.c" -o "$out/probe" >/dev/null 2>&1 || { echo
 # the plugins the scenarios name, from the normal build
 plugdir="$top/build/plugins"
 [ -d "$plugdir" ] || { echo "fuzz: build/plugins missing (build lcem first)"; exit 1; }
-# every core source but the CLI's main (the harness has libFuzzer's), so a
+# every core source but the CLI (the harness has libFuzzer's main), so a
 # new core file cannot be forgotten here
 srcs=()
-for f in "$top"/core/*.c; do
-  [ "$(basename "$f")" = main.c ] || srcs+=("$f")
+incs=("-I$top/core/include" "-I$top/core")
+for d in "$top"/core/*/; do
+  [ "$(basename "$d")" = include ] || incs+=("-I$d")
+  [ "$(basename "$d")" = cli ] && continue
+  for f in "$d"*.c; do [ -e "$f" ] && srcs+=("$f"); done
 done
-flags=(-std=c11 -g -O1 -D_GNU_SOURCE "-I$top/core/include" "-I$top/core" $(pkg-config --cflags lua5.4)
+flags=(-std=c11 -g -O1 -D_GNU_SOURCE "${incs[@]}" $(pkg-config --cflags lua5.4)
        "-DLCEM_BUILD_ROOT=\"/nonexistent\"" "-DLCEM_BUILD_PLUGIN_DIR=\"$plugdir\""
        "-DLCEM_INSTALL_PLUGIN_DIR=\"$plugdir\"" "-DLCEM_SOURCE_SHARE_DIR=\"$top/share\""
        "-DLCEM_INSTALL_SHARE_DIR=\"$top/share\"" "-DLCEM_NOT_BUILT=\"\""

@@ -1,5 +1,5 @@
 /* tests/unit/test_stability.c - the smallest eigenvalues of the constrained
- * Hessian (core/stability.c) against a dense eigen-solver on small meshes,
+ * Hessian (core/solve/stability.c) against a dense eigen-solver on small meshes,
  * with energy kernels defined here: convex quadratics (one with every
  * eigenvalue triple, one with k = 20 and restarts), compressed membranes
  * that buckle (saddles; two paths of the shift search), a tiny negative eigenvalue known in closed form
