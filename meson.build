@@ -37,8 +37,7 @@ if not cholmod_dep.found()
 endif
 
 public_inc = include_directories('core/include')
-core_inc = include_directories('core', 'core/fem', 'core/bc', 'core/scene', 'core/solve', 'core/io',
-  'core/plugin', 'core/lua', 'core/cli')
+core_inc = include_directories('core') # private headers by layer: #include "fem/mesh.h"
 
 install_subdir('share/lcem', install_dir: get_option('datadir'))
 

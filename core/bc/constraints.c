@@ -1,13 +1,13 @@
 /* core/constraints.c - edges, pinning and their elimination (see
  * constraints.h). */
-#include "constraints.h"
+#include "bc/constraints.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "boxspline.h"
-#include "dense.h"
+#include "fem/boxspline.h"
+#include "fem/dense.h"
 
 static const char *owner_name[LCEM_NOWNER] = {"left edge", "right edge", "bottom edge",
                                                "top edge", "pinning", "unused ghost corner"};

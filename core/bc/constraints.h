@@ -26,7 +26,7 @@
 #define LCEM_CONSTRAINTS_H
 
 #include "lcem/common.h"
-#include "mesh.h"
+#include "fem/mesh.h"
 
 enum { LCEM_DOF_FREE = 0, LCEM_DOF_FIXED = 1, LCEM_DOF_DEPENDENT = 2 };
 

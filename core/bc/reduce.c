@@ -1,5 +1,5 @@
-/* core/reduce.c - reduced Hessian pattern and scatter (see reduce.h). */
-#include "reduce.h"
+/* core/bc/reduce.c - reduced Hessian pattern and scatter (see reduce.h). */
+#include "bc/reduce.h"
 
 #include <stdlib.h>
 #include <string.h>

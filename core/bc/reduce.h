@@ -1,5 +1,5 @@
 /*
- * core/reduce.h - the Hessian of the eliminated problem, Z^T H Z.
+ * core/bc/reduce.h - the Hessian of the eliminated problem, Z^T H Z.
  *
  * Z has at most one nonzero per row (constraints.h), so every entry of the
  * full Hessian lands in at most one entry of the reduced one, with a fixed
@@ -8,9 +8,9 @@
 #ifndef LCEM_REDUCE_H
 #define LCEM_REDUCE_H
 
-#include "constraints.h"
+#include "bc/constraints.h"
 #include "lcem/common.h"
-#include "pattern.h"
+#include "fem/pattern.h"
 
 typedef struct lcem_reduced {
     int n, nnz;

@@ -1,5 +1,5 @@
 /*
- * core/main.c - the `lcem` command line.
+ * core/cli/main.c - the `lcem` command line.
  *
  *   lcem run SCENE.lua [--set key=value ...] [--json FILE] [--quiet]
  *   lcem check SCENE.lua [--set key=value ...] [--json FILE] [--quiet]
@@ -13,10 +13,10 @@
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
-#include "json.h"
-#include "lua_lcem.h"
-#include "lua_params.h"
-#include "plugin_loader.h"
+#include "io/json.h"
+#include "lua/lua_lcem.h"
+#include "lua/lua_params.h"
+#include "plugin/plugin_loader.h"
 
 #include <lauxlib.h>
 #include <lualib.h>

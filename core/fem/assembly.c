@@ -1,7 +1,7 @@
-/* core/assembly.c - one pass over the elements for energy, gradient and
+/* core/fem/assembly.c - one pass over the elements for energy, gradient and
  * Hessian (see assembly.h).  The chain rule from the kernels' inputs to the
  * control points lives here and only here. */
-#include "assembly.h"
+#include "fem/assembly.h"
 
 #include <math.h>
 #include <pthread.h>
@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dense.h"
+#include "fem/dense.h"
 #include "lcem/solver.h"
 #include "lcem/tensor2.h"
 

@@ -1,5 +1,5 @@
 /*
- * core/assembly.h - energy, gradient and Hessian of the discrete problem in
+ * core/fem/assembly.h - energy, gradient and Hessian of the discrete problem in
  * one pass over the elements: gather the 12 control points, evaluate the
  * kinematic blocks the enabled terms declared, call each kernel on the
  * element's quadrature points, apply the chain rule (all of it lives here),
@@ -15,10 +15,10 @@
 #define LCEM_ASSEMBLY_H
 
 #include "lcem/common.h"
-#include "mesh.h"
-#include "pattern.h"
-#include "tables.h"
-#include "term.h"
+#include "fem/mesh.h"
+#include "fem/pattern.h"
+#include "fem/tables.h"
+#include "fem/term.h"
 
 #define LCEM_STRIP 4
 

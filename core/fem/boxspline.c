@@ -1,5 +1,5 @@
 /*
- * core/boxspline.c - evaluation of the quartic three-direction box spline
+ * core/fem/boxspline.c - evaluation of the quartic three-direction box spline
  * on one triangle of the lattice mesh.
  *
  * The 12 polynomial pieces per orientation are exact: tools/gen_boxspline.py
@@ -9,7 +9,7 @@
  * double, so the only rounding is in the polynomial sums and the final
  * division by BS_DEN.
  */
-#include "boxspline.h"
+#include "fem/boxspline.h"
 
 #include <math.h>
 

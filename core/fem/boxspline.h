@@ -1,5 +1,5 @@
 /*
- * core/boxspline.h - the quartic three-direction box spline (the basis of
+ * core/fem/boxspline.h - the quartic three-direction box spline (the basis of
  * Loop's regular patch) on the structured mesh of the integer lattice.
  *
  * The basis function of lattice node p is B_p(y) = M(y - p), with M the

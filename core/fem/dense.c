@@ -1,5 +1,5 @@
-/* core/dense.c - small dense kernels (see dense.h). */
-#include "dense.h"
+/* core/fem/dense.c - small dense kernels (see dense.h). */
+#include "fem/dense.h"
 
 #include <math.h>
 #include <string.h>

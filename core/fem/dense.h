@@ -1,5 +1,5 @@
 /*
- * core/dense.h - small dense linear algebra the core needs in its inner
+ * core/fem/dense.h - small dense linear algebra the core needs in its inner
  * loops and set-up: symmetric eigen-decomposition (cyclic Jacobi, accurate
  * for the <= 15 x 15 kernel Hessians), projection onto the positive
  * semidefinite cone, and a banded Cholesky solve for boundary fits.

@@ -1,5 +1,5 @@
-/* core/mass.c - consistent and lumped mass matrices (see mass.h). */
-#include "mass.h"
+/* core/fem/mass.c - consistent and lumped mass matrices (see mass.h). */
+#include "fem/mass.h"
 
 #include <string.h>
 

@@ -1,5 +1,5 @@
 /*
- * core/mass.h - the mass matrix int B_i B_j dA of the control points
+ * core/fem/mass.h - the mass matrix int B_i B_j dA of the control points
  * (unit areal density): consistent, in the Hessian's pattern as M (x) I3,
  * and lumped by rows, int B_i dA (the basis is a partition of unity).
  * Dynamic relaxation scales these by rho and eta, (31)-(32).
@@ -8,9 +8,9 @@
 #define LCEM_MASS_H
 
 #include "lcem/common.h"
-#include "mesh.h"
-#include "pattern.h"
-#include "tables.h"
+#include "fem/mesh.h"
+#include "fem/pattern.h"
+#include "fem/tables.h"
 
 /* lumped[node] = int B_node dA (m^2), nnodes entries. */
 void lcem_mass_lumped(const lcem_mesh *m, const lcem_tables *t, double *lumped);

@@ -1,9 +1,9 @@
-/* core/mesh.c - index arithmetic of the structured mesh (see mesh.h). */
-#include "mesh.h"
+/* core/fem/mesh.c - index arithmetic of the structured mesh (see mesh.h). */
+#include "fem/mesh.h"
 
 #include <math.h>
 
-#include "boxspline.h"
+#include "fem/boxspline.h"
 
 int lcem_mesh_init(lcem_mesh *m, double l1, double l2, int nx, int ny, lcem_error *err)
 {

@@ -1,5 +1,5 @@
 /*
- * core/mesh.h - the structured three-direction triangle mesh of a rectangle
+ * core/fem/mesh.h - the structured three-direction triangle mesh of a rectangle
  * with one ring of ghost nodes.  Numbering is computed, never stored.
  *
  * Nodes sit at (i h1, j h2) for i = -1 .. nx+1, j = -1 .. ny+1; physical

@@ -1,10 +1,10 @@
-/* core/pattern.c - the Hessian's sparsity pattern (see pattern.h). */
-#include "pattern.h"
+/* core/fem/pattern.c - the Hessian's sparsity pattern (see pattern.h). */
+#include "fem/pattern.h"
 
 #include <stdlib.h>
 #include <string.h>
 
-#include "boxspline.h"
+#include "fem/boxspline.h"
 
 int lcem_pattern_offset(const lcem_pattern *p, int di, int dj)
 {

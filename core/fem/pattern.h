@@ -1,5 +1,5 @@
 /*
- * core/pattern.h - the fixed sparsity pattern of the Hessian.
+ * core/fem/pattern.h - the fixed sparsity pattern of the Hessian.
  *
  * Two control points couple when some element's patch holds both: on the
  * structured mesh that is a 37-node stencil around each node.  The pattern
@@ -11,7 +11,7 @@
 #define LCEM_PATTERN_H
 
 #include "lcem/common.h"
-#include "mesh.h"
+#include "fem/mesh.h"
 
 #define LCEM_STENCIL 37
 

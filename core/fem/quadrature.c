@@ -1,5 +1,5 @@
 /*
- * core/quadrature.c - the table of symmetric triangle rules.
+ * core/fem/quadrature.c - the table of symmetric triangle rules.
  *
  * The numbers between the GENERATED markers come from
  * tools/gen_boxspline.py quadrature: Newton's method on the S3-invariant
@@ -7,7 +7,7 @@
  * monomial in 60-digit arithmetic, printed with 21 significant digits so
  * that each entry is the correctly rounded double.
  */
-#include "quadrature.h"
+#include "fem/quadrature.h"
 
 #include <stddef.h>
 

@@ -1,5 +1,5 @@
 /*
- * core/quadrature.h - symmetric quadrature rules on a triangle.
+ * core/fem/quadrature.h - symmetric quadrature rules on a triangle.
  *
  * Every rule is fully symmetric (invariant under the 6 permutations of the
  * barycentric coordinates), has all points strictly inside the triangle

@@ -1,12 +1,12 @@
-/* core/refine.c - exact refinement of the control net and the transfers
+/* core/fem/refine.c - exact refinement of the control net and the transfers
  * between mesh levels (see refine.h). */
-#include "refine.h"
+#include "fem/refine.h"
 
 #include <math.h>
 #include <string.h>
 
-#include "sample.h"
-#include "scene_impl.h"
+#include "fem/sample.h"
+#include "scene/scene_impl.h"
 
 /* The coarse node (i, j), or NULL if it lies outside the ghost ring or is a
  * dead corner: the refinement stencils must never reach one. */

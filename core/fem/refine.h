@@ -1,5 +1,5 @@
 /*
- * core/refine.h - moving a configuration between mesh levels, for
+ * core/fem/refine.h - moving a configuration between mesh levels, for
  * coarse-to-fine continuation.
  *
  * Refinement is exact: the quartic three-direction box spline (boxspline.h)
@@ -23,8 +23,8 @@
 #define LCEM_REFINE_H
 
 #include "lcem/common.h"
-#include "mesh.h"
-#include "scene.h"
+#include "fem/mesh.h"
+#include "scene/scene.h"
 
 /* Refine the control net xc (3 per node of `coarse`) into xf (3 per node of
  * `fine`).  fine must have 2 nx x 2 ny cells of the same rectangle as

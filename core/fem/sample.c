@@ -1,12 +1,12 @@
-/* core/sample.c - fields on a lattice of the limit surface (see sample.h). */
-#include "sample.h"
+/* core/fem/sample.c - fields on a lattice of the limit surface (see sample.h). */
+#include "fem/sample.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "boxspline.h"
-#include "scene_impl.h"
+#include "fem/boxspline.h"
+#include "scene/scene_impl.h"
 
 void lcem_sample_free(lcem_sample *p)
 {

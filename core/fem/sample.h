@@ -1,5 +1,5 @@
 /*
- * core/sample.h - the limit surface and every field sampled on a structured
+ * core/fem/sample.h - the limit surface and every field sampled on a structured
  * lattice of the reference rectangle, for writers (VTU, CSV) and figures.
  *
  * Points: (i h1 / sub, j h2 / sub) for i = 0 .. nx sub, j = 0 .. ny sub,
@@ -12,8 +12,8 @@
 #ifndef LCEM_SAMPLE_H
 #define LCEM_SAMPLE_H
 
-#include "mesh.h"
-#include "scene.h"
+#include "fem/mesh.h"
+#include "scene/scene.h"
 
 #define LCEM_SAMPLE_MAX_FIELDS 64
 

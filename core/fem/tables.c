@@ -1,12 +1,12 @@
-/* core/tables.c - tabulation of the box-spline patch at quadrature points,
+/* core/fem/tables.c - tabulation of the box-spline patch at quadrature points,
  * including the curvilinear terms of (B.2) for a curved reference. */
-#include "tables.h"
+#include "fem/tables.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "boxspline.h"
+#include "fem/boxspline.h"
 
 void lcem_tables_point(int orient, const double b[3], double *s, double *t)
 {

@@ -1,5 +1,5 @@
 /*
- * core/tables.h - basis tables at the quadrature points.
+ * core/fem/tables.h - basis tables at the quadrature points.
  *
  * For every element class the 12 patch functions are tabulated once as the
  * scalar weights that turn the element's control points x_k into the
@@ -22,8 +22,8 @@
 #define LCEM_TABLES_H
 
 #include "lcem/common.h"
-#include "mesh.h"
-#include "quadrature.h"
+#include "fem/mesh.h"
+#include "fem/quadrature.h"
 
 #define LCEM_NBLOCK 4 /* position, f_1, f_2, laplacian */
 

@@ -1,5 +1,5 @@
 /*
- * core/term.h - an energy term instance inside a scene: the plugin's ops,
+ * core/fem/term.h - an energy term instance inside a scene: the plugin's ops,
  * its state, its validated parameter values and, for parameters given as
  * functions of the reference point, their values at every quadrature point.
  * Owned by the scene.

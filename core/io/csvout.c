@@ -1,12 +1,12 @@
 /*
- * core/csvout.c - the sample as a gnuplot-ready CSV grid (see csvout.h).
+ * core/io/csvout.c - the sample as a gnuplot-ready CSV grid (see csvout.h).
  */
-#include "csvout.h"
+#include "io/csvout.h"
 
 #include <stdio.h>
 #include <string.h>
 
-#include "vtu.h"
+#include "io/vtu.h"
 
 static int name_ok(const char *s)
 {

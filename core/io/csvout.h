@@ -1,5 +1,5 @@
 /*
- * core/csvout.h - the sampled surface and its fields as a CSV table for
+ * core/io/csvout.h - the sampled surface and its fields as a CSV table for
  * gnuplot (and spreadsheets, numpy, ...).
  *
  * Layout.  A header line, then one row per sample point in lattice order
@@ -23,7 +23,7 @@
 #define LCEM_CSVOUT_H
 
 #include "lcem/common.h"
-#include "sample.h"
+#include "fem/sample.h"
 
 int lcem_write_sample_csv(const char *path, const lcem_sample *smp, lcem_error *err);
 

@@ -1,12 +1,12 @@
 /*
- * core/json.c - the tiny JSON writer, and the summary written atomically
+ * core/io/json.c - the tiny JSON writer, and the summary written atomically
  * through lcem_outfile (vtu.h).
  */
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
-#include "json.h"
-#include "vtu.h"
+#include "io/json.h"
+#include "io/vtu.h"
 
 #include <errno.h>
 #include <math.h>

@@ -1,5 +1,5 @@
 /*
- * core/json.h - a tiny streaming JSON writer (escaping, nesting, commas,
+ * core/io/json.h - a tiny streaming JSON writer (escaping, nesting, commas,
  * two-space indentation) and an atomic file writer.
  *
  * Usage:

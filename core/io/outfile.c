@@ -1,10 +1,10 @@
 /*
- * core/outfile.c - atomic output files and the path rules of outfile.h.
+ * core/io/outfile.c - atomic output files and the path rules of outfile.h.
  */
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
-#include "outfile.h"
+#include "io/outfile.h"
 
 #include <dirent.h>
 #include <errno.h>

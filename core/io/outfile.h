@@ -1,5 +1,5 @@
 /*
- * core/outfile.h - the one way lcem writes an output file: atomically
+ * core/io/outfile.h - the one way lcem writes an output file: atomically
  * (a temporary next to the target, then rename), so that a reader never
  * sees a partial file and a failed or killed run leaves the previous file,
  * or none, in place.

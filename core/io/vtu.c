@@ -1,11 +1,11 @@
 /*
- * core/vtu.c - VTK XML UnstructuredGrid / PVD writers and the atomic output
+ * core/io/vtu.c - VTK XML UnstructuredGrid / PVD writers and the atomic output
  * file they (and csvout.c) write through.  See vtu.h.
  */
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
-#include "vtu.h"
+#include "io/vtu.h"
 
 #include <errno.h>
 #include <math.h>
@@ -16,7 +16,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "scene_impl.h"
+#include "scene/scene_impl.h"
 
 /* ---- formatted text ----------------------------------------------------------- */
 

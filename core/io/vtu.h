@@ -1,5 +1,5 @@
 /*
- * core/vtu.h - VTK XML output for ParaView: the sampled limit surface
+ * core/io/vtu.h - VTK XML output for ParaView: the sampled limit surface
  * (UnstructuredGrid), the control net, and PVD collections of such files.
  *
  * Format.  VTK XML (version 1.0), byte_order = the host's, header_type
@@ -20,9 +20,9 @@
 #define LCEM_VTU_H
 
 #include "lcem/common.h"
-#include "outfile.h"
-#include "sample.h"
-#include "scene.h"
+#include "io/outfile.h"
+#include "fem/sample.h"
+#include "scene/scene.h"
 
 #include <stdio.h>
 

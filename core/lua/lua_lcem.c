@@ -1,5 +1,5 @@
 /*
- * core/lua_lcem.c - the `lcem` Lua module.
+ * core/lua/lua_lcem.c - the `lcem` Lua module.
  *
  * Lua API (every table is checked key by key; errors are "file:line: ..."):
  *
@@ -89,14 +89,14 @@
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
-#include "lua_lcem.h"
+#include "lua/lua_lcem.h"
 
-#include "check.h"
-#include "lua_output.h"
-#include "lua_params.h"
-#include "outfile.h"
-#include "refine.h"
-#include "stability.h"
+#include "solve/check.h"
+#include "lua/lua_output.h"
+#include "lua/lua_params.h"
+#include "io/outfile.h"
+#include "fem/refine.h"
+#include "solve/stability.h"
 
 #include <errno.h>
 #include <lauxlib.h>

@@ -1,5 +1,5 @@
 /*
- * core/lua_lcem.h - the `lcem` Lua module (scenario scripts) and the record
+ * core/lua/lua_lcem.h - the `lcem` Lua module (scenario scripts) and the record
  * of a run that the CLI writes as its JSON summary.
  *
  * The CLI owns an lcem_lua_host (registry, --set overrides, mode flags, the
@@ -26,8 +26,8 @@
 
 #include "lcem/common.h"
 #include "lcem/param.h"
-#include "plugin_loader.h"
-#include "scene.h"
+#include "plugin/plugin_loader.h"
+#include "scene/scene.h"
 
 #include <lua.h>
 #include <signal.h>

@@ -1,5 +1,5 @@
 /*
- * core/lua_output.c - scene:write and scene:write_pvd (see lua_output.h).
+ * core/lua/lua_output.c - scene:write and scene:write_pvd (see lua_output.h).
  *
  * Binding-layer code: arguments are validated completely before any C
  * resource is acquired; the sample is freed before an error is raised; the
@@ -8,13 +8,13 @@
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
-#include "lua_output.h"
+#include "lua/lua_output.h"
 
-#include "csvout.h"
-#include "lua_params.h"
-#include "sample.h"
-#include "scene.h"
-#include "vtu.h"
+#include "io/csvout.h"
+#include "lua/lua_params.h"
+#include "fem/sample.h"
+#include "scene/scene.h"
+#include "io/vtu.h"
 
 #include <errno.h>
 #include <lauxlib.h>

@@ -1,5 +1,5 @@
 /*
- * core/lua_output.h - output methods of the Lua scene object (binding layer
+ * core/lua/lua_output.h - output methods of the Lua scene object (binding layer
  * over vtu.h and csvout.h).
  *
  *   scene:write{ vtu = "out/x.vtu",      -- sampled limit surface + fields (VTK XML)

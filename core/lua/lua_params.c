@@ -1,9 +1,9 @@
 /*
- * core/lua_params.c - Lua tables -> validated lcem_param_value arrays.
+ * core/lua/lua_params.c - Lua tables -> validated lcem_param_value arrays.
  * See lua_params.h for the rules and the error contract.
  */
-#include "lua_params.h"
-#include "plugin_loader.h"
+#include "lua/lua_params.h"
+#include "plugin/plugin_loader.h"
 
 #include <lauxlib.h>
 #include <math.h>

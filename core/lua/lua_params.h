@@ -1,5 +1,5 @@
 /*
- * core/lua_params.h - validate a Lua table against a parameter schema
+ * core/lua/lua_params.h - validate a Lua table against a parameter schema
  * (lcem_param_spec[]) into lcem_param_value[].
  *
  * This is binding-layer code: on bad input it raises a Lua error (longjmp

@@ -1,11 +1,11 @@
 /*
- * core/plugin_loader.c - dlopen, descriptor checks, and the search-path
+ * core/plugin/plugin_loader.c - dlopen, descriptor checks, and the search-path
  * registry.  See plugin_loader.h for the contract.
  */
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
-#include "plugin_loader.h"
+#include "plugin/plugin_loader.h"
 
 #include <dirent.h>
 #include <dlfcn.h>

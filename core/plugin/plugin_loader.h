@@ -1,5 +1,5 @@
 /*
- * core/plugin_loader.h - loading energy-term and backend plugins, and the
+ * core/plugin/plugin_loader.h - loading energy-term and backend plugins, and the
  * registry that finds them by name.
  *
  * Loading (lcem_plugin_open): a plugin file is dlopened with

@@ -1,11 +1,11 @@
-/* core/scene.c - set-up and evaluation of a scene (see scene.h). */
+/* core/scene/scene.c - set-up and evaluation of a scene (see scene.h). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
-#include "mass.h"
-#include "scene_impl.h"
+#include "fem/mass.h"
+#include "scene/scene_impl.h"
 
 static int alloc_fail(lcem_error *err, const char *what)
 {

@@ -1,5 +1,5 @@
 /*
- * core/scene.h - a scene: mesh + quadrature + energy terms + boundary
+ * core/scene/scene.h - a scene: mesh + quadrature + energy terms + boundary
  * conditions + the current configuration.  This is the C API the Lua
  * bindings drive; it owns everything it creates.
  *

@@ -1,5 +1,5 @@
 /*
- * core/scene_impl.h - the inside of a scene, shared by scene.c (set-up and
+ * core/scene/scene_impl.h - the inside of a scene, shared by scene.c (set-up and
  * evaluation), problem.c (the services a backend sees) and check.c.  Not a
  * public header.
  */
@@ -9,15 +9,15 @@
 #include <signal.h>
 #include <stdio.h>
 
-#include "assembly.h"
-#include "constraints.h"
-#include "mesh.h"
-#include "pattern.h"
-#include "quadrature.h"
-#include "reduce.h"
-#include "scene.h"
-#include "tables.h"
-#include "term.h"
+#include "fem/assembly.h"
+#include "bc/constraints.h"
+#include "fem/mesh.h"
+#include "fem/pattern.h"
+#include "fem/quadrature.h"
+#include "bc/reduce.h"
+#include "scene/scene.h"
+#include "fem/tables.h"
+#include "fem/term.h"
 
 struct lcem_scene {
     lcem_scene_opts opts;

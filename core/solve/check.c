@@ -1,11 +1,11 @@
-/* core/check.c - Taylor tests of the assembled problem (see check.h). */
-#include "check.h"
+/* core/solve/check.c - Taylor tests of the assembled problem (see check.h). */
+#include "solve/check.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "scene_impl.h"
+#include "scene/scene_impl.h"
 
 static double urand(unsigned *st)
 {

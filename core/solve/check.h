@@ -1,5 +1,5 @@
 /*
- * core/check.h - Taylor tests of a scene's assembled energy, term by term:
+ * core/solve/check.h - Taylor tests of a scene's assembled energy, term by term:
  *   r1(eps) = |Pi(z + eps d) - Pi(z) - eps g.d|              ~ eps^2
  *   r2(eps) = |Pi(z + eps d) - Pi(z) - eps g.d - eps^2/2 d.H d| ~ eps^3
  * at a randomly perturbed copy of the current configuration, over the free
@@ -14,7 +14,7 @@
 
 #include <stdio.h>
 
-#include "scene.h"
+#include "scene/scene.h"
 
 typedef struct lcem_check_result {
     int nterms;

@@ -1,4 +1,4 @@
-/* core/problem.c - the services a backend sees (lcem_problem), the shared
+/* core/solve/problem.c - the services a backend sees (lcem_problem), the shared
  * stopping rule, the monitor (history CSV, progress) and lcem_scene_solve. */
 #include <errno.h>
 #include <math.h>
@@ -7,9 +7,9 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "mass.h"
-#include "vtu.h" /* lcem_outfile: atomic files */
-#include "scene_impl.h"
+#include "fem/mass.h"
+#include "io/vtu.h" /* lcem_outfile: atomic files */
+#include "scene/scene_impl.h"
 
 typedef struct run {
     lcem_scene *s;

@@ -1,6 +1,6 @@
-/* core/stability.c - the smallest eigenvalues of the constrained Hessian by
+/* core/solve/stability.c - the smallest eigenvalues of the constrained Hessian by
  * shift-invert Lanczos on CHOLMOD factors (see stability.h). */
-#include "stability.h"
+#include "solve/stability.h"
 
 #include <float.h>
 #include <math.h>
@@ -8,8 +8,8 @@
 #include <string.h>
 #include <time.h>
 
-#include "dense.h"
-#include "scene_impl.h"
+#include "fem/dense.h"
+#include "scene/scene_impl.h"
 
 /* Checks shared by both builds, so that a build without CHOLMOD still
  * reports bad arguments first. */

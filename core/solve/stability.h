@@ -1,5 +1,5 @@
 /*
- * core/stability.h - is an equilibrium a minimum or a saddle?  The smallest
+ * core/solve/stability.h - is an equilibrium a minimum or a saddle?  The smallest
  * eigenvalues of the constrained Hessian at the scene's configuration.
  *
  * The matrix: the EXACT Hessian (no positive semidefinite projection) of the
@@ -58,7 +58,7 @@
 #define LCEM_STABILITY_H
 
 #include "lcem/common.h"
-#include "scene.h"
+#include "scene/scene.h"
 
 #define LCEM_STABILITY_MAX_K 20 /* eigenvalues per call */
 

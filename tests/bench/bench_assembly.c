@@ -15,10 +15,10 @@
 #include <string.h>
 #include <time.h>
 
-#include "assembly.h"
-#include "plugin_loader.h"
-#include "scene.h"
-#include "scene_impl.h"
+#include "fem/assembly.h"
+#include "plugin/plugin_loader.h"
+#include "scene/scene.h"
+#include "scene/scene_impl.h"
 
 static double now(void)
 {

@@ -27,14 +27,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "boxspline.h"
-#include "constraints.h"
-#include "mass.h"
-#include "plugin_loader.h"
-#include "quadrature.h"
-#include "scene.h"
-#include "scene_impl.h"
-#include "tables.h"
+#include "fem/boxspline.h"
+#include "bc/constraints.h"
+#include "fem/mass.h"
+#include "plugin/plugin_loader.h"
+#include "fem/quadrature.h"
+#include "scene/scene.h"
+#include "scene/scene_impl.h"
+#include "fem/tables.h"
 
 static const double L1 = 10e-3, L2 = 4e-3, ANG = 80.0 * M_PI / 180.0;
 

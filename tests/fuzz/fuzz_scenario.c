@@ -21,8 +21,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "lua_lcem.h"
-#include "plugin_loader.h"
+#include "lua/lua_lcem.h"
+#include "plugin/plugin_loader.h"
 
 #define FUZZ_LUA_MEM (64u << 20) /* bytes the Lua state may hold */
 #define FUZZ_STEPS 200000        /* VM instructions (in units of 1000) */

@@ -20,8 +20,7 @@ plugdir="$top/build/plugins"
 srcs=()
 incs=("-I$top/core/include" "-I$top/core")
 for d in "$top"/core/*/; do
-  [ "$(basename "$d")" = include ] || incs+=("-I$d")
-  [ "$(basename "$d")" = cli ] && continue
+  case "$(basename "$d")" in include|cli) continue;; esac
   for f in "$d"*.c; do [ -e "$f" ] && srcs+=("$f"); done
 done
 flags=(-std=c11 -g -O1 -D_GNU_SOURCE "${incs[@]}" $(pkg-config --cflags lua5.4)

@@ -7,11 +7,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "assembly.h"
-#include "check.h"
-#include "mass.h"
-#include "scene.h"
-#include "scene_impl.h"
+#include "fem/assembly.h"
+#include "solve/check.h"
+#include "fem/mass.h"
+#include "scene/scene.h"
+#include "scene/scene_impl.h"
 #include "test_util.h"
 
 /* ---- local kernels ---------------------------------------------------------- */

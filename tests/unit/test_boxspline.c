@@ -4,7 +4,7 @@
  * reproduction of cubics by the quasi-interpolant, C2 continuity across
  * every kind of mesh edge, and the known values and symmetries of M.
  */
-#include "boxspline.h"
+#include "fem/boxspline.h"
 #include "test_util.h"
 
 #include <math.h>

@@ -6,9 +6,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "constraints.h"
-#include "scene.h"
-#include "scene_impl.h"
+#include "bc/constraints.h"
+#include "scene/scene.h"
+#include "scene/scene_impl.h"
 #include "test_util.h"
 
 static const double L1 = 10e-3, L2 = 4e-3, ANG = 80.0 * M_PI / 180.0;

@@ -2,7 +2,7 @@
  * tests/unit/test_json.c - the JSON writer (escaping, nesting, numbers,
  * misuse) and the atomic file writer (never a partial file).
  */
-#include "json.h"
+#include "io/json.h"
 #include "../common/test_util.h"
 
 #include <math.h>

@@ -3,7 +3,7 @@
  * accepted values, defaults, normalisation, base values, FIELD2 functions,
  * and every error kind with the script's file:line in its message.
  */
-#include "lua_params.h"
+#include "lua/lua_params.h"
 #include "../common/test_util.h"
 
 #include <lauxlib.h>

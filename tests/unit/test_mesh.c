@@ -4,11 +4,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "constraints.h"
-#include "dense.h"
-#include "mesh.h"
-#include "pattern.h"
-#include "reduce.h"
+#include "bc/constraints.h"
+#include "fem/dense.h"
+#include "fem/mesh.h"
+#include "fem/pattern.h"
+#include "bc/reduce.h"
 #include "test_util.h"
 
 static void test_numbering(void)

@@ -11,7 +11,7 @@
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
 #endif
-#include "plugin_loader.h"
+#include "plugin/plugin_loader.h"
 #include "../common/test_util.h"
 
 #include <limits.h>

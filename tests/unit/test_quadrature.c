@@ -4,7 +4,7 @@
  * interior, fully symmetric points; its degree is not understated; bad
  * degrees fail with a message that names them.
  */
-#include "quadrature.h"
+#include "fem/quadrature.h"
 #include "test_util.h"
 
 #include <math.h>

@@ -7,9 +7,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "refine.h"
-#include "sample.h"
-#include "tables.h"
+#include "fem/refine.h"
+#include "fem/sample.h"
+#include "fem/tables.h"
 #include "test_util.h"
 
 static double urand(unsigned *state)

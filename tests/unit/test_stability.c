@@ -9,12 +9,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "assembly.h"
-#include "dense.h"
-#include "mass.h"
-#include "scene.h"
-#include "scene_impl.h"
-#include "stability.h"
+#include "fem/assembly.h"
+#include "fem/dense.h"
+#include "fem/mass.h"
+#include "scene/scene.h"
+#include "scene/scene_impl.h"
+#include "solve/stability.h"
 #include "test_util.h"
 
 /* |a - b| <= tol |b|, printing file:line */

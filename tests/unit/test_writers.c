@@ -13,12 +13,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "csvout.h"
-#include "sample.h"
-#include "scene.h"
-#include "scene_impl.h"
+#include "io/csvout.h"
+#include "fem/sample.h"
+#include "scene/scene.h"
+#include "scene/scene_impl.h"
 #include "test_util.h"
-#include "vtu.h"
+#include "io/vtu.h"
 
 /* ---- a scene with local kernels ------------------------------------------------ */
 
