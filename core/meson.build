@@ -3,10 +3,10 @@ core_src = files(
   'fem/assembly.c', 'fem/boxspline.c', 'fem/dense.c', 'fem/mass.c', 'fem/mesh.c',
   'fem/pattern.c', 'fem/quadrature.c', 'fem/refine.c', 'fem/sample.c', 'fem/tables.c',
   'bc/constraints.c', 'bc/reduce.c',
-  'scene/scene.c',
-  'solve/problem.c', 'solve/check.c', 'solve/stability.c',
+  'scene/scene.c', 'scene/scene_opts.c',
+  'solve/problem.c', 'solve/solve_opts.c', 'solve/check.c', 'solve/stability.c',
   'io/outfile.c', 'io/vtu.c', 'io/csvout.c', 'io/json.c',
-  'plugin/plugin_loader.c')
+  'plugin/plugin_loader.c', 'plugin/schema.c')
 
 core_args = [
   '-DLCEM_BUILD_ROOT="' + meson.project_build_root() + '"',
@@ -35,7 +35,8 @@ install_headers(
   'include/lcem/plugin.h', 'include/lcem/solver.h', 'include/lcem/tensor2.h',
   subdir: 'lcem')
 
-lua_src = files('lua/lua_lcem.c', 'lua/lua_output.c', 'lua/lua_params.c', 'cli/main.c')
+lua_src = files('lua/lua_module.c', 'lua/lua_term.c', 'lua/lua_scene.c', 'lua/lua_boundary.c', 'lua/lua_solve.c',
+  'lua/lua_scenario_params.c', 'lua/lua_params.c', 'lua/lua_output.c', 'cli/main.c')
 lcem_exe = executable('lcem', lua_src,
   c_args: core_args,
   dependencies: [lcem_core_dep, lua_dep],

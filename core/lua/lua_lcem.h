@@ -5,7 +5,8 @@
  * The CLI owns an lcem_lua_host (registry, --set overrides, mode flags, the
  * run record) and registers the module in a lua_State with lcem_lua_open;
  * scripts then `local lcem = require "lcem"`.  The host must outlive the
- * lua_State.  The Lua API is documented at the top of lua_lcem.c; in short:
+ * lua_State.  The Lua API is documented at the top of each binding file
+ * (lua_binding.h lists them); in short:
  *
  *   lcem.version                        "0.1.0"
  *   lcem.term(name, {params} [, label]) -> term descriptor (validated now)

@@ -55,33 +55,32 @@ static lcem_scene *self_scene(lua_State *L, const char *method, const char *at)
 }
 
 
-/* Optional file name: a non-empty string; NULL if absent.  The string stays
- * referenced by the table. */
-static const char *opt_path(lua_State *L, int t, const char *key, const char *owner, const char *at)
-{
-    char val[64];
-    int ty = lua_getfield(L, t, key);
-    if (ty == LUA_TNIL) {
-        lua_pop(L, 1);
-        return NULL;
-    }
-    if (ty != LUA_TSTRING)
-        RAISE_AT(L, at, "%s: '%s' must be a file name (a string), got %s", owner, key,
-                 lcem_lua_describe(L, -1, val, sizeof val));
-    size_t len;
-    const char *s = lua_tolstring(L, -1, &len);
-    if (len == 0) RAISE_AT(L, at, "%s: '%s' is an empty file name", owner, key);
-    if (strlen(s) != len) RAISE_AT(L, at, "%s: '%s' contains a NUL character", owner, key);
-    if (len >= PATH_MAX) RAISE_AT(L, at, "%s: '%s' is longer than %d characters", owner, key, PATH_MAX - 1);
-    lua_pop(L, 1);
-    return s;
-}
+/* The keys of scene:write and scene:write_pvd, in this order. */
+enum { W_VTU, W_NET, W_CSV, W_SUB, W_NKEYS };
+enum { P_FILE, P_DATASETS, P_TIMES, P_NKEYS };
+
+static const lcem_param_spec write_schema[W_NKEYS] = {
+    [W_VTU] = {.key = "vtu", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_FILE,
+               .doc = "the sampled limit surface and its fields (VTK XML)"},
+    [W_NET] = {.key = "net", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_FILE,
+               .doc = "the control net with the ghost ring (VTK XML)"},
+    [W_CSV] = {.key = "csv", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_FILE,
+               .doc = "the sampled surface and its fields as a gnuplot grid"},
+    [W_SUB] = {.key = "sub", .type = LCEM_PARAM_INT, .unit = "1", .def = SUB_DEFAULT, .min = 1, .max = SUB_MAX,
+               .doc = "sample points per cell edge"},
+};
+
+static const lcem_param_spec pvd_schema[P_NKEYS] = {
+    [P_FILE] = {.key = "file", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_FILE | LCEM_PARAM_REQUIRED,
+                .doc = "the .pvd to write"},
+    [P_DATASETS] = {.key = "datasets", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the list of VTU files"},
+    [P_TIMES] = {.key = "times", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "their times, default 0, 1, ..."},
+};
 
 /* ---- scene:write ------------------------------------------------------------- */
 
 static int scene_write(lua_State *L)
 {
-    static const char *const keys[] = {"vtu", "net", "csv", "sub", NULL};
     static const char *const owner = "scene:write";
     char at[LCEM_LUA_WHERE_MAX], val[64];
     lcem_lua_where(L, 1, at, sizeof at);
@@ -90,23 +89,11 @@ static int scene_write(lua_State *L)
         return RAISE_AT(L, at, "scene:write: expects a table { vtu = \"out/x.vtu\", net = ..., csv = ..., sub = %d }, got %s",
                         SUB_DEFAULT, lcem_lua_describe(L, 2, val, sizeof val));
     lua_settop(L, 2);
-    lcem_lua_check_keys(L, 2, keys, owner, at);
-    const char *path[3] = {opt_path(L, 2, "vtu", owner, at), opt_path(L, 2, "net", owner, at),
-                           opt_path(L, 2, "csv", owner, at)};
+    lcem_lua_params *p = lcem_lua_params_new(L, write_schema, W_NKEYS, owner);
+    lcem_lua_params_read(L, p, 2, NULL, 0, at);
+    const char *path[3] = {p->values[W_VTU].s, p->values[W_NET].s, p->values[W_CSV].s};
     static const char *const pkey[3] = {"vtu", "net", "csv"};
-    int sub = SUB_DEFAULT;
-    int ty = lua_getfield(L, 2, "sub");
-    if (ty != LUA_TNIL) {
-        int isnum = 0;
-        lua_Integer i = ty == LUA_TNUMBER ? lua_tointegerx(L, -1, &isnum) : 0;
-        if (!isnum)
-            return RAISE_AT(L, at, "scene:write: 'sub' must be an integer (points per cell edge), got %s",
-                            lcem_lua_describe(L, -1, val, sizeof val));
-        if (i < 1 || i > SUB_MAX)
-            return RAISE_AT(L, at, "scene:write: 'sub' = %lld is out of range [1, %d]", (long long)i, SUB_MAX);
-        sub = (int)i;
-    }
-    lua_pop(L, 1);
+    int sub = (int)p->values[W_SUB].i;
     if (!path[0] && !path[1] && !path[2])
         return RAISE_AT(L, at, "scene:write: nothing to write: give at least one of 'vtu', 'net', 'csv'");
     for (int a = 0; a < 3; a++)
@@ -184,7 +171,6 @@ static void push_relative(lua_State *L, const char *target, const char *base)
 
 static int scene_write_pvd(lua_State *L)
 {
-    static const char *const keys[] = {"file", "datasets", "times", NULL};
     static const char *const owner = "scene:write_pvd";
     char at[LCEM_LUA_WHERE_MAX], val[64];
     lcem_lua_where(L, 1, at, sizeof at);
@@ -195,9 +181,10 @@ static int scene_write_pvd(lua_State *L)
                         "times = { ... } }, got %s",
                         lcem_lua_describe(L, 2, val, sizeof val));
     lua_settop(L, 2);
-    lcem_lua_check_keys(L, 2, keys, owner, at);
-    const char *file = opt_path(L, 2, "file", owner, at);
-    if (!file) return RAISE_AT(L, at, "scene:write_pvd: 'file' (the .pvd to write) is missing");
+    lcem_lua_params *p = lcem_lua_params_new(L, pvd_schema, P_NKEYS, owner);
+    lcem_lua_params_read(L, p, 2, NULL, 0, at);
+    const char *file = p->values[P_FILE].s;
+    lua_pop(L, 1); /* the table at 2 still holds the string */
 
     if (lua_getfield(L, 2, "datasets") != LUA_TTABLE) /* 3 */
         return RAISE_AT(L, at, "scene:write_pvd: 'datasets' must be a list of file names, got %s",

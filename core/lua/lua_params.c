@@ -3,7 +3,6 @@
  * See lua_params.h for the rules and the error contract.
  */
 #include "lua/lua_params.h"
-#include "plugin/plugin_loader.h"
 
 #include <lauxlib.h>
 #include <math.h>
@@ -14,23 +13,6 @@
 #include <string.h>
 
 /* ---- messages ----------------------------------------------------------- */
-
-const char *lcem_fmt_number(double v, char *buf, size_t size)
-{
-    if (isnan(v)) {
-        snprintf(buf, size, "nan");
-        return buf;
-    }
-    if (isinf(v)) {
-        snprintf(buf, size, v > 0 ? "inf" : "-inf");
-        return buf;
-    }
-    for (int prec = 6; prec <= 17; prec++) {
-        snprintf(buf, size, "%.*g", prec, v);
-        if (strtod(buf, NULL) == v) break;
-    }
-    return buf;
-}
 
 const char *lcem_lua_describe(lua_State *L, int idx, char *buf, size_t size)
 {
@@ -96,31 +78,22 @@ static size_t edit_distance(const char *a, const char *b)
 
 static const char *type_noun(const lcem_param_spec *p)
 {
-    switch (p->type) {
+    switch ((int)p->type) {
     case LCEM_PARAM_REAL: return "a number";
     case LCEM_PARAM_INT: return "an integer";
     case LCEM_PARAM_BOOL: return "a boolean (true or false)";
     case LCEM_PARAM_ENUM: return "a string";
     case LCEM_PARAM_FIELD2: return "a table {a, b} of two numbers or a function (X1, X2) -> a, b";
+    case LCEM_PARAM_STRING: return (p->flags & LCEM_PARAM_FILE) ? "a file name (a string)" : "a string";
+    case LCEM_PARAM_FUNCTION: return p->doc ? p->doc : "a function"; /* "a function(s, X1, X2) returning ..." */
     }
     return "?";
 }
 
-static void range_text(const lcem_param_spec *p, char *buf, size_t size)
+static int host_kind(const lcem_param_spec *p)
 {
-    char a[40], b[40];
-    snprintf(buf, size, "%s%s, %s%s", (p->flags & LCEM_PARAM_MIN_OPEN) ? "(" : "[", lcem_fmt_number(p->min, a, sizeof a),
-             lcem_fmt_number(p->max, b, sizeof b), (p->flags & LCEM_PARAM_MAX_OPEN) ? ")" : "]");
+    return p->type == LCEM_PARAM_STRING || p->type == LCEM_PARAM_FUNCTION || p->type == LCEM_PARAM_ANY;
 }
-
-static int in_range(double v, const lcem_param_spec *p)
-{
-    int lo = (p->flags & LCEM_PARAM_MIN_OPEN) ? v > p->min : v >= p->min;
-    int hi = (p->flags & LCEM_PARAM_MAX_OPEN) ? v < p->max : v <= p->max;
-    return lo && hi;
-}
-
-static const char *unit_of(const lcem_param_spec *p) { return p->unit && *p->unit ? p->unit : "1"; }
 
 /* ---- the userdata ------------------------------------------------------- */
 
@@ -142,35 +115,18 @@ static int params_gc(lua_State *L)
     return 0;
 }
 
+/* values[k].s of an ENUM: the choice's name, kept in the userdata */
+static void set_enum_name(lcem_lua_params *p, size_t k)
+{
+    if (!lcem_enum_name(p->spec[k].choices, (int)p->values[k].i, p->enum_names[k], sizeof p->enum_names[k]))
+        p->enum_names[k][0] = '\0';
+    p->values[k].s = p->enum_names[k];
+}
+
 static void set_default(lcem_lua_params *p, size_t k)
 {
-    const lcem_param_spec *s = &p->spec[k];
-    lcem_param_value *v = &p->values[k];
-    memset(v, 0, sizeof *v);
-    switch (s->type) {
-    case LCEM_PARAM_REAL: v->r = s->def; break;
-    case LCEM_PARAM_INT:
-    case LCEM_PARAM_BOOL:
-        v->i = isfinite(s->def) ? (long long)s->def : 0;
-        v->r = (double)v->i;
-        break;
-    case LCEM_PARAM_ENUM:
-        v->i = isfinite(s->def) ? (long long)s->def : 0;
-        if (!lcem_enum_name(s->choices, (int)v->i, p->enum_names[k], sizeof p->enum_names[k]))
-            p->enum_names[k][0] = '\0';
-        v->s = p->enum_names[k];
-        break;
-    case LCEM_PARAM_FIELD2: {
-        v->v[0] = s->def_vec[0];
-        v->v[1] = s->def_vec[1];
-        double nrm = hypot(v->v[0], v->v[1]);
-        if ((s->flags & LCEM_PARAM_UNIT_VEC) && nrm > 0) {
-            v->v[0] /= nrm;
-            v->v[1] /= nrm;
-        }
-        break;
-    }
-    }
+    p->values[k] = lcem_param_default(&p->spec[k]);
+    if (p->spec[k].type == LCEM_PARAM_ENUM) set_enum_name(p, k);
 }
 
 lcem_lua_params *lcem_lua_params_new(lua_State *L, const lcem_param_spec *spec, size_t n, const char *owner)
@@ -178,7 +134,8 @@ lcem_lua_params *lcem_lua_params_new(lua_State *L, const lcem_param_spec *spec, 
     size_t off_values = align_up(sizeof(lcem_lua_params));
     size_t off_fields = off_values + align_up(n * sizeof(lcem_param_value));
     size_t off_names = off_fields + align_up(n * sizeof(lcem_lua_field));
-    size_t total = off_names + n * 64;
+    size_t off_given = off_names + align_up(n * 64);
+    size_t total = off_given + n;
     char *block = lua_newuserdatauv(L, total, 0);
     memset(block, 0, total);
     lcem_lua_params *p = (lcem_lua_params *)block;
@@ -188,6 +145,7 @@ lcem_lua_params *lcem_lua_params_new(lua_State *L, const lcem_param_spec *spec, 
     p->values = (lcem_param_value *)(block + off_values);
     p->fields = (lcem_lua_field *)(block + off_fields);
     p->enum_names = (char(*)[64])(block + off_names);
+    p->given = (unsigned char *)(block + off_given);
     for (size_t k = 0; k < n; k++) {
         p->fields[k].ref = LUA_NOREF;
         p->fields[k].key = spec[k].key;
@@ -210,8 +168,14 @@ lcem_lua_params *lcem_lua_params_new(lua_State *L, const lcem_param_spec *spec, 
 typedef struct pending {
     lcem_param_value v;
     int given;
-    int is_function;
+    int keep_ref; /* the value is kept by reference (a FIELD2 function, a STRING) */
 } pending;
+
+/* Where errors point: a call site (level) or an explicit "file:line". */
+typedef struct site {
+    int level;
+    const char *where;
+} site;
 
 static int find_key(const lcem_lua_params *p, const char *key)
 {
@@ -220,8 +184,7 @@ static int find_key(const lcem_lua_params *p, const char *key)
     return -1;
 }
 
-static void unknown_key(lua_State *L, const lcem_lua_params *p, const char *key, int vidx, int level,
-                        const char *where)
+static void unknown_key(lua_State *L, const lcem_lua_params *p, const char *key, int vidx, site at)
 {
     char known[512] = "", val[64], hint[96] = "";
     size_t best = (size_t)-1;
@@ -236,122 +199,233 @@ static void unknown_key(lua_State *L, const lcem_lua_params *p, const char *key,
         }
     }
     if (best_key && best <= 2 && best < strlen(key)) snprintf(hint, sizeof hint, "; did you mean '%s'?", best_key);
-    lcem_lua_raise(L, level, where, "%s: unknown key '%s' (= %s); known keys: %s%s", p->owner, key,
+    lcem_lua_raise(L, at.level, at.where, "%s: unknown key '%s' (= %s); known keys: %s%s", p->owner, key,
                    lcem_lua_describe(L, vidx, val, sizeof val), p->n ? known : "none", hint);
 }
 
+static void wrong_type(lua_State *L, const lcem_lua_params *p, const lcem_param_spec *s, int vidx, site at)
+{
+    char val[64], what[64] = "";
+    if (s->type == LCEM_PARAM_REAL || s->type == LCEM_PARAM_INT) snprintf(what, sizeof what, " (%s)", lcem_param_unit(s));
+    lcem_lua_raise(L, at.level, at.where, "%s: '%s' must be %s%s, got %s", p->owner, s->key, type_noun(s), what,
+                   lcem_lua_describe(L, vidx, val, sizeof val));
+}
+
+/* The shared rule (schema.c) on a converted value; raises its message. */
+static void check_rule(lua_State *L, const lcem_lua_params *p, const lcem_param_spec *s, const lcem_param_value *v,
+                       site at)
+{
+    lcem_error err;
+    if (lcem_param_check(s, v, p->owner, &err)) lcem_lua_raise(L, at.level, at.where, "%s", err.msg);
+}
+
+static void check_number(lua_State *L, const lcem_lua_params *p, const lcem_param_spec *s, int vidx, pending *out,
+                         site at)
+{
+    char val[64];
+    if (lua_type(L, vidx) != LUA_TNUMBER) wrong_type(L, p, s, vidx, at);
+    double x = lua_tonumber(L, vidx);
+    if (!isfinite(x))
+        lcem_lua_raise(L, at.level, at.where, "%s: '%s' = %s is not a finite number", p->owner, s->key,
+                       lcem_lua_describe(L, vidx, val, sizeof val));
+    if (s->type == LCEM_PARAM_INT) {
+        int isnum = 0;
+        lua_Integer i = lua_tointegerx(L, vidx, &isnum);
+        if (!isnum)
+            lcem_lua_raise(L, at.level, at.where, "%s: '%s' must be an integer, got %s", p->owner, s->key,
+                           lcem_lua_describe(L, vidx, val, sizeof val));
+        out->v.i = (long long)i;
+        x = (double)i;
+    }
+    out->v.r = x;
+    check_rule(L, p, s, &out->v, at);
+}
+
+static void check_enum(lua_State *L, const lcem_lua_params *p, const lcem_param_spec *s, int vidx, pending *out,
+                       site at)
+{
+    char name[64], list[256] = "", val[64];
+    int nc = lcem_enum_count(s->choices);
+    if (lua_type(L, vidx) == LUA_TSTRING) {
+        const char *str = lua_tostring(L, vidx);
+        for (int c = 0; c < nc; c++) {
+            lcem_enum_name(s->choices, c, name, sizeof name);
+            if (strcmp(name, str) == 0) {
+                out->v.i = c;
+                return;
+            }
+        }
+    }
+    for (int c = 0; c < nc; c++) {
+        size_t used = strlen(list);
+        lcem_enum_name(s->choices, c, name, sizeof name);
+        snprintf(list + used, sizeof list - used, "%s'%s'", c ? ", " : "", name);
+    }
+    lcem_lua_raise(L, at.level, at.where, "%s: '%s' = %s is not one of %s", p->owner, s->key,
+                   lcem_lua_describe(L, vidx, val, sizeof val), list);
+}
+
+static void check_field2(lua_State *L, const lcem_lua_params *p, const lcem_param_spec *s, int vidx, pending *out,
+                         site at)
+{
+    char val[64];
+    if (lua_type(L, vidx) == LUA_TFUNCTION) {
+        out->keep_ref = 1;
+        out->v.is_field = 1;
+        return;
+    }
+    if (lua_type(L, vidx) != LUA_TTABLE) wrong_type(L, p, s, vidx, at);
+    /* exactly the entries 1 and 2, both finite numbers */
+    lua_Integer len = luaL_len(L, vidx);
+    int extra = 0;
+    lua_pushnil(L);
+    while (lua_next(L, vidx)) {
+        lua_pop(L, 1);
+        if (!lua_isinteger(L, -1) || lua_tointeger(L, -1) < 1 || lua_tointeger(L, -1) > 2) extra = 1;
+    }
+    if (len != 2 || extra)
+        lcem_lua_raise(L, at.level, at.where,
+                       "%s: '%s' must be a table of exactly two numbers {a, b}, got a table of %lld entries%s", p->owner,
+                       s->key, (long long)len, extra ? " (and other keys)" : "");
+    for (int c = 0; c < 2; c++) {
+        lua_rawgeti(L, vidx, c + 1);
+        if (lua_type(L, -1) != LUA_TNUMBER)
+            lcem_lua_raise(L, at.level, at.where, "%s: '%s'[%d] must be a number, got %s", p->owner, s->key, c + 1,
+                           lcem_lua_describe(L, -1, val, sizeof val));
+        out->v.v[c] = lua_tonumber(L, -1);
+        if (!isfinite(out->v.v[c]))
+            lcem_lua_raise(L, at.level, at.where, "%s: '%s'[%d] = %s is not a finite number", p->owner, s->key, c + 1,
+                           lcem_lua_describe(L, -1, val, sizeof val));
+        lua_pop(L, 1);
+    }
+    check_rule(L, p, s, &out->v, at);
+    if (s->flags & LCEM_PARAM_UNIT_VEC) {
+        double nrm = hypot(out->v.v[0], out->v.v[1]);
+        out->v.v[0] /= nrm;
+        out->v.v[1] /= nrm;
+    }
+}
+
+static void check_string(lua_State *L, const lcem_lua_params *p, const lcem_param_spec *s, int vidx, pending *out,
+                         site at)
+{
+    if (lua_type(L, vidx) != LUA_TSTRING) wrong_type(L, p, s, vidx, at);
+    size_t len;
+    const char *str = lua_tolstring(L, vidx, &len);
+    if (strlen(str) != len)
+        lcem_lua_raise(L, at.level, at.where, "%s: '%s' contains a NUL character", p->owner, s->key);
+    out->v.s = str;
+    out->keep_ref = 1;
+    check_rule(L, p, s, &out->v, at);
+}
+
 /* Validate the value at vidx for spec k into *out (raises on error). */
-static void check_value(lua_State *L, const lcem_lua_params *p, size_t k, int vidx, pending *out, int level,
-                        const char *where)
+static void check_value(lua_State *L, const lcem_lua_params *p, size_t k, int vidx, pending *out, site at)
 {
     const lcem_param_spec *s = &p->spec[k];
-    char val[64], rng[96];
-    int t = lua_type(L, vidx);
     memset(out, 0, sizeof *out);
     out->given = 1;
-    switch (s->type) {
+    switch ((int)s->type) {
     case LCEM_PARAM_REAL:
-    case LCEM_PARAM_INT: {
-        if (t != LUA_TNUMBER)
-            lcem_lua_raise(L, level, where, "%s: '%s' must be %s (%s), got %s", p->owner, s->key, type_noun(s),
-                           unit_of(s), lcem_lua_describe(L, vidx, val, sizeof val));
-        double x = lua_tonumber(L, vidx);
-        if (!isfinite(x))
-            lcem_lua_raise(L, level, where, "%s: '%s' = %s is not a finite number", p->owner, s->key,
-                           lcem_lua_describe(L, vidx, val, sizeof val));
-        if (s->type == LCEM_PARAM_INT) {
-            int isnum = 0;
-            lua_Integer i = lua_tointegerx(L, vidx, &isnum);
-            if (!isnum)
-                lcem_lua_raise(L, level, where, "%s: '%s' must be an integer, got %s", p->owner, s->key,
-                               lcem_lua_describe(L, vidx, val, sizeof val));
-            out->v.i = (long long)i;
-            x = (double)i;
-        }
-        if (!in_range(x, s)) {
-            range_text(s, rng, sizeof rng);
-            lcem_lua_raise(L, level, where, "%s: '%s' = %s is out of range %s (%s)", p->owner, s->key,
-                           lcem_lua_describe(L, vidx, val, sizeof val), rng, s->doc ? s->doc : unit_of(s));
-        }
-        out->v.r = x;
-        break;
-    }
+    case LCEM_PARAM_INT: check_number(L, p, s, vidx, out, at); break;
     case LCEM_PARAM_BOOL:
-        if (t != LUA_TBOOLEAN)
-            lcem_lua_raise(L, level, where, "%s: '%s' must be a boolean (true or false), got %s", p->owner, s->key,
-                           lcem_lua_describe(L, vidx, val, sizeof val));
+        if (lua_type(L, vidx) != LUA_TBOOLEAN) wrong_type(L, p, s, vidx, at);
         out->v.i = lua_toboolean(L, vidx);
         out->v.r = (double)out->v.i;
         break;
-    case LCEM_PARAM_ENUM: {
-        char name[64], list[256] = "";
-        int nc = lcem_enum_count(s->choices);
-        if (t == LUA_TSTRING) {
-            const char *str = lua_tostring(L, vidx);
-            for (int c = 0; c < nc; c++) {
-                lcem_enum_name(s->choices, c, name, sizeof name);
-                if (strcmp(name, str) == 0) {
-                    out->v.i = c;
-                    return;
-                }
-            }
-        }
-        for (int c = 0; c < nc; c++) {
-            size_t used = strlen(list);
-            lcem_enum_name(s->choices, c, name, sizeof name);
-            snprintf(list + used, sizeof list - used, "%s'%s'", c ? ", " : "", name);
-        }
-        lcem_lua_raise(L, level, where, "%s: '%s' = %s is not one of %s", p->owner, s->key,
-                       lcem_lua_describe(L, vidx, val, sizeof val), list);
+    case LCEM_PARAM_ENUM: check_enum(L, p, s, vidx, out, at); break;
+    case LCEM_PARAM_FIELD2: check_field2(L, p, s, vidx, out, at); break;
+    case LCEM_PARAM_STRING: check_string(L, p, s, vidx, out, at); break;
+    case LCEM_PARAM_FUNCTION:
+        if (lua_type(L, vidx) != LUA_TFUNCTION) wrong_type(L, p, s, vidx, at);
         break;
-    }
-    case LCEM_PARAM_FIELD2: {
-        if (t == LUA_TFUNCTION) {
-            out->is_function = 1;
-            out->v.is_field = 1;
-            break;
-        }
-        if (t != LUA_TTABLE)
-            lcem_lua_raise(L, level, where, "%s: '%s' must be %s, got %s", p->owner, s->key, type_noun(s),
-                           lcem_lua_describe(L, vidx, val, sizeof val));
-        /* exactly the entries 1 and 2, both finite numbers */
-        lua_Integer len = luaL_len(L, vidx);
-        int extra = 0;
-        lua_pushnil(L);
-        while (lua_next(L, vidx)) {
-            lua_pop(L, 1);
-            if (!lua_isinteger(L, -1) || lua_tointeger(L, -1) < 1 || lua_tointeger(L, -1) > 2) extra = 1;
-        }
-        if (len != 2 || extra)
-            lcem_lua_raise(L, level, where, "%s: '%s' must be a table of exactly two numbers {a, b}, got a table of %lld entries%s",
-                           p->owner, s->key, (long long)len, extra ? " (and other keys)" : "");
-        for (int c = 0; c < 2; c++) {
-            lua_rawgeti(L, vidx, c + 1);
-            if (lua_type(L, -1) != LUA_TNUMBER)
-                lcem_lua_raise(L, level, where, "%s: '%s'[%d] must be a number, got %s", p->owner, s->key, c + 1,
-                               lcem_lua_describe(L, -1, val, sizeof val));
-            out->v.v[c] = lua_tonumber(L, -1);
-            if (!isfinite(out->v.v[c]))
-                lcem_lua_raise(L, level, where, "%s: '%s'[%d] = %s is not a finite number", p->owner, s->key, c + 1,
-                               lcem_lua_describe(L, -1, val, sizeof val));
-            lua_pop(L, 1);
-        }
-        if (s->flags & LCEM_PARAM_UNIT_VEC) {
-            double nrm = hypot(out->v.v[0], out->v.v[1]);
-            if (!(nrm > 0)) {
-                char a[40], b[40];
-                lcem_lua_raise(L, level, where, "%s: '%s' = {%s, %s} is the zero vector; a direction is needed",
-                               p->owner, s->key, lcem_fmt_number(out->v.v[0], a, sizeof a),
-                               lcem_fmt_number(out->v.v[1], b, sizeof b));
-            }
-            out->v.v[0] /= nrm;
-            out->v.v[1] /= nrm;
-        }
-        break;
-    }
+    case LCEM_PARAM_ANY: break;
     default:
-        lcem_lua_raise(L, level, where, "%s: '%s' has an unknown type %d", p->owner, s->key, (int)s->type);
+        lcem_lua_raise(L, at.level, at.where, "%s: '%s' has an unknown type %d", p->owner, s->key, (int)s->type);
     }
+}
+
+/* Pass 1: validate the table at idx into pend (may raise). */
+static void read_pending(lua_State *L, const lcem_lua_params *p, int idx, pending *pend, site at)
+{
+    char val[64];
+    lua_pushnil(L);
+    while (lua_next(L, idx)) {
+        if (lua_type(L, -2) != LUA_TSTRING) {
+            char key[64];
+            lcem_lua_raise(L, at.level, at.where, "%s: keys must be names (key = value), got the key %s (= %s)",
+                           p->owner, lcem_lua_describe(L, -2, key, sizeof key),
+                           lcem_lua_describe(L, -1, val, sizeof val));
+        }
+        const char *key = lua_tostring(L, -2);
+        int k = find_key(p, key);
+        if (k < 0) unknown_key(L, p, key, lua_gettop(L), at);
+        check_value(L, p, (size_t)k, lua_gettop(L), &pend[k], at);
+        lua_pop(L, 1);
+    }
+}
+
+static void check_required(lua_State *L, const lcem_lua_params *p, const pending *pend, site at)
+{
+    for (size_t k = 0; k < p->n; k++) {
+        const lcem_param_spec *s = &p->spec[k];
+        if (!(s->flags & LCEM_PARAM_REQUIRED) || pend[k].given) continue;
+        if (host_kind(s) || s->type == LCEM_PARAM_ENUM || s->type == LCEM_PARAM_BOOL) /* no unit to name */
+            lcem_lua_raise(L, at.level, at.where, "%s: required key '%s' is missing (%s)", p->owner, s->key,
+                           s->doc ? s->doc : type_noun(s));
+        lcem_lua_raise(L, at.level, at.where, "%s: required key '%s' is missing (%s, %s)", p->owner, s->key,
+                       lcem_param_unit(s), s->doc ? s->doc : "no description");
+    }
+}
+
+/* The position as text, for the `where` of field functions. */
+static void site_text(lua_State *L, site at, char *here, size_t size)
+{
+    if (at.where) {
+        snprintf(here, size, "%s", at.where);
+    } else {
+        luaL_where(L, at.level);
+        snprintf(here, size, "%s", lua_tostring(L, -1));
+        lua_pop(L, 1);
+    }
+    for (size_t len = strlen(here); len > 0 && (here[len - 1] == ' ' || here[len - 1] == ':'); len--)
+        here[len - 1] = '\0';
+    if (!here[0]) snprintf(here, size, "?");
+}
+
+/* Pass 2: commit key k; nothing here raises except on memory exhaustion,
+ * which leaves p consistent (references are replaced one at a time). */
+static void commit(lua_State *L, lcem_lua_params *p, size_t k, int idx, const pending *pk, const lcem_lua_params *base,
+                   const char *here)
+{
+    lcem_lua_field *f = &p->fields[k];
+    int newref = LUA_NOREF;
+    if (pk->given && pk->keep_ref) {
+        lua_getfield(L, idx, p->spec[k].key);
+        newref = luaL_ref(L, LUA_REGISTRYINDEX);
+        snprintf(f->where, sizeof f->where, "%s", here);
+    } else if (!pk->given && base && base->fields[k].ref != LUA_NOREF) {
+        lua_rawgeti(L, LUA_REGISTRYINDEX, base->fields[k].ref);
+        newref = luaL_ref(L, LUA_REGISTRYINDEX);
+        snprintf(f->where, sizeof f->where, "%s", base->fields[k].where);
+    }
+    if (f->ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, f->ref);
+    f->ref = newref;
+    if (pk->given)
+        p->values[k] = pk->v;
+    else if (base)
+        p->values[k] = base->values[k];
+    else
+        set_default(p, k);
+    p->given[k] = (unsigned char)pk->given;
+    if (p->spec[k].type == LCEM_PARAM_ENUM) set_enum_name(p, k);
+    if (p->spec[k].type == LCEM_PARAM_STRING && f->ref != LUA_NOREF) {
+        lua_rawgeti(L, LUA_REGISTRYINDEX, f->ref); /* the referenced string stays where it is */
+        p->values[k].s = lua_tostring(L, -1);
+        lua_pop(L, 1);
+    }
+    p->values[k].is_field = p->spec[k].type == LCEM_PARAM_FIELD2 && f->ref != LUA_NOREF;
+    if (p->values[k].is_field) p->any_function = 1;
 }
 
 void lcem_lua_params_read(lua_State *L, lcem_lua_params *p, int idx, const lcem_lua_params *base, int level,
@@ -360,82 +434,19 @@ void lcem_lua_params_read(lua_State *L, lcem_lua_params *p, int idx, const lcem_
     idx = lua_absindex(L, idx);
     int t = lua_type(L, idx);
     char val[64];
+    site at = {level, where};
     if (t != LUA_TNIL && t != LUA_TNONE && t != LUA_TTABLE)
         lcem_lua_raise(L, level, where, "%s: parameters must be a table, got %s", p->owner,
                        lcem_lua_describe(L, idx, val, sizeof val));
-
-    /* Pass 1: validate into Lua-owned scratch; may raise. */
     pending *pend = lua_newuserdatauv(L, (p->n ? p->n : 1) * sizeof *pend, 0);
     int scratch = lua_gettop(L);
     memset(pend, 0, (p->n ? p->n : 1) * sizeof *pend);
-    if (t == LUA_TTABLE) {
-        lua_pushnil(L);
-        while (lua_next(L, idx)) {
-            if (lua_type(L, -2) != LUA_TSTRING) {
-                char key[64];
-                lcem_lua_raise(L, level, where, "%s: keys must be names (key = value), got the key %s (= %s)",
-                               p->owner, lcem_lua_describe(L, -2, key, sizeof key),
-                               lcem_lua_describe(L, -1, val, sizeof val));
-            }
-            const char *key = lua_tostring(L, -2);
-            int k = find_key(p, key);
-            if (k < 0) unknown_key(L, p, key, lua_gettop(L), level, where);
-            check_value(L, p, (size_t)k, lua_gettop(L), &pend[k], level, where);
-            lua_pop(L, 1);
-        }
-    }
-    if (!base) {
-        for (size_t k = 0; k < p->n; k++) {
-            const lcem_param_spec *s = &p->spec[k];
-            if ((s->flags & LCEM_PARAM_REQUIRED) && !pend[k].given)
-                lcem_lua_raise(L, level, where, "%s: required key '%s' is missing (%s, %s)", p->owner, s->key,
-                               unit_of(s), s->doc ? s->doc : "no description");
-        }
-    }
-
-    /* Pass 2: commit; nothing below raises except on memory exhaustion,
-     * which leaves p consistent (refs are replaced one at a time). */
+    if (t == LUA_TTABLE) read_pending(L, p, idx, pend, at);
+    if (!base) check_required(L, p, pend, at);
     char here[LCEM_LUA_WHERE_MAX];
-    if (where) {
-        snprintf(here, sizeof here, "%s", where);
-    } else {
-        luaL_where(L, level);
-        snprintf(here, sizeof here, "%s", lua_tostring(L, -1));
-        lua_pop(L, 1);
-    }
-    for (size_t len = strlen(here); len > 0 && (here[len - 1] == ' ' || here[len - 1] == ':'); len--)
-        here[len - 1] = '\0';
-    if (!here[0]) snprintf(here, sizeof here, "?");
+    site_text(L, at, here, sizeof here);
     p->any_function = 0;
-    for (size_t k = 0; k < p->n; k++) {
-        lcem_lua_field *f = &p->fields[k];
-        int newref = LUA_NOREF;
-        if (pend[k].given && pend[k].is_function) {
-            lua_getfield(L, idx, p->spec[k].key);
-            newref = luaL_ref(L, LUA_REGISTRYINDEX);
-            snprintf(f->where, sizeof f->where, "%s", here);
-        } else if (!pend[k].given && base && base->fields[k].ref != LUA_NOREF) {
-            lua_rawgeti(L, LUA_REGISTRYINDEX, base->fields[k].ref);
-            newref = luaL_ref(L, LUA_REGISTRYINDEX);
-            snprintf(f->where, sizeof f->where, "%s", base->fields[k].where);
-        }
-        if (f->ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, f->ref);
-        f->ref = newref;
-        if (pend[k].given) {
-            p->values[k] = pend[k].v;
-        } else if (base) {
-            p->values[k] = base->values[k];
-        } else {
-            set_default(p, k);
-        }
-        if (p->spec[k].type == LCEM_PARAM_ENUM) {
-            if (!lcem_enum_name(p->spec[k].choices, (int)p->values[k].i, p->enum_names[k], sizeof p->enum_names[k]))
-                p->enum_names[k][0] = '\0';
-            p->values[k].s = p->enum_names[k];
-        }
-        p->values[k].is_field = f->ref != LUA_NOREF;
-        if (p->values[k].is_field) p->any_function = 1;
-    }
+    for (size_t k = 0; k < p->n; k++) commit(L, p, k, idx, &pend[k], base, here);
     lua_remove(L, scratch);
 }
 
@@ -501,11 +512,16 @@ int lcem_lua_field_call(void *ud, const double X[2], double out[2], lcem_error *
     return rc;
 }
 
+void lcem_lua_params_set_thread(lcem_lua_params *p, lua_State *L)
+{
+    for (size_t k = 0; k < p->n; k++) p->fields[k].L = L;
+}
+
 int lcem_lua_params_bind(lcem_lua_params *p, lua_State *L, const double centre[2], lcem_error *err)
 {
     for (size_t k = 0; k < p->n; k++) {
         p->fields[k].L = L;
-        if (p->fields[k].ref == LUA_NOREF) continue;
+        if (!p->values[k].is_field) continue;
         double v[2];
         int rc = lcem_lua_field_call(&p->fields[k], centre, v, err);
         if (rc) return rc;

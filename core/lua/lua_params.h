@@ -19,7 +19,8 @@
  * string ("file:line"), if not NULL, is used instead (e.g. the position
  * recorded by a geometry helper).
  *
- * Rules, per type (after `nil` = "not given"):
+ * Rules, per type (after `nil` = "not given"; the range and vector rules
+ * are lcem_param_check's, core/plugin/schema.h, shared with C callers):
  *   REAL   a number, finite, in range ([min, max], open ends per the
  *          MIN_OPEN / MAX_OPEN flags);
  *   INT    a number with an integral value (3 or 3.0), in range;
@@ -27,7 +28,12 @@
  *   ENUM   a string, one of the choices;
  *   FIELD2 a table {a, b} of exactly two finite numbers, or a Lua function
  *          (X1, X2) -> a, b called later through lcem_lua_field_call;
- *          UNIT_VEC: normalised, a zero vector is an error.
+ *          UNIT_VEC: normalised, a zero vector is an error;
+ * and, in lcem's own schemas (schema.h):
+ *   STRING   a string (FILE: a non-empty file name); values[k].s points to
+ *            the Lua string, kept alive by the params userdata;
+ *   FUNCTION a Lua function (the caller reads it from the table);
+ *   ANY      anything: the key is declared, the caller checks the value.
  * Keys must be strings and declared; a missing REQUIRED key is an error;
  * other missing keys take the schema default (or, with a base, the base's
  * value).
@@ -37,6 +43,7 @@
 
 #include "lcem/common.h"
 #include "lcem/param.h"
+#include "plugin/schema.h" /* lcem_fmt_number, the host-only kinds */
 
 #include <lua.h>
 
@@ -47,7 +54,8 @@
 /* A FIELD2 function given in Lua; a valid lcem_field_fn user-data. */
 typedef struct lcem_lua_field {
     lua_State *L;   /* the thread to call in: set (lcem_lua_params_bind) before any call */
-    int ref;        /* registry reference of the function; LUA_NOREF = a constant */
+    int ref;        /* registry reference of the value this key keeps alive: a FIELD2
+                       function (then values[k].is_field) or a STRING; LUA_NOREF = none */
     int unit_vec;   /* normalise the result; zero is an error */
     const char *key;                /* schema key (plugin-owned, static) */
     const char *owner;              /* points to the owning lcem_lua_params' owner */
@@ -63,6 +71,7 @@ typedef struct lcem_lua_params {
     lcem_param_value *values;       /* n */
     lcem_lua_field *fields;         /* n; fields[k].ref != LUA_NOREF iff values[k].is_field */
     char (*enum_names)[64];         /* n; values[k].s points here for ENUM */
+    unsigned char *given;           /* n; 1 if the key was in the table last read */
     int any_function;               /* 1 if some FIELD2 value is a function */
 } lcem_lua_params;
 
@@ -78,6 +87,10 @@ lcem_lua_params *lcem_lua_params_new(lua_State *L, const lcem_param_spec *spec, 
 void lcem_lua_params_read(lua_State *L, lcem_lua_params *p, int idx, const lcem_lua_params *base, int level,
                           const char *where);
 
+/* Set the thread used by p's field functions (for calls made later by the
+ * core, e.g. when it re-evaluates them on another mesh). */
+void lcem_lua_params_set_thread(lcem_lua_params *p, lua_State *L);
+
 /* Set the thread used by p's field functions and evaluate each function's
  * value at `centre` (the sheet's centre, m) into values[k].v.  Returns 0 or
  * a negative error (never raises). */
@@ -92,10 +105,6 @@ int lcem_lua_field_call(void *ud, const double X[2], double out[2], lcem_error *
 /* Describe the Lua value at idx for a message: "7.9", "'abc'", "true",
  * "nil", "a table", "a function" (into buf, returns buf). */
 const char *lcem_lua_describe(lua_State *L, int idx, char *buf, size_t size);
-
-/* Shortest "%g"-style text that reads back as exactly v ("7.9", "1e-12",
- * "nan", "inf"). */
-const char *lcem_fmt_number(double v, char *buf, size_t size);
 
 /* Raise a Lua error "file:line: message": the position is `where`
  * ("file:line", no trailing colon) or, when NULL, luaL_where(L, level).  The message is formatted with vsnprintf (all printf formats). */

@@ -48,20 +48,7 @@
 #include "lcem/param.h"
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
-
-/* Check a parameter schema: keys non-empty, [A-Za-z_][A-Za-z0-9_]* and
- * unique; types known; REAL/INT ranges ordered (min <= max, NaN-free; INT
- * bounds integral); defaults inside their range (respecting MIN_OPEN /
- * MAX_OPEN) unless REQUIRED; BOOL default 0/1; ENUM choices non-empty,
- * unique, default index valid; FIELD2 default finite (non-zero if
- * UNIT_VEC); UNIT_VEC only on FIELD2.  `owner` names the schema's owner in
- * the message ("plugin /x.so: parameter 'mu_t': ..."). */
-int lcem_schema_check(const lcem_param_spec *params, size_t n, const char *owner, lcem_error *err);
-
-/* Number of choices of an ENUM spec and the k-th one (copied into buf,
- * NUL-terminated, truncated to size).  Return 0 if k is out of range. */
-int lcem_enum_count(const char *choices);
-int lcem_enum_name(const char *choices, int k, char *buf, size_t size);
+#include "plugin/schema.h" /* lcem_schema_check, lcem_enum_name */
 
 /* The result of loading one plugin file. */
 typedef struct lcem_plugin_handle {

@@ -18,13 +18,10 @@ int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error 
     lcem_scene *s = calloc(1, sizeof *s);
     if (!s) return alloc_fail(err, "a scene");
     s->opts = *opts;
-    int rc = lcem_mesh_init(&s->mesh, opts->size[0], opts->size[1], opts->cells[0], opts->cells[1], err);
+    s->pin = opts->pin != 0;
+    int rc = lcem_scene_opts_check(opts, err);
+    if (!rc) rc = lcem_mesh_init(&s->mesh, opts->size[0], opts->size[1], opts->cells[0], opts->cells[1], err);
     if (!rc) rc = lcem_quadrature_triangle(opts->quad_degree, &s->rule, err);
-    if (!rc && !(opts->stress_scale >= 0 && isfinite(opts->stress_scale)))
-        rc = lcem_error_set(err, LCEM_ERR_INVALID, "stress_scale = %g N/m must be finite and >= 0",
-                            opts->stress_scale);
-    if (!rc && (opts->threads < 0 || opts->threads > 64))
-        rc = lcem_error_set(err, LCEM_ERR_INVALID, "threads = %d must be in [0, 64]", opts->threads);
     if (rc) {
         free(s);
         return rc;
@@ -287,7 +284,7 @@ int lcem_scene_replace_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_
 int lcem_scene_set_pinning(lcem_scene *s, int on, lcem_error *err)
 {
     (void)err;
-    s->pin = on != 0;
+    s->pin = s->opts.pin = on != 0;
     drop_map(s);
     return LCEM_OK;
 }

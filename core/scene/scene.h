@@ -10,6 +10,7 @@
 
 #include "lcem/common.h"
 #include "lcem/energy.h"
+#include "lcem/param.h"
 #include "lcem/solver.h"
 
 #ifndef LCEM_MAX_TERMS
@@ -18,18 +19,57 @@
 
 typedef struct lcem_scene lcem_scene;
 
-/* Scene settings.  Defaults (use LCEM_SCENE_OPTS_DEFAULT): the paper's sheet
- * 10 mm x 4 mm on 400 x 160 cells, degree-4 quadrature, all cores. */
+/* Scene settings.  Defaults (LCEM_SCENE_OPTS_DEFAULT): the paper's sheet
+ * 10 mm x 4 mm on 400 x 160 cells, degree-4 quadrature, all cores.  The
+ * schema of these settings (keys, ranges, docs) is lcem_scene_schema. */
 typedef struct lcem_scene_opts {
     double size[2];      /* l1, l2: reference rectangle (m) */
     int cells[2];        /* nx, ny squares, each split into two triangles */
     int quad_degree;     /* exactness degree of the triangle rule: 2, 4, 6, 8 ... */
     int threads;         /* assembly threads; 0 = one per core */
     double stress_scale; /* sigma of the stopping rule (N/m); 0 = the largest
-                            mu_t among the terms, or 1 N/m if none */
+                            stress scale the terms declare (lcem_energy_ops.stress_key),
+                            or 1 N/m if none */
+    int levels;          /* coarse-to-fine levels of a solve that does not say
+                            (lcem_solve_opts.levels = 0); 1 = none */
+    int pin;             /* 1: pin the six rigid-body motions (lcem_scene_set_pinning) */
 } lcem_scene_opts;
 
-#define LCEM_SCENE_OPTS_DEFAULT {{10e-3, 4e-3}, {400, 160}, 4, 0, 0.0}
+#define LCEM_SCENE_OPTS_DEFAULT                                                                     \
+    {.size = {10e-3, 4e-3}, .cells = {400, 160}, .quad_degree = 4, .threads = 0, .stress_scale = 0.0, \
+     .levels = 1, .pin = 0}
+
+/* The schema of a scene description: every key a front end accepts, in
+ * this order.  SIZE, CELLS, TERMS and BOUNDARY are structured (kind
+ * LCEM_PARAM_ANY: the front end reads them); the others map to fields of
+ * lcem_scene_opts (lcem_scene_opts_set).  lcem_scene_create checks its
+ * opts against the same ranges. */
+enum lcem_scene_key {
+    LCEM_SCENE_SIZE,
+    LCEM_SCENE_CELLS,
+    LCEM_SCENE_QUADRATURE,
+    LCEM_SCENE_THREADS,
+    LCEM_SCENE_STRESS_SCALE,
+    LCEM_SCENE_PIN,
+    LCEM_SCENE_LEVELS,
+    LCEM_SCENE_TERMS,
+    LCEM_SCENE_BOUNDARY,
+    LCEM_SCENE_NKEYS
+};
+extern const lcem_param_spec lcem_scene_schema[LCEM_SCENE_NKEYS];
+
+/* Copy the scalar keys of validated values (schema order) into o. */
+void lcem_scene_opts_set(lcem_scene_opts *o, const lcem_param_value v[LCEM_SCENE_NKEYS]);
+
+/* Check o against the schema's ranges, the mesh size limit and the levels
+ * (lcem_levels_check); "scene: 'threads' = 100 is out of range [0, 64] ...". */
+int lcem_scene_opts_check(const lcem_scene_opts *o, lcem_error *err);
+
+/* Can a solve run coarse-to-fine on `levels` levels from `cells`?  Every
+ * level must be a mesh: cells divisible by 2^(levels-1); and (refinement
+ * being exact only for the flat parametrisation the transfers use) the
+ * reference must be flat.  LCEM_ERR_INVALID naming levels and cells. */
+int lcem_levels_check(int levels, const int cells[2], int flat, lcem_error *err);
 
 /* Callbacks from the scene into the user (Lua).  They return 0, or a
  * negative code with err filled; they must not longjmp. */
@@ -154,52 +194,10 @@ typedef struct lcem_eval_result {
  * NULL) receives the full gradient dPi/dx (N). */
 int lcem_scene_evaluate(lcem_scene *s, lcem_eval_result *res, double *grad, lcem_error *err);
 
-/* ---- minimisation ------------------------------------------------------- */
-
-typedef struct lcem_solve_opts {
-    const lcem_solver_ops *backend;
-    const lcem_param_value *backend_values; /* schema order */
-    double gtol;      /* bound on the gradient norm (see lcem_problem.gnorm); default 1e-8 */
-    double ftol;      /* bound on the relative energy change per iteration; 0 = off */
-    long max_iter;    /* 0 = none */
-    long max_evals;   /* 0 = none */
-    double max_time;  /* s, 0 = none */
-    const char *history_csv; /* NULL = none */
-    int progress;     /* 0 quiet, 1 progress on stderr */
-    const char *stage_name;  /* for messages and history */
-    const char *checkpoint;  /* file written every checkpoint_every s during the
-                                solve (atomically), or NULL */
-    double checkpoint_every; /* s */
-} lcem_solve_opts;
-
-/* Checkpoints: the control points of a running stage, with the mesh and the
- * stage name, written atomically (temp file + rename).  Loading checks the
- * mesh; stage (optional, >= 128 bytes) receives the stage name. */
-int lcem_scene_write_checkpoint(lcem_scene *s, const char *path, const char *stage, long iteration,
-                                const double *x, lcem_error *err);
-int lcem_scene_read_checkpoint(lcem_scene *s, const char *path, char *stage, size_t stage_size, long *iteration,
-                               lcem_error *err);
-
-typedef struct lcem_solve_result {
-    lcem_solver_result solver; /* status, counts, message */
-    lcem_eval_result energy;   /* at the final point */
-    double wall_time;          /* s */
-    long history_rows;
-    double reaction[4][3];     /* total force each edge exerts on the sheet (N),
-                                  edges in lcem_edge order */
-    long inadmissible;         /* evaluations at inadmissible points (+inf: an
-                                  inverted element) the backend had to back off from */
-} lcem_solve_result;
-
-int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r, lcem_error *err);
-
 /* Total reaction force (N) each prescribed edge exerts on the sheet at the
  * current configuration: the gradient at the constrained coordinates, i.e.
  * A^T lambda with lambda the constraint multipliers. */
 int lcem_scene_reactions(lcem_scene *s, double total[4][3], lcem_error *err);
-
-/* A readable name of a solver status ("converged (gradient)", ...). */
-const char *lcem_status_name(int status);
 
 /* Request that a running solve stop at its next report (async-signal-safe:
  * sets a flag). */

@@ -10,6 +10,7 @@
 #include "fem/mass.h"
 #include "io/vtu.h" /* lcem_outfile: atomic files */
 #include "scene/scene_impl.h"
+#include "solve/solve.h"
 
 typedef struct run {
     lcem_scene *s;
@@ -243,11 +244,8 @@ int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result 
     const lcem_solver_ops *b = o->backend;
     if (!b || !b->minimize || !b->create || !b->destroy)
         return lcem_error_set(err, LCEM_ERR_PLUGIN, "no usable backend given");
-    if (!(o->gtol > 0) || !isfinite(o->gtol))
-        return lcem_error_set(err, LCEM_ERR_INVALID, "gtol = %g must be finite and > 0", o->gtol);
-    if (!(o->ftol >= 0) || !(o->max_time >= 0) || o->max_iter < 0 || o->max_evals < 0)
-        return lcem_error_set(err, LCEM_ERR_INVALID, "ftol, max_time, max_iter and max_evals must be >= 0");
-    int rc = lcem_scene_need_map(s, err);
+    int rc = lcem_solve_opts_check(o, err);
+    if (!rc) rc = lcem_scene_need_map(s, err);
     if (rc) return rc;
     int any_edge = 0, nen = 0;
     for (int e = 0; e < 4; e++) any_edge |= s->edges[e].kind != 0;

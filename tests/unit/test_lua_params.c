@@ -4,6 +4,8 @@
  * and every error kind with the script's file:line in its message.
  */
 #include "lua/lua_params.h"
+#include "scene/scene.h"
+#include "solve/solve.h"
 #include "../common/test_util.h"
 
 #include <lauxlib.h>
@@ -24,6 +26,23 @@ static const lcem_param_spec spec[] = {
      .flags = LCEM_PARAM_REQUIRED, .doc = "anisotropy"},
 };
 #define NSPEC (sizeof spec / sizeof spec[0])
+
+/* lcem's own schemas may use the host-only kinds (plugin/schema.h) */
+static const lcem_param_spec host_spec[] = {
+    {.key = "name", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_REQUIRED, .doc = "a name"},
+    {.key = "file", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_FILE, .doc = "a file"},
+    {.key = "fn", .type = LCEM_PARAM_FUNCTION, .unit = "1", .doc = "a function(X1, X2) returning x"},
+    {.key = "any", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "anything"},
+    {.key = "n", .type = LCEM_PARAM_INT, .unit = "1", .def = 2, .min = 0, .max = 8, .doc = "a count"},
+};
+#define NHOST (sizeof host_spec / sizeof host_spec[0])
+
+static int l_host(lua_State *L)
+{
+    lcem_lua_params *p = lcem_lua_params_new(L, host_spec, NHOST, "solve");
+    lcem_lua_params_read(L, p, 1, NULL, 1, NULL);
+    return 1;
+}
 
 /* check(tbl [, base]) -> params userdata */
 static int l_check(lua_State *L)
@@ -69,6 +88,7 @@ int main(void)
     L = luaL_newstate();
     luaL_openlibs(L);
     lua_register(L, "check", l_check);
+    lua_register(L, "host", l_host);
 
     /* accepted values and defaults */
     const char *msg = run("return check{ a = 2, mu_t = 7.937, count = 4.0, mode = 'nematic', n0 = {3, 4} }");
@@ -152,6 +172,62 @@ int main(void)
     expect_error("return check{ mu_t = 2 }", "scenario.lua:1: term 'test': required key 'a' is missing (1, anisotropy)");
     expect_error("return check{ a = 2, 7 }", "keys must be names (key = value), got the key 1 (= 7)");
     expect_error("return check(5)", "parameters must be a table, got 5");
+
+    /* host-only kinds: strings kept alive, functions and structured values
+     * left to the caller, `given` per key */
+    msg = run("return host{ name = 'stage' .. 1, file = 'out/h.csv', fn = print, any = {1, {2}} }");
+    CHECK(msg == NULL);
+    if (!msg) {
+        lua_gc(L, LUA_GCCOLLECT, 0); /* the strings are referenced by the params, not only the table */
+        CHECK(last->values[0].s && strcmp(last->values[0].s, "stage1") == 0);
+        CHECK(last->values[1].s && strcmp(last->values[1].s, "out/h.csv") == 0);
+        CHECK(last->given[0] && last->given[1] && last->given[2] && last->given[3] && !last->given[4]);
+        CHECK(last->values[4].i == 2 && !last->any_function);
+    }
+    expect_error("return host{ name = 5 }", "scenario.lua:1: solve: 'name' must be a string, got 5");
+    expect_error("return host{ name = 'a', file = '' }", "solve: 'file' is an empty file name");
+    expect_error("return host{ name = 'a', file = 7 }", "solve: 'file' must be a file name (a string), got 7");
+    expect_error("return host{ name = 'a', fn = 1 }", "solve: 'fn' must be a function(X1, X2) returning x, got 1");
+    expect_error("return host{ file = 'x' }", "solve: required key 'name' is missing (a name)");
+    expect_error("return host{ name = 'a', n = 9 }", "solve: 'n' = 9 is out of range [0, 8] (a count)");
+    {
+        lcem_error err;
+        CHECK(lcem_schema_check_host(host_spec, NHOST, "test", &err) == 0);
+        CHECK(lcem_schema_check(host_spec, NHOST, "plugin x", &err) == LCEM_ERR_PLUGIN);
+        CHECK(strstr(err.msg, "plugin x: parameter 'name': unknown type 64") != NULL);
+        /* the C side checks values with the same rule and message */
+        lcem_param_value v[NHOST] = {{.s = "a"}, {.s = ""}, {.r = 0}, {.r = 0}, {.i = 2}};
+        CHECK(lcem_params_check(host_spec, NHOST, v, "solve", &err) == LCEM_ERR_INVALID);
+        CHECK(strstr(err.msg, "solve: 'file' is an empty file name") != NULL);
+        v[1].s = NULL;
+        v[4].i = 9;
+        CHECK(lcem_params_check(host_spec, NHOST, v, "solve", &err) == LCEM_ERR_INVALID);
+        CHECK(strstr(err.msg, "solve: 'n' = 9 is out of range [0, 8] (a count)") != NULL);
+        v[0].s = NULL;
+        v[4].i = 1;
+        CHECK(lcem_params_check(host_spec, NHOST, v, "solve", &err) == LCEM_ERR_INVALID);
+        CHECK(strstr(err.msg, "required key 'name' is missing") != NULL);
+        /* lcem's scene and solve schemas are well-formed, and the C structs are
+         * checked against them */
+        CHECK(lcem_schema_check_host(lcem_scene_schema, LCEM_SCENE_NKEYS, "scene", &err) == 0);
+        CHECK(lcem_schema_check_host(lcem_solve_schema, LCEM_SOLVE_NKEYS, "solve", &err) == 0);
+        lcem_scene_opts so = LCEM_SCENE_OPTS_DEFAULT;
+        CHECK(lcem_scene_opts_check(&so, &err) == 0);
+        so.threads = 65;
+        CHECK(lcem_scene_opts_check(&so, &err) == LCEM_ERR_INVALID);
+        CHECK(strstr(err.msg, "scene: 'threads' = 65 is out of range [0, 64]") != NULL);
+        so.threads = 0;
+        so.levels = 3;
+        so.cells[0] = 30;
+        CHECK(lcem_scene_opts_check(&so, &err) == LCEM_ERR_INVALID);
+        CHECK(strstr(err.msg, "levels = 3 needs cells divisible by 4; cells = 30x160") != NULL);
+        lcem_solver_ops b = {.name = "x"};
+        lcem_solve_opts o = {.backend = &b, .gtol = 1e-8};
+        CHECK(lcem_solve_opts_check(&o, &err) == 0);
+        o.ftol = 2;
+        CHECK(lcem_solve_opts_check(&o, &err) == LCEM_ERR_INVALID);
+        CHECK(strstr(err.msg, "solve: 'ftol' = 2 is out of range [0, 1]") != NULL);
+    }
 
     lua_close(L);
     return test_summary("test_lua_params");

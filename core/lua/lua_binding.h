@@ -1,0 +1,153 @@
+/*
+ * core/lua/lua_binding.h - what the files of the `lcem` Lua module share
+ * (not a public header): the userdata types, the host lookup and the small
+ * helpers.  One file per concern:
+ *
+ *   lua_module.c           registration, package paths, lcem.mkdir
+ *   lua_term.c             lcem.term descriptors
+ *   lua_scene.c            lcem.scene and the scene methods
+ *   lua_boundary.c         boundary tables, edge curves, scene:set_boundary
+ *   lua_solve.c            scene:solve (and its result table)
+ *   lua_scenario_params.c  lcem.parameters (the scenario's --set keys)
+ *   lua_params.c           the one validator: Lua tables against schemas
+ *   lua_output.c           scene:write, scene:write_pvd
+ *
+ * Binding-layer rules (STYLE habit 4): errors are raised with
+ * lcem_lua_raise ("file:line: ..."), and only while no C resource is live
+ * outside a userdata with __gc.
+ */
+#ifndef LCEM_LUA_BINDING_H
+#define LCEM_LUA_BINDING_H
+
+#include "lua/lua_lcem.h"
+#include "lua/lua_params.h"
+#include "scene/scene.h"
+
+#include <lua.h>
+
+#define LCEM_LUA_TERM_MT "lcem.term"
+#define LCEM_LUA_SCENE_MT "lcem.scene"
+
+/* Raise at an explicit "file:line" (no trailing colon). */
+#define RAISE_AT(L, at, ...) lcem_lua_raise((L), 0, (at), __VA_ARGS__)
+
+extern const char *const lcem_lua_edge_names[4]; /* "left", "right", "bottom", "top" */
+
+/* ---- terms (lua_term.c) ------------------------------------------------- */
+
+/* A term descriptor: uservalue 1 holds its validated lcem.params. */
+typedef struct lcem_lua_term {
+    const lcem_energy_ops *ops; /* registry-owned */
+    char label[64];
+    char where[LCEM_LUA_WHERE_MAX];
+} lcem_lua_term;
+
+int lcem_lua_term_new(lua_State *L);     /* lcem.term(name, params [, label]) */
+int lcem_lua_term_tostring(lua_State *L);
+
+/* ---- scenes (lua_scene.c) ----------------------------------------------- */
+
+struct lcem_lua_scene;
+
+/* The user data of an edge curve callback (lcem_curve_fn). */
+typedef struct lcem_lua_curve {
+    struct lcem_lua_scene *sc;
+    int edge;
+    int slope;
+} lcem_lua_curve;
+
+/* What the binding remembers of an edge: the Lua functions (registry
+ * references owned by the scene userdata) and where they were given. */
+typedef struct lcem_lua_edge {
+    int kind; /* lcem_bc_kind */
+    int gamma_ref, slope_ref;
+    char where[LCEM_LUA_WHERE_MAX];
+    char name[64];
+    lcem_lua_curve gamma_ctx, slope_ctx;
+} lcem_lua_edge;
+
+/* A scene userdata; uservalue 1: { [k] = lcem.params of term k (current) }. */
+typedef struct lcem_lua_scene {
+    lcem_scene *s;        /* NULL: empty or closed; MUST stay the first member (lua_output.c) */
+    lcem_lua_host *host;
+    lua_State *L;         /* the thread of the current method call */
+    lcem_scene_opts opts; /* as created (cells, size, levels, pin ...) */
+    lcem_lua_edge edge[4];
+    int nterms;
+    int curved;           /* 1 once scene:set_reference gave a curved reference */
+    int record;           /* index into host->record.scenes, or -1 */
+    char where[LCEM_LUA_WHERE_MAX];
+} lcem_lua_scene;
+
+/* Register the scene metatable with its methods (called once by the module). */
+void lcem_lua_scene_register(lua_State *L);
+
+/* The scene at idx (raises if closed); remembers L as the current thread. */
+lcem_lua_scene *lcem_lua_check_scene(lua_State *L, int idx);
+
+/* Push a new scene userdata in its empty state (s = NULL) and return it. */
+lcem_lua_scene *lcem_lua_scene_push(lua_State *L, lcem_lua_host *host, const lcem_scene_opts *opts, const char *where);
+
+/* Destroy the C scene and drop the edge references (idempotent). */
+void lcem_lua_scene_release(lua_State *L, lcem_lua_scene *sc);
+
+/* Bind p's field functions to L and the sheet's centre and fill the
+ * callback arrays of lcem_scene_add_term / set_term_params (64 entries).
+ * Returns 0 or a negative error (err filled); never raises. */
+int lcem_lua_scene_bind_params(lua_State *L, lcem_lua_scene *sc, lcem_lua_params *p, lcem_field_fn *fns, void **uds,
+                               lcem_error *err);
+
+/* Push { total, terms = {label = J}, gnorm, admissible } and fill rec (may be NULL). */
+void lcem_lua_push_energy(lua_State *L, lcem_lua_scene *sc, const lcem_eval_result *res, lcem_rec_energy *rec);
+
+/* A Lua-owned array of 3 per control point (pushed; collected with the stack). */
+double *lcem_lua_grad_buffer(lua_State *L, lcem_lua_scene *sc);
+
+/* Coarse-to-fine continuation needs every level to be a mesh: cells
+ * divisible by 2^(levels-1), and a flat reference.  Raises at `at`. */
+void lcem_lua_check_levels(lua_State *L, int levels, const int cells[2], int curved, const char *owner, const char *at);
+
+/* ---- boundary (lua_boundary.c) ------------------------------------------ */
+
+/* A validated boundary entry before it is installed. */
+typedef struct lcem_lua_bc {
+    int kind;
+    int curve_idx, slope_idx; /* stack indices of the functions (0 = none) */
+    char where[LCEM_LUA_WHERE_MAX];
+    char name[64];
+} lcem_lua_bc;
+
+/* Validate the boundary value at idx for edge e ("free", nil or a table);
+ * the curve and slope functions are pushed and stay on the stack. */
+void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], lcem_lua_bc *b, const char *scene_at);
+
+/* Validate the `boundary` table at idx (nil: every edge free) into bc[4];
+ * pushes the functions. */
+void lcem_lua_boundary_read_all(lua_State *L, int idx, const double size[2], lcem_lua_bc bc[4], const char *owner,
+                                const char *at);
+
+/* Give the scene its edges from bc (functions at their stack indices):
+ * registry references, then lcem_scene_set_edge.  Raises on error. */
+void lcem_lua_boundary_install(lua_State *L, lcem_lua_scene *sc, const lcem_lua_bc bc[4]);
+
+/* Copy src's edges into dst (new references to the same functions). */
+void lcem_lua_boundary_copy(lua_State *L, lcem_lua_scene *dst, const lcem_lua_scene *src, const char *owner);
+
+/* "free", "positioned", "clamped" */
+const char *lcem_lua_bc_kind_name(int kind);
+
+int lcem_lua_scene_set_boundary(lua_State *L); /* scene:set_boundary{...} */
+
+/* ---- solve and parameters ----------------------------------------------- */
+
+int lcem_lua_scene_solve(lua_State *L); /* scene:solve{...} (lua_solve.c) */
+int lcem_lua_parameters(lua_State *L);  /* lcem.parameters{...} (lua_scenario_params.c) */
+
+/* ---- module (lua_module.c) ---------------------------------------------- */
+
+lcem_lua_host *lcem_lua_get_host(lua_State *L);
+
+/* Append one zeroed element to the array p of *n elements (raises on OOM). */
+void *lcem_lua_grow(lua_State *L, void *p, size_t *n, size_t elem);
+
+#endif

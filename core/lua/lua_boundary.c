@@ -1,0 +1,301 @@
+/*
+ * core/lua/lua_boundary.c - boundary conditions from Lua: the boundary
+ * table of lcem.scene, the edge curves called back by the core, and
+ * scene:set_boundary.
+ *
+ *   B = "free" | { kind = "positioned" | "clamped",
+ *                  curve = function(s, X1, X2) return x, y, z end,
+ *                  slope = function(s, X1, X2) return dx, dy, dz end (clamped only),
+ *                  length = l (must equal the edge length to 1e-12 rel.),
+ *                  name = "arc", where = "file:line" (set by helpers) }
+ *   s is the reference arc length along the edge (with X2 on left/right,
+ *   with X1 on bottom/top).  Edges not given are free.
+ *
+ *   scene:set_boundary{ left = B, ... }   new curves for the named edges (a
+ *       stage; continuation); the others are kept.  The next evaluate or
+ *       solve moves the constrained points.
+ */
+#include "lua/lua_binding.h"
+
+#include <lauxlib.h>
+#include <math.h>
+#include <string.h>
+
+/* The keys of a boundary descriptor, in this order. */
+enum { B_KIND, B_CURVE, B_SLOPE, B_LENGTH, B_NAME, B_WHERE, B_NKEYS };
+
+static const lcem_param_spec boundary_schema[B_NKEYS] = {
+    [B_KIND] = {.key = "kind", .type = LCEM_PARAM_ENUM, .unit = "1", .choices = "positioned|clamped",
+                .flags = LCEM_PARAM_REQUIRED, .doc = "\"positioned\" or \"clamped\""},
+    [B_CURVE] = {.key = "curve", .type = LCEM_PARAM_FUNCTION, .unit = "m", .flags = LCEM_PARAM_REQUIRED,
+                 .doc = "a function(s, X1, X2) returning x, y, z"},
+    [B_SLOPE] = {.key = "slope", .type = LCEM_PARAM_FUNCTION, .unit = "1",
+                 .doc = "a function(s, X1, X2) returning dx, dy, dz"},
+    [B_LENGTH] = {.key = "length", .type = LCEM_PARAM_REAL, .unit = "m", .def = 1, .min = 0, .max = INFINITY,
+                  .flags = LCEM_PARAM_MIN_OPEN, .doc = "the curve's arc length: the edge's length"},
+    [B_NAME] = {.key = "name", .type = LCEM_PARAM_STRING, .unit = "1", .doc = "the curve's name, e.g. \"arc\""},
+    [B_WHERE] = {.key = "where", .type = LCEM_PARAM_STRING, .unit = "1",
+                 .doc = "\"file:line\" where the descriptor was made"},
+};
+
+static const char *const edge_keys[] = {"left", "right", "bottom", "top", NULL};
+
+const char *lcem_lua_bc_kind_name(int k)
+{
+    return k == LCEM_BC_CLAMPED ? "clamped" : k == LCEM_BC_POSITIONED ? "positioned" : "free";
+}
+
+static void edge_point(const lcem_lua_scene *sc, int e, double s, double X[2])
+{
+    switch (e) {
+    case LCEM_EDGE_LEFT: X[0] = 0.0, X[1] = s; break;
+    case LCEM_EDGE_RIGHT: X[0] = sc->opts.size[0], X[1] = s; break;
+    case LCEM_EDGE_BOTTOM: X[0] = s, X[1] = 0.0; break;
+    default: X[0] = s, X[1] = sc->opts.size[1]; break;
+    }
+}
+
+/* Check the values the curve returned (3 finite numbers above top). */
+static int curve_results(lua_State *L, int top, const lcem_lua_curve *c, double s, const double X[2], double out[3],
+                         lcem_error *err)
+{
+    const lcem_lua_edge *e = &c->sc->edge[c->edge];
+    const char *what = c->slope ? "slope" : "curve";
+    const char *kind = e->kind == LCEM_BC_CLAMPED ? "clamped" : "positioned";
+    char sb[40], x1[40], x2[40], got[64];
+    lcem_fmt_number(s, sb, sizeof sb);
+    lcem_fmt_number(X[0], x1, sizeof x1);
+    lcem_fmt_number(X[1], x2, sizeof x2);
+    int nret = lua_gettop(L) - top;
+    if (nret != 3)
+        return lcem_error_set(err, LCEM_ERR_CALLBACK,
+                              "boundary '%s' (%s%s%s, given at %s): %s returned %d value%s at s = %s (X = (%s, %s)); "
+                              "expected 3 numbers (x, y, z)",
+                              lcem_lua_edge_names[c->edge], kind, e->name[0] ? " " : "", e->name, e->where, what, nret,
+                              nret == 1 ? "" : "s", sb, x1, x2);
+    for (int k = 0; k < 3; k++) {
+        int i = top + 1 + k;
+        if (lua_type(L, i) != LUA_TNUMBER || !isfinite(lua_tonumber(L, i)))
+            return lcem_error_set(err, LCEM_ERR_CALLBACK,
+                                  "boundary '%s' (%s%s%s, given at %s): %s returned %s as value %d at s = %s (X = "
+                                  "(%s, %s)); expected a finite number",
+                                  lcem_lua_edge_names[c->edge], kind, e->name[0] ? " " : "", e->name, e->where, what,
+                                  lcem_lua_describe(L, i, got, sizeof got), k + 1, sb, x1, x2);
+        out[k] = lua_tonumber(L, i);
+    }
+    return 0;
+}
+
+/* lcem_curve_fn: call the edge's Lua curve (or slope) with (s, X1, X2). */
+static int curve_call(void *ud, double s, double out[3], lcem_error *err)
+{
+    lcem_lua_curve *c = ud;
+    lcem_lua_scene *sc = c->sc;
+    lua_State *L = sc->L;
+    const lcem_lua_edge *e = &sc->edge[c->edge];
+    const char *what = c->slope ? "slope" : "curve";
+    double X[2];
+    edge_point(sc, c->edge, s, X);
+    if (!L || !lua_checkstack(L, 8))
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "boundary '%s': no Lua state for the %s",
+                              lcem_lua_edge_names[c->edge], what);
+    int top = lua_gettop(L);
+    lua_rawgeti(L, LUA_REGISTRYINDEX, c->slope ? e->slope_ref : e->gamma_ref);
+    lua_pushnumber(L, s);
+    lua_pushnumber(L, X[0]);
+    lua_pushnumber(L, X[1]);
+    int rc;
+    if (lua_pcall(L, 3, LUA_MULTRET, 0) != LUA_OK) {
+        const char *msg = lua_tostring(L, -1);
+        char sb[40];
+        rc = lcem_error_set(err, LCEM_ERR_CALLBACK, "boundary '%s' (%s%s%s, given at %s): %s failed at s = %s: %s",
+                            lcem_lua_edge_names[c->edge], e->kind == LCEM_BC_CLAMPED ? "clamped" : "positioned",
+                            e->name[0] ? " " : "", e->name, e->where, what, lcem_fmt_number(s, sb, sizeof sb),
+                            msg ? msg : "(error object is not a string)");
+    } else {
+        rc = curve_results(L, top, c, s, X, out, err);
+    }
+    lua_settop(L, top);
+    return rc;
+}
+
+/* A boundary table: its `where` first (a helper records it), since every
+ * later error points there. */
+static void read_where(lua_State *L, int idx, char *where, size_t size, const char *owner, const char *scene_at)
+{
+    char val[64];
+    if (lua_getfield(L, idx, "where") == LUA_TSTRING)
+        snprintf(where, size, "%s", lua_tostring(L, -1));
+    else if (!lua_isnil(L, -1))
+        RAISE_AT(L, scene_at, "%s: 'where' must be a string \"file:line\", got %s", owner,
+                 lcem_lua_describe(L, -1, val, sizeof val));
+    lua_pop(L, 1);
+}
+
+void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], lcem_lua_bc *b, const char *scene_at)
+{
+    char val[64], owner[64], a[40], c[40];
+    idx = lua_absindex(L, idx);
+    memset(b, 0, sizeof *b);
+    snprintf(b->where, sizeof b->where, "%s", scene_at);
+    snprintf(owner, sizeof owner, "boundary '%s'", lcem_lua_edge_names[e]);
+    int t = lua_type(L, idx);
+    if (t == LUA_TNIL || (t == LUA_TSTRING && strcmp(lua_tostring(L, idx), "free") == 0)) {
+        b->kind = LCEM_BC_FREE;
+        return;
+    }
+    if (t == LUA_TSTRING)
+        RAISE_AT(L, scene_at, "%s: %s is not a boundary condition; use \"free\" or a table { kind = \"positioned\" | "
+                 "\"clamped\", curve = function(s, X1, X2) ... end }",
+                 owner, lcem_lua_describe(L, idx, val, sizeof val));
+    if (t != LUA_TTABLE)
+        RAISE_AT(L, scene_at, "%s: must be \"free\" or a table, got %s", owner, lcem_lua_describe(L, idx, val, sizeof val));
+    read_where(L, idx, b->where, sizeof b->where, owner, scene_at);
+    const char *at = b->where;
+    lcem_lua_params *p = lcem_lua_params_new(L, boundary_schema, B_NKEYS, owner);
+    lcem_lua_params_read(L, p, idx, NULL, 0, at);
+    b->kind = p->values[B_KIND].i == 1 ? LCEM_BC_CLAMPED : LCEM_BC_POSITIONED;
+    if (p->values[B_NAME].s) snprintf(b->name, sizeof b->name, "%s", p->values[B_NAME].s);
+    if (p->given[B_SLOPE] && b->kind != LCEM_BC_CLAMPED)
+        RAISE_AT(L, at, "%s: 'slope' is given for a positioned edge; use kind = \"clamped\" to prescribe the slope",
+                 owner);
+    if (p->given[B_LENGTH]) {
+        double len = p->values[B_LENGTH].r, ref = e <= LCEM_EDGE_RIGHT ? size[1] : size[0];
+        if (!(fabs(len - ref) <= 1e-12 * ref))
+            RAISE_AT(L, at, "%s: arc length %s differs from the %s edge's length %s", owner,
+                     lcem_fmt_number(len, a, sizeof a), lcem_lua_edge_names[e], lcem_fmt_number(ref, c, sizeof c));
+    }
+    lua_pop(L, 1); /* the params */
+    lua_getfield(L, idx, "curve");
+    b->curve_idx = lua_gettop(L); /* left on the stack for the caller */
+    if (b->kind == LCEM_BC_CLAMPED && lua_getfield(L, idx, "slope") == LUA_TFUNCTION)
+        b->slope_idx = lua_gettop(L);
+    else if (b->kind == LCEM_BC_CLAMPED)
+        lua_pop(L, 1);
+}
+
+void lcem_lua_boundary_read_all(lua_State *L, int idx, const double size[2], lcem_lua_bc bc[4], const char *owner,
+                                const char *at)
+{
+    char val[64], what[96];
+    idx = lua_absindex(L, idx);
+    int ty = lua_type(L, idx);
+    if (ty != LUA_TNIL && ty != LUA_TNONE && ty != LUA_TTABLE)
+        RAISE_AT(L, at, "%s: 'boundary' must be a table { left = ..., right = ..., bottom = ..., top = ... }, got %s", owner,
+                 lcem_lua_describe(L, idx, val, sizeof val));
+    snprintf(what, sizeof what, "%s: boundary", owner);
+    if (ty == LUA_TTABLE) lcem_lua_check_keys(L, idx, edge_keys, what, at);
+    for (int e = 0; e < 4; e++) {
+        if (ty == LUA_TTABLE)
+            lua_getfield(L, idx, lcem_lua_edge_names[e]);
+        else
+            lua_pushnil(L);
+        lcem_lua_boundary_read(L, lua_gettop(L), e, size, &bc[e], at);
+        /* the curve/slope functions stay on the stack above the value */
+    }
+}
+
+static void unref_edge(lua_State *L, lcem_lua_edge *b)
+{
+    if (b->gamma_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, b->gamma_ref);
+    if (b->slope_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, b->slope_ref);
+    b->gamma_ref = b->slope_ref = LUA_NOREF;
+}
+
+/* The binding's record of edge e from a validated entry (new references). */
+static void set_record(lua_State *L, lcem_lua_scene *sc, int e, const lcem_lua_bc *bc)
+{
+    lcem_lua_edge *b = &sc->edge[e];
+    b->kind = bc->kind;
+    snprintf(b->where, sizeof b->where, "%s", bc->where);
+    snprintf(b->name, sizeof b->name, "%s", bc->name);
+    b->gamma_ref = b->slope_ref = LUA_NOREF;
+    b->gamma_ctx = (lcem_lua_curve){sc, e, 0};
+    b->slope_ctx = (lcem_lua_curve){sc, e, 1};
+    if (b->kind == LCEM_BC_FREE) return;
+    lua_pushvalue(L, bc->curve_idx);
+    b->gamma_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+    if (bc->slope_idx) {
+        lua_pushvalue(L, bc->slope_idx);
+        b->slope_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+    }
+}
+
+/* Hand edge e of sc to the scene (replace: a new stage's curve). */
+static int give_edge(lcem_lua_scene *sc, int e, int replace, lcem_error *err)
+{
+    lcem_lua_edge *b = &sc->edge[e];
+    int free_edge = b->kind == LCEM_BC_FREE, slope = b->slope_ref != LUA_NOREF;
+    lcem_curve_fn g = free_edge ? NULL : curve_call, sl = slope ? curve_call : NULL;
+    void *gu = free_edge ? NULL : &b->gamma_ctx, *su = slope ? &b->slope_ctx : NULL;
+    return replace ? lcem_scene_replace_edge(sc->s, (lcem_edge)e, (lcem_bc_kind)b->kind, g, gu, sl, su, err)
+                   : lcem_scene_set_edge(sc->s, (lcem_edge)e, (lcem_bc_kind)b->kind, g, gu, sl, su, err);
+}
+
+void lcem_lua_boundary_install(lua_State *L, lcem_lua_scene *sc, const lcem_lua_bc bc[4])
+{
+    lcem_error err;
+    lcem_error_clear(&err);
+    for (int e = 0; e < 4; e++) {
+        set_record(L, sc, e, &bc[e]);
+        if (sc->edge[e].kind == LCEM_BC_FREE) continue;
+        if (give_edge(sc, e, 0, &err))
+            RAISE_AT(L, sc->edge[e].where, "boundary '%s': %s", lcem_lua_edge_names[e], err.msg);
+    }
+}
+
+void lcem_lua_boundary_copy(lua_State *L, lcem_lua_scene *dst, const lcem_lua_scene *src, const char *owner)
+{
+    lcem_error err;
+    lcem_error_clear(&err);
+    for (int e = 0; e < 4; e++) {
+        const lcem_lua_edge *b = &src->edge[e];
+        lcem_lua_edge *c = &dst->edge[e];
+        *c = *b;
+        c->gamma_ref = c->slope_ref = LUA_NOREF;
+        c->gamma_ctx = (lcem_lua_curve){dst, e, 0};
+        c->slope_ctx = (lcem_lua_curve){dst, e, 1};
+        if (b->kind == LCEM_BC_FREE) continue;
+        lua_rawgeti(L, LUA_REGISTRYINDEX, b->gamma_ref);
+        c->gamma_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+        if (b->slope_ref != LUA_NOREF) {
+            lua_rawgeti(L, LUA_REGISTRYINDEX, b->slope_ref);
+            c->slope_ref = luaL_ref(L, LUA_REGISTRYINDEX);
+        }
+        if (give_edge(dst, e, 0, &err))
+            RAISE_AT(L, c->where, "%s: boundary '%s': %s", owner, lcem_lua_edge_names[e], err.msg);
+    }
+}
+
+int lcem_lua_scene_set_boundary(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    char at[LCEM_LUA_WHERE_MAX], val[64];
+    lcem_lua_where(L, 1, at, sizeof at);
+    if (lua_type(L, 2) != LUA_TTABLE)
+        return RAISE_AT(L, at, "scene:set_boundary: expects a table { left = ..., right = ..., bottom = ..., top = ... }, "
+                        "got %s", lcem_lua_describe(L, 2, val, sizeof val));
+    lua_settop(L, 2);
+    luaL_checkstack(L, 24, "scene:set_boundary");
+    lcem_lua_check_keys(L, 2, edge_keys, "scene:set_boundary", at);
+    lcem_lua_bc bc[4];
+    int given[4];
+    for (int e = 0; e < 4; e++) {
+        given[e] = lua_getfield(L, 2, lcem_lua_edge_names[e]) != LUA_TNIL;
+        lcem_lua_boundary_read(L, lua_gettop(L), e, sc->opts.size, &bc[e], at);
+    }
+    lcem_error err;
+    lcem_error_clear(&err);
+    for (int e = 0; e < 4; e++) {
+        if (!given[e]) continue;
+        lcem_lua_edge old = sc->edge[e];
+        set_record(L, sc, e, &bc[e]);
+        if (give_edge(sc, e, 1, &err)) {
+            unref_edge(L, &sc->edge[e]); /* the scene keeps the old edge: restore its record */
+            sc->edge[e] = old;
+            return RAISE_AT(L, bc[e].where, "scene:set_boundary: boundary '%s': %s", lcem_lua_edge_names[e], err.msg);
+        }
+        unref_edge(L, &old);
+    }
+    return 0;
+}

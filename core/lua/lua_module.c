@@ -1,0 +1,138 @@
+/*
+ * core/lua/lua_module.c - the `lcem` Lua module: registration, the share
+ * directories on package.path, lcem.mkdir, and the host lookup the other
+ * binding files use (see lua_binding.h for the file map, lua_lcem.h for
+ * the API).
+ *
+ *   lcem.version -> "0.1.0"
+ *   lcem.term(...)        lua_term.c
+ *   lcem.scene{...}       lua_scene.c (methods: lua_scene.c, lua_boundary.c,
+ *                         lua_solve.c, lua_output.c)
+ *   lcem.parameters{...}  lua_scenario_params.c
+ *   lcem.mkdir(dir)       create dir and its missing parents (no shell)
+ */
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE
+#endif
+#include "lua/lua_binding.h"
+
+#include "io/outfile.h"
+#include "plugin/plugin_loader.h"
+
+#include <lauxlib.h>
+#include <lualib.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define HOST_KEY "lcem.host"
+
+const char *const lcem_lua_edge_names[4] = {"left", "right", "bottom", "top"};
+
+lcem_lua_host *lcem_lua_get_host(lua_State *L)
+{
+    lua_getfield(L, LUA_REGISTRYINDEX, HOST_KEY);
+    lcem_lua_host *h = lua_touserdata(L, -1);
+    lua_pop(L, 1);
+    if (!h) luaL_error(L, "lcem: the module was not opened by the lcem host");
+    return h;
+}
+
+void *lcem_lua_grow(lua_State *L, void *p, size_t *n, size_t elem)
+{
+    void *q = realloc(p, (*n + 1) * elem);
+    if (!q) luaL_error(L, "lcem: out of memory");
+    memset((char *)q + *n * elem, 0, elem);
+    (*n)++;
+    return q;
+}
+
+void lcem_run_record_free(lcem_run_record *r)
+{
+    free(r->params);
+    free(r->scenes);
+    free(r->solves);
+    memset(r, 0, sizeof *r);
+}
+
+const char *lcem_lua_status_key(int status)
+{
+    switch (status) {
+    case LCEM_RUNNING: return "running";
+    case LCEM_CONVERGED_GRAD: return "converged-gradient";
+    case LCEM_CONVERGED_ENERGY: return "converged-energy";
+    case LCEM_STOP_MAXITER: return "max-iterations";
+    case LCEM_STOP_MAXEVAL: return "max-evaluations";
+    case LCEM_STOP_TIME: return "max-time";
+    case LCEM_STOP_INTERRUPTED: return "interrupted";
+    case LCEM_FAIL_STALLED: return "failed-stalled";
+    case LCEM_FAIL_NONFINITE: return "failed-nonfinite";
+    case LCEM_FAIL_LINALG: return "failed-linalg";
+    case LCEM_FAIL_BACKEND: return "failed-backend";
+    default: return status < 0 ? "failed" : "unknown";
+    }
+}
+
+/* lcem.mkdir(dir): create dir and its missing parents (no shell: a path
+ * is never interpreted).  Errors name the directory. */
+static int l_mkdir(lua_State *L)
+{
+    size_t len;
+    const char *dir = luaL_checklstring(L, 1, &len);
+    if (strlen(dir) != len) return luaL_error(L, "lcem.mkdir: directory name contains a NUL byte");
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_mkdirs(dir, "files", &err)) return luaL_error(L, "lcem.mkdir: %s", err.msg);
+    return 0;
+}
+
+/* ---- registration --------------------------------------------------------- */
+
+static const luaL_Reg module_fns[] = {
+    {"term", lcem_lua_term_new},
+    {"parameters", lcem_lua_parameters},
+    {"mkdir", l_mkdir},
+    {NULL, NULL},
+};
+
+static int open_lcem(lua_State *L)
+{
+    if (luaL_newmetatable(L, LCEM_LUA_TERM_MT)) {
+        lua_pushcfunction(L, lcem_lua_term_tostring);
+        lua_setfield(L, -2, "__tostring");
+    }
+    lua_pop(L, 1);
+    luaL_newlib(L, module_fns);
+    lcem_lua_scene_register(L); /* the scene metatable; sets lcem.scene in the table on top */
+    lua_pushliteral(L, LCEM_VERSION_STRING);
+    lua_setfield(L, -2, "version");
+    return 1;
+}
+
+#if defined(LCEM_INSTALL_SHARE_DIR) || defined(LCEM_SOURCE_SHARE_DIR)
+static void prepend_path(lua_State *L, const char *dir)
+{
+    lua_getglobal(L, "package");
+    lua_getfield(L, -1, "path");
+    lua_pushfstring(L, "%s/?.lua;%s/?/init.lua;%s", dir, dir, lua_tostring(L, -1));
+    lua_setfield(L, -3, "path");
+    lua_pop(L, 2);
+}
+#endif
+
+void lcem_lua_open(lua_State *L, lcem_lua_host *host)
+{
+    lua_pushlightuserdata(L, host);
+    lua_setfield(L, LUA_REGISTRYINDEX, HOST_KEY);
+    lua_getglobal(L, "package");
+    lua_getfield(L, -1, "preload");
+    lua_pushcfunction(L, open_lcem);
+    lua_setfield(L, -2, "lcem");
+    lua_pop(L, 2);
+    /* prepend in reverse order of priority: the source tree wins */
+#ifdef LCEM_INSTALL_SHARE_DIR
+    prepend_path(L, LCEM_INSTALL_SHARE_DIR);
+#endif
+#ifdef LCEM_SOURCE_SHARE_DIR
+    if (lcem_running_in_build_tree()) prepend_path(L, LCEM_SOURCE_SHARE_DIR);
+#endif
+}

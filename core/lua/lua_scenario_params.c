@@ -1,0 +1,259 @@
+/*
+ * core/lua/lua_scenario_params.c - the parameters a scenario declares.
+ *
+ *   lcem.parameters{ key = { default = v, doc = "...", choices = {...},
+ *                            min = a, max = b }, ... } -> { key = value }
+ *       The scenario's documented parameters; the CLI's --set key=value
+ *       overrides them, parsed to the default's type (integer, number,
+ *       boolean, string) and checked against choices / range.  Called at
+ *       most once per run.
+ *
+ */
+#include "lua/lua_binding.h"
+
+#include <errno.h>
+#include <lauxlib.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int choice_ok(lua_State *L, int choices, int vidx)
+{
+    lua_Integer n = luaL_len(L, choices);
+    for (lua_Integer i = 1; i <= n; i++) {
+        lua_rawgeti(L, choices, i);
+        int eq = lua_rawequal(L, -1, vidx);
+        lua_pop(L, 1);
+        if (eq) return 1;
+    }
+    return 0;
+}
+
+static void choices_text(lua_State *L, int choices, char *buf, size_t size)
+{
+    buf[0] = '\0';
+    lua_Integer n = luaL_len(L, choices);
+    for (lua_Integer i = 1; i <= n; i++) {
+        char v[64];
+        lua_rawgeti(L, choices, i);
+        size_t used = strlen(buf);
+        snprintf(buf + used, size - used, "%s%s", i > 1 ? ", " : "", lcem_lua_describe(L, -1, v, sizeof v));
+        lua_pop(L, 1);
+    }
+}
+
+/* Check value at vidx against decl (type tag, choices, min, max); returns an
+ * error text or NULL. */
+static const char *check_decl(lua_State *L, int decl, int vidx, char type, char *buf, size_t size)
+{
+    char v[64], a[40];
+    if (lua_getfield(L, decl, "choices") == LUA_TTABLE) {
+        int ch = lua_gettop(L);
+        if (!choice_ok(L, ch, vidx)) {
+            char list[256];
+            choices_text(L, ch, list, sizeof list);
+            snprintf(buf, size, "%s is not one of %s", lcem_lua_describe(L, vidx, v, sizeof v), list);
+            lua_pop(L, 1);
+            return buf;
+        }
+    }
+    lua_pop(L, 1);
+    if (type == 'n' || type == 'i') {
+        double x = lua_tonumber(L, vidx);
+        if (lua_getfield(L, decl, "min") == LUA_TNUMBER && x < lua_tonumber(L, -1)) {
+            snprintf(buf, size, "%s is below the minimum %s", lcem_lua_describe(L, vidx, v, sizeof v),
+                     lcem_fmt_number(lua_tonumber(L, -1), a, sizeof a));
+            lua_pop(L, 1);
+            return buf;
+        }
+        lua_pop(L, 1);
+        if (lua_getfield(L, decl, "max") == LUA_TNUMBER && x > lua_tonumber(L, -1)) {
+            snprintf(buf, size, "%s is above the maximum %s", lcem_lua_describe(L, vidx, v, sizeof v),
+                     lcem_fmt_number(lua_tonumber(L, -1), a, sizeof a));
+            lua_pop(L, 1);
+            return buf;
+        }
+        lua_pop(L, 1);
+    }
+    return NULL;
+}
+
+static const char *type_word(char t)
+{
+    return t == 'i' ? "an integer" : t == 'n' ? "a number" : t == 'b' ? "a boolean (true or false)" : "a string";
+}
+
+/* Parse an --set text to type t; push the value or return 0. */
+static int parse_set(lua_State *L, const char *text, char t)
+{
+    char *end;
+    errno = 0;
+    switch (t) {
+    case 'i': {
+        long long v = strtoll(text, &end, 10);
+        if (end == text || *end || errno) return 0;
+        lua_pushinteger(L, (lua_Integer)v);
+        return 1;
+    }
+    case 'n': {
+        double v = strtod(text, &end);
+        if (end == text || *end || !isfinite(v)) return 0;
+        lua_pushnumber(L, v);
+        return 1;
+    }
+    case 'b':
+        if (strcmp(text, "true") == 0) lua_pushboolean(L, 1);
+        else if (strcmp(text, "false") == 0) lua_pushboolean(L, 0);
+        else return 0;
+        return 1;
+    default: lua_pushstring(L, text); return 1;
+    }
+}
+
+int lcem_lua_parameters(lua_State *L)
+{
+    static const char *const dkeys[] = {"default", "doc", "choices", "min", "max", NULL};
+    lcem_lua_host *host = lcem_lua_get_host(L);
+    char at[LCEM_LUA_WHERE_MAX], val[64], msg[512];
+    lcem_lua_where(L, 1, at, sizeof at);
+    if (lua_type(L, 1) != LUA_TTABLE)
+        return RAISE_AT(L, at, "lcem.parameters: expects a table { key = { default = ..., doc = \"...\" }, ... }, got %s",
+                        lcem_lua_describe(L, 1, val, sizeof val));
+    if (host->record.have_params)
+        return RAISE_AT(L, at, "lcem.parameters: called a second time; declare all parameters in one call");
+    lua_settop(L, 1);
+
+    /* Sorted key list, so that errors and the record are deterministic. */
+    lua_newtable(L); /* 2: array of keys */
+    int nkeys = 0;
+    lua_pushnil(L);
+    while (lua_next(L, 1)) {
+        if (lua_type(L, -2) != LUA_TSTRING)
+            return RAISE_AT(L, at, "lcem.parameters: keys must be names, got the key %s",
+                            lcem_lua_describe(L, -2, val, sizeof val));
+        lua_pop(L, 1);
+        lua_pushvalue(L, -1);
+        lua_rawseti(L, 2, ++nkeys);
+    }
+    lua_getglobal(L, "table");
+    lua_getfield(L, -1, "sort");
+    lua_pushvalue(L, 2);
+    lua_call(L, 1, 0);
+    lua_pop(L, 1);
+
+    /* Validate declarations and their defaults. */
+    char *types = lua_newuserdatauv(L, (size_t)nkeys + 1, 0); /* 3 */
+    for (int i = 1; i <= nkeys; i++) {
+        lua_rawgeti(L, 2, i);
+        const char *key = lua_tostring(L, -1);
+        lua_pop(L, 1);
+        char owner[128];
+        snprintf(owner, sizeof owner, "lcem.parameters: '%s'", key);
+        if (lua_getfield(L, 1, key) != LUA_TTABLE)
+            return RAISE_AT(L, at, "%s must be a table { default = ..., doc = \"...\" }, got %s", owner,
+                            lcem_lua_describe(L, -1, val, sizeof val));
+        int decl = lua_gettop(L);
+        lcem_lua_check_keys(L, decl, dkeys, owner, at);
+        int dt = lua_getfield(L, decl, "default");
+        char t;
+        if (dt == LUA_TNUMBER)
+            t = lua_isinteger(L, -1) ? 'i' : 'n';
+        else if (dt == LUA_TBOOLEAN)
+            t = 'b';
+        else if (dt == LUA_TSTRING)
+            t = 's';
+        else
+            return RAISE_AT(L, at, "%s: 'default' must be a number, an integer, a boolean or a string, got %s", owner,
+                            lcem_lua_describe(L, -1, val, sizeof val));
+        if (t == 'n' && !isfinite(lua_tonumber(L, -1)))
+            return RAISE_AT(L, at, "%s: 'default' = %s is not a finite number", owner,
+                            lcem_lua_describe(L, -1, val, sizeof val));
+        lua_pop(L, 1);
+        if (lua_getfield(L, decl, "doc") != LUA_TSTRING)
+            return RAISE_AT(L, at, "%s: 'doc' must be a string describing the parameter, got %s", owner,
+                            lcem_lua_describe(L, -1, val, sizeof val));
+        lua_pop(L, 1);
+        int ct = lua_getfield(L, decl, "choices");
+        if (ct != LUA_TNIL && (ct != LUA_TTABLE || luaL_len(L, -1) < 1))
+            return RAISE_AT(L, at, "%s: 'choices' must be a non-empty list, got %s", owner,
+                            lcem_lua_describe(L, -1, val, sizeof val));
+        lua_pop(L, 1);
+        for (int m = 0; m < 2; m++) {
+            int mt = lua_getfield(L, decl, m ? "max" : "min");
+            if (mt != LUA_TNIL && (mt != LUA_TNUMBER || (t != 'n' && t != 'i')))
+                return RAISE_AT(L, at, "%s: '%s' must be a number and only goes with a numeric default, got %s", owner,
+                                m ? "max" : "min", lcem_lua_describe(L, -1, val, sizeof val));
+            lua_pop(L, 1);
+        }
+        lua_getfield(L, decl, "default");
+        if (check_decl(L, decl, lua_gettop(L), t, msg, sizeof msg))
+            return RAISE_AT(L, at, "%s: the default %s", owner, msg);
+        lua_pop(L, 2);
+        types[i - 1] = t;
+    }
+
+    /* Every --set key must be declared. */
+    for (size_t s = 0; s < host->n_set; s++) {
+        const char *k = host->set_keys[s];
+        int found = 0;
+        for (int i = 1; i <= nkeys && !found; i++) {
+            lua_rawgeti(L, 2, i);
+            found = strcmp(lua_tostring(L, -1), k) == 0;
+            lua_pop(L, 1);
+        }
+        if (!found) {
+            char list[512] = "";
+            for (int i = 1; i <= nkeys; i++) {
+                lua_rawgeti(L, 2, i);
+                size_t used = strlen(list);
+                snprintf(list + used, sizeof list - used, "%s%s", i > 1 ? ", " : "", lua_tostring(L, -1));
+                lua_pop(L, 1);
+            }
+            return RAISE_AT(L, at, "--set %s=%s: unknown key '%s'; this scenario declares: %s", k, host->set_values[s],
+                            k, nkeys ? list : "no parameters");
+        }
+    }
+
+    /* Values: default, then the last --set of each key. */
+    lua_createtable(L, 0, nkeys); /* 4: result */
+    for (int i = 1; i <= nkeys; i++) {
+        lua_rawgeti(L, 2, i);
+        const char *key = lua_tostring(L, -1);
+        lua_pop(L, 1);
+        lua_getfield(L, 1, key);
+        int decl = lua_gettop(L);
+        char t = types[i - 1];
+        int overridden = 0;
+        lua_getfield(L, decl, "default");
+        for (size_t s = 0; s < host->n_set; s++) {
+            if (strcmp(host->set_keys[s], key) != 0) continue;
+            lua_pop(L, 1);
+            if (!parse_set(L, host->set_values[s], t)) {
+                lua_getfield(L, decl, "default");
+                return RAISE_AT(L, at, "--set %s=%s: '%s' must be %s (its default is %s)", key, host->set_values[s], key,
+                                type_word(t), lcem_lua_describe(L, -1, val, sizeof val));
+            }
+            if (check_decl(L, decl, lua_gettop(L), t, msg, sizeof msg))
+                return RAISE_AT(L, at, "--set %s=%s: %s", key, host->set_values[s], msg);
+            overridden = 1;
+        }
+        int v = lua_gettop(L);
+        host->record.params = lcem_lua_grow(L, host->record.params, &host->record.n_params, sizeof *host->record.params);
+        lcem_rec_param *rp = &host->record.params[host->record.n_params - 1];
+        snprintf(rp->key, sizeof rp->key, "%s", key);
+        rp->type = t;
+        rp->overridden = overridden;
+        if (t == 'n') rp->num = lua_tonumber(L, v);
+        else if (t == 'i') rp->integer = (long long)lua_tointeger(L, v);
+        else if (t == 'b') rp->integer = lua_toboolean(L, v);
+        else snprintf(rp->str, sizeof rp->str, "%s", lua_tostring(L, v));
+        lua_getfield(L, decl, "doc");
+        snprintf(rp->doc, sizeof rp->doc, "%s", lua_tostring(L, -1));
+        lua_pop(L, 1);
+        lua_setfield(L, 4, key);
+        lua_pop(L, 1);
+    }
+    host->record.have_params = 1;
+    return 1;
+}
+

@@ -1,0 +1,718 @@
+/*
+ * core/lua/lua_scene.c - lcem.scene and the scene methods.
+ *
+ *   lcem.scene{ size = {l1, l2} (m, default {10e-3, 4e-3}),
+ *               cells = {nx, ny} | "400x160" (default 400x160),
+ *               quadrature = 4, threads = 0, stress_scale = 0 (N/m),
+ *               terms = { term, ... },
+ *               boundary = { left = B, right = B, bottom = B, top = B },
+ *               pin = false, levels = 1 } -> scene
+ *       The keys and their ranges are the core's lcem_scene_schema; B is
+ *       described in lua_boundary.c.  The initial configuration is the flat
+ *       reference with the constraints applied.  levels: the default of
+ *       scene:solve{levels} (integer 1..8).
+ *
+ *   scene:set_configuration(fn | nil)   fn(X1, X2) -> x, y, z; nil = flat
+ *   scene:set_reference(fn)             a curved reference surface (scene.h)
+ *   scene:apply_constraints()
+ *   scene:evaluate() -> { total = J, terms = { label = J }, gnorm, admissible }
+ *   scene:stability{ k = 4 } -> { eigenvalues, positive_definite, ... }
+ *   scene:set_term(label | index, {params})  new values; keys not given keep
+ *                                            their current value
+ *   scene:enable_term(label | index, on)
+ *   scene:info() -> { control_points, nodes, dofs, elements, cells, size, terms, ... }
+ *   scene:close()  (also <close> and garbage collection)
+ *   scene:solve{...} (lua_solve.c), scene:set_boundary{...} (lua_boundary.c),
+ *   scene:write{...}, scene:write_pvd{...} (lua_output.c)
+ *
+ * Resource discipline (STYLE habit 4): a scene userdata is created in an
+ * empty state (s = NULL) before lcem_scene_create; everything C-side is
+ * owned by userdata with __gc; Lua callbacks are only ever called from C
+ * under lua_pcall.
+ */
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE
+#endif
+#include "lua/lua_binding.h"
+
+#include "lua/lua_output.h"
+#include "solve/stability.h"
+
+#include <errno.h>
+#include <lauxlib.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- the userdata ----------------------------------------------------------- */
+
+void lcem_lua_scene_release(lua_State *L, lcem_lua_scene *sc)
+{
+    if (sc->host && sc->host->running == sc->s) sc->host->running = NULL;
+    lcem_scene_destroy(&sc->s);
+    for (int e = 0; e < 4; e++) {
+        if (sc->edge[e].gamma_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, sc->edge[e].gamma_ref);
+        if (sc->edge[e].slope_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, sc->edge[e].slope_ref);
+        sc->edge[e].gamma_ref = sc->edge[e].slope_ref = LUA_NOREF;
+    }
+}
+
+static int scene_gc(lua_State *L)
+{
+    lcem_lua_scene_release(L, luaL_checkudata(L, 1, LCEM_LUA_SCENE_MT));
+    return 0;
+}
+
+lcem_lua_scene *lcem_lua_check_scene(lua_State *L, int idx)
+{
+    lcem_lua_scene *sc = luaL_checkudata(L, idx, LCEM_LUA_SCENE_MT);
+    if (!sc->s) luaL_error(L, "lcem.scene: the scene is closed");
+    sc->L = L;
+    return sc;
+}
+
+lcem_lua_scene *lcem_lua_scene_push(lua_State *L, lcem_lua_host *host, const lcem_scene_opts *opts, const char *where)
+{
+    lcem_lua_scene *sc = lua_newuserdatauv(L, sizeof *sc, 1);
+    memset(sc, 0, sizeof *sc);
+    int idx = lua_gettop(L);
+    sc->host = host;
+    sc->L = L;
+    sc->opts = *opts;
+    sc->record = -1;
+    snprintf(sc->where, sizeof sc->where, "%s", where);
+    for (int e = 0; e < 4; e++) sc->edge[e].gamma_ref = sc->edge[e].slope_ref = LUA_NOREF;
+    luaL_setmetatable(L, LCEM_LUA_SCENE_MT);
+    lua_newtable(L);
+    lua_setiuservalue(L, idx, 1);
+    return sc;
+}
+
+static int scene_tostring(lua_State *L)
+{
+    lcem_lua_scene *sc = luaL_checkudata(L, 1, LCEM_LUA_SCENE_MT);
+    if (!sc->s) {
+        lua_pushliteral(L, "lcem.scene (closed)");
+        return 1;
+    }
+    luaL_Buffer b;
+    luaL_buffinit(L, &b);
+    lua_pushfstring(L, "lcem.scene %dx%d cells, %d term%s (", sc->opts.cells[0], sc->opts.cells[1], sc->nterms,
+                    sc->nterms == 1 ? "" : "s");
+    luaL_addvalue(&b);
+    for (int k = 0; k < sc->nterms; k++) {
+        if (k) luaL_addstring(&b, ", ");
+        luaL_addstring(&b, lcem_scene_term_label(sc->s, k));
+    }
+    luaL_addstring(&b, ")");
+    luaL_pushresult(&b);
+    return 1;
+}
+
+static int scene_close(lua_State *L)
+{
+    lcem_lua_scene_release(L, luaL_checkudata(L, 1, LCEM_LUA_SCENE_MT));
+    return 0;
+}
+
+/* ---- lcem.scene{...} ---------------------------------------------------------- */
+
+static void read_cells(lua_State *L, int t, int cells[2], const char *at)
+{
+    char val[64];
+    int ty = lua_getfield(L, t, "cells");
+    if (ty == LUA_TNIL) {
+        lua_pop(L, 1);
+        return;
+    }
+    long long c[2] = {0, 0};
+    if (ty == LUA_TSTRING) {
+        const char *s = lua_tostring(L, -1);
+        char *end;
+        errno = 0;
+        c[0] = strtoll(s, &end, 10);
+        int ok = end != s && *end == 'x' && s[0] >= '0' && s[0] <= '9';
+        if (ok) {
+            const char *s2 = end + 1;
+            c[1] = strtoll(s2, &end, 10);
+            ok = end != s2 && *end == '\0' && s2[0] >= '0' && s2[0] <= '9' && errno == 0;
+        }
+        if (!ok)
+            RAISE_AT(L, at, "lcem.scene: 'cells' = '%s' is not of the form \"NXxNY\" (e.g. \"400x160\")", s);
+    } else if (ty == LUA_TTABLE) {
+        if (luaL_len(L, -1) != 2)
+            RAISE_AT(L, at, "lcem.scene: 'cells' must be {nx, ny} or \"NXxNY\", got a table of %lld entries",
+                     (long long)luaL_len(L, -1));
+        for (int k = 0; k < 2; k++) {
+            lua_rawgeti(L, -1, k + 1);
+            int isnum = 0;
+            lua_Integer i = lua_type(L, -1) == LUA_TNUMBER ? lua_tointegerx(L, -1, &isnum) : 0;
+            if (!isnum)
+                RAISE_AT(L, at, "lcem.scene: 'cells'[%d] must be an integer, got %s", k + 1,
+                         lcem_lua_describe(L, -1, val, sizeof val));
+            c[k] = (long long)i;
+            lua_pop(L, 1);
+        }
+    } else {
+        RAISE_AT(L, at, "lcem.scene: 'cells' must be {nx, ny} or \"NXxNY\", got %s",
+                 lcem_lua_describe(L, -1, val, sizeof val));
+    }
+    for (int k = 0; k < 2; k++)
+        if (c[k] < 1 || c[k] > 100000)
+            RAISE_AT(L, at, "lcem.scene: 'cells' = %lldx%lld: each count must be in [1, 100000]", c[0], c[1]);
+    cells[0] = (int)c[0];
+    cells[1] = (int)c[1];
+    lua_pop(L, 1);
+}
+
+static void read_size(lua_State *L, int t, double size[2], const char *at)
+{
+    char val[64];
+    int ty = lua_getfield(L, t, "size");
+    if (ty == LUA_TNIL) {
+        lua_pop(L, 1);
+        return;
+    }
+    if (ty != LUA_TTABLE || luaL_len(L, -1) != 2)
+        RAISE_AT(L, at, "lcem.scene: 'size' must be {l1, l2} (m), got %s", lcem_lua_describe(L, -1, val, sizeof val));
+    for (int k = 0; k < 2; k++) {
+        lua_rawgeti(L, -1, k + 1);
+        double x = lua_tonumber(L, -1);
+        if (lua_type(L, -1) != LUA_TNUMBER || !isfinite(x) || !(x > 0))
+            RAISE_AT(L, at, "lcem.scene: 'size'[%d] must be a positive finite length (m), got %s", k + 1,
+                     lcem_lua_describe(L, -1, val, sizeof val));
+        size[k] = x;
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+}
+
+/* Raise err at the caller's position (level 1), with a prefix. */
+static int raise_err(lua_State *L, const char *what, const lcem_error *err)
+{
+    return lcem_lua_raise(L, 1, NULL, "%s%s", what, err->msg);
+}
+
+static void centre_of(const lcem_lua_scene *sc, double c[2])
+{
+    c[0] = 0.5 * sc->opts.size[0];
+    c[1] = 0.5 * sc->opts.size[1];
+}
+
+int lcem_lua_scene_bind_params(lua_State *L, lcem_lua_scene *sc, lcem_lua_params *p, lcem_field_fn *fns, void **uds,
+                               lcem_error *err)
+{
+    double c[2];
+    centre_of(sc, c);
+    int rc = lcem_lua_params_bind(p, L, c, err);
+    if (rc) return rc;
+    for (size_t k = 0; k < p->n; k++) {
+        fns[k] = p->values[k].is_field ? lcem_lua_field_call : NULL;
+        uds[k] = p->values[k].is_field ? (void *)&p->fields[k] : NULL;
+    }
+    return 0;
+}
+
+static void record_scene(lua_State *L, lcem_lua_scene *sc)
+{
+    lcem_run_record *r = &sc->host->record;
+    r->scenes = lcem_lua_grow(L, r->scenes, &r->n_scenes, sizeof *r->scenes);
+    sc->record = (int)r->n_scenes - 1;
+    lcem_rec_scene *o = &r->scenes[sc->record];
+    o->size[0] = sc->opts.size[0];
+    o->size[1] = sc->opts.size[1];
+    o->cells[0] = sc->opts.cells[0];
+    o->cells[1] = sc->opts.cells[1];
+    o->quad_degree = sc->opts.quad_degree;
+    o->threads = sc->opts.threads;
+    o->stress_scale = sc->opts.stress_scale;
+    o->nodes = (long long)(sc->opts.cells[0] + 1) * (sc->opts.cells[1] + 1);
+    o->dofs = 3 * (long long)lcem_scene_ncontrol(sc->s);
+    o->elements = 2LL * sc->opts.cells[0] * sc->opts.cells[1];
+    o->nterms = sc->nterms;
+    for (int k = 0; k < sc->nterms && k < LCEM_MAX_TERMS; k++) {
+        snprintf(o->term_label[k], sizeof o->term_label[k], "%s", lcem_scene_term_label(sc->s, k));
+        snprintf(o->term_plugin[k], sizeof o->term_plugin[k], "%s", lcem_scene_term_ops(sc->s, k)->name);
+    }
+    o->pin = sc->opts.pin;
+    for (int e = 0; e < 4; e++) {
+        const lcem_lua_edge *b = &sc->edge[e];
+        o->bc_kind[e] = b->kind;
+        if (b->kind == LCEM_BC_FREE)
+            snprintf(o->boundary[e], sizeof o->boundary[e], "free");
+        else
+            snprintf(o->boundary[e], sizeof o->boundary[e], "%s%s%s%s (%s)", lcem_lua_bc_kind_name(b->kind),
+                     b->name[0] ? " '" : "", b->name, b->name[0] ? "'" : "", b->where);
+    }
+}
+
+
+/* The list of term descriptors at idx: its length (raises if not a list of
+ * lcem.term(...) with distinct labels). */
+static int check_terms(lua_State *L, int idx, const char *at)
+{
+    char val[64];
+    if (lua_type(L, idx) != LUA_TTABLE)
+        return RAISE_AT(L, at, "lcem.scene: 'terms' must be a list of lcem.term(...) descriptors, got %s",
+                        lcem_lua_describe(L, idx, val, sizeof val));
+    lua_Integer nterms = luaL_len(L, idx);
+    if (nterms < 1) return RAISE_AT(L, at, "lcem.scene: 'terms' is empty; at least one energy term is needed");
+    if (nterms > LCEM_MAX_TERMS)
+        return RAISE_AT(L, at, "lcem.scene: %lld terms, at most %d are supported", (long long)nterms, LCEM_MAX_TERMS);
+    lua_pushnil(L);
+    while (lua_next(L, idx)) {
+        int isnum = 0;
+        lua_Integer i = lua_type(L, -2) == LUA_TNUMBER ? lua_tointegerx(L, -2, &isnum) : 0;
+        if (!isnum || i < 1 || i > nterms)
+            return RAISE_AT(L, at, "lcem.scene: 'terms' must be a list {t1, t2, ...}; found the key %s",
+                            lcem_lua_describe(L, -2, val, sizeof val));
+        if (!luaL_testudata(L, -1, LCEM_LUA_TERM_MT))
+            return RAISE_AT(L, at, "lcem.scene: terms[%lld] must be an lcem.term(...) descriptor, got %s", (long long)i,
+                            lcem_lua_describe(L, -1, val, sizeof val));
+        lua_pop(L, 1);
+    }
+    for (lua_Integer i = 1; i <= nterms; i++) {
+        lua_rawgeti(L, idx, i);
+        lcem_lua_term *t = lua_touserdata(L, -1);
+        for (lua_Integer j = 1; j < i; j++) {
+            lua_rawgeti(L, idx, j);
+            lcem_lua_term *u = lua_touserdata(L, -1);
+            if (strcmp(u->label, t->label) == 0)
+                return RAISE_AT(L, at, "lcem.scene: terms[%lld] and terms[%lld] are both labelled '%s' (%s and %s); "
+                                "give one a label: lcem.term(name, {...}, \"other\")",
+                                (long long)j, (long long)i, t->label, u->where, t->where);
+            lua_pop(L, 1);
+        }
+        lua_pop(L, 1);
+    }
+    return (int)nterms;
+}
+
+/* Add the terms of the list at idx to the new scene at sc_idx, keeping
+ * their parameters (and functions) alive in its uservalue. */
+static void add_terms(lua_State *L, lcem_lua_scene *sc, int sc_idx, int idx, int nterms, const char *at)
+{
+    lcem_field_fn fns[64];
+    void *uds[64];
+    lcem_error err;
+    lcem_error_clear(&err);
+    lua_getiuservalue(L, sc_idx, 1);
+    int uv = lua_gettop(L);
+    for (int i = 1; i <= nterms; i++) {
+        lua_rawgeti(L, idx, i);
+        lcem_lua_term *t = lua_touserdata(L, -1);
+        lua_getiuservalue(L, -1, 1);
+        lcem_lua_params *p = lua_touserdata(L, -1);
+        if (p->n > 64) RAISE_AT(L, at, "lcem.scene: term '%s' has more than 64 parameters", t->ops->name);
+        int k = lcem_lua_scene_bind_params(L, sc, p, fns, uds, &err);
+        if (k == 0)
+            k = lcem_scene_add_term(sc->s, t->label, t->ops, p->values, p->any_function ? fns : NULL,
+                                    p->any_function ? uds : NULL, &err);
+        if (k < 0) RAISE_AT(L, at, "lcem.scene: term '%s' (%s): %s", t->label, t->where, err.msg);
+        lua_rawseti(L, uv, k + 1);
+        lua_pop(L, 1);
+        sc->nterms++;
+    }
+    lua_pop(L, 1);
+}
+
+static int l_scene(lua_State *L)
+{
+    lcem_lua_host *host = lcem_lua_get_host(L);
+    char at[LCEM_LUA_WHERE_MAX], val[64];
+    lcem_lua_where(L, 1, at, sizeof at);
+    if (lua_type(L, 1) != LUA_TTABLE)
+        return RAISE_AT(L, at, "lcem.scene: expects a table { size = ..., cells = ..., terms = ..., boundary = ... }, "
+                        "got %s", lcem_lua_describe(L, 1, val, sizeof val));
+    lua_settop(L, 1);
+    luaL_checkstack(L, 48, "lcem.scene");
+
+    /* 1. Validate everything while no C resource exists. */
+    lcem_lua_params *p = lcem_lua_params_new(L, lcem_scene_schema, LCEM_SCENE_NKEYS, "lcem.scene"); /* 2 */
+    lcem_lua_params_read(L, p, 1, NULL, 0, at);
+    lcem_scene_opts opts = LCEM_SCENE_OPTS_DEFAULT;
+    lcem_scene_opts_set(&opts, p->values);
+    read_size(L, 1, opts.size, at);
+    read_cells(L, 1, opts.cells, at);
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_levels_check(opts.levels, opts.cells, 1, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
+    lua_getfield(L, 1, "terms"); /* 3 */
+    int nterms = check_terms(L, 3, at);
+    lcem_lua_bc bc[4];
+    lua_getfield(L, 1, "boundary"); /* 4; the edges' functions go above it */
+    lcem_lua_boundary_read_all(L, 4, opts.size, bc, "lcem.scene", at);
+
+    /* 2. The userdata, empty, then the C scene. */
+    lcem_lua_scene *sc = lcem_lua_scene_push(L, host, &opts, at);
+    int sc_idx = lua_gettop(L);
+    if (lcem_scene_create(&sc->s, &opts, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
+    add_terms(L, sc, sc_idx, 3, nterms, at);
+    lcem_lua_boundary_install(L, sc, bc);
+    if (lcem_scene_build_constraints(sc->s, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
+    if (lcem_scene_apply_constraints(sc->s, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
+    record_scene(L, sc);
+    lua_pushvalue(L, sc_idx);
+    return 1;
+}
+
+/* ---- configuration ------------------------------------------------------------ */
+
+typedef struct map_ctx {
+    lua_State *L;
+    int fn;
+} map_ctx;
+
+static int map_call(void *ud, const double X[2], double out[3], lcem_error *err)
+{
+    map_ctx *m = ud;
+    lua_State *L = m->L;
+    char x1[40], x2[40], got[64];
+    if (!lua_checkstack(L, 8)) return lcem_error_set(err, LCEM_ERR_NOMEM, "set_configuration: Lua stack exhausted");
+    int top = lua_gettop(L);
+    lua_pushvalue(L, m->fn);
+    lua_pushnumber(L, X[0]);
+    lua_pushnumber(L, X[1]);
+    lcem_fmt_number(X[0], x1, sizeof x1);
+    lcem_fmt_number(X[1], x2, sizeof x2);
+    if (lua_pcall(L, 2, LUA_MULTRET, 0) != LUA_OK) {
+        const char *msg = lua_tostring(L, -1);
+        lcem_error_set(err, LCEM_ERR_CALLBACK, "set_configuration: the map failed at X = (%s, %s): %s", x1, x2,
+                       msg ? msg : "(error object is not a string)");
+        lua_settop(L, top);
+        return LCEM_ERR_CALLBACK;
+    }
+    int nret = lua_gettop(L) - top, rc = 0;
+    if (nret != 3)
+        rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
+                            "set_configuration: the map returned %d value%s at X = (%s, %s); expected 3 numbers (x, y, z)",
+                            nret, nret == 1 ? "" : "s", x1, x2);
+    for (int k = 0; k < 3 && rc == 0; k++) {
+        int i = top + 1 + k;
+        if (lua_type(L, i) != LUA_TNUMBER || !isfinite(lua_tonumber(L, i)))
+            rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
+                                "set_configuration: the map returned %s as value %d at X = (%s, %s); expected a finite "
+                                "number",
+                                lcem_lua_describe(L, i, got, sizeof got), k + 1, x1, x2);
+        else
+            out[k] = lua_tonumber(L, i);
+    }
+    lua_settop(L, top);
+    return rc;
+}
+
+static int scene_set_configuration(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    char val[64];
+    lcem_error err;
+    lcem_error_clear(&err);
+    int t = lua_type(L, 2);
+    if (t != LUA_TNONE && t != LUA_TNIL && t != LUA_TFUNCTION)
+        return lcem_lua_raise(L, 1, NULL, "scene:set_configuration: expects a function(X1, X2) -> x, y, z or nil, got %s",
+                              lcem_lua_describe(L, 2, val, sizeof val));
+    map_ctx m = {L, 2};
+    int rc = t == LUA_TFUNCTION ? lcem_scene_set_configuration(sc->s, map_call, &m, &err)
+                                : lcem_scene_set_configuration(sc->s, NULL, NULL, &err);
+    if (rc) return raise_err(L, "scene:set_configuration: ", &err);
+    return 0;
+}
+
+/* scene:set_reference(function(X1, X2) return x, y, z end): a curved
+ * reference surface over the parameter rectangle (core/scene.h); the
+ * configuration is reset to it. */
+static int scene_set_reference(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    char val[64];
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lua_type(L, 2) != LUA_TFUNCTION)
+        return lcem_lua_raise(L, 1, NULL, "scene:set_reference: expects a function(X1, X2) -> x, y, z, got %s",
+                              lcem_lua_describe(L, 2, val, sizeof val));
+    map_ctx m = {L, 2};
+    if (lcem_scene_set_reference(sc->s, map_call, &m, &err)) return raise_err(L, "scene:set_reference: ", &err);
+    sc->curved = 1;
+    return 0;
+}
+
+static int scene_apply_constraints(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_scene_apply_constraints(sc->s, &err)) return raise_err(L, "scene:apply_constraints: ", &err);
+    return 0;
+}
+
+/* Push { total, terms = {label = J}, gnorm, admissible } and fill rec. */
+void lcem_lua_push_energy(lua_State *L, lcem_lua_scene *sc, const lcem_eval_result *res, lcem_rec_energy *rec)
+{
+    lua_createtable(L, 0, 4);
+    lua_pushnumber(L, res->total);
+    lua_setfield(L, -2, "total");
+    lua_createtable(L, 0, sc->nterms);
+    for (int k = 0; k < sc->nterms; k++) {
+        lua_pushnumber(L, res->term[k]);
+        lua_setfield(L, -2, lcem_scene_term_label(sc->s, k));
+    }
+    lua_setfield(L, -2, "terms");
+    lua_pushnumber(L, res->gnorm);
+    lua_setfield(L, -2, "gnorm");
+    lua_pushboolean(L, res->admissible);
+    lua_setfield(L, -2, "admissible");
+    if (rec) {
+        rec->nterms = sc->nterms;
+        rec->total = res->total;
+        rec->gnorm = res->gnorm;
+        rec->admissible = res->admissible;
+        for (int k = 0; k < sc->nterms; k++) {
+            snprintf(rec->label[k], sizeof rec->label[k], "%s", lcem_scene_term_label(sc->s, k));
+            rec->term[k] = res->term[k];
+        }
+    }
+}
+
+double *lcem_lua_grad_buffer(lua_State *L, lcem_lua_scene *sc)
+{
+    size_t n = 3 * (size_t)lcem_scene_ncontrol(sc->s);
+    return lua_newuserdatauv(L, (n ? n : 1) * sizeof(double), 0); /* collected with the stack */
+}
+
+static int scene_evaluate(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    lcem_error err;
+    lcem_error_clear(&err);
+    lcem_eval_result res;
+    memset(&res, 0, sizeof res);
+    double *g = lcem_lua_grad_buffer(L, sc);
+    if (lcem_scene_evaluate(sc->s, &res, g, &err)) return raise_err(L, "scene:evaluate: ", &err);
+    lcem_lua_push_energy(L, sc, &res, NULL);
+    return 1;
+}
+
+/* scene:stability{ k = 4 } -> { eigenvalues = {...} (N/m^3, ascending),
+ * positive_definite, negative, zero, shift, residuals = {...}, converged,
+ * iterations, time } : the smallest eigenvalues of the constrained exact
+ * Hessian in the lumped-mass metric (core/stability.h). */
+static const lcem_param_spec stability_schema[] = {
+    {.key = "k", .type = LCEM_PARAM_INT, .unit = "1", .def = 4, .min = 1, .max = LCEM_STABILITY_MAX_K,
+     .doc = "how many of the smallest eigenvalues"},
+};
+
+static int scene_stability(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    char at[LCEM_LUA_WHERE_MAX];
+    lcem_lua_where(L, 1, at, sizeof at);
+    if (!lua_isnoneornil(L, 2) && lua_type(L, 2) != LUA_TTABLE)
+        return RAISE_AT(L, at, "scene:stability: expects a table { k = ... } or nothing");
+    lcem_lua_params *p = lcem_lua_params_new(L, stability_schema, 1, "scene:stability");
+    lcem_lua_params_read(L, p, 2, NULL, 0, at);
+    long long k = p->values[0].i;
+    double lam[LCEM_STABILITY_MAX_K];
+    lcem_stability_info info;
+    lcem_error err;
+    lcem_error_clear(&err);
+    memset(&info, 0, sizeof info);
+    int rc = lcem_scene_stability(sc->s, (int)k, lam, &info, &err);
+    if (rc < 0) return RAISE_AT(L, at, "scene:stability: %s", err.msg);
+    /* record it with this scene's latest solve, for the JSON summary */
+    lcem_run_record *rec = &sc->host->record;
+    for (size_t i = rec->n_solves; i-- > 0;)
+        if (rec->solves[i].scene == sc->record) {
+            rec->solves[i].n_stability = info.k;
+            for (int q = 0; q < info.k; q++) rec->solves[i].stability[q] = lam[q];
+            rec->solves[i].stability_definite = info.positive_definite;
+            break;
+        }
+    lua_createtable(L, 0, 10);
+    lua_createtable(L, (int)k, 0);
+    for (int i = 0; i < info.k; i++) {
+        lua_pushnumber(L, lam[i]);
+        lua_rawseti(L, -2, i + 1);
+    }
+    lua_setfield(L, -2, "eigenvalues");
+    lua_createtable(L, (int)k, 0);
+    for (int i = 0; i < info.k; i++) {
+        lua_pushnumber(L, info.residual[i]);
+        lua_rawseti(L, -2, i + 1);
+    }
+    lua_setfield(L, -2, "residuals");
+    lua_pushboolean(L, info.positive_definite);
+    lua_setfield(L, -2, "positive_definite");
+    lua_pushinteger(L, info.negative);
+    lua_setfield(L, -2, "negative");
+    lua_pushinteger(L, info.zero);
+    lua_setfield(L, -2, "zero");
+    lua_pushnumber(L, info.shift);
+    lua_setfield(L, -2, "shift");
+    lua_pushinteger(L, info.converged);
+    lua_setfield(L, -2, "converged");
+    lua_pushinteger(L, info.iterations);
+    lua_setfield(L, -2, "iterations");
+    lua_pushnumber(L, info.time_hessian + info.time_factor + info.time_lanczos);
+    lua_setfield(L, -2, "time");
+    lua_pushboolean(L, rc == 0);
+    lua_setfield(L, -2, "ok");
+    return 1;
+}
+
+static int find_term(lua_State *L, lcem_lua_scene *sc, int idx, const char *method)
+{
+    char val[64];
+    if (lua_type(L, idx) == LUA_TNUMBER) {
+        int isnum = 0;
+        lua_Integer i = lua_tointegerx(L, idx, &isnum);
+        if (!isnum || i < 1 || i > sc->nterms)
+            return lcem_lua_raise(L, 1, NULL, "scene:%s: term index %s is not in 1..%d", method,
+                                  lcem_lua_describe(L, idx, val, sizeof val), sc->nterms);
+        return (int)i - 1;
+    }
+    if (lua_type(L, idx) != LUA_TSTRING)
+        return lcem_lua_raise(L, 1, NULL, "scene:%s: expects a term label or index, got %s", method,
+                              lcem_lua_describe(L, idx, val, sizeof val));
+    const char *label = lua_tostring(L, idx);
+    char list[512] = "";
+    for (int k = 0; k < sc->nterms; k++) {
+        const char *l = lcem_scene_term_label(sc->s, k);
+        if (strcmp(l, label) == 0) return k;
+        size_t used = strlen(list);
+        snprintf(list + used, sizeof list - used, "%s%s", k ? ", " : "", l);
+    }
+    return lcem_lua_raise(L, 1, NULL, "scene:%s: no term labelled '%s'; the scene has: %s", method, label, list);
+}
+
+static int scene_set_term(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    int k = find_term(L, sc, 2, "set_term");
+    char val[64];
+    if (lua_type(L, 3) != LUA_TTABLE)
+        return lcem_lua_raise(L, 1, NULL, "scene:set_term: expects a table of parameters, got %s",
+                              lcem_lua_describe(L, 3, val, sizeof val));
+    lua_settop(L, 3);
+    lua_getiuservalue(L, 1, 1);           /* 4 */
+    lua_rawgeti(L, 4, k + 1);             /* 5: current params */
+    const lcem_lua_params *base = lua_touserdata(L, 5);
+    const lcem_energy_ops *ops = lcem_scene_term_ops(sc->s, k);
+    lcem_lua_params *p = lcem_lua_params_new(L, ops->params, ops->n_params, base->owner); /* 6 */
+    lcem_lua_params_read(L, p, 3, base, 1, NULL);
+    lcem_field_fn fns[64];
+    void *uds[64];
+    if (p->n > 64) return lcem_lua_raise(L, 1, NULL, "scene:set_term: more than 64 parameters");
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_lua_scene_bind_params(L, sc, p, fns, uds, &err) || lcem_scene_set_term_params(sc->s, k, p->values, p->any_function ? fns : NULL, p->any_function ? uds : NULL,
+                                   &err))
+        return raise_err(L, "scene:set_term: ", &err);
+    lua_rawseti(L, 4, k + 1);
+    return 0;
+}
+
+static int scene_enable_term(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    int k = find_term(L, sc, 2, "enable_term");
+    char val[64];
+    if (lua_type(L, 3) != LUA_TBOOLEAN)
+        return lcem_lua_raise(L, 1, NULL, "scene:enable_term: expects true or false, got %s",
+                              lcem_lua_describe(L, 3, val, sizeof val));
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_scene_enable_term(sc->s, k, lua_toboolean(L, 3), &err)) return raise_err(L, "scene:enable_term: ", &err);
+    return 0;
+}
+
+static int scene_info(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    lua_createtable(L, 0, 8);
+    lua_pushinteger(L, (lua_Integer)lcem_scene_ncontrol(sc->s));
+    lua_setfield(L, -2, "control_points");
+    lua_pushinteger(L, (lua_Integer)(sc->opts.cells[0] + 1) * (sc->opts.cells[1] + 1));
+    lua_setfield(L, -2, "nodes");
+    lua_pushinteger(L, 3 * (lua_Integer)lcem_scene_ncontrol(sc->s));
+    lua_setfield(L, -2, "dofs");
+    lua_pushinteger(L, 2 * (lua_Integer)sc->opts.cells[0] * sc->opts.cells[1]);
+    lua_setfield(L, -2, "elements");
+    lua_createtable(L, 2, 0);
+    lua_pushinteger(L, sc->opts.cells[0]);
+    lua_rawseti(L, -2, 1);
+    lua_pushinteger(L, sc->opts.cells[1]);
+    lua_rawseti(L, -2, 2);
+    lua_setfield(L, -2, "cells");
+    lua_createtable(L, 2, 0);
+    lua_pushnumber(L, sc->opts.size[0]);
+    lua_rawseti(L, -2, 1);
+    lua_pushnumber(L, sc->opts.size[1]);
+    lua_rawseti(L, -2, 2);
+    lua_setfield(L, -2, "size");
+    lua_createtable(L, sc->nterms, 0);
+    for (int k = 0; k < sc->nterms; k++) {
+        lua_pushstring(L, lcem_scene_term_label(sc->s, k));
+        lua_rawseti(L, -2, k + 1);
+    }
+    lua_setfield(L, -2, "terms");
+    lcem_scene_counts cnt;
+    lcem_error err;
+    if (lcem_scene_counts_get(sc->s, &cnt, &err) == 0) {
+        lua_pushinteger(L, (lua_Integer)cnt.free);
+        lua_setfield(L, -2, "free");
+        lua_pushinteger(L, (lua_Integer)cnt.constraints);
+        lua_setfield(L, -2, "constraints");
+        lua_pushinteger(L, (lua_Integer)cnt.quad_points);
+        lua_setfield(L, -2, "quad_points");
+        lua_pushinteger(L, cnt.quad_degree);
+        lua_setfield(L, -2, "quad_degree");
+        lua_pushnumber(L, cnt.residual);
+        lua_setfield(L, -2, "constraint_residual");
+        lua_pushnumber(L, cnt.corner_mismatch);
+        lua_setfield(L, -2, "corner_mismatch");
+    }
+    return 1;
+}
+
+/* Coarse-to-fine continuation needs every level to be a mesh (core check). */
+void lcem_lua_check_levels(lua_State *L, int levels, const int cells[2], int curved, const char *owner, const char *at)
+{
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_levels_check(levels, cells, !curved, &err)) RAISE_AT(L, at, "%s: %s", owner, err.msg);
+}
+
+/* ---- registration ------------------------------------------------------------- */
+
+static const luaL_Reg scene_methods[] = {
+    {"set_configuration", scene_set_configuration},
+    {"apply_constraints", scene_apply_constraints},
+    {"evaluate", scene_evaluate},
+    {"solve", lcem_lua_scene_solve},
+    {"set_term", scene_set_term},
+    {"enable_term", scene_enable_term},
+    {"set_boundary", lcem_lua_scene_set_boundary},
+    {"info", scene_info},
+    {"set_reference", scene_set_reference},
+    {"stability", scene_stability},
+    {"close", scene_close},
+    {NULL, NULL},
+};
+
+void lcem_lua_scene_register(lua_State *L)
+{
+    if (luaL_newmetatable(L, LCEM_LUA_SCENE_MT)) {
+        lua_pushcfunction(L, scene_gc);
+        lua_setfield(L, -2, "__gc");
+        lua_pushcfunction(L, scene_close);
+        lua_setfield(L, -2, "__close");
+        lua_pushcfunction(L, scene_tostring);
+        lua_setfield(L, -2, "__tostring");
+        luaL_newlib(L, scene_methods);
+        lua_setfield(L, -2, "__index");
+        lcem_lua_output_register(L, lua_gettop(L)); /* scene:write, scene:write_pvd */
+    }
+    lua_pop(L, 1);
+    lua_pushcfunction(L, l_scene);
+    lua_setfield(L, -2, "scene");
+}
