@@ -1,12 +1,9 @@
-/* core/fem/refine.c - exact refinement of the control net and the transfers
- * between mesh levels (see refine.h). */
+/* core/fem/refine.c - exact refinement of the control net (see refine.h). */
 #include "fem/refine.h"
 
 #include <math.h>
 #include <string.h>
 
-#include "fem/sample.h"
-#include "scene/scene_impl.h"
 
 /* The coarse node (i, j), or NULL if it lies outside the ghost ring or is a
  * dead corner: the refinement stencils must never reach one. */
@@ -86,31 +83,4 @@ int lcem_refine_net(const lcem_mesh *c, const double *xc, const lcem_mesh *f, do
         for (int d = 0; d < 3; d++) o[d] = a[d] + b[d] - m[d];
     }
     return LCEM_OK;
-}
-
-int lcem_scene_refine_from(lcem_scene *fine, lcem_scene *coarse, lcem_error *err)
-{
-    int rc = lcem_refine_net(&coarse->mesh, coarse->x, &fine->mesh, fine->x, err);
-    return rc ? rc : lcem_scene_apply_constraints(fine, err);
-}
-
-/* lcem_map_fn: the limit surface of a scene's current control points. */
-static int surface_map(void *ud, const double X[2], double out[3], lcem_error *err)
-{
-    (void)err;
-    lcem_scene *src = ud;
-    double d[6][3];
-    lcem_surface_eval(&src->mesh, src->x, X, d);
-    memcpy(out, d[0], 3 * sizeof(double));
-    return LCEM_OK;
-}
-
-int lcem_scene_interpolate_from(lcem_scene *dst, lcem_scene *src, lcem_error *err)
-{
-    if (dst->mesh.l1 != src->mesh.l1 || dst->mesh.l2 != src->mesh.l2)
-        return lcem_error_set(err, LCEM_ERR_INVALID, "interpolate: rectangles %g x %g m and %g x %g m differ",
-                              dst->mesh.l1, dst->mesh.l2, src->mesh.l1, src->mesh.l2);
-    if (!dst->tab.flat || !src->tab.flat)
-        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "interpolate: needs flat references");
-    return lcem_scene_set_configuration(dst, surface_map, src, err);
 }

@@ -1,6 +1,6 @@
 /*
- * core/fem/refine.h - moving a configuration between mesh levels, for
- * coarse-to-fine continuation.
+ * core/fem/refine.h - refining a control net exactly, for coarse-to-fine
+ * continuation (the scene-level transfers are in solve/solve.h).
  *
  * Refinement is exact: the quartic three-direction box spline (boxspline.h)
  * of a mesh of spacing h is a combination of those of spacing h/2, with the
@@ -24,24 +24,11 @@
 
 #include "lcem/common.h"
 #include "fem/mesh.h"
-#include "scene/scene.h"
 
 /* Refine the control net xc (3 per node of `coarse`) into xf (3 per node of
  * `fine`).  fine must have 2 nx x 2 ny cells of the same rectangle as
  * coarse (LCEM_ERR_INVALID otherwise).  xc and xf must not overlap. */
 int lcem_refine_net(const lcem_mesh *coarse, const double *xc, const lcem_mesh *fine, double *xf,
                     lcem_error *err);
-
-/* Set fine's control points to the exact refinement of coarse's current
- * ones, then impose fine's constraints (lcem_scene_apply_constraints: the
- * fine edge fit differs from the coarse one by O(h^4); the free part is
- * kept).  The meshes must be related as in lcem_refine_net. */
-int lcem_scene_refine_from(lcem_scene *fine, lcem_scene *coarse, lcem_error *err);
-
-/* Set dst's configuration to the box-spline quasi-interpolant (on dst's
- * mesh) of src's current limit surface, then impose dst's constraints: the
- * start of the coarsest level.  Both scenes must cover the same rectangle
- * and have flat references. */
-int lcem_scene_interpolate_from(lcem_scene *dst, lcem_scene *src, lcem_error *err);
 
 #endif

@@ -12,8 +12,8 @@
 #ifndef LCEM_SAMPLE_H
 #define LCEM_SAMPLE_H
 
+#include "fem/assembly.h"
 #include "fem/mesh.h"
-#include "scene/scene.h"
 
 #define LCEM_SAMPLE_MAX_FIELDS 64
 
@@ -37,8 +37,11 @@ typedef struct lcem_sample {
  * the nearest element (an extrapolation; no error).  Pure. */
 void lcem_surface_eval(const lcem_mesh *m, const double *ctrl, const double X[2], double d[6][3]);
 
-/* Sample the current configuration with `sub` points per cell edge (>= 1). */
-int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err);
+/* Sample the surface of control points x (3 per node of a->mesh) and the
+ * fields of a's terms with `sub` points per cell edge (1 .. 16).  Flat
+ * references only (LCEM_ERR_UNSUPPORTED otherwise).  FIELD2 parameters take
+ * the values of the nearest quadrature point. */
+int lcem_sample_surface(const lcem_assembler *a, const double *x, int sub, lcem_sample *out, lcem_error *err);
 void lcem_sample_free(lcem_sample *smp);
 /* Index of a field by name, or -1. */
 int lcem_sample_field(const lcem_sample *smp, const char *name);

@@ -22,6 +22,8 @@ typedef struct lcem_term {
     int nfield;                 /* 2 x number of FIELD2 parameters */
     double *field;              /* nelem x nq x nfield, or NULL if nfield = 0 */
     int enabled;
+    int stress_index;           /* index of the parameter flagged LCEM_PARAM_STRESS
+                                   (the term's stress scale), or -1 */
 } lcem_term;
 
 #endif

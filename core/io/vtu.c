@@ -16,7 +16,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "scene/scene_impl.h"
 
 /* ---- formatted text ----------------------------------------------------------- */
 
@@ -312,10 +311,11 @@ static int square_used(const lcem_mesh *m, int i, int j)
            lcem_mesh_node_used(m, i, j + 1);
 }
 
-int lcem_write_net_vtu(const char *path, lcem_scene *s, lcem_error *err)
+int lcem_write_net_vtu(const char *path, const lcem_scene *s, lcem_error *err)
 {
     if (!s) return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write VTU file '%s': no scene", path ? path : "");
-    const lcem_mesh *m = &s->mesh;
+    const lcem_mesh *m = lcem_scene_mesh(s);
+    const double *x = lcem_scene_configuration(s), *xref = lcem_scene_reference(s);
     const int64_t np = m->nnodes;
     int64_t nquad = 0;
     for (int j = -1; j <= m->ny; j++)
@@ -327,7 +327,7 @@ int lcem_write_net_vtu(const char *path, lcem_scene *s, lcem_error *err)
         free(disp);
         return lcem_error_set(err, LCEM_ERR_NOMEM, "cannot write VTU file '%s': out of memory", path ? path : "");
     }
-    for (int64_t k = 0; k < 3 * np; k++) disp[k] = s->x[k] - s->xref[k];
+    for (int64_t k = 0; k < 3 * np; k++) disp[k] = x[k] - xref[k];
     int rc = lcem_outfile_open(&w->o, path, "VTU file", err);
     if (rc) {
         free(w);
@@ -365,9 +365,9 @@ int lcem_write_net_vtu(const char *path, lcem_scene *s, lcem_error *err)
         put_i32(w, j);
     }
     end_array(w);
-    emit_f64(w, s->xref, 3);
+    emit_f64(w, xref, 3);
     emit_f64(w, disp, 3);
-    emit_f64(w, s->x, 3);
+    emit_f64(w, x, 3);
     begin_array(w);
     for (j = -1; j <= m->ny; j++)
         for (i = -1; i <= m->nx; i++)

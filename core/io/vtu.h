@@ -53,7 +53,7 @@ int lcem_write_vtu(const char *path, const lcem_sample *smp, lcem_error *err);
  *   "displacement"  Float64 x 3  x - X_ref (m)
  * The control points are not on the surface (a box-spline net does not
  * interpolate); compare with the sampled surface, not with the mesh. */
-int lcem_write_net_vtu(const char *path, lcem_scene *s, lcem_error *err);
+int lcem_write_net_vtu(const char *path, const lcem_scene *s, lcem_error *err);
 
 /* A PVD collection of n >= 1 datasets: files[k] at time times[k] (finite;
  * times == NULL: 0, 1, .., n-1).  The file names are written as given;

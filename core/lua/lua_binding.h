@@ -49,7 +49,7 @@ int lcem_lua_term_tostring(lua_State *L);
 
 struct lcem_lua_scene;
 
-/* The user data of an edge curve callback (lcem_curve_fn). */
+/* The user data of an edge curve callback (lcem_curve_cb). */
 typedef struct lcem_lua_curve {
     struct lcem_lua_scene *sc;
     int edge;
@@ -97,6 +97,10 @@ void lcem_lua_scene_release(lua_State *L, lcem_lua_scene *sc);
 int lcem_lua_scene_bind_params(lua_State *L, lcem_lua_scene *sc, lcem_lua_params *p, lcem_field_fn *fns, void **uds,
                                lcem_error *err);
 
+/* Make L the thread of every field function of sc's terms (the core calls
+ * them again when it clones the scene for a coarse level); sc at sc_idx. */
+void lcem_lua_scene_set_thread(lua_State *L, lcem_lua_scene *sc, int sc_idx);
+
 /* Push { total, terms = {label = J}, gnorm, admissible } and fill rec (may be NULL). */
 void lcem_lua_push_energy(lua_State *L, lcem_lua_scene *sc, const lcem_eval_result *res, lcem_rec_energy *rec);
 
@@ -137,6 +141,9 @@ void lcem_lua_boundary_copy(lua_State *L, lcem_lua_scene *dst, const lcem_lua_sc
 const char *lcem_lua_bc_kind_name(int kind);
 
 int lcem_lua_scene_set_boundary(lua_State *L); /* scene:set_boundary{...} */
+
+/* "free", or "positioned 'arc' (scenario.lua:7)": edge e for the run record. */
+void lcem_lua_boundary_describe(const lcem_lua_scene *sc, int e, char *buf, size_t size);
 
 /* ---- solve and parameters ----------------------------------------------- */
 

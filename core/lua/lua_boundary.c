@@ -45,6 +45,16 @@ const char *lcem_lua_bc_kind_name(int k)
     return k == LCEM_BC_CLAMPED ? "clamped" : k == LCEM_BC_POSITIONED ? "positioned" : "free";
 }
 
+void lcem_lua_boundary_describe(const lcem_lua_scene *sc, int e, char *buf, size_t size)
+{
+    const lcem_lua_edge *b = &sc->edge[e];
+    if (b->kind == LCEM_BC_FREE)
+        snprintf(buf, size, "free");
+    else
+        snprintf(buf, size, "%s%s%s%s (%s)", lcem_lua_bc_kind_name(b->kind), b->name[0] ? " '" : "", b->name,
+                 b->name[0] ? "'" : "", b->where);
+}
+
 static void edge_point(const lcem_lua_scene *sc, int e, double s, double X[2])
 {
     switch (e) {
@@ -86,7 +96,7 @@ static int curve_results(lua_State *L, int top, const lcem_lua_curve *c, double 
     return 0;
 }
 
-/* lcem_curve_fn: call the edge's Lua curve (or slope) with (s, X1, X2). */
+/* lcem_curve_cb: call the edge's Lua curve (or slope) with (s, X1, X2). */
 static int curve_call(void *ud, double s, double out[3], lcem_error *err)
 {
     lcem_lua_curve *c = ud;
@@ -226,7 +236,7 @@ static int give_edge(lcem_lua_scene *sc, int e, int replace, lcem_error *err)
 {
     lcem_lua_edge *b = &sc->edge[e];
     int free_edge = b->kind == LCEM_BC_FREE, slope = b->slope_ref != LUA_NOREF;
-    lcem_curve_fn g = free_edge ? NULL : curve_call, sl = slope ? curve_call : NULL;
+    lcem_curve_cb g = free_edge ? NULL : curve_call, sl = slope ? curve_call : NULL;
     void *gu = free_edge ? NULL : &b->gamma_ctx, *su = slope ? &b->slope_ctx : NULL;
     return replace ? lcem_scene_replace_edge(sc->s, (lcem_edge)e, (lcem_bc_kind)b->kind, g, gu, sl, su, err)
                    : lcem_scene_set_edge(sc->s, (lcem_edge)e, (lcem_bc_kind)b->kind, g, gu, sl, su, err);

@@ -46,32 +46,6 @@ void *lcem_lua_grow(lua_State *L, void *p, size_t *n, size_t elem)
     return q;
 }
 
-void lcem_run_record_free(lcem_run_record *r)
-{
-    free(r->params);
-    free(r->scenes);
-    free(r->solves);
-    memset(r, 0, sizeof *r);
-}
-
-const char *lcem_lua_status_key(int status)
-{
-    switch (status) {
-    case LCEM_RUNNING: return "running";
-    case LCEM_CONVERGED_GRAD: return "converged-gradient";
-    case LCEM_CONVERGED_ENERGY: return "converged-energy";
-    case LCEM_STOP_MAXITER: return "max-iterations";
-    case LCEM_STOP_MAXEVAL: return "max-evaluations";
-    case LCEM_STOP_TIME: return "max-time";
-    case LCEM_STOP_INTERRUPTED: return "interrupted";
-    case LCEM_FAIL_STALLED: return "failed-stalled";
-    case LCEM_FAIL_NONFINITE: return "failed-nonfinite";
-    case LCEM_FAIL_LINALG: return "failed-linalg";
-    case LCEM_FAIL_BACKEND: return "failed-backend";
-    default: return status < 0 ? "failed" : "unknown";
-    }
-}
-
 /* lcem.mkdir(dir): create dir and its missing parents (no shell: a path
  * is never interpreted).  Errors name the directory. */
 static int l_mkdir(lua_State *L)

@@ -215,37 +215,26 @@ int lcem_lua_scene_bind_params(lua_State *L, lcem_lua_scene *sc, lcem_lua_params
 
 static void record_scene(lua_State *L, lcem_lua_scene *sc)
 {
-    lcem_run_record *r = &sc->host->record;
-    r->scenes = lcem_lua_grow(L, r->scenes, &r->n_scenes, sizeof *r->scenes);
-    sc->record = (int)r->n_scenes - 1;
-    lcem_rec_scene *o = &r->scenes[sc->record];
-    o->size[0] = sc->opts.size[0];
-    o->size[1] = sc->opts.size[1];
-    o->cells[0] = sc->opts.cells[0];
-    o->cells[1] = sc->opts.cells[1];
-    o->quad_degree = sc->opts.quad_degree;
-    o->threads = sc->opts.threads;
-    o->stress_scale = sc->opts.stress_scale;
-    o->nodes = (long long)(sc->opts.cells[0] + 1) * (sc->opts.cells[1] + 1);
-    o->dofs = 3 * (long long)lcem_scene_ncontrol(sc->s);
-    o->elements = 2LL * sc->opts.cells[0] * sc->opts.cells[1];
-    o->nterms = sc->nterms;
-    for (int k = 0; k < sc->nterms && k < LCEM_MAX_TERMS; k++) {
-        snprintf(o->term_label[k], sizeof o->term_label[k], "%s", lcem_scene_term_label(sc->s, k));
-        snprintf(o->term_plugin[k], sizeof o->term_plugin[k], "%s", lcem_scene_term_ops(sc->s, k)->name);
-    }
-    o->pin = sc->opts.pin;
+    char text[4][400];
+    const char *desc[4];
     for (int e = 0; e < 4; e++) {
-        const lcem_lua_edge *b = &sc->edge[e];
-        o->bc_kind[e] = b->kind;
-        if (b->kind == LCEM_BC_FREE)
-            snprintf(o->boundary[e], sizeof o->boundary[e], "free");
-        else
-            snprintf(o->boundary[e], sizeof o->boundary[e], "%s%s%s%s (%s)", lcem_lua_bc_kind_name(b->kind),
-                     b->name[0] ? " '" : "", b->name, b->name[0] ? "'" : "", b->where);
+        lcem_lua_boundary_describe(sc, e, text[e], sizeof text[e]);
+        desc[e] = text[e];
     }
+    lcem_error err;
+    if (lcem_record_add_scene(&sc->host->record, sc->s, desc, &sc->record, &err)) luaL_error(L, "lcem: %s", err.msg);
 }
 
+void lcem_lua_scene_set_thread(lua_State *L, lcem_lua_scene *sc, int sc_idx)
+{
+    lua_getiuservalue(L, sc_idx, 1);
+    for (int k = 0; k < sc->nterms; k++) {
+        lua_rawgeti(L, -1, k + 1);
+        lcem_lua_params_set_thread(lua_touserdata(L, -1), L);
+        lua_pop(L, 1);
+    }
+    lua_pop(L, 1);
+}
 
 /* The list of term descriptors at idx: its length (raises if not a list of
  * lcem.term(...) with distinct labels). */
@@ -519,14 +508,7 @@ static int scene_stability(lua_State *L)
     int rc = lcem_scene_stability(sc->s, (int)k, lam, &info, &err);
     if (rc < 0) return RAISE_AT(L, at, "scene:stability: %s", err.msg);
     /* record it with this scene's latest solve, for the JSON summary */
-    lcem_run_record *rec = &sc->host->record;
-    for (size_t i = rec->n_solves; i-- > 0;)
-        if (rec->solves[i].scene == sc->record) {
-            rec->solves[i].n_stability = info.k;
-            for (int q = 0; q < info.k; q++) rec->solves[i].stability[q] = lam[q];
-            rec->solves[i].stability_definite = info.positive_definite;
-            break;
-        }
+    lcem_record_stability(&sc->host->record, sc->record, lam, info.k, info.positive_definite);
     lua_createtable(L, 0, 10);
     lua_createtable(L, (int)k, 0);
     for (int i = 0; i < info.k; i++) {

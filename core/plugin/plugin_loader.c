@@ -49,6 +49,31 @@ static int valid_name(const char *s)
 #define ENERGY_OPS_MIN (offsetof(lcem_energy_ops, eval) + sizeof(void *))
 #define SOLVER_OPS_MIN (offsetof(lcem_solver_ops, minimize) + sizeof(void *))
 
+/* The required ops and the declared fields of an energy descriptor. */
+static int check_energy_ops(const lcem_energy_ops *o, const char *path, lcem_error *err)
+{
+    const char *missing = !o->create ? "create" : !o->destroy ? "destroy" : !o->eval ? "eval" : NULL;
+    if (missing) return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: required op '%s' is NULL", path, missing);
+    if (o->n_fields > 0 && (!o->fields || !o->eval_fields))
+        return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: declares %zu output fields but %s is NULL", path,
+                              o->n_fields, !o->fields ? "fields" : "eval_fields");
+    if (o->inputs & ~(unsigned)(LCEM_IN_DIFF_MASK | LCEM_IN_EIG))
+        return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: unknown input bits 0x%x (energy ABI %u)", path,
+                              o->inputs & ~(unsigned)(LCEM_IN_DIFF_MASK | LCEM_IN_EIG), LCEM_ENERGY_ABI_VERSION);
+    for (size_t k = 0; k < o->n_fields; k++)
+        if (!lcem_ident_valid(o->fields[k].name) || o->fields[k].ncomp < 1 || o->fields[k].ncomp > 9)
+            return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: output field %zu ('%s', %d components) is invalid",
+                                  path, k, o->fields[k].name ? o->fields[k].name : "(null)", o->fields[k].ncomp);
+    return 0;
+}
+
+static int check_solver_ops(const lcem_solver_ops *o, const char *path, lcem_error *err)
+{
+    const char *missing = !o->create ? "create" : !o->destroy ? "destroy" : !o->minimize ? "minimize" : NULL;
+    if (missing) return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: required op '%s' is NULL", path, missing);
+    return 0;
+}
+
 int lcem_plugin_open(const char *path, lcem_plugin_kind kind, lcem_plugin_handle *h, lcem_error *err)
 {
     memset(h, 0, sizeof *h);
@@ -112,43 +137,16 @@ int lcem_plugin_open(const char *path, lcem_plugin_kind kind, lcem_plugin_handle
     memcpy(dst, info->ops, ncopy); /* the rest stays zero: optional ops absent */
 
     char owner[PATH_MAX + 64];
-    const char *name;
-    const lcem_param_spec *params;
-    size_t n_params;
-    if (kind == LCEM_PLUGIN_ENERGY) {
-        const lcem_energy_ops *o = &h->energy;
-        name = o->name;
-        params = o->params;
-        n_params = o->n_params;
-        const char *missing = !o->create ? "create" : !o->destroy ? "destroy" : !o->eval ? "eval" : NULL;
-        if (missing)
-            return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: required op '%s' is NULL", path, missing);
-        if (o->n_fields > 0 && (!o->fields || !o->eval_fields))
-            return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                  "plugin %s: declares %zu output fields but %s is NULL", path, o->n_fields,
-                                  !o->fields ? "fields" : "eval_fields");
-        if (o->inputs & ~(unsigned)(LCEM_IN_DIFF_MASK | LCEM_IN_EIG))
-            return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: unknown input bits 0x%x (energy ABI %u)",
-                                  path, o->inputs & ~(unsigned)(LCEM_IN_DIFF_MASK | LCEM_IN_EIG), want_abi);
-        for (size_t k = 0; k < o->n_fields; k++)
-            if (!lcem_ident_valid(o->fields[k].name) || o->fields[k].ncomp < 1 || o->fields[k].ncomp > 9)
-                return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: output field %zu ('%s', %d components) is invalid",
-                                      path, k, o->fields[k].name ? o->fields[k].name : "(null)",
-                                      o->fields[k].ncomp);
-    } else {
-        const lcem_solver_ops *o = &h->solver;
-        name = o->name;
-        params = o->params;
-        n_params = o->n_params;
-        const char *missing = !o->create ? "create" : !o->destroy ? "destroy" : !o->minimize ? "minimize" : NULL;
-        if (missing)
-            return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: required op '%s' is NULL", path, missing);
-    }
+    const char *name = kind == LCEM_PLUGIN_ENERGY ? h->energy.name : h->solver.name;
+    const lcem_param_spec *params = kind == LCEM_PLUGIN_ENERGY ? h->energy.params : h->solver.params;
+    size_t n_params = kind == LCEM_PLUGIN_ENERGY ? h->energy.n_params : h->solver.n_params;
+    int rc = kind == LCEM_PLUGIN_ENERGY ? check_energy_ops(&h->energy, path, err) : check_solver_ops(&h->solver, path, err);
+    if (rc) return rc;
     if (!valid_name(name))
         return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: invalid name '%s' (want non-empty [A-Za-z0-9_-]*)",
                               path, name ? name : "(null)");
     snprintf(owner, sizeof owner, "plugin %s (%s '%s')", path, kind_word(kind), name);
-    int rc = lcem_schema_check(params, n_params, owner, err);
+    rc = lcem_schema_check(params, n_params, owner, err);
     if (rc) return rc;
 
     h->kind = kind;

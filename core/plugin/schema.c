@@ -183,11 +183,14 @@ static int check_field2_spec(const lcem_param_spec *p, const char *owner, lcem_e
 
 static int check_one(const lcem_param_spec *p, const char *owner, int host, lcem_error *err)
 {
-    unsigned known = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN | LCEM_PARAM_REQUIRED | LCEM_PARAM_UNIT_VEC;
+    unsigned known = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN | LCEM_PARAM_REQUIRED | LCEM_PARAM_UNIT_VEC |
+                     LCEM_PARAM_STRESS;
     char msg[64];
     if (host) known |= LCEM_PARAM_FILE;
     if ((p->flags & LCEM_PARAM_UNIT_VEC) && p->type != LCEM_PARAM_FIELD2)
         return bad(err, owner, p->key, "UNIT_VEC on a non-FIELD2 parameter");
+    if ((p->flags & LCEM_PARAM_STRESS) && p->type != LCEM_PARAM_REAL)
+        return bad(err, owner, p->key, "STRESS (the term's stress scale) on a non-REAL parameter");
     if ((p->flags & LCEM_PARAM_FILE) && p->type != LCEM_PARAM_STRING)
         return bad(err, owner, p->key, "FILE on a non-STRING parameter");
     if (p->flags & ~known) {
@@ -233,6 +236,10 @@ static int check_schema(const lcem_param_spec *params, size_t n, const char *own
                                       p->key, j, k);
         int rc = check_one(p, owner, host, err);
         if (rc) return rc;
+        for (size_t j = 0; j < k && (p->flags & LCEM_PARAM_STRESS); j++)
+            if (params[j].flags & LCEM_PARAM_STRESS)
+                return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameters '%s' and '%s' both claim to be the stress scale",
+                                      owner, params[j].key, p->key);
     }
     return 0;
 }

@@ -1,15 +1,63 @@
-/* core/scene/scene.c - set-up and evaluation of a scene (see scene.h). */
+/* core/scene/scene.c - set-up of a scene and its configuration (see
+ * scene.h); evaluations go through the scene's problem object. */
+#include "scene/scene.h"
+
 #include <math.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #include "fem/mass.h"
-#include "scene/scene_impl.h"
+#include "fem/quadrature.h"
+
+/* The callbacks of a term's FIELD2 parameters, kept for lcem_scene_clone. */
+typedef struct term_fields {
+    lcem_field_fn *fn; /* n_params, or NULL: no function */
+    void **ud;
+} term_fields;
+
+struct lcem_scene {
+    lcem_scene_opts opts;
+    lcem_mesh mesh;
+    lcem_quad_rule rule;
+    lcem_tables tab;
+    lcem_term *terms[LCEM_MAX_TERMS];
+    term_fields fields[LCEM_MAX_TERMS];
+    int nterms;
+    lcem_edge_spec edges[4];
+    int pin;
+    int curved;            /* 1 after lcem_scene_set_reference */
+    double *x;             /* current control points, 3 per node */
+    double *xref;          /* reference control points */
+    double *lumped;        /* int B_node dA per node */
+    int threads;
+    lcem_prob *prob;       /* the problem object: dof map, patterns, scratch */
+    volatile sig_atomic_t interrupt;
+};
 
 static int alloc_fail(lcem_error *err, const char *what)
 {
     return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for %s", what);
+}
+
+static int resolve_threads(int threads)
+{
+    if (threads > 0) return threads;
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n < 1 ? 1 : (n > 64 ? 64 : (int)n);
+}
+
+/* The flat reference x = (i h1, j h2, 0) on every node, ghosts included. */
+static void flat_reference(const lcem_mesh *m, double *xref)
+{
+    for (int j = -1; j <= m->ny + 1; j++)
+        for (int i = -1; i <= m->nx + 1; i++) {
+            int64_t n = lcem_mesh_node(m, i, j);
+            xref[3 * n] = i * m->h1;
+            xref[3 * n + 1] = j * m->h2;
+            xref[3 * n + 2] = 0;
+        }
 }
 
 int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error *err)
@@ -26,29 +74,17 @@ int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error 
         free(s);
         return rc;
     }
-    s->threads = opts->threads;
-    if (s->threads == 0) {
-        long n = sysconf(_SC_NPROCESSORS_ONLN);
-        s->threads = n < 1 ? 1 : (n > 64 ? 64 : (int)n);
-    }
+    s->threads = resolve_threads(opts->threads);
     const lcem_mesh *m = &s->mesh;
     size_t nf = 3 * (size_t)m->nnodes;
     s->x = malloc(sizeof(double) * nf);
     s->xref = malloc(sizeof(double) * nf);
-    s->gx = malloc(sizeof(double) * nf);
-    s->xs = malloc(sizeof(double) * nf);
     s->lumped = malloc(sizeof(double) * (size_t)m->nnodes);
-    if (!s->x || !s->xref || !s->gx || !s->xs || !s->lumped) {
+    if (!s->x || !s->xref || !s->lumped) {
         lcem_scene_destroy(&s);
         return alloc_fail(err, "the control points");
     }
-    for (int j = -1; j <= m->ny + 1; j++)
-        for (int i = -1; i <= m->nx + 1; i++) {
-            int64_t n = lcem_mesh_node(m, i, j);
-            s->xref[3 * n] = i * m->h1;
-            s->xref[3 * n + 1] = j * m->h2;
-            s->xref[3 * n + 2] = 0;
-        }
+    flat_reference(m, s->xref);
     memcpy(s->x, s->xref, sizeof(double) * nf);
     rc = lcem_tables_build(&s->tab, m, &s->rule, NULL, err);
     if (rc) {
@@ -56,8 +92,24 @@ int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error 
         return rc;
     }
     lcem_mass_lumped(m, &s->tab, s->lumped);
+    lcem_prob_desc pd = {
+        .mesh = &s->mesh, .tab = &s->tab, .lumped = s->lumped, .threads = s->threads, .stress_scale = opts->stress_scale};
+    rc = lcem_prob_create(&s->prob, &pd, err);
+    if (rc) {
+        lcem_scene_destroy(&s);
+        return rc;
+    }
+    lcem_prob_set_terms(s->prob, s->terms, 0);
     *out = s;
     return LCEM_OK;
+}
+
+static void fields_free(term_fields *f)
+{
+    free(f->fn);
+    free(f->ud);
+    f->fn = NULL;
+    f->ud = NULL;
 }
 
 static void term_free(lcem_term *t)
@@ -69,62 +121,71 @@ static void term_free(lcem_term *t)
     free(t);
 }
 
-static void drop_map(lcem_scene *s)
-{
-    if (s->have_red) lcem_reduced_free(&s->red);
-    if (s->have_map) lcem_dofmap_free(&s->map);
-    free(s->mass_red);
-    s->mass_red = NULL;
-    s->have_red = s->have_map = 0;
-}
-
 void lcem_scene_destroy(lcem_scene **ps)
 {
     lcem_scene *s = ps ? *ps : NULL;
     if (!s) return;
-    for (int t = 0; t < s->nterms; t++) term_free(s->terms[t]);
-    drop_map(s);
-    if (s->have_pat) lcem_pattern_free(&s->pat);
+    lcem_prob_destroy(&s->prob);
+    for (int t = 0; t < s->nterms; t++) {
+        term_free(s->terms[t]);
+        fields_free(&s->fields[t]);
+    }
     lcem_tables_free(&s->tab);
     free(s->x);
     free(s->xref);
-    free(s->gx);
-    free(s->xs);
     free(s->lumped);
-    free(s->hfull);
     free(s);
     *ps = NULL;
 }
 
-void lcem_scene_assembler(lcem_scene *s, lcem_assembler *a)
-{
-    a->mesh = &s->mesh;
-    a->tab = &s->tab;
-    a->pat = s->have_pat ? &s->pat : NULL;
-    a->terms = s->terms;
-    a->nterms = s->nterms;
-    a->threads = s->threads;
-}
-
 /* ---- terms ------------------------------------------------------------------ */
 
-/* Fill t->field from the FIELD2 callbacks (NULL entries: constants). */
-static int eval_fields(lcem_scene *s, lcem_term *t, const lcem_field_fn *fields, void *const *ud,
-                       lcem_error *err)
+/* The FIELD2 values of term t at quadrature point q of element e at X. */
+static int field_point(const lcem_term *t, const term_fields *cb, const double X[2], double *dst, lcem_error *err)
 {
     const lcem_energy_ops *ops = t->ops;
-    int nfield = 0, anyfn = 0;
-    for (size_t k = 0; k < ops->n_params; k++)
-        if (ops->params[k].type == LCEM_PARAM_FIELD2) {
-            nfield += 2;
-            if (fields && fields[k]) anyfn = 1;
+    int f = 0;
+    for (size_t k = 0; k < ops->n_params; k++) {
+        const lcem_param_spec *p = &ops->params[k];
+        if (p->type != LCEM_PARAM_FIELD2) continue;
+        double v[2] = {t->values[k].v[0], t->values[k].v[1]};
+        if (cb->fn && cb->fn[k]) {
+            int rc = cb->fn[k](cb->ud ? cb->ud[k] : NULL, X, v, err);
+            if (rc < 0) {
+                lcem_error_prefix(err, "parameter '%s' of '%s' at X = (%g, %g): ", p->key, t->label, X[0], X[1]);
+                return rc;
+            }
+            if (!isfinite(v[0]) || !isfinite(v[1]))
+                return lcem_error_set(err, LCEM_ERR_INVALID, "parameter '%s' of '%s' at X = (%g, %g) is (%g, %g): not finite",
+                                      p->key, t->label, X[0], X[1], v[0], v[1]);
+            if (p->flags & LCEM_PARAM_UNIT_VEC) {
+                double l = hypot(v[0], v[1]);
+                if (!(l > 0))
+                    return lcem_error_set(err, LCEM_ERR_INVALID,
+                                          "parameter '%s' of '%s' at X = (%g, %g) is the zero vector; a direction is needed",
+                                          p->key, t->label, X[0], X[1]);
+                v[0] /= l;
+                v[1] /= l;
+            }
         }
+        dst[f++] = v[0];
+        dst[f++] = v[1];
+    }
+    return LCEM_OK;
+}
+
+/* Fill t->field from the FIELD2 callbacks (NULL entries: constants): always
+ * per quadrature point, constants replicated - one contract for kernels. */
+static int eval_fields(lcem_scene *s, lcem_term *t, const term_fields *cb, lcem_error *err)
+{
+    const lcem_energy_ops *ops = t->ops;
+    int nfield = 0;
+    for (size_t k = 0; k < ops->n_params; k++)
+        if (ops->params[k].type == LCEM_PARAM_FIELD2) nfield += 2;
     t->nfield = nfield;
     free(t->field);
     t->field = NULL;
-    (void)anyfn;
     if (!nfield) return LCEM_OK;
-    /* always per point, constants replicated: one contract for kernels */
     const lcem_mesh *m = &s->mesh;
     const int nq = s->tab.nq;
     t->field = malloc(sizeof(double) * (size_t)m->nelem * nq * nfield);
@@ -135,42 +196,38 @@ static int eval_fields(lcem_scene *s, lcem_term *t, const lcem_field_fn *fields,
         const double *Xr = s->tab.X + (size_t)lcem_tables_class(&s->tab, e) * nq * 2;
         for (int q = 0; q < nq; q++) {
             double X[2] = {ci * m->h1 + Xr[2 * q], cj * m->h2 + Xr[2 * q + 1]};
-            double *dst = t->field + ((size_t)e * nq + q) * nfield;
-            int f = 0;
-            for (size_t k = 0; k < ops->n_params; k++) {
-                const lcem_param_spec *p = &ops->params[k];
-                if (p->type != LCEM_PARAM_FIELD2) continue;
-                double v[2] = {t->values[k].v[0], t->values[k].v[1]};
-                if (fields && fields[k]) {
-                    int rc = fields[k](ud ? ud[k] : NULL, X, v, err);
-                    if (rc < 0) {
-                        lcem_error_prefix(err, "parameter '%s' of '%s' at X = (%g, %g): ", p->key, t->label, X[0], X[1]);
-                        return rc;
-                    }
-                    if (!isfinite(v[0]) || !isfinite(v[1]))
-                        return lcem_error_set(err, LCEM_ERR_INVALID,
-                                              "parameter '%s' of '%s' at X = (%g, %g) is (%g, %g): not finite",
-                                              p->key, t->label, X[0], X[1], v[0], v[1]);
-                    if (p->flags & LCEM_PARAM_UNIT_VEC) {
-                        double l = hypot(v[0], v[1]);
-                        if (!(l > 0))
-                            return lcem_error_set(err, LCEM_ERR_INVALID,
-                                                  "parameter '%s' of '%s' at X = (%g, %g) is the zero vector; a direction is needed",
-                                                  p->key, t->label, X[0], X[1]);
-                        v[0] /= l;
-                        v[1] /= l;
-                    }
-                }
-                dst[f++] = v[0];
-                dst[f++] = v[1];
-            }
+            int rc = field_point(t, cb, X, t->field + ((size_t)e * nq + q) * nfield, err);
+            if (rc) return rc;
         }
     }
     return LCEM_OK;
 }
 
-static int term_setup(lcem_scene *s, lcem_term *t, const lcem_param_value *values, const lcem_field_fn *fields,
-                      void *const *ud, lcem_error *err)
+/* Copy the callback arrays (NULL: no function at all). */
+static int fields_copy(term_fields *dst, size_t n, const lcem_field_fn *fns, void *const *uds, lcem_error *err)
+{
+    term_fields f = {NULL, NULL};
+    int any = 0;
+    for (size_t k = 0; fns && k < n; k++) any |= fns[k] != NULL;
+    if (any) {
+        f.fn = calloc(n, sizeof *f.fn);
+        f.ud = calloc(n, sizeof *f.ud);
+        if (!f.fn || !f.ud) {
+            fields_free(&f);
+            return alloc_fail(err, "parameter fields");
+        }
+        for (size_t k = 0; k < n; k++) {
+            f.fn[k] = fns[k];
+            f.ud[k] = uds ? uds[k] : NULL;
+        }
+    }
+    fields_free(dst);
+    *dst = f;
+    return LCEM_OK;
+}
+
+static int term_setup(lcem_scene *s, lcem_term *t, term_fields *cb, const lcem_param_value *values,
+                      const lcem_field_fn *fields, void *const *ud, lcem_error *err)
 {
     const lcem_energy_ops *ops = t->ops;
     lcem_param_value *v = malloc(sizeof *v * (ops->n_params ? ops->n_params : 1));
@@ -187,8 +244,17 @@ static int term_setup(lcem_scene *s, lcem_term *t, const lcem_param_value *value
     free(t->values);
     t->state = state;
     t->values = v;
-    rc = eval_fields(s, t, fields, ud, err);
-    return rc;
+    rc = fields_copy(cb, ops->n_params, fields, ud, err);
+    return rc ? rc : eval_fields(s, t, cb, err);
+}
+
+/* The index of the parameter that is the term's stress scale
+ * (LCEM_PARAM_STRESS), or -1: the core knows no parameter by name. */
+static int stress_index(const lcem_energy_ops *ops)
+{
+    for (size_t k = 0; k < ops->n_params; k++)
+        if (ops->params[k].type == LCEM_PARAM_REAL && (ops->params[k].flags & LCEM_PARAM_STRESS)) return (int)k;
+    return -1;
 }
 
 int lcem_scene_add_term(lcem_scene *s, const char *label, const lcem_energy_ops *ops,
@@ -214,12 +280,16 @@ int lcem_scene_add_term(lcem_scene *s, const char *label, const lcem_energy_ops 
     t->ops = ops;
     t->nin = lcem_input_count(ops->inputs);
     t->enabled = 1;
-    int rc = term_setup(s, t, values, fields, field_ud, err);
+    t->stress_index = stress_index(ops);
+    term_fields *cb = &s->fields[s->nterms];
+    int rc = term_setup(s, t, cb, values, fields, field_ud, err);
     if (rc < 0) {
         term_free(t);
+        fields_free(cb);
         return rc;
     }
     s->terms[s->nterms] = t;
+    lcem_prob_set_terms(s->prob, s->terms, s->nterms + 1);
     return s->nterms++;
 }
 
@@ -228,7 +298,7 @@ int lcem_scene_set_term_params(lcem_scene *s, int term, const lcem_param_value *
 {
     if (term < 0 || term >= s->nterms)
         return lcem_error_set(err, LCEM_ERR_INVALID, "no energy term number %d", term);
-    return term_setup(s, s->terms[term], values, fields, field_ud, err);
+    return term_setup(s, s->terms[term], &s->fields[term], values, fields, field_ud, err);
 }
 
 int lcem_scene_enable_term(lcem_scene *s, int term, int on, lcem_error *err)
@@ -252,8 +322,8 @@ const lcem_energy_ops *lcem_scene_term_ops(const lcem_scene *s, int t) { return 
 
 static const char *edge_names[4] = {"left", "right", "bottom", "top"};
 
-int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_fn gamma, void *gamma_ud,
-                        lcem_curve_fn slope, void *slope_ud, lcem_error *err)
+int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_cb gamma, void *gamma_ud,
+                        lcem_curve_cb slope, void *slope_ud, lcem_error *err)
 {
     if ((int)e < 0 || e > LCEM_EDGE_TOP) return lcem_error_set(err, LCEM_ERR_INVALID, "no edge number %d", (int)e);
     if (kind != LCEM_BC_FREE && kind != LCEM_BC_POSITIONED && kind != LCEM_BC_CLAMPED)
@@ -264,14 +334,14 @@ int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curv
                               edge_names[e]);
     if (kind != LCEM_BC_FREE && !gamma)
         return lcem_error_set(err, LCEM_ERR_INVALID, "the %s edge is prescribed without a curve", edge_names[e]);
-    lcem_edge_spec sp = {(int)kind, gamma, gamma_ud, slope, slope_ud};
-    s->edges[e] = sp;
-    drop_map(s);
+    s->edges[e] = (lcem_edge_spec){
+        .kind = (int)kind, .gamma = gamma, .gamma_ud = gamma_ud, .slope = slope, .slope_ud = slope_ud};
+    lcem_prob_drop_constraints(s->prob);
     return LCEM_OK;
 }
 
-int lcem_scene_replace_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_fn gamma, void *gamma_ud,
-                            lcem_curve_fn slope, void *slope_ud, lcem_error *err)
+int lcem_scene_replace_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_cb gamma, void *gamma_ud,
+                            lcem_curve_cb slope, void *slope_ud, lcem_error *err)
 {
     if ((int)e < 0 || e > LCEM_EDGE_TOP) return lcem_error_set(err, LCEM_ERR_INVALID, "no edge number %d", (int)e);
     lcem_edge_spec old = s->edges[e];
@@ -285,61 +355,59 @@ int lcem_scene_set_pinning(lcem_scene *s, int on, lcem_error *err)
 {
     (void)err;
     s->pin = s->opts.pin = on != 0;
-    drop_map(s);
+    lcem_prob_drop_constraints(s->prob);
     return LCEM_OK;
+}
+
+lcem_bc_kind lcem_scene_edge_kind(const lcem_scene *s, lcem_edge e)
+{
+    return (int)e >= 0 && e <= LCEM_EDGE_TOP ? (lcem_bc_kind)s->edges[e].kind : LCEM_BC_FREE;
+}
+
+int lcem_scene_has_support(const lcem_scene *s)
+{
+    int any = s->pin;
+    for (int e = 0; e < 4; e++) any |= s->edges[e].kind != LCEM_BC_FREE;
+    return any;
 }
 
 int lcem_scene_build_constraints(lcem_scene *s, lcem_error *err)
 {
-    drop_map(s);
-    int rc = lcem_dofmap_build(&s->map, &s->mesh, s->edges, s->pin, s->xref, err);
+    int rc = lcem_prob_set_constraints(s->prob, s->edges, s->pin, s->xref, err);
     if (rc) return rc;
-    s->have_map = 1;
     /* the configuration follows the (new) boundary data at once */
-    lcem_dofmap_apply(&s->map, s->x);
+    lcem_prob_apply(s->prob, s->x);
     return LCEM_OK;
 }
 
-int lcem_scene_need_map(lcem_scene *s, lcem_error *err)
+static int need_constraints(lcem_scene *s, lcem_error *err)
 {
-    return s->have_map ? LCEM_OK : lcem_scene_build_constraints(s, err);
+    return lcem_prob_has_constraints(s->prob) ? LCEM_OK : lcem_scene_build_constraints(s, err);
 }
 
-int lcem_scene_need_pattern(lcem_scene *s, lcem_error *err)
+int lcem_scene_problem(lcem_scene *s, lcem_prob **p, lcem_error *err)
 {
-    if (s->have_pat) return LCEM_OK;
-    int rc = lcem_pattern_build(&s->pat, &s->mesh, err);
+    *p = NULL;
+    int rc = need_constraints(s, err);
     if (rc) return rc;
-    s->have_pat = 1;
-    s->hfull = malloc(sizeof(double) * (size_t)s->pat.nnz);
-    if (!s->hfull) return alloc_fail(err, "the Hessian");
-    return LCEM_OK;
-}
-
-int lcem_scene_need_reduced(lcem_scene *s, lcem_error *err)
-{
-    int rc = lcem_scene_need_map(s, err);
-    if (!rc) rc = lcem_scene_need_pattern(s, err);
-    if (rc || s->have_red) return rc;
-    rc = lcem_reduced_build(&s->red, &s->pat, &s->map, err);
-    if (rc) return rc;
-    s->have_red = 1;
+    *p = s->prob;
     return LCEM_OK;
 }
 
 int lcem_scene_counts_get(lcem_scene *s, lcem_scene_counts *c, lcem_error *err)
 {
     memset(c, 0, sizeof *c);
-    int rc = lcem_scene_need_map(s, err);
+    int rc = need_constraints(s, err);
     if (rc) return rc;
+    const lcem_dofmap *map = lcem_prob_dofmap(s->prob);
     c->control_points = s->mesh.nnodes;
-    c->unknowns = s->map.n_full;
-    c->free = s->map.n_free;
-    c->constraints = s->map.m;
+    c->unknowns = map->n_full;
+    c->free = map->n_free;
+    c->constraints = map->m;
     c->quad_points = s->mesh.nelem * s->tab.nq;
     c->quad_degree = s->rule.degree;
-    c->residual = lcem_dofmap_residual(&s->map, s->x);
-    c->corner_mismatch = s->map.mismatch;
+    c->residual = lcem_dofmap_residual(map, s->x);
+    c->corner_mismatch = map->mismatch;
     return LCEM_OK;
 }
 
@@ -347,12 +415,39 @@ int lcem_scene_counts_get(lcem_scene *s, lcem_scene_counts *c, lcem_error *err)
 
 int64_t lcem_scene_ncontrol(const lcem_scene *s) { return s->mesh.nnodes; }
 double *lcem_scene_x(lcem_scene *s) { return s->x; }
+const double *lcem_scene_configuration(const lcem_scene *s) { return s->x; }
+const double *lcem_scene_reference(const lcem_scene *s) { return s->xref; }
+int lcem_scene_is_flat(const lcem_scene *s) { return !s->curved; }
+const lcem_mesh *lcem_scene_mesh(const lcem_scene *s) { return &s->mesh; }
+const lcem_tables *lcem_scene_tables(const lcem_scene *s) { return &s->tab; }
+const lcem_scene_opts *lcem_scene_options(const lcem_scene *s) { return &s->opts; }
+const double *lcem_scene_lumped(const lcem_scene *s) { return s->lumped; }
 
 int lcem_scene_apply_constraints(lcem_scene *s, lcem_error *err)
 {
-    int rc = lcem_scene_need_map(s, err);
+    int rc = need_constraints(s, err);
     if (rc) return rc;
-    lcem_dofmap_apply(&s->map, s->x);
+    lcem_prob_apply(s->prob, s->x);
+    return LCEM_OK;
+}
+
+/* The map f on the lattice extended by one more ring, (nx+5) x (ny+5). */
+static int map_lattice(const lcem_mesh *m, lcem_map_fn f, void *ud, double *q, const char *what, lcem_error *err)
+{
+    const int W = m->nx + 5;
+    for (int j = -2; j <= m->ny + 2; j++)
+        for (int i = -2; i <= m->nx + 2; i++) {
+            double X[2] = {i * m->h1, j * m->h2}, *v = q + 3 * ((size_t)(j + 2) * W + (i + 2));
+            int rc = f(ud, X, v, err);
+            if (rc < 0) {
+                lcem_error_prefix(err, "%s at X = (%g, %g): ", what, X[0], X[1]);
+                return rc;
+            }
+            for (int c = 0; c < 3; c++)
+                if (!isfinite(v[c]))
+                    return lcem_error_set(err, LCEM_ERR_INVALID, "%s at X = (%g, %g): component %d is %g", what, X[0],
+                                          X[1], c + 1, v[c]);
+        }
     return LCEM_OK;
 }
 
@@ -364,27 +459,14 @@ static int interpolate(lcem_scene *s, lcem_map_fn f, void *ud, double *dst, cons
                        lcem_error *err)
 {
     const lcem_mesh *m = &s->mesh;
-    /* the map on the lattice extended by one more ring: (nx+5) x (ny+5) */
     int W = m->nx + 5, H = m->ny + 5;
     double *q = malloc(sizeof(double) * 3 * (size_t)W * H);
     if (!q) return alloc_fail(err, what);
-    for (int j = -2; j <= m->ny + 2; j++)
-        for (int i = -2; i <= m->nx + 2; i++) {
-            double X[2] = {i * m->h1, j * m->h2}, *v = q + 3 * ((size_t)(j + 2) * W + (i + 2));
-            int rc = f(ud, X, v, err);
-            if (rc < 0) {
-                free(q);
-                lcem_error_prefix(err, "%s at X = (%g, %g): ", what, X[0], X[1]);
-                return rc;
-            }
-            for (int c = 0; c < 3; c++)
-                if (!isfinite(v[c])) {
-                    lcem_error_set(err, LCEM_ERR_INVALID, "%s at X = (%g, %g): component %d is %g", what, X[0], X[1],
-                                   c + 1, v[c]);
-                    free(q);
-                    return LCEM_ERR_INVALID;
-                }
-        }
+    int rc = map_lattice(m, f, ud, q, what, err);
+    if (rc) {
+        free(q);
+        return rc;
+    }
 #define Q(i, j, c) q[3 * ((size_t)((j) + 2) * W + ((i) + 2)) + (c)]
     for (int j = -1; j <= m->ny + 1; j++)
         for (int i = -1; i <= m->nx + 1; i++) {
@@ -431,7 +513,8 @@ int lcem_scene_set_reference(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error 
     memcpy(s->x, xr, sizeof(double) * nf);
     free(xr);
     lcem_mass_lumped(m, &s->tab, s->lumped);
-    drop_map(s);
+    lcem_prob_tables_changed(s->prob);
+    s->curved = 1;
     /* parameter fields live per quadrature point of the (unchanged) flat
      * parameter domain, so terms added before keep their values */
     return LCEM_OK;
@@ -439,62 +522,79 @@ int lcem_scene_set_reference(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error 
 
 /* ---- evaluation ----------------------------------------------------------------- */
 
-double lcem_scene_stress_scale(const lcem_scene *s)
-{
-    if (s->opts.stress_scale > 0) return s->opts.stress_scale;
-    double sig = 0;
-    for (int t = 0; t < s->nterms; t++) {
-        const lcem_energy_ops *o = s->terms[t]->ops;
-        for (size_t k = 0; k < o->n_params; k++)
-            if (o->params[k].type == LCEM_PARAM_REAL && !strcmp(o->params[k].key, "mu_t") &&
-                s->terms[t]->values[k].r > sig)
-                sig = s->terms[t]->values[k].r;
-    }
-    return sig > 0 ? sig : 1.0;
-}
-
-int lcem_scene_eval_x(lcem_scene *s, const double *x, double *terms, double *total, double *g, int *admissible,
-                      lcem_error *err)
-{
-    lcem_assembler a;
-    lcem_scene_assembler(s, &a);
-    double e[LCEM_MAX_TERMS];
-    lcem_asm_out out = {e, g, NULL, 0, NULL, 1, -1};
-    int rc = lcem_assemble(&a, x, &out, err);
-    if (rc) return rc;
-    double tot = 0;
-    for (int t = 0; t < s->nterms; t++) {
-        if (terms) terms[t] = e[t];
-        tot += e[t];
-    }
-    if (!out.admissible) tot = INFINITY;
-    *total = tot;
-    if (admissible) *admissible = out.admissible;
-    return LCEM_OK;
-}
-
 int lcem_scene_evaluate(lcem_scene *s, lcem_eval_result *res, double *grad, lcem_error *err)
 {
     memset(res, 0, sizeof *res);
-    int rc = lcem_scene_need_map(s, err);
+    int rc = need_constraints(s, err);
     if (rc) return rc;
-    double *g = grad ? grad : s->gx;
-    rc = lcem_scene_eval_x(s, s->x, res->term, &res->total, g, &res->admissible, err);
+    lcem_prob_eval e = {.want = LCEM_WANT_GRAD, .grad = grad};
+    rc = lcem_prob_eval_full(s->prob, s->x, &e, err);
     if (rc) return rc;
+    memcpy(res->term, e.term, sizeof res->term);
+    res->total = e.total;
+    res->admissible = e.admissible;
     res->gnorm = INFINITY;
     if (res->admissible) {
-        double *gz = malloc(sizeof(double) * (size_t)(s->map.n_free ? s->map.n_free : 1));
+        const lcem_dofmap *map = lcem_prob_dofmap(s->prob);
+        double *gz = malloc(sizeof(double) * (size_t)(map->n_free ? map->n_free : 1));
         if (!gz) return alloc_fail(err, "the gradient");
-        lcem_dofmap_reduce(&s->map, g, gz);
-        double sum = 0;
-        for (int64_t k = 0; k < s->map.n_free; k++) {
-            double ml = s->lumped[s->map.free_dof[k] / 3];
-            sum += gz[k] * gz[k] / ml;
-        }
-        res->gnorm = sqrt(sum) / lcem_scene_stress_scale(s);
+        lcem_prob_reduce(s->prob, e.grad, gz);
+        res->gnorm = lcem_prob_gnorm(s->prob, gz);
         free(gz);
     }
     return LCEM_OK;
 }
 
+int lcem_scene_reactions(lcem_scene *s, double total[4][3], lcem_error *err)
+{
+    memset(total, 0, sizeof(double) * 12);
+    int rc = need_constraints(s, err);
+    return rc ? rc : lcem_prob_reactions(s->prob, s->x, total, err);
+}
+
+int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err)
+{
+    lcem_assembler a;
+    lcem_prob_assembler(s->prob, &a);
+    return lcem_sample_surface(&a, s->x, sub, out, err);
+}
+
+/* ---- clones on other meshes ---------------------------------------------------------- */
+
+int lcem_scene_clone(lcem_scene **out, const lcem_scene *s, const int cells[2], lcem_error *err)
+{
+    *out = NULL;
+    if (s->curved)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "a scene with a curved reference cannot be cloned on %dx%d cells",
+                              cells[0], cells[1]);
+    lcem_scene_opts o = s->opts;
+    o.cells[0] = cells[0];
+    o.cells[1] = cells[1];
+    o.levels = 1;
+    lcem_scene *c;
+    int rc = lcem_scene_create(&c, &o, err);
+    for (int t = 0; t < s->nterms && !rc; t++) {
+        const lcem_term *src = s->terms[t];
+        const term_fields *cb = &s->fields[t];
+        int k = lcem_scene_add_term(c, src->label, src->ops, src->values, cb->fn, cb->ud, err);
+        rc = k < 0 ? k : lcem_scene_enable_term(c, k, src->enabled, err);
+        if (rc) lcem_error_prefix(err, "term '%s': ", src->label);
+    }
+    for (int e = 0; e < 4 && !rc; e++) {
+        const lcem_edge_spec *b = &s->edges[e];
+        if (b->kind != LCEM_BC_FREE)
+            rc = lcem_scene_set_edge(c, (lcem_edge)e, (lcem_bc_kind)b->kind, b->gamma, b->gamma_ud, b->slope,
+                                     b->slope_ud, err);
+    }
+    if (!rc) rc = lcem_scene_build_constraints(c, err);
+    if (rc) {
+        lcem_scene_destroy(&c);
+        return rc;
+    }
+    *out = c;
+    return LCEM_OK;
+}
+
 void lcem_scene_interrupt(lcem_scene *s) { s->interrupt = 1; }
+int lcem_scene_interrupted(const lcem_scene *s) { return s->interrupt != 0; }
+void lcem_scene_clear_interrupt(lcem_scene *s) { s->interrupt = 0; }

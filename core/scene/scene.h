@@ -1,21 +1,26 @@
 /*
  * core/scene/scene.h - a scene: mesh + quadrature + energy terms + boundary
  * conditions + the current configuration.  This is the C API the Lua
- * bindings drive; it owns everything it creates.
+ * bindings drive; it owns everything it creates, including its problem
+ * object (problem/problem.h), through which every evaluation goes.  The
+ * scene's struct is private to scene.c: other modules use the functions
+ * below.
  *
  * Units: lengths in m, energies in J (N m), forces in N.
  */
 #ifndef LCEM_SCENE_H
 #define LCEM_SCENE_H
 
+#include "bc/constraints.h" /* lcem_curve_cb */
+#include "fem/mesh.h"
+#include "fem/sample.h"
+#include "fem/tables.h"
+#include "fem/term.h" /* LCEM_MAX_TERMS */
 #include "lcem/common.h"
 #include "lcem/energy.h"
 #include "lcem/param.h"
 #include "lcem/solver.h"
-
-#ifndef LCEM_MAX_TERMS
-#define LCEM_MAX_TERMS 16 /* energy terms per scene */
-#endif
+#include "problem/problem.h"
 
 typedef struct lcem_scene lcem_scene;
 
@@ -28,7 +33,7 @@ typedef struct lcem_scene_opts {
     int quad_degree;     /* exactness degree of the triangle rule: 2, 4, 6, 8 ... */
     int threads;         /* assembly threads; 0 = one per core */
     double stress_scale; /* sigma of the stopping rule (N/m); 0 = the largest
-                            stress scale the terms declare (lcem_energy_ops.stress_key),
+                            stress scale the terms declare (LCEM_PARAM_STRESS),
                             or 1 N/m if none */
     int levels;          /* coarse-to-fine levels of a solve that does not say
                             (lcem_solve_opts.levels = 0); 1 = none */
@@ -72,9 +77,9 @@ int lcem_scene_opts_check(const lcem_scene_opts *o, lcem_error *err);
 int lcem_levels_check(int levels, const int cells[2], int flat, lcem_error *err);
 
 /* Callbacks from the scene into the user (Lua).  They return 0, or a
- * negative code with err filled; they must not longjmp. */
+ * negative code with err filled; they must not longjmp.  The edge curves
+ * are lcem_curve_cb (bc/constraints.h): the point at arc length s. */
 typedef int (*lcem_field_fn)(void *ud, const double X[2], double out[2], lcem_error *err);
-typedef int (*lcem_curve_fn)(void *ud, double s, double out[3], lcem_error *err);
 typedef int (*lcem_map_fn)(void *ud, const double X[2], double out[3], lcem_error *err);
 
 int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error *err);
@@ -86,7 +91,10 @@ void lcem_scene_destroy(lcem_scene **s);
  * each parameter of type FIELD2 whose value is a function, fields[k] and
  * field_ud[k] at the parameter's schema index k (NULL entries = constant);
  * the arrays may be NULL if no parameter is a function.  The callbacks are
- * called during this call only (once per quadrature point).  label: the
+ * called during this call (once per quadrature point) and again by
+ * lcem_scene_clone for the clone's mesh: their user data must stay valid
+ * until the term's parameters are replaced or the scene (and every clone)
+ * is destroyed; the scene copies the two arrays.  label: the
  * name reported in energies (default: ops->name); copied.  Returns the term
  * index (>= 0) or a negative error. */
 int lcem_scene_add_term(lcem_scene *s, const char *label, const lcem_energy_ops *ops,
@@ -124,15 +132,15 @@ typedef enum lcem_bc_kind {
  * i.e. the unit inward direction).  Callbacks are called during
  * lcem_scene_build_constraints only.  Prescribing the same edge twice is an
  * error. */
-int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_fn gamma,
-                        void *gamma_ud, lcem_curve_fn slope, void *slope_ud, lcem_error *err);
+int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_cb gamma,
+                        void *gamma_ud, lcem_curve_cb slope, void *slope_ud, lcem_error *err);
 
 /* A new stage's curve for an edge (continuation of the boundary motion):
  * like lcem_scene_set_edge but replacing what the edge had.  The next
  * evaluation or solve rebuilds the constraints and moves the constrained
  * control points onto the new curve, keeping the free ones. */
-int lcem_scene_replace_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_fn gamma, void *gamma_ud,
-                            lcem_curve_fn slope, void *slope_ud, lcem_error *err);
+int lcem_scene_replace_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_cb gamma, void *gamma_ud,
+                            lcem_curve_cb slope, void *slope_ud, lcem_error *err);
 
 /* Pin the six rigid-body motions of a sheet with no prescribed edge. */
 int lcem_scene_set_pinning(lcem_scene *s, int on, lcem_error *err);
@@ -163,6 +171,22 @@ int lcem_scene_counts_get(lcem_scene *s, lcem_scene_counts *c, lcem_error *err);
  * (3 per point), owned by the scene. */
 int64_t lcem_scene_ncontrol(const lcem_scene *s);
 double *lcem_scene_x(lcem_scene *s);
+const double *lcem_scene_configuration(const lcem_scene *s); /* the same, read-only */
+/* The reference control points (3 per point): flat, or the curved
+ * reference of lcem_scene_set_reference. */
+const double *lcem_scene_reference(const lcem_scene *s);
+/* 1 if the reference is the flat rectangle (no lcem_scene_set_reference). */
+int lcem_scene_is_flat(const lcem_scene *s);
+/* The discretisation (read-only views, owned by the scene). */
+const lcem_mesh *lcem_scene_mesh(const lcem_scene *s);
+const lcem_tables *lcem_scene_tables(const lcem_scene *s);
+const lcem_scene_opts *lcem_scene_options(const lcem_scene *s);
+const double *lcem_scene_lumped(const lcem_scene *s); /* int B_node dA per control point (m^2) */
+/* The kind of edge e (LCEM_BC_FREE if e is not an edge). */
+lcem_bc_kind lcem_scene_edge_kind(const lcem_scene *s, lcem_edge e);
+/* 1 if some edge is prescribed or the sheet is pinned: no free rigid-body
+ * motion is left. */
+int lcem_scene_has_support(const lcem_scene *s);
 
 /* Set the control points from a map X -> x(X) of the reference point, by the
  * box-spline quasi-interpolant (exact for polynomials of degree <= 3), then
@@ -199,8 +223,31 @@ int lcem_scene_evaluate(lcem_scene *s, lcem_eval_result *res, double *grad, lcem
  * A^T lambda with lambda the constraint multipliers. */
 int lcem_scene_reactions(lcem_scene *s, double total[4][3], lcem_error *err);
 
+/* The scene's problem object (borrowed, owned by the scene): its terms,
+ * its constraints built if needed.  Valid until the scene's terms, edges
+ * or reference change or the scene is destroyed. */
+int lcem_scene_problem(lcem_scene *s, lcem_prob **p, lcem_error *err);
+
+/* Sample the current configuration's limit surface and fields with `sub`
+ * points per cell edge (fem/sample.h; flat references only). */
+int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err);
+
+/* ---- copies on other meshes ------------------------------------------------ */
+
+/* A new scene like s on `cells`: the same size, quadrature, threads, stress
+ * scale and pinning; the same terms with their current parameters (field
+ * callbacks evaluated anew on the clone's quadrature points) and enabled
+ * flags; the same edges (the same curve callbacks; their user data must
+ * outlive the clone); constraints built; the configuration flat.  This is
+ * how coarse-to-fine continuation makes its levels.  The reference must be
+ * flat (LCEM_ERR_UNSUPPORTED otherwise). */
+int lcem_scene_clone(lcem_scene **out, const lcem_scene *s, const int cells[2], lcem_error *err);
+
 /* Request that a running solve stop at its next report (async-signal-safe:
- * sets a flag). */
+ * sets a flag); lcem_scene_interrupted reads it, lcem_scene_clear_interrupt
+ * resets it (a solve does at its start). */
 void lcem_scene_interrupt(lcem_scene *s);
+int lcem_scene_interrupted(const lcem_scene *s);
+void lcem_scene_clear_interrupt(lcem_scene *s);
 
 #endif

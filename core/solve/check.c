@@ -5,7 +5,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "scene/scene_impl.h"
+#include "problem/problem.h"
+#include "solve/run.h" /* lcem_run_now */
+
+#define NE 16 /* steps per term */
 
 static double urand(unsigned *st)
 {
@@ -14,12 +17,12 @@ static double urand(unsigned *st)
 }
 
 /* y = H x for an upper-stored symmetric CSC */
-static void symv(const lcem_reduced *r, const double *v, const double *x, double *y)
+static void symv(const lcem_csc *h, const double *v, const double *x, double *y)
 {
-    memset(y, 0, sizeof(double) * (size_t)r->n);
-    for (int c = 0; c < r->n; c++)
-        for (int p = r->colptr[c]; p < r->colptr[c + 1]; p++) {
-            int i = r->rowind[p];
+    memset(y, 0, sizeof(double) * (size_t)h->ncol);
+    for (int c = 0; c < h->ncol; c++)
+        for (int p = h->colptr[c]; p < h->colptr[c + 1]; p++) {
+            int i = h->rowind[p];
             y[i] += v[p] * x[c];
             if (i != c) y[c] += v[p] * x[i];
         }
@@ -40,120 +43,138 @@ static double asymptotic_slope(const double *eps, const double *r, int n, double
     return k ? sum / k : NAN;
 }
 
-static int eval_z(lcem_scene *s, const double *z, double *f, double *gz, lcem_error *err)
+static int eval_z(lcem_prob *p, const double *z, unsigned want, double *f, double *gz, double *hz, lcem_error *err)
 {
-    lcem_dofmap_expand(&s->map, z, s->xs);
-    int adm;
-    int rc = lcem_scene_eval_x(s, s->xs, NULL, f, gz ? s->gx : NULL, &adm, err);
+    lcem_prob_eval e = {.want = want, .grad = gz, .hess = hz};
+    int rc = lcem_prob_eval_free(p, z, &e, err);
     if (rc) return rc;
-    if (!adm) return lcem_error_set(err, LCEM_ERR_NUMERIC, "check point is inadmissible (inverted element)");
-    if (gz) lcem_dofmap_reduce(&s->map, s->gx, gz);
+    if (!e.admissible) return lcem_error_set(err, LCEM_ERR_NUMERIC, "check point is inadmissible (inverted element)");
+    *f = e.total;
     return LCEM_OK;
 }
 
-int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, FILE *out, lcem_check_result *res,
-                        lcem_error *err)
+/* Work arrays of one check. */
+typedef struct check_ws {
+    int64_t n;
+    double *z, *d, *g, *Hd, *zt, *hv;
+    lcem_csc hp;
+} check_ws;
+
+static void ws_free(check_ws *w)
+{
+    free(w->z);
+    free(w->d);
+    free(w->g);
+    free(w->Hd);
+    free(w->zt);
+    free(w->hv);
+}
+
+/* One term alone (the others disabled): the remainders at NE steps from
+ * 1e-2 down to 3e-7 of d.  Kinks of the energy (the smoothed lambda_max
+ * near isotropic Cbar) spoil the large steps, round-off the small ones;
+ * the slope is taken in between (see asymptotic_slope). */
+static int check_term(lcem_prob *p, check_ws *w, int t, int has_h, lcem_check_result *res, lcem_error *err)
+{
+    const int64_t n = w->n;
+    double f0 = 0, gd = 0, dHd = 0;
+    int rc = eval_z(p, w->z, has_h ? LCEM_WANT_HESS : LCEM_WANT_GRAD, &f0, w->g, has_h ? w->hv : NULL, err);
+    if (rc) return rc;
+    for (int64_t k = 0; k < n; k++) gd += w->g[k] * w->d[k];
+    if (has_h) {
+        symv(&w->hp, w->hv, w->d, w->Hd);
+        for (int64_t k = 0; k < n; k++) dHd += w->d[k] * w->Hd[k];
+    }
+    double eps[NE], r1[NE], r2[NE];
+    for (int i = 0; i < NE; i++) {
+        eps[i] = 1e-2 * pow(0.5, i);
+        for (int64_t k = 0; k < n; k++) w->zt[k] = w->z[k] + eps[i] * w->d[k];
+        double f = 0;
+        if ((rc = eval_z(p, w->zt, 0, &f, NULL, NULL, err))) return rc;
+        r1[i] = fabs(f - f0 - eps[i] * gd);
+        r2[i] = fabs(f - f0 - eps[i] * gd - 0.5 * eps[i] * eps[i] * dHd);
+    }
+    /* round-off floor of the energy differences */
+    double floor_ = 1e-14 * (fabs(f0) + fabs(eps[0] * gd) + 1e-300);
+    res->energy[t] = f0;
+    res->has_hessian[t] = has_h;
+    res->slope1[t] = asymptotic_slope(eps, r1, NE, floor_);
+    res->slope2[t] = has_h ? asymptotic_slope(eps, r2, NE, floor_) : NAN;
+    /* linear/quadratic terms: the remainder is round-off at every step,
+     * largest step included (no slope exists; 100 x the floor because a
+     * sum with cancellation, such as a dead load on a saddle, rounds
+     * above 1e-14 of its small result) */
+    double r1max = 0, r2max = 0;
+    for (int i = 0; i < NE; i++) {
+        r1max = fmax(r1max, r1[i]);
+        r2max = fmax(r2max, r2[i]);
+    }
+    res->exact1[t] = r1max <= 100 * floor_;
+    res->exact2[t] = has_h && r2max <= 100 * floor_;
+    res->pass[t] = (res->exact1[t] || res->slope1[t] >= 1.9) &&
+                   (!has_h || res->exact2[t] || res->slope2[t] >= 2.9);
+    return LCEM_OK;
+}
+
+static int ws_init(check_ws *w, lcem_prob *p, lcem_error *err)
+{
+    memset(w, 0, sizeof *w);
+    int rc = lcem_prob_hessian_pattern(p, 1, &w->hp, err);
+    if (rc) return rc;
+    size_t n = (size_t)lcem_prob_dofmap(p)->n_free;
+    w->n = (int64_t)n;
+    w->z = malloc(sizeof(double) * n);
+    w->d = malloc(sizeof(double) * n);
+    w->g = malloc(sizeof(double) * n);
+    w->Hd = malloc(sizeof(double) * n);
+    w->zt = malloc(sizeof(double) * n);
+    w->hv = malloc(sizeof(double) * (size_t)w->hp.colptr[w->hp.ncol]);
+    if (!w->z || !w->d || !w->g || !w->Hd || !w->zt || !w->hv)
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the check");
+    return LCEM_OK;
+}
+
+int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, lcem_check_result *res, lcem_error *err)
 {
     memset(res, 0, sizeof *res);
-    int rc = lcem_scene_need_map(s, err);
+    double t0 = lcem_run_now();
+    lcem_prob *p;
+    int rc = lcem_scene_problem(s, &p, err);
     if (rc) return rc;
-    int hess_all = 1;
-    for (int t = 0; t < s->nterms; t++)
-        if (!(s->terms[t]->ops->caps & LCEM_ENERGY_HESSIAN)) hess_all = 0;
-    (void)hess_all;
-    if ((rc = lcem_scene_need_reduced(s, err))) return rc;
-    int64_t n = s->map.n_free;
-    double h = fmin(s->mesh.h1, s->mesh.h2);
-    double *z = malloc(sizeof(double) * (size_t)n), *d = malloc(sizeof(double) * (size_t)n);
-    double *g = malloc(sizeof(double) * (size_t)n), *Hd = malloc(sizeof(double) * (size_t)n);
-    double *zt = malloc(sizeof(double) * (size_t)n), *hv = malloc(sizeof(double) * (size_t)s->red.nnz);
+    check_ws w;
+    rc = ws_init(&w, p, err);
+    const int nterms = lcem_scene_term_count(s);
     int enabled[LCEM_MAX_TERMS];
-    if (!z || !d || !g || !Hd || !zt || !hv) {
-        rc = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the check");
-        goto done;
+    if (!rc) {
+        const lcem_mesh *m = lcem_scene_mesh(s);
+        double h = fmin(m->h1, m->h2);
+        lcem_prob_restrict(p, lcem_scene_configuration(s), w.z);
+        unsigned st = seed ? seed : 12345u;
+        for (int64_t k = 0; k < w.n; k++) w.z[k] += perturb * h * urand(&st);
+        for (int64_t k = 0; k < w.n; k++) w.d[k] = h * urand(&st);
+        res->nterms = nterms;
+        for (int t = 0; t < nterms; t++) enabled[t] = lcem_scene_term_enabled(s, t);
     }
-    for (int t = 0; t < s->nterms; t++) enabled[t] = s->terms[t]->enabled;
-    lcem_dofmap_restrict(&s->map, s->x, z);
-    unsigned st = seed ? seed : 12345u;
-    for (int64_t k = 0; k < n; k++) z[k] += perturb * h * urand(&st);
-    for (int64_t k = 0; k < n; k++) d[k] = h * urand(&st);
-    res->nterms = s->nterms;
-    for (int t = 0; t < s->nterms && !rc; t++) {
-        for (int u = 0; u < s->nterms; u++) s->terms[u]->enabled = u == t;
-        const int has_h = (s->terms[t]->ops->caps & LCEM_ENERGY_HESSIAN) != 0;
-        double f0;
-        if ((rc = eval_z(s, z, &f0, g, err))) break;
-        double gd = 0, dHd = 0;
-        for (int64_t k = 0; k < n; k++) gd += g[k] * d[k];
-        if (has_h) {
-            lcem_dofmap_expand(&s->map, z, s->xs);
-            lcem_assembler a;
-            lcem_scene_assembler(s, &a);
-            double e[LCEM_MAX_TERMS];
-            lcem_asm_out ao = {e, s->gx, s->hfull, 0, NULL, 1, -1};
-            if ((rc = lcem_assemble(&a, s->xs, &ao, err))) break;
-            lcem_reduced_apply(&s->red, s->hfull, hv);
-            symv(&s->red, hv, d, Hd);
-            for (int64_t k = 0; k < n; k++) dHd += d[k] * Hd[k];
-        }
-        /* steps from 1e-2 down to 3e-7 of d: kinks of the energy (the
-         * smoothed lambda_max near isotropic Cbar) spoil the large steps, round-off
-         * the small ones; the slope is taken in between (see asymptotic_slope) */
-        enum { NE = 16 };
-        double eps[NE], r1[NE], r2[NE];
-        double e0 = 1e-2;
-        for (int i = 0; i < NE; i++) {
-            eps[i] = e0 * pow(0.5, i);
-            for (int64_t k = 0; k < n; k++) zt[k] = z[k] + eps[i] * d[k];
-            double f;
-            if ((rc = eval_z(s, zt, &f, NULL, err))) break;
-            r1[i] = fabs(f - f0 - eps[i] * gd);
-            r2[i] = fabs(f - f0 - eps[i] * gd - 0.5 * eps[i] * eps[i] * dHd);
-        }
-        if (rc) break;
-        /* round-off floor of the energy differences */
-        double floor_ = 1e-14 * (fabs(f0) + fabs(eps[0] * gd) + 1e-300);
-        res->slope1[t] = asymptotic_slope(eps, r1, NE, floor_);
-        res->slope2[t] = has_h ? asymptotic_slope(eps, r2, NE, floor_) : NAN;
-        /* linear/quadratic terms: the remainder is round-off at every step,
-         * largest step included (no slope exists; 100 x the floor because a
-         * sum with cancellation, such as a dead load on a saddle, rounds
-         * above 1e-14 of its small result) */
-        double r1max = 0, r2max = 0;
-        for (int i = 0; i < NE; i++) {
-            r1max = fmax(r1max, r1[i]);
-            r2max = fmax(r2max, r2[i]);
-        }
-        int exact1 = r1max <= 100 * floor_, exact2 = has_h && r2max <= 100 * floor_;
-        res->pass[t] = (exact1 || res->slope1[t] >= 1.9) && (!has_h || exact2 || res->slope2[t] >= 2.9);
-        if (out) {
-            fprintf(out, "check %-16s energy %.6e J  gradient slope %s%.3f", s->terms[t]->label, f0,
-                    exact1 ? "(exact) " : "", exact1 ? 0.0 : res->slope1[t]);
-            if (has_h)
-                fprintf(out, "  hessian slope %s%.3f", exact2 ? "(exact) " : "", exact2 ? 0.0 : res->slope2[t]);
-            else
-                fprintf(out, "  hessian: none");
-            fprintf(out, "  %s\n", res->pass[t] ? "ok" : "FAILED");
-        }
+    for (int t = 0; t < nterms && !rc; t++) {
+        for (int u = 0; u < nterms; u++) lcem_scene_enable_term(s, u, u == t, NULL);
+        snprintf(res->label[t], sizeof res->label[t], "%s", lcem_scene_term_label(s, t));
+        rc = check_term(p, &w, t, (lcem_scene_term_ops(s, t)->caps & LCEM_ENERGY_HESSIAN) != 0, res, err);
     }
-    for (int t = 0; t < s->nterms; t++) s->terms[t]->enabled = enabled[t];
-done:
-    free(z);
-    free(d);
-    free(g);
-    free(Hd);
-    free(zt);
-    free(hv);
+    if (res->nterms)
+        for (int t = 0; t < nterms; t++) lcem_scene_enable_term(s, t, enabled[t], NULL);
+    ws_free(&w);
+    res->wall_time = lcem_run_now() - t0;
     return rc;
 }
 
-int lcem_scene_check(lcem_scene *s, FILE *out, int *n_bad, lcem_error *err)
+int lcem_scene_check(lcem_scene *s, lcem_check_result *res, int *n_bad, lcem_error *err)
 {
-    lcem_check_result r;
-    int rc = lcem_scene_check_ex(s, 12345u, 0.05, out, &r, err);
+    lcem_check_result local;
+    lcem_check_result *r = res ? res : &local;
+    int rc = lcem_scene_check_ex(s, 12345u, 0.05, r, err);
     if (rc) return rc;
     int bad = 0;
-    for (int t = 0; t < r.nterms; t++) bad += !r.pass[t];
+    for (int t = 0; t < r->nterms; t++) bad += !r->pass[t];
     if (n_bad) *n_bad = bad;
     return LCEM_OK;
 }

@@ -12,20 +12,25 @@
 #ifndef LCEM_CHECK_H
 #define LCEM_CHECK_H
 
-#include <stdio.h>
-
 #include "scene/scene.h"
 
 typedef struct lcem_check_result {
     int nterms;
+    char label[LCEM_MAX_TERMS][64];
+    double energy[LCEM_MAX_TERMS];             /* J, the term alone at the check point */
     double slope1[LCEM_MAX_TERMS], slope2[LCEM_MAX_TERMS]; /* slope2 NaN: no Hessian */
+    int exact1[LCEM_MAX_TERMS], exact2[LCEM_MAX_TERMS];   /* remainder at round-off everywhere
+                                                             (a linear / quadratic term) */
+    int has_hessian[LCEM_MAX_TERMS];
     int pass[LCEM_MAX_TERMS];
+    double wall_time;                          /* s, the whole check */
 } lcem_check_result;
 
-/* Run the test on every term (each alone); out may be NULL.  n_bad gets the
- * number of failing terms.  The configuration is restored afterwards. */
-int lcem_scene_check(lcem_scene *s, FILE *out, int *n_bad, lcem_error *err);
-int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, FILE *out, lcem_check_result *res,
-                        lcem_error *err);
+/* Run the test on every term (each alone) with the default seed and
+ * perturbation; res (may be NULL) gets the per-term results, n_bad the
+ * number of failing terms.  The configuration and the enabled flags are
+ * restored afterwards.  Nothing is printed: the caller reports res. */
+int lcem_scene_check(lcem_scene *s, lcem_check_result *res, int *n_bad, lcem_error *err);
+int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, lcem_check_result *res, lcem_error *err);
 
 #endif

@@ -1,16 +1,58 @@
 /*
- * core/solve/solve.h - minimising a scene's energy with a backend: the
- * options of a solve (with their schema), its result, checkpoints.
+ * core/solve/solve.h - minimising a scene's energy: one stage of a
+ * scenario, with the shared stopping rule, coarse-to-fine continuation,
+ * checkpoints and restart.  This is what scene:solve{...} translates to;
+ * a C program calls the same function.
+ *
+ * The library prints nothing: what a solve has to say (iterations, log
+ * lines, finished levels) goes to the caller's event callback.
  *
  * Units: energies in J (N m), lengths in m, times in s.
  */
 #ifndef LCEM_SOLVE_H
 #define LCEM_SOLVE_H
 
+#include <signal.h>
+
 #include "lcem/common.h"
 #include "lcem/param.h"
 #include "lcem/solver.h"
 #include "scene/scene.h"
+
+#define LCEM_MAX_LEVELS 8
+
+/* ---- events ------------------------------------------------------------------ */
+
+typedef enum lcem_event_kind {
+    LCEM_EVENT_ITERATE = 1, /* a backend's report (only with progress on) */
+    LCEM_EVENT_LOG,         /* a line from a backend or from lcem: info (progress on) or warning */
+    LCEM_EVENT_SOLVE_END,   /* a backend run ended (progress on): a progress line may be closed */
+    LCEM_EVENT_LEVEL        /* a coarse level of a continuation ended (progress on) */
+} lcem_event_kind;
+
+typedef struct lcem_level_result lcem_level_result;
+
+/* One event.  Strings and pointers are valid during the callback only. */
+typedef struct lcem_event {
+    lcem_event_kind kind;
+    const char *stage;   /* the stage's name; for a coarse level "name (level k/N, NXxNY)" */
+    /* ITERATE */
+    long report;         /* 1 for the first report of a backend run */
+    long iter, nevals;   /* the backend's counts */
+    double f;            /* energy (J) */
+    double gnorm;        /* the stopping rule's gradient norm */
+    double step;         /* |dz| of the last step (m) */
+    double wall;         /* s since the backend run started */
+    /* LOG */
+    int level;           /* 0 info, 1 warning */
+    const char *text;
+    /* LEVEL */
+    const lcem_level_result *lv;
+} lcem_event;
+
+typedef void (*lcem_event_fn)(void *ud, const lcem_event *ev);
+
+/* ---- options ------------------------------------------------------------------ */
 
 typedef struct lcem_solve_opts {
     const lcem_solver_ops *backend;
@@ -19,15 +61,23 @@ typedef struct lcem_solve_opts {
     double ftol;      /* bound on the relative energy change per iteration; 0 = off */
     long max_iter;    /* 0 = none */
     long max_evals;   /* 0 = none */
-    double max_time;  /* s, 0 = none */
-    const char *history_csv; /* NULL = none */
-    int progress;     /* 0 quiet, 1 progress on stderr */
-    const char *stage_name;  /* for messages and history */
+    double max_time;  /* s, 0 = none; the budget of all levels */
+    const char *history_csv; /* NULL = none (the final level's iterations) */
+    int progress;     /* 1: ITERATE, LEVEL, SOLVE_END and info LOG events; warnings always */
+    const char *stage_name;  /* for messages, history and checkpoints */
     const char *checkpoint;  /* file written every checkpoint_every s during the
-                                solve (atomically), or NULL */
+                                final level (atomically), or NULL */
     double checkpoint_every; /* s */
     int levels;          /* coarse-to-fine levels; 0 = the scene's (lcem_scene_opts.levels) */
     double coarse_gtol;  /* stopping bound of the coarse levels; 0 = gtol */
+    const char *restart; /* a checkpoint: if it was taken in this stage (same name), the
+                            stage starts from it, on its own mesh only; NULL = none */
+    lcem_event_fn events;    /* NULL: no events */
+    void *events_ud;
+    const volatile sig_atomic_t *stop; /* a caller's flag (SIGINT): nonzero stops the
+                                          solve at its next report or level; may be NULL */
+    const char *origin;  /* where the stage was asked for ("scenario.lua:12"), for
+                            messages; may be NULL */
 } lcem_solve_opts;
 
 /* The schema of a solve description: every key a front end accepts, in
@@ -61,28 +111,91 @@ void lcem_solve_opts_set(lcem_solve_opts *o, const lcem_param_value v[LCEM_SOLVE
  * (0, inf] ..."); 0 in levels and coarse_gtol means "the default". */
 int lcem_solve_opts_check(const lcem_solve_opts *o, lcem_error *err);
 
-/* Checkpoints: the control points of a running stage, with the mesh and the
- * stage name, written atomically (temp file + rename).  Loading checks the
- * mesh; stage (optional, >= 128 bytes) receives the stage name. */
-int lcem_scene_write_checkpoint(lcem_scene *s, const char *path, const char *stage, long iteration,
-                                const double *x, lcem_error *err);
-int lcem_scene_read_checkpoint(lcem_scene *s, const char *path, char *stage, size_t stage_size, long *iteration,
-                               lcem_error *err);
+/* ---- results -------------------------------------------------------------------- */
+
+/* One mesh level of a solve (coarsest first; one entry without continuation). */
+struct lcem_level_result {
+    int cells[2];
+    int skipped;          /* 1: not solved, the time budget was spent */
+    int status;           /* lcem_solver_status of its backend run (0 if skipped) */
+    long iterations, evaluations, hessians;
+    double gtol;          /* its stopping bound */
+    double wall_time;     /* s, its backend run */
+    double energy;        /* J at its final point (NaN if skipped before the final level) */
+    char message[256];    /* the backend's message */
+};
 
 typedef struct lcem_solve_result {
-    lcem_solver_result solver; /* status, counts, message */
+    lcem_solver_result solver; /* the final level's: status, counts, message */
     lcem_eval_result energy;   /* at the final point */
-    double wall_time;          /* s */
+    double wall_time;          /* s: the final level's backend run, or with
+                                  levels the whole call (transfers included) */
     long history_rows;
     double reaction[4][3];     /* total force each edge exerts on the sheet (N),
                                   edges in lcem_edge order */
+    int have_reaction;         /* 0 if the final level was skipped */
     long inadmissible;         /* evaluations at inadmissible points (+inf: an
                                   inverted element) the backend had to back off from */
+    int n_levels;              /* mesh levels, coarsest first */
+    lcem_level_result level[LCEM_MAX_LEVELS];
+    long total_iterations, total_evaluations, total_hessians; /* over all levels */
+    int restarted;             /* 1: the stage started from opts.restart */
+    long restart_iteration;    /* the checkpoint's iteration */
 } lcem_solve_result;
 
+/* Solve one stage: restart if opts.restart names this stage, then the
+ * coarse levels (each a lcem_scene_clone of s on cells / 2^k, the coarsest
+ * from the quasi-interpolant of s's surface, each next one from the exact
+ * refinement of the previous, at coarse_gtol, within the shared time
+ * budget), then the backend on s itself from the exact refinement of the
+ * last coarse level with s's constraints applied.  The backend's best point
+ * becomes s's configuration, also on failure.
+ *
+ * Returns the final status: positive (converged, stopped: a limit, the
+ * stop flag - LCEM_STOP_INTERRUPTED - or LCEM_STOP_TIME when the budget
+ * went on the coarse levels), a negative backend status (-20 .. -23, r
+ * filled: the best point is kept), or a negative lcem error (-1 .. -8, err
+ * filled; a level or a callback failed). */
 int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r, lcem_error *err);
 
-/* A readable name of a solver status ("converged (gradient)", ...). */
+/* A readable name of a solver status ("converged (gradient)", ...), and the
+ * machine-readable key of the JSON summary and of Lua results
+ * ("converged-gradient", "converged-energy", "max-iterations",
+ * "max-evaluations", "max-time", "interrupted", "failed-stalled",
+ * "failed-nonfinite", "failed-linalg", "failed-backend", "running", or
+ * "failed" for any other negative code). */
 const char *lcem_status_name(int status);
+const char *lcem_status_key(int status);
+
+/* ---- checkpoints -------------------------------------------------------------- */
+
+/* The control points of a running stage, with the mesh and the stage name,
+ * written atomically (temp file + rename).  Reading checks the mesh and the
+ * numbers; stage (optional, >= 128 bytes) receives the stage name; x
+ * (3 per control point) receives the configuration. */
+int lcem_checkpoint_write(const lcem_scene *s, const char *path, const char *stage, long iteration,
+                          const double *x, lcem_error *err);
+int lcem_checkpoint_read(const lcem_scene *s, const char *path, char *stage, size_t stage_size, long *iteration,
+                         double *x, lcem_error *err);
+
+/* If the checkpoint at path was taken in `stage`, set s's configuration to
+ * it (constraints applied) and *resumed = 1; otherwise leave s as it is and
+ * *resumed = 0.  An unreadable or foreign checkpoint is an error. */
+int lcem_scene_restart(lcem_scene *s, const char *path, const char *stage, int *resumed, long *iteration,
+                       lcem_error *err);
+
+/* ---- transfers between mesh levels ------------------------------------------------ */
+
+/* Set fine's control points to the exact refinement of coarse's current
+ * ones, then impose fine's constraints (the fine edge fit differs from the
+ * coarse one by O(h^4); the free part is kept).  fine has 2 nx x 2 ny cells
+ * of the same rectangle (fem/refine.h). */
+int lcem_scene_refine_from(lcem_scene *fine, const lcem_scene *coarse, lcem_error *err);
+
+/* Set dst's configuration to the box-spline quasi-interpolant (on dst's
+ * mesh) of src's current limit surface, then impose dst's constraints: the
+ * start of the coarsest level.  Both scenes must cover the same rectangle
+ * and have flat references. */
+int lcem_scene_interpolate_from(lcem_scene *dst, const lcem_scene *src, lcem_error *err);
 
 #endif

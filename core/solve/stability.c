@@ -9,26 +9,24 @@
 #include <time.h>
 
 #include "fem/dense.h"
-#include "scene/scene_impl.h"
+#include "problem/problem.h"
 
 /* Checks shared by both builds, so that a build without CHOLMOD still
  * reports bad arguments first. */
-static int check_args(lcem_scene *s, int k, const double *lam, lcem_error *err)
+static int check_args(lcem_scene *s, int k, const double *lam, lcem_prob **p, lcem_error *err)
 {
     if (k < 1 || k > LCEM_STABILITY_MAX_K)
         return lcem_error_set(err, LCEM_ERR_INVALID, "stability: k = %d eigenvalues asked, must be in [1, %d]", k,
                               LCEM_STABILITY_MAX_K);
     if (!lam) return lcem_error_set(err, LCEM_ERR_INVALID, "stability: no array for the eigenvalues");
-    int nen = 0;
-    for (int t = 0; t < s->nterms; t++) {
-        if (!s->terms[t]->enabled) continue;
-        nen++;
-        if (!(s->terms[t]->ops->caps & LCEM_ENERGY_HESSIAN))
-            return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
-                                  "stability: the Hessian is needed; the energy term '%s' provides none",
-                                  s->terms[t]->label);
-    }
-    if (!nen) return lcem_error_set(err, LCEM_ERR_INVALID, "stability: the scene has no enabled energy term");
+    int rc = lcem_scene_problem(s, p, err);
+    if (rc) return rc;
+    const char *nohess = lcem_prob_term_without_hessian(*p);
+    if (nohess)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "stability: the Hessian is needed; the energy term '%s' provides none",
+                              nohess);
+    if (!lcem_prob_enabled_terms(*p))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "stability: the scene has no enabled energy term");
     return LCEM_OK;
 }
 
@@ -37,7 +35,8 @@ static int check_args(lcem_scene *s, int k, const double *lam, lcem_error *err)
 int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info, lcem_error *err)
 {
     if (info) memset(info, 0, sizeof *info);
-    int rc = check_args(s, k, lam, err);
+    lcem_prob *p;
+    int rc = check_args(s, k, lam, &p, err);
     if (rc) return rc;
     return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
                           "stability: this lcem was built without CHOLMOD (sparse Cholesky, package "
@@ -311,239 +310,214 @@ static void rotate(ws *w, int p)
     }
 }
 
-#define ALLOC(p, count)                                                  \
-    do {                                                                 \
-        (p) = malloc(sizeof(*(p)) * ((size_t)(count) > 0 ? (size_t)(count) : 1)); \
-        if (!(p)) goto nomem;                                            \
-    } while (0)
-
-int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info_out, lcem_error *err)
+/* A zero-length request still gets a valid pointer (malloc(0) may not). */
+static int alloc(void *pp, size_t elem, size_t count, ws *w, lcem_error *err)
 {
-    lcem_stability_info info_local, *info = info_out ? info_out : &info_local;
-    memset(info, 0, sizeof *info);
-    int rc = check_args(s, k, lam, err);
-    if (rc) return rc;
-    if ((rc = lcem_scene_need_reduced(s, err))) return rc;
-    const lcem_reduced *red = &s->red;
-    const int64_t n = red->n;
-    info->n = n;
-    if (k > n)
-        return lcem_error_set(err, LCEM_ERR_INVALID, "stability: k = %d eigenvalues asked, but only %lld free variables",
-                              k, (long long)n);
-    info->k = k;
+    void *p = malloc(elem * (count > 0 ? count : 1));
+    memcpy(pp, &p, sizeof p);
+    if (p) return LCEM_OK;
+    return lcem_error_set(err, LCEM_ERR_NOMEM, "stability: out of memory (n = %lld, Krylov dimension %d)",
+                          (long long)w->n, w->m);
+}
 
-    ws w;
-    memset(&w, 0, sizeof w);
-    w.n = n;
-    w.colptr = red->colptr;
-    w.rowind = red->rowind;
-    w.rng = 0x9e3779b97f4a7c15ull;
-    int m = 3 * k + 20;
-    if (m > n) m = (int)n;
-    w.m = m;
-    const int nnz = red->nnz;
-    int status = LCEM_OK;
-
-    /* ---- H at the configuration with the constraints applied ---- */
+/* H = Z^T (d2 Pi / dx2) Z at the configuration with the constraints applied. */
+static int hessian(ws *w, lcem_scene *s, lcem_prob *p, int nnz, lcem_stability_info *info, lcem_error *err)
+{
     double t0 = now();
-    memcpy(s->xs, s->x, sizeof(double) * 3 * (size_t)s->mesh.nnodes);
-    lcem_dofmap_apply(&s->map, s->xs);
-    {
-        lcem_assembler a;
-        lcem_scene_assembler(s, &a);
-        double e[LCEM_MAX_TERMS];
-        lcem_asm_out out = {e, s->gx, s->hfull, 0u, NULL, 1, -1};
-        if ((rc = lcem_assemble(&a, s->xs, &out, err))) return rc;
-        if (!out.admissible)
-            return lcem_error_set(err, LCEM_ERR_NUMERIC,
-                                  "stability: the configuration is inadmissible (infinite energy in element %lld)",
-                                  (long long)out.bad_element);
-    }
-    ALLOC(w.h, nnz);
-    lcem_reduced_apply(red, s->hfull, w.h);
+    size_t nf = 3 * (size_t)lcem_scene_ncontrol(s);
+    double *xs;
+    int rc = alloc(&xs, sizeof(double), nf, w, err);
+    if (rc) return rc;
+    memcpy(xs, lcem_scene_configuration(s), sizeof(double) * nf);
+    lcem_prob_apply(p, xs);
+    lcem_prob_eval e = {.want = LCEM_WANT_HESS};
+    rc = lcem_prob_eval_full(p, xs, &e, err);
+    free(xs);
+    if (rc) return rc;
+    if (!e.admissible)
+        return lcem_error_set(err, LCEM_ERR_NUMERIC,
+                              "stability: the configuration is inadmissible (infinite energy in element %lld)",
+                              (long long)e.bad_element);
+    if ((rc = alloc(&w->h, sizeof(double), (size_t)nnz, w, err))) return rc;
+    lcem_prob_reduce_hessian(p, e.hess, w->h);
     info->time_hessian = now() - t0;
-    for (int p = 0; p < nnz; p++)
-        if (!isfinite(w.h[p])) {
-            status = lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: the Hessian has a non-finite entry (%g)", w.h[p]);
-            goto out;
-        }
+    for (int q = 0; q < nnz; q++)
+        if (!isfinite(w->h[q]))
+            return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: the Hessian has a non-finite entry (%g)", w->h[q]);
+    return LCEM_OK;
+}
 
-    ALLOC(w.ml, n);
-    ALLOC(w.sq, n);
-    ALLOC(w.diag, n);
-    for (int64_t j = 0; j < n; j++) {
-        w.ml[j] = s->lumped[s->map.free_dof[j] / 3];
-        w.sq[j] = sqrt(w.ml[j]);
-        int last = w.colptr[j + 1] - 1;
-        if (last < w.colptr[j] || w.rowind[last] != j || !(w.ml[j] > 0)) {
-            status = lcem_error_set(err, LCEM_ERR_INTERNAL,
-                                    "stability: free variable %lld has no diagonal Hessian entry or mass %g", (long long)j,
-                                    w.ml[j]);
-            goto out;
-        }
-        w.diag[j] = last;
+/* The lumped masses, their square roots and the diagonal positions. */
+static int masses(ws *w, lcem_prob *p, lcem_error *err)
+{
+    const double *ml = lcem_prob_mass_free(p);
+    int rc = alloc(&w->ml, sizeof(double), (size_t)w->n, w, err);
+    if (!rc) rc = alloc(&w->sq, sizeof(double), (size_t)w->n, w, err);
+    if (!rc) rc = alloc(&w->diag, sizeof(int), (size_t)w->n, w, err);
+    if (rc) return rc;
+    for (int64_t j = 0; j < w->n; j++) {
+        w->ml[j] = ml[j];
+        w->sq[j] = sqrt(w->ml[j]);
+        int last = w->colptr[j + 1] - 1;
+        if (last < w->colptr[j] || w->rowind[last] != j || !(w->ml[j] > 0))
+            return lcem_error_set(err, LCEM_ERR_INTERNAL,
+                                  "stability: free variable %lld has no diagonal Hessian entry or mass %g", (long long)j,
+                                  w->ml[j]);
+        w->diag[j] = last;
     }
+    return LCEM_OK;
+}
 
-    /* ---- Gershgorin scale of C = M^-1/2 H M^-1/2 ---- */
-    double G = 0, glo = INFINITY;
-    {
-        double *rad;
-        ALLOC(rad, n);
-        memset(rad, 0, sizeof(double) * (size_t)n);
-        for (int64_t j = 0; j < n; j++)
-            for (int p = w.colptr[j]; p < w.colptr[j + 1]; p++) {
-                int i = w.rowind[p];
-                if (i == j) continue;
-                double c = fabs(w.h[p]) / (w.sq[i] * w.sq[j]);
-                rad[i] += c;
-                rad[j] += c;
+/* Gershgorin bounds of C = M^-1/2 H M^-1/2: G >= ||C||, glo <= lam_min. */
+static int gershgorin(ws *w, double *G, double *glo, lcem_stability_info *info, lcem_error *err)
+{
+    double *rad;
+    int rc = alloc(&rad, sizeof(double), (size_t)w->n, w, err);
+    if (rc) return rc;
+    memset(rad, 0, sizeof(double) * (size_t)w->n);
+    for (int64_t j = 0; j < w->n; j++)
+        for (int q = w->colptr[j]; q < w->colptr[j + 1]; q++) {
+            int i = w->rowind[q];
+            if (i == j) continue;
+            double c = fabs(w->h[q]) / (w->sq[i] * w->sq[j]);
+            rad[i] += c;
+            rad[j] += c;
+        }
+    *G = 0;
+    *glo = INFINITY;
+    for (int64_t j = 0; j < w->n; j++) {
+        double d = w->h[w->diag[j]] / w->ml[j];
+        *G = fmax(*G, fabs(d) + rad[j]);
+        *glo = fmin(*glo, d - rad[j]);
+    }
+    free(rad);
+    info->gershgorin = *G;
+    info->zero_tol = ZERO_REL * *G;
+    if (!(*G > 0)) return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: the constrained Hessian is zero");
+    return LCEM_OK;
+}
+
+/* CHOLMOD: the private pattern copies, the start, the one analysis. */
+static int analyse(ws *w, int nnz, lcem_error *err)
+{
+    const int64_t n = w->n;
+    int rc = alloc(&w->a, sizeof(double), (size_t)nnz, w, err);
+    if (!rc) rc = alloc(&w->colp, sizeof(int), (size_t)(n + 1), w, err);
+    if (!rc) rc = alloc(&w->rowi, sizeof(int), (size_t)nnz, w, err);
+    if (!rc) rc = alloc(&w->w, sizeof(double), (size_t)n, w, err);
+    if (rc) return rc;
+    memcpy(w->colp, w->colptr, sizeof(int) * (size_t)(n + 1));
+    memcpy(w->rowi, w->rowind, sizeof(int) * (size_t)nnz);
+    cholmod_start(&w->c);
+    w->started = 1;
+    w->c.print = 0; /* no printing inside the library */
+    w->c.error_handler = NULL;
+    w->c.final_ll = 1; /* simplicial factors as LL^T too: they stop at a non-positive pivot */
+    w->c.quick_return_if_not_posdef = 1;
+    w->A = (cholmod_sparse){.nrow = (size_t)n, .ncol = (size_t)n, .nzmax = (size_t)nnz, .p = w->colp, .i = w->rowi,
+                            .x = w->a, .stype = 1, .itype = CHOLMOD_INT, .xtype = CHOLMOD_REAL,
+                            .dtype = CHOLMOD_DOUBLE, .sorted = 1, .packed = 1};
+    w->B = (cholmod_dense){.nrow = (size_t)n, .d = (size_t)n, .nzmax = (size_t)n, .ncol = 1, .x = w->w,
+                           .xtype = CHOLMOD_REAL, .dtype = CHOLMOD_DOUBLE};
+    w->L = cholmod_analyze(&w->A, &w->c);
+    if (!w->L)
+        return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_analyze failed: %s", status_name(w->c.status));
+    const int m = w->m;
+    rc = alloc(&w->V, sizeof(double), (size_t)(m + 1) * (size_t)n, w, err);
+    if (!rc) rc = alloc(&w->T, sizeof(double), (size_t)m * m, w, err);
+    if (!rc) rc = alloc(&w->Tc, sizeof(double), (size_t)m * m, w, err);
+    if (!rc) rc = alloc(&w->Y, sizeof(double), (size_t)m * m, w, err);
+    if (!rc) rc = alloc(&w->theta, sizeof(double), (size_t)m, w, err);
+    if (!rc) rc = alloc(&w->hc, sizeof(double), (size_t)m + 1, w, err);
+    if (!rc) rc = alloc(&w->idx, sizeof(int), (size_t)m, w, err);
+    if (!rc) rc = alloc(&w->tmp, sizeof(double), (size_t)(m + 1) * ROW_BLOCK, w, err);
+    return rc;
+}
+
+/* Not positive definite: find sigma < 0 such that H - sigma M factors and
+ * H - sigma/2 M does not (see stability.h). */
+static int negative_shift(ws *w, double G, double glo, double *sigma, lcem_stability_info *info, lcem_error *err)
+{
+    const int m = w->m;
+    int pd = 0, status;
+    /* m plain Lanczos steps on C: the smallest Ritz value rq bounds lam_1
+     * from above, so no shift above rq factors; when rq < 0 the search
+     * starts at 2 rq */
+    double beta = 0;
+    memset(w->T, 0, sizeof(double) * (size_t)m * m);
+    w->plain = 1;
+    if ((status = random_vector(w, 0, err)) || (status = expand(w, 0, &beta, info, err))) return status;
+    w->plain = 0;
+    ritz(w);
+    info->ritz_bound = w->theta[w->idx[m - 1]];
+    int from_ritz = -info->ritz_bound > SHIFT_START_REL * G;
+    double mag = from_ritz ? -2 * info->ritz_bound : SHIFT_START_REL * G;
+    const double cap = 4 * fmax(G, -glo);
+    if ((status = factor(w, -mag, &pd, info, err))) return status;
+    if (pd && !from_ritz) {
+        /* the start may be far below lam_1: come back up while it factors */
+        int back = 0;
+        while (mag / 2 >= info->zero_tol) {
+            if ((status = factor(w, -mag / 2, &pd, info, err))) return status;
+            if (!pd) {
+                back = 1;
+                break;
             }
-        for (int64_t j = 0; j < n; j++) {
-            double d = w.h[w.diag[j]] / w.ml[j];
-            G = fmax(G, fabs(d) + rad[j]);
-            glo = fmin(glo, d - rad[j]);
+            mag /= 2;
         }
-        free(rad);
-    }
-    info->gershgorin = G;
-    info->zero_tol = ZERO_REL * G;
-    if (!(G > 0)) {
-        status = lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: the constrained Hessian is zero");
-        goto out;
-    }
-
-    /* ---- CHOLMOD: analyse once ---- */
-    t0 = now();
-    ALLOC(w.a, nnz);
-    ALLOC(w.colp, n + 1);
-    ALLOC(w.rowi, nnz);
-    memcpy(w.colp, w.colptr, sizeof(int) * (size_t)(n + 1));
-    memcpy(w.rowi, w.rowind, sizeof(int) * (size_t)nnz);
-    ALLOC(w.w, n);
-    cholmod_start(&w.c);
-    w.started = 1;
-    w.c.print = 0; /* no printing inside the library */
-    w.c.error_handler = NULL;
-    w.c.final_ll = 1; /* simplicial factors as LL^T too: they stop at a non-positive pivot */
-    w.c.quick_return_if_not_posdef = 1;
-    w.A.nrow = w.A.ncol = (size_t)n;
-    w.A.nzmax = (size_t)nnz;
-    w.A.p = w.colp;
-    w.A.i = w.rowi;
-    w.A.x = w.a;
-    w.A.stype = 1;
-    w.A.itype = CHOLMOD_INT;
-    w.A.xtype = CHOLMOD_REAL;
-    w.A.dtype = CHOLMOD_DOUBLE;
-    w.A.sorted = 1;
-    w.A.packed = 1;
-    w.B.nrow = w.B.d = w.B.nzmax = (size_t)n;
-    w.B.ncol = 1;
-    w.B.x = w.w;
-    w.B.xtype = CHOLMOD_REAL;
-    w.B.dtype = CHOLMOD_DOUBLE;
-    w.L = cholmod_analyze(&w.A, &w.c);
-    if (!w.L) {
-        status = lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_analyze failed: %s", status_name(w.c.status));
-        goto out;
-    }
-
-    ALLOC(w.V, (size_t)(m + 1) * n);
-    ALLOC(w.T, (size_t)m * m);
-    ALLOC(w.Tc, (size_t)m * m);
-    ALLOC(w.Y, (size_t)m * m);
-    ALLOC(w.theta, m);
-    ALLOC(w.hc, m + 1);
-    ALLOC(w.idx, m);
-    ALLOC(w.tmp, (size_t)(m + 1) * ROW_BLOCK);
-
-    /* ---- the shift ---- */
-    int pd = 0;
-    double sigma = 0;
-    if ((status = factor(&w, 0.0, &pd, info, err))) goto out;
-    info->positive_definite = pd;
-    if (!pd) {
-        /* m plain Lanczos steps on C: the smallest Ritz value rq bounds
-         * lam_1 from above, so no shift above rq factors; when rq < 0 the
-         * search starts at 2 rq */
-        double beta = 0;
-        memset(w.T, 0, sizeof(double) * (size_t)m * m);
-        w.plain = 1;
-        if ((status = random_vector(&w, 0, err)) || (status = expand(&w, 0, &beta, info, err))) goto out;
-        w.plain = 0;
-        ritz(&w);
-        info->ritz_bound = w.theta[w.idx[m - 1]];
-        int from_ritz = -info->ritz_bound > SHIFT_START_REL * G;
-        double mag = from_ritz ? -2 * info->ritz_bound : SHIFT_START_REL * G;
-        const double cap = 4 * fmax(G, -glo);
-        if ((status = factor(&w, -mag, &pd, info, err))) goto out;
-        if (pd && !from_ritz) {
-            /* the start may be far below lam_1: come back up while it factors */
-            int back = 0;
-            while (mag / 2 >= info->zero_tol) {
-                if ((status = factor(&w, -mag / 2, &pd, info, err))) goto out;
-                if (!pd) {
-                    back = 1;
-                    break;
-                }
-                mag /= 2;
-            }
-            if (back && (status = factor(&w, -mag, &pd, info, err))) goto out;
-        } else {
-            while (!pd) {
-                mag *= 2;
-                if (mag > cap) {
-                    status = lcem_error_set(err, LCEM_ERR_NUMERIC,
-                                            "stability: H - sigma M does not factor even for sigma = %g N/m^3, below the "
-                                            "Gershgorin lower bound %g of the spectrum",
-                                            -mag / 2, glo);
-                    goto out;
-                }
-                if ((status = factor(&w, -mag, &pd, info, err))) goto out;
-            }
+        if (back && (status = factor(w, -mag, &pd, info, err))) return status;
+    } else {
+        while (!pd) {
+            mag *= 2;
+            if (mag > cap)
+                return lcem_error_set(err, LCEM_ERR_NUMERIC,
+                                      "stability: H - sigma M does not factor even for sigma = %g N/m^3, below the "
+                                      "Gershgorin lower bound %g of the spectrum",
+                                      -mag / 2, glo);
+            if ((status = factor(w, -mag, &pd, info, err))) return status;
         }
-        if (!pd) {
-            status = lcem_error_set(err, LCEM_ERR_INTERNAL, "stability: shift search ended without a factor");
-            goto out;
-        }
-        sigma = -mag;
     }
-    info->shift = sigma;
-    info->nnz_factor = w.c.lnz;
-    info->time_factor = now() - t0;
+    if (!pd) return lcem_error_set(err, LCEM_ERR_INTERNAL, "stability: shift search ended without a factor");
+    *sigma = -mag;
+    return LCEM_OK;
+}
 
-    /* ---- thick-restart Lanczos ---- */
-    t0 = now();
-    memset(w.T, 0, sizeof(double) * (size_t)m * m);
-    if ((status = random_vector(&w, 0, err))) goto out;
+/* Thick-restart Lanczos on the shift-inverted operator; returns the status
+ * and sets *nconv.  A single-vector Krylov space misses copies of a
+ * multiple eigenvalue (and, by bad luck, modes the start vector lacks): a
+ * converged set is accepted only when one more cycle, from a random vector
+ * orthogonal to it, converges to the same values. */
+static int lanczos(ws *w, int k, int *nconv_out, lcem_stability_info *info, lcem_error *err)
+{
+    const int64_t n = w->n;
+    const int m = w->m;
+    int status;
+    memset(w->T, 0, sizeof(double) * (size_t)m * m);
+    if ((status = random_vector(w, 0, err))) return status;
     int keep = 2 * k + 10;
     if (keep > m - 2) keep = m - 2;
-    /* A single-vector Krylov space misses copies of a multiple eigenvalue
-     * (and, by bad luck, modes the start vector lacks): a converged set is
-     * accepted only when one more cycle, from a random vector orthogonal to
-     * it, converges to the same values. */
     int j0 = 0, nconv = 0, verifying = 0;
     double prev[LCEM_STABILITY_MAX_K];
     for (;;) {
         double beta = 0;
-        if ((status = expand(&w, j0, &beta, info, err))) goto out;
-        ritz(&w);
-        double tmax = w.theta[w.idx[0]];
+        if ((status = expand(w, j0, &beta, info, err))) return status;
+        ritz(w);
+        double tmax = w->theta[w->idx[0]];
         nconv = 0;
         for (int i = 0; i < k; i++) {
-            double th = w.theta[w.idx[i]], r = fabs(beta * w.Y[(m - 1) * m + w.idx[i]]);
+            double th = w->theta[w->idx[i]], r = fabs(beta * w->Y[(m - 1) * m + w->idx[i]]);
             if (r <= fmax(LANCZOS_TOL * fabs(th), 64 * DBL_EPSILON * fabs(tmax))) nconv++;
         }
         if (info->restarts >= MAX_RESTARTS) break;
         if (nconv == k) {
             int same = verifying;
-            for (int i = 0; i < k && same; i++) same = fabs(w.theta[w.idx[i]] - prev[i]) <= 1e-8 * fabs(prev[i]);
+            for (int i = 0; i < k && same; i++) same = fabs(w->theta[w->idx[i]] - prev[i]) <= 1e-8 * fabs(prev[i]);
             if (same || m == n) break; /* m = n: the Krylov space is the whole space */
-            for (int i = 0; i < k; i++) prev[i] = w.theta[w.idx[i]];
-            rotate(&w, k);
-            memset(w.T, 0, sizeof(double) * (size_t)m * m);
-            for (int i = 0; i < k; i++) w.T[i * m + i] = prev[i];
-            if ((status = random_vector(&w, k, err))) goto out;
+            for (int i = 0; i < k; i++) prev[i] = w->theta[w->idx[i]];
+            rotate(w, k);
+            memset(w->T, 0, sizeof(double) * (size_t)m * m);
+            for (int i = 0; i < k; i++) w->T[i * m + i] = prev[i];
+            if ((status = random_vector(w, k, err))) return status;
             j0 = k;
             verifying = 1;
             info->restarts++;
@@ -551,36 +525,39 @@ int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info 
         }
         if (keep < k) break;
         /* keep the best Ritz pairs; T becomes diagonal plus an arrow */
-        rotate(&w, keep);
-        memcpy(w.V + (size_t)keep * n, w.V + (size_t)m * n, sizeof(double) * (size_t)n);
-        memset(w.T, 0, sizeof(double) * (size_t)m * m);
+        rotate(w, keep);
+        memcpy(w->V + (size_t)keep * n, w->V + (size_t)m * n, sizeof(double) * (size_t)n);
+        memset(w->T, 0, sizeof(double) * (size_t)m * m);
         for (int i = 0; i < keep; i++) {
-            w.T[i * m + i] = w.theta[w.idx[i]];
-            w.T[i * m + keep] = w.T[keep * m + i] = beta * w.Y[(m - 1) * m + w.idx[i]];
+            w->T[i * m + i] = w->theta[w->idx[i]];
+            w->T[i * m + keep] = w->T[keep * m + i] = beta * w->Y[(m - 1) * m + w->idx[i]];
         }
         j0 = keep;
         verifying = 0;
         info->restarts++;
     }
-    info->converged = nconv;
+    *nconv_out = nconv;
+    return LCEM_OK;
+}
 
-    /* ---- eigenvalues, and residuals with H itself ---- */
-    rotate(&w, k);
-    double *hv = w.V + (size_t)m * n; /* the last slot is free now */
+/* The eigenvalues from the Ritz values, and residuals with H itself. */
+static int eigenvalues(ws *w, int k, double sigma, double *lam, lcem_stability_info *info, lcem_error *err)
+{
+    const int64_t n = w->n;
+    rotate(w, k);
+    double *hv = w->V + (size_t)w->m * n; /* the last slot is free now */
     for (int i = 0; i < k; i++) {
-        double th = w.theta[w.idx[i]];
-        if (!(th > 0)) {
-            status = lcem_error_set(err, LCEM_ERR_NUMERIC,
-                                    "stability: Ritz value %g of the shift-inverted operator is not positive", th);
-            goto out;
-        }
+        double th = w->theta[w->idx[i]];
+        if (!(th > 0))
+            return lcem_error_set(err, LCEM_ERR_NUMERIC,
+                                  "stability: Ritz value %g of the shift-inverted operator is not positive", th);
         lam[i] = sigma + 1 / th;
-        double *u = w.V + (size_t)i * n;
-        for (int64_t r = 0; r < n; r++) u[r] /= w.sq[r]; /* v = M^-1/2 u */
-        symv(&w, w.h, u, hv);
+        double *u = w->V + (size_t)i * n;
+        for (int64_t r = 0; r < n; r++) u[r] /= w->sq[r]; /* v = M^-1/2 u */
+        symv(w, w->h, u, hv);
         double rr = 0, mm = 0;
         for (int64_t r = 0; r < n; r++) {
-            double mv = w.ml[r] * u[r], d = hv[r] - lam[i] * mv;
+            double mv = w->ml[r] * u[r], d = hv[r] - lam[i] * mv;
             rr += d * d;
             mm += mv * mv;
         }
@@ -590,14 +567,60 @@ int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info 
         else if (lam[i] <= info->zero_tol)
             info->zero++;
     }
-    info->time_lanczos = now() - t0;
-    status = nconv == k ? LCEM_OK : LCEM_STOP_MAXITER;
-    goto out;
+    return LCEM_OK;
+}
 
-nomem:
-    status = lcem_error_set(err, LCEM_ERR_NOMEM, "stability: out of memory (n = %lld, Krylov dimension %d)",
-                            (long long)n, m);
-out:
+/* Everything after the checks, on the work space. */
+static int analysis(ws *w, lcem_scene *s, lcem_prob *p, int k, int nnz, double *lam, lcem_stability_info *info,
+                    lcem_error *err)
+{
+    int status = hessian(w, s, p, nnz, info, err);
+    if (!status) status = masses(w, p, err);
+    double G = 0, glo = 0;
+    if (!status) status = gershgorin(w, &G, &glo, info, err);
+    if (status) return status;
+    double t0 = now();
+    if ((status = analyse(w, nnz, err))) return status;
+    int pd = 0;
+    double sigma = 0;
+    if ((status = factor(w, 0.0, &pd, info, err))) return status;
+    info->positive_definite = pd;
+    if (!pd && (status = negative_shift(w, G, glo, &sigma, info, err))) return status;
+    info->shift = sigma;
+    info->nnz_factor = w->c.lnz;
+    info->time_factor = now() - t0;
+    t0 = now();
+    int nconv = 0;
+    if ((status = lanczos(w, k, &nconv, info, err))) return status;
+    info->converged = nconv;
+    if ((status = eigenvalues(w, k, sigma, lam, info, err))) return status;
+    info->time_lanczos = now() - t0;
+    return nconv == k ? LCEM_OK : LCEM_STOP_MAXITER;
+}
+
+int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info_out, lcem_error *err)
+{
+    lcem_stability_info info_local, *info = info_out ? info_out : &info_local;
+    memset(info, 0, sizeof *info);
+    lcem_prob *p;
+    int rc = check_args(s, k, lam, &p, err);
+    lcem_csc red;
+    if (!rc) rc = lcem_prob_hessian_pattern(p, 1, &red, err);
+    if (rc) return rc;
+    const int64_t n = red.ncol;
+    info->n = n;
+    if (k > n)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "stability: k = %d eigenvalues asked, but only %lld free variables",
+                              k, (long long)n);
+    info->k = k;
+    ws w;
+    memset(&w, 0, sizeof w);
+    w.n = n;
+    w.colptr = red.colptr;
+    w.rowind = red.rowind;
+    w.rng = 0x9e3779b97f4a7c15ull;
+    w.m = 3 * k + 20 > n ? (int)n : 3 * k + 20;
+    int status = analysis(&w, s, p, k, red.colptr[n], lam, info, err);
     ws_free(&w);
     return status;
 }

@@ -18,7 +18,8 @@
 #include "fem/assembly.h"
 #include "plugin/plugin_loader.h"
 #include "scene/scene.h"
-#include "scene/scene_impl.h"
+#include "scene/scene.h"
+#include "problem/problem.h"
 
 static double now(void)
 {
@@ -84,19 +85,22 @@ int main(int argc, char **argv)
                 lcem_scene_add_term(s, "laplacian", lap, v, NULL, NULL, &err);
             }
             lcem_scene_set_configuration(s, blend, NULL, &err);
-            lcem_scene_need_pattern(s, &err);
+            lcem_prob *pr;
+            lcem_scene_problem(s, &pr, &err);
+            const lcem_pattern *pat = lcem_prob_pattern(pr, &err);
+            double *hfull = malloc(sizeof(double) * (size_t)pat->nnz);
             lcem_assembler a;
-            lcem_scene_assembler(s, &a);
+            lcem_prob_assembler(pr, &a);
             double e[LCEM_MAX_TERMS], tg = INFINITY, th_ = INFINITY;
-            double *g = malloc(sizeof(double) * 3 * (size_t)s->mesh.nnodes);
+            double *g = malloc(sizeof(double) * 3 * (size_t)lcem_scene_mesh(s)->nnodes);
             for (int r = 0; r < reps; r++) {
-                lcem_asm_out out = {e, g, NULL, 0, NULL, 1, -1};
+                lcem_asm_out out = {.energy = e, .grad = g, .hval = NULL, .admissible = 1, .bad_element = -1};
                 double t0 = now();
-                lcem_assemble(&a, s->x, &out, &err);
+                lcem_assemble(&a, lcem_scene_x(s), &out, &err);
                 tg = fmin(tg, now() - t0);
-                lcem_asm_out outh = {e, g, s->hfull, 0, NULL, 1, -1};
+                lcem_asm_out outh = {.energy = e, .grad = g, .hval = hfull, .admissible = 1, .bad_element = -1};
                 t0 = now();
-                lcem_assemble(&a, s->x, &outh, &err);
+                lcem_assemble(&a, lcem_scene_x(s), &outh, &err);
                 th_ = fmin(th_, now() - t0);
             }
             double npts = (double)lcem_assembly_points(&a);
@@ -104,6 +108,7 @@ int main(int argc, char **argv)
                    withlap ? "membrane + Laplacian" : "membrane only", nx, ny, (int)npts, th, npts / tg,
                    npts / th_, 1e3 * tg, 1e3 * th_);
             free(g);
+            free(hfull);
             lcem_scene_destroy(&s);
         }
     lcem_registry_destroy(&reg);

@@ -33,9 +33,24 @@
 #include "plugin/plugin_loader.h"
 #include "fem/quadrature.h"
 #include "scene/scene.h"
-#include "scene/scene_impl.h"
+#include "scene/scene.h"
+#include "problem/problem.h"
+#include "fem/quadrature.h"
 #include "fem/tables.h"
 
+
+/* The scene's Hessian pattern (built on demand). */
+static const lcem_pattern *pat_of(lcem_scene *s)
+{
+    lcem_prob *p = NULL;
+    lcem_error err;
+    const lcem_pattern *pat = lcem_scene_problem(s, &p, &err) ? NULL : lcem_prob_pattern(p, &err);
+    if (!pat) {
+        fprintf(stderr, "bench_discretisation: pattern: %s\n", err.msg);
+        exit(1);
+    }
+    return pat;
+}
 static const double L1 = 10e-3, L2 = 4e-3, ANG = 80.0 * M_PI / 180.0;
 
 static void die(const char *what, const lcem_error *err)
@@ -324,15 +339,14 @@ static void section_exactness(void)
         if (lcem_scene_set_configuration(s, map_blend, NULL, &err) || lcem_scene_evaluate(s, &r, NULL, &err))
             die("membrane", &err);
         Efrz[d] = r.total;
-        if (lcem_scene_need_pattern(s, &err)) die("pattern", &err);
-        nnz = s->pat.nnz;
+        nnz = pat_of(s)->nnz;
         if (!Mtop) {
             Mtop = malloc(sizeof(double) * (size_t)nnz);
             M = malloc(sizeof(double) * (size_t)nnz);
             if (!Mtop || !M) die("out of memory", NULL);
-            lcem_mass_consistent(&s->mesh, &s->tab, &s->pat, Mtop);
+            lcem_mass_consistent(lcem_scene_mesh(s), lcem_scene_tables(s), pat_of(s), Mtop);
         }
-        lcem_mass_consistent(&s->mesh, &s->tab, &s->pat, M);
+        lcem_mass_consistent(lcem_scene_mesh(s), lcem_scene_tables(s), pat_of(s), M);
         double dm = 0, mm = 0;
         for (int k = 0; k < nnz; k++) {
             dm = fmax(dm, fabs(M[k] - Mtop[k]));
@@ -422,10 +436,10 @@ static double smooth(double a, double b) { return sin(2.0 * a) * cos(1.5 * b) + 
 
 /* y = M x with M the scalar consistent mass (the (0,0) coordinate block of
  * M (x) I3 in the upper pattern); dead ghost corners carry the identity. */
-static void mass_apply(const lcem_scene *s, const double *M, const double *x, double *y)
+static void mass_apply(lcem_scene *s, const double *M, const double *x, double *y)
 {
-    const lcem_pattern *p = &s->pat;
-    int64_t nn = s->mesh.nnodes;
+    const lcem_pattern *p = pat_of(s);
+    int64_t nn = lcem_scene_mesh(s)->nnodes;
     memset(y, 0, sizeof(double) * (size_t)nn);
     for (int64_t col = 0; col < nn; col++)
         for (int q = p->colptr[3 * col]; q < p->colptr[3 * col + 1]; q++) {
@@ -435,7 +449,7 @@ static void mass_apply(const lcem_scene *s, const double *M, const double *x, do
             if (row / 3 != col) y[col] += M[q] * x[row / 3];
         }
     for (int64_t k = 0; k < nn; k++)
-        if (s->lumped[k] == 0) y[k] = x[k];
+        if (lcem_scene_lumped(s)[k] == 0) y[k] = x[k];
 }
 
 /* || f - P f ||_L2 on the unit square, P the L2 projection onto the spline
@@ -443,27 +457,25 @@ static void mass_apply(const lcem_scene *s, const double *M, const double *x, do
 static double l2_error(int n)
 {
     lcem_scene *s = make(1.0, 1.0, n, n, 8);
-    lcem_error err;
-    if (lcem_scene_need_pattern(s, &err)) die("pattern", &err);
-    int64_t nn = s->mesh.nnodes;
-    double *M = malloc(sizeof(double) * (size_t)s->pat.nnz);
+    int64_t nn = lcem_scene_mesh(s)->nnodes;
+    double *M = malloc(sizeof(double) * (size_t)pat_of(s)->nnz);
     double *rhs = calloc((size_t)nn, sizeof(double)), *c = calloc((size_t)nn, sizeof(double));
     double *Ap = malloc(sizeof(double) * (size_t)nn), *r = malloc(sizeof(double) * (size_t)nn);
     double *d = malloc(sizeof(double) * (size_t)nn);
     if (!M || !rhs || !c || !Ap || !r || !d) die("l2: out of memory", NULL);
-    lcem_mass_consistent(&s->mesh, &s->tab, &s->pat, M);
-    const int nq = s->tab.nq;
+    lcem_mass_consistent(lcem_scene_mesh(s), lcem_scene_tables(s), pat_of(s), M);
+    const int nq = lcem_scene_tables(s)->nq;
     for (int pass = 0; pass < 2; pass++) {
         double e2 = 0;
-        for (int64_t e = 0; e < s->mesh.nelem; e++) {
+        for (int64_t e = 0; e < lcem_scene_mesh(s)->nelem; e++) {
             int64_t nodes[12];
             int ci, cj, o;
-            lcem_mesh_element(&s->mesh, e, &ci, &cj, &o);
-            lcem_mesh_patch(&s->mesh, e, nodes);
-            const double *W = s->tab.W + (size_t)(e & 1) * nq * 48, *dA = s->tab.dA + (size_t)(e & 1) * nq;
-            const double *Xr = s->tab.X + (size_t)(e & 1) * nq * 2;
+            lcem_mesh_element(lcem_scene_mesh(s), e, &ci, &cj, &o);
+            lcem_mesh_patch(lcem_scene_mesh(s), e, nodes);
+            const double *W = lcem_scene_tables(s)->W + (size_t)(e & 1) * nq * 48, *dA = lcem_scene_tables(s)->dA + (size_t)(e & 1) * nq;
+            const double *Xr = lcem_scene_tables(s)->X + (size_t)(e & 1) * nq * 2;
             for (int q = 0; q < nq; q++) {
-                double f = smooth(ci * s->mesh.h1 + Xr[2 * q], cj * s->mesh.h2 + Xr[2 * q + 1]);
+                double f = smooth(ci * lcem_scene_mesh(s)->h1 + Xr[2 * q], cj * lcem_scene_mesh(s)->h2 + Xr[2 * q + 1]);
                 if (pass == 0) {
                     for (int k = 0; k < 12; k++) rhs[nodes[k]] += dA[q] * W[(q * 12 + k) * 4] * f;
                 } else {
@@ -567,7 +579,7 @@ static void section_edges(void)
             for (int e = 0; e < 2; e++)
                 for (int i = 0; i <= 400; i++) {
                     double sa = L2 * i / 400.0, p[3], dn[3], g[3];
-                    lcem_edge_trace(&s->mesh, e, s->x, sa, p, dn);
+                    lcem_edge_trace(lcem_scene_mesh(s), e, lcem_scene_x(s), sa, p, dn);
                     arc_fn(e ? (void *)&right : (void *)&left, sa, g, &err);
                     dmax = fmax(dmax, sqrt(pow(p[0] - g[0], 2) + pow(p[1] - g[1], 2) + pow(p[2] - g[2], 2)));
                     /* the reference slope: the unit inward direction across the edge */
@@ -660,19 +672,21 @@ static void section_curved(void)
         lcem_error err;
         if (lcem_scene_set_configuration(s, map_cap, NULL, &err)) die("cap", &err);
         lcem_tables t;
-        if (lcem_tables_build(&t, &s->mesh, &s->rule, s->x, &err)) die("curved tables", &err);
+        lcem_quad_rule rule;
+        if (lcem_quadrature_triangle(6, &rule, &err) || lcem_tables_build(&t, lcem_scene_mesh(s), &rule, lcem_scene_x(s), &err))
+            die("curved tables", &err);
         const int nq = t.nq;
         double cmax = 0, lmax = 0, nmax = 0, E = 0;
-        for (int64_t e = 0; e < s->mesh.nelem; e++) {
+        for (int64_t e = 0; e < lcem_scene_mesh(s)->nelem; e++) {
             int64_t nodes[12];
-            lcem_mesh_patch(&s->mesh, e, nodes);
+            lcem_mesh_patch(lcem_scene_mesh(s), e, nodes);
             const int64_t cls = lcem_tables_class(&t, e);
             const double *W = t.W + (size_t)cls * nq * 12 * LCEM_NBLOCK, *dA = t.dA + (size_t)cls * nq;
             for (int q = 0; q < nq; q++) {
                 double P[4][3] = {{0}};
                 for (int kk = 0; kk < 12; kk++)
                     for (int b = 0; b < 4; b++)
-                        for (int c = 0; c < 3; c++) P[b][c] += W[(q * 12 + kk) * 4 + b] * s->x[3 * nodes[kk] + c];
+                        for (int c = 0; c < 3; c++) P[b][c] += W[(q * 12 + kk) * 4 + b] * lcem_scene_x(s)[3 * nodes[kk] + c];
                 const double *f1 = P[1], *f2 = P[2], *L = P[3];
                 double c11 = 0, c22 = 0, c12 = 0, ll = 0;
                 for (int c = 0; c < 3; c++) {

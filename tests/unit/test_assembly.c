@@ -11,7 +11,7 @@
 #include "solve/check.h"
 #include "fem/mass.h"
 #include "scene/scene.h"
-#include "scene/scene_impl.h"
+#include "problem/problem.h"
 #include "test_util.h"
 
 /* ---- local kernels ---------------------------------------------------------- */
@@ -217,10 +217,10 @@ static void test_area(void)
 {
     for (int deg = 1; deg <= 8; deg++) {
         lcem_scene *s = make(1.3, 0.7, 7, 5, deg, 1);
-        CHECK_REL(s->tab.area, 1.3 * 0.7, 1e-14);
+        CHECK_REL(lcem_scene_tables(s)->area, 1.3 * 0.7, 1e-14);
         /* lumped masses sum to the area (partition of unity) */
         double sum = 0;
-        for (int64_t k = 0; k < s->mesh.nnodes; k++) sum += s->lumped[k];
+        for (int64_t k = 0; k < lcem_scene_mesh(s)->nnodes; k++) sum += lcem_scene_lumped(s)[k];
         CHECK_REL(sum, 1.3 * 0.7, 1e-13);
         lcem_scene_destroy(&s);
     }
@@ -306,22 +306,23 @@ static double l2_error(int nx, int ny)
 {
     lcem_scene *s = make(1.0, 1.0, nx, ny, 8, 1);
     lcem_error err;
-    lcem_scene_need_pattern(s, &err);
-    const lcem_pattern *p = &s->pat;
+    lcem_prob *pr;
+    lcem_scene_problem(s, &pr, &err);
+    const lcem_pattern *p = lcem_prob_pattern(pr, &err);
     double *M = malloc(sizeof(double) * (size_t)p->nnz);
-    lcem_mass_consistent(&s->mesh, &s->tab, p, M);
-    int64_t nn = s->mesh.nnodes;
+    lcem_mass_consistent(lcem_scene_mesh(s), lcem_scene_tables(s), p, M);
+    int64_t nn = lcem_scene_mesh(s)->nnodes;
     double *rhs = calloc((size_t)nn, sizeof(double)), *c = calloc((size_t)nn, sizeof(double));
-    const int nq = s->tab.nq;
-    for (int64_t e = 0; e < s->mesh.nelem; e++) {
+    const int nq = lcem_scene_tables(s)->nq;
+    for (int64_t e = 0; e < lcem_scene_mesh(s)->nelem; e++) {
         int64_t nodes[12];
         int ci, cj, o;
-        lcem_mesh_element(&s->mesh, e, &ci, &cj, &o);
-        lcem_mesh_patch(&s->mesh, e, nodes);
-        const double *W = s->tab.W + (size_t)(e & 1) * nq * 48, *dA = s->tab.dA + (size_t)(e & 1) * nq;
-        const double *Xr = s->tab.X + (size_t)(e & 1) * nq * 2;
+        lcem_mesh_element(lcem_scene_mesh(s), e, &ci, &cj, &o);
+        lcem_mesh_patch(lcem_scene_mesh(s), e, nodes);
+        const double *W = lcem_scene_tables(s)->W + (size_t)(e & 1) * nq * 48, *dA = lcem_scene_tables(s)->dA + (size_t)(e & 1) * nq;
+        const double *Xr = lcem_scene_tables(s)->X + (size_t)(e & 1) * nq * 2;
         for (int q = 0; q < nq; q++) {
-            double f = smooth(ci * s->mesh.h1 + Xr[2 * q], cj * s->mesh.h2 + Xr[2 * q + 1]);
+            double f = smooth(ci * lcem_scene_mesh(s)->h1 + Xr[2 * q], cj * lcem_scene_mesh(s)->h2 + Xr[2 * q + 1]);
             for (int k = 0; k < 12; k++) rhs[nodes[k]] += dA[q] * W[(q * 12 + k) * 4] * f;
         }
     }
@@ -339,7 +340,7 @@ static double l2_error(int nx, int ny)
                 if (row / 3 != col) y[col] += M[q2] * x[row / 3];                     \
             }                                                                         \
         for (int64_t k2 = 0; k2 < nn; k2++)                                           \
-            if (s->lumped[k2] == 0) y[k2] = x[k2];                                    \
+            if (lcem_scene_lumped(s)[k2] == 0) y[k2] = x[k2];                                    \
     } while (0)
     memcpy(r, rhs, sizeof(double) * (size_t)nn);
     memcpy(d, r, sizeof(double) * (size_t)nn);
@@ -361,15 +362,15 @@ static double l2_error(int nx, int ny)
     }
 #undef MATVEC
     double e2 = 0;
-    for (int64_t e = 0; e < s->mesh.nelem; e++) {
+    for (int64_t e = 0; e < lcem_scene_mesh(s)->nelem; e++) {
         int64_t nodes[12];
         int ci, cj, o;
-        lcem_mesh_element(&s->mesh, e, &ci, &cj, &o);
-        lcem_mesh_patch(&s->mesh, e, nodes);
-        const double *W = s->tab.W + (size_t)(e & 1) * nq * 48, *dA = s->tab.dA + (size_t)(e & 1) * nq;
-        const double *Xr = s->tab.X + (size_t)(e & 1) * nq * 2;
+        lcem_mesh_element(lcem_scene_mesh(s), e, &ci, &cj, &o);
+        lcem_mesh_patch(lcem_scene_mesh(s), e, nodes);
+        const double *W = lcem_scene_tables(s)->W + (size_t)(e & 1) * nq * 48, *dA = lcem_scene_tables(s)->dA + (size_t)(e & 1) * nq;
+        const double *Xr = lcem_scene_tables(s)->X + (size_t)(e & 1) * nq * 2;
         for (int q = 0; q < nq; q++) {
-            double f = smooth(ci * s->mesh.h1 + Xr[2 * q], cj * s->mesh.h2 + Xr[2 * q + 1]), fh = 0;
+            double f = smooth(ci * lcem_scene_mesh(s)->h1 + Xr[2 * q], cj * lcem_scene_mesh(s)->h2 + Xr[2 * q + 1]), fh = 0;
             for (int k = 0; k < 12; k++) fh += W[(q * 12 + k) * 4] * c[nodes[k]];
             e2 += dA[q] * (f - fh) * (f - fh);
         }
@@ -411,7 +412,9 @@ static void test_taylor(void)
     lcem_scene_add_term(s, "pos", &ops_pos, NULL, NULL, NULL, &err);
     lcem_scene_set_configuration(s, map_wavy, NULL, &err);
     lcem_check_result r;
-    int rc = lcem_scene_check_ex(s, 7u, 0.05, stderr, &r, &err);
+    int rc = lcem_scene_check_ex(s, 7u, 0.05, &r, &err);
+    for (int t = 0; t < r.nterms; t++)
+        fprintf(stderr, "check %-4s slopes %.3f %.3f%s\n", r.label[t], r.slope1[t], r.slope2[t], r.pass[t] ? "" : " FAILED");
     CHECK(rc == 0);
     for (int t = 0; t < 3; t++) CHECK(r.pass[t]);
     lcem_scene_destroy(&s);
@@ -427,16 +430,18 @@ static void test_threads_identical(void)
         lcem_scene_add_term(s, "mem", &ops_mem, NULL, NULL, NULL, &err);
         lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
         lcem_scene_set_configuration(s, map_wavy, NULL, &err);
-        lcem_scene_need_pattern(s, &err);
-        nnz = s->pat.nnz;
-        size_t nf = 3 * (size_t)s->mesh.nnodes;
+        lcem_prob *pr;
+        lcem_scene_problem(s, &pr, &err);
+        nnz = lcem_prob_pattern(pr, &err)->nnz;
+        size_t nf = 3 * (size_t)lcem_scene_mesh(s)->nnodes;
         g[k] = malloc(sizeof(double) * nf);
         h[k] = malloc(sizeof(double) * (size_t)nnz);
         lcem_assembler a;
-        lcem_scene_assembler(s, &a);
+        lcem_prob_assembler(pr, &a);
         double et[LCEM_MAX_TERMS];
-        lcem_asm_out out = {et, g[k], h[k], 0, NULL, 1, -1};
-        CHECK(lcem_assemble(&a, s->x, &out, &err) == 0);
+        lcem_asm_out out = {.energy = et, .grad = g[k], .hval = h[k], .hflags = 0, .elem_energy = NULL,
+                            .admissible = 1, .bad_element = -1};
+        CHECK(lcem_assemble(&a, lcem_scene_x(s), &out, &err) == 0);
         e[k] = et[0] + et[1];
         if (k == 1) CHECK(memcmp(g[0], g[1], sizeof(double) * nf) == 0);
         lcem_scene_destroy(&s);
@@ -457,7 +462,7 @@ static void test_inversion(void)
     /* squash the sheet flat along X1 in its middle: det Cbar = 0 there */
     double *x = lcem_scene_x(s);
     for (int j = -1; j <= 5; j++)
-        for (int i = 0; i <= 4; i++) x[3 * lcem_mesh_node(&s->mesh, i, j)] = 0.5;
+        for (int i = 0; i <= 4; i++) x[3 * lcem_mesh_node(lcem_scene_mesh(s), i, j)] = 0.5;
     lcem_eval_result r;
     CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
     CHECK(r.admissible == 0);
@@ -501,7 +506,7 @@ static void test_curved_reference(void)
         CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
         double A = 10e-3 * 4e-3, exact = A / (R_cyl * R_cyl), er = fabs(r.term[1] - exact) / exact;
         fprintf(stderr, "curved reference %dx%d: area %.12e (exact %.12e), int (Cbar - I)^2 %.3e, int |lap x|^2 rel err %.3e",
-                cells[k][0], cells[k][1], s->tab.area, A, r.term[0], er);
+                cells[k][0], cells[k][1], lcem_scene_tables(s)->area, A, r.term[0], er);
         if (k) fprintf(stderr, ", order %.2f", log(prev / er) / log(2.0));
         fprintf(stderr, "\n");
         CHECK(r.term[0] < 1e-12);

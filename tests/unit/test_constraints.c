@@ -8,8 +8,28 @@
 
 #include "bc/constraints.h"
 #include "scene/scene.h"
-#include "scene/scene_impl.h"
+#include "scene/scene.h"
+#include "problem/problem.h"
 #include "test_util.h"
+
+static lcem_prob *prob_of(lcem_scene *s)
+{
+    lcem_prob *p = NULL;
+    lcem_error err;
+    if (lcem_scene_problem(s, &p, &err)) fprintf(stderr, "problem: %s\n", err.msg);
+    return p;
+}
+
+static const lcem_dofmap *map_of(lcem_scene *s) { return lcem_prob_dofmap(prob_of(s)); }
+
+/* Energy and full gradient g at x. */
+static void eval_x(lcem_scene *s, const double *x, double *f, double *g)
+{
+    lcem_error err;
+    lcem_prob_eval e = {.want = LCEM_WANT_GRAD, .grad = g};
+    if (lcem_prob_eval_full(prob_of(s), x, &e, &err)) fprintf(stderr, "eval: %s\n", err.msg);
+    *f = e.total;
+}
 
 static const double L1 = 10e-3, L2 = 4e-3, ANG = 80.0 * M_PI / 180.0;
 
@@ -58,12 +78,12 @@ static void test_edge_accuracy(int clamped)
         int rcs = lcem_scene_set_configuration(s, NULL, NULL, &err);
         if (rcs) fprintf(stderr, "error: %s\n", err.msg);
         CHECK(rcs == 0);
-        CHECK(lcem_dofmap_residual(&s->map, s->x) < 1e-15);
+        CHECK(lcem_dofmap_residual(map_of(s), lcem_scene_x(s)) < 1e-15);
         double dmax = 0, smax = 0;
         for (int e = 0; e < 2; e++)
             for (int i = 0; i <= 400; i++) {
                 double sa = L2 * i / 400.0, p[3], dn[3], g[3];
-                lcem_edge_trace(&s->mesh, e, s->x, sa, p, dn);
+                lcem_edge_trace(lcem_scene_mesh(s), e, lcem_scene_x(s), sa, p, dn);
                 arc_fn(e ? (void *)&right : (void *)&left, sa, g, &err);
                 double d = sqrt(pow(p[0] - g[0], 2) + pow(p[1] - g[1], 2) + pow(p[2] - g[2], 2));
                 if (d > dmax) dmax = d;
@@ -173,24 +193,27 @@ static void test_elimination_vs_kkt(void)
     lcem_scene_set_edge(s, LCEM_EDGE_LEFT, LCEM_BC_POSITIONED, arc_fn, &left, NULL, NULL, &err);
     lcem_scene_set_edge(s, LCEM_EDGE_RIGHT, LCEM_BC_CLAMPED, arc_fn, &right, NULL, NULL, &err);
     CHECK(lcem_scene_set_configuration(s, NULL, NULL, &err) == 0);
-    CHECK(lcem_scene_need_reduced(s, &err) == 0);
-    const lcem_dofmap *d = &s->map;
+    const lcem_reduced *red = lcem_prob_reduced(prob_of(s), &err);
+    const lcem_pattern *pat = lcem_prob_pattern(prob_of(s), &err);
+    CHECK(red != NULL && pat != NULL);
+    const lcem_dofmap *d = map_of(s);
     int n = (int)d->n_free, N = (int)d->n_full, m = (int)d->m;
     /* reduced: the quadratic's minimiser z = z0 - H^-1 g */
     double *z = malloc(sizeof(double) * n), *g = malloc(sizeof(double) * N), *gz = malloc(sizeof(double) * n);
-    double *Hr = malloc(sizeof(double) * s->red.nnz), *D = malloc(sizeof(double) * (size_t)n * n);
+    double *Hr = malloc(sizeof(double) * red->nnz), *D = malloc(sizeof(double) * (size_t)n * n);
+    double *hfull = malloc(sizeof(double) * (size_t)pat->nnz);
     double f;
-    int adm;
-    lcem_scene_eval_x(s, s->x, NULL, &f, g, &adm, &err);
+    eval_x(s, lcem_scene_x(s), &f, g);
     lcem_dofmap_reduce(d, g, gz);
-    lcem_dofmap_restrict(d, s->x, z);
+    lcem_dofmap_restrict(d, lcem_scene_x(s), z);
     lcem_assembler a;
-    lcem_scene_assembler(s, &a);
+    lcem_prob_assembler(prob_of(s), &a);
     double e[LCEM_MAX_TERMS];
-    lcem_asm_out out = {e, g, s->hfull, 0, NULL, 1, -1};
-    CHECK(lcem_assemble(&a, s->x, &out, &err) == 0);
-    lcem_reduced_apply(&s->red, s->hfull, Hr);
-    dense_from_upper(n, s->red.colptr, s->red.rowind, Hr, D);
+    lcem_asm_out out = {.energy = e, .grad = g, .hval = hfull, .hflags = 0, .elem_energy = NULL, .admissible = 1,
+                        .bad_element = -1};
+    CHECK(lcem_assemble(&a, lcem_scene_x(s), &out, &err) == 0);
+    lcem_reduced_apply(red, hfull, Hr);
+    dense_from_upper(n, red->colptr, red->rowind, Hr, D);
     CHECK(dense_solve(n, D, gz) == 0);
     for (int k = 0; k < n; k++) z[k] -= gz[k];
     double *xr = malloc(sizeof(double) * N);
@@ -199,7 +222,7 @@ static void test_elimination_vs_kkt(void)
     int K = N + m;
     double *KKT = calloc((size_t)K * K, sizeof(double)), *rhs = calloc((size_t)K, sizeof(double));
     double *Hf = malloc(sizeof(double) * (size_t)N * N);
-    dense_from_upper(N, s->pat.colptr, s->pat.rowind, s->hfull, Hf);
+    dense_from_upper(N, pat->colptr, pat->rowind, hfull, Hf);
     for (int i = 0; i < N; i++)
         for (int j = 0; j < N; j++) KKT[(size_t)i * K + j] = Hf[(size_t)i * N + j];
     for (int r = 0; r < m; r++)
@@ -207,17 +230,17 @@ static void test_elimination_vs_kkt(void)
             KKT[(size_t)(N + r) * K + d->colind[q]] = d->val[q];
             KKT[(size_t)d->colind[q] * K + N + r] = d->val[q];
         }
-    lcem_scene_eval_x(s, s->x, NULL, &f, g, &adm, &err);
+    eval_x(s, lcem_scene_x(s), &f, g);
     for (int i = 0; i < N; i++) rhs[i] = -g[i];
     for (int r = 0; r < m; r++) {
         double ax = 0;
-        for (int q = d->rowptr[r]; q < d->rowptr[r + 1]; q++) ax += d->val[q] * s->x[d->colind[q]];
+        for (int q = d->rowptr[r]; q < d->rowptr[r + 1]; q++) ax += d->val[q] * lcem_scene_x(s)[d->colind[q]];
         rhs[N + r] = d->b[r] - ax;
     }
     CHECK(dense_solve(K, KKT, rhs) == 0);
     double dmax = 0, scale = 0;
     for (int i = 0; i < N; i++) {
-        double xk = s->x[i] + rhs[i];
+        double xk = lcem_scene_x(s)[i] + rhs[i];
         if (fabs(xk - xr[i]) > dmax) dmax = fabs(xk - xr[i]);
         if (fabs(xr[i]) > scale) scale = fabs(xr[i]);
     }
@@ -225,7 +248,7 @@ static void test_elimination_vs_kkt(void)
             dmax, scale, n, m);
     CHECK(dmax <= 1e-10 * scale);
     /* the multipliers are the gradient at the pivots: reactions */
-    lcem_scene_eval_x(s, xr, NULL, &f, g, &adm, &err);
+    eval_x(s, xr, &f, g);
     double lmax = 0, lerr = 0;
     for (int r = 0; r < m; r++) {
         double lam = -rhs[N + r]; /* KKT sign: H dx + A^T lam' = -g  ->  g = -A^T lam' */
@@ -239,6 +262,7 @@ static void test_elimination_vs_kkt(void)
     free(gz);
     free(Hr);
     free(D);
+    free(hfull);
     free(xr);
     free(KKT);
     free(rhs);
@@ -304,7 +328,7 @@ static void test_reactions(void)
         double dmax = 0, L = e < 2 ? L2 : L1;
         for (int i = 0; i <= 200; i++) {
             double sa = L * i / 200.0, p[3], dn[3], g[3];
-            lcem_edge_trace(&s->mesh, e, s->x, sa, p, dn);
+            lcem_edge_trace(lcem_scene_mesh(s), e, lcem_scene_x(s), sa, p, dn);
             line_fn(&ids[e], sa, g, &err);
             for (int c = 0; c < 3; c++) dmax = fmax(dmax, fabs(p[c] - g[c]));
         }
@@ -314,7 +338,7 @@ static void test_reactions(void)
     lcem_eval_result r;
     CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
     fprintf(stderr, "homogeneous stretch: gnorm %.3e (should vanish), corner mismatch %.3e m\n", r.gnorm,
-            s->map.mismatch);
+            map_of(s)->mismatch);
     CHECK(r.gnorm < 1e-8);
     double R[4][3];
     CHECK(lcem_scene_reactions(s, R, &err) == 0);
@@ -364,7 +388,7 @@ static void test_errors_and_pinning(void)
     s = make(6, 4);
     CHECK(lcem_scene_set_pinning(s, 1, &err) == 0);
     CHECK(lcem_scene_build_constraints(s, &err) == 0);
-    CHECK(s->map.m == 6 + 6); /* 3-2-1 pinning + two unused ghost corners */
+    CHECK(map_of(s)->m == 6 + 6); /* 3-2-1 pinning + two unused ghost corners */
     lcem_scene_destroy(&s);
 }
 

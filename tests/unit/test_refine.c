@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "fem/refine.h"
+#include "solve/solve.h"
 #include "fem/sample.h"
 #include "fem/tables.h"
 #include "test_util.h"

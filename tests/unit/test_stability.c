@@ -13,9 +13,21 @@
 #include "fem/dense.h"
 #include "fem/mass.h"
 #include "scene/scene.h"
-#include "scene/scene_impl.h"
+#include "scene/scene.h"
+#include "problem/problem.h"
 #include "solve/stability.h"
 #include "test_util.h"
+
+static lcem_prob *prob_of(lcem_scene *s)
+{
+    lcem_prob *p = NULL;
+    lcem_error err;
+    if (lcem_scene_problem(s, &p, &err)) fprintf(stderr, "problem: %s\n", err.msg);
+    return p;
+}
+
+static const lcem_reduced *red_of(lcem_scene *s) { return lcem_prob_reduced(prob_of(s), NULL); }
+static const lcem_pattern *pat_of(lcem_scene *s) { return lcem_prob_pattern(prob_of(s), NULL); }
 
 /* |a - b| <= tol |b|, printing file:line */
 #define CHECK_RELATIVE(a, b, tol)                                                               \
@@ -260,7 +272,7 @@ static lcem_scene *make(int nx, int ny, const lcem_energy_ops *const *ops, int n
         }
     if (lcem_scene_set_edge(s, LCEM_EDGE_LEFT, LCEM_BC_POSITIONED, line_fn, &left_x, NULL, NULL, &err) ||
         lcem_scene_set_edge(s, LCEM_EDGE_RIGHT, LCEM_BC_POSITIONED, line_fn, right, NULL, NULL, &err) ||
-        lcem_scene_set_configuration(s, f, ud, &err) || lcem_scene_need_reduced(s, &err)) {
+        lcem_scene_set_configuration(s, f, ud, &err) || !lcem_prob_reduced(prob_of(s), &err)) {
         fprintf(stderr, "set-up: %s\n", err.msg);
         exit(1);
     }
@@ -275,17 +287,17 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* Reduced values (upper CSC of s->red) of the full matrix `full`, expanded
+/* Reduced values (upper CSC of the reduced pattern) of the full matrix `full`, expanded
  * to the dense symmetric M^-1/2 A M^-1/2 (lumped M), eigenvalues ascending
  * into ev (n). */
 static void dense_eigs(lcem_scene *s, const double *full, double *ev)
 {
-    const lcem_reduced *r = &s->red;
+    const lcem_reduced *r = red_of(s);
     int n = r->n;
     double *red = malloc(sizeof(double) * (size_t)r->nnz), *C = calloc((size_t)n * n, sizeof(double)),
            *V = malloc(sizeof(double) * (size_t)n * n), *sq = malloc(sizeof(double) * (size_t)n);
     lcem_reduced_apply(r, full, red);
-    for (int j = 0; j < n; j++) sq[j] = sqrt(s->lumped[s->map.free_dof[j] / 3]);
+    for (int j = 0; j < n; j++) sq[j] = sqrt(lcem_scene_lumped(s)[lcem_prob_dofmap(prob_of(s))->free_dof[j] / 3]);
     for (int j = 0; j < n; j++)
         for (int p = r->colptr[j]; p < r->colptr[j + 1]; p++) {
             int i = r->rowind[p];
@@ -303,12 +315,13 @@ static void dense_eigs(lcem_scene *s, const double *full, double *ev)
 static void dense_hessian_eigs(lcem_scene *s, double *ev)
 {
     lcem_assembler a;
-    lcem_scene_assembler(s, &a);
+    lcem_prob_assembler(prob_of(s), &a);
     double e[LCEM_MAX_TERMS];
-    double *g = malloc(sizeof(double) * 3 * (size_t)s->mesh.nnodes), *hv = malloc(sizeof(double) * (size_t)s->pat.nnz);
-    lcem_asm_out out = {e, g, hv, 0u, NULL, 1, -1};
+    double *g = malloc(sizeof(double) * 3 * (size_t)lcem_scene_mesh(s)->nnodes), *hv = malloc(sizeof(double) * (size_t)pat_of(s)->nnz);
+    lcem_asm_out out = {.energy = e, .grad = g, .hval = hv, .hflags = 0u, .elem_energy = NULL, .admissible = 1,
+                        .bad_element = -1};
     lcem_error err;
-    CHECK(lcem_assemble(&a, s->x, &out, &err) == 0);
+    CHECK(lcem_assemble(&a, lcem_scene_x(s), &out, &err) == 0);
     CHECK(out.admissible);
     dense_eigs(s, hv, ev);
     free(g);
@@ -332,13 +345,13 @@ static void test_convex(const lcem_energy_ops *ops, int nx, int ny, int k, const
 {
     const lcem_energy_ops *list[1] = {ops};
     lcem_scene *s = make(nx, ny, list, 1, &right_x, map_wavy, NULL);
-    int n = s->red.n;
+    int n = red_of(s)->n;
     double *ev = malloc(sizeof(double) * (size_t)n), lam[LCEM_STABILITY_MAX_K];
     dense_hessian_eigs(s, ev);
     lcem_stability_info info;
     lcem_error err;
-    double *x0 = malloc(sizeof(double) * 3 * (size_t)s->mesh.nnodes);
-    memcpy(x0, s->x, sizeof(double) * 3 * (size_t)s->mesh.nnodes);
+    double *x0 = malloc(sizeof(double) * 3 * (size_t)lcem_scene_mesh(s)->nnodes);
+    memcpy(x0, lcem_scene_x(s), sizeof(double) * 3 * (size_t)lcem_scene_mesh(s)->nnodes);
     int rc = lcem_scene_stability(s, k, lam, &info, &err);
     if (rc) fprintf(stderr, "stability: %s\n", err.msg);
     CHECK(rc == 0);
@@ -356,7 +369,7 @@ static void test_convex(const lcem_energy_ops *ops, int nx, int ny, int k, const
         CHECK(info.residual[i] < 1e-9);
         if (i) CHECK(lam[i] >= lam[i - 1]);
     }
-    CHECK(memcmp(x0, s->x, sizeof(double) * 3 * (size_t)s->mesh.nnodes) == 0);
+    CHECK(memcmp(x0, lcem_scene_x(s), sizeof(double) * 3 * (size_t)lcem_scene_mesh(s)->nnodes) == 0);
     /* reproducible to the bit */
     double lam2[LCEM_STABILITY_MAX_K];
     lcem_stability_info info2;
@@ -374,7 +387,7 @@ static void test_compressed(void)
 {
     const lcem_energy_ops *list[2] = {&ops_svk, &ops_bend};
     lcem_scene *s = make(4, 3, list, 2, &right_compressed, map_compressed, &factor_compressed);
-    int n = s->red.n, k = 4;
+    int n = red_of(s)->n, k = 4;
     double *ev = malloc(sizeof(double) * (size_t)n), lam[LCEM_STABILITY_MAX_K];
     dense_hessian_eigs(s, ev);
     lcem_stability_info info;
@@ -409,7 +422,7 @@ static void test_weakly_compressed(void)
     static double frac = 0.99;
     const lcem_energy_ops *list[2] = {&ops_svk, &ops_bend};
     lcem_scene *s = make(10, 8, list, 2, &frac, map_compressed, &frac);
-    int n = s->red.n, k = 2;
+    int n = red_of(s)->n, k = 2;
     double *ev = malloc(sizeof(double) * (size_t)n), lam[LCEM_STABILITY_MAX_K];
     dense_hessian_eigs(s, ev);
     lcem_stability_info info;
@@ -440,9 +453,9 @@ static void test_tiny_negative(void)
 {
     const lcem_energy_ops *list[1] = {&ops_tilt};
     lcem_scene *s = make(5, 4, list, 1, &right_x, NULL, NULL);
-    int n = s->red.n, k = 4;
-    double *mu = malloc(sizeof(double) * (size_t)n), *mc = malloc(sizeof(double) * (size_t)s->pat.nnz);
-    lcem_mass_consistent(&s->mesh, &s->tab, &s->pat, mc);
+    int n = red_of(s)->n, k = 4;
+    double *mu = malloc(sizeof(double) * (size_t)n), *mc = malloc(sizeof(double) * (size_t)pat_of(s)->nnz);
+    lcem_mass_consistent(lcem_scene_mesh(s), lcem_scene_tables(s), pat_of(s), mc);
     dense_eigs(s, mc, mu); /* ascending; every value three times (x, y, z) */
     double lam[LCEM_STABILITY_MAX_K];
     lcem_stability_info info;
@@ -481,13 +494,13 @@ static void test_errors(void)
     lcem_scene_destroy(&s);
 
     s = make(1, 1, list, 1, &right_x, NULL, NULL); /* every variable constrained */
-    CHECK(s->red.n == 0);
+    CHECK(red_of(s)->n == 0);
     CHECK(lcem_scene_stability(s, 1, lam, &info, &err) == LCEM_ERR_INVALID);
     fprintf(stderr, "expected error: %s\n", err.msg);
     lcem_scene_destroy(&s);
 
     s = make(3, 1, list, 1, &right_x, NULL, NULL);
-    int n = s->red.n;
+    int n = red_of(s)->n;
     CHECK(lcem_scene_stability(s, n < LCEM_STABILITY_MAX_K ? n + 1 : 1, lam, &info, &err) ==
           (n < LCEM_STABILITY_MAX_K ? LCEM_ERR_INVALID : LCEM_OK));
     /* the whole spectrum of a tiny problem: the Krylov space is all of it */

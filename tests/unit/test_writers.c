@@ -16,7 +16,8 @@
 #include "io/csvout.h"
 #include "fem/sample.h"
 #include "scene/scene.h"
-#include "scene/scene_impl.h"
+#include "scene/scene.h"
+#include "problem/problem.h"
 #include "test_util.h"
 #include "io/vtu.h"
 
@@ -392,7 +393,7 @@ static void test_net(lcem_scene *s)
     if (rc) fprintf(stderr, "  %s\n", err.msg);
     parsed_vtu v;
     CHECK(parse_vtu(path, &v) == 0);
-    const lcem_mesh *m = &s->mesh;
+    const lcem_mesh *m = lcem_scene_mesh(s);
     CHECK(v.npoints == (long long)(NX + 3) * (NY + 3));
     CHECK(v.npoints == lcem_scene_ncontrol(s));
     CHECK(v.ncells == (long long)(NX + 2) * (NY + 2) - 2);

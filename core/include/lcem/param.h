@@ -33,8 +33,16 @@ enum lcem_param_flags {
     LCEM_PARAM_MIN_OPEN = 1u << 0, /* value must be > min (not >=) */
     LCEM_PARAM_MAX_OPEN = 1u << 1, /* value must be < max (not <=) */
     LCEM_PARAM_REQUIRED = 1u << 2, /* no default: the user must give it */
-    LCEM_PARAM_UNIT_VEC = 1u << 3  /* FIELD2: normalised by the host; a zero
+    LCEM_PARAM_UNIT_VEC = 1u << 3, /* FIELD2: normalised by the host; a zero
                                       vector is an error */
+    LCEM_PARAM_STRESS = 1u << 4    /* REAL, in N/m: this parameter is the term's
+                                      stress scale (a membrane's mu_t).  The shared
+                                      stopping rule measures forces against sigma,
+                                      the largest stress scale among a scene's terms
+                                      (lcem/solver.h, lcem_problem.gnorm), unless the
+                                      scene sets it.  At most one per schema; a term
+                                      without one sets no scale.  (Added in lcem
+                                      0.1; a flag, so descriptors keep their layout.) */
 };
 
 /* One entry of a schema.  Strings are static and owned by the plugin. */

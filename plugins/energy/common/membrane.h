@@ -44,7 +44,7 @@ enum {
  * schema, so the two terms cannot drift apart). */
 #define MEMBRANE_PARAM_SPECS \
     [MEMBRANE_P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 7.937, \
-                         .min = 0.0, .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN, \
+                         .min = 0.0, .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_STRESS, \
                          .doc = "Shear modulus times thickness, mu t."}, \
     [MEMBRANE_P_A] = {.key = "a", .type = LCEM_PARAM_REAL, .unit = "1", .def = 2.0, .min = 1.0, \
                       .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN, \

@@ -74,7 +74,7 @@ static int laplacian_eval(const void *state, const lcem_qp_data *in, lcem_qp_out
 
 static const lcem_param_spec params[] = {
     [P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 7.937, .min = 0.0,
-                .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN,
+                .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_STRESS,
                 .doc = "Shear modulus times thickness, mu t; cbar_t = mu_t ell^2."},
     [P_ELL] = {.key = "ell", .type = LCEM_PARAM_REAL, .unit = "m", .def = 0.2806e-3, .min = 0.0,
                .max = INFINITY,

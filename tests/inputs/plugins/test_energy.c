@@ -16,7 +16,7 @@ typedef struct state {
 
 static const lcem_param_spec params[] = {
     {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 1.0, .min = 0.0, .max = INFINITY,
-     .flags = LCEM_PARAM_MIN_OPEN, .doc = "stiffness (> 0)"},
+     .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_STRESS, .doc = "stiffness (> 0)"},
     {.key = "p", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 0.0, .min = -1.0, .max = 1.0,
      .doc = "weight of the n0 stretch, in [-1, 1]"},
     {.key = "count", .type = LCEM_PARAM_INT, .unit = "1", .def = 3, .min = 1, .max = 10,

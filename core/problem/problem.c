@@ -1,0 +1,334 @@
+/*
+ * core/problem/problem.c - the problem object (see problem.h).
+ */
+#include "problem/problem.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fem/mass.h"
+
+struct lcem_prob {
+    lcem_prob_desc d;
+    lcem_term *const *terms;
+    int nterms;
+    lcem_dofmap map;
+    int have_map;
+    lcem_pattern pat; /* built on first Hessian request */
+    int have_pat;
+    lcem_reduced red; /* built on first reduced Hessian request */
+    int have_red;
+    double *ml;       /* lumped mass per free variable (with the map) */
+    double *mass_red; /* consistent mass, reduced values (lazily) */
+    /* scratch */
+    double *xs;       /* a full configuration */
+    double *gx;       /* a full gradient */
+    double *hfull;    /* full Hessian values (with the pattern) */
+};
+
+static int nomem(lcem_error *err, const char *what)
+{
+    return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for %s", what);
+}
+
+int lcem_prob_create(lcem_prob **out, const lcem_prob_desc *d, lcem_error *err)
+{
+    *out = NULL;
+    lcem_prob *p = calloc(1, sizeof *p);
+    if (!p) return nomem(err, "the problem");
+    p->d = *d;
+    size_t nf = 3 * (size_t)d->mesh->nnodes;
+    p->xs = malloc(sizeof(double) * nf);
+    p->gx = malloc(sizeof(double) * nf);
+    if (!p->xs || !p->gx) {
+        lcem_prob_destroy(&p);
+        return nomem(err, "the problem's scratch");
+    }
+    *out = p;
+    return LCEM_OK;
+}
+
+void lcem_prob_drop_constraints(lcem_prob *p)
+{
+    if (p->have_red) lcem_reduced_free(&p->red);
+    if (p->have_map) lcem_dofmap_free(&p->map);
+    free(p->ml);
+    free(p->mass_red);
+    p->ml = p->mass_red = NULL;
+    p->have_red = p->have_map = 0;
+}
+
+void lcem_prob_destroy(lcem_prob **pp)
+{
+    lcem_prob *p = pp ? *pp : NULL;
+    if (!p) return;
+    lcem_prob_drop_constraints(p);
+    if (p->have_pat) lcem_pattern_free(&p->pat);
+    free(p->xs);
+    free(p->gx);
+    free(p->hfull);
+    free(p);
+    *pp = NULL;
+}
+
+void lcem_prob_set_terms(lcem_prob *p, lcem_term *const *terms, int nterms)
+{
+    p->terms = terms;
+    p->nterms = nterms;
+}
+
+int lcem_prob_set_constraints(lcem_prob *p, const lcem_edge_spec edges[4], int pin, const double *xref,
+                              lcem_error *err)
+{
+    lcem_prob_drop_constraints(p);
+    int rc = lcem_dofmap_build(&p->map, p->d.mesh, edges, pin, xref, err);
+    if (rc) return rc;
+    p->have_map = 1;
+    int64_t n = p->map.n_free;
+    p->ml = malloc(sizeof(double) * (size_t)(n ? n : 1));
+    if (!p->ml) {
+        lcem_prob_drop_constraints(p);
+        return nomem(err, "the lumped mass");
+    }
+    for (int64_t k = 0; k < n; k++) p->ml[k] = p->d.lumped[p->map.free_dof[k] / 3];
+    return LCEM_OK;
+}
+
+int lcem_prob_has_constraints(const lcem_prob *p) { return p->have_map; }
+
+void lcem_prob_tables_changed(lcem_prob *p)
+{
+    /* the dof map depends on the reference (pinning values, dead corners),
+     * the masses on the tables */
+    lcem_prob_drop_constraints(p);
+}
+
+const lcem_dofmap *lcem_prob_dofmap(const lcem_prob *p) { return p->have_map ? &p->map : NULL; }
+
+/* ---- patterns ---------------------------------------------------------------- */
+
+static int need_pattern(lcem_prob *p, lcem_error *err)
+{
+    if (p->have_pat) return LCEM_OK;
+    int rc = lcem_pattern_build(&p->pat, p->d.mesh, err);
+    if (rc) return rc;
+    p->have_pat = 1;
+    p->hfull = malloc(sizeof(double) * (size_t)p->pat.nnz);
+    if (!p->hfull) return nomem(err, "the Hessian");
+    return LCEM_OK;
+}
+
+static int need_reduced(lcem_prob *p, lcem_error *err)
+{
+    if (!p->have_map)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "the problem has no constraints yet (lcem_prob_set_constraints)");
+    int rc = need_pattern(p, err);
+    if (rc || p->have_red) return rc;
+    rc = lcem_reduced_build(&p->red, &p->pat, &p->map, err);
+    if (rc) return rc;
+    p->have_red = 1;
+    return LCEM_OK;
+}
+
+int lcem_prob_hessian_pattern(lcem_prob *p, int reduced, lcem_csc *csc, lcem_error *err)
+{
+    memset(csc, 0, sizeof *csc);
+    int rc = reduced ? need_reduced(p, err) : need_pattern(p, err);
+    if (rc) return rc;
+    csc->nrow = csc->ncol = reduced ? p->red.n : p->pat.n;
+    csc->colptr = reduced ? p->red.colptr : p->pat.colptr;
+    csc->rowind = reduced ? p->red.rowind : p->pat.rowind;
+    csc->upper = 1;
+    return LCEM_OK;
+}
+
+int lcem_prob_hessian_built(const lcem_prob *p, int reduced) { return reduced ? p->have_red : p->have_pat; }
+
+void lcem_prob_reduce_hessian(const lcem_prob *p, const double *hfull, double *hred)
+{
+    lcem_reduced_apply(&p->red, hfull, hred);
+}
+
+const lcem_pattern *lcem_prob_pattern(lcem_prob *p, lcem_error *err) { return need_pattern(p, err) ? NULL : &p->pat; }
+
+const lcem_reduced *lcem_prob_reduced(lcem_prob *p, lcem_error *err) { return need_reduced(p, err) ? NULL : &p->red; }
+
+/* ---- terms ------------------------------------------------------------------- */
+
+int lcem_prob_enabled_terms(const lcem_prob *p)
+{
+    int n = 0;
+    for (int t = 0; t < p->nterms; t++) n += p->terms[t]->enabled;
+    return n;
+}
+
+const char *lcem_prob_term_without_hessian(const lcem_prob *p)
+{
+    for (int t = 0; t < p->nterms; t++)
+        if (p->terms[t]->enabled && !(p->terms[t]->ops->caps & LCEM_ENERGY_HESSIAN)) return p->terms[t]->label;
+    return NULL;
+}
+
+int lcem_prob_has_hessian(const lcem_prob *p) { return lcem_prob_term_without_hessian(p) == NULL; }
+
+void lcem_prob_assembler(const lcem_prob *p, lcem_assembler *a)
+{
+    *a = (lcem_assembler){
+        .mesh = p->d.mesh,
+        .tab = p->d.tab,
+        .pat = p->have_pat ? &p->pat : NULL,
+        .terms = p->terms,
+        .nterms = p->nterms,
+        .threads = p->d.threads,
+    };
+}
+
+/* ---- evaluation ---------------------------------------------------------------- */
+
+int lcem_prob_eval_full(lcem_prob *p, const double *x, lcem_prob_eval *e, lcem_error *err)
+{
+    const int want_h = (e->want & LCEM_WANT_HESS) != 0, want_g = want_h || (e->want & LCEM_WANT_GRAD);
+    int rc = want_h ? need_pattern(p, err) : LCEM_OK;
+    if (rc) return rc;
+    if (want_g && !e->grad) e->grad = p->gx;
+    if (want_h && !e->hess) e->hess = p->hfull;
+    lcem_assembler a;
+    lcem_prob_assembler(p, &a);
+    double en[LCEM_MAX_TERMS];
+    lcem_asm_out out = {
+        .energy = en,
+        .grad = want_g ? e->grad : NULL,
+        .hval = want_h ? e->hess : NULL,
+        .hflags = e->hflags,
+        .elem_energy = NULL,
+        .admissible = 1,
+        .bad_element = -1,
+    };
+    rc = lcem_assemble(&a, x, &out, err);
+    if (rc) return rc;
+    double tot = 0;
+    for (int t = 0; t < p->nterms; t++) {
+        e->term[t] = en[t];
+        tot += en[t];
+    }
+    e->total = out.admissible ? tot : INFINITY;
+    e->admissible = out.admissible;
+    e->bad_element = out.bad_element;
+    if (want_g && !out.admissible) memset(e->grad, 0, sizeof(double) * 3 * (size_t)p->d.mesh->nnodes);
+    return LCEM_OK;
+}
+
+int lcem_prob_eval_free(lcem_prob *p, const double *z, lcem_prob_eval *e, lcem_error *err)
+{
+    const int want_h = (e->want & LCEM_WANT_HESS) != 0, want_g = want_h || (e->want & LCEM_WANT_GRAD);
+    int rc = want_h ? need_reduced(p, err) : LCEM_OK;
+    if (rc) return rc;
+    if (!p->have_map) return need_reduced(p, err);
+    double *gz = e->grad, *hz = e->hess;
+    lcem_dofmap_expand(&p->map, z, p->xs);
+    lcem_prob_eval full = {.want = e->want, .hflags = e->hflags};
+    rc = lcem_prob_eval_full(p, p->xs, &full, err);
+    if (rc) return rc;
+    memcpy(e->term, full.term, sizeof e->term);
+    e->total = full.total;
+    e->admissible = full.admissible;
+    e->bad_element = full.bad_element;
+    if (want_g && gz) {
+        if (full.admissible)
+            lcem_dofmap_reduce(&p->map, full.grad, gz);
+        else
+            memset(gz, 0, sizeof(double) * (size_t)p->map.n_free);
+    }
+    if (want_h && hz) lcem_reduced_apply(&p->red, full.hess, hz);
+    e->grad = gz;
+    e->hess = hz;
+    return LCEM_OK;
+}
+
+/* ---- the dof map ----------------------------------------------------------------- */
+
+void lcem_prob_expand(const lcem_prob *p, const double *z, double *x) { lcem_dofmap_expand(&p->map, z, x); }
+void lcem_prob_restrict(const lcem_prob *p, const double *x, double *z) { lcem_dofmap_restrict(&p->map, x, z); }
+void lcem_prob_reduce(const lcem_prob *p, const double *gx, double *gz) { lcem_dofmap_reduce(&p->map, gx, gz); }
+void lcem_prob_apply(const lcem_prob *p, double *x) { lcem_dofmap_apply(&p->map, x); }
+
+/* ---- scales ----------------------------------------------------------------------- */
+
+const double *lcem_prob_mass_free(const lcem_prob *p) { return p->ml; }
+
+int lcem_prob_mass_consistent(lcem_prob *p, const double **val, lcem_error *err)
+{
+    *val = NULL;
+    int rc = need_reduced(p, err);
+    if (rc) return rc;
+    if (!p->mass_red) {
+        double *mf = malloc(sizeof(double) * (size_t)p->pat.nnz);
+        p->mass_red = malloc(sizeof(double) * (size_t)(p->red.nnz ? p->red.nnz : 1));
+        if (!mf || !p->mass_red) {
+            free(mf);
+            free(p->mass_red);
+            p->mass_red = NULL;
+            return nomem(err, "the consistent mass");
+        }
+        lcem_mass_consistent(p->d.mesh, p->d.tab, &p->pat, mf);
+        lcem_reduced_apply(&p->red, mf, p->mass_red);
+        free(mf);
+    }
+    *val = p->mass_red;
+    return LCEM_OK;
+}
+
+double lcem_prob_stress_scale(const lcem_prob *p)
+{
+    if (p->d.stress_scale > 0) return p->d.stress_scale;
+    double sig = 0;
+    for (int t = 0; t < p->nterms; t++) {
+        const lcem_term *term = p->terms[t];
+        if (term->stress_index >= 0 && term->values[term->stress_index].r > sig)
+            sig = term->values[term->stress_index].r;
+    }
+    return sig > 0 ? sig : 1.0;
+}
+
+double lcem_prob_gnorm(const lcem_prob *p, const double *gz)
+{
+    double sum = 0;
+    for (int64_t k = 0; k < p->map.n_free; k++) sum += gz[k] * gz[k] / p->ml[k];
+    return sqrt(sum) / lcem_prob_stress_scale(p);
+}
+
+/* ---- reactions ---------------------------------------------------------------------- */
+
+int lcem_prob_reactions(lcem_prob *p, const double *x, double total[4][3], lcem_error *err)
+{
+    memset(total, 0, sizeof(double) * 12);
+    if (!p->have_map) return need_reduced(p, err);
+    lcem_prob_eval e = {.want = LCEM_WANT_GRAD};
+    int rc = lcem_prob_eval_full(p, x, &e, err);
+    if (rc) return rc;
+    if (!e.admissible) return lcem_error_set(err, LCEM_ERR_NUMERIC, "reactions at an inadmissible configuration");
+    const lcem_dofmap *d = &p->map;
+    for (int64_t k = 0; k < d->n_full; k++) {
+        int ow = d->owner[k];
+        if (d->kind[k] == LCEM_DOF_FREE || ow < 0 || ow > LCEM_OWNER_TOP) continue;
+        double w = d->kind[k] == LCEM_DOF_DEPENDENT ? 1 - d->s[k] : 1;
+        total[ow][k % 3] += e.grad[k] * w;
+    }
+    return LCEM_OK;
+}
+
+void lcem_prob_reactions_from_multipliers(const lcem_prob *p, const double *mult, double total[4][3])
+{
+    /* the force the edges exert is -A^T lambda, row by row onto its owner */
+    memset(total, 0, sizeof(double) * 12);
+    const lcem_dofmap *d = &p->map;
+    for (int64_t r = 0; r < d->m; r++) {
+        int64_t k = d->row_dof[r];
+        int ow = d->owner[k];
+        if (ow < 0 || ow > LCEM_OWNER_TOP || !isfinite(mult[r])) continue;
+        double w = 0;
+        for (int q = d->rowptr[r]; q < d->rowptr[r + 1]; q++) w += d->val[q];
+        total[ow][k % 3] -= mult[r] * w;
+    }
+}
