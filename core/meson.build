@@ -8,7 +8,7 @@ core_src = files(
   'solve/continuation.c', 'solve/driver.c', 'solve/services.c', 'solve/monitor.c', 'solve/checkpoint.c',
   'solve/solve_opts.c', 'solve/status.c', 'solve/check.c', 'solve/stability.c',
   'io/outfile.c', 'io/vtu.c', 'io/csvout.c', 'io/json.c', 'io/record.c',
-  'plugin/plugin_loader.c', 'plugin/schema.c')
+  'param/schema.c', 'plugin/plugin_loader.c')
 
 core_args = [
   '-DLCEM_BUILD_ROOT="' + meson.project_build_root() + '"',

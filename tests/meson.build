@@ -31,6 +31,10 @@ test_plugin_loader = executable('test_plugin_loader', files('unit/test_plugin_lo
 test('unit/plugin_loader', test_plugin_loader, args: [meson.current_build_dir() / 'inputs' / 'plugins'],
   depends: test_plugin_modules, suite: 'unit')
 
+# ---- the core's layers (docs/architecture.md): includes point down, Lua only in
+# the binding and the CLI, the terminal only in the CLI
+test('unit/layers', find_program('layers/check.sh'), args: [meson.project_source_root()], suite: 'unit')
+
 # ---- every public header compiles on its own --------------------------------
 foreach h : ['common', 'param', 'energy', 'solver', 'plugin', 'tensor2']
   src = configure_file(output: 'header_' + h + '.c',

@@ -165,29 +165,34 @@ static void chain(work *wk, int q, unsigned inputs, int nin, const double *dw, c
     }
 }
 
-/* Returns 0, 1 if inadmissible, or a negative error. */
-static int element(job *jb, work *wk, int64_t e, double *eterm)
+/* One element during assembly: where it is and what its tables are. */
+typedef struct elem {
+    int64_t e;
+    int64_t nodes[12];
+    int ci, cj, o;
+    const double *W, *dA, *Xr; /* its class's weights, area elements, points */
+    int act[NP], na;           /* the active primal components */
+} elem;
+
+/* Gather the 12 control points and evaluate the active primal blocks, the
+ * reference points, F and the normal at every quadrature point. */
+static void gather(const job *jb, work *wk, elem *el)
 {
     const lcem_assembler *a = jb->a;
     const lcem_mesh *m = a->mesh;
     const lcem_tables *tab = a->tab;
     const int nq = tab->nq;
-    const int want_grad = jb->out->grad != NULL, want_hess = jb->out->hval != NULL;
-    int64_t nodes[12];
-    int ci, cj, o;
-    for (int t = 0; t < a->nterms; t++) eterm[t] = 0;
-    lcem_mesh_element(m, e, &ci, &cj, &o);
-    lcem_mesh_patch(m, e, nodes);
-    for (int k = 0; k < 12; k++)
-        for (int c = 0; c < 3; c++) wk->xe[3 * k + c] = jb->x[3 * nodes[k] + c];
-    const int64_t cls = lcem_tables_class(tab, e);
-    const double *W = tab->W + (size_t)cls * nq * 12 * LCEM_NBLOCK;
-    const double *dA = tab->dA + (size_t)cls * nq;
-    const double *Xr = tab->X + (size_t)cls * nq * 2;
     const int blocks = jb->blocks;
-
+    lcem_mesh_element(m, el->e, &el->ci, &el->cj, &el->o);
+    lcem_mesh_patch(m, el->e, el->nodes);
+    for (int k = 0; k < 12; k++)
+        for (int c = 0; c < 3; c++) wk->xe[3 * k + c] = jb->x[3 * el->nodes[k] + c];
+    const int64_t cls = lcem_tables_class(tab, el->e);
+    el->W = tab->W + (size_t)cls * nq * 12 * LCEM_NBLOCK;
+    el->dA = tab->dA + (size_t)cls * nq;
+    el->Xr = tab->X + (size_t)cls * nq * 2;
     for (int q = 0; q < nq; q++) {
-        const double *Wq = W + (size_t)q * 12 * LCEM_NBLOCK;
+        const double *Wq = el->W + (size_t)q * 12 * LCEM_NBLOCK;
         double *P = wk->P[q];
         memset(P, 0, sizeof(double) * NP);
         for (int b = 0; b < LCEM_NBLOCK; b++) {
@@ -203,8 +208,8 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
             P[3 * b + 1] = v1;
             P[3 * b + 2] = v2;
         }
-        wk->X[2 * q] = ci * m->h1 + Xr[2 * q];
-        wk->X[2 * q + 1] = cj * m->h2 + Xr[2 * q + 1];
+        wk->X[2 * q] = el->ci * m->h1 + el->Xr[2 * q];
+        wk->X[2 * q + 1] = el->cj * m->h2 + el->Xr[2 * q + 1];
         if (blocks & (1 << B_F1)) {
             memcpy(wk->F + 6 * q, P + 3, 6 * sizeof(double));
             double *n = wk->nrm + 3 * q;
@@ -215,10 +220,20 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
             if (l > 0)
                 for (int c = 0; c < 3; c++) n[c] /= l;
         }
-        if (want_grad) memset(wk->dP[q], 0, sizeof(double) * NP);
-        if (want_hess) memset(wk->dPP[q], 0, sizeof(double) * NP * NP);
+        if (jb->out->grad) memset(wk->dP[q], 0, sizeof(double) * NP);
+        if (jb->out->hval) memset(wk->dPP[q], 0, sizeof(double) * NP * NP);
     }
+}
 
+/* Every enabled term's kernel on the element's points: energies into
+ * eterm, derivatives chained into dP / dPP.  0, 1 if inadmissible, or a
+ * negative error. */
+static int eval_terms(const job *jb, work *wk, const elem *el, double *eterm)
+{
+    const lcem_assembler *a = jb->a;
+    const int nq = a->tab->nq;
+    const int blocks = jb->blocks;
+    const int want_grad = jb->out->grad != NULL, want_hess = jb->out->hval != NULL;
     for (int t = 0; t < a->nterms; t++) {
         const lcem_term *term = a->terms[t];
         eterm[t] = 0;
@@ -232,15 +247,15 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
             .u = wk->u,
             .X = wk->X,
             .nfield = term->nfield,
-            .field = term->field ? term->field + (size_t)e * nq * term->nfield : NULL,
+            .field = term->field ? term->field + (size_t)el->e * nq * term->nfield : NULL,
             .eig = (in & LCEM_IN_EIG) ? wk->eig : NULL,
             .F = (blocks & (1 << B_F1)) ? wk->F : NULL,
             .normal = (blocks & (1 << B_F1)) ? wk->nrm : NULL,
         };
-        lcem_qp_out out = {wk->w, want_grad ? wk->dw : NULL, want_hess ? wk->d2w : NULL};
+        lcem_qp_out out = {.w = wk->w, .dw = want_grad ? wk->dw : NULL, .d2w = want_hess ? wk->d2w : NULL};
         int rc = term->ops->eval(term->state, &d, &out, &wk->err);
         if (rc < 0) {
-            lcem_error_prefix(&wk->err, "energy term '%s' in element %lld: ", term->label, (long long)e);
+            lcem_error_prefix(&wk->err, "energy term '%s' in element %lld: ", term->label, (long long)el->e);
             return rc;
         }
         double et = 0;
@@ -250,67 +265,73 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
                 eterm[t] = INFINITY;
                 return 1;
             }
-            et += dA[q] * wq;
+            et += el->dA[q] * wq;
         }
         eterm[t] = et;
         if (want_grad)
             for (int q = 0; q < nq; q++)
-                chain(wk, q, in, nin, wk->dw + (size_t)q * nin, wk->d2w + (size_t)q * nin * nin, dA[q],
+                chain(wk, q, in, nin, wk->dw + (size_t)q * nin, wk->d2w + (size_t)q * nin * nin, el->dA[q],
                       want_hess);
     }
-    if (!want_grad) return 0;
+    return 0;
+}
 
-    int act[NP], na = 0;
+/* LCEM_HESS_SCALAR: the coordinate average of each block pair,
+ * PSD-projected, times I3 - a reference operator without coupling between
+ * coordinates. */
+static void scalar_reference(const job *jb, work *wk)
+{
+    const int nq = jb->a->tab->nq;
+    int bl[LCEM_NBLOCK], nb = 0;
     for (int b = 0; b < LCEM_NBLOCK; b++)
-        if (blocks >> b & 1)
-            for (int c = 0; c < 3; c++) act[na++] = 3 * b + c;
-
-    if (want_hess && (jb->out->hflags & LCEM_HESS_SCALAR)) {
-        /* coordinate average of each block pair, PSD-projected, times I3
-         * (see LCEM_HESS_SCALAR): a reference operator without coupling
-         * between coordinates */
-        int bl[LCEM_NBLOCK], nb = 0;
-        for (int b = 0; b < LCEM_NBLOCK; b++)
-            if (blocks >> b & 1) bl[nb++] = b;
-        for (int q = 0; q < nq; q++) {
-            double *D = wk->dPP[q];
-            for (int i = 0; i < nb; i++)
-                for (int j = 0; j < nb; j++) {
-                    double v = 0;
-                    for (int c = 0; c < 3; c++) v += D[(3 * bl[i] + c) * NP + 3 * bl[j] + c];
-                    wk->sub[i * nb + j] = v / 3.0;
-                }
-            for (int i = 0; i < nb; i++) /* symmetrise before the projection */
-                for (int j = 0; j < i; j++) {
-                    double v = 0.5 * (wk->sub[i * nb + j] + wk->sub[j * nb + i]);
-                    wk->sub[i * nb + j] = wk->sub[j * nb + i] = v;
-                }
-            lcem_dense_psd_project(nb, wk->sub, wk->psd);
-            memset(D, 0, sizeof(double) * NP * NP);
-            for (int i = 0; i < nb; i++)
-                for (int j = 0; j < nb; j++)
-                    for (int c = 0; c < 3; c++) D[(3 * bl[i] + c) * NP + 3 * bl[j] + c] = wk->sub[i * nb + j];
-        }
-    } else if (want_hess && (jb->out->hflags & LCEM_HESS_PSD)) {
-        for (int q = 0; q < nq; q++) {
-            double *D = wk->dPP[q];
-            for (int i = 0; i < na; i++)
-                for (int j = 0; j < na; j++) wk->sub[i * na + j] = D[act[i] * NP + act[j]];
-            if (lcem_dense_psd_project(na, wk->sub, wk->psd))
-                for (int i = 0; i < na; i++)
-                    for (int j = 0; j < na; j++) D[act[i] * NP + act[j]] = wk->sub[i * na + j];
-        }
+        if (jb->blocks >> b & 1) bl[nb++] = b;
+    for (int q = 0; q < nq; q++) {
+        double *D = wk->dPP[q];
+        for (int i = 0; i < nb; i++)
+            for (int j = 0; j < nb; j++) {
+                double v = 0;
+                for (int c = 0; c < 3; c++) v += D[(3 * bl[i] + c) * NP + 3 * bl[j] + c];
+                wk->sub[i * nb + j] = v / 3.0;
+            }
+        for (int i = 0; i < nb; i++) /* symmetrise before the projection */
+            for (int j = 0; j < i; j++) {
+                double v = 0.5 * (wk->sub[i * nb + j] + wk->sub[j * nb + i]);
+                wk->sub[i * nb + j] = wk->sub[j * nb + i] = v;
+            }
+        lcem_dense_psd_project(nb, wk->sub, wk->psd);
+        memset(D, 0, sizeof(double) * NP * NP);
+        for (int i = 0; i < nb; i++)
+            for (int j = 0; j < nb; j++)
+                for (int c = 0; c < 3; c++) D[(3 * bl[i] + c) * NP + 3 * bl[j] + c] = wk->sub[i * nb + j];
     }
+}
 
-    /* element gradient: g_k = sum_q sum_b W[q][k][b] dP_b */
+/* LCEM_HESS_PSD: each point's kernel Hessian onto its PSD part. */
+static void psd_project(const job *jb, work *wk, const elem *el)
+{
+    const int nq = jb->a->tab->nq, na = el->na;
+    for (int q = 0; q < nq; q++) {
+        double *D = wk->dPP[q];
+        for (int i = 0; i < na; i++)
+            for (int j = 0; j < na; j++) wk->sub[i * na + j] = D[el->act[i] * NP + el->act[j]];
+        if (lcem_dense_psd_project(na, wk->sub, wk->psd))
+            for (int i = 0; i < na; i++)
+                for (int j = 0; j < na; j++) D[el->act[i] * NP + el->act[j]] = wk->sub[i * na + j];
+    }
+}
+
+/* Element gradient g_k = sum_q sum_b W[q][k][b] dP_b, scattered. */
+static void scatter_gradient(const job *jb, work *wk, const elem *el)
+{
+    const int nq = jb->a->tab->nq;
     double *ge = wk->ge;
     memset(ge, 0, sizeof wk->ge);
     for (int q = 0; q < nq; q++) {
-        const double *Wq = W + (size_t)q * 12 * LCEM_NBLOCK;
+        const double *Wq = el->W + (size_t)q * 12 * LCEM_NBLOCK;
         const double *dP = wk->dP[q];
         for (int k = 0; k < 12; k++)
             for (int b = 0; b < LCEM_NBLOCK; b++) {
-                if (!(blocks >> b & 1)) continue;
+                if (!(jb->blocks >> b & 1)) continue;
                 double wkb = Wq[4 * k + b];
                 ge[3 * k] += wkb * dP[3 * b];
                 ge[3 * k + 1] += wkb * dP[3 * b + 1];
@@ -319,19 +340,23 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
     }
     double *g = jb->out->grad;
     for (int k = 0; k < 12; k++)
-        for (int c = 0; c < 3; c++) g[3 * nodes[k] + c] += ge[3 * k + c];
+        for (int c = 0; c < 3; c++) g[3 * el->nodes[k] + c] += ge[3 * k + c];
+}
 
-    if (!want_hess) return 0;
-    /* element Hessian: H_kl = sum_q W_q[k]^T dPP_q W_q[l] (3 x 3 blocks) */
+/* Element Hessian H_kl = sum_q W_q[k]^T dPP_q W_q[l] (3 x 3 blocks), only
+ * the blocks the upper-triangle scatter reads. */
+static void element_hessian(const job *jb, work *wk, const elem *el)
+{
+    const int nq = jb->a->tab->nq, blocks = jb->blocks;
     double *He = wk->He;
     memset(He, 0, sizeof wk->He);
     for (int q = 0; q < nq; q++) {
-        const double *Wq = W + (size_t)q * 12 * LCEM_NBLOCK;
+        const double *Wq = el->W + (size_t)q * 12 * LCEM_NBLOCK;
         const double *D = wk->dPP[q];
         double Tq[12][NP][3]; /* Tq[l][p][d] = sum_b' D[p][3b'+d] W[l][b'] */
         for (int l = 0; l < 12; l++)
-            for (int i = 0; i < na; i++) {
-                int p = act[i];
+            for (int i = 0; i < el->na; i++) {
+                int p = el->act[i];
                 double t0 = 0, t1 = 0, t2 = 0;
                 for (int b = 0; b < LCEM_NBLOCK; b++) {
                     if (!(blocks >> b & 1)) continue;
@@ -346,8 +371,7 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
             }
         for (int k = 0; k < 12; k++)
             for (int l = 0; l < 12; l++) {
-                /* only the blocks the upper-triangle scatter below reads */
-                if (l != k && !a->pat->lower[o][k][l]) continue;
+                if (l != k && !jb->a->pat->lower[el->o][k][l]) continue;
                 double blk[3][3] = {{0}};
                 for (int b = 0; b < LCEM_NBLOCK; b++) {
                     if (!(blocks >> b & 1)) continue;
@@ -359,21 +383,49 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
                     for (int d = 0; d < 3; d++) He[(3 * k + c) * 36 + 3 * l + d] += blk[c][d];
             }
     }
-    const lcem_pattern *pat = a->pat;
+}
+
+static void scatter_hessian(const job *jb, const work *wk, const elem *el)
+{
+    const lcem_pattern *pat = jb->a->pat;
+    const double *He = wk->He;
     double *hv = jb->out->hval;
+    const int o = el->o;
     for (int kb = 0; kb < 12; kb++)
         for (int ka = 0; ka < 12; ka++) {
             int oo = pat->pairoff[o][ka][kb];
             if (ka == kb) {
                 for (int d = 0; d < 3; d++)
                     for (int c = 0; c <= d; c++)
-                        hv[lcem_pattern_pos(pat, nodes[kb], d, oo, c)] += He[(3 * ka + c) * 36 + 3 * kb + d];
+                        hv[lcem_pattern_pos(pat, el->nodes[kb], d, oo, c)] += He[(3 * ka + c) * 36 + 3 * kb + d];
             } else if (pat->lower[o][ka][kb]) {
                 for (int d = 0; d < 3; d++)
                     for (int c = 0; c < 3; c++)
-                        hv[lcem_pattern_pos(pat, nodes[kb], d, oo, c)] += He[(3 * ka + c) * 36 + 3 * kb + d];
+                        hv[lcem_pattern_pos(pat, el->nodes[kb], d, oo, c)] += He[(3 * ka + c) * 36 + 3 * kb + d];
             }
         }
+}
+
+/* Returns 0, 1 if inadmissible, or a negative error. */
+static int element(job *jb, work *wk, int64_t e, double *eterm)
+{
+    elem el = {.e = e};
+    for (int t = 0; t < jb->a->nterms; t++) eterm[t] = 0;
+    gather(jb, wk, &el);
+    int rc = eval_terms(jb, wk, &el, eterm);
+    if (rc || !jb->out->grad) return rc;
+    for (int b = 0; b < LCEM_NBLOCK; b++)
+        if (jb->blocks >> b & 1)
+            for (int c = 0; c < 3; c++) el.act[el.na++] = 3 * b + c;
+    const int want_hess = jb->out->hval != NULL;
+    if (want_hess && (jb->out->hflags & LCEM_HESS_SCALAR))
+        scalar_reference(jb, wk);
+    else if (want_hess && (jb->out->hflags & LCEM_HESS_PSD))
+        psd_project(jb, wk, &el);
+    scatter_gradient(jb, wk, &el);
+    if (!want_hess) return 0;
+    element_hessian(jb, wk, &el);
+    scatter_hessian(jb, wk, &el);
     return 0;
 }
 

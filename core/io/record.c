@@ -10,8 +10,6 @@
 
 #include "io/json.h"
 
-static const char *const edge_key[4] = {"left", "right", "bottom", "top"};
-
 void lcem_run_record_free(lcem_run_record *r)
 {
     free(r->params);
@@ -244,7 +242,7 @@ static void json_scene(lcem_json *j, const lcem_rec_scene *s, size_t index)
     }
     lcem_json_end_array(j);
     lcem_json_begin_object(j, "boundary");
-    for (int e = 0; e < 4; e++) lcem_json_string(j, edge_key[e], s->boundary[e]);
+    for (int e = 0; e < 4; e++) lcem_json_string(j, lcem_edge_names[e], s->boundary[e]);
     lcem_json_end_object(j);
     lcem_json_bool(j, "pin", s->pin);
     lcem_json_end_object(j);
@@ -294,7 +292,7 @@ static void json_solve_tail(lcem_json *j, const lcem_rec_solve *s, const lcem_re
     if (s->have_reaction && sc)
         for (int e = 0; e < 4; e++) {
             if (sc->bc_kind[e] == LCEM_BC_FREE) continue;
-            lcem_json_begin_array(j, edge_key[e]);
+            lcem_json_begin_array(j, lcem_edge_names[e]);
             for (int c = 0; c < 3; c++) lcem_json_number(j, NULL, s->reaction[e][c]);
             lcem_json_end_array(j);
         }

@@ -31,8 +31,6 @@
 /* Raise at an explicit "file:line" (no trailing colon). */
 #define RAISE_AT(L, at, ...) lcem_lua_raise((L), 0, (at), __VA_ARGS__)
 
-extern const char *const lcem_lua_edge_names[4]; /* "left", "right", "bottom", "top" */
-
 /* ---- terms (lua_term.c) ------------------------------------------------- */
 
 /* A term descriptor: uservalue 1 holds its validated lcem.params. */
@@ -153,8 +151,5 @@ int lcem_lua_parameters(lua_State *L);  /* lcem.parameters{...} (lua_scenario_pa
 /* ---- module (lua_module.c) ---------------------------------------------- */
 
 lcem_lua_host *lcem_lua_get_host(lua_State *L);
-
-/* Append one zeroed element to the array p of *n elements (raises on OOM). */
-void *lcem_lua_grow(lua_State *L, void *p, size_t *n, size_t elem);
 
 #endif

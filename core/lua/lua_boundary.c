@@ -38,8 +38,6 @@ static const lcem_param_spec boundary_schema[B_NKEYS] = {
                  .doc = "\"file:line\" where the descriptor was made"},
 };
 
-static const char *const edge_keys[] = {"left", "right", "bottom", "top", NULL};
-
 const char *lcem_lua_bc_kind_name(int k)
 {
     return k == LCEM_BC_CLAMPED ? "clamped" : k == LCEM_BC_POSITIONED ? "positioned" : "free";
@@ -65,37 +63,6 @@ static void edge_point(const lcem_lua_scene *sc, int e, double s, double X[2])
     }
 }
 
-/* Check the values the curve returned (3 finite numbers above top). */
-static int curve_results(lua_State *L, int top, const lcem_lua_curve *c, double s, const double X[2], double out[3],
-                         lcem_error *err)
-{
-    const lcem_lua_edge *e = &c->sc->edge[c->edge];
-    const char *what = c->slope ? "slope" : "curve";
-    const char *kind = e->kind == LCEM_BC_CLAMPED ? "clamped" : "positioned";
-    char sb[40], x1[40], x2[40], got[64];
-    lcem_fmt_number(s, sb, sizeof sb);
-    lcem_fmt_number(X[0], x1, sizeof x1);
-    lcem_fmt_number(X[1], x2, sizeof x2);
-    int nret = lua_gettop(L) - top;
-    if (nret != 3)
-        return lcem_error_set(err, LCEM_ERR_CALLBACK,
-                              "boundary '%s' (%s%s%s, given at %s): %s returned %d value%s at s = %s (X = (%s, %s)); "
-                              "expected 3 numbers (x, y, z)",
-                              lcem_lua_edge_names[c->edge], kind, e->name[0] ? " " : "", e->name, e->where, what, nret,
-                              nret == 1 ? "" : "s", sb, x1, x2);
-    for (int k = 0; k < 3; k++) {
-        int i = top + 1 + k;
-        if (lua_type(L, i) != LUA_TNUMBER || !isfinite(lua_tonumber(L, i)))
-            return lcem_error_set(err, LCEM_ERR_CALLBACK,
-                                  "boundary '%s' (%s%s%s, given at %s): %s returned %s as value %d at s = %s (X = "
-                                  "(%s, %s)); expected a finite number",
-                                  lcem_lua_edge_names[c->edge], kind, e->name[0] ? " " : "", e->name, e->where, what,
-                                  lcem_lua_describe(L, i, got, sizeof got), k + 1, sb, x1, x2);
-        out[k] = lua_tonumber(L, i);
-    }
-    return 0;
-}
-
 /* lcem_curve_cb: call the edge's Lua curve (or slope) with (s, X1, X2). */
 static int curve_call(void *ud, double s, double out[3], lcem_error *err)
 {
@@ -104,29 +71,21 @@ static int curve_call(void *ud, double s, double out[3], lcem_error *err)
     lua_State *L = sc->L;
     const lcem_lua_edge *e = &sc->edge[c->edge];
     const char *what = c->slope ? "slope" : "curve";
+    char sb[40], x1[40], x2[40], point[160], who[LCEM_LUA_WHERE_MAX + 160];
     double X[2];
     edge_point(sc, c->edge, s, X);
     if (!L || !lua_checkstack(L, 8))
         return lcem_error_set(err, LCEM_ERR_INTERNAL, "boundary '%s': no Lua state for the %s",
-                              lcem_lua_edge_names[c->edge], what);
-    int top = lua_gettop(L);
+                              lcem_edge_names[c->edge], what);
+    snprintf(who, sizeof who, "boundary '%s' (%s%s%s, given at %s): %s", lcem_edge_names[c->edge],
+             e->kind == LCEM_BC_CLAMPED ? "clamped" : "positioned", e->name[0] ? " " : "", e->name, e->where, what);
+    snprintf(point, sizeof point, "s = %s (X = (%s, %s))", lcem_fmt_number(s, sb, sizeof sb),
+             lcem_fmt_number(X[0], x1, sizeof x1), lcem_fmt_number(X[1], x2, sizeof x2));
     lua_rawgeti(L, LUA_REGISTRYINDEX, c->slope ? e->slope_ref : e->gamma_ref);
     lua_pushnumber(L, s);
     lua_pushnumber(L, X[0]);
     lua_pushnumber(L, X[1]);
-    int rc;
-    if (lua_pcall(L, 3, LUA_MULTRET, 0) != LUA_OK) {
-        const char *msg = lua_tostring(L, -1);
-        char sb[40];
-        rc = lcem_error_set(err, LCEM_ERR_CALLBACK, "boundary '%s' (%s%s%s, given at %s): %s failed at s = %s: %s",
-                            lcem_lua_edge_names[c->edge], e->kind == LCEM_BC_CLAMPED ? "clamped" : "positioned",
-                            e->name[0] ? " " : "", e->name, e->where, what, lcem_fmt_number(s, sb, sizeof sb),
-                            msg ? msg : "(error object is not a string)");
-    } else {
-        rc = curve_results(L, top, c, s, X, out, err);
-    }
-    lua_settop(L, top);
-    return rc;
+    return lcem_lua_pcall_numbers(L, 3, out, 3, who, point, "3 numbers (x, y, z)", err);
 }
 
 /* A boundary table: its `where` first (a helper records it), since every
@@ -148,7 +107,7 @@ void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], 
     idx = lua_absindex(L, idx);
     memset(b, 0, sizeof *b);
     snprintf(b->where, sizeof b->where, "%s", scene_at);
-    snprintf(owner, sizeof owner, "boundary '%s'", lcem_lua_edge_names[e]);
+    snprintf(owner, sizeof owner, "boundary '%s'", lcem_edge_names[e]);
     int t = lua_type(L, idx);
     if (t == LUA_TNIL || (t == LUA_TSTRING && strcmp(lua_tostring(L, idx), "free") == 0)) {
         b->kind = LCEM_BC_FREE;
@@ -173,7 +132,7 @@ void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], 
         double len = p->values[B_LENGTH].r, ref = e <= LCEM_EDGE_RIGHT ? size[1] : size[0];
         if (!(fabs(len - ref) <= 1e-12 * ref))
             RAISE_AT(L, at, "%s: arc length %s differs from the %s edge's length %s", owner,
-                     lcem_fmt_number(len, a, sizeof a), lcem_lua_edge_names[e], lcem_fmt_number(ref, c, sizeof c));
+                     lcem_fmt_number(len, a, sizeof a), lcem_edge_names[e], lcem_fmt_number(ref, c, sizeof c));
     }
     lua_pop(L, 1); /* the params */
     lua_getfield(L, idx, "curve");
@@ -194,10 +153,10 @@ void lcem_lua_boundary_read_all(lua_State *L, int idx, const double size[2], lce
         RAISE_AT(L, at, "%s: 'boundary' must be a table { left = ..., right = ..., bottom = ..., top = ... }, got %s", owner,
                  lcem_lua_describe(L, idx, val, sizeof val));
     snprintf(what, sizeof what, "%s: boundary", owner);
-    if (ty == LUA_TTABLE) lcem_lua_check_keys(L, idx, edge_keys, what, at);
+    if (ty == LUA_TTABLE) lcem_lua_check_keys(L, idx, lcem_edge_names, what, at);
     for (int e = 0; e < 4; e++) {
         if (ty == LUA_TTABLE)
-            lua_getfield(L, idx, lcem_lua_edge_names[e]);
+            lua_getfield(L, idx, lcem_edge_names[e]);
         else
             lua_pushnil(L);
         lcem_lua_boundary_read(L, lua_gettop(L), e, size, &bc[e], at);
@@ -250,7 +209,7 @@ void lcem_lua_boundary_install(lua_State *L, lcem_lua_scene *sc, const lcem_lua_
         set_record(L, sc, e, &bc[e]);
         if (sc->edge[e].kind == LCEM_BC_FREE) continue;
         if (give_edge(sc, e, 0, &err))
-            RAISE_AT(L, sc->edge[e].where, "boundary '%s': %s", lcem_lua_edge_names[e], err.msg);
+            RAISE_AT(L, sc->edge[e].where, "boundary '%s': %s", lcem_edge_names[e], err.msg);
     }
 }
 
@@ -273,7 +232,7 @@ void lcem_lua_boundary_copy(lua_State *L, lcem_lua_scene *dst, const lcem_lua_sc
             c->slope_ref = luaL_ref(L, LUA_REGISTRYINDEX);
         }
         if (give_edge(dst, e, 0, &err))
-            RAISE_AT(L, c->where, "%s: boundary '%s': %s", owner, lcem_lua_edge_names[e], err.msg);
+            RAISE_AT(L, c->where, "%s: boundary '%s': %s", owner, lcem_edge_names[e], err.msg);
     }
 }
 
@@ -287,11 +246,11 @@ int lcem_lua_scene_set_boundary(lua_State *L)
                         "got %s", lcem_lua_describe(L, 2, val, sizeof val));
     lua_settop(L, 2);
     luaL_checkstack(L, 24, "scene:set_boundary");
-    lcem_lua_check_keys(L, 2, edge_keys, "scene:set_boundary", at);
+    lcem_lua_check_keys(L, 2, lcem_edge_names, "scene:set_boundary", at);
     lcem_lua_bc bc[4];
     int given[4];
     for (int e = 0; e < 4; e++) {
-        given[e] = lua_getfield(L, 2, lcem_lua_edge_names[e]) != LUA_TNIL;
+        given[e] = lua_getfield(L, 2, lcem_edge_names[e]) != LUA_TNIL;
         lcem_lua_boundary_read(L, lua_gettop(L), e, sc->opts.size, &bc[e], at);
     }
     lcem_error err;
@@ -303,7 +262,7 @@ int lcem_lua_scene_set_boundary(lua_State *L)
         if (give_edge(sc, e, 1, &err)) {
             unref_edge(L, &sc->edge[e]); /* the scene keeps the old edge: restore its record */
             sc->edge[e] = old;
-            return RAISE_AT(L, bc[e].where, "scene:set_boundary: boundary '%s': %s", lcem_lua_edge_names[e], err.msg);
+            return RAISE_AT(L, bc[e].where, "scene:set_boundary: boundary '%s': %s", lcem_edge_names[e], err.msg);
         }
         unref_edge(L, &old);
     }

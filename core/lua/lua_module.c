@@ -21,12 +21,9 @@
 
 #include <lauxlib.h>
 #include <lualib.h>
-#include <stdlib.h>
 #include <string.h>
 
 #define HOST_KEY "lcem.host"
-
-const char *const lcem_lua_edge_names[4] = {"left", "right", "bottom", "top"};
 
 lcem_lua_host *lcem_lua_get_host(lua_State *L)
 {
@@ -35,15 +32,6 @@ lcem_lua_host *lcem_lua_get_host(lua_State *L)
     lua_pop(L, 1);
     if (!h) luaL_error(L, "lcem: the module was not opened by the lcem host");
     return h;
-}
-
-void *lcem_lua_grow(lua_State *L, void *p, size_t *n, size_t elem)
-{
-    void *q = realloc(p, (*n + 1) * elem);
-    if (!q) luaL_error(L, "lcem: out of memory");
-    memset((char *)q + *n * elem, 0, elem);
-    (*n)++;
-    return q;
 }
 
 /* lcem.mkdir(dir): create dir and its missing parents (no shell: a path

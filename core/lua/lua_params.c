@@ -452,64 +452,58 @@ void lcem_lua_params_read(lua_State *L, lcem_lua_params *p, int idx, const lcem_
 
 /* ---- field functions ---------------------------------------------------- */
 
+int lcem_lua_pcall_numbers(lua_State *L, int nargs, double *out, int nout, const char *who, const char *point,
+                           const char *expected, lcem_error *err)
+{
+    int top = lua_gettop(L) - nargs - 1, rc = 0;
+    char got[64];
+    if (lua_pcall(L, nargs, LUA_MULTRET, 0) != LUA_OK) {
+        const char *msg = lua_tostring(L, -1);
+        rc = lcem_error_set(err, LCEM_ERR_CALLBACK, "%s failed at %s: %s", who, point,
+                            msg ? msg : "(error object is not a string)");
+        lua_settop(L, top);
+        return rc;
+    }
+    int nret = lua_gettop(L) - top;
+    if (nret != nout)
+        rc = lcem_error_set(err, LCEM_ERR_CALLBACK, "%s returned %d value%s at %s; expected %s", who, nret,
+                            nret == 1 ? "" : "s", point, expected);
+    for (int k = 0; k < nout && rc == 0; k++) {
+        int i = top + 1 + k;
+        if (lua_type(L, i) != LUA_TNUMBER || !isfinite(lua_tonumber(L, i)))
+            rc = lcem_error_set(err, LCEM_ERR_CALLBACK, "%s returned %s as value %d at %s; expected a finite number", who,
+                                lcem_lua_describe(L, i, got, sizeof got), k + 1, point);
+        else
+            out[k] = lua_tonumber(L, i);
+    }
+    lua_settop(L, top);
+    return rc;
+}
+
 int lcem_lua_field_call(void *ud, const double X[2], double out[2], lcem_error *err)
 {
     lcem_lua_field *f = ud;
     lua_State *L = f->L;
-    char a[40], b[40];
+    char a[40], b[40], who[LCEM_LUA_OWNER_MAX + LCEM_LUA_WHERE_MAX + 96], point[96];
     if (!L || f->ref == LUA_NOREF)
         return lcem_error_set(err, LCEM_ERR_INTERNAL, "%s: field '%s' called without a Lua function", f->owner,
                               f->key);
     if (!lua_checkstack(L, 8))
         return lcem_error_set(err, LCEM_ERR_NOMEM, "%s: field '%s': Lua stack exhausted", f->owner, f->key);
-    int top = lua_gettop(L);
+    snprintf(who, sizeof who, "%s: field '%s' (given at %s)", f->owner, f->key, f->where);
+    snprintf(point, sizeof point, "X = (%s, %s)", lcem_fmt_number(X[0], a, sizeof a), lcem_fmt_number(X[1], b, sizeof b));
     lua_rawgeti(L, LUA_REGISTRYINDEX, f->ref);
     lua_pushnumber(L, X[0]);
     lua_pushnumber(L, X[1]);
-    if (lua_pcall(L, 2, LUA_MULTRET, 0) != LUA_OK) {
-        const char *msg = lua_tostring(L, -1);
-        lcem_error_set(err, LCEM_ERR_CALLBACK, "%s: field '%s' (given at %s) failed at X = (%s, %s): %s", f->owner,
-                       f->key, f->where, lcem_fmt_number(X[0], a, sizeof a), lcem_fmt_number(X[1], b, sizeof b),
-                       msg ? msg : "(error object is not a string)");
-        lua_settop(L, top);
-        return LCEM_ERR_CALLBACK;
-    }
-    int nret = lua_gettop(L) - top;
-    int rc = 0;
-    char got[64];
-    if (nret != 2) {
-        rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
-                            "%s: field '%s' (given at %s) returned %d value%s at X = (%s, %s); expected 2 numbers",
-                            f->owner, f->key, f->where, nret, nret == 1 ? "" : "s", lcem_fmt_number(X[0], a, sizeof a),
-                            lcem_fmt_number(X[1], b, sizeof b));
-    } else {
-        for (int c = 0; c < 2 && rc == 0; c++) {
-            int i = top + 1 + c;
-            if (lua_type(L, i) != LUA_TNUMBER || !isfinite(lua_tonumber(L, i)))
-                rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
-                                    "%s: field '%s' (given at %s) returned %s as value %d at X = (%s, %s); expected a "
-                                    "finite number",
-                                    f->owner, f->key, f->where, lcem_lua_describe(L, i, got, sizeof got), c + 1,
-                                    lcem_fmt_number(X[0], a, sizeof a), lcem_fmt_number(X[1], b, sizeof b));
-            else
-                out[c] = lua_tonumber(L, i);
-        }
-        if (rc == 0 && f->unit_vec) {
-            double nrm = hypot(out[0], out[1]);
-            if (!(nrm > 0))
-                rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
-                                    "%s: field '%s' (given at %s) returned the zero vector at X = (%s, %s); a "
-                                    "direction is needed",
-                                    f->owner, f->key, f->where, lcem_fmt_number(X[0], a, sizeof a),
-                                    lcem_fmt_number(X[1], b, sizeof b));
-            else {
-                out[0] /= nrm;
-                out[1] /= nrm;
-            }
-        }
-    }
-    lua_settop(L, top);
-    return rc;
+    int rc = lcem_lua_pcall_numbers(L, 2, out, 2, who, point, "2 numbers", err);
+    if (rc || !f->unit_vec) return rc;
+    double nrm = hypot(out[0], out[1]);
+    if (!(nrm > 0))
+        return lcem_error_set(err, LCEM_ERR_CALLBACK, "%s returned the zero vector at %s; a direction is needed", who,
+                              point);
+    out[0] /= nrm;
+    out[1] /= nrm;
+    return 0;
 }
 
 void lcem_lua_params_set_thread(lcem_lua_params *p, lua_State *L)

@@ -20,7 +20,7 @@
  * recorded by a geometry helper).
  *
  * Rules, per type (after `nil` = "not given"; the range and vector rules
- * are lcem_param_check's, core/plugin/schema.h, shared with C callers):
+ * are lcem_param_check's, core/param/schema.h, shared with C callers):
  *   REAL   a number, finite, in range ([min, max], open ends per the
  *          MIN_OPEN / MAX_OPEN flags);
  *   INT    a number with an integral value (3 or 3.0), in range;
@@ -43,7 +43,7 @@
 
 #include "lcem/common.h"
 #include "lcem/param.h"
-#include "plugin/schema.h" /* lcem_fmt_number, the host-only kinds */
+#include "param/schema.h" /* lcem_fmt_number, the host-only kinds */
 
 #include <lua.h>
 
@@ -101,6 +101,16 @@ int lcem_lua_params_bind(lcem_lua_params *p, lua_State *L, const double centre[2
  * numbers, a zero unit vector) come back as LCEM_ERR_CALLBACK naming the
  * field, its owner, X and the Lua message (with its file:line). */
 int lcem_lua_field_call(void *ud, const double X[2], double out[2], lcem_error *err);
+
+/* The one way C calls back into Lua for numbers: the function and its
+ * nargs number arguments are on top of L's stack; call it under lua_pcall
+ * and expect exactly nout finite numbers, into out.  The stack is left as
+ * it was before the function was pushed.  Returns 0, or LCEM_ERR_CALLBACK
+ * with err "<who> failed at <point>: <Lua message>", "<who> returned 2
+ * values at <point>; expected <expected>" or "<who> returned 'x' as value 2
+ * at <point>; expected a finite number".  Never raises. */
+int lcem_lua_pcall_numbers(lua_State *L, int nargs, double *out, int nout, const char *who, const char *point,
+                           const char *expected, lcem_error *err);
 
 /* Describe the Lua value at idx for a message: "7.9", "'abc'", "true",
  * "nil", "a table", "a function" (into buf, returns buf). */

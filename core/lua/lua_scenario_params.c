@@ -110,27 +110,17 @@ static int parse_set(lua_State *L, const char *text, char t)
     }
 }
 
-int lcem_lua_parameters(lua_State *L)
+/* The declared keys, sorted (errors and the record are deterministic),
+ * into a new array table pushed at 2; returns their number. */
+static int sorted_keys(lua_State *L, const char *at)
 {
-    static const char *const dkeys[] = {"default", "doc", "choices", "min", "max", NULL};
-    lcem_lua_host *host = lcem_lua_get_host(L);
-    char at[LCEM_LUA_WHERE_MAX], val[64], msg[512];
-    lcem_lua_where(L, 1, at, sizeof at);
-    if (lua_type(L, 1) != LUA_TTABLE)
-        return RAISE_AT(L, at, "lcem.parameters: expects a table { key = { default = ..., doc = \"...\" }, ... }, got %s",
-                        lcem_lua_describe(L, 1, val, sizeof val));
-    if (host->record.have_params)
-        return RAISE_AT(L, at, "lcem.parameters: called a second time; declare all parameters in one call");
-    lua_settop(L, 1);
-
-    /* Sorted key list, so that errors and the record are deterministic. */
-    lua_newtable(L); /* 2: array of keys */
+    char val[64];
+    lua_newtable(L); /* 2 */
     int nkeys = 0;
     lua_pushnil(L);
     while (lua_next(L, 1)) {
         if (lua_type(L, -2) != LUA_TSTRING)
-            return RAISE_AT(L, at, "lcem.parameters: keys must be names, got the key %s",
-                            lcem_lua_describe(L, -2, val, sizeof val));
+            RAISE_AT(L, at, "lcem.parameters: keys must be names, got the key %s", lcem_lua_describe(L, -2, val, sizeof val));
         lua_pop(L, 1);
         lua_pushvalue(L, -1);
         lua_rawseti(L, 2, ++nkeys);
@@ -140,59 +130,60 @@ int lcem_lua_parameters(lua_State *L)
     lua_pushvalue(L, 2);
     lua_call(L, 1, 0);
     lua_pop(L, 1);
+    return nkeys;
+}
 
-    /* Validate declarations and their defaults. */
-    char *types = lua_newuserdatauv(L, (size_t)nkeys + 1, 0); /* 3 */
-    for (int i = 1; i <= nkeys; i++) {
-        lua_rawgeti(L, 2, i);
-        const char *key = lua_tostring(L, -1);
+/* The type tag of the default at the top of the stack, or raise. */
+static char default_type(lua_State *L, int dt, const char *owner, const char *at)
+{
+    char val[64];
+    char t = dt == LUA_TNUMBER ? (lua_isinteger(L, -1) ? 'i' : 'n') : dt == LUA_TBOOLEAN ? 'b' : dt == LUA_TSTRING ? 's' : 0;
+    if (!t)
+        RAISE_AT(L, at, "%s: 'default' must be a number, an integer, a boolean or a string, got %s", owner,
+                 lcem_lua_describe(L, -1, val, sizeof val));
+    if (t == 'n' && !isfinite(lua_tonumber(L, -1)))
+        RAISE_AT(L, at, "%s: 'default' = %s is not a finite number", owner, lcem_lua_describe(L, -1, val, sizeof val));
+    return t;
+}
+
+/* Validate the declaration of key (a table in the argument) and its
+ * default; returns the default's type tag. */
+static char check_declaration(lua_State *L, const char *key, const char *at)
+{
+    static const char *const dkeys[] = {"default", "doc", "choices", "min", "max", NULL};
+    char val[64], msg[512], owner[128];
+    snprintf(owner, sizeof owner, "lcem.parameters: '%s'", key);
+    if (lua_getfield(L, 1, key) != LUA_TTABLE)
+        RAISE_AT(L, at, "%s must be a table { default = ..., doc = \"...\" }, got %s", owner,
+                 lcem_lua_describe(L, -1, val, sizeof val));
+    int decl = lua_gettop(L);
+    lcem_lua_check_keys(L, decl, dkeys, owner, at);
+    char t = default_type(L, lua_getfield(L, decl, "default"), owner, at);
+    lua_pop(L, 1);
+    if (lua_getfield(L, decl, "doc") != LUA_TSTRING)
+        RAISE_AT(L, at, "%s: 'doc' must be a string describing the parameter, got %s", owner,
+                 lcem_lua_describe(L, -1, val, sizeof val));
+    lua_pop(L, 1);
+    int ct = lua_getfield(L, decl, "choices");
+    if (ct != LUA_TNIL && (ct != LUA_TTABLE || luaL_len(L, -1) < 1))
+        RAISE_AT(L, at, "%s: 'choices' must be a non-empty list, got %s", owner, lcem_lua_describe(L, -1, val, sizeof val));
+    lua_pop(L, 1);
+    for (int m = 0; m < 2; m++) {
+        int mt = lua_getfield(L, decl, m ? "max" : "min");
+        if (mt != LUA_TNIL && (mt != LUA_TNUMBER || (t != 'n' && t != 'i')))
+            RAISE_AT(L, at, "%s: '%s' must be a number and only goes with a numeric default, got %s", owner,
+                     m ? "max" : "min", lcem_lua_describe(L, -1, val, sizeof val));
         lua_pop(L, 1);
-        char owner[128];
-        snprintf(owner, sizeof owner, "lcem.parameters: '%s'", key);
-        if (lua_getfield(L, 1, key) != LUA_TTABLE)
-            return RAISE_AT(L, at, "%s must be a table { default = ..., doc = \"...\" }, got %s", owner,
-                            lcem_lua_describe(L, -1, val, sizeof val));
-        int decl = lua_gettop(L);
-        lcem_lua_check_keys(L, decl, dkeys, owner, at);
-        int dt = lua_getfield(L, decl, "default");
-        char t;
-        if (dt == LUA_TNUMBER)
-            t = lua_isinteger(L, -1) ? 'i' : 'n';
-        else if (dt == LUA_TBOOLEAN)
-            t = 'b';
-        else if (dt == LUA_TSTRING)
-            t = 's';
-        else
-            return RAISE_AT(L, at, "%s: 'default' must be a number, an integer, a boolean or a string, got %s", owner,
-                            lcem_lua_describe(L, -1, val, sizeof val));
-        if (t == 'n' && !isfinite(lua_tonumber(L, -1)))
-            return RAISE_AT(L, at, "%s: 'default' = %s is not a finite number", owner,
-                            lcem_lua_describe(L, -1, val, sizeof val));
-        lua_pop(L, 1);
-        if (lua_getfield(L, decl, "doc") != LUA_TSTRING)
-            return RAISE_AT(L, at, "%s: 'doc' must be a string describing the parameter, got %s", owner,
-                            lcem_lua_describe(L, -1, val, sizeof val));
-        lua_pop(L, 1);
-        int ct = lua_getfield(L, decl, "choices");
-        if (ct != LUA_TNIL && (ct != LUA_TTABLE || luaL_len(L, -1) < 1))
-            return RAISE_AT(L, at, "%s: 'choices' must be a non-empty list, got %s", owner,
-                            lcem_lua_describe(L, -1, val, sizeof val));
-        lua_pop(L, 1);
-        for (int m = 0; m < 2; m++) {
-            int mt = lua_getfield(L, decl, m ? "max" : "min");
-            if (mt != LUA_TNIL && (mt != LUA_TNUMBER || (t != 'n' && t != 'i')))
-                return RAISE_AT(L, at, "%s: '%s' must be a number and only goes with a numeric default, got %s", owner,
-                                m ? "max" : "min", lcem_lua_describe(L, -1, val, sizeof val));
-            lua_pop(L, 1);
-        }
-        lua_getfield(L, decl, "default");
-        if (check_decl(L, decl, lua_gettop(L), t, msg, sizeof msg))
-            return RAISE_AT(L, at, "%s: the default %s", owner, msg);
-        lua_pop(L, 2);
-        types[i - 1] = t;
     }
+    lua_getfield(L, decl, "default");
+    if (check_decl(L, decl, lua_gettop(L), t, msg, sizeof msg)) RAISE_AT(L, at, "%s: the default %s", owner, msg);
+    lua_pop(L, 2);
+    return t;
+}
 
-    /* Every --set key must be declared. */
+/* Every --set key must be declared (the sorted keys at 2). */
+static void check_set_keys(lua_State *L, const lcem_lua_host *host, int nkeys, const char *at)
+{
     for (size_t s = 0; s < host->n_set; s++) {
         const char *k = host->set_keys[s];
         int found = 0;
@@ -201,59 +192,83 @@ int lcem_lua_parameters(lua_State *L)
             found = strcmp(lua_tostring(L, -1), k) == 0;
             lua_pop(L, 1);
         }
-        if (!found) {
-            char list[512] = "";
-            for (int i = 1; i <= nkeys; i++) {
-                lua_rawgeti(L, 2, i);
-                size_t used = strlen(list);
-                snprintf(list + used, sizeof list - used, "%s%s", i > 1 ? ", " : "", lua_tostring(L, -1));
-                lua_pop(L, 1);
-            }
-            return RAISE_AT(L, at, "--set %s=%s: unknown key '%s'; this scenario declares: %s", k, host->set_values[s],
-                            k, nkeys ? list : "no parameters");
+        if (found) continue;
+        char list[512] = "";
+        for (int i = 1; i <= nkeys; i++) {
+            lua_rawgeti(L, 2, i);
+            size_t used = strlen(list);
+            snprintf(list + used, sizeof list - used, "%s%s", i > 1 ? ", " : "", lua_tostring(L, -1));
+            lua_pop(L, 1);
         }
+        RAISE_AT(L, at, "--set %s=%s: unknown key '%s'; this scenario declares: %s", k, host->set_values[s], k,
+                 nkeys ? list : "no parameters");
     }
+}
 
-    /* Values: default, then the last --set of each key. */
+/* The value of key (type t): its default, then the last --set of it;
+ * pushed, and recorded. */
+static void resolve(lua_State *L, lcem_lua_host *host, const char *key, char t, const char *at)
+{
+    char val[64], msg[512];
+    lua_getfield(L, 1, key);
+    int decl = lua_gettop(L), overridden = 0;
+    lua_getfield(L, decl, "default");
+    for (size_t s = 0; s < host->n_set; s++) {
+        if (strcmp(host->set_keys[s], key) != 0) continue;
+        lua_pop(L, 1);
+        if (!parse_set(L, host->set_values[s], t)) {
+            lua_getfield(L, decl, "default");
+            RAISE_AT(L, at, "--set %s=%s: '%s' must be %s (its default is %s)", key, host->set_values[s], key,
+                     type_word(t), lcem_lua_describe(L, -1, val, sizeof val));
+        }
+        if (check_decl(L, decl, lua_gettop(L), t, msg, sizeof msg))
+            RAISE_AT(L, at, "--set %s=%s: %s", key, host->set_values[s], msg);
+        overridden = 1;
+    }
+    int v = lua_gettop(L);
+    lcem_error err;
+    lcem_rec_param *rp = lcem_record_add_param(&host->record, &err);
+    if (!rp) luaL_error(L, "lcem: %s", err.msg);
+    snprintf(rp->key, sizeof rp->key, "%s", key);
+    rp->type = t;
+    rp->overridden = overridden;
+    if (t == 'n') rp->num = lua_tonumber(L, v);
+    else if (t == 'i') rp->integer = (long long)lua_tointeger(L, v);
+    else if (t == 'b') rp->integer = lua_toboolean(L, v);
+    else snprintf(rp->str, sizeof rp->str, "%s", lua_tostring(L, v));
+    lua_getfield(L, decl, "doc");
+    snprintf(rp->doc, sizeof rp->doc, "%s", lua_tostring(L, -1));
+    lua_pop(L, 1);
+    lua_remove(L, decl); /* the value stays on top */
+}
+
+int lcem_lua_parameters(lua_State *L)
+{
+    lcem_lua_host *host = lcem_lua_get_host(L);
+    char at[LCEM_LUA_WHERE_MAX], val[64];
+    lcem_lua_where(L, 1, at, sizeof at);
+    if (lua_type(L, 1) != LUA_TTABLE)
+        return RAISE_AT(L, at, "lcem.parameters: expects a table { key = { default = ..., doc = \"...\" }, ... }, got %s",
+                        lcem_lua_describe(L, 1, val, sizeof val));
+    if (host->record.have_params)
+        return RAISE_AT(L, at, "lcem.parameters: called a second time; declare all parameters in one call");
+    lua_settop(L, 1);
+    int nkeys = sorted_keys(L, at);                           /* 2 */
+    char *types = lua_newuserdatauv(L, (size_t)nkeys + 1, 0); /* 3 */
+    for (int i = 1; i <= nkeys; i++) {
+        lua_rawgeti(L, 2, i);
+        types[i - 1] = check_declaration(L, lua_tostring(L, -1), at);
+        lua_pop(L, 1);
+    }
+    check_set_keys(L, host, nkeys, at);
     lua_createtable(L, 0, nkeys); /* 4: result */
     for (int i = 1; i <= nkeys; i++) {
         lua_rawgeti(L, 2, i);
-        const char *key = lua_tostring(L, -1);
+        const char *key = lua_tostring(L, -1); /* the array at 2 keeps it */
         lua_pop(L, 1);
-        lua_getfield(L, 1, key);
-        int decl = lua_gettop(L);
-        char t = types[i - 1];
-        int overridden = 0;
-        lua_getfield(L, decl, "default");
-        for (size_t s = 0; s < host->n_set; s++) {
-            if (strcmp(host->set_keys[s], key) != 0) continue;
-            lua_pop(L, 1);
-            if (!parse_set(L, host->set_values[s], t)) {
-                lua_getfield(L, decl, "default");
-                return RAISE_AT(L, at, "--set %s=%s: '%s' must be %s (its default is %s)", key, host->set_values[s], key,
-                                type_word(t), lcem_lua_describe(L, -1, val, sizeof val));
-            }
-            if (check_decl(L, decl, lua_gettop(L), t, msg, sizeof msg))
-                return RAISE_AT(L, at, "--set %s=%s: %s", key, host->set_values[s], msg);
-            overridden = 1;
-        }
-        int v = lua_gettop(L);
-        host->record.params = lcem_lua_grow(L, host->record.params, &host->record.n_params, sizeof *host->record.params);
-        lcem_rec_param *rp = &host->record.params[host->record.n_params - 1];
-        snprintf(rp->key, sizeof rp->key, "%s", key);
-        rp->type = t;
-        rp->overridden = overridden;
-        if (t == 'n') rp->num = lua_tonumber(L, v);
-        else if (t == 'i') rp->integer = (long long)lua_tointeger(L, v);
-        else if (t == 'b') rp->integer = lua_toboolean(L, v);
-        else snprintf(rp->str, sizeof rp->str, "%s", lua_tostring(L, v));
-        lua_getfield(L, decl, "doc");
-        snprintf(rp->doc, sizeof rp->doc, "%s", lua_tostring(L, -1));
-        lua_pop(L, 1);
+        resolve(L, host, key, types[i - 1], at);
         lua_setfield(L, 4, key);
-        lua_pop(L, 1);
     }
     host->record.have_params = 1;
     return 1;
 }
-

@@ -356,38 +356,13 @@ static int map_call(void *ud, const double X[2], double out[3], lcem_error *err)
 {
     map_ctx *m = ud;
     lua_State *L = m->L;
-    char x1[40], x2[40], got[64];
+    char x1[40], x2[40], point[96];
     if (!lua_checkstack(L, 8)) return lcem_error_set(err, LCEM_ERR_NOMEM, "set_configuration: Lua stack exhausted");
-    int top = lua_gettop(L);
+    snprintf(point, sizeof point, "X = (%s, %s)", lcem_fmt_number(X[0], x1, sizeof x1), lcem_fmt_number(X[1], x2, sizeof x2));
     lua_pushvalue(L, m->fn);
     lua_pushnumber(L, X[0]);
     lua_pushnumber(L, X[1]);
-    lcem_fmt_number(X[0], x1, sizeof x1);
-    lcem_fmt_number(X[1], x2, sizeof x2);
-    if (lua_pcall(L, 2, LUA_MULTRET, 0) != LUA_OK) {
-        const char *msg = lua_tostring(L, -1);
-        lcem_error_set(err, LCEM_ERR_CALLBACK, "set_configuration: the map failed at X = (%s, %s): %s", x1, x2,
-                       msg ? msg : "(error object is not a string)");
-        lua_settop(L, top);
-        return LCEM_ERR_CALLBACK;
-    }
-    int nret = lua_gettop(L) - top, rc = 0;
-    if (nret != 3)
-        rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
-                            "set_configuration: the map returned %d value%s at X = (%s, %s); expected 3 numbers (x, y, z)",
-                            nret, nret == 1 ? "" : "s", x1, x2);
-    for (int k = 0; k < 3 && rc == 0; k++) {
-        int i = top + 1 + k;
-        if (lua_type(L, i) != LUA_TNUMBER || !isfinite(lua_tonumber(L, i)))
-            rc = lcem_error_set(err, LCEM_ERR_CALLBACK,
-                                "set_configuration: the map returned %s as value %d at X = (%s, %s); expected a finite "
-                                "number",
-                                lcem_lua_describe(L, i, got, sizeof got), k + 1, x1, x2);
-        else
-            out[k] = lua_tonumber(L, i);
-    }
-    lua_settop(L, top);
-    return rc;
+    return lcem_lua_pcall_numbers(L, 2, out, 3, "set_configuration: the map", point, "3 numbers (x, y, z)", err);
 }
 
 static int scene_set_configuration(lua_State *L)

@@ -48,7 +48,7 @@
 #include "lcem/param.h"
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
-#include "plugin/schema.h" /* lcem_schema_check, lcem_enum_name */
+#include "param/schema.h" /* lcem_schema_check, lcem_enum_name */
 
 /* The result of loading one plugin file. */
 typedef struct lcem_plugin_handle {

@@ -320,7 +320,7 @@ const lcem_energy_ops *lcem_scene_term_ops(const lcem_scene *s, int t) { return 
 
 /* ---- boundary ---------------------------------------------------------------- */
 
-static const char *edge_names[4] = {"left", "right", "bottom", "top"};
+const char *const lcem_edge_names[5] = {"left", "right", "bottom", "top", NULL};
 
 int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_cb gamma, void *gamma_ud,
                         lcem_curve_cb slope, void *slope_ud, lcem_error *err)
@@ -331,9 +331,9 @@ int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curv
     if (s->edges[e].kind != LCEM_BC_FREE && kind != LCEM_BC_FREE)
         return lcem_error_set(err, LCEM_ERR_INVALID,
                               "the %s edge is prescribed twice; give each edge one curve (use stages to change it)",
-                              edge_names[e]);
+                              lcem_edge_names[e]);
     if (kind != LCEM_BC_FREE && !gamma)
-        return lcem_error_set(err, LCEM_ERR_INVALID, "the %s edge is prescribed without a curve", edge_names[e]);
+        return lcem_error_set(err, LCEM_ERR_INVALID, "the %s edge is prescribed without a curve", lcem_edge_names[e]);
     s->edges[e] = (lcem_edge_spec){
         .kind = (int)kind, .gamma = gamma, .gamma_ud = gamma_ud, .slope = slope, .slope_ud = slope_ud};
     lcem_prob_drop_constraints(s->prob);

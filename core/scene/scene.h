@@ -119,6 +119,10 @@ const lcem_energy_ops *lcem_scene_term_ops(const lcem_scene *s, int term);
 
 typedef enum lcem_edge { LCEM_EDGE_LEFT = 0, LCEM_EDGE_RIGHT, LCEM_EDGE_BOTTOM, LCEM_EDGE_TOP } lcem_edge;
 
+/* The edges' names in lcem_edge order, NULL-terminated (a key list):
+ * "left", "right", "bottom", "top". */
+extern const char *const lcem_edge_names[5];
+
 typedef enum lcem_bc_kind {
     LCEM_BC_FREE = 0,       /* natural boundary condition */
     LCEM_BC_POSITIONED = 1, /* the surface passes through gamma on the edge */

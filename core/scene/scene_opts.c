@@ -6,7 +6,7 @@
 
 #include <math.h>
 
-#include "plugin/schema.h"
+#include "param/schema.h"
 
 const lcem_param_spec lcem_scene_schema[LCEM_SCENE_NKEYS] = {
     [LCEM_SCENE_SIZE] = {.key = "size", .type = LCEM_PARAM_ANY, .unit = "m",

@@ -6,7 +6,7 @@
 
 #include <math.h>
 
-#include "plugin/schema.h"
+#include "param/schema.h"
 
 #define COUNT_MAX 1e18 /* iteration and evaluation limits */
 

@@ -27,7 +27,7 @@ static const lcem_param_spec spec[] = {
 };
 #define NSPEC (sizeof spec / sizeof spec[0])
 
-/* lcem's own schemas may use the host-only kinds (plugin/schema.h) */
+/* lcem's own schemas may use the host-only kinds (param/schema.h) */
 static const lcem_param_spec host_spec[] = {
     {.key = "name", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_REQUIRED, .doc = "a name"},
     {.key = "file", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_FILE, .doc = "a file"},

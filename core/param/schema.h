@@ -1,5 +1,5 @@
 /*
- * core/plugin/schema.h - parameter schemas (lcem_param_spec[]): checking a
+ * core/param/schema.h - parameter schemas (lcem_param_spec[]): checking a
  * schema, checking values against it, and the texts messages use.
  *
  * One schema language describes everything a user configures: the

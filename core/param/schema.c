@@ -1,8 +1,8 @@
 /*
- * core/plugin/schema.c - parameter schemas: checks of a schema and of
+ * core/param/schema.c - parameter schemas: checks of a schema and of
  * values against it (see schema.h).
  */
-#include "plugin/schema.h"
+#include "param/schema.h"
 
 #include <math.h>
 #include <stdlib.h>
