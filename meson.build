@@ -38,6 +38,9 @@ endif
 
 public_inc = include_directories('core/include')
 core_inc = include_directories('core')
+# core/util: private header-only helpers shared by the core and the plugins
+# (clock, vectors, CSC products, CHOLMOD checks, status names, Levenshtein)
+util_inc = include_directories('core/util')
 
 install_subdir('share/lcem', install_dir: get_option('datadir'))
 

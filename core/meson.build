@@ -16,13 +16,13 @@ if cholmod_dep.found()
   core_args += '-DLCEM_HAVE_CHOLMOD'
 endif
 liblcem = static_library('lcem_core', core_src,
-  include_directories: [public_inc, core_inc],
+  include_directories: [public_inc, core_inc, util_inc],
   c_args: core_args,
   dependencies: [m_dep, dl_dep, thread_dep, cholmod_dep],
   install: false)
 
 lcem_core_dep = declare_dependency(link_with: liblcem,
-  include_directories: [public_inc, core_inc],
+  include_directories: [public_inc, core_inc, util_inc],
   dependencies: [m_dep, dl_dep, thread_dep, cholmod_dep])
 
 install_headers(

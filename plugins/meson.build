@@ -9,7 +9,7 @@ all_plugins = []
 foreach name : ['frozen', 'unconstrained', 'laplacian', 'pressure']
   energy_plugins += {name: shared_module('lcem_energy_' + name, 'energy' / name / name + '.c',
     name_prefix: '',
-    include_directories: [public_inc, energy_common],
+    include_directories: [public_inc, util_inc, energy_common],
     dependencies: [m_dep],
     install: true, install_dir: plugin_install_dir)}
   all_plugins += energy_plugins[name]
@@ -28,7 +28,7 @@ foreach name : ['dynrelax', 'fire', 'lbfgs', 'ipopt', 'newton', 'plbfgs']
   if solver_found[name] and import('fs').exists('solver' / name / name + '.c')
     solver_plugins += {name: shared_module('lcem_solver_' + name, 'solver' / name / name + '.c',
       name_prefix: '',
-      include_directories: [public_inc, solver_common],
+      include_directories: [public_inc, util_inc, solver_common],
       dependencies: solver_deps[name],
       install: true, install_dir: plugin_install_dir)}
     all_plugins += solver_plugins[name]

@@ -31,6 +31,11 @@ test_plugin_loader = executable('test_plugin_loader', files('unit/test_plugin_lo
 test('unit/plugin_loader', test_plugin_loader, args: [meson.current_build_dir() / 'inputs' / 'plugins'],
   depends: test_plugin_modules, suite: 'unit')
 
+# ---- the private helpers of core/util (CHOLMOD's part only where it is built)
+test('unit/util', executable('test_util', files('unit/test_util.c'), include_directories: test_inc,
+  c_args: cholmod_dep.found() ? ['-DLCEM_HAVE_CHOLMOD'] : [],
+  dependencies: [lcem_core_dep]), suite: 'unit')
+
 # ---- every public header compiles on its own --------------------------------
 foreach h : ['common', 'param', 'energy', 'solver', 'plugin', 'tensor2']
   src = configure_file(output: 'header_' + h + '.c',
@@ -39,17 +44,26 @@ foreach h : ['common', 'param', 'energy', 'solver', 'plugin', 'tensor2']
   test('header/' + h, executable('header_' + h, src, include_directories: public_inc),
     suite: 'unit')
 endforeach
+# ... and so does every core/util header, without CHOLMOD's header or define
+# (lcem_cholmod.h then declares nothing)
+foreach h : ['lcem_clock', 'lcem_vec', 'lcem_csc', 'lcem_cholmod', 'lcem_status', 'lcem_levenshtein']
+  src = configure_file(output: 'util_' + h + '.c',
+    configuration: {'H': h},
+    input: 'unit/util_alone.c.in')
+  test('header/util-' + h, executable('util_' + h, src, include_directories: [public_inc, util_inc]),
+    suite: 'unit')
+endforeach
 
 # ---- plugins: descriptor-driven kernel Taylor tests, backends on mock problems
 test_kernels = executable('test_kernels', files('plugins/test_kernels.c'),
-  include_directories: [test_inc, public_inc], dependencies: [m_dep, dl_dep])
+  include_directories: [test_inc, public_inc, util_inc], dependencies: [m_dep, dl_dep])
 foreach name, mod : energy_plugins
   test('plugins/kernels-' + name, test_kernels, args: [mod.full_path()], depends: mod, suite: 'plugins')
 endforeach
 
 if import('fs').exists('plugins/test_backends.c')
   test_backends = executable('test_backends', files('plugins/test_backends.c'),
-    include_directories: [test_inc, public_inc], dependencies: [m_dep, dl_dep])
+    include_directories: [test_inc, public_inc, util_inc], dependencies: [m_dep, dl_dep])
   foreach name, mod : solver_plugins
     test('plugins/backend-' + name, test_backends, args: [mod.full_path()], depends: mod,
       suite: 'plugins', timeout: 300)

@@ -13,19 +13,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "assembly.h"
+#include "lcem_clock.h"
 #include "plugin_loader.h"
 #include "scene.h"
 #include "scene_impl.h"
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 static int blend(void *ud, const double X[2], double out[3], lcem_error *err)
 {
@@ -91,13 +84,13 @@ int main(int argc, char **argv)
             double *g = malloc(sizeof(double) * 3 * (size_t)s->mesh.nnodes);
             for (int r = 0; r < reps; r++) {
                 lcem_asm_out out = {e, g, NULL, 0, NULL, 1, -1};
-                double t0 = now();
+                double t0 = lcem_clock_now();
                 lcem_assemble(&a, s->x, &out, &err);
-                tg = fmin(tg, now() - t0);
+                tg = fmin(tg, lcem_clock_now() - t0);
                 lcem_asm_out outh = {e, g, s->hfull, 0, NULL, 1, -1};
-                t0 = now();
+                t0 = lcem_clock_now();
                 lcem_assemble(&a, s->x, &outh, &err);
-                th_ = fmin(th_, now() - t0);
+                th_ = fmin(th_, lcem_clock_now() - t0);
             }
             double npts = (double)lcem_assembly_points(&a);
             printf("| %s, %dx%d, %d points | %d | %.3g | %.3g | %.1f | %.1f |\n",

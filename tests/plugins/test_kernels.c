@@ -38,6 +38,7 @@
 #include "lcem/energy.h"
 #include "lcem/plugin.h"
 #include "lcem/tensor2.h"
+#include "lcem_vec.h"
 #include "test_util.h"
 
 #define NIN_MAX 15
@@ -83,22 +84,6 @@ static void enum_name(const char *choices, int k, char *buf, size_t size)
     memcpy(buf, p, len);
     buf[len] = '\0';
 }
-
-static int all_finite(const double *v, size_t n)
-{
-    for (size_t i = 0; i < n; i++)
-        if (!isfinite(v[i])) return 0;
-    return 1;
-}
-
-static double dot(const double *a, const double *b, int n)
-{
-    double s = 0.0;
-    for (int i = 0; i < n; i++) s += a[i] * b[i];
-    return s;
-}
-
-static double norm(const double *a, int n) { return sqrt(dot(a, a, n)); }
 
 static double max_abs(const double *a, int n)
 {
@@ -217,7 +202,7 @@ static int eval_points(const term *t, const point *pts, size_t n, double *w, dou
         memcpy(F + 6 * q, pts[q].F, 6 * sizeof *F);
         const double *a = pts[q].F, *b = pts[q].F + 3;
         double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-        double len = norm(c, 3);
+        double len = lcem_vec_norm(c, 3);
         for (int i = 0; i < 3; i++) nrm[3 * q + i] = len > 0 ? c[i] / len : 0.0;
         if (field) memcpy(field + q * t->nfield, pts[q].field, t->nfield * sizeof *field);
         if (cb >= 0) lcem_sym2_eig(pts[q].u + cb, &eig[4 * q], &eig[4 * q + 1], &eig[4 * q + 2]);
@@ -288,7 +273,7 @@ static void make_F(double l1, double l2, double th, int rotate_space, double F[6
         /* a rotation from a random unit quaternion */
         double q[4], len;
         for (int i = 0; i < 4; i++) q[i] = srand1();
-        len = norm(q, 4);
+        len = lcem_vec_norm(q, 4);
         for (int i = 0; i < 4; i++) q[i] /= len;
         const double w = q[0], x = q[1], y = q[2], z = q[3];
         double Rq[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)},
@@ -302,9 +287,9 @@ static void make_F(double l1, double l2, double th, int rotate_space, double F[6
 
 static void cbar_of(const double F[6], double c[3])
 {
-    c[0] = dot(F, F, 3);
-    c[1] = dot(F + 3, F + 3, 3);
-    c[2] = dot(F, F + 3, 3);
+    c[0] = lcem_vec_dot(F, F, 3);
+    c[1] = lcem_vec_dot(F + 3, F + 3, 3);
+    c[2] = lcem_vec_dot(F, F + 3, 3);
 }
 
 enum { K_IDENTITY, K_NEAR_DEG, K_COMPRESSION, K_STRETCH, K_SHEAR, K_RANDOM1, K_RANDOM2, K_RANDOM3, NKINDS };
@@ -419,8 +404,8 @@ static slopes taylor(const term *t, const point *p0, const double *d, double hsc
     double h[NH], r1[NH], r2[NH], g2[NH], f1[NH], f2[NH], fg[NH];
     slopes s = {NAN, NAN, NAN};
     if (eval_all(t, p0, &w0, g0, H0) != 0) return s;
-    for (int i = 0; i < nin; i++) Hd[i] = dot(H0 + i * nin, d, nin);
-    const double gd = dot(g0, d, nin), dHd = dot(d, Hd, nin);
+    for (int i = 0; i < nin; i++) Hd[i] = lcem_vec_dot(H0 + i * nin, d, nin);
+    const double gd = lcem_vec_dot(g0, d, nin), dHd = lcem_vec_dot(d, Hd, nin);
     const double e = DBL_EPSILON;
     /* The rounding noise of W and dW near u, measured: at steps far below
      * any h the remainders are pure round-off (this sees cancellations
@@ -435,7 +420,7 @@ static slopes taylor(const term *t, const point *p0, const double *d, double hsc
         eval_all(t, &p, &w, g, H);
         noise_w = fmax(noise_w, fabs(w - w0 - dl * gd));
         for (int i = 0; i < nin; i++) v[i] = g[i] - g0[i] - dl * Hd[i];
-        noise_g = fmax(noise_g, norm(v, nin));
+        noise_g = fmax(noise_g, lcem_vec_norm(v, nin));
     }
     for (int k = 0; k < NH; k++) {
         point p = *p0;
@@ -446,11 +431,11 @@ static slopes taylor(const term *t, const point *p0, const double *d, double hsc
         r1[k] = fabs(w - w0 - h[k] * gd);
         r2[k] = fabs(w - w0 - h[k] * gd - 0.5 * h[k] * h[k] * dHd);
         for (int i = 0; i < nin; i++) v[i] = g[i] - g0[i] - h[k] * Hd[i];
-        g2[k] = norm(v, nin);
+        g2[k] = lcem_vec_norm(v, nin);
         /* 10x the measured noise, at least a few ulps of each term */
         f1[k] = fmax(10.0 * noise_w, 8.0 * e * (fabs(w) + fabs(w0) + fabs(h[k] * gd)));
         f2[k] = fmax(f1[k], 10.0 * noise_w + 8.0 * e * fabs(0.5 * h[k] * h[k] * dHd));
-        fg[k] = fmax(10.0 * noise_g, 8.0 * e * (norm(g, nin) + norm(g0, nin) + h[k] * norm(Hd, nin)));
+        fg[k] = fmax(10.0 * noise_g, 8.0 * e * (lcem_vec_norm(g, nin) + lcem_vec_norm(g0, nin) + h[k] * lcem_vec_norm(Hd, nin)));
     }
     s.r1 = fit_slope(h, r1, f1, NH, 2.0);
     s.r2 = fit_slope(h, r2, f2, NH, 3.0);
@@ -792,7 +777,7 @@ static void test_fields(const term *t, const point *pts, int npts)
     }
     double *out = malloc((size_t)npts * stride * sizeof *out);
     CHECK(eval_fields(t, pts, npts, out) == 0);
-    CHECK(all_finite(out, (size_t)npts * stride));
+    CHECK(lcem_vec_finite(out, (size_t)npts * stride));
     for (int i = 0; i < npts; i++) {
         const double *o = out + (size_t)i * stride;
         const point *p = &pts[i];
@@ -801,7 +786,7 @@ static void test_fields(const term *t, const point *pts, int npts)
         const int cb = lcem_input_offset(ops->inputs, LCEM_IN_CBAR);
         if (cb >= 0) effective_c(t, n, p->u + cb, cp);
         if (off_ref >= 0) CHECK_ABS(hypot(o[off_ref], o[off_ref + 1]), 1.0, 1e-12);
-        if (off_dir >= 0) CHECK_ABS(norm(o + off_dir, 3), 1.0, 1e-12);
+        if (off_dir >= 0) CHECK_ABS(lcem_vec_norm(o + off_dir, 3), 1.0, 1e-12);
         if (off_wr >= 0) {
             CHECK(o[off_wr] == 0.0 || o[off_wr] == 1.0);
             if (cb >= 0) {
@@ -823,7 +808,7 @@ static void test_fields(const term *t, const point *pts, int npts)
             CHECK_ABS(o[off_ref], n[0], 1e-15);
             CHECK_ABS(o[off_ref + 1], n[1], 1e-15);
             for (int j = 0; j < 3; j++) y[j] = n[0] * p->F[j] + n[1] * p->F[3 + j];
-            const double len = norm(y, 3);
+            const double len = lcem_vec_norm(y, 3);
             for (int j = 0; j < 3; j++) CHECK_ABS(o[off_dir + j], y[j] / len, 1e-14);
         }
         if (!strcmp(ops->name, "unconstrained")) {
@@ -846,7 +831,7 @@ static void test_fields(const term *t, const point *pts, int npts)
                 CHECK_ABS(fabs(v[0] * n[0] + v[1] * n[1]), 1.0, 1e-12); /* degenerate: n0 */
             }
             for (int j = 0; j < 3; j++) y[j] = o[off_ref] * p->F[j] + o[off_ref + 1] * p->F[3 + j];
-            const double len = norm(y, 3);
+            const double len = lcem_vec_norm(y, 3);
             for (int j = 0; j < 3; j++) CHECK_ABS(o[off_dir + j], y[j] / len, 1e-14);
         }
     }
@@ -878,8 +863,8 @@ static void test_inadmissible(const term *t, const point *base)
     int ok = 1;
     for (int i = 0; i < nb; i++) ok &= isinf(w[i]) && w[i] > 0;
     CHECK(ok);
-    CHECK(all_finite(g, (size_t)nb * nin));
-    CHECK(all_finite(H, (size_t)nb * nin * nin));
+    CHECK(lcem_vec_finite(g, (size_t)nb * nin));
+    CHECK(lcem_vec_finite(H, (size_t)nb * nin * nin));
     /* energy only */
     CHECK(eval_points(t, bad, nb, w, NULL, NULL) == 0);
     ok = 1;
@@ -907,7 +892,7 @@ static void test_consistency(const term *t, const point *pts, int npts)
         CHECK(memcmp(H3, HH + i * nin * nin, nin * nin * sizeof *H3) == 0);
         if (pts[i].admissible) {
             CHECK(isfinite(w3));
-            CHECK(all_finite(g3, nin) && all_finite(H3, (size_t)nin * nin));
+            CHECK(lcem_vec_finite(g3, nin) && lcem_vec_finite(H3, (size_t)nin * nin));
         }
         const double hm = max_abs(H3, nin * nin);
         for (int r = 0; r < nin; r++)
@@ -924,7 +909,7 @@ static void fd_check(const term *t, const point *p, double hg, double hh, double
     double w, g[NIN_MAX], H[NIN_MAX * NIN_MAX], gfd[NIN_MAX], Hfd[NIN_MAX * NIN_MAX];
     static const double wt[4] = {1.0 / 12, -8.0 / 12, 8.0 / 12, -1.0 / 12}, at[4] = {-2, -1, 1, 2};
     CHECK(eval_all(t, p, &w, g, H) == 0);
-    CHECK(isfinite(w) && all_finite(g, nin) && all_finite(H, (size_t)nin * nin));
+    CHECK(isfinite(w) && lcem_vec_finite(g, nin) && lcem_vec_finite(H, (size_t)nin * nin));
     for (int j = 0; j < nin; j++) {
         gfd[j] = 0.0;
         for (int i = 0; i < nin; i++) Hfd[i * nin + j] = 0.0;
@@ -999,7 +984,7 @@ static void test_smoothing(const term *t0, const point *pts, int npts)
         CHECK(term_create(&t) == 0);
         double w, g[NIN_MAX], H[NIN_MAX * NIN_MAX];
         CHECK(eval_all(&t, id, &w, g, H) == 0);
-        CHECK(isfinite(w) && all_finite(g, 3) && all_finite(H, 9));
+        CHECK(isfinite(w) && lcem_vec_finite(g, 3) && lcem_vec_finite(H, 9));
         if (e == 0 && !is_nematic(&t)) {
             const double dd[2][3] = {{1, -1, 0}, {0, 0, 1}};
             double n[2];
@@ -1011,8 +996,8 @@ static void test_smoothing(const term *t0, const point *pts, int npts)
             for (int i = 0; i < 3; i++) CHECK_ABS(g[i], ge[i], 1e-14 * k);
             for (int j = 0; j < 2; j++) {
                 double Hd[3];
-                for (int i = 0; i < 3; i++) Hd[i] = dot(H + 3 * i, dd[j], 3);
-                CHECK_REL(dot(dd[j], Hd, 3), 2.0 * k, 1e-14);
+                for (int i = 0; i < 3; i++) Hd[i] = lcem_vec_dot(H + 3 * i, dd[j], 3);
+                CHECK_REL(lcem_vec_dot(dd[j], Hd, 3), 2.0 * k, 1e-14);
             }
         }
         /* Central differences see the even kink as smooth: W is consistent

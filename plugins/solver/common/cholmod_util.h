@@ -1,10 +1,10 @@
 /*
  * plugins/solver/common/cholmod_util.h - header-only CHOLMOD helpers shared
  * by the backends that factorise a sparse symmetric matrix (newton, plbfgs):
- * status and ordering names, the common-object set-up from the `ordering`
+ * ordering names, the common-object set-up from the `ordering`
  * and `supernodal` options, a cholmod_sparse view of an upper CSC array
- * triple, the positive-definiteness verdict of a factor, and the BLAS
- * thread count of a solve.
+ * triple, and the BLAS thread count of a solve (status names and the
+ * positive-definiteness verdict: core/util/lcem_cholmod.h).
  */
 #ifndef LCEM_CHOLMOD_UTIL_H
 #define LCEM_CHOLMOD_UTIL_H
@@ -12,6 +12,8 @@
 #include <dlfcn.h>
 #include <stddef.h>
 #include <suitesparse/cholmod.h>
+
+#include "lcem_cholmod.h" /* status names, the positive-definiteness test */
 
 /* The `ordering` option's values, in the order of its choices string
  * "amd|metis|auto". */
@@ -28,21 +30,6 @@ static inline const char *sc_chol_ordering_name(int ord)
     case CHOLMOD_COLAMD: return "COLAMD";
     case CHOLMOD_POSTORDERED: return "postordered";
     default: return "unknown";
-    }
-}
-
-static inline const char *sc_chol_status_name(int s)
-{
-    switch (s) {
-    case CHOLMOD_OK: return "ok";
-    case CHOLMOD_NOT_INSTALLED: return "method not installed";
-    case CHOLMOD_OUT_OF_MEMORY: return "out of memory";
-    case CHOLMOD_TOO_LARGE: return "integer overflow (matrix too large)";
-    case CHOLMOD_INVALID: return "invalid input";
-    case CHOLMOD_GPU_PROBLEM: return "GPU problem";
-    case CHOLMOD_NOT_POSDEF: return "not positive definite";
-    case CHOLMOD_DSMALL: return "tiny diagonal entry";
-    default: return "unknown status";
     }
 }
 
@@ -91,21 +78,6 @@ static inline cholmod_dense sc_chol_dense_view(size_t n, double *x)
     B.xtype = CHOLMOD_REAL;
     B.dtype = CHOLMOD_DOUBLE;
     return B;
-}
-
-/* Positive definite as factored: CHOLMOD's verdict for LL' (supernodal, or
- * simplicial LL'); a simplicial LDL' factor also needs every D_jj > 0
- * (CHOLMOD's LDL' does not stop at negative pivots). */
-static inline int sc_chol_posdef(const cholmod_factor *L, const cholmod_common *c)
-{
-    if (c->status == CHOLMOD_NOT_POSDEF || L->minor < L->n) return 0;
-    if (!L->is_super && !L->is_ll) {
-        const int *lp = L->p;
-        const double *lx = L->x;
-        for (size_t j = 0; j < L->n; j++)
-            if (!(lx[lp[j]] > 0.0)) return 0;
-    }
-    return 1;
 }
 
 /* The BLAS thread count during a solve.  OpenBLAS's idle worker threads

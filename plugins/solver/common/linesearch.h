@@ -3,8 +3,8 @@
  * minimisation backends (each backend is one shared object and links no
  * common library, so everything here is static inline):
  *
- *   sc_vec_*      vector kernels with a fixed summation order
- *   sc_csc_symv   y = A x for a symmetric matrix stored as its upper CSC part
+ *   (vectors, upper-CSC products and status names: core/util/lcem_vec.h,
+ *   lcem_csc.h and lcem_status.h, shared with the core)
  *   sc_eval       one counted evaluation that never lets NaN through
  *   sc_mass       the mass operator M (lumped or consistent) and M^-1
  *   sc_stiff      products K v with K the reduced Hessian (exact values if
@@ -26,61 +26,13 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "lcem/solver.h"
+#include "lcem_csc.h"
+#include "lcem_status.h"
+#include "lcem_vec.h"
 
 /* ---------------------------------------------------------------- vectors */
-
-static inline double sc_vec_dot(const double *a, const double *b, int64_t n)
-{
-    double s = 0.0;
-    for (int64_t k = 0; k < n; k++) s += a[k] * b[k];
-    return s;
-}
-
-static inline double sc_vec_norm(const double *a, int64_t n) { return sqrt(sc_vec_dot(a, a, n)); }
-
-static inline double sc_vec_norm_inf(const double *a, int64_t n)
-{
-    double s = 0.0;
-    for (int64_t k = 0; k < n; k++) s = fmax(s, fabs(a[k]));
-    return s;
-}
-
-static inline void sc_vec_copy(double *dst, const double *src, int64_t n)
-{
-    if (n > 0) memcpy(dst, src, (size_t)n * sizeof *dst);
-}
-
-static inline void sc_vec_zero(double *a, int64_t n)
-{
-    for (int64_t k = 0; k < n; k++) a[k] = 0.0;
-}
-
-/* y += a x */
-static inline void sc_vec_axpy(double *y, double a, const double *x, int64_t n)
-{
-    for (int64_t k = 0; k < n; k++) y[k] += a * x[k];
-}
-
-/* w = x + a y */
-static inline void sc_vec_waxpy(double *w, const double *x, double a, const double *y, int64_t n)
-{
-    for (int64_t k = 0; k < n; k++) w[k] = x[k] + a * y[k];
-}
-
-static inline void sc_vec_scale(double *x, double a, int64_t n)
-{
-    for (int64_t k = 0; k < n; k++) x[k] *= a;
-}
-
-static inline int sc_vec_finite(const double *a, int64_t n)
-{
-    for (int64_t k = 0; k < n; k++)
-        if (!isfinite(a[k])) return 0;
-    return 1;
-}
 
 /* Allocate n doubles (at least one, so that n = 0 is not a failure). */
 static inline double *sc_alloc(int64_t n)
@@ -89,27 +41,6 @@ static inline double *sc_alloc(int64_t n)
 }
 
 /* ------------------------------------------------------- sparse symmetric */
-
-/* y = A x, A symmetric with its upper triangle stored in A (CSC) / val. */
-static inline void sc_csc_symv(const lcem_csc *A, const double *val, const double *x, double *y)
-{
-    int n = A->ncol;
-    for (int i = 0; i < n; i++) y[i] = 0.0;
-    for (int j = 0; j < n; j++) {
-        double xj = x[j], s = 0.0;
-        for (int q = A->colptr[j]; q < A->colptr[j + 1]; q++) {
-            int i = A->rowind[q];
-            double a = val[q];
-            if (i == j) {
-                s += a * xj;
-            } else {
-                y[i] += a * xj;
-                s += a * x[i];
-            }
-        }
-        y[j] += s;
-    }
-}
 
 /* ------------------------------------------------------------- evaluation */
 
@@ -121,7 +52,7 @@ static inline void sc_csc_symv(const lcem_csc *A, const double *val, const doubl
 static inline int sc_eval(const lcem_problem *p, const double *z, double *f, double *g, long *nevals,
                           lcem_error *err)
 {
-    if (!sc_vec_finite(z, p->n)) {
+    if (!lcem_vec_finite(z, p->n)) {
         *f = INFINITY;
         return 0;
     }
@@ -129,27 +60,19 @@ static inline int sc_eval(const lcem_problem *p, const double *z, double *f, dou
     if (nevals) (*nevals)++;
     if (rc < 0) return rc;
     if (isnan(*f) || *f == -INFINITY) *f = INFINITY;
-    if (*f < INFINITY && g && !sc_vec_finite(g, p->n)) *f = INFINITY;
+    if (*f < INFINITY && g && !lcem_vec_finite(g, p->n)) *f = INFINITY;
     return 0;
 }
 
 /* The shared gradient norm, or the plain 2-norm if the host gives none. */
 static inline double sc_gnorm(const lcem_problem *p, const double *g)
 {
-    return p->gnorm ? p->gnorm(p->ctx, g) : sc_vec_norm(g, p->n);
+    return p->gnorm ? p->gnorm(p->ctx, g) : lcem_vec_norm(g, p->n);
 }
 
 static inline void sc_log(const lcem_problem *p, int level, const char *msg)
 {
     if (p->log) p->log(p->ctx, level, msg);
-}
-
-/* Wall clock (s), C11 timespec_get (no POSIX feature macros needed). */
-static inline double sc_wall(void)
-{
-    struct timespec ts;
-    if (timespec_get(&ts, TIME_UTC) != TIME_UTC) return 0.0;
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 /* ------------------------------------------------------------ mass matrix */
@@ -239,7 +162,7 @@ static inline double sc_mass_diag(const sc_mass *m, int64_t k)
 static inline void sc_mass_apply(const sc_mass *m, const double *x, double *y)
 {
     if (m->consistent) {
-        sc_csc_symv(m->pat, m->val, x, y);
+        lcem_csc_symv(m->pat, m->val, x, y);
         return;
     }
     for (int64_t k = 0; k < m->n; k++) y[k] = (m->lumped ? m->lumped[k] : 1.0) * x[k];
@@ -249,8 +172,8 @@ static inline void sc_mass_apply(const sc_mass *m, const double *x, double *y)
 static inline double sc_mass_norm2(sc_mass *m, const double *x)
 {
     if (m->consistent) {
-        sc_csc_symv(m->pat, m->val, x, m->q);
-        return sc_vec_dot(x, m->q, m->n);
+        lcem_csc_symv(m->pat, m->val, x, m->q);
+        return lcem_vec_dot(x, m->q, m->n);
     }
     double s = 0.0;
     for (int64_t k = 0; k < m->n; k++) s += (m->lumped ? m->lumped[k] : 1.0) * x[k] * x[k];
@@ -261,8 +184,8 @@ static inline double sc_mass_norm2(sc_mass *m, const double *x)
 static inline double sc_mass_dot(sc_mass *m, const double *x, const double *y)
 {
     if (m->consistent) {
-        sc_csc_symv(m->pat, m->val, y, m->q);
-        return sc_vec_dot(x, m->q, m->n);
+        lcem_csc_symv(m->pat, m->val, y, m->q);
+        return lcem_vec_dot(x, m->q, m->n);
     }
     double s = 0.0;
     for (int64_t k = 0; k < m->n; k++) s += (m->lumped ? m->lumped[k] : 1.0) * x[k] * y[k];
@@ -279,14 +202,14 @@ static inline int sc_mass_solve(sc_mass *m, const double *b, double *x, lcem_err
         for (int64_t k = 0; k < n; k++) x[k] = b[k] / (m->lumped ? m->lumped[k] : 1.0);
         return 0;
     }
-    double bn = sc_vec_norm(b, n);
+    double bn = lcem_vec_norm(b, n);
     if (bn == 0.0) {
-        sc_vec_zero(x, n);
+        lcem_vec_zero(x, n);
         return 0;
     }
-    if (!sc_vec_finite(x, n)) sc_vec_zero(x, n);
+    if (!lcem_vec_finite(x, n)) lcem_vec_zero(x, n);
     double *r = m->r, *s = m->s, *q = m->q;
-    sc_csc_symv(m->pat, m->val, x, q);
+    lcem_csc_symv(m->pat, m->val, x, q);
     for (int64_t k = 0; k < n; k++) r[k] = b[k] - q[k];
     double rz = 0.0;
     for (int64_t k = 0; k < n; k++) {
@@ -294,10 +217,10 @@ static inline int sc_mass_solve(sc_mass *m, const double *b, double *x, lcem_err
         rz += r[k] * s[k];
     }
     for (int it = 0; it <= m->cg_maxit; it++) {
-        if (sc_vec_norm(r, n) <= m->cg_rtol * bn) return 0;
+        if (lcem_vec_norm(r, n) <= m->cg_rtol * bn) return 0;
         if (it == m->cg_maxit) break;
-        sc_csc_symv(m->pat, m->val, s, q);
-        double sq = sc_vec_dot(s, q, n);
+        lcem_csc_symv(m->pat, m->val, s, q);
+        double sq = lcem_vec_dot(s, q, n);
         if (!(sq > 0.0)) break;
         double a = rz / sq, rz1 = 0.0;
         for (int64_t k = 0; k < n; k++) {
@@ -313,7 +236,7 @@ static inline int sc_mass_solve(sc_mass *m, const double *b, double *x, lcem_err
     return lcem_error_set(err, LCEM_FAIL_LINALG,
                           "conjugate gradients on the consistent mass matrix did not reach "
                           "relative residual %g in %d iterations (residual %g)",
-                          m->cg_rtol, m->cg_maxit, sc_vec_norm(r, n) / bn);
+                          m->cg_rtol, m->cg_maxit, lcem_vec_norm(r, n) / bn);
 }
 
 /* Characteristic length of the free variables (m): the larger of |z|_inf and
@@ -326,7 +249,7 @@ static inline double sc_length_scale(const lcem_problem *p, const double *z)
         for (int64_t k = 0; k < p->n; k++) mm += p->mass_lumped[k];
         mm /= (double)p->n;
     }
-    double l = fmax(sc_vec_norm_inf(z, p->n), sqrt(mm));
+    double l = fmax(lcem_vec_norm_inf(z, p->n), sqrt(mm));
     return l > 0.0 ? l : 1.0;
 }
 
@@ -372,7 +295,7 @@ static inline int sc_fnoise(const lcem_problem *p, const double *z, double f0, l
                 fv[j] = f0;
                 continue;
             }
-            sc_vec_waxpy(zt, z, (double)(j - 4) * h, s, n);
+            lcem_vec_waxpy(zt, z, (double)(j - 4) * h, s, n);
             if ((rc = sc_eval(p, zt, &fv[j], NULL, nevals, err)) < 0) goto done;
             if (!(fv[j] < INFINITY)) { /* too far: back off */
                 h *= 0.01;
@@ -480,7 +403,7 @@ static inline int sc_stiff_at(sc_stiff *s, const double *z0, const double *g0, l
     if (s->nhess) (*s->nhess)++;
     if (rc < 0) return rc;
     int64_t nnz = s->p->hess_pattern->colptr[s->p->hess_pattern->ncol];
-    if (!sc_vec_finite(s->hval, nnz))
+    if (!lcem_vec_finite(s->hval, nnz))
         return lcem_error_set(err, LCEM_FAIL_NONFINITE, "the Hessian has non-finite entries");
     return 0;
 }
@@ -490,18 +413,18 @@ static inline int sc_stiff_apply(sc_stiff *s, const double *v, double *kv, lcem_
 {
     const lcem_problem *p = s->p;
     if (s->use_hessian) {
-        sc_csc_symv(p->hess_pattern, s->hval, v, kv);
+        lcem_csc_symv(p->hess_pattern, s->hval, v, kv);
         return 0;
     }
-    double vn = sc_vec_norm_inf(v, p->n);
+    double vn = lcem_vec_norm_inf(v, p->n);
     if (vn == 0.0) {
-        sc_vec_zero(kv, p->n);
+        lcem_vec_zero(kv, p->n);
         return 0;
     }
     double h = sqrt(DBL_EPSILON) * s->lscale / vn;
     for (int tries = 0; tries < 12; tries++, h *= 0.1) {
         double f;
-        sc_vec_waxpy(s->zt, s->z0, h, v, p->n);
+        lcem_vec_waxpy(s->zt, s->z0, h, v, p->n);
         int rc = sc_eval(p, s->zt, &f, s->gt, s->nevals, err);
         if (rc < 0) return rc;
         if (f < INFINITY) {
@@ -520,7 +443,7 @@ static inline int sc_rayleigh(sc_stiff *s, sc_mass *m, const double *v, double *
     int rc = sc_stiff_apply(s, v, kv, err);
     if (rc < 0) return rc;
     double vmv = sc_mass_norm2(m, v);
-    *rq = vmv > 0.0 ? sc_vec_dot(v, kv, s->p->n) / vmv : 0.0;
+    *rq = vmv > 0.0 ? lcem_vec_dot(v, kv, s->p->n) / vmv : 0.0;
     return 0;
 }
 
@@ -617,13 +540,13 @@ static inline int sc_lambda_lanczos(sc_stiff *s, sc_mass *m, int k, double *work
         seed ^= seed << 17;
         q[i] = (double)(seed >> 11) * (2.0 / 9007199254740992.0) - 1.0;
     }
-    sc_vec_scale(q, 1.0 / sqrt(sc_mass_norm2(m, q)), n);
-    sc_vec_zero(qp, n);
-    sc_vec_zero(w, n);
+    lcem_vec_scale(q, 1.0 / sqrt(sc_mass_norm2(m, q)), n);
+    lcem_vec_zero(qp, n);
+    lcem_vec_zero(w, n);
     int steps = 0, rc = 0;
     for (int j = 0; j < k; j++) {
         if ((rc = sc_stiff_apply(s, q, kv, err)) < 0) break;
-        al[j] = sc_vec_dot(q, kv, n);
+        al[j] = lcem_vec_dot(q, kv, n);
         if ((rc = sc_mass_solve(m, kv, w, err)) < 0) break;
         for (int64_t i = 0; i < n; i++) w[i] -= al[j] * q[i] + (j > 0 ? be[j - 1] * qp[i] : 0.0);
         be[j] = sqrt(fmax(sc_mass_norm2(m, w), 0.0));
@@ -715,12 +638,12 @@ static inline int sc_armijo(const lcem_problem *p, const sc_ls_opts *o, const do
                             double *gt, double *alpha, long *nevals, lcem_error *err)
 {
     int64_t n = p->n;
-    double gd = sc_vec_dot(g0, d, n);
+    double gd = lcem_vec_dot(g0, d, n);
     if (!(gd < 0.0)) return LCEM_FAIL_STALLED;
     double gn0 = -1.0; /* computed lazily */
     double a = alpha0;
     for (int t = 0; t < o->max_trials; t++) {
-        sc_vec_waxpy(zt, z, a, d, n);
+        lcem_vec_waxpy(zt, z, a, d, n);
         int rc = sc_eval(p, zt, ft, gt, nevals, err);
         if (rc < 0) return rc;
         if (*ft < INFINITY) {
@@ -729,7 +652,7 @@ static inline int sc_armijo(const lcem_problem *p, const sc_ls_opts *o, const do
                 return 0;
             }
             if (o->wolfe_eps > 0.0 && *ft <= f0 + o->wolfe_eps) {
-                double gtd = sc_vec_dot(gt, d, n);
+                double gtd = lcem_vec_dot(gt, d, n);
                 if (gtd >= 0.9 * gd && gtd <= -0.8 * gd) {
                     *alpha = a;
                     return 0;
@@ -762,23 +685,6 @@ static inline LCEM_PRINTF(2, 3) void sc_message(lcem_solver_result *res, const c
     va_end(ap);
 }
 
-static inline const char *sc_status_name(int s)
-{
-    switch (s) {
-    case LCEM_CONVERGED_GRAD: return "converged (gradient)";
-    case LCEM_CONVERGED_ENERGY: return "converged (energy change)";
-    case LCEM_STOP_MAXITER: return "iteration limit";
-    case LCEM_STOP_MAXEVAL: return "evaluation limit";
-    case LCEM_STOP_TIME: return "time limit";
-    case LCEM_STOP_INTERRUPTED: return "interrupted";
-    case LCEM_FAIL_STALLED: return "stalled";
-    case LCEM_FAIL_NONFINITE: return "non-finite energy";
-    case LCEM_FAIL_LINALG: return "linear algebra failure";
-    case LCEM_FAIL_BACKEND: return "backend library failure";
-    default: return "unknown status";
-    }
-}
-
 /* Default message for a finished run, if the backend set none. */
 static inline void sc_finish_message(lcem_solver_result *res, const char *name, int status, long iter,
                                      const lcem_error *err)
@@ -788,7 +694,7 @@ static inline void sc_finish_message(lcem_solver_result *res, const char *name, 
         snprintf(res->message, sizeof res->message, "%s: %.*s", name, 200, err->msg);
     else
         snprintf(res->message, sizeof res->message, "%s: %s after %ld iterations", name,
-                 sc_status_name(status), iter);
+                 lcem_solver_status_name(status), iter);
 }
 
 /* Report one iterate; returns report()'s value (0 or a positive stop). */

@@ -143,9 +143,9 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     double *gt = w[W_GT], *at = w[W_AT], *xs = w[W_XS], *gs = w[W_GS], *xb = w[W_XB];
     double *kv = w[W_KV];
 
-    sc_vec_copy(x, z, n);
+    lcem_vec_copy(x, z, n);
     if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
-    sc_vec_copy(xb, x, n);
+    lcem_vec_copy(xb, x, n);
     fb = f;
     if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
@@ -173,8 +173,8 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         double om2 = rq > 0.0 ? fmin(rq, lam) : 1e-4 * lam;
         eta = o->damping_factor * 2.0 * sqrt(om2);
     }
-    sc_vec_copy(xs, x, n);
-    sc_vec_copy(gs, g, n);
+    lcem_vec_copy(xs, x, n);
+    lcem_vec_copy(gs, g, n);
     if ((status = sc_mass_solve(&mass, g, a, err)) != 0) goto out;
     for (int64_t k = 0; k < n; k++) v[k] = -0.5 * dt * a[k]; /* from rest: v_{1/2} */
     /* references of the rejection tests: the energy at the last state of
@@ -185,13 +185,13 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     for (;;) {
         double ft, E = 0.0, KE = 0.0;
         const char *why = NULL;
-        sc_vec_waxpy(xt, x, dt, v, n);
+        lcem_vec_waxpy(xt, x, dt, v, n);
         if ((status = sc_eval(p, xt, &ft, gt, &nev, err)) != 0) goto out;
         if (!(ft < INFINITY)) {
             why = "inadmissible (energy +inf)";
         } else {
             double A = 1.0 - 0.5 * eta * dt, B = 1.0 + 0.5 * eta * dt;
-            sc_vec_copy(at, a, n);
+            lcem_vec_copy(at, a, n);
             if ((status = sc_mass_solve(&mass, gt, at, err)) != 0) goto out;
             for (int64_t k = 0; k < n; k++) vn[k] = (A * v[k] - dt * at[k]) / B;
             E = ft + 0.5 * sc_mass_dot(&mass, v, vn);
@@ -226,17 +226,17 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         }
 
         /* accept */
-        double step = dt * sc_vec_norm(v, n);
-        sc_vec_copy(x, xt, n);
-        sc_vec_copy(g, gt, n);
-        sc_vec_copy(a, at, n);
-        sc_vec_copy(v, vn, n);
+        double step = dt * lcem_vec_norm(v, n);
+        lcem_vec_copy(x, xt, n);
+        lcem_vec_copy(g, gt, n);
+        lcem_vec_copy(a, at, n);
+        lcem_vec_copy(v, vn, n);
         f = ft;
         Emin = fmin(Emin, E);
         iter++;
         if (f < fb) {
             fb = f;
-            sc_vec_copy(xb, x, n);
+            lcem_vec_copy(xb, x, n);
         }
         if ((status = sc_report(p, iter, nev, f, g, step, x)) != 0) break;
 
@@ -262,10 +262,10 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                 xt[k] = x[k] - xs[k];
                 gt[k] = g[k] - gs[k];
             }
-            double umu = sc_mass_norm2(&mass, xt), q = sc_vec_dot(xt, gt, n);
+            double umu = sc_mass_norm2(&mass, xt), q = lcem_vec_dot(xt, gt, n);
             if (umu > 0.0 && q > 0.0) eta = o->damping_factor * 2.0 * sqrt(fmin(q / umu, lam));
-            sc_vec_copy(xs, x, n);
-            sc_vec_copy(gs, g, n);
+            lcem_vec_copy(xs, x, n);
+            lcem_vec_copy(gs, g, n);
         }
         if (o->refresh > 0 && iter % o->refresh == 0) {
             if ((status = sc_stiff_at(&st, x, g, err)) != 0) goto out;
@@ -281,14 +281,14 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
 
 out:
     if (status > 0 && status != LCEM_CONVERGED_GRAD && status != LCEM_CONVERGED_ENERGY && w[W_XB]) {
-        sc_vec_copy(z, w[W_XB], n); /* stopped early: hand back the lowest energy */
+        lcem_vec_copy(z, w[W_XB], n); /* stopped early: hand back the lowest energy */
         f = fb;
     } else if (w[W_X] && f < INFINITY) {
         if (status < 0 && fb < f) {
-            sc_vec_copy(z, w[W_XB], n);
+            lcem_vec_copy(z, w[W_XB], n);
             f = fb;
         } else {
-            sc_vec_copy(z, w[W_X], n);
+            lcem_vec_copy(z, w[W_X], n);
         }
     }
     res->status = status;
@@ -298,7 +298,7 @@ out:
     res->f = f;
     if (status > 0 && !res->message[0])
         sc_message(res, "dynrelax: %s after %ld steps (%ld rejected), dt = %.3e, eta = %.3e",
-                   sc_status_name(status), iter, nrej, dt, eta);
+                   lcem_solver_status_name(status), iter, nrej, dt, eta);
     sc_finish_message(res, "dynrelax", status, iter, err);
     sc_stiff_free(&st);
     sc_mass_free(&mass);

@@ -130,10 +130,10 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
     double *x = w[W_X], *g = w[W_G], *v = w[W_V], *a = w[W_A], *xa = w[W_XA], *xt = w[W_XT];
     double *gt = w[W_GT], *xb = w[W_XB];
 
-    sc_vec_copy(x, z, n);
+    lcem_vec_copy(x, z, n);
     if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
-    sc_vec_copy(xa, x, n);
-    sc_vec_copy(xb, x, n);
+    lcem_vec_copy(xa, x, n);
+    lcem_vec_copy(xb, x, n);
     fb = f;
     if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
@@ -152,11 +152,11 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
     const double f_start = f;
     double alpha = o->alpha_start, fa = f; /* fa: energy at xa, the last evaluated point */
     dt = dt0;
-    sc_vec_zero(v, n);
+    lcem_vec_zero(v, n);
     int fresh = 1; /* v was zeroed on purpose: no power to judge yet */
 
     for (;;) {
-        double P = -sc_vec_dot(g, v, n);
+        double P = -lcem_vec_dot(g, v, n);
         if (fresh) {
             fresh = 0;
             P = 0.0;
@@ -176,26 +176,26 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
             }
             if (dt * o->f_dec >= dt_min) dt *= o->f_dec;
             alpha = o->alpha_start;
-            sc_vec_axpy(x, -0.5 * dt, v, n); /* FIRE 2.0: back half a step */
-            sc_vec_zero(v, n);
+            lcem_vec_axpy(x, -0.5 * dt, v, n); /* FIRE 2.0: back half a step */
+            lcem_vec_zero(v, n);
         }
         /* semi-implicit Euler with mixing in the mass metric */
         (void)sc_mass_solve(&mass, g, a, err); /* lumped: a division, cannot fail */
-        sc_vec_axpy(v, -dt, a, n);
+        lcem_vec_axpy(v, -dt, a, n);
         if (P > 0.0) {
-            double vn = sqrt(sc_mass_norm2(&mass, v)), gn = sqrt(sc_vec_dot(g, a, n));
+            double vn = sqrt(sc_mass_norm2(&mass, v)), gn = sqrt(lcem_vec_dot(g, a, n));
             double c = gn > 0.0 ? alpha * vn / gn : 0.0;
             for (int64_t k = 0; k < n; k++) v[k] = (1.0 - alpha) * v[k] - c * a[k];
         }
-        sc_vec_waxpy(xt, x, dt, v, n);
+        lcem_vec_waxpy(xt, x, dt, v, n);
         double ft;
         if ((status = sc_eval(p, xt, &ft, gt, &nev, err)) != 0) goto out;
         double tol = o->energy_tol * (fabs(fa) + (f_start - fb)) + 32.0 * DBL_EPSILON * fabs(fa);
         if (!(ft < INFINITY) || !(ft <= fa + tol)) {
             /* inadmissible or uphill: back to the last evaluated point */
             nrej++;
-            sc_vec_copy(x, xa, n);
-            sc_vec_zero(v, n);
+            lcem_vec_copy(x, xa, n);
+            lcem_vec_zero(v, n);
             dt *= o->f_dec;
             alpha = o->alpha_start;
             npos = 0;
@@ -209,14 +209,14 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
         }
         double step = 0.0;
         for (int64_t k = 0; k < n; k++) step += (xt[k] - xa[k]) * (xt[k] - xa[k]);
-        sc_vec_copy(x, xt, n);
-        sc_vec_copy(xa, xt, n);
-        sc_vec_copy(g, gt, n);
+        lcem_vec_copy(x, xt, n);
+        lcem_vec_copy(xa, xt, n);
+        lcem_vec_copy(g, gt, n);
         f = fa = ft;
         iter++;
         if (f < fb) {
             fb = f;
-            sc_vec_copy(xb, x, n);
+            lcem_vec_copy(xb, x, n);
         }
         if ((status = sc_report(p, iter, nev, f, g, sqrt(step), x)) != 0) break;
         /* The start's stiffness can be far from the run's: at C = I the kinked
@@ -238,9 +238,9 @@ out:
         int converged = status == LCEM_CONVERGED_GRAD || status == LCEM_CONVERGED_ENERGY;
         /* converged: the point the host accepted; otherwise the lowest energy */
         if (converged || !(fb < f)) {
-            sc_vec_copy(z, w[W_XA], n);
+            lcem_vec_copy(z, w[W_XA], n);
         } else {
-            sc_vec_copy(z, w[W_XB], n);
+            lcem_vec_copy(z, w[W_XB], n);
             f = fb;
         }
     }
@@ -251,7 +251,7 @@ out:
     res->f = f;
     if (status > 0)
         sc_message(res, "fire: %s after %ld steps (%ld trial points not taken), dt = %.3e",
-                   sc_status_name(status), iter, nrej, dt);
+                   lcem_solver_status_name(status), iter, nrej, dt);
     sc_finish_message(res, "fire", status, iter, err);
     sc_stiff_free(&st);
     sc_mass_free(&mass);

@@ -27,6 +27,7 @@
 #include "IpStdCInterface.h"
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
+#include "lcem_clock.h"
 #include "linesearch.h"
 
 enum { P_HESSIAN, P_MEMORY, P_PRINT_LEVEL, P_COUNT };
@@ -91,7 +92,7 @@ static int ip_ensure(ip_ctx *c, const double *x)
         c->failed = rc;
         return -1;
     }
-    if (isnan(c->fc) || c->fc == -INFINITY || (c->fc < INFINITY && !sc_vec_finite(c->gc, c->nf)))
+    if (isnan(c->fc) || c->fc == -INFINITY || (c->fc < INFINITY && !lcem_vec_finite(c->gc, c->nf)))
         c->fc = INFINITY;
     c->have_c = 1;
     return 0;
@@ -217,7 +218,7 @@ static Bool ip_intermediate(Index alg_mod, Index iter, Number obj, Number inf_pr
      * once (restoration phases keep it).  report() applies max_time to a
      * new iterate; while the iterate stays, the wall clock is checked here */
     if (!c->have_g || memcmp(c->xg, c->xr, sizeof(double) * (size_t)c->nf) == 0) {
-        if (p->max_time > 0 && sc_wall() - c->t0 >= p->max_time) {
+        if (p->max_time > 0 && lcem_clock_now() - c->t0 >= p->max_time) {
             c->stop = LCEM_STOP_TIME;
             return FALSE;
         }
@@ -234,13 +235,13 @@ static Bool ip_intermediate(Index alg_mod, Index iter, Number obj, Number inf_pr
     if (!(f < INFINITY)) return TRUE;
     double step = 0.0;
     for (int64_t k = 0; k < p->n; k++) step += (c->z[k] - c->zr[k]) * (c->z[k] - c->zr[k]);
-    sc_vec_copy(c->zr, c->z, p->n);
+    lcem_vec_copy(c->zr, c->z, p->n);
     c->fr = f;
     double gn = sc_gnorm(p, c->gz);
     if (ip_better(f, gn, c->fb, c->gnb)) {
         c->fb = f;
         c->gnb = gn;
-        sc_vec_copy(c->zb, c->z, p->n);
+        lcem_vec_copy(c->zb, c->z, p->n);
     }
     int s = sc_report(p, iter, c->nev, f, c->gz, sqrt(step), c->z);
     if (s > 0) {
@@ -360,11 +361,11 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
 
     /* the start, reported as iteration 0 */
     double f0;
-    sc_vec_copy(c.zr, z, n);
+    lcem_vec_copy(c.zr, z, n);
     if ((status = sc_start(p, c.zr, &f0, c.gz, &c.nev, err)) != 0) goto out;
     c.fr = c.fb = f0;
     c.gnb = sc_gnorm(p, c.gz);
-    sc_vec_copy(c.zb, z, n);
+    lcem_vec_copy(c.zb, z, n);
     p->expand(p->ctx, z, x);
     memcpy(c.xr, x, sizeof(double) * (size_t)nf);
     if ((status = sc_report(p, 0, c.nev, f0, c.gz, 0.0, z)) != 0 || n == 0) {
@@ -392,7 +393,7 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
      * by 1/max|g(x0)| (nlp_scaling_method none), so tol is that bound in
      * Ipopt's scaled units. */
     for (int64_t k = 0; k < n; k++) ones[k] = 1.0;
-    double K = sc_gnorm(p, ones), gmax = sc_vec_norm_inf(c.gz, n);
+    double K = sc_gnorm(p, ones), gmax = lcem_vec_norm_inf(c.gz, n);
     double sf = fmin(fmax(1.0 / fmax(gmax, DBL_MIN), 1e-20), 1e20);
     double lscale = sc_length_scale(p, z);
     int ok = 1;
@@ -438,7 +439,7 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         goto out;
     }
     SetIntermediateCallback(nlp, ip_intermediate);
-    c.t0 = sc_wall();
+    c.t0 = lcem_clock_now();
 
     double obj = NAN;
     enum ApplicationReturnStatus st = IpoptSolve(nlp, x, NULL, &obj, mult, NULL, NULL, &c);
@@ -451,7 +452,7 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     double ff = INFINITY, gnf = INFINITY;
     int final_ok = st != Invalid_Problem_Definition && st != Invalid_Option &&
                    st != Not_Enough_Degrees_Of_Freedom && st > Unrecoverable_Exception &&
-                   sc_vec_finite(x, nf);
+                   lcem_vec_finite(x, nf);
     if (final_ok) {
         p->restrict_to(p->ctx, x, c.z);
         int rc = sc_eval(p, c.z, &ff, c.gz, &c.nev, err);
@@ -509,20 +510,20 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         use_final = final_ok && memcmp(x, c.xr, sizeof(double) * (size_t)nf) == 0;
     else use_final = final_ok && ff < INFINITY && !ip_better(c.fb, c.gnb, ff, gnf);
     if (use_final) {
-        sc_vec_copy(c.zb, c.z, n);
+        lcem_vec_copy(c.zb, c.z, n);
         c.fb = ff;
         if (res->multipliers) { /* Ipopt's: grad f + A^T lambda = 0 */
             memcpy(res->multipliers, mult, sizeof(double) * (size_t)m);
             res->have_multipliers = 1;
         }
     } else if (c.stop == LCEM_CONVERGED_GRAD || c.stop == LCEM_CONVERGED_ENERGY) {
-        sc_vec_copy(c.zb, c.zr, n);
+        lcem_vec_copy(c.zb, c.zr, n);
         c.fb = c.fr;
     }
     /* feasibility of Ipopt's own final x (the returned z is feasible by
      * construction: expand(z) satisfies A x = b exactly) */
     double viol = 0.0;
-    if (sc_vec_finite(x, nf))
+    if (lcem_vec_finite(x, nf))
         for (int r = 0; r < m; r++) {
             double sres = -p->b[r];
             for (int q = p->A_rowptr[r]; q < p->A_rowptr[r + 1]; q++) sres += p->A_val[q] * x[p->A_colind[q]];
@@ -531,11 +532,11 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     else
         viol = INFINITY;
     sc_message(res, "ipopt: %s after %ld iterations (Ipopt: %s%s; final |Ax - b|_inf = %.1e m)",
-               sc_status_name(status), c.iter, ip_status_name(st), why, viol);
+               lcem_solver_status_name(status), c.iter, ip_status_name(st), why, viol);
     if (status < 0) lcem_error_set(err, status, "%s", res->message);
 
 out:
-    if (c.zb && c.fb < INFINITY) sc_vec_copy(z, c.zb, n);
+    if (c.zb && c.fb < INFINITY) lcem_vec_copy(z, c.zb, n);
     res->status = status;
     res->iterations = c.iter;
     res->evaluations = c.nev;

@@ -38,6 +38,7 @@
 
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
+#include "lcem_clock.h"
 #include "linesearch.h"
 
 enum { P_MEMORY, P_RESTARTS, P_METRIC, P_COUNT };
@@ -132,8 +133,8 @@ static double lb_objective(unsigned n, const double *y, double *grad, void *data
         for (unsigned k = 0; k < n; k++) step += (r->z[k] - r->zb[k]) * (r->z[k] - r->zb[k]);
         r->fb = f;
         r->gnb = gn >= 0.0 ? gn : sc_gnorm(p, r->g);
-        sc_vec_copy(r->zb, r->z, n);
-        sc_vec_copy(r->gb, r->g, n);
+        lcem_vec_copy(r->zb, r->z, n);
+        lcem_vec_copy(r->gb, r->g, n);
         r->iter++;
         int s = sc_report(p, r->iter, r->nev, f, r->g, sqrt(step), r->z);
         if (s > 0) {
@@ -158,10 +159,10 @@ static int lb_scale(lb_run *r, sc_stiff *st, double *d, double *kd, double *inv,
     }
     if ((rc = sc_stiff_at(st, r->zb, r->gb, err)) < 0) return rc;
     if ((rc = sc_stiff_apply(st, d, kd, err)) < 0) return rc;
-    double gd = sc_vec_dot(r->gb, d, n), dkd = sc_vec_dot(d, kd, n), alpha;
+    double gd = lcem_vec_dot(r->gb, d, n), dkd = lcem_vec_dot(d, kd, n), alpha;
     if (dkd > 0.0 && gd > 0.0) alpha = gd / dkd;
     else if (dkd < 0.0 && gd > 0.0) alpha = gd / -dkd; /* negative curvature: same length scale */
-    else alpha = 1e-3 * sc_length_scale(p, r->zb) / fmax(sc_vec_norm_inf(d, n), DBL_MIN);
+    else alpha = 1e-3 * sc_length_scale(p, r->zb) / fmax(lcem_vec_norm_inf(d, n), DBL_MIN);
     double Dg = 0.0;
     for (int64_t k = 0; k < n; k++) Dg = fmax(Dg, fabs(r->D[k] * r->gb[k]));
     double T = p->gtol > 0.0 ? sc_gnorm(p, inv) * 1e-6 / p->gtol : 1.0 / fmax(Dg, DBL_MIN);
@@ -209,7 +210,7 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     lb_run r = {0};
     int status = 0;
     long nh = 0;
-    double t0 = sc_wall();
+    double t0 = lcem_clock_now();
 
     sc_res_init(res);
     r.p = p;
@@ -234,7 +235,7 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     r.gr = w[W_GR];
     double *y = w[W_Y];
 
-    sc_vec_copy(r.zb, z, n);
+    lcem_vec_copy(r.zb, z, n);
     if ((status = sc_start(p, r.zb, &r.fb, r.gb, &r.nev, err)) != 0) goto out;
     r.gnb = sc_gnorm(p, r.gb);
     if ((status = sc_report(p, 0, r.nev, r.fb, r.gb, 0.0, r.zb)) != 0 || n == 0) {
@@ -254,8 +255,8 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     for (int run = 0; run <= o->restarts; run++) {
         double f_before = r.fb, gn_before = r.gnb;
         if ((status = lb_scale(&r, &st, w[W_DIR], w[W_KD], w[W_INV], &capped, err)) != 0) goto out;
-        sc_vec_copy(r.zr, r.zb, n);
-        sc_vec_copy(r.gr, r.gb, n);
+        lcem_vec_copy(r.zr, r.zb, n);
+        lcem_vec_copy(r.gr, r.gb, n);
         for (int64_t k = 0; k < n; k++) y[k] = r.zb[k] / (r.c * r.D[k]);
         r.opt = nlopt_create(NLOPT_LD_LBFGS, (unsigned)n);
         if (!r.opt) {
@@ -272,7 +273,7 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         if (ok && p->max_evals > 0)
             ok = nlopt_set_maxeval(r.opt, (int)fmin(fmax((double)(p->max_evals - r.nev), 1.0), 2e9)) > 0;
         if (ok && p->max_time > 0.0)
-            ok = nlopt_set_maxtime(r.opt, fmax(p->max_time - (sc_wall() - t0), 1e-3)) > 0;
+            ok = nlopt_set_maxtime(r.opt, fmax(p->max_time - (lcem_clock_now() - t0), 1e-3)) > 0;
         if (!ok) {
             status = lcem_error_set(err, LCEM_FAIL_BACKEND, "lbfgs: setting NLopt options failed: %s",
                                     nlopt_get_errmsg(r.opt) ? nlopt_get_errmsg(r.opt) : "?");
@@ -289,7 +290,7 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         }
         if (r.stop) {
             status = r.stop;
-            sc_message(res, "lbfgs: %s (NLopt run %d: forced stop)", sc_status_name(status), run + 1);
+            sc_message(res, "lbfgs: %s (NLopt run %d: forced stop)", lcem_solver_status_name(status), run + 1);
             goto out;
         }
         int own_stop = nr == NLOPT_SUCCESS || nr == NLOPT_FTOL_REACHED || nr == NLOPT_XTOL_REACHED ||
@@ -348,7 +349,7 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     }
 
 out:
-    if (r.zb && r.fb < INFINITY) sc_vec_copy(z, r.zb, n);
+    if (r.zb && r.fb < INFINITY) lcem_vec_copy(z, r.zb, n);
     res->status = status;
     res->iterations = r.iter;
     res->evaluations = r.nev;

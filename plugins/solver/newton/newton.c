@@ -105,7 +105,7 @@ static int nt_assemble(const lcem_problem *p, const double *x, double *hval, int
     int rc = p->hessian(p->ctx, x, hval, flags, err);
     (*nh)++;
     if (rc < 0) return rc;
-    if (!sc_vec_finite(hval, nnz))
+    if (!lcem_vec_finite(hval, nnz))
         return lcem_error_set(err, LCEM_FAIL_NONFINITE, "newton: the Hessian has non-finite entries");
     return 0;
 }
@@ -134,14 +134,14 @@ static int nt_direction(cholmod_sparse *A, cholmod_factor *L, cholmod_common *c,
     *ok = 0;
     if (!cholmod_factorize_p(A, beta, NULL, 0, L, c) || c->status < 0)
         return lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_factorize failed: %s",
-                              sc_chol_status_name(c->status));
-    if (!sc_chol_posdef(L, c)) return 0;
+                              lcem_cholmod_status_name(c->status));
+    if (!lcem_cholmod_posdef(L, c)) return 0;
     for (int64_t k = 0; k < n; k++) rhs[k] = -g[k];
     if (!cholmod_solve2(CHOLMOD_A, L, B, NULL, X, NULL, Y, E, c))
         return lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_solve failed: %s",
-                              sc_chol_status_name(c->status));
-    sc_vec_copy(d, (*X)->x, n);
-    *ok = sc_vec_finite(d, n) && sc_vec_dot(g, d, n) < 0.0;
+                              lcem_cholmod_status_name(c->status));
+    lcem_vec_copy(d, (*X)->x, n);
+    *ok = lcem_vec_finite(d, n) && lcem_vec_dot(g, d, n) < 0.0;
     return 0;
 }
 
@@ -188,7 +188,7 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     if (nnz > 0) memcpy(rowind, H->rowind, sizeof(int) * (size_t)nnz);
     double *x = w[W_X], *g = w[W_G], *d = w[W_D], *xt = w[W_XT], *gt = w[W_GT], *rhs = w[W_RHS];
 
-    sc_vec_copy(x, z, n);
+    lcem_vec_copy(x, z, n);
     if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
     if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
@@ -206,7 +206,7 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                                     "METIS (Partition module); use 'amd' or 'auto'");
         else
             status = lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_analyze failed: %s",
-                                    sc_chol_status_name(c.status));
+                                    lcem_cholmod_status_name(c.status));
         goto out;
     }
     {
@@ -313,9 +313,9 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
              * from the minimiser of the model along d (or a step of 1e-3 of
              * the length scale where the model has no curvature there) */
             for (int64_t k = 0; k < n; k++) d[k] = -g[k] / (p->mass_lumped ? p->mass_lumped[k] : 1.0);
-            sc_csc_symv(H, hval, d, rhs);
-            double gd = -sc_vec_dot(g, d, n), dhd = sc_vec_dot(d, rhs, n);
-            double a0 = dhd > 0.0 ? gd / dhd : 1e-3 * sc_length_scale(p, x) / fmax(sc_vec_norm_inf(d, n), DBL_MIN);
+            lcem_csc_symv(H, hval, d, rhs);
+            double gd = -lcem_vec_dot(g, d, n), dhd = lcem_vec_dot(d, rhs, n);
+            double a0 = dhd > 0.0 ? gd / dhd : 1e-3 * sc_length_scale(p, x) / fmax(lcem_vec_norm_inf(d, n), DBL_MIN);
             int rc = sc_armijo(p, &ls, x, f, g, d, a0, xt, &ft, gt, &alpha, &nev, err);
             if (rc < 0 && rc != LCEM_FAIL_STALLED) {
                 status = rc;
@@ -337,9 +337,9 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             if (t > 0.0) shifted++;
             if (used_exact) nexact++;
         }
-        double step = alpha * sc_vec_norm(d, n);
-        sc_vec_copy(x, xt, n);
-        sc_vec_copy(g, gt, n);
+        double step = alpha * lcem_vec_norm(d, n);
+        lcem_vec_copy(x, xt, n);
+        lcem_vec_copy(g, gt, n);
         f = ft;
         iter++;
         if ((status = sc_report(p, iter, nev, f, g, step, x)) != 0) break;
@@ -362,7 +362,7 @@ nomem:
     status = lcem_error_set(err, LCEM_ERR_NOMEM, "newton: out of memory (n = %lld)", (long long)n);
 out:
     /* Newton is monotone: the current point is the best one */
-    if (w[W_X] && f < INFINITY) sc_vec_copy(z, w[W_X], n);
+    if (w[W_X] && f < INFINITY) lcem_vec_copy(z, w[W_X], n);
     res->status = status;
     res->iterations = iter;
     res->evaluations = nev;
@@ -371,7 +371,7 @@ out:
     if (status > 0)
         sc_message(res, "newton: %s after %ld iterations (%s ordering; %ld exact, %ld shifted, %ld "
                         "steepest-descent steps, last tau %.1e)",
-                   sc_status_name(status), iter, L ? sc_chol_ordering_name(L->ordering) : "no", nexact, shifted,
+                   lcem_solver_status_name(status), iter, L ? sc_chol_ordering_name(L->ordering) : "no", nexact, shifted,
                    nsteep, tau);
     sc_finish_message(res, "newton", status, iter, err);
     if (started) {

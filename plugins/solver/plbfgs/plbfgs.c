@@ -61,6 +61,7 @@
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
 #include "cholmod_util.h"
+#include "lcem_clock.h"
 #include "linesearch.h"
 
 enum { P_MEMORY, P_REFERENCE, P_REFACTOR, P_ORDERING, P_SUPERNODAL, P_ARMIJO, P_BLAS_THREADS, P_STALL, P_COUNT };
@@ -161,7 +162,7 @@ static int pc_values(precond *pc, const lcem_problem *p, const pl_opts *o, const
     int rc = p->hessian(p->ctx, z, pc->hfull, flags, err);
     (*nh)++;
     if (rc < 0) return rc;
-    if (!sc_vec_finite(pc->hfull, pc->nnz_full))
+    if (!lcem_vec_finite(pc->hfull, pc->nnz_full))
         return lcem_error_set(err, LCEM_FAIL_NONFINITE, "plbfgs: the reference operator has non-finite entries");
     for (int q = 0; q < pc->nnz_full; q++)
         if (pc->keep[q] >= 0) pc->val[pc->keep[q]] = pc->hfull[q];
@@ -216,13 +217,13 @@ static int pc_factor(precond *pc, const lcem_problem *p, lcem_error *err)
         if (last >= pc->colptr[j] && pc->rowind[last] == j) dmean += fabs(pc->val[last]) / (double)pc->n;
     }
     if (!(dmean > 0.0)) dmean = 1.0;
-    double t0 = sc_wall(), tau = 0.0;
+    double t0 = lcem_clock_now(), tau = 0.0;
     for (;;) {
         double beta[2] = {tau * dmean, 0.0};
         if (!cholmod_factorize_p(&pc->A, beta, NULL, 0, pc->L, &pc->c) || pc->c.status < 0)
             return lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_factorize failed: %s",
-                                  sc_chol_status_name(pc->c.status));
-        if (sc_chol_posdef(pc->L, &pc->c)) break;
+                                  lcem_cholmod_status_name(pc->c.status));
+        if (lcem_cholmod_posdef(pc->L, &pc->c)) break;
         tau = tau > 0.0 ? 10.0 * tau : 1e-12;
         if (tau > 1e6)
             return lcem_error_set(err, LCEM_FAIL_LINALG,
@@ -230,7 +231,7 @@ static int pc_factor(precond *pc, const lcem_problem *p, lcem_error *err)
                                   "shifted by 1e6 x its mean diagonal");
     }
     pc->shift = tau * dmean;
-    pc->t_factor = sc_wall() - t0;
+    pc->t_factor = lcem_clock_now() - t0;
     if (tau > 0.0) {
         char msg[160];
         snprintf(msg, sizeof msg, "plbfgs: reference operator shifted by %.1e x its mean diagonal to factor", tau);
@@ -245,8 +246,8 @@ static int pc_solve(precond *pc, const double *b, double *y, lcem_error *err)
     cholmod_dense B = sc_chol_dense_view((size_t)pc->n, (double *)b);
     if (!cholmod_solve2(CHOLMOD_A, pc->L, &B, NULL, &pc->X, NULL, &pc->Y, &pc->E, &pc->c))
         return lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_solve failed: %s",
-                              sc_chol_status_name(pc->c.status));
-    sc_vec_copy(y, pc->X->x, pc->n);
+                              lcem_cholmod_status_name(pc->c.status));
+    lcem_vec_copy(y, pc->X->x, pc->n);
     return 0;
 }
 
@@ -287,21 +288,21 @@ static int two_loop(pairs *m, precond *pc, const double *g, double *d, double *q
                     lcem_error *err)
 {
     int64_t n = pc->n;
-    sc_vec_copy(q, g, n);
+    lcem_vec_copy(q, g, n);
     for (int k = 0; k < m->len; k++) { /* newest to oldest */
         int i = (m->head - k + m->cap) % m->cap;
-        alpha[i] = m->rho[i] * sc_vec_dot(m->s[i], q, n);
-        sc_vec_axpy(q, -alpha[i], m->y[i], n);
+        alpha[i] = m->rho[i] * lcem_vec_dot(m->s[i], q, n);
+        lcem_vec_axpy(q, -alpha[i], m->y[i], n);
     }
     int rc = pc_solve(pc, q, d, err);
     if (rc < 0) return rc;
-    if (m->len > 0) sc_vec_scale(d, m->gamma, n);
+    if (m->len > 0) lcem_vec_scale(d, m->gamma, n);
     for (int k = m->len - 1; k >= 0; k--) { /* oldest to newest */
         int i = (m->head - k + m->cap) % m->cap;
-        double beta = m->rho[i] * sc_vec_dot(m->y[i], d, n);
-        sc_vec_axpy(d, alpha[i] - beta, m->s[i], n);
+        double beta = m->rho[i] * lcem_vec_dot(m->y[i], d, n);
+        lcem_vec_axpy(d, alpha[i] - beta, m->s[i], n);
     }
-    sc_vec_scale(d, -1.0, n);
+    lcem_vec_scale(d, -1.0, n);
     return 0;
 }
 
@@ -341,14 +342,14 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     if (pairs_init(&mem, o->memory, n) || !(alpha = sc_alloc(o->memory))) goto nomem;
     double *x = w[W_X], *g = w[W_G], *d = w[W_D], *xt = w[W_XT], *gt = w[W_GT], *q = w[W_Q];
 
-    sc_vec_copy(x, z, n);
+    lcem_vec_copy(x, z, n);
     if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
     if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
         goto out;
     }
 
-    double t0 = sc_wall();
+    double t0 = lcem_clock_now();
     if ((status = pc_build(&pc, p, o, x, &nh, err)) != 0) goto out;
     sc_chol_start(&pc.c, o->ordering, o->supernodal);
     pc.started = 1;
@@ -360,7 +361,7 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                                     "use 'amd' or 'auto'");
         else
             status = lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_analyze failed: %s",
-                                    sc_chol_status_name(pc.c.status));
+                                    lcem_cholmod_status_name(pc.c.status));
         goto out;
     }
     double lnz = pc.c.lnz, fl = pc.c.fl;
@@ -371,7 +372,7 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                  "plbfgs: %s reference operator: nnz(P) = %d of the Hessian's %d, %s ordering, "
                  "nnz(L) = %.0f, %.3g Mflop, set-up %.2f s (factorisation %.2f s)",
                  o->reference == REF_SCALAR ? "scalar" : "PSD", pc.colptr[n], pc.nnz_full,
-                 sc_chol_ordering_name(pc.L->ordering), lnz, 1e-6 * fl, sc_wall() - t0, pc.t_factor);
+                 sc_chol_ordering_name(pc.L->ordering), lnz, 1e-6 * fl, lcem_clock_now() - t0, pc.t_factor);
         sc_log(p, 0, msg);
     }
 
@@ -396,7 +397,7 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             no_progress = 0;
         }
         if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
-        if (!(sc_vec_dot(g, d, n) < 0.0) || !sc_vec_finite(d, n)) {
+        if (!(lcem_vec_dot(g, d, n) < 0.0) || !lcem_vec_finite(d, n)) {
             mem.len = 0;
             resets++;
             if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
@@ -429,7 +430,7 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
             goto out;
         }
-        double step = a * sc_vec_norm(d, n);
+        double step = a * lcem_vec_norm(d, n);
         /* the new pair s = xt - x, y = gt - g (in d and q, free now; copied
          * into the ring only if kept, so a skipped pair never overwrites the
          * oldest one) */
@@ -438,20 +439,20 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             s[k] = xt[k] - x[k];
             y[k] = gt[k] - g[k];
         }
-        sc_vec_copy(x, xt, n);
-        sc_vec_copy(g, gt, n);
+        lcem_vec_copy(x, xt, n);
+        lcem_vec_copy(g, gt, n);
         f = ft;
-        double sy = sc_vec_dot(s, y, n);
-        if (sy > 1e-12 * sc_vec_norm(s, n) * sc_vec_norm(y, n)) {
+        double sy = lcem_vec_dot(s, y, n);
+        if (sy > 1e-12 * lcem_vec_norm(s, n) * lcem_vec_norm(y, n)) {
             int slot = (mem.head + 1) % mem.cap;
-            sc_vec_copy(mem.s[slot], s, n);
-            sc_vec_copy(mem.y[slot], y, n);
+            lcem_vec_copy(mem.s[slot], s, n);
+            lcem_vec_copy(mem.y[slot], y, n);
             mem.head = slot;
             mem.rho[slot] = 1.0 / sy;
             if (mem.len < mem.cap) mem.len++;
             /* gamma = s.y / y.P^-1 y (xt is free now) */
             if ((status = pc_solve(&pc, y, xt, err)) != 0) goto out;
-            double ypy = sc_vec_dot(y, xt, n);
+            double ypy = lcem_vec_dot(y, xt, n);
             mem.gamma = ypy > 0.0 ? sy / ypy : 1.0;
         } else {
             skipped++;
@@ -482,7 +483,7 @@ nomem:
                             o->memory);
 out:
     /* monotone (Armijo): the current point is the best one */
-    if (w[W_X] && f < INFINITY) sc_vec_copy(z, w[W_X], n);
+    if (w[W_X] && f < INFINITY) lcem_vec_copy(z, w[W_X], n);
     res->status = status;
     res->iterations = iter;
     res->evaluations = nev;
@@ -491,7 +492,7 @@ out:
     if (status > 0)
         sc_message(res, "plbfgs: %s after %ld iterations (%s reference, %ld memory resets, %ld pairs "
                         "skipped, %ld refactorisations)",
-                   sc_status_name(status), iter, o->reference == REF_SCALAR ? "scalar" : "PSD", resets, skipped,
+                   lcem_solver_status_name(status), iter, o->reference == REF_SCALAR ? "scalar" : "PSD", resets, skipped,
                    refactors);
     sc_finish_message(res, "plbfgs", status, iter, err);
     pc_free(&pc);

@@ -1,0 +1,233 @@
+/*
+ * tests/unit/test_util.c - the private helpers of core/util/: clock, dense
+ * vectors, symmetric CSC products, Levenshtein distance, the solver status
+ * table and (when CHOLMOD is built) the CHOLMOD helpers.
+ */
+#include <float.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "lcem_cholmod.h"
+#include "lcem_clock.h"
+#include "lcem_csc.h"
+#include "lcem_levenshtein.h"
+#include "lcem_status.h"
+#include "lcem_vec.h"
+#include "test_util.h"
+
+static void test_clock(void)
+{
+    double t0 = lcem_clock_now(), prev = t0;
+    CHECK(t0 > 0.0);
+    int backwards = 0;
+    for (int k = 0; k < 100000; k++) { /* never decreases */
+        double t = lcem_clock_now();
+        backwards += t < prev;
+        prev = t;
+    }
+    CHECK(backwards == 0);
+    /* a 20 ms sleep advances it by at least 20 ms (a monotonic clock counts
+     * the sleep; an upper bound would test the machine's load, not the clock) */
+    struct timespec d = {.tv_sec = 0, .tv_nsec = 20000000L};
+    double t1 = lcem_clock_now();
+    while (nanosleep(&d, &d) != 0) {}
+    double t2 = lcem_clock_now();
+    CHECK(t2 - t1 >= 0.020 - 1e-6);
+}
+
+static void test_vec(void)
+{
+    const double a[4] = {1.0, -2.0, 3.0, 0.5}, b[4] = {4.0, 1.0, -1.0, 2.0};
+    CHECK(lcem_vec_dot(a, b, 4) == 4.0 - 2.0 - 3.0 + 1.0);
+    CHECK(lcem_vec_dot(a, b, 0) == 0.0);
+    CHECK_REL(lcem_vec_norm(a, 4), sqrt(1.0 + 4.0 + 9.0 + 0.25), 1e-15);
+    CHECK(lcem_vec_norm_inf(a, 4) == 3.0);
+    CHECK(lcem_vec_norm_inf(a, 0) == 0.0);
+    double y[4], w[4];
+    lcem_vec_copy(y, a, 4);
+    CHECK(memcmp(y, a, sizeof y) == 0);
+    lcem_vec_axpy(y, 2.0, b, 4); /* y = a + 2 b */
+    CHECK(y[0] == 9.0 && y[1] == 0.0 && y[2] == 1.0 && y[3] == 4.5);
+    lcem_vec_waxpy(w, a, -1.0, b, 4); /* w = a - b */
+    CHECK(w[0] == -3.0 && w[1] == -3.0 && w[2] == 4.0 && w[3] == -1.5);
+    lcem_vec_waxpy(w, w, 1.0, b, 4); /* in place: back to a */
+    CHECK(memcmp(w, a, sizeof w) == 0);
+    lcem_vec_scale(w, -0.5, 4);
+    CHECK(w[0] == -0.5 && w[1] == 1.0 && w[2] == -1.5 && w[3] == -0.25);
+    lcem_vec_zero(w, 3);
+    CHECK(w[0] == 0.0 && w[1] == 0.0 && w[2] == 0.0 && w[3] == -0.25);
+    CHECK(lcem_vec_finite(a, 4));
+    w[2] = NAN;
+    CHECK(!lcem_vec_finite(w, 4));
+    CHECK(lcem_vec_finite(w, 2)); /* only the first n entries count */
+    w[2] = -INFINITY;
+    CHECK(!lcem_vec_finite(w, 4));
+}
+
+/* A 6 x 6 symmetric matrix with an empty column, a zero diagonal entry and
+ * off-diagonal entries in both triangles, as upper CSC; y = A x against the
+ * dense product. */
+static void test_csc(void)
+{
+    enum { N = 6 };
+    double dense[N][N] = {
+        {4.0, 1.0, 0.0, 0.0, -2.0, 0.0}, {1.0, 3.0, 0.5, 0.0, 0.0, 0.0},
+        {0.0, 0.5, 0.0, 0.0, 1.5, 0.0},  {0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+        {-2.0, 0.0, 1.5, 0.0, 5.0, 0.25}, {0.0, 0.0, 0.0, 0.0, 0.25, 2.0},
+    };
+    int colptr[N + 1], rowind[N * N];
+    double val[N * N];
+    int nz = 0;
+    for (int j = 0; j < N; j++) {
+        colptr[j] = nz;
+        for (int i = 0; i <= j; i++)
+            if (dense[i][j] != 0.0 || (i == j && j == 2)) { /* store A_22 = 0 explicitly */
+                rowind[nz] = i;
+                val[nz++] = dense[i][j];
+            }
+    }
+    colptr[N] = nz;
+    const double x[N] = {1.0, -1.0, 2.0, 7.0, 0.5, -3.0};
+    double y[N] = {99, 99, 99, 99, 99, 99}, y2[N];
+    lcem_csc_symv_raw(N, colptr, rowind, val, x, y);
+    for (int i = 0; i < N; i++) {
+        double ref = 0.0;
+        for (int j = 0; j < N; j++) ref += dense[i][j] * x[j];
+        CHECK_ABS(y[i], ref, 1e-14);
+    }
+    lcem_csc A = {.nrow = N, .ncol = N, .colptr = colptr, .rowind = rowind, .upper = 1};
+    lcem_csc_symv(&A, val, x, y2);
+    CHECK(memcmp(y, y2, sizeof y) == 0);
+    /* n = 0: nothing read or written */
+    int cp0[1] = {0};
+    lcem_csc_symv_raw(0, cp0, NULL, NULL, NULL, NULL);
+}
+
+static void test_levenshtein(void)
+{
+    CHECK(lcem_levenshtein("kitten", "sitting") == 3);
+    CHECK(lcem_levenshtein("sitting", "kitten") == 3);
+    CHECK(lcem_levenshtein("flaw", "lawn") == 2);
+    CHECK(lcem_levenshtein("", "abc") == 3);
+    CHECK(lcem_levenshtein("abc", "") == 3);
+    CHECK(lcem_levenshtein("", "") == 0);
+    CHECK(lcem_levenshtein("newton", "newton") == 0);
+    CHECK(lcem_levenshtein("mu_t", "mut") == 1);
+    CHECK(lcem_levenshtein("lbfgs", "plbfgs") == 1);
+    char longest[LCEM_LEVENSHTEIN_MAX + 2];
+    memset(longest, 'a', sizeof longest);
+    longest[LCEM_LEVENSHTEIN_MAX] = '\0'; /* 63 bytes: computed */
+    CHECK(lcem_levenshtein(longest, "") == LCEM_LEVENSHTEIN_MAX);
+    CHECK(lcem_levenshtein(longest, "b") == LCEM_LEVENSHTEIN_MAX);
+    longest[LCEM_LEVENSHTEIN_MAX] = 'a'; /* 64 bytes: too long */
+    longest[LCEM_LEVENSHTEIN_MAX + 1] = '\0';
+    CHECK(lcem_levenshtein(longest, "a") == SIZE_MAX);
+    CHECK(lcem_levenshtein("a", longest) == SIZE_MAX);
+}
+
+static void test_status(void)
+{
+    size_t n;
+    const lcem_solver_status_info *t = lcem_solver_status_table(&n);
+    CHECK(n == 11);
+    /* every value of the enum has a row, keys and names are unique */
+    const int all[] = {LCEM_RUNNING,        LCEM_CONVERGED_GRAD, LCEM_CONVERGED_ENERGY, LCEM_STOP_MAXITER,
+                       LCEM_STOP_MAXEVAL,   LCEM_STOP_TIME,      LCEM_STOP_INTERRUPTED, LCEM_FAIL_STALLED,
+                       LCEM_FAIL_NONFINITE, LCEM_FAIL_LINALG,    LCEM_FAIL_BACKEND};
+    for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) CHECK(lcem_solver_status_find(all[k]) != NULL);
+    for (size_t i = 0; i < n; i++)
+        for (size_t j = i + 1; j < n; j++) {
+            CHECK(t[i].status != t[j].status);
+            CHECK(strcmp(t[i].key, t[j].key) != 0);
+            CHECK(strcmp(t[i].name, t[j].name) != 0);
+        }
+    /* the keys are an output format (docs/json.md, tests/scenarios): fixed */
+    CHECK(strcmp(lcem_solver_status_key(LCEM_CONVERGED_GRAD), "converged-gradient") == 0);
+    CHECK(strcmp(lcem_solver_status_key(LCEM_STOP_TIME), "max-time") == 0);
+    CHECK(strcmp(lcem_solver_status_key(LCEM_FAIL_STALLED), "failed-stalled") == 0);
+    CHECK(strcmp(lcem_solver_status_name(LCEM_CONVERGED_GRAD), "converged (gradient)") == 0);
+    CHECK(strcmp(lcem_solver_status_name(LCEM_FAIL_BACKEND), "backend library failure") == 0);
+    /* outside the table: errors fail, unknown positive codes are stops */
+    CHECK(strcmp(lcem_solver_status_key(LCEM_ERR_INVALID), "failed") == 0);
+    CHECK(strcmp(lcem_solver_status_name(LCEM_ERR_INVALID), "failed") == 0);
+    CHECK(strcmp(lcem_solver_status_key(99), "unknown") == 0);
+    CHECK(strcmp(lcem_solver_status_name(99), "stopped") == 0);
+    CHECK(lcem_solver_status_find(-99) == NULL);
+}
+
+#if defined(CHOLMOD_OK)
+/* Factor the 3 x 3 tridiagonal matrix [d -1 0; -1 d -1; 0 -1 d] (positive
+ * definite for d > sqrt 2) with the given factor kind; return posdef. */
+static int factor_posdef(double d, int supernodal, int final_ll, int *status)
+{
+    cholmod_common c;
+    cholmod_start(&c);
+    c.print = 0;
+    c.error_handler = NULL;
+    c.supernodal = supernodal ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL;
+    c.final_ll = final_ll;
+    c.nmethods = 1;
+    c.method[0].ordering = CHOLMOD_NATURAL;
+    int colptr[4] = {0, 1, 3, 5}, rowind[5] = {0, 0, 1, 1, 2};
+    double val[5] = {d, -1.0, d, -1.0, d};
+    cholmod_sparse A = {0};
+    A.nrow = A.ncol = 3;
+    A.nzmax = 5;
+    A.p = colptr;
+    A.i = rowind;
+    A.x = val;
+    A.stype = 1;
+    A.itype = CHOLMOD_INT;
+    A.xtype = CHOLMOD_REAL;
+    A.dtype = CHOLMOD_DOUBLE;
+    A.sorted = A.packed = 1;
+    cholmod_factor *L = cholmod_analyze(&A, &c);
+    int pd = -1;
+    if (L && cholmod_factorize(&A, L, &c)) {
+        CHECK(L->is_super == (supernodal != 0));
+        if (!supernodal) CHECK(L->is_ll == (final_ll != 0));
+        pd = lcem_cholmod_posdef(L, &c);
+    }
+    *status = c.status;
+    cholmod_free_factor(&L, &c);
+    cholmod_finish(&c);
+    return pd;
+}
+
+static void test_cholmod(void)
+{
+    CHECK(strcmp(lcem_cholmod_status_name(CHOLMOD_OK), "ok") == 0);
+    CHECK(strcmp(lcem_cholmod_status_name(CHOLMOD_NOT_POSDEF), "not positive definite") == 0);
+    CHECK(strcmp(lcem_cholmod_status_name(CHOLMOD_OUT_OF_MEMORY), "out of memory") == 0);
+    CHECK(strcmp(lcem_cholmod_status_name(12345), "unknown status") == 0);
+    int st;
+    for (int super = 0; super <= 1; super++) {
+        CHECK(factor_posdef(2.0, super, 1, &st) == 1);
+        CHECK(st == CHOLMOD_OK);
+        CHECK(factor_posdef(0.5, super, 1, &st) == 0); /* eigenvalue 0.5 - sqrt 2 < 0 */
+    }
+    /* simplicial LDL': CHOLMOD factors the indefinite matrix without
+     * complaint; only the pivot test sees the negative D_jj */
+    CHECK(factor_posdef(2.0, 0, 0, &st) == 1);
+    CHECK(factor_posdef(0.5, 0, 0, &st) == 0); /* D = 0.5, -1.5, 7/6 */
+    CHECK(st != CHOLMOD_NOT_POSDEF);
+}
+#endif
+
+int main(void)
+{
+    test_clock();
+    test_vec();
+    test_csc();
+    test_levenshtein();
+    test_status();
+#if defined(CHOLMOD_OK)
+    test_cholmod();
+#else
+    fprintf(stderr, "test_util: built without CHOLMOD, its helpers not tested\n");
+#endif
+    return test_summary("test_util");
+}
