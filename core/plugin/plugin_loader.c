@@ -21,158 +21,6 @@
 #define PATH_MAX 4096
 #endif
 
-/* ---- schema ------------------------------------------------------------- */
-
-int lcem_enum_count(const char *choices)
-{
-    if (!choices || !*choices) return 0;
-    int n = 1;
-    for (const char *p = choices; *p; p++)
-        if (*p == '|') n++;
-    return n;
-}
-
-int lcem_enum_name(const char *choices, int k, char *buf, size_t size)
-{
-    if (!choices || k < 0 || size == 0) return 0;
-    const char *p = choices;
-    for (int i = 0; i < k; i++) {
-        p = strchr(p, '|');
-        if (!p) return 0;
-        p++;
-    }
-    size_t len = strcspn(p, "|");
-    if (len >= size) len = size - 1;
-    memcpy(buf, p, len);
-    buf[len] = '\0';
-    return 1;
-}
-
-static int valid_ident(const char *s)
-{
-    if (!s || !*s) return 0;
-    if (!(s[0] == '_' || (s[0] >= 'a' && s[0] <= 'z') || (s[0] >= 'A' && s[0] <= 'Z'))) return 0;
-    for (const char *p = s; *p; p++) {
-        char c = *p;
-        if (!(c == '_' || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9')))
-            return 0;
-    }
-    return 1;
-}
-
-static int in_range(double v, const lcem_param_spec *p)
-{
-    if (p->flags & LCEM_PARAM_MIN_OPEN) {
-        if (!(v > p->min)) return 0;
-    } else if (!(v >= p->min)) {
-        return 0;
-    }
-    if (p->flags & LCEM_PARAM_MAX_OPEN) {
-        if (!(v < p->max)) return 0;
-    } else if (!(v <= p->max)) {
-        return 0;
-    }
-    return 1;
-}
-
-int lcem_schema_check(const lcem_param_spec *params, size_t n, const char *owner, lcem_error *err)
-{
-    if (n > 0 && !params)
-        return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: n_params = %zu but params is NULL", owner, n);
-    for (size_t k = 0; k < n; k++) {
-        const lcem_param_spec *p = &params[k];
-        if (!valid_ident(p->key))
-            return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                  "%s: parameter %zu has an invalid key '%s' (want [A-Za-z_][A-Za-z0-9_]*)",
-                                  owner, k, p->key ? p->key : "(null)");
-        for (size_t j = 0; j < k; j++)
-            if (strcmp(params[j].key, p->key) == 0)
-                return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                      "%s: parameter '%s' declared twice (entries %zu and %zu)", owner,
-                                      p->key, j, k);
-        int required = (p->flags & LCEM_PARAM_REQUIRED) != 0;
-        if ((p->flags & LCEM_PARAM_UNIT_VEC) && p->type != LCEM_PARAM_FIELD2)
-            return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameter '%s': UNIT_VEC on a non-FIELD2 parameter",
-                                  owner, p->key);
-        if (p->flags & ~(unsigned)(LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN | LCEM_PARAM_REQUIRED |
-                                   LCEM_PARAM_UNIT_VEC))
-            return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameter '%s': unknown flags 0x%x", owner,
-                                  p->key, p->flags);
-        switch (p->type) {
-        case LCEM_PARAM_REAL:
-        case LCEM_PARAM_INT:
-            if (isnan(p->min) || isnan(p->max) || p->min > p->max)
-                return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameter '%s': bad range [%g, %g]", owner,
-                                      p->key, p->min, p->max);
-            if (p->type == LCEM_PARAM_INT &&
-                ((isfinite(p->min) && p->min != floor(p->min)) || (isfinite(p->max) && p->max != floor(p->max))))
-                return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                      "%s: parameter '%s': integer range [%g, %g] has non-integral bounds", owner,
-                                      p->key, p->min, p->max);
-            if (!required) {
-                if (!isfinite(p->def))
-                    return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameter '%s': default %g is not finite",
-                                          owner, p->key, p->def);
-                if (p->type == LCEM_PARAM_INT && p->def != floor(p->def))
-                    return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                          "%s: parameter '%s': integer default %g is not an integer", owner,
-                                          p->key, p->def);
-                if (!in_range(p->def, p))
-                    return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                          "%s: parameter '%s': default %g outside its range %s%g, %g%s", owner,
-                                          p->key, p->def, (p->flags & LCEM_PARAM_MIN_OPEN) ? "(" : "[", p->min,
-                                          p->max, (p->flags & LCEM_PARAM_MAX_OPEN) ? ")" : "]");
-            }
-            break;
-        case LCEM_PARAM_BOOL:
-            if (!required && p->def != 0.0 && p->def != 1.0)
-                return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameter '%s': boolean default %g is not 0 or 1",
-                                      owner, p->key, p->def);
-            break;
-        case LCEM_PARAM_ENUM: {
-            int nc = lcem_enum_count(p->choices);
-            if (nc == 0)
-                return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameter '%s': enum without choices", owner,
-                                      p->key);
-            char a[128], b[128];
-            for (int i = 0; i < nc; i++) {
-                lcem_enum_name(p->choices, i, a, sizeof a);
-                if (!a[0])
-                    return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameter '%s': empty choice in \"%s\"",
-                                          owner, p->key, p->choices);
-                for (int j = 0; j < i; j++) {
-                    lcem_enum_name(p->choices, j, b, sizeof b);
-                    if (strcmp(a, b) == 0)
-                        return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                              "%s: parameter '%s': choice '%s' listed twice in \"%s\"", owner,
-                                              p->key, a, p->choices);
-                }
-            }
-            if (!required && (p->def != floor(p->def) || p->def < 0 || p->def >= nc))
-                return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                      "%s: parameter '%s': default choice index %g not in 0..%d", owner, p->key,
-                                      p->def, nc - 1);
-            break;
-        }
-        case LCEM_PARAM_FIELD2:
-            if (!required) {
-                if (!isfinite(p->def_vec[0]) || !isfinite(p->def_vec[1]))
-                    return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameter '%s': default {%g, %g} not finite",
-                                          owner, p->key, p->def_vec[0], p->def_vec[1]);
-                if ((p->flags & LCEM_PARAM_UNIT_VEC) && p->def_vec[0] == 0.0 && p->def_vec[1] == 0.0)
-                    return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                          "%s: parameter '%s': unit-vector default is the zero vector", owner,
-                                          p->key);
-            }
-            break;
-        default:
-            return lcem_error_set(err, LCEM_ERR_PLUGIN, "%s: parameter '%s': unknown type %d", owner, p->key,
-                                  (int)p->type);
-        }
-    }
-    return 0;
-}
-
 /* ---- loading one file --------------------------------------------------- */
 
 const char *lcem_plugin_kind_noun(lcem_plugin_kind kind)
@@ -200,6 +48,31 @@ static int valid_name(const char *s)
  * required op.  Later fields are optional and read as zero when absent. */
 #define ENERGY_OPS_MIN (offsetof(lcem_energy_ops, eval) + sizeof(void *))
 #define SOLVER_OPS_MIN (offsetof(lcem_solver_ops, minimize) + sizeof(void *))
+
+/* The required ops and the declared fields of an energy descriptor. */
+static int check_energy_ops(const lcem_energy_ops *o, const char *path, lcem_error *err)
+{
+    const char *missing = !o->create ? "create" : !o->destroy ? "destroy" : !o->eval ? "eval" : NULL;
+    if (missing) return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: required op '%s' is NULL", path, missing);
+    if (o->n_fields > 0 && (!o->fields || !o->eval_fields))
+        return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: declares %zu output fields but %s is NULL", path,
+                              o->n_fields, !o->fields ? "fields" : "eval_fields");
+    if (o->inputs & ~(unsigned)(LCEM_IN_DIFF_MASK | LCEM_IN_EIG))
+        return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: unknown input bits 0x%x (energy ABI %u)", path,
+                              o->inputs & ~(unsigned)(LCEM_IN_DIFF_MASK | LCEM_IN_EIG), LCEM_ENERGY_ABI_VERSION);
+    for (size_t k = 0; k < o->n_fields; k++)
+        if (!lcem_ident_valid(o->fields[k].name) || o->fields[k].ncomp < 1 || o->fields[k].ncomp > 9)
+            return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: output field %zu ('%s', %d components) is invalid",
+                                  path, k, o->fields[k].name ? o->fields[k].name : "(null)", o->fields[k].ncomp);
+    return 0;
+}
+
+static int check_solver_ops(const lcem_solver_ops *o, const char *path, lcem_error *err)
+{
+    const char *missing = !o->create ? "create" : !o->destroy ? "destroy" : !o->minimize ? "minimize" : NULL;
+    if (missing) return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: required op '%s' is NULL", path, missing);
+    return 0;
+}
 
 int lcem_plugin_open(const char *path, lcem_plugin_kind kind, lcem_plugin_handle *h, lcem_error *err)
 {
@@ -264,43 +137,16 @@ int lcem_plugin_open(const char *path, lcem_plugin_kind kind, lcem_plugin_handle
     memcpy(dst, info->ops, ncopy); /* the rest stays zero: optional ops absent */
 
     char owner[PATH_MAX + 64];
-    const char *name;
-    const lcem_param_spec *params;
-    size_t n_params;
-    if (kind == LCEM_PLUGIN_ENERGY) {
-        const lcem_energy_ops *o = &h->energy;
-        name = o->name;
-        params = o->params;
-        n_params = o->n_params;
-        const char *missing = !o->create ? "create" : !o->destroy ? "destroy" : !o->eval ? "eval" : NULL;
-        if (missing)
-            return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: required op '%s' is NULL", path, missing);
-        if (o->n_fields > 0 && (!o->fields || !o->eval_fields))
-            return lcem_error_set(err, LCEM_ERR_PLUGIN,
-                                  "plugin %s: declares %zu output fields but %s is NULL", path, o->n_fields,
-                                  !o->fields ? "fields" : "eval_fields");
-        if (o->inputs & ~(unsigned)(LCEM_IN_DIFF_MASK | LCEM_IN_EIG))
-            return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: unknown input bits 0x%x (energy ABI %u)",
-                                  path, o->inputs & ~(unsigned)(LCEM_IN_DIFF_MASK | LCEM_IN_EIG), want_abi);
-        for (size_t k = 0; k < o->n_fields; k++)
-            if (!valid_ident(o->fields[k].name) || o->fields[k].ncomp < 1 || o->fields[k].ncomp > 9)
-                return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: output field %zu ('%s', %d components) is invalid",
-                                      path, k, o->fields[k].name ? o->fields[k].name : "(null)",
-                                      o->fields[k].ncomp);
-    } else {
-        const lcem_solver_ops *o = &h->solver;
-        name = o->name;
-        params = o->params;
-        n_params = o->n_params;
-        const char *missing = !o->create ? "create" : !o->destroy ? "destroy" : !o->minimize ? "minimize" : NULL;
-        if (missing)
-            return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: required op '%s' is NULL", path, missing);
-    }
+    const char *name = kind == LCEM_PLUGIN_ENERGY ? h->energy.name : h->solver.name;
+    const lcem_param_spec *params = kind == LCEM_PLUGIN_ENERGY ? h->energy.params : h->solver.params;
+    size_t n_params = kind == LCEM_PLUGIN_ENERGY ? h->energy.n_params : h->solver.n_params;
+    int rc = kind == LCEM_PLUGIN_ENERGY ? check_energy_ops(&h->energy, path, err) : check_solver_ops(&h->solver, path, err);
+    if (rc) return rc;
     if (!valid_name(name))
         return lcem_error_set(err, LCEM_ERR_PLUGIN, "plugin %s: invalid name '%s' (want non-empty [A-Za-z0-9_-]*)",
                               path, name ? name : "(null)");
     snprintf(owner, sizeof owner, "plugin %s (%s '%s')", path, kind_word(kind), name);
-    int rc = lcem_schema_check(params, n_params, owner, err);
+    rc = lcem_schema_check(params, n_params, owner, err);
     if (rc) return rc;
 
     h->kind = kind;

@@ -1,0 +1,268 @@
+/*
+ * core/lua/lua_solve.c - scene:solve.
+ *
+ *   scene:solve{ backend = "lbfgs", options = { backend params },
+ *                gtol = 1e-8, ftol = 0, max_iter = 0, max_evals = 0,
+ *                max_time = 0, history = "file.csv", name = "stage 1",
+ *                progress = not --quiet, levels = scene's levels,
+ *                coarse_gtol = gtol }
+ *       -> { status = "converged-gradient" | ..., code, iterations,
+ *            evaluations, hessians, wall_time, gnorm, admissible,
+ *            energy = { total, terms = { label = J } }, message, stage,
+ *            total_iterations, total_evaluations, total_hessians,
+ *            levels = { { cells = {nx, ny}, status, iterations, evaluations,
+ *                         hessians, gtol, wall_time, energy }, ... } }
+ *       levels = N > 1: coarse-to-fine continuation.  The same problem (the
+ *       terms with their current parameters and enabled flags, the current
+ *       edge curves, pinning) is solved first on cells / 2^(N-1), starting
+ *       from the quasi-interpolant of the current surface, then on each
+ *       finer mesh from the exact refinement of the coarser result (the
+ *       box-spline surface is unchanged: core/refine.h), with the
+ *       constraints re-imposed, and last on the scene's own mesh.  Same
+ *       backend, options, ftol, max_iter, max_evals on every level, and
+ *       gtol on the last; the coarse levels stop at coarse_gtol (default
+ *       gtol): a coarse solution is only a starting point, and the fine
+ *       mesh's minimiser differs from it by the discretisation error, so
+ *       converging it beyond that buys nothing on the final level;
+ *       max_time is the budget of all levels (once spent, the remaining
+ *       levels are "skipped", the refined point is the result and the
+ *       status is "max-time").  cells must be divisible by 2^(N-1) and the
+ *       reference flat.  history, progress and checkpoints are of the final
+ *       level only; iterations/evaluations/hessians are the final level's,
+ *       the total_* sums over all levels, wall_time the whole call.  Without
+ *       continuation `levels` has one entry.  Ignored under `lcem check` and
+ *       when --restart resumes this stage (the checkpoint is the final mesh).
+ *       A backend failure (status "failed-...") is returned, not raised; a
+ *       failure of lcem itself (a callback error, bad constraints) raises.
+ *       Under `lcem check` it runs lcem_scene_check instead (status
+ *       "checked", bad = number of failed comparisons).
+ *
+ * The keys and their ranges are the core's lcem_solve_schema.
+ */
+#ifndef _GNU_SOURCE
+#define _GNU_SOURCE
+#endif
+#include "lua/lua_binding.h"
+
+#include "plugin/plugin_loader.h"
+#include "solve/check.h"
+#include "solve/solve.h"
+
+#include <lauxlib.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
+{
+    lua_createtable(L, 0, 12);
+    lua_pushstring(L, r->status);
+    lua_setfield(L, -2, "status");
+    lua_pushinteger(L, r->code);
+    lua_setfield(L, -2, "code");
+    lua_pushinteger(L, r->iterations);
+    lua_setfield(L, -2, "iterations");
+    lua_pushinteger(L, r->evaluations);
+    lua_setfield(L, -2, "evaluations");
+    lua_pushinteger(L, r->hessians);
+    lua_setfield(L, -2, "hessians");
+    lua_pushnumber(L, r->wall_time);
+    lua_setfield(L, -2, "wall_time");
+    lua_pushnumber(L, r->energy.gnorm);
+    lua_setfield(L, -2, "gnorm");
+    lua_pushboolean(L, r->energy.admissible);
+    lua_setfield(L, -2, "admissible");
+    lua_pushstring(L, r->message);
+    lua_setfield(L, -2, "message");
+    lua_pushstring(L, r->stage);
+    lua_setfield(L, -2, "stage");
+    lua_pushstring(L, r->backend);
+    lua_setfield(L, -2, "backend");
+    if (strcmp(r->status, "checked") == 0) {
+        lua_pushinteger(L, r->check_bad);
+        lua_setfield(L, -2, "bad");
+    }
+    lua_pushvalue(L, energy_idx);
+    lua_setfield(L, -2, "energy");
+    lua_pushinteger(L, r->total_iterations);
+    lua_setfield(L, -2, "total_iterations");
+    lua_pushinteger(L, r->total_evaluations);
+    lua_setfield(L, -2, "total_evaluations");
+    lua_pushinteger(L, r->total_hessians);
+    lua_setfield(L, -2, "total_hessians");
+    lua_createtable(L, r->n_levels, 0);
+    for (int k = 0; k < r->n_levels; k++) {
+        const lcem_rec_level *lv = &r->level[k];
+        lua_createtable(L, 0, 8);
+        lua_createtable(L, 2, 0);
+        lua_pushinteger(L, lv->cells[0]);
+        lua_rawseti(L, -2, 1);
+        lua_pushinteger(L, lv->cells[1]);
+        lua_rawseti(L, -2, 2);
+        lua_setfield(L, -2, "cells");
+        lua_pushstring(L, lv->status);
+        lua_setfield(L, -2, "status");
+        lua_pushinteger(L, lv->iterations);
+        lua_setfield(L, -2, "iterations");
+        lua_pushinteger(L, lv->evaluations);
+        lua_setfield(L, -2, "evaluations");
+        lua_pushinteger(L, lv->hessians);
+        lua_setfield(L, -2, "hessians");
+        lua_pushnumber(L, lv->gtol);
+        lua_setfield(L, -2, "gtol");
+        lua_pushnumber(L, lv->wall_time);
+        lua_setfield(L, -2, "wall_time");
+        lua_pushnumber(L, lv->energy);
+        lua_setfield(L, -2, "energy");
+        lua_rawseti(L, -2, k + 1);
+    }
+    lua_setfield(L, -2, "levels");
+}
+
+/* A line for the host (a warning, or info under progress). */
+static void say(lcem_lua_host *host, const char *stage, int level, const char *fmt, ...) LCEM_PRINTF(4, 5);
+static void say(lcem_lua_host *host, const char *stage, int level, const char *fmt, ...)
+{
+    if (!host->events) return;
+    char text[LCEM_ERROR_MSG_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    host->events(host->events_ud, &(lcem_event){.kind = LCEM_EVENT_LOG, .stage = stage, .level = level, .text = text});
+}
+
+/* Push the energy at the scene's configuration and the result table of
+ * record entry ri; returns 1 (the result on the stack). */
+static int push_outcome(lua_State *L, lcem_lua_scene *sc, size_t ri, const lcem_eval_result *ev)
+{
+    lcem_rec_solve *r = &sc->host->record.solves[ri];
+    lcem_lua_push_energy(L, sc, ev, &r->energy);
+    push_result(L, r, lua_gettop(L));
+    return 1;
+}
+
+/* `lcem check`: a Taylor test of every term instead of a solve. */
+static int check_stage(lua_State *L, lcem_lua_scene *sc, size_t ri, const char *at)
+{
+    lcem_lua_host *host = sc->host;
+    lcem_error err;
+    lcem_error_clear(&err);
+    lcem_check_result cr;
+    int bad = 0;
+    int rc = lcem_scene_check(sc->s, &cr, &bad, &err);
+    lcem_rec_solve *r = &host->record.solves[ri];
+    r->check_bad = bad;
+    host->n_check_bad += bad;
+    r->wall_time = cr.wall_time;
+    if (rc < 0) {
+        lcem_record_solve_failed(r, rc, "failed", err.msg);
+        return RAISE_AT(L, at, "scene:solve (check): %s", err.msg);
+    }
+    if (host->check_report)
+        for (int t = 0; t < cr.nterms; t++) host->check_report(host->events_ud, &cr, t);
+    snprintf(r->status, sizeof r->status, "checked");
+    r->n_levels = 1;
+    r->level[0] = (lcem_rec_level){.cells = {sc->opts.cells[0], sc->opts.cells[1]}, .status = "checked", .gtol = r->gtol};
+    snprintf(r->message, sizeof r->message, "%d bad comparison%s", bad, bad == 1 ? "" : "s");
+    lcem_eval_result ev;
+    if (lcem_scene_evaluate(sc->s, &ev, NULL, &err)) return RAISE_AT(L, at, "scene:solve (check): %s", err.msg);
+    return push_outcome(L, sc, ri, &ev);
+}
+
+/* The solve options from the table at 2: the core's schema (params pushed
+ * at 3), the backend's (at 5); raises on bad input. */
+static void read_options(lua_State *L, lcem_lua_scene *sc, lcem_solve_opts *so, char stage[128], const char *at)
+{
+    lcem_lua_host *host = sc->host;
+    lcem_lua_params *sp = lcem_lua_params_new(L, lcem_solve_schema, LCEM_SOLVE_NKEYS, "scene:solve"); /* 3 */
+    lcem_lua_params_read(L, sp, 2, NULL, 0, at);
+    const char *backend = sp->values[LCEM_SOLVE_BACKEND].s;
+    const lcem_solver_ops *ops;
+    lcem_error err;
+    lcem_error_clear(&err);
+    if (lcem_registry_solver(host->registry, backend, &ops, &err)) RAISE_AT(L, at, "scene:solve: %s", err.msg);
+    if (ops->n_params > 32) RAISE_AT(L, at, "scene:solve: backend '%s' has more than 32 parameters", backend);
+    char owner[LCEM_LUA_OWNER_MAX];
+    snprintf(owner, sizeof owner, "backend '%s' options", ops->name);
+    lua_getfield(L, 2, "options"); /* 4 */
+    lcem_lua_params *p = lcem_lua_params_new(L, ops->params, ops->n_params, owner); /* 5 */
+    lcem_lua_params_read(L, p, 4, NULL, 1, at);
+    double c[2] = {0.5 * sc->opts.size[0], 0.5 * sc->opts.size[1]};
+    if (lcem_lua_params_bind(p, L, c, &err)) RAISE_AT(L, at, "scene:solve: %s", err.msg);
+    *so = (lcem_solve_opts){.backend = ops, .backend_values = p->values};
+    lcem_solve_opts_set(so, sp->values, sp->given);
+    so->history_csv = sp->values[LCEM_SOLVE_HISTORY].s;
+    so->progress = sp->values[LCEM_SOLVE_PROGRESS].i && !host->quiet;
+    const char *name = sp->values[LCEM_SOLVE_NAME].s;
+    if (name)
+        snprintf(stage, 128, "%s", name);
+    else
+        snprintf(stage, 128, "stage %zu", host->record.n_solves + 1);
+    so->stage_name = stage;
+    so->checkpoint = host->checkpoint_every > 0 ? host->checkpoint : NULL;
+    so->checkpoint_every = host->checkpoint_every;
+    so->restart = host->restart && !host->restarted ? host->restart : NULL;
+    so->events = host->events;
+    so->events_ud = host->events_ud;
+    so->stop = &host->interrupted;
+}
+
+/* The level a SIGINT stopped, for the message (" (level 30x12)" or ""). */
+static void interrupted_level(const lcem_solve_result *res, char *buf, size_t size)
+{
+    buf[0] = '\0';
+    for (int k = 0; k + 1 < res->n_levels; k++)
+        if (res->level[k].status == LCEM_STOP_INTERRUPTED)
+            snprintf(buf, size, " (level %dx%d)", res->level[k].cells[0], res->level[k].cells[1]);
+}
+
+int lcem_lua_scene_solve(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    lcem_lua_host *host = sc->host;
+    char at[LCEM_LUA_WHERE_MAX], val[64], stage[128];
+    lcem_lua_where(L, 1, at, sizeof at);
+    if (lua_type(L, 2) != LUA_TTABLE)
+        return RAISE_AT(L, at, "scene:solve: expects a table { backend = \"...\", gtol = ..., ... }, got %s",
+                        lcem_lua_describe(L, 2, val, sizeof val));
+    lua_settop(L, 2);
+    lcem_solve_opts so;
+    read_options(L, sc, &so, stage, at);
+    so.origin = at;
+    int nlev = so.levels > 0 ? so.levels : sc->opts.levels;
+    if (!host->check_mode) lcem_lua_check_levels(L, nlev, sc->opts.cells, sc->curved, "scene:solve", at);
+    lcem_error err;
+    lcem_error_clear(&err);
+    int ri;
+    if (lcem_record_add_solve(&host->record, sc->record, stage, &so, &ri, &err)) return luaL_error(L, "lcem: %s", err.msg);
+    if (host->check_mode) return check_stage(L, sc, (size_t)ri, at);
+
+    lcem_lua_scene_set_thread(L, sc, 1); /* the clones of the levels call the field functions again */
+    lcem_solve_result res;
+    host->running = sc->s;
+    int rc = lcem_scene_solve(sc->s, &so, &res, &err);
+    host->running = NULL;
+    if (res.restarted) host->restarted = 1;
+    lcem_rec_solve *r = &host->record.solves[ri];
+    if (rc < 0 && rc >= LCEM_ERR_INTERNAL) { /* an lcem error, not a backend status */
+        lcem_record_solve_failed(r, rc, host->interrupted ? "interrupted" : "failed", err.msg);
+        if (host->interrupted) return RAISE_AT(L, at, "%s during '%s'", LCEM_LUA_INTERRUPTED_MSG, stage);
+        return RAISE_AT(L, at, "scene:solve '%s' (%s): %s", stage, so.backend->name, err.msg);
+    }
+    int status = host->interrupted ? LCEM_STOP_INTERRUPTED : rc;
+    lcem_record_solve_result(r, sc->s, status, &res, rc < 0 ? err.msg : "");
+    push_outcome(L, sc, (size_t)ri, &res.energy);
+    lua_pushinteger(L, res.inadmissible); /* trial points the backend backed off from */
+    lua_setfield(L, -2, "inadmissible");
+    if (host->interrupted) {
+        char lv[64];
+        interrupted_level(&res, lv, sizeof lv);
+        return RAISE_AT(L, at, "%s during '%s'%s", LCEM_LUA_INTERRUPTED_MSG, stage, lv);
+    }
+    if (status < 0)
+        say(host, stage, 1, "%s: stage '%s' (%s) ended %s%s%s", at, stage, so.backend->name, r->status,
+            r->message[0] ? ": " : "", r->message);
+    return 1;
+}
