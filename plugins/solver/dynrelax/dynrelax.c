@@ -27,6 +27,7 @@
  * zeroes the velocities, halves the step's safety factor and re-estimates
  * lambda_max at the last accepted point.  docs/backends.md has the details.
  */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -34,7 +35,13 @@
 
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
-#include "linesearch.h"
+#include "lcem_status.h"
+#include "lcem_vec.h"
+#include "bk_mass.h"
+#include "bk_problem.h"
+#include "bk_result.h"
+#include "bk_spectrum.h"
+#include "bk_stiffness.h"
 
 enum {
     P_MASS,
@@ -106,7 +113,7 @@ static int dr_create(void **state, const lcem_param_value *v, lcem_error *err)
     o->damping_every = (long)v[P_DAMPING_EVERY].i;
     o->energy_tol = v[P_ENERGY_TOL].r;
     o->cg_tol = v[P_CG_TOL].r;
-    if (o->consistent && o->estimate == SC_EST_GERSHGORIN) {
+    if (o->consistent && o->estimate == BK_EST_GERSHGORIN) {
         free(o);
         return lcem_error_set(err, LCEM_ERR_INVALID,
                               "estimate = 'gershgorin' bounds M^-1 K only for the lumped mass; "
@@ -127,15 +134,15 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     int64_t n = p->n;
     long nev = 0, nh = 0, iter = 0, nrej = 0, rej_since_refresh = 0;
     double *w[W_COUNT] = {0};
-    sc_mass mass = {0};
-    sc_stiff st = {0};
+    bk_mass mass = {0};
+    bk_stiff st = {0};
     int status = 0;
     double f = INFINITY, fb = INFINITY, lam = 0.0, dt = 0.0, eta = 0.0;
 
-    sc_res_init(res);
+    bk_res_init(res);
 
     for (int k = 0; k < W_COUNT; k++)
-        if (!(w[k] = sc_alloc(k == W_POW ? 4 * n : n))) {
+        if (!(w[k] = bk_alloc(k == W_POW ? 4 * n : n))) {
             status = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory (n = %lld)", (long long)n);
             goto out;
         }
@@ -144,22 +151,22 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     double *kv = w[W_KV];
 
     lcem_vec_copy(x, z, n);
-    if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
+    if ((status = bk_start(p, x, &f, g, &nev, err)) != 0) goto out;
     lcem_vec_copy(xb, x, n);
     fb = f;
-    if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
+    if ((status = bk_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
         goto out;
     }
-    if ((status = sc_mass_init(&mass, p, o->consistent, o->cg_tol, err)) != 0) goto out;
+    if ((status = bk_mass_init(&mass, p, o->consistent, o->cg_tol, err)) != 0) goto out;
     int have_h = p->hess_pattern && p->hessian;
-    if ((status = sc_stiff_init(&st, p, o->estimate == SC_EST_GERSHGORIN ? 1 : have_h, &nev, &nh,
+    if ((status = bk_stiff_init(&st, p, o->estimate == BK_EST_GERSHGORIN ? 1 : have_h, &nev, &nh,
                                 err)) != 0)
         goto out;
 
     /* stability limit and the first damping estimate, at the start */
-    if ((status = sc_stiff_at(&st, x, g, err)) != 0) goto out;
-    if ((status = sc_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_POW], &lam, err)) != 0)
+    if ((status = bk_stiff_at(&st, x, g, err)) != 0) goto out;
+    if ((status = bk_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_POW], &lam, err)) != 0)
         goto out;
     double safety = o->safety;
     dt = safety * 2.0 / sqrt(lam);
@@ -168,34 +175,34 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
          * omega_min (the start is overdamped until the secant estimate of the
          * displacement takes over) */
         double rq;
-        if ((status = sc_mass_solve(&mass, g, a, err)) != 0) goto out;
-        if ((status = sc_rayleigh(&st, &mass, a, kv, &rq, err)) != 0) goto out;
+        if ((status = bk_mass_solve(&mass, g, a, err)) != 0) goto out;
+        if ((status = bk_rayleigh(&st, &mass, a, kv, &rq, err)) != 0) goto out;
         double om2 = rq > 0.0 ? fmin(rq, lam) : 1e-4 * lam;
         eta = o->damping_factor * 2.0 * sqrt(om2);
     }
     lcem_vec_copy(xs, x, n);
     lcem_vec_copy(gs, g, n);
-    if ((status = sc_mass_solve(&mass, g, a, err)) != 0) goto out;
+    if ((status = bk_mass_solve(&mass, g, a, err)) != 0) goto out;
     for (int64_t k = 0; k < n; k++) v[k] = -0.5 * dt * a[k]; /* from rest: v_{1/2} */
     /* references of the rejection tests: the energy at the last state of
      * rest, and the running minimum of the leapfrog energy */
     const double f_start = f;
-    double f_rest = f, Emin = f, KEprev = 0.5 * sc_mass_norm2(&mass, v);
+    double f_rest = f, Emin = f, KEprev = 0.5 * bk_mass_norm2(&mass, v);
 
     for (;;) {
         double ft, E = 0.0, KE = 0.0;
         const char *why = NULL;
         lcem_vec_waxpy(xt, x, dt, v, n);
-        if ((status = sc_eval(p, xt, &ft, gt, &nev, err)) != 0) goto out;
+        if ((status = bk_eval(p, xt, &ft, gt, &nev, err)) != 0) goto out;
         if (!(ft < INFINITY)) {
             why = "inadmissible (energy +inf)";
         } else {
             double A = 1.0 - 0.5 * eta * dt, B = 1.0 + 0.5 * eta * dt;
             lcem_vec_copy(at, a, n);
-            if ((status = sc_mass_solve(&mass, gt, at, err)) != 0) goto out;
+            if ((status = bk_mass_solve(&mass, gt, at, err)) != 0) goto out;
             for (int64_t k = 0; k < n; k++) vn[k] = (A * v[k] - dt * at[k]) / B;
-            E = ft + 0.5 * sc_mass_dot(&mass, v, vn);
-            KE = 0.5 * sc_mass_norm2(&mass, vn);
+            E = ft + 0.5 * bk_mass_dot(&mass, v, vn);
+            KE = 0.5 * bk_mass_norm2(&mass, vn);
             double tol = o->energy_tol * (fabs(f_rest) + (f_start - fb)) +
                          32.0 * DBL_EPSILON * fabs(f_rest);
             if (!(ft <= f_rest + tol)) why = "energy above the energy at rest";
@@ -206,22 +213,22 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             rej_since_refresh++;
             safety *= 0.5;
             if (safety < 1e-8 * o->safety) {
-                sc_message(res, "dynrelax: no admissible step after %ld rejections (dt = %g)", nrej, dt);
+                bk_message(res, "dynrelax: no admissible step after %ld rejections (dt = %g)", nrej, dt);
                 status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
                 goto out;
             }
-            if ((status = sc_stiff_at(&st, x, g, err)) != 0) goto out;
-            if ((status = sc_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_POW], &lam,
+            if ((status = bk_stiff_at(&st, x, g, err)) != 0) goto out;
+            if ((status = bk_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_POW], &lam,
                                         err)) != 0)
                 goto out;
             dt = safety * 2.0 / sqrt(lam);
             for (int64_t k = 0; k < n; k++) v[k] = -0.5 * dt * a[k];
             f_rest = Emin = f;
-            KEprev = 0.5 * sc_mass_norm2(&mass, v);
+            KEprev = 0.5 * bk_mass_norm2(&mass, v);
             char msg[160];
             snprintf(msg, sizeof msg, "dynrelax: step %ld rejected (%s); dt = %.3e (%.3g x stability)",
                      iter + 1, why, dt, safety);
-            sc_log(p, 0, msg);
+            bk_log(p, 0, msg);
             continue;
         }
 
@@ -238,13 +245,13 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             fb = f;
             lcem_vec_copy(xb, x, n);
         }
-        if ((status = sc_report(p, iter, nev, f, g, step, x)) != 0) break;
+        if ((status = bk_report(p, iter, nev, f, g, step, x)) != 0) break;
 
         if (o->kinetic) {
             if (KE < KEprev) { /* past a kinetic-energy peak: restart from rest */
                 for (int64_t k = 0; k < n; k++) v[k] = -0.5 * dt * a[k];
                 f_rest = Emin = f;
-                KE = 0.5 * sc_mass_norm2(&mass, v);
+                KE = 0.5 * bk_mass_norm2(&mass, v);
             }
             KEprev = KE;
         } else if (iter % o->damping_every == 0) {
@@ -262,20 +269,20 @@ static int dr_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                 xt[k] = x[k] - xs[k];
                 gt[k] = g[k] - gs[k];
             }
-            double umu = sc_mass_norm2(&mass, xt), q = lcem_vec_dot(xt, gt, n);
+            double umu = bk_mass_norm2(&mass, xt), q = lcem_vec_dot(xt, gt, n);
             if (umu > 0.0 && q > 0.0) eta = o->damping_factor * 2.0 * sqrt(fmin(q / umu, lam));
             lcem_vec_copy(xs, x, n);
             lcem_vec_copy(gs, g, n);
         }
         if (o->refresh > 0 && iter % o->refresh == 0) {
-            if ((status = sc_stiff_at(&st, x, g, err)) != 0) goto out;
-            if ((status = sc_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_POW], &lam,
+            if ((status = bk_stiff_at(&st, x, g, err)) != 0) goto out;
+            if ((status = bk_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_POW], &lam,
                                         err)) != 0)
                 goto out;
             if (rej_since_refresh == 0) safety = fmin(o->safety, 2.0 * safety);
             rej_since_refresh = 0;
             dt = safety * 2.0 / sqrt(lam);
-            Emin = f + 0.5 * sc_mass_norm2(&mass, v); /* E depends on dt: restart its minimum */
+            Emin = f + 0.5 * bk_mass_norm2(&mass, v); /* E depends on dt: restart its minimum */
         }
     }
 
@@ -297,11 +304,11 @@ out:
     res->hessians = nh;
     res->f = f;
     if (status > 0 && !res->message[0])
-        sc_message(res, "dynrelax: %s after %ld steps (%ld rejected), dt = %.3e, eta = %.3e",
+        bk_message(res, "dynrelax: %s after %ld steps (%ld rejected), dt = %.3e, eta = %.3e",
                    lcem_solver_status_name(status), iter, nrej, dt, eta);
-    sc_finish_message(res, "dynrelax", status, iter, err);
-    sc_stiff_free(&st);
-    sc_mass_free(&mass);
+    bk_finish_message(res, "dynrelax", status, iter, err);
+    bk_stiff_free(&st);
+    bk_mass_free(&mass);
     for (int k = 0; k < W_COUNT; k++) free(w[k]);
     return status;
 }

@@ -20,6 +20,7 @@
  * not taken: back to the last evaluated point, v = 0, dt *= f_dec (without
  * the dt_min floor, so the step always shrinks below the barrier).
  */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,7 +28,13 @@
 
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
-#include "linesearch.h"
+#include "lcem_status.h"
+#include "lcem_vec.h"
+#include "bk_mass.h"
+#include "bk_problem.h"
+#include "bk_result.h"
+#include "bk_spectrum.h"
+#include "bk_stiffness.h"
 
 enum {
     P_DT0_FACTOR,
@@ -116,14 +123,14 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
     int64_t n = p->n;
     long nev = 0, nh = 0, iter = 0, npos = 0, nneg = 0, nrej = 0;
     double *w[W_COUNT] = {0};
-    sc_mass mass = {0};
-    sc_stiff st = {0};
+    bk_mass mass = {0};
+    bk_stiff st = {0};
     int status = 0;
     double f = INFINITY, fb = INFINITY, dt = 0.0, lam = 0.0;
 
-    sc_res_init(res);
+    bk_res_init(res);
     for (int k = 0; k < W_COUNT; k++)
-        if (!(w[k] = sc_alloc(k == W_EST ? 4 * n : n))) {
+        if (!(w[k] = bk_alloc(k == W_EST ? 4 * n : n))) {
             status = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory (n = %lld)", (long long)n);
             goto out;
         }
@@ -131,21 +138,21 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
     double *gt = w[W_GT], *xb = w[W_XB];
 
     lcem_vec_copy(x, z, n);
-    if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
+    if ((status = bk_start(p, x, &f, g, &nev, err)) != 0) goto out;
     lcem_vec_copy(xa, x, n);
     lcem_vec_copy(xb, x, n);
     fb = f;
-    if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
+    if ((status = bk_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
         goto out;
     }
-    if ((status = sc_mass_init(&mass, p, 0, 0.0, err)) != 0) goto out;
+    if ((status = bk_mass_init(&mass, p, 0, 0.0, err)) != 0) goto out;
     int have_h = p->hess_pattern && p->hessian;
-    if ((status = sc_stiff_init(&st, p, o->estimate == SC_EST_GERSHGORIN ? 1 : have_h, &nev, &nh,
+    if ((status = bk_stiff_init(&st, p, o->estimate == BK_EST_GERSHGORIN ? 1 : have_h, &nev, &nh,
                                 err)) != 0)
         goto out;
-    if ((status = sc_stiff_at(&st, x, g, err)) != 0) goto out;
-    if ((status = sc_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_EST], &lam, err)) != 0)
+    if ((status = bk_stiff_at(&st, x, g, err)) != 0) goto out;
+    if ((status = bk_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_EST], &lam, err)) != 0)
         goto out;
     double dt0 = o->dt0_factor * 2.0 / sqrt(lam);
     double dt_max = o->dt_max_factor * dt0, dt_min = 0.02 * dt0;
@@ -170,7 +177,7 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
         } else {
             npos = 0;
             if (++nneg > o->n_neg_max) {
-                sc_message(res, "fire: %ld consecutive steps without descent (P <= 0)", nneg - 1);
+                bk_message(res, "fire: %ld consecutive steps without descent (P <= 0)", nneg - 1);
                 status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
                 goto out;
             }
@@ -180,16 +187,16 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
             lcem_vec_zero(v, n);
         }
         /* semi-implicit Euler with mixing in the mass metric */
-        (void)sc_mass_solve(&mass, g, a, err); /* lumped: a division, cannot fail */
+        (void)bk_mass_solve(&mass, g, a, err); /* lumped: a division, cannot fail */
         lcem_vec_axpy(v, -dt, a, n);
         if (P > 0.0) {
-            double vn = sqrt(sc_mass_norm2(&mass, v)), gn = sqrt(lcem_vec_dot(g, a, n));
+            double vn = sqrt(bk_mass_norm2(&mass, v)), gn = sqrt(lcem_vec_dot(g, a, n));
             double c = gn > 0.0 ? alpha * vn / gn : 0.0;
             for (int64_t k = 0; k < n; k++) v[k] = (1.0 - alpha) * v[k] - c * a[k];
         }
         lcem_vec_waxpy(xt, x, dt, v, n);
         double ft;
-        if ((status = sc_eval(p, xt, &ft, gt, &nev, err)) != 0) goto out;
+        if ((status = bk_eval(p, xt, &ft, gt, &nev, err)) != 0) goto out;
         double tol = o->energy_tol * (fabs(fa) + (f_start - fb)) + 32.0 * DBL_EPSILON * fabs(fa);
         if (!(ft < INFINITY) || !(ft <= fa + tol)) {
             /* inadmissible or uphill: back to the last evaluated point */
@@ -201,7 +208,7 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
             npos = 0;
             fresh = 1;
             if (dt < 1e-12 * dt0) {
-                sc_message(res, "fire: no admissible step down to dt = %g (dt0 = %g)", dt, dt0);
+                bk_message(res, "fire: no admissible step down to dt = %g (dt0 = %g)", dt, dt0);
                 status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
                 goto out;
             }
@@ -218,13 +225,13 @@ static int fire_minimize(void *state, const lcem_problem *p, double *z, lcem_sol
             fb = f;
             lcem_vec_copy(xb, x, n);
         }
-        if ((status = sc_report(p, iter, nev, f, g, sqrt(step), x)) != 0) break;
+        if ((status = bk_report(p, iter, nev, f, g, sqrt(step), x)) != 0) break;
         /* The start's stiffness can be far from the run's: at C = I the kinked
          * lambda_max of the unconstrained term puts 1/smoothing into the
          * Hessian, and dt_max fixed there stalls the run (scripts/hard/flat_start.lua). */
         if (o->refresh > 0 && iter % o->refresh == 0) {
-            if ((status = sc_stiff_at(&st, x, g, err)) != 0) goto out;
-            if ((status = sc_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_EST], &lam, err)) != 0)
+            if ((status = bk_stiff_at(&st, x, g, err)) != 0) goto out;
+            if ((status = bk_lambda_max(&st, &mass, o->estimate, o->lanczos_steps, w[W_EST], &lam, err)) != 0)
                 goto out;
             dt0 = o->dt0_factor * 2.0 / sqrt(lam);
             dt_max = o->dt_max_factor * dt0;
@@ -250,11 +257,11 @@ out:
     res->hessians = nh;
     res->f = f;
     if (status > 0)
-        sc_message(res, "fire: %s after %ld steps (%ld trial points not taken), dt = %.3e",
+        bk_message(res, "fire: %s after %ld steps (%ld trial points not taken), dt = %.3e",
                    lcem_solver_status_name(status), iter, nrej, dt);
-    sc_finish_message(res, "fire", status, iter, err);
-    sc_stiff_free(&st);
-    sc_mass_free(&mass);
+    bk_finish_message(res, "fire", status, iter, err);
+    bk_stiff_free(&st);
+    bk_mass_free(&mass);
     for (int k = 0; k < W_COUNT; k++) free(w[k]);
     return status;
 }

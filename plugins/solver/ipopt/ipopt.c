@@ -19,6 +19,7 @@
  * return FALSE, so Ipopt cuts its step.  Ipopt's own termination is set
  * from prob->gtol (see docs/backends.md) and no options file is read.
  */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -28,7 +29,10 @@
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
 #include "lcem_clock.h"
-#include "linesearch.h"
+#include "lcem_status.h"
+#include "lcem_vec.h"
+#include "bk_problem.h"
+#include "bk_result.h"
 
 enum { P_HESSIAN, P_MEMORY, P_PRINT_LEVEL, P_COUNT };
 
@@ -227,7 +231,7 @@ static Bool ip_intermediate(Index alg_mod, Index iter, Number obj, Number inf_pr
     memcpy(c->xr, c->xg, sizeof(double) * (size_t)c->nf);
     p->restrict_to(p->ctx, c->xg, c->z);
     double f;
-    int rc = sc_eval(p, c->z, &f, c->gz, &c->nev, c->err);
+    int rc = bk_eval(p, c->z, &f, c->gz, &c->nev, c->err);
     if (rc < 0) {
         c->failed = rc;
         return FALSE;
@@ -237,13 +241,13 @@ static Bool ip_intermediate(Index alg_mod, Index iter, Number obj, Number inf_pr
     for (int64_t k = 0; k < p->n; k++) step += (c->z[k] - c->zr[k]) * (c->z[k] - c->zr[k]);
     lcem_vec_copy(c->zr, c->z, p->n);
     c->fr = f;
-    double gn = sc_gnorm(p, c->gz);
+    double gn = bk_gnorm(p, c->gz);
     if (ip_better(f, gn, c->fb, c->gnb)) {
         c->fb = f;
         c->gnb = gn;
         lcem_vec_copy(c->zb, c->z, p->n);
     }
-    int s = sc_report(p, iter, c->nev, f, c->gz, sqrt(step), c->z);
+    int s = bk_report(p, iter, c->nev, f, c->gz, sqrt(step), c->z);
     if (s > 0) {
         c->stop = s;
         return FALSE;
@@ -306,7 +310,7 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     int status = 0;
     const char *why = "";
 
-    sc_res_init(res);
+    bk_res_init(res);
     c.p = p;
     c.err = err;
     c.fb = INFINITY;
@@ -338,21 +342,21 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                                 p->hess_full_pattern->ncol, p->hess_full_pattern->upper, nf, nf);
         goto out;
     }
-    c.xc = sc_alloc(nf);
-    c.gc = sc_alloc(nf);
-    c.xg = sc_alloc(nf);
-    c.xr = sc_alloc(nf);
-    c.z = sc_alloc(n);
-    c.gz = sc_alloc(n);
-    c.zr = sc_alloc(n);
-    c.zb = sc_alloc(n);
-    c.hval = sc_alloc(nnzh);
-    x = sc_alloc(nf);
-    xl = sc_alloc(nf);
-    xu = sc_alloc(nf);
-    gl = sc_alloc(m);
-    mult = sc_alloc(m);
-    ones = sc_alloc(n);
+    c.xc = bk_alloc(nf);
+    c.gc = bk_alloc(nf);
+    c.xg = bk_alloc(nf);
+    c.xr = bk_alloc(nf);
+    c.z = bk_alloc(n);
+    c.gz = bk_alloc(n);
+    c.zr = bk_alloc(n);
+    c.zb = bk_alloc(n);
+    c.hval = bk_alloc(nnzh);
+    x = bk_alloc(nf);
+    xl = bk_alloc(nf);
+    xu = bk_alloc(nf);
+    gl = bk_alloc(m);
+    mult = bk_alloc(m);
+    ones = bk_alloc(n);
     if (!c.xc || !c.gc || !c.xg || !c.xr || !c.z || !c.gz || !c.zr || !c.zb || !c.hval || !x ||
         !xl || !xu || !gl || !mult || !ones) {
         status = lcem_error_set(err, LCEM_ERR_NOMEM, "ipopt: out of memory (n_full = %d)", nf);
@@ -362,13 +366,13 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     /* the start, reported as iteration 0 */
     double f0;
     lcem_vec_copy(c.zr, z, n);
-    if ((status = sc_start(p, c.zr, &f0, c.gz, &c.nev, err)) != 0) goto out;
+    if ((status = bk_start(p, c.zr, &f0, c.gz, &c.nev, err)) != 0) goto out;
     c.fr = c.fb = f0;
-    c.gnb = sc_gnorm(p, c.gz);
+    c.gnb = bk_gnorm(p, c.gz);
     lcem_vec_copy(c.zb, z, n);
     p->expand(p->ctx, z, x);
     memcpy(c.xr, x, sizeof(double) * (size_t)nf);
-    if ((status = sc_report(p, 0, c.nev, f0, c.gz, 0.0, z)) != 0 || n == 0) {
+    if ((status = bk_report(p, 0, c.nev, f0, c.gz, 0.0, z)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
         goto out;
     }
@@ -393,9 +397,9 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
      * by 1/max|g(x0)| (nlp_scaling_method none), so tol is that bound in
      * Ipopt's scaled units. */
     for (int64_t k = 0; k < n; k++) ones[k] = 1.0;
-    double K = sc_gnorm(p, ones), gmax = lcem_vec_norm_inf(c.gz, n);
+    double K = bk_gnorm(p, ones), gmax = lcem_vec_norm_inf(c.gz, n);
     double sf = fmin(fmax(1.0 / fmax(gmax, DBL_MIN), 1e-20), 1e20);
-    double lscale = sc_length_scale(p, z);
+    double lscale = bk_length_scale(p, z);
     int ok = 1;
     ip_str(nlp, "option_file_name", "", &ok); /* no ipopt.opt, whatever the cwd */
     if (!ok) {
@@ -455,12 +459,12 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                    lcem_vec_finite(x, nf);
     if (final_ok) {
         p->restrict_to(p->ctx, x, c.z);
-        int rc = sc_eval(p, c.z, &ff, c.gz, &c.nev, err);
+        int rc = bk_eval(p, c.z, &ff, c.gz, &c.nev, err);
         if (rc < 0) {
             status = rc;
             goto out;
         }
-        if (ff < INFINITY) gnf = sc_gnorm(p, c.gz);
+        if (ff < INFINITY) gnf = bk_gnorm(p, c.gz);
     }
     int host_ok = fmin(gnf, c.gnb) <= p->gtol;
     switch (st) {
@@ -531,7 +535,7 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         }
     else
         viol = INFINITY;
-    sc_message(res, "ipopt: %s after %ld iterations (Ipopt: %s%s; final |Ax - b|_inf = %.1e m)",
+    bk_message(res, "ipopt: %s after %ld iterations (Ipopt: %s%s; final |Ax - b|_inf = %.1e m)",
                lcem_solver_status_name(status), c.iter, ip_status_name(st), why, viol);
     if (status < 0) lcem_error_set(err, status, "%s", res->message);
 
@@ -542,7 +546,7 @@ out:
     res->evaluations = c.nev;
     res->hessians = c.nh;
     res->f = c.fb;
-    sc_finish_message(res, "ipopt", status, c.iter, err);
+    bk_finish_message(res, "ipopt", status, c.iter, err);
     if (nlp) FreeIpoptProblem(nlp);
     free(c.xc);
     free(c.gc);

@@ -22,7 +22,7 @@
  * evaluation that lowers the best energy (its count is the iteration count),
  * and a positive return forces NLopt to stop ("lower" within the rounding of
  * the energy means a lower gradient norm).  That rounding is measured once at
- * the start (sc_fnoise, 8 evaluations): on the sheet it is ~7e-21 J whatever
+ * the start (bk_fnoise, 8 evaluations): on the sheet it is ~7e-21 J whatever
  * the energy, 60 times 8 eps |Pi| at a Down-Up minimum (|Pi| ~ 1e-7 J, a sum
  * of point densities of ~15 N/m); with 8 eps |Pi| alone the best point was
  * chosen by rounding noise and the run stalled at gnorm 7e-9 (40 x 16).  Inadmissible points (+inf)
@@ -30,6 +30,7 @@
  * bisects.  The best evaluated point is kept here (NLopt's x need not be
  * it) and returned.  docs/backends.md has the result-code table.
  */
+#include <float.h>
 #include <math.h>
 #include <nlopt.h>
 #include <stdio.h>
@@ -39,7 +40,12 @@
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
 #include "lcem_clock.h"
-#include "linesearch.h"
+#include "lcem_status.h"
+#include "lcem_vec.h"
+#include "bk_noise.h"
+#include "bk_problem.h"
+#include "bk_result.h"
+#include "bk_stiffness.h"
 
 enum { P_MEMORY, P_RESTARTS, P_METRIC, P_COUNT };
 
@@ -83,7 +89,7 @@ typedef struct lb_run {
     double *zb, *gb, fb, gnb; /* best point so far, its gradient norm */
     double *zr, *gr;  /* reference point of the surrogate objective */
     int sur;          /* 1: NLopt sees the surrogate (see lb_objective) */
-    double fnoise;    /* rounding noise of the energy (J), sc_fnoise at the start */
+    double fnoise;    /* rounding noise of the energy (J), bk_fnoise at the start */
     long nev, iter;
     int stop;   /* positive status from report() */
     int failed; /* negative host error */
@@ -99,7 +105,7 @@ static double lb_objective(unsigned n, const double *y, double *grad, void *data
         return HUGE_VAL;
     }
     for (unsigned k = 0; k < n; k++) r->z[k] = r->c * r->D[k] * y[k];
-    int rc = sc_eval(p, r->z, &f, r->g, &r->nev, r->err);
+    int rc = bk_eval(p, r->z, &f, r->g, &r->nev, r->err);
     if (rc < 0) {
         r->failed = rc;
         nlopt_force_stop(r->opt);
@@ -127,16 +133,16 @@ static double lb_objective(unsigned n, const double *y, double *grad, void *data
      * long before the gradient does) */
     double noise = fmax(8.0 * DBL_EPSILON * fabs(r->fb), 2.0 * r->fnoise), gn = -1.0;
     int better = f < r->fb - noise;
-    if (!better && f <= r->fb + noise) better = (gn = sc_gnorm(p, r->g)) < r->gnb;
+    if (!better && f <= r->fb + noise) better = (gn = bk_gnorm(p, r->g)) < r->gnb;
     if (better) {
         double step = 0.0;
         for (unsigned k = 0; k < n; k++) step += (r->z[k] - r->zb[k]) * (r->z[k] - r->zb[k]);
         r->fb = f;
-        r->gnb = gn >= 0.0 ? gn : sc_gnorm(p, r->g);
+        r->gnb = gn >= 0.0 ? gn : bk_gnorm(p, r->g);
         lcem_vec_copy(r->zb, r->z, n);
         lcem_vec_copy(r->gb, r->g, n);
         r->iter++;
-        int s = sc_report(p, r->iter, r->nev, f, r->g, sqrt(step), r->z);
+        int s = bk_report(p, r->iter, r->nev, f, r->g, sqrt(step), r->z);
         if (s > 0) {
             r->stop = s;
             nlopt_force_stop(r->opt);
@@ -147,7 +153,7 @@ static double lb_objective(unsigned n, const double *y, double *grad, void *data
 
 /* Scalings for a run from the best point (see the file comment).  work: 4n
  * doubles for the curvature probe. */
-static int lb_scale(lb_run *r, sc_stiff *st, double *d, double *kd, double *inv, int *capped,
+static int lb_scale(lb_run *r, bk_stiff *st, double *d, double *kd, double *inv, int *capped,
                     lcem_error *err)
 {
     const lcem_problem *p = r->p;
@@ -157,15 +163,15 @@ static int lb_scale(lb_run *r, sc_stiff *st, double *d, double *kd, double *inv,
         d[k] = r->D[k] * r->D[k] * r->gb[k];
         inv[k] = 1.0 / r->D[k];
     }
-    if ((rc = sc_stiff_at(st, r->zb, r->gb, err)) < 0) return rc;
-    if ((rc = sc_stiff_apply(st, d, kd, err)) < 0) return rc;
+    if ((rc = bk_stiff_at(st, r->zb, r->gb, err)) < 0) return rc;
+    if ((rc = bk_stiff_apply(st, d, kd, err)) < 0) return rc;
     double gd = lcem_vec_dot(r->gb, d, n), dkd = lcem_vec_dot(d, kd, n), alpha;
     if (dkd > 0.0 && gd > 0.0) alpha = gd / dkd;
     else if (dkd < 0.0 && gd > 0.0) alpha = gd / -dkd; /* negative curvature: same length scale */
-    else alpha = 1e-3 * sc_length_scale(p, r->zb) / fmax(lcem_vec_norm_inf(d, n), DBL_MIN);
+    else alpha = 1e-3 * bk_length_scale(p, r->zb) / fmax(lcem_vec_norm_inf(d, n), DBL_MIN);
     double Dg = 0.0;
     for (int64_t k = 0; k < n; k++) Dg = fmax(Dg, fabs(r->D[k] * r->gb[k]));
-    double T = p->gtol > 0.0 ? sc_gnorm(p, inv) * 1e-6 / p->gtol : 1.0 / fmax(Dg, DBL_MIN);
+    double T = p->gtol > 0.0 ? bk_gnorm(p, inv) * 1e-6 / p->gtol : 1.0 / fmax(Dg, DBL_MIN);
     double sf = T * T / alpha;
     /* keep |F| well below Luksan's 1e20 "too large" threshold */
     double cap = r->sur ? INFINITY : 1e15 / fmax(fabs(r->fb), DBL_MIN);
@@ -206,13 +212,13 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     const lb_opts *o = state;
     int64_t n = p->n;
     double *w[W_COUNT] = {0};
-    sc_stiff st = {0};
+    bk_stiff st = {0};
     lb_run r = {0};
     int status = 0;
     long nh = 0;
     double t0 = lcem_clock_now();
 
-    sc_res_init(res);
+    bk_res_init(res);
     r.p = p;
     r.err = err;
     r.fb = INFINITY;
@@ -222,7 +228,7 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         goto out;
     }
     for (int k = 0; k < W_COUNT; k++)
-        if (!(w[k] = sc_alloc(n))) {
+        if (!(w[k] = bk_alloc(n))) {
             status = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory (n = %lld)", (long long)n);
             goto out;
         }
@@ -236,9 +242,9 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     double *y = w[W_Y];
 
     lcem_vec_copy(r.zb, z, n);
-    if ((status = sc_start(p, r.zb, &r.fb, r.gb, &r.nev, err)) != 0) goto out;
-    r.gnb = sc_gnorm(p, r.gb);
-    if ((status = sc_report(p, 0, r.nev, r.fb, r.gb, 0.0, r.zb)) != 0 || n == 0) {
+    if ((status = bk_start(p, r.zb, &r.fb, r.gb, &r.nev, err)) != 0) goto out;
+    r.gnb = bk_gnorm(p, r.gb);
+    if ((status = bk_report(p, 0, r.nev, r.fb, r.gb, 0.0, r.zb)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
         goto out;
     }
@@ -247,8 +253,8 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         for (int64_t k = 0; k < n; k++) mbar += p->mass_lumped[k] / (double)n;
     for (int64_t k = 0; k < n; k++)
         r.D[k] = o->mass_metric && p->mass_lumped ? sqrt(mbar / p->mass_lumped[k]) : 1.0;
-    if ((status = sc_stiff_init(&st, p, p->hess_pattern && p->hessian, &r.nev, &nh, err)) != 0) goto out;
-    if ((status = sc_fnoise(p, r.zb, r.fb, &r.nev, &r.fnoise, err)) != 0) goto out;
+    if ((status = bk_stiff_init(&st, p, p->hess_pattern && p->hessian, &r.nev, &nh, err)) != 0) goto out;
+    if ((status = bk_fnoise(p, r.zb, r.fb, &r.nev, &r.fnoise, err)) != 0) goto out;
 
     nlopt_result nr = NLOPT_FAILURE;
     int capped = 0;
@@ -290,7 +296,7 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         }
         if (r.stop) {
             status = r.stop;
-            sc_message(res, "lbfgs: %s (NLopt run %d: forced stop)", lcem_solver_status_name(status), run + 1);
+            bk_message(res, "lbfgs: %s (NLopt run %d: forced stop)", lcem_solver_status_name(status), run + 1);
             goto out;
         }
         int own_stop = nr == NLOPT_SUCCESS || nr == NLOPT_FTOL_REACHED || nr == NLOPT_XTOL_REACHED ||
@@ -304,7 +310,7 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                  "lbfgs: NLopt stopped (%s) before the host's rule (gnorm %.3e, %ld evaluations so far); "
                  "restart %d from the best point%s",
                  nlopt_name(nr), r.gnb, r.nev, run + 1, r.sur ? " (energy differences by the trapezoidal rule)" : "");
-        sc_log(p, 0, msg);
+        bk_log(p, 0, msg);
     }
 
     double gn = r.gnb;
@@ -313,26 +319,26 @@ static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     case NLOPT_SUCCESS:
     case NLOPT_STOPVAL_REACHED:
         status = LCEM_CONVERGED_GRAD;
-        sc_message(res, "lbfgs: NLopt %s (its gradient test%s); %s: gnorm = %.3e, gtol = %.3e",
+        bk_message(res, "lbfgs: NLopt %s (its gradient test%s); %s: gnorm = %.3e, gtol = %.3e",
                    nlopt_name(nr), capped ? ", scaling capped" : "", host, gn, p->gtol);
         break;
     case NLOPT_FTOL_REACHED:
     case NLOPT_XTOL_REACHED:
         status = LCEM_CONVERGED_ENERGY;
-        sc_message(res, "lbfgs: NLopt %s; %s: gnorm = %.3e, gtol = %.3e", nlopt_name(nr), host, gn,
+        bk_message(res, "lbfgs: NLopt %s; %s: gnorm = %.3e, gtol = %.3e", nlopt_name(nr), host, gn,
                    p->gtol);
         break;
     case NLOPT_MAXEVAL_REACHED:
         status = LCEM_STOP_MAXEVAL;
-        sc_message(res, "lbfgs: evaluation limit (%ld evaluations)", r.nev);
+        bk_message(res, "lbfgs: evaluation limit (%ld evaluations)", r.nev);
         break;
     case NLOPT_MAXTIME_REACHED:
         status = LCEM_STOP_TIME;
-        sc_message(res, "lbfgs: time limit (%.3g s)", p->max_time);
+        bk_message(res, "lbfgs: time limit (%.3g s)", p->max_time);
         break;
     case NLOPT_FAILURE:
     case NLOPT_ROUNDOFF_LIMITED:
-        sc_message(res, "lbfgs: stalled (NLopt: %s; line search made no progress), gnorm = %.3e, "
+        bk_message(res, "lbfgs: stalled (NLopt: %s; line search made no progress), gnorm = %.3e, "
                         "best point kept", nlopt_name(nr), gn);
         status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
         break;
@@ -355,8 +361,8 @@ out:
     res->evaluations = r.nev;
     res->hessians = nh;
     res->f = r.fb;
-    sc_finish_message(res, "lbfgs", status, r.iter, err);
-    sc_stiff_free(&st);
+    bk_finish_message(res, "lbfgs", status, r.iter, err);
+    bk_stiff_free(&st);
     for (int k = 0; k < W_COUNT; k++) free(w[k]);
     return status;
 }

@@ -34,13 +34,14 @@
  *
  * Globalisation: the +inf-aware backtracking Armijo search of the common
  * header (an inadmissible trial halves the step), which also accepts a step
- * below the energy's rounding noise (measured once by sc_fnoise) if the
+ * below the energy's rounding noise (measured once by bk_fnoise) if the
  * gradient norm drops.  When it finds no step: an exact-Hessian direction
  * falls back to the PSD model; then the shift is raised (x100, at least
  * 1e-2) up to three times, leaning towards a scaled gradient step; then a
  * steepest-descent step in the mass metric from the model's minimiser along
  * -M^-1 g.  Only then is the run "stalled".
  */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -49,8 +50,14 @@
 
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
-#include "cholmod_util.h"
-#include "linesearch.h"
+#include "lcem_csc.h"
+#include "lcem_status.h"
+#include "lcem_vec.h"
+#include "bk_armijo.h"
+#include "bk_cholmod.h"
+#include "bk_noise.h"
+#include "bk_problem.h"
+#include "bk_result.h"
 
 enum { P_HESSIAN, P_ORDERING, P_SUPERNODAL, P_SHIFT_MIN, P_ARMIJO, P_COUNT };
 
@@ -161,7 +168,7 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     long nev = 0, nh = 0, iter = 0, shifted = 0, nexact = 0, nexact_fail = 0, nsteep = 0;
     double f = INFINITY, tau = 0.0;
 
-    sc_res_init(res);
+    bk_res_init(res);
     if (!p->hess_pattern || !p->hessian) {
         status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
                                 "the 'newton' backend needs Hessians; some energy term of this "
@@ -178,8 +185,8 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     }
     int nnz = H->colptr[n];
     for (int k = 0; k < W_COUNT; k++)
-        if (!(w[k] = sc_alloc(n))) goto nomem;
-    if (!(hval = sc_alloc(nnz))) goto nomem;
+        if (!(w[k] = bk_alloc(n))) goto nomem;
+    if (!(hval = bk_alloc(nnz))) goto nomem;
     /* private copies: CHOLMOD's matrix type has no const */
     colptr = malloc(sizeof(int) * (size_t)(n + 1));
     rowind = malloc(sizeof(int) * (size_t)(nnz > 0 ? nnz : 1));
@@ -189,15 +196,15 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     double *x = w[W_X], *g = w[W_G], *d = w[W_D], *xt = w[W_XT], *gt = w[W_GT], *rhs = w[W_RHS];
 
     lcem_vec_copy(x, z, n);
-    if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
-    if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
+    if ((status = bk_start(p, x, &f, g, &nev, err)) != 0) goto out;
+    if ((status = bk_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
         goto out;
     }
 
-    sc_chol_start(&c, o->ordering, o->supernodal);
+    bk_chol_start(&c, o->ordering, o->supernodal);
     started = 1;
-    cholmod_sparse A = sc_chol_view((size_t)n, colptr, rowind, hval);
+    cholmod_sparse A = bk_chol_view((size_t)n, colptr, rowind, hval);
     L = cholmod_analyze(&A, &c);
     if (!L) {
         if (c.status == CHOLMOD_NOT_INSTALLED)
@@ -212,17 +219,17 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     {
         char msg[200];
         snprintf(msg, sizeof msg, "newton: %s ordering, %s factor, nnz(L) = %.0f, %.3g Mflop per factorisation",
-                 sc_chol_ordering_name(L->ordering), L->is_super ? "supernodal" : "simplicial", c.lnz,
+                 bk_chol_ordering_name(L->ordering), L->is_super ? "supernodal" : "simplicial", c.lnz,
                  1e-6 * c.fl);
-        sc_log(p, 0, msg);
+        bk_log(p, 0, msg);
     }
 
-    sc_ls_opts ls = {.c1 = o->armijo, .fnoise = 0.0, .max_trials = 60};
-    cholmod_dense B = sc_chol_dense_view((size_t)n, rhs);
+    bk_ls_opts ls = {.c1 = o->armijo, .fnoise = 0.0, .max_trials = 60};
+    cholmod_dense B = bk_chol_dense_view((size_t)n, rhs);
     /* the rounding level of the energy, for the line search's acceptance of
-     * steps whose decrease is below it (sc_fnoise: 8 extra evaluations) */
+     * steps whose decrease is below it (bk_fnoise: 8 extra evaluations) */
     double fnoise = 0.0;
-    if ((status = sc_fnoise(p, x, f, &nev, &fnoise, err)) < 0) goto out;
+    if ((status = bk_fnoise(p, x, f, &nev, &fnoise, err)) < 0) goto out;
     status = 0;
     /* hessian = auto: the exact Hessian while it is positive definite
      * (quadratic convergence where the point kernels are not convex at the
@@ -235,7 +242,7 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
      * shuffle noise.  Progress = gnorm below 0.9 x its best, or an energy
      * decrease beyond the energy's rounding; 5 iterations without either
      * end the run as stalled. */
-    double gn_best = sc_gnorm(p, g), f_best = f;
+    double gn_best = bk_gnorm(p, g), f_best = f;
     int no_progress = 0;
 
     for (;;) {
@@ -256,7 +263,7 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                 char msg[160];
                 snprintf(msg, sizeof msg, "newton: iteration %ld: the exact Hessian is not positive definite; "
                          "PSD model (exact again in %d iterations)", iter + 1, backoff + 1);
-                sc_log(p, 0, msg);
+                bk_log(p, 0, msg);
                 skip_exact = backoff;
                 backoff = backoff < 8 ? 2 * backoff : 8;
                 nexact_fail++;
@@ -277,7 +284,7 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                     if (have_d) break;
                     t = t > 0.0 ? 10.0 * t : o->shift_min;
                     if (t > 1e12) {
-                        sc_message(res, "newton: no positive definite shift of the Hessian up to tau = 1e12 "
+                        bk_message(res, "newton: no positive definite shift of the Hessian up to tau = 1e12 "
                                         "(iteration %ld)", iter + 1);
                         status = lcem_error_set(err, LCEM_FAIL_LINALG, "%s", res->message);
                         goto out;
@@ -285,7 +292,7 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                 }
             }
             ls.fnoise = fmax(16.0 * DBL_EPSILON * fabs(f), 4.0 * fnoise);
-            int rc = sc_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &alpha, &nev, err);
+            int rc = bk_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &alpha, &nev, err);
             if (rc < 0 && rc != LCEM_FAIL_STALLED) {
                 status = rc;
                 goto out;
@@ -315,8 +322,8 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             for (int64_t k = 0; k < n; k++) d[k] = -g[k] / (p->mass_lumped ? p->mass_lumped[k] : 1.0);
             lcem_csc_symv(H, hval, d, rhs);
             double gd = -lcem_vec_dot(g, d, n), dhd = lcem_vec_dot(d, rhs, n);
-            double a0 = dhd > 0.0 ? gd / dhd : 1e-3 * sc_length_scale(p, x) / fmax(lcem_vec_norm_inf(d, n), DBL_MIN);
-            int rc = sc_armijo(p, &ls, x, f, g, d, a0, xt, &ft, gt, &alpha, &nev, err);
+            double a0 = dhd > 0.0 ? gd / dhd : 1e-3 * bk_length_scale(p, x) / fmax(lcem_vec_norm_inf(d, n), DBL_MIN);
+            int rc = bk_armijo(p, &ls, x, f, g, d, a0, xt, &ft, gt, &alpha, &nev, err);
             if (rc < 0 && rc != LCEM_FAIL_STALLED) {
                 status = rc;
                 goto out;
@@ -326,9 +333,9 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             nsteep += ok;
         }
         if (!ok) {
-            sc_message(res, "newton: stalled: no decrease along shifted Newton directions nor the "
+            bk_message(res, "newton: stalled: no decrease along shifted Newton directions nor the "
                             "steepest-descent direction (iteration %ld, gnorm %.3e), best point kept",
-                       iter + 1, sc_gnorm(p, g));
+                       iter + 1, bk_gnorm(p, g));
             status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
             goto out;
         }
@@ -342,14 +349,14 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         lcem_vec_copy(g, gt, n);
         f = ft;
         iter++;
-        if ((status = sc_report(p, iter, nev, f, g, step, x)) != 0) break;
-        double gn = sc_gnorm(p, g);
+        if ((status = bk_report(p, iter, nev, f, g, step, x)) != 0) break;
+        double gn = bk_gnorm(p, g);
         if (gn < 0.9 * gn_best || f < f_best - 4.0 * fnoise) {
             no_progress = 0;
             gn_best = fmin(gn_best, gn);
             f_best = fmin(f_best, f);
         } else if (++no_progress >= 5) {
-            sc_message(res, "newton: stalled at the gradient's rounding floor: no progress in 5 iterations "
+            bk_message(res, "newton: stalled at the gradient's rounding floor: no progress in 5 iterations "
                             "(gnorm %.3e, best %.3e, gtol %.1e; energy change below its rounding %.1e J), "
                             "best point kept", gn, gn_best, p->gtol, fnoise);
             status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
@@ -369,11 +376,11 @@ out:
     res->hessians = nh;
     res->f = f;
     if (status > 0)
-        sc_message(res, "newton: %s after %ld iterations (%s ordering; %ld exact, %ld shifted, %ld "
+        bk_message(res, "newton: %s after %ld iterations (%s ordering; %ld exact, %ld shifted, %ld "
                         "steepest-descent steps, last tau %.1e)",
-                   lcem_solver_status_name(status), iter, L ? sc_chol_ordering_name(L->ordering) : "no", nexact, shifted,
+                   lcem_solver_status_name(status), iter, L ? bk_chol_ordering_name(L->ordering) : "no", nexact, shifted,
                    nsteep, tau);
-    sc_finish_message(res, "newton", status, iter, err);
+    bk_finish_message(res, "newton", status, iter, err);
     if (started) {
         cholmod_free_dense(&X, &c);
         cholmod_free_dense(&Y, &c);

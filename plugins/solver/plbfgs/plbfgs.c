@@ -52,6 +52,7 @@
  * energy decrease beyond the energy's rounding) end the run as stalled at
  * the gradient's rounding floor.
  */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -60,9 +61,15 @@
 
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
-#include "cholmod_util.h"
 #include "lcem_clock.h"
-#include "linesearch.h"
+#include "lcem_status.h"
+#include "lcem_vec.h"
+#include "bk_armijo.h"
+#include "bk_blas_threads.h"
+#include "bk_cholmod.h"
+#include "bk_noise.h"
+#include "bk_problem.h"
+#include "bk_result.h"
 
 enum { P_MEMORY, P_REFERENCE, P_REFACTOR, P_ORDERING, P_SUPERNODAL, P_ARMIJO, P_BLAS_THREADS, P_STALL, P_COUNT };
 
@@ -177,13 +184,13 @@ static int pc_build(precond *pc, const lcem_problem *p, const pl_opts *o, const 
     int64_t n = p->n;
     pc->n = n;
     pc->nnz_full = H->colptr[n];
-    pc->hfull = sc_alloc(pc->nnz_full);
+    pc->hfull = bk_alloc(pc->nnz_full);
     pc->keep = malloc(sizeof(int) * (size_t)(pc->nnz_full > 0 ? pc->nnz_full : 1));
     pc->colptr = malloc(sizeof(int) * (size_t)(n + 1));
     if (!pc->hfull || !pc->keep || !pc->colptr)
         return lcem_error_set(err, LCEM_ERR_NOMEM, "plbfgs: out of memory for the reference operator");
     for (int q = 0; q < pc->nnz_full; q++) pc->keep[q] = q; /* all, for the first values */
-    pc->val = sc_alloc(pc->nnz_full);
+    pc->val = bk_alloc(pc->nnz_full);
     if (!pc->val) return lcem_error_set(err, LCEM_ERR_NOMEM, "plbfgs: out of memory for the reference operator");
     int rc = pc_values(pc, p, o, z, nh, err);
     if (rc < 0) return rc;
@@ -204,7 +211,7 @@ static int pc_build(precond *pc, const lcem_problem *p, const pl_opts *o, const 
                 pc->rowind[pc->keep[q]] = H->rowind[q];
                 pc->val[pc->keep[q]] = pc->hfull[q];
             }
-    pc->A = sc_chol_view((size_t)n, pc->colptr, pc->rowind, pc->val);
+    pc->A = bk_chol_view((size_t)n, pc->colptr, pc->rowind, pc->val);
     return 0;
 }
 
@@ -235,7 +242,7 @@ static int pc_factor(precond *pc, const lcem_problem *p, lcem_error *err)
     if (tau > 0.0) {
         char msg[160];
         snprintf(msg, sizeof msg, "plbfgs: reference operator shifted by %.1e x its mean diagonal to factor", tau);
-        sc_log(p, 0, msg);
+        bk_log(p, 0, msg);
     }
     return 0;
 }
@@ -243,7 +250,7 @@ static int pc_factor(precond *pc, const lcem_problem *p, lcem_error *err)
 /* y = P^-1 b */
 static int pc_solve(precond *pc, const double *b, double *y, lcem_error *err)
 {
-    cholmod_dense B = sc_chol_dense_view((size_t)pc->n, (double *)b);
+    cholmod_dense B = bk_chol_dense_view((size_t)pc->n, (double *)b);
     if (!cholmod_solve2(CHOLMOD_A, pc->L, &B, NULL, &pc->X, NULL, &pc->Y, &pc->E, &pc->c))
         return lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_solve failed: %s",
                               lcem_cholmod_status_name(pc->c.status));
@@ -279,7 +286,7 @@ static int pairs_init(pairs *m, int cap, int64_t n)
     m->rho = calloc((size_t)cap, sizeof(double));
     if (!m->s || !m->y || !m->rho) return -1;
     for (int k = 0; k < cap; k++)
-        if (!(m->s[k] = sc_alloc(n)) || !(m->y[k] = sc_alloc(n))) return -1;
+        if (!(m->s[k] = bk_alloc(n)) || !(m->y[k] = bk_alloc(n))) return -1;
     return 0;
 }
 
@@ -320,10 +327,10 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     int status = 0;
     long nev = 0, nh = 0, iter = 0, resets = 0, skipped = 0, refactors = 0;
     double f = INFINITY;
-    sc_blas_threads blas;
-    sc_blas_threads_limit(&blas, o->blas_threads);
+    bk_blas_threads blas;
+    bk_blas_threads_limit(&blas, o->blas_threads);
 
-    sc_res_init(res);
+    bk_res_init(res);
     if (!p->hess_pattern || !p->hessian) {
         status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
                                 "the 'plbfgs' backend builds its preconditioner from Hessian "
@@ -338,20 +345,20 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
         goto out;
     }
     for (int k = 0; k < W_COUNT; k++)
-        if (!(w[k] = sc_alloc(n))) goto nomem;
-    if (pairs_init(&mem, o->memory, n) || !(alpha = sc_alloc(o->memory))) goto nomem;
+        if (!(w[k] = bk_alloc(n))) goto nomem;
+    if (pairs_init(&mem, o->memory, n) || !(alpha = bk_alloc(o->memory))) goto nomem;
     double *x = w[W_X], *g = w[W_G], *d = w[W_D], *xt = w[W_XT], *gt = w[W_GT], *q = w[W_Q];
 
     lcem_vec_copy(x, z, n);
-    if ((status = sc_start(p, x, &f, g, &nev, err)) != 0) goto out;
-    if ((status = sc_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
+    if ((status = bk_start(p, x, &f, g, &nev, err)) != 0) goto out;
+    if ((status = bk_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
         if (!status) status = LCEM_CONVERGED_GRAD;
         goto out;
     }
 
     double t0 = lcem_clock_now();
     if ((status = pc_build(&pc, p, o, x, &nh, err)) != 0) goto out;
-    sc_chol_start(&pc.c, o->ordering, o->supernodal);
+    bk_chol_start(&pc.c, o->ordering, o->supernodal);
     pc.started = 1;
     pc.L = cholmod_analyze(&pc.A, &pc.c);
     if (!pc.L) {
@@ -372,15 +379,15 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
                  "plbfgs: %s reference operator: nnz(P) = %d of the Hessian's %d, %s ordering, "
                  "nnz(L) = %.0f, %.3g Mflop, set-up %.2f s (factorisation %.2f s)",
                  o->reference == REF_SCALAR ? "scalar" : "PSD", pc.colptr[n], pc.nnz_full,
-                 sc_chol_ordering_name(pc.L->ordering), lnz, 1e-6 * fl, lcem_clock_now() - t0, pc.t_factor);
-        sc_log(p, 0, msg);
+                 bk_chol_ordering_name(pc.L->ordering), lnz, 1e-6 * fl, lcem_clock_now() - t0, pc.t_factor);
+        bk_log(p, 0, msg);
     }
 
     double fnoise = 0.0;
-    if ((status = sc_fnoise(p, x, f, &nev, &fnoise, err)) < 0) goto out;
+    if ((status = bk_fnoise(p, x, f, &nev, &fnoise, err)) < 0) goto out;
     status = 0;
-    sc_ls_opts ls = {.c1 = o->armijo, .fnoise = 0.0, .max_trials = 60, .wolfe_eps = 0.0};
-    double gn_best = sc_gnorm(p, g), f_best = f;
+    bk_ls_opts ls = {.c1 = o->armijo, .fnoise = 0.0, .max_trials = 60, .wolfe_eps = 0.0};
+    double gn_best = bk_gnorm(p, g), f_best = f;
     int no_progress = 0;
     long it_mark = 0; /* iteration of the last factorisation or tenfold drop of gnorm */
     double gn_mark = gn_best;
@@ -393,7 +400,7 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             mem.len = 0; /* the pairs were scaled for the old P */
             refactors++;
             it_mark = iter;
-            gn_mark = sc_gnorm(p, g);
+            gn_mark = bk_gnorm(p, g);
             no_progress = 0;
         }
         if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
@@ -408,7 +415,7 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
          * by a factor of a few), far below any energy digit that matters */
         ls.wolfe_eps = fmax(ls.fnoise, 1e-12 * fabs(f));
         double a = 0.0, ft = INFINITY;
-        int rc = sc_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &a, &nev, err);
+        int rc = bk_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &a, &nev, err);
         if (rc < 0 && rc != LCEM_FAIL_STALLED) {
             status = rc;
             goto out;
@@ -418,15 +425,15 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             mem.len = 0;
             resets++;
             if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
-            rc = sc_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &a, &nev, err);
+            rc = bk_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &a, &nev, err);
             if (rc < 0 && rc != LCEM_FAIL_STALLED) {
                 status = rc;
                 goto out;
             }
         }
         if (rc != 0) {
-            sc_message(res, "plbfgs: stalled: no decrease along the preconditioned gradient "
-                            "(iteration %ld, gnorm %.3e), best point kept", iter + 1, sc_gnorm(p, g));
+            bk_message(res, "plbfgs: stalled: no decrease along the preconditioned gradient "
+                            "(iteration %ld, gnorm %.3e), best point kept", iter + 1, bk_gnorm(p, g));
             status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
             goto out;
         }
@@ -458,8 +465,8 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             skipped++;
         }
         iter++;
-        if ((status = sc_report(p, iter, nev, f, g, step, x)) != 0) break;
-        double gn = sc_gnorm(p, g);
+        if ((status = bk_report(p, iter, nev, f, g, step, x)) != 0) break;
+        double gn = bk_gnorm(p, g);
         if (gn < 0.1 * gn_mark) {
             gn_mark = gn;
             it_mark = iter;
@@ -469,7 +476,7 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
             gn_best = fmin(gn_best, gn);
             f_best = fmin(f_best, f);
         } else if (++no_progress >= o->stall) {
-            sc_message(res, "plbfgs: stalled at the gradient's rounding floor: no progress in %d iterations "
+            bk_message(res, "plbfgs: stalled at the gradient's rounding floor: no progress in %d iterations "
                             "(gnorm %.3e, best %.3e, gtol %.1e; energy change below its rounding %.1e J), "
                             "best point kept", o->stall, gn, gn_best, p->gtol, fnoise);
             status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
@@ -490,13 +497,13 @@ out:
     res->hessians = nh;
     res->f = f;
     if (status > 0)
-        sc_message(res, "plbfgs: %s after %ld iterations (%s reference, %ld memory resets, %ld pairs "
+        bk_message(res, "plbfgs: %s after %ld iterations (%s reference, %ld memory resets, %ld pairs "
                         "skipped, %ld refactorisations)",
                    lcem_solver_status_name(status), iter, o->reference == REF_SCALAR ? "scalar" : "PSD", resets, skipped,
                    refactors);
-    sc_finish_message(res, "plbfgs", status, iter, err);
+    bk_finish_message(res, "plbfgs", status, iter, err);
     pc_free(&pc);
-    sc_blas_threads_restore(&blas);
+    bk_blas_threads_restore(&blas);
     pairs_free(&mem);
     free(alpha);
     for (int k = 0; k < W_COUNT; k++) free(w[k]);
