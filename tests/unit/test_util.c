@@ -158,6 +158,28 @@ static void test_status(void)
     CHECK(lcem_solver_status_find(-99) == NULL);
 }
 
+/* The code ranges of lcem/common.h and lcem/solver.h: disjoint, and every
+ * code in its own range (an error never reads as a stop or a failure). */
+static void test_ranges(void)
+{
+    CHECK(LCEM_ERR_RANGE_MIN <= LCEM_ERR_RANGE_MAX && LCEM_ERR_RANGE_MAX < 0);
+    CHECK(LCEM_FAIL_RANGE_MIN <= LCEM_FAIL_RANGE_MAX && LCEM_FAIL_RANGE_MAX < LCEM_ERR_RANGE_MIN);
+    CHECK(0 < LCEM_STOP_RANGE_MIN && LCEM_STOP_RANGE_MIN <= LCEM_STOP_RANGE_MAX);
+    const int errors[] = {LCEM_ERR_NOMEM,       LCEM_ERR_INVALID,  LCEM_ERR_IO,       LCEM_ERR_PLUGIN,
+                          LCEM_ERR_NUMERIC,     LCEM_ERR_UNSUPPORTED, LCEM_ERR_CALLBACK, LCEM_ERR_INTERNAL};
+    for (size_t k = 0; k < sizeof errors / sizeof errors[0]; k++) {
+        CHECK(errors[k] >= LCEM_ERR_RANGE_MIN && errors[k] <= LCEM_ERR_RANGE_MAX);
+        CHECK(lcem_solver_status_find(errors[k]) == NULL);
+    }
+    size_t n;
+    const lcem_solver_status_info *t = lcem_solver_status_table(&n);
+    for (size_t k = 0; k < n; k++) {
+        int s = t[k].status;
+        if (s > 0) CHECK(s >= LCEM_STOP_RANGE_MIN && s <= LCEM_STOP_RANGE_MAX);
+        if (s < 0) CHECK(s >= LCEM_FAIL_RANGE_MIN && s <= LCEM_FAIL_RANGE_MAX);
+    }
+}
+
 #if defined(CHOLMOD_OK)
 /* Factor the 3 x 3 tridiagonal matrix [d -1 0; -1 d -1; 0 -1 d] (positive
  * definite for d > sqrt 2) with the given factor kind; return posdef. */
@@ -224,6 +246,7 @@ int main(void)
     test_csc();
     test_levenshtein();
     test_status();
+    test_ranges();
 #if defined(CHOLMOD_OK)
     test_cholmod();
 #else

@@ -39,6 +39,19 @@ enum lcem_status_code {
     LCEM_ERR_INTERNAL = -8     /* an invariant of lcem itself broke */
 };
 
+/* Code ranges.  One int return value carries an error, a backend's failure
+ * or its stop reason, so the ranges are disjoint and fixed by the ABI:
+ *   LCEM_ERR_RANGE_MIN .. LCEM_ERR_RANGE_MAX    (-19 .. -1)   errors, the
+ *       enum above; a new error takes the next free value in this range;
+ *   LCEM_FAIL_RANGE_MIN .. LCEM_FAIL_RANGE_MAX  (-39 .. -20)  solver
+ *       failures LCEM_FAIL_* (lcem/solver.h);
+ *   LCEM_STOP_RANGE_MIN .. LCEM_STOP_RANGE_MAX  (1 .. 19)     solver stop
+ *       reasons LCEM_CONVERGED_* / LCEM_STOP_* (lcem/solver.h).
+ * 0 is LCEM_OK (for a backend: LCEM_RUNNING).  Every other value is reserved
+ * for later ranges; no plugin returns one.  Existing values never move. */
+#define LCEM_ERR_RANGE_MIN (-19)
+#define LCEM_ERR_RANGE_MAX (-1)
+
 #define LCEM_ERROR_MSG_MAX 1024
 
 /* The error object: a code and a fixed-size message "what, with the value". */

@@ -35,7 +35,12 @@ extern "C" {
 
 #define LCEM_SOLVER_ABI_VERSION 1u
 
-/* Why a backend stopped: positive = a normal stop, negative = a failure. */
+/* Why a backend stopped: positive = a normal stop, negative = a failure.
+ * Stops lie in LCEM_STOP_RANGE_MIN .. LCEM_STOP_RANGE_MAX (1 .. 19) and
+ * failures in LCEM_FAIL_RANGE_MIN .. LCEM_FAIL_RANGE_MAX (-39 .. -20),
+ * disjoint from the lcem_status_code errors (-19 .. -1, lcem/common.h) that
+ * minimize may also return (LCEM_ERR_NOMEM, ...).  New codes take the next
+ * free value of their range; existing values never change. */
 typedef enum lcem_solver_status {
     LCEM_RUNNING = 0,
     LCEM_CONVERGED_GRAD = 1,    /* gradient norm below gtol (see report) */
@@ -51,6 +56,11 @@ typedef enum lcem_solver_status {
     LCEM_FAIL_LINALG = -22,     /* factorisation failed beyond repair */
     LCEM_FAIL_BACKEND = -23     /* the library behind the backend failed */
 } lcem_solver_status;
+
+#define LCEM_STOP_RANGE_MIN 1
+#define LCEM_STOP_RANGE_MAX 19
+#define LCEM_FAIL_RANGE_MIN (-39)
+#define LCEM_FAIL_RANGE_MAX (-20)
 
 /* A sparse matrix in compressed sparse column form.  For symmetric
  * matrices (upper = 1) only entries with row <= col are stored.  Row
