@@ -254,7 +254,9 @@ static void check_config(const lcem_solver_ops *ops, const char *cfg, const char
     ops->destroy(state);
 }
 
-static void check_interrupt_and_repeat(const lcem_solver_ops *ops)
+/* A backend state with every parameter at its default (NULL, counted as a
+ * failed check, if create fails). */
+static void *create_default(const lcem_solver_ops *ops)
 {
     lcem_param_value vals[64];
     lcem_error err = {0};
@@ -262,8 +264,15 @@ static void check_interrupt_and_repeat(const lcem_solver_ops *ops)
     make_values(ops, NULL, vals);
     if (ops->create(&state, vals, &err) != 0) {
         CHECK(!"create failed");
-        return;
+        return NULL;
     }
+    return state;
+}
+
+static void check_interrupt_and_repeat(const lcem_solver_ops *ops)
+{
+    void *state = create_default(ops);
+    if (!state) return;
     run_out o, o2, o3;
     run_one(ops, state, MOCK_QUARTIC, 1, 3, &o);
     print_run(ops, "interrupt at report 3", "quartic", &o);
@@ -280,14 +289,8 @@ static void check_interrupt_and_repeat(const lcem_solver_ops *ops)
 
 static void check_no_hessian(const lcem_solver_ops *ops)
 {
-    lcem_param_value vals[64];
-    lcem_error err = {0};
-    void *state = NULL;
-    make_values(ops, NULL, vals);
-    if (ops->create(&state, vals, &err) != 0) {
-        CHECK(!"create failed");
-        return;
-    }
+    void *state = create_default(ops);
+    if (!state) return;
     for (int kind = 0; kind < 3; kind++) {
         run_out o;
         run_one(ops, state, kind, 0, 0, &o);
@@ -300,6 +303,37 @@ static void check_no_hessian(const lcem_solver_ops *ops)
             CHECK(o.gnorm_at_z <= 1e-9);
             if (kind != MOCK_DOUBLEWELL) CHECK_ENERGY(o.f_at_z, ref_energy[kind]);
         }
+    }
+    ops->destroy(state);
+}
+
+/* The struct_size rule: a host whose lcem_problem is shorter than the
+ * backend's (an older ABI) gets a clear error naming struct_size, and the
+ * backend touches neither z nor the problem's services.  The struct is
+ * handed over with every field after struct_size poisoned, so that a read
+ * before the check would crash or show. */
+static void check_short_problem(const lcem_solver_ops *ops)
+{
+    void *state = create_default(ops);
+    if (!state) return;
+    const uint32_t sizes[] = {0, (uint32_t)offsetof(lcem_problem, max_evals), (uint32_t)sizeof(uint32_t)};
+    for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+        lcem_problem p;
+        memset(&p, 0xA5, sizeof p); /* garbage pointers and counts */
+        p.struct_size = sizes[k];
+        double z[4] = {1.0, 2.0, 3.0, 4.0};
+        lcem_solver_result res;
+        memset(&res, 0, sizeof res);
+        lcem_error e = {0};
+        int rc = ops->minimize(state, &p, z, &res, &e);
+        CHECK(rc == LCEM_ERR_PLUGIN);
+        CHECK(res.status == rc);
+        CHECK(e.code == LCEM_ERR_PLUGIN);
+        CHECK(strstr(e.msg, "struct_size") != NULL);
+        CHECK(strstr(e.msg, ops->name) != NULL);
+        CHECK(strstr(res.message, "struct_size") != NULL);
+        CHECK(z[0] == 1.0 && z[1] == 2.0 && z[2] == 3.0 && z[3] == 4.0);
+        printf("%-9s short lcem_problem (%u bytes): %s\n", ops->name, (unsigned)sizes[k], e.msg);
     }
     ops->destroy(state);
 }
@@ -373,6 +407,7 @@ int main(int argc, char **argv)
                 check_config(ops, variants[v].label, variants[v].over);
         check_interrupt_and_repeat(ops);
         check_no_hessian(ops);
+        check_short_problem(ops);
         if (strcmp(ops->name, "ipopt") == 0) check_ipopt_option_file(ops);
     }
     return test_summary("test_backends");

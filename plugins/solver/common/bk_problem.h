@@ -2,7 +2,7 @@
  * plugins/solver/common/bk_problem.h - calls into the host's lcem_problem as every
  * backend makes them: a counted evaluation that never lets NaN through, the
  * start point, the shared gradient norm, the monitor, the log, and the
- * length scale of the free variables; plus the work-array allocator.
+ * length scale of the free variables; the struct_size check; work arrays.
  *
  * bk_ = "backend kit": the static-inline helpers in plugins/solver/common/
  * that the minimisation backends share (a backend is one shared object and
@@ -12,16 +12,59 @@
 #define LCEM_BK_PROBLEM_H
 
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
 
 #include "lcem/solver.h"
 #include "lcem_vec.h"
 
+/* The size of a version-1 lcem_problem: every field up to max_evals (the
+ * backends read all of them).  A field appended later is checked by the
+ * backend that reads it, against offsetof(lcem_problem, field) +
+ * sizeof(field); this minimum stays. */
+#define BK_PROBLEM_V1_SIZE (offsetof(lcem_problem, max_evals) + sizeof(long))
+
+/* The struct_size rule: a backend reads no field of the host's problem
+ * before it knows the host's struct holds it.  Returns 0, or LCEM_ERR_PLUGIN
+ * (err filled, naming the backend and both sizes) if the host's struct is
+ * too short. */
+static inline int bk_problem_check(const lcem_problem *p, const char *backend, lcem_error *err)
+{
+    if (!p)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "%s: minimize was called without a problem", backend);
+    if (p->struct_size < BK_PROBLEM_V1_SIZE)
+        return lcem_error_set(err, LCEM_ERR_PLUGIN,
+                              "%s: the host's lcem_problem is %u bytes (struct_size), this backend needs "
+                              "%zu (solver ABI %u); rebuild the host against this lcem/solver.h",
+                              backend, (unsigned)p->struct_size, (size_t)BK_PROBLEM_V1_SIZE,
+                              LCEM_SOLVER_ABI_VERSION);
+    return 0;
+}
+
 /* Allocate n doubles (at least one, so that n = 0 is not a failure). */
 static inline double *bk_alloc(int64_t n)
 {
     return (double *)calloc((size_t)(n > 0 ? n : 1), sizeof(double));
+}
+
+/* Allocate count work vectors of n doubles each into w[0..count-1]; 0, or
+ * -1 if one allocation failed (then the others are allocated or NULL, and
+ * bk_free_all releases them either way). */
+static inline int bk_alloc_all(double **w, int count, int64_t n)
+{
+    int rc = 0;
+    for (int k = 0; k < count; k++)
+        if (!(w[k] = bk_alloc(n))) rc = -1;
+    return rc;
+}
+
+static inline void bk_free_all(double **w, int count)
+{
+    for (int k = 0; k < count; k++) {
+        free(w[k]);
+        w[k] = NULL;
+    }
 }
 
 /* One evaluation of the reduced energy and gradient, counted in *nevals.
@@ -75,6 +118,18 @@ static inline int bk_start(const lcem_problem *p, const double *z, double *f, do
         return lcem_error_set(err, LCEM_FAIL_NONFINITE,
                               "the energy at the start point is not finite (inadmissible start)");
     return 0;
+}
+
+/* Report the start point as iteration 0 (every backend does so before its
+ * first step, so that a start that already satisfies the host's rule costs
+ * nothing).  Returns 0 to go on, report()'s stop reason, or
+ * LCEM_CONVERGED_GRAD when there is nothing to minimise (n = 0). */
+static inline int bk_report_start(const lcem_problem *p, long nevals, double f, const double *g,
+                                  const double *z)
+{
+    int rc = bk_report(p, 0, nevals, f, g, 0.0, z);
+    if (rc == 0 && p->n == 0) rc = LCEM_CONVERGED_GRAD;
+    return rc;
 }
 
 /* Characteristic length of the free variables (m): the larger of |z|_inf and

@@ -37,15 +37,18 @@
 enum { P_HESSIAN, P_MEMORY, P_PRINT_LEVEL, P_COUNT };
 
 static const lcem_param_spec ip_params[P_COUNT] = {
-    [P_HESSIAN] = {"hessian", LCEM_PARAM_ENUM, "1", 0, 0, 0, "exact|limited-memory", {0, 0}, 0,
-                   "Hessian of the Lagrangian: exact (prob->hessian_full, Ipopt's inertia "
-                   "correction handles indefiniteness) or Ipopt's limited-memory BFGS"},
-    [P_MEMORY] = {"memory", LCEM_PARAM_INT, "1", 6, 1, 1000, NULL, {0, 0}, 0,
-                  "stored correction pairs of the limited-memory approximation "
-                  "(limited_memory_max_history; hessian = limited-memory only)"},
-    [P_PRINT_LEVEL] = {"print_level", LCEM_PARAM_INT, "1", 0, 0, 12, NULL, {0, 0}, 0,
-                       "Ipopt's own console output (print_level; 0 = silent, 5 = Ipopt's usual "
-                       "iteration table)"},
+    [P_HESSIAN] = {.key = "hessian", .type = LCEM_PARAM_ENUM, .unit = "1",
+                   .choices = "exact|limited-memory",
+                   .doc = "Hessian of the Lagrangian: exact (prob->hessian_full, Ipopt's inertia "
+                          "correction handles indefiniteness) or Ipopt's limited-memory BFGS"},
+    [P_MEMORY] = {.key = "memory", .type = LCEM_PARAM_INT, .unit = "1", .def = 6,
+                  .min = 1, .max = 1000,
+                  .doc = "stored correction pairs of the limited-memory approximation "
+                         "(limited_memory_max_history; hessian = limited-memory only)"},
+    [P_PRINT_LEVEL] = {.key = "print_level", .type = LCEM_PARAM_INT, .unit = "1",
+                       .min = 0, .max = 12,
+                       .doc = "Ipopt's own console output (print_level; 0 = silent, 5 = Ipopt's usual "
+                              "iteration table)"},
 };
 
 typedef struct ip_opts {
@@ -299,114 +302,104 @@ static int ip_int(IpoptProblem nlp, const char *key, int val, int *ok)
     return *ok;
 }
 
-static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res,
-                       lcem_error *err)
+/* Ipopt's arrays besides the callback context: the start and final x, the
+ * (absent) bounds, the constraint bounds, the multipliers, and n ones (for
+ * the norm of the unit vector). */
+typedef struct ip_arrays {
+    double *x, *xl, *xu, *gl, *mult, *ones;
+} ip_arrays;
+
+/* Allocate count arrays of len doubles; 1 if all succeeded. */
+static int ip_alloc_group(double **const *v, size_t count, int64_t len)
 {
-    const ip_opts *o = state;
+    int ok = 1;
+    for (size_t k = 0; k < count; k++)
+        if (!(*v[k] = bk_alloc(len))) ok = 0;
+    return ok;
+}
+
+/* The problem's checks and every allocation.  Returns 0 or an error. */
+static int ip_setup(ip_ctx *c, ip_arrays *a, const ip_opts *o, lcem_error *err)
+{
+    const lcem_problem *p = c->p;
+    if (!p->eval_full || !p->expand || !p->restrict_to)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                              "the 'ipopt' backend needs the full-space view (eval_full, "
+                              "expand, restrict_to)");
+    if (o->exact && (!p->hess_full_pattern || !p->hessian_full))
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                              "the 'ipopt' backend with hessian = 'exact' needs Hessians; some "
+                              "energy term provides none (use hessian = 'limited-memory')");
+    if (p->n_full > 0x7fffffff || p->m > 0x7fffffff || (p->m > 0 && p->A_rowptr[p->m] < 0) ||
+        (o->exact && p->hess_full_pattern->colptr[p->hess_full_pattern->ncol] < 0))
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "ipopt: problem too large for Ipopt's int indices");
+    c->nf = (int)p->n_full;
+    c->m = (int)p->m;
+    int nf = c->nf, nnzh = o->exact ? p->hess_full_pattern->colptr[nf] : 0;
     int64_t n = p->n;
-    ip_ctx c = {0};
-    double *x = NULL, *xl = NULL, *xu = NULL, *gl = NULL, *mult = NULL, *ones = NULL;
-    IpoptProblem nlp = NULL;
-    int status = 0;
-    const char *why = "";
+    if (o->exact && (p->hess_full_pattern->ncol != nf || !p->hess_full_pattern->upper))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "ipopt: full Hessian pattern is %d x %d "
+                              "(upper = %d), expected %d x %d upper", p->hess_full_pattern->nrow,
+                              p->hess_full_pattern->ncol, p->hess_full_pattern->upper, nf, nf);
+    double **full[] = {&c->xc, &c->gc, &c->xg, &c->xr, &a->x, &a->xl, &a->xu}; /* nf each */
+    double **reduced[] = {&c->z, &c->gz, &c->zr, &c->zb, &a->ones};          /* n each */
+    double **cons[] = {&a->gl, &a->mult};                                     /* m each */
+    int ok = (c->hval = bk_alloc(nnzh)) != NULL;
+    ok &= ip_alloc_group(full, sizeof full / sizeof full[0], nf);
+    ok &= ip_alloc_group(reduced, sizeof reduced / sizeof reduced[0], n);
+    ok &= ip_alloc_group(cons, sizeof cons / sizeof cons[0], c->m);
+    if (!ok) return lcem_error_set(err, LCEM_ERR_NOMEM, "ipopt: out of memory (n_full = %d)", nf);
+    return 0;
+}
 
-    bk_res_init(res);
-    c.p = p;
-    c.err = err;
-    c.fb = INFINITY;
-    c.gnb = INFINITY;
-    if (!p->eval_full || !p->expand || !p->restrict_to) {
-        status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
-                                "the 'ipopt' backend needs the full-space view (eval_full, "
-                                "expand, restrict_to)");
-        goto out;
-    }
-    if (o->exact && (!p->hess_full_pattern || !p->hessian_full)) {
-        status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
-                                "the 'ipopt' backend with hessian = 'exact' needs Hessians; some "
-                                "energy term provides none (use hessian = 'limited-memory')");
-        goto out;
-    }
-    if (p->n_full > 0x7fffffff || p->m > 0x7fffffff ||
-        (p->m > 0 && p->A_rowptr[p->m] < 0) ||
-        (o->exact && p->hess_full_pattern->colptr[p->hess_full_pattern->ncol] < 0)) {
-        status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "ipopt: problem too large for Ipopt's int indices");
-        goto out;
-    }
-    c.nf = (int)p->n_full;
-    c.m = (int)p->m;
-    int nf = c.nf, m = c.m, nnzh = o->exact ? p->hess_full_pattern->colptr[nf] : 0;
-    if (o->exact && (p->hess_full_pattern->ncol != nf || !p->hess_full_pattern->upper)) {
-        status = lcem_error_set(err, LCEM_ERR_INVALID, "ipopt: full Hessian pattern is %d x %d "
-                                "(upper = %d), expected %d x %d upper", p->hess_full_pattern->nrow,
-                                p->hess_full_pattern->ncol, p->hess_full_pattern->upper, nf, nf);
-        goto out;
-    }
-    c.xc = bk_alloc(nf);
-    c.gc = bk_alloc(nf);
-    c.xg = bk_alloc(nf);
-    c.xr = bk_alloc(nf);
-    c.z = bk_alloc(n);
-    c.gz = bk_alloc(n);
-    c.zr = bk_alloc(n);
-    c.zb = bk_alloc(n);
-    c.hval = bk_alloc(nnzh);
-    x = bk_alloc(nf);
-    xl = bk_alloc(nf);
-    xu = bk_alloc(nf);
-    gl = bk_alloc(m);
-    mult = bk_alloc(m);
-    ones = bk_alloc(n);
-    if (!c.xc || !c.gc || !c.xg || !c.xr || !c.z || !c.gz || !c.zr || !c.zb || !c.hval || !x ||
-        !xl || !xu || !gl || !mult || !ones) {
-        status = lcem_error_set(err, LCEM_ERR_NOMEM, "ipopt: out of memory (n_full = %d)", nf);
-        goto out;
-    }
+static void ip_free(ip_ctx *c, ip_arrays *a)
+{
+    double *all[] = {c->xc, c->gc, c->xg, c->xr, c->z, c->gz, c->zr, c->zb, c->hval,
+                     a->x, a->xl, a->xu, a->gl, a->mult, a->ones};
+    for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) free(all[k]);
+}
 
-    /* the start, reported as iteration 0 */
+/* The start, reported as iteration 0; x = expand(z).  Returns 0 to go on,
+ * or the run's status. */
+static int ip_start(ip_ctx *c, const double *z, double *x, lcem_error *err)
+{
+    const lcem_problem *p = c->p;
     double f0;
-    lcem_vec_copy(c.zr, z, n);
-    if ((status = bk_start(p, c.zr, &f0, c.gz, &c.nev, err)) != 0) goto out;
-    c.fr = c.fb = f0;
-    c.gnb = bk_gnorm(p, c.gz);
-    lcem_vec_copy(c.zb, z, n);
+    lcem_vec_copy(c->zr, z, p->n);
+    int status = bk_start(p, c->zr, &f0, c->gz, &c->nev, err);
+    if (status) return status;
+    c->fr = c->fb = f0;
+    c->gnb = bk_gnorm(p, c->gz);
+    lcem_vec_copy(c->zb, z, p->n);
     p->expand(p->ctx, z, x);
-    memcpy(c.xr, x, sizeof(double) * (size_t)nf);
-    if ((status = bk_report(p, 0, c.nev, f0, c.gz, 0.0, z)) != 0 || n == 0) {
-        if (!status) status = LCEM_CONVERGED_GRAD;
-        goto out;
-    }
+    memcpy(c->xr, x, sizeof(double) * (size_t)c->nf);
+    return bk_report_start(p, c->nev, f0, c->gz, z);
+}
 
-    for (int i = 0; i < nf; i++) {
-        xl[i] = -2e19; /* beyond nlp_lower/upper_bound_inf = -/+1e19: no bounds */
-        xu[i] = 2e19;
-    }
-    /* g(x) = A x - b, both bounds 0 (gl is zero-initialised) */
-    nlp = CreateIpoptProblem(nf, xl, xu, m, gl, gl, m > 0 ? p->A_rowptr[m] : 0, nnzh, 0, ip_eval_f,
-                             ip_eval_g, ip_eval_grad_f, ip_eval_jac_g, ip_eval_h);
-    if (!nlp) {
-        status = lcem_error_set(err, LCEM_FAIL_BACKEND, "ipopt: CreateIpoptProblem failed");
-        goto out;
-    }
-
-    /* Termination from the host's gtol.  gnorm(g) <= gnorm(1) max|g_k| for
-     * the reduced gradient, and Ipopt's dual infeasibility max|grad f +
-     * A^T lambda| is that max norm on the free coordinates, so
-     * dual_inf_tol = gtol / gnorm(1) makes Ipopt's own success imply the
-     * host's rule (it normally stops Ipopt first).  The objective is scaled
-     * by 1/max|g(x0)| (nlp_scaling_method none), so tol is that bound in
-     * Ipopt's scaled units. */
+/* Ipopt's options from the host's stopping rule.  gnorm(g) <= gnorm(1)
+ * max|g_k| for the reduced gradient, and Ipopt's dual infeasibility
+ * max|grad f + A^T lambda| is that max norm on the free coordinates, so
+ * dual_inf_tol = gtol / gnorm(1) makes Ipopt's own success imply the host's
+ * rule (it normally stops Ipopt first).  The objective is scaled by
+ * 1/max|g(x0)| (nlp_scaling_method none), so tol is that bound in Ipopt's
+ * scaled units.  max_time is a wall-time limit, applied by report() and
+ * ip_intermediate: Ipopt 3.11 (Debian 12) has only max_cpu_time, which
+ * counts every assembly thread and stopped 2-thread runs at 0.8 of the
+ * limit.  Returns 0 or LCEM_FAIL_BACKEND. */
+static int ip_options(IpoptProblem nlp, const ip_ctx *c, const ip_opts *o, double *ones, const double *z,
+                      lcem_error *err)
+{
+    const lcem_problem *p = c->p;
+    int64_t n = p->n;
     for (int64_t k = 0; k < n; k++) ones[k] = 1.0;
-    double K = bk_gnorm(p, ones), gmax = lcem_vec_norm_inf(c.gz, n);
+    double K = bk_gnorm(p, ones), gmax = lcem_vec_norm_inf(c->gz, n);
     double sf = fmin(fmax(1.0 / fmax(gmax, DBL_MIN), 1e-20), 1e20);
     double lscale = bk_length_scale(p, z);
     int ok = 1;
     ip_str(nlp, "option_file_name", "", &ok); /* no ipopt.opt, whatever the cwd */
-    if (!ok) {
-        status = lcem_error_set(err, LCEM_FAIL_BACKEND, "ipopt: this Ipopt has no option "
-                                "'option_file_name'; refusing to run with a possible ipopt.opt");
-        goto out;
-    }
+    if (!ok)
+        return lcem_error_set(err, LCEM_FAIL_BACKEND, "ipopt: this Ipopt has no option "
+                              "'option_file_name'; refusing to run with a possible ipopt.opt");
     ip_str(nlp, "sb", "yes", &ok); /* no banner */
     ip_int(nlp, "print_level", o->print_level, &ok);
     ip_str(nlp, "hessian_approximation", o->exact ? "exact" : "limited-memory", &ok);
@@ -435,68 +428,39 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     ip_num(nlp, "acceptable_constr_viol_tol", 1e-8 * lscale, &ok);
     int max_iter = p->max_iter > 0 && p->max_iter < 2000000000L ? (int)p->max_iter : 2000000000;
     ip_int(nlp, "max_iter", max_iter, &ok);
-    /* max_time is a wall-time limit, applied by report() and ip_intermediate:
-     * Ipopt 3.11 (Debian 12) has only max_cpu_time, which counts every
-     * assembly thread and stopped 2-thread runs at 0.8 of the limit */
-    if (!ok) {
-        status = lcem_error_set(err, LCEM_FAIL_BACKEND, "ipopt: setting an Ipopt option failed");
-        goto out;
-    }
-    SetIntermediateCallback(nlp, ip_intermediate);
-    c.t0 = lcem_clock_now();
+    if (!ok) return lcem_error_set(err, LCEM_FAIL_BACKEND, "ipopt: setting an Ipopt option failed");
+    return 0;
+}
 
-    double obj = NAN;
-    enum ApplicationReturnStatus st = IpoptSolve(nlp, x, NULL, &obj, mult, NULL, NULL, &c);
-    if (c.failed < 0) {
-        status = c.failed; /* the host's error, err filled by it */
-        goto out;
-    }
-
-    /* Ipopt's final point against the best reported one */
-    double ff = INFINITY, gnf = INFINITY;
-    int final_ok = st != Invalid_Problem_Definition && st != Invalid_Option &&
-                   st != Not_Enough_Degrees_Of_Freedom && st > Unrecoverable_Exception &&
-                   lcem_vec_finite(x, nf);
-    if (final_ok) {
-        p->restrict_to(p->ctx, x, c.z);
-        int rc = bk_eval(p, c.z, &ff, c.gz, &c.nev, err);
-        if (rc < 0) {
-            status = rc;
-            goto out;
-        }
-        if (ff < INFINITY) gnf = bk_gnorm(p, c.gz);
-    }
-    int host_ok = fmin(gnf, c.gnb) <= p->gtol;
+/* The lcem status of Ipopt's return status st (host_ok: the host's rule
+ * holds at Ipopt's final or best reported point); *why: what to add to the
+ * message. */
+static int ip_status_of(enum ApplicationReturnStatus st, int host_ok, int stop, const char **why)
+{
+    *why = "";
     switch (st) {
     case Solve_Succeeded:
-        status = LCEM_CONVERGED_GRAD;
-        why = host_ok ? "" : " (the host's rule does NOT hold yet)";
-        break;
+        *why = host_ok ? "" : " (the host's rule does NOT hold yet)";
+        return LCEM_CONVERGED_GRAD;
     case Solved_To_Acceptable_Level:
     case Search_Direction_Becomes_Too_Small:
-        status = host_ok ? LCEM_CONVERGED_GRAD : LCEM_FAIL_STALLED;
-        why = host_ok ? "" : ": no further progress, best point kept";
-        break;
-    case User_Requested_Stop:
-        status = c.stop > 0 ? c.stop : LCEM_FAIL_BACKEND;
-        break;
-    case Maximum_Iterations_Exceeded: status = LCEM_STOP_MAXITER; break;
-    case Maximum_CpuTime_Exceeded: status = LCEM_STOP_TIME; break;
+        *why = host_ok ? "" : ": no further progress, best point kept";
+        return host_ok ? LCEM_CONVERGED_GRAD : LCEM_FAIL_STALLED;
+    case User_Requested_Stop: return stop > 0 ? stop : LCEM_FAIL_BACKEND;
+    case Maximum_Iterations_Exceeded: return LCEM_STOP_MAXITER;
+    case Maximum_CpuTime_Exceeded: return LCEM_STOP_TIME;
     case Restoration_Failed:
-        status = LCEM_FAIL_STALLED;
-        why = ": restoration failed, best point kept";
-        break;
-    case Error_In_Step_Computation: status = LCEM_FAIL_LINALG; break;
-    case Invalid_Number_Detected: status = LCEM_FAIL_NONFINITE; break;
-    case Insufficient_Memory: status = LCEM_ERR_NOMEM; break;
+        *why = ": restoration failed, best point kept";
+        return LCEM_FAIL_STALLED;
+    case Error_In_Step_Computation: return LCEM_FAIL_LINALG;
+    case Invalid_Number_Detected: return LCEM_FAIL_NONFINITE;
+    case Insufficient_Memory: return LCEM_ERR_NOMEM;
     case Infeasible_Problem_Detected:
-        status = LCEM_FAIL_BACKEND;
-        why = ": the constraints A x = b are inconsistent";
-        break;
+        *why = ": the constraints A x = b are inconsistent";
+        return LCEM_FAIL_BACKEND;
     case Not_Enough_Degrees_Of_Freedom:
-        status = LCEM_FAIL_BACKEND;
-        why = ": more constraints than variables";
-        break;
+        *why = ": more constraints than variables";
+        return LCEM_FAIL_BACKEND;
     case Diverging_Iterates:
     case Feasible_Point_Found:
     case Invalid_Problem_Definition:
@@ -504,65 +468,113 @@ static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     case Unrecoverable_Exception:
     case NonIpopt_Exception_Thrown:
     case Internal_Error:
-    default: status = LCEM_FAIL_BACKEND; break;
+    default: return LCEM_FAIL_BACKEND;
     }
-    /* the returned point: what the host accepted when it stopped on
-     * convergence; else Ipopt's final point unless a reported one is better */
+}
+
+/* The returned point: what the host accepted when it stopped on
+ * convergence; else Ipopt's final point (restricted into c->z, energy ff,
+ * gradient norm gnf) unless a reported one is better.  The result goes to
+ * c->zb / c->fb; Ipopt's multipliers go with its final point. */
+static void ip_choose(ip_ctx *c, const ip_arrays *a, int status, int final_ok, double ff, double gnf,
+                      lcem_solver_result *res)
+{
+    int64_t n = c->p->n;
     int use_final;
-    if (status == LCEM_CONVERGED_GRAD && c.stop == 0 && final_ok && ff < INFINITY) use_final = 1;
-    else if (c.stop == LCEM_CONVERGED_GRAD || c.stop == LCEM_CONVERGED_ENERGY)
-        use_final = final_ok && memcmp(x, c.xr, sizeof(double) * (size_t)nf) == 0;
-    else use_final = final_ok && ff < INFINITY && !ip_better(c.fb, c.gnb, ff, gnf);
+    if (status == LCEM_CONVERGED_GRAD && c->stop == 0 && final_ok && ff < INFINITY) use_final = 1;
+    else if (c->stop == LCEM_CONVERGED_GRAD || c->stop == LCEM_CONVERGED_ENERGY)
+        use_final = final_ok && memcmp(a->x, c->xr, sizeof(double) * (size_t)c->nf) == 0;
+    else use_final = final_ok && ff < INFINITY && !ip_better(c->fb, c->gnb, ff, gnf);
     if (use_final) {
-        lcem_vec_copy(c.zb, c.z, n);
-        c.fb = ff;
+        lcem_vec_copy(c->zb, c->z, n);
+        c->fb = ff;
         if (res->multipliers) { /* Ipopt's: grad f + A^T lambda = 0 */
-            memcpy(res->multipliers, mult, sizeof(double) * (size_t)m);
+            memcpy(res->multipliers, a->mult, sizeof(double) * (size_t)c->m);
             res->have_multipliers = 1;
         }
-    } else if (c.stop == LCEM_CONVERGED_GRAD || c.stop == LCEM_CONVERGED_ENERGY) {
-        lcem_vec_copy(c.zb, c.zr, n);
-        c.fb = c.fr;
+    } else if (c->stop == LCEM_CONVERGED_GRAD || c->stop == LCEM_CONVERGED_ENERGY) {
+        lcem_vec_copy(c->zb, c->zr, n);
+        c->fb = c->fr;
     }
-    /* feasibility of Ipopt's own final x (the returned z is feasible by
-     * construction: expand(z) satisfies A x = b exactly) */
-    double viol = 0.0;
-    if (lcem_vec_finite(x, nf))
-        for (int r = 0; r < m; r++) {
-            double sres = -p->b[r];
-            for (int q = p->A_rowptr[r]; q < p->A_rowptr[r + 1]; q++) sres += p->A_val[q] * x[p->A_colind[q]];
-            viol = fmax(viol, fabs(sres));
-        }
-    else
-        viol = INFINITY;
-    bk_message(res, "ipopt: %s after %ld iterations (Ipopt: %s%s; final |Ax - b|_inf = %.1e m)",
-               lcem_solver_status_name(status), c.iter, ip_status_name(st), why, viol);
-    if (status < 0) lcem_error_set(err, status, "%s", res->message);
+}
 
-out:
-    if (c.zb && c.fb < INFINITY) lcem_vec_copy(z, c.zb, n);
-    res->status = status;
-    res->iterations = c.iter;
-    res->evaluations = c.nev;
-    res->hessians = c.nh;
-    res->f = c.fb;
+/* max |A x - b| of Ipopt's own final x (the returned z is feasible by
+ * construction: expand(z) satisfies A x = b exactly), +inf if x is not
+ * finite. */
+static double ip_violation(const lcem_problem *p, const double *x, int nf)
+{
+    if (!lcem_vec_finite(x, nf)) return INFINITY;
+    double viol = 0.0;
+    for (int r = 0; r < (int)p->m; r++) {
+        double sres = -p->b[r];
+        for (int q = p->A_rowptr[r]; q < p->A_rowptr[r + 1]; q++) sres += p->A_val[q] * x[p->A_colind[q]];
+        viol = fmax(viol, fabs(sres));
+    }
+    return viol;
+}
+
+/* Ipopt from x (filled by ip_start), then the status, the returned point
+ * and the message.  Returns the run's status. */
+static int ip_solve(ip_ctx *c, ip_arrays *a, const ip_opts *o, const double *z, lcem_solver_result *res,
+                    lcem_error *err)
+{
+    const lcem_problem *p = c->p;
+    int nf = c->nf, m = c->m;
+    for (int i = 0; i < nf; i++) {
+        a->xl[i] = -2e19; /* beyond nlp_lower/upper_bound_inf = -/+1e19: no bounds */
+        a->xu[i] = 2e19;
+    }
+    /* g(x) = A x - b, both bounds 0 (gl is zero-initialised) */
+    IpoptProblem nlp = CreateIpoptProblem(nf, a->xl, a->xu, m, a->gl, a->gl, m > 0 ? p->A_rowptr[m] : 0,
+                                          o->exact ? p->hess_full_pattern->colptr[nf] : 0, 0, ip_eval_f,
+                                          ip_eval_g, ip_eval_grad_f, ip_eval_jac_g, ip_eval_h);
+    if (!nlp) return lcem_error_set(err, LCEM_FAIL_BACKEND, "ipopt: CreateIpoptProblem failed");
+    int status = ip_options(nlp, c, o, a->ones, z, err);
+    if (status) {
+        FreeIpoptProblem(nlp);
+        return status;
+    }
+    SetIntermediateCallback(nlp, ip_intermediate);
+    c->t0 = lcem_clock_now();
+    double obj = NAN;
+    enum ApplicationReturnStatus st = IpoptSolve(nlp, a->x, NULL, &obj, a->mult, NULL, NULL, c);
+    FreeIpoptProblem(nlp);
+    if (c->failed < 0) return c->failed; /* the host's error, err filled by it */
+
+    /* Ipopt's final point against the best reported one */
+    double ff = INFINITY, gnf = INFINITY;
+    int final_ok = st != Invalid_Problem_Definition && st != Invalid_Option &&
+                   st != Not_Enough_Degrees_Of_Freedom && st > Unrecoverable_Exception &&
+                   lcem_vec_finite(a->x, nf);
+    if (final_ok) {
+        p->restrict_to(p->ctx, a->x, c->z);
+        if ((status = bk_eval(p, c->z, &ff, c->gz, &c->nev, err)) < 0) return status;
+        if (ff < INFINITY) gnf = bk_gnorm(p, c->gz);
+    }
+    const char *why;
+    status = ip_status_of(st, fmin(gnf, c->gnb) <= p->gtol, c->stop, &why);
+    ip_choose(c, a, status, final_ok, ff, gnf, res);
+    bk_message(res, "ipopt: %s after %ld iterations (Ipopt: %s%s; final |Ax - b|_inf = %.1e m)",
+               lcem_solver_status_name(status), c->iter, ip_status_name(st), why, ip_violation(p, a->x, nf));
+    if (status < 0) lcem_error_set(err, status, "%s", res->message);
+    return status;
+}
+
+static int ip_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res,
+                       lcem_error *err)
+{
+    int status = bk_begin(p, res, "ipopt", err);
+    if (status) return status;
+    const ip_opts *o = state;
+    ip_ctx c = {.p = p, .err = err, .fb = INFINITY, .gnb = INFINITY};
+    ip_arrays a = {0};
+    status = ip_setup(&c, &a, o, err);
+    if (status == 0) status = ip_start(&c, z, a.x, err);
+    if (status == 0) status = ip_solve(&c, &a, o, z, res, err);
+    if (c.zb && c.fb < INFINITY) lcem_vec_copy(z, c.zb, p->n);
+    bk_result_set(res, status, c.iter, c.nev, c.nh, c.fb);
     bk_finish_message(res, "ipopt", status, c.iter, err);
-    if (nlp) FreeIpoptProblem(nlp);
-    free(c.xc);
-    free(c.gc);
-    free(c.xg);
-    free(c.xr);
-    free(c.z);
-    free(c.gz);
-    free(c.zr);
-    free(c.zb);
-    free(c.hval);
-    free(x);
-    free(xl);
-    free(xu);
-    free(gl);
-    free(mult);
-    free(ones);
+    ip_free(&c, &a);
     return status;
 }
 

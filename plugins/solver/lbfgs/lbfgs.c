@@ -50,16 +50,18 @@
 enum { P_MEMORY, P_RESTARTS, P_METRIC, P_COUNT };
 
 static const lcem_param_spec lb_params[P_COUNT] = {
-    [P_MEMORY] = {"memory", LCEM_PARAM_INT, "1", 10, 1, 1000, NULL, {0, 0}, 0,
-                  "number of stored correction pairs (nlopt_set_vector_storage)"},
-    [P_RESTARTS] = {"restarts", LCEM_PARAM_INT, "1", 5, 0, 1000, NULL, {0, 0}, 0,
-                    "fresh NLopt runs from the best point when NLopt stops on its own tests "
-                    "(success, ftol, xtol, failure) before the host's rule holds, as long as "
-                    "the previous run made progress; once progress hides in the rounding of "
-                    "the energy, NLopt sees trapezoidal-rule energy differences instead"},
-    [P_METRIC] = {"metric", LCEM_PARAM_ENUM, "1", 0, 0, 0, "mass|identity", {0, 0}, 0,
-                  "variable scaling seen by NLopt: mass (z_k scaled by 1/sqrt(m_k), the metric "
-                  "of the host's gradient norm) or identity"},
+    [P_MEMORY] = {.key = "memory", .type = LCEM_PARAM_INT, .unit = "1", .def = 10,
+                  .min = 1, .max = 1000,
+                  .doc = "number of stored correction pairs (nlopt_set_vector_storage)"},
+    [P_RESTARTS] = {.key = "restarts", .type = LCEM_PARAM_INT, .unit = "1", .def = 5,
+                    .min = 0, .max = 1000,
+                    .doc = "fresh NLopt runs from the best point when NLopt stops on its own tests "
+                           "(success, ftol, xtol, failure) before the host's rule holds, as long as "
+                           "the previous run made progress; once progress hides in the rounding of "
+                           "the energy, NLopt sees trapezoidal-rule energy differences instead"},
+    [P_METRIC] = {.key = "metric", .type = LCEM_PARAM_ENUM, .unit = "1", .choices = "mass|identity",
+                  .doc = "variable scaling seen by NLopt: mass (z_k scaled by 1/sqrt(m_k), the metric "
+                         "of the host's gradient norm) or identity"},
 };
 
 typedef struct lb_opts {
@@ -206,164 +208,172 @@ static const char *nlopt_name(nlopt_result r)
 
 enum { W_Z, W_G, W_ZB, W_GB, W_D, W_Y, W_DIR, W_KD, W_INV, W_ZR, W_GR, W_COUNT };
 
-static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res,
-                       lcem_error *err)
+/* Allocation, the start (iteration 0), the metric D and the energy's
+ * rounding level.  Returns 0 to go on, or the run's status. */
+static int lb_setup(lb_run *r, const lb_opts *o, double **w, const double *z, bk_stiff *st, long *nh,
+                    lcem_error *err)
 {
-    const lb_opts *o = state;
+    const lcem_problem *p = r->p;
     int64_t n = p->n;
-    double *w[W_COUNT] = {0};
-    bk_stiff st = {0};
-    lb_run r = {0};
-    int status = 0;
-    long nh = 0;
-    double t0 = lcem_clock_now();
+    int status;
+    if (n > (int64_t)UINT32_MAX)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "lbfgs: n = %lld exceeds NLopt's range", (long long)n);
+    if (bk_alloc_all(w, W_COUNT, n))
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory (n = %lld)", (long long)n);
+    r->z = w[W_Z];
+    r->g = w[W_G];
+    r->zb = w[W_ZB];
+    r->gb = w[W_GB];
+    r->D = w[W_D];
+    r->zr = w[W_ZR];
+    r->gr = w[W_GR];
 
-    bk_res_init(res);
-    r.p = p;
-    r.err = err;
-    r.fb = INFINITY;
-    if (n > (int64_t)UINT32_MAX) {
-        status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "lbfgs: n = %lld exceeds NLopt's range",
-                                (long long)n);
-        goto out;
-    }
-    for (int k = 0; k < W_COUNT; k++)
-        if (!(w[k] = bk_alloc(n))) {
-            status = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory (n = %lld)", (long long)n);
-            goto out;
-        }
-    r.z = w[W_Z];
-    r.g = w[W_G];
-    r.zb = w[W_ZB];
-    r.gb = w[W_GB];
-    r.D = w[W_D];
-    r.zr = w[W_ZR];
-    r.gr = w[W_GR];
-    double *y = w[W_Y];
-
-    lcem_vec_copy(r.zb, z, n);
-    if ((status = bk_start(p, r.zb, &r.fb, r.gb, &r.nev, err)) != 0) goto out;
-    r.gnb = bk_gnorm(p, r.gb);
-    if ((status = bk_report(p, 0, r.nev, r.fb, r.gb, 0.0, r.zb)) != 0 || n == 0) {
-        if (!status) status = LCEM_CONVERGED_GRAD;
-        goto out;
-    }
+    lcem_vec_copy(r->zb, z, n);
+    if ((status = bk_start(p, r->zb, &r->fb, r->gb, &r->nev, err)) != 0) return status;
+    r->gnb = bk_gnorm(p, r->gb);
+    if ((status = bk_report_start(p, r->nev, r->fb, r->gb, r->zb)) != 0) return status;
     double mbar = 0.0;
     if (p->mass_lumped)
         for (int64_t k = 0; k < n; k++) mbar += p->mass_lumped[k] / (double)n;
     for (int64_t k = 0; k < n; k++)
-        r.D[k] = o->mass_metric && p->mass_lumped ? sqrt(mbar / p->mass_lumped[k]) : 1.0;
-    if ((status = bk_stiff_init(&st, p, p->hess_pattern && p->hessian, &r.nev, &nh, err)) != 0) goto out;
-    if ((status = bk_fnoise(p, r.zb, r.fb, &r.nev, &r.fnoise, err)) != 0) goto out;
+        r->D[k] = o->mass_metric && p->mass_lumped ? sqrt(mbar / p->mass_lumped[k]) : 1.0;
+    if ((status = bk_stiff_init(st, p, p->hess_pattern && p->hessian, &r->nev, nh, err)) != 0) return status;
+    return bk_fnoise(p, r->zb, r->fb, &r->nev, &r->fnoise, err);
+}
 
-    nlopt_result nr = NLOPT_FAILURE;
-    int capped = 0;
-    for (int run = 0; run <= o->restarts; run++) {
-        double f_before = r.fb, gn_before = r.gnb;
-        if ((status = lb_scale(&r, &st, w[W_DIR], w[W_KD], w[W_INV], &capped, err)) != 0) goto out;
-        lcem_vec_copy(r.zr, r.zb, n);
-        lcem_vec_copy(r.gr, r.gb, n);
-        for (int64_t k = 0; k < n; k++) y[k] = r.zb[k] / (r.c * r.D[k]);
-        r.opt = nlopt_create(NLOPT_LD_LBFGS, (unsigned)n);
-        if (!r.opt) {
-            status = lcem_error_set(err, LCEM_ERR_NOMEM, "lbfgs: nlopt_create failed");
-            goto out;
-        }
-        int ok = nlopt_set_min_objective(r.opt, lb_objective, &r) > 0 &&
-                 nlopt_set_vector_storage(r.opt, (unsigned)o->memory) > 0;
-        /* NLopt's own tests as good as off (the host's rule decides): Luksan's
-         * code replaces a zero ftol_rel by 1e-14 and a zero xtol_rel by 1e-16,
-         * which stops it long before a tight gtol; DBL_MIN leaves only "f (x)
-         * exactly unchanged over two iterations" */
-        ok = ok && nlopt_set_ftol_rel(r.opt, DBL_MIN) > 0 && nlopt_set_xtol_rel(r.opt, DBL_MIN) > 0;
-        if (ok && p->max_evals > 0)
-            ok = nlopt_set_maxeval(r.opt, (int)fmin(fmax((double)(p->max_evals - r.nev), 1.0), 2e9)) > 0;
-        if (ok && p->max_time > 0.0)
-            ok = nlopt_set_maxtime(r.opt, fmax(p->max_time - (lcem_clock_now() - t0), 1e-3)) > 0;
-        if (!ok) {
-            status = lcem_error_set(err, LCEM_FAIL_BACKEND, "lbfgs: setting NLopt options failed: %s",
-                                    nlopt_get_errmsg(r.opt) ? nlopt_get_errmsg(r.opt) : "?");
-            nlopt_destroy(r.opt);
-            goto out;
-        }
+/* One NLopt run from y with NLopt's own tests as good as off (the host's
+ * rule decides): Luksan's code replaces a zero ftol_rel by 1e-14 and a
+ * zero xtol_rel by 1e-16, which stops it long before a tight gtol;
+ * DBL_MIN leaves only "f (x) exactly unchanged over two iterations".  The
+ * evaluation and time limits left over go to NLopt as its own.  Returns 0
+ * (NLopt's result in *nr) or a negative error. */
+static int lb_nlopt(lb_run *r, const lb_opts *o, double *y, double t0, nlopt_result *nr, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    r->opt = nlopt_create(NLOPT_LD_LBFGS, (unsigned)p->n);
+    if (!r->opt) return lcem_error_set(err, LCEM_ERR_NOMEM, "lbfgs: nlopt_create failed");
+    int ok = nlopt_set_min_objective(r->opt, lb_objective, r) > 0 &&
+             nlopt_set_vector_storage(r->opt, (unsigned)o->memory) > 0;
+    ok = ok && nlopt_set_ftol_rel(r->opt, DBL_MIN) > 0 && nlopt_set_xtol_rel(r->opt, DBL_MIN) > 0;
+    if (ok && p->max_evals > 0)
+        ok = nlopt_set_maxeval(r->opt, (int)fmin(fmax((double)(p->max_evals - r->nev), 1.0), 2e9)) > 0;
+    if (ok && p->max_time > 0.0)
+        ok = nlopt_set_maxtime(r->opt, fmax(p->max_time - (lcem_clock_now() - t0), 1e-3)) > 0;
+    int status = 0;
+    if (!ok) {
+        status = lcem_error_set(err, LCEM_FAIL_BACKEND, "lbfgs: setting NLopt options failed: %s",
+                                nlopt_get_errmsg(r->opt) ? nlopt_get_errmsg(r->opt) : "?");
+    } else {
         double minf;
-        nr = nlopt_optimize(r.opt, y, &minf);
-        nlopt_destroy(r.opt);
-        r.opt = NULL;
-        if (r.failed < 0) {
-            status = r.failed; /* the host's error, err filled by it */
-            goto out;
+        *nr = nlopt_optimize(r->opt, y, &minf);
+    }
+    nlopt_destroy(r->opt);
+    r->opt = NULL;
+    return status;
+}
+
+/* NLopt runs from the best point, restarted while NLopt stops on its own
+ * tests before the host's rule holds and the last run made progress.
+ * Returns 0 (NLopt's last result in *nr, *capped if its scaling was
+ * capped), the host's stop reason or a negative error. */
+static int lb_runs(lb_run *r, const lb_opts *o, double **w, bk_stiff *st, double t0, nlopt_result *nr,
+                   int *capped, lcem_solver_result *res, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    int64_t n = p->n;
+    double *y = w[W_Y];
+    int status;
+    for (int run = 0; run <= o->restarts; run++) {
+        double f_before = r->fb, gn_before = r->gnb;
+        if ((status = lb_scale(r, st, w[W_DIR], w[W_KD], w[W_INV], capped, err)) != 0) return status;
+        lcem_vec_copy(r->zr, r->zb, n);
+        lcem_vec_copy(r->gr, r->gb, n);
+        for (int64_t k = 0; k < n; k++) y[k] = r->zb[k] / (r->c * r->D[k]);
+        if ((status = lb_nlopt(r, o, y, t0, nr, err)) != 0) return status;
+        if (r->failed < 0) return r->failed; /* the host's error, err filled by it */
+        if (r->stop) {
+            bk_message(res, "lbfgs: %s (NLopt run %d: forced stop)", lcem_solver_status_name(r->stop), run + 1);
+            return r->stop;
         }
-        if (r.stop) {
-            status = r.stop;
-            bk_message(res, "lbfgs: %s (NLopt run %d: forced stop)", lcem_solver_status_name(status), run + 1);
-            goto out;
-        }
-        int own_stop = nr == NLOPT_SUCCESS || nr == NLOPT_FTOL_REACHED || nr == NLOPT_XTOL_REACHED ||
-                       nr == NLOPT_STOPVAL_REACHED || nr == NLOPT_FAILURE || nr == NLOPT_ROUNDOFF_LIMITED;
-        if (!own_stop || !(r.fb < f_before || r.gnb < gn_before) || run == o->restarts) break;
+        nlopt_result q = *nr;
+        int own_stop = q == NLOPT_SUCCESS || q == NLOPT_FTOL_REACHED || q == NLOPT_XTOL_REACHED ||
+                       q == NLOPT_STOPVAL_REACHED || q == NLOPT_FAILURE || q == NLOPT_ROUNDOFF_LIMITED;
+        if (!own_stop || !(r->fb < f_before || r->gnb < gn_before) || run == o->restarts) break;
         /* progress hidden in the rounding of the energy: go on with the
          * surrogate objective */
-        if (!r.sur && f_before - r.fb <= 1e3 * fmax(8.0 * DBL_EPSILON * fabs(f_before), r.fnoise)) r.sur = 1;
+        if (!r->sur && f_before - r->fb <= 1e3 * fmax(8.0 * DBL_EPSILON * fabs(f_before), r->fnoise)) r->sur = 1;
         char msg[300];
         snprintf(msg, sizeof msg,
                  "lbfgs: NLopt stopped (%s) before the host's rule (gnorm %.3e, %ld evaluations so far); "
                  "restart %d from the best point%s",
-                 nlopt_name(nr), r.gnb, r.nev, run + 1, r.sur ? " (energy differences by the trapezoidal rule)" : "");
+                 nlopt_name(q), r->gnb, r->nev, run + 1, r->sur ? " (energy differences by the trapezoidal rule)" : "");
         bk_log(p, 0, msg);
     }
+    return 0;
+}
 
-    double gn = r.gnb;
+/* The status and message of NLopt's last result (docs/backends.md has the
+ * table). */
+static int lb_verdict(const lb_run *r, const lb_opts *o, nlopt_result nr, int capped, lcem_solver_result *res,
+                      lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    double gn = r->gnb;
     const char *host = gn <= p->gtol ? "the host's rule holds" : "the host's rule does NOT hold yet";
     switch (nr) {
     case NLOPT_SUCCESS:
     case NLOPT_STOPVAL_REACHED:
-        status = LCEM_CONVERGED_GRAD;
         bk_message(res, "lbfgs: NLopt %s (its gradient test%s); %s: gnorm = %.3e, gtol = %.3e",
                    nlopt_name(nr), capped ? ", scaling capped" : "", host, gn, p->gtol);
-        break;
+        return LCEM_CONVERGED_GRAD;
     case NLOPT_FTOL_REACHED:
     case NLOPT_XTOL_REACHED:
-        status = LCEM_CONVERGED_ENERGY;
         bk_message(res, "lbfgs: NLopt %s; %s: gnorm = %.3e, gtol = %.3e", nlopt_name(nr), host, gn,
                    p->gtol);
-        break;
+        return LCEM_CONVERGED_ENERGY;
     case NLOPT_MAXEVAL_REACHED:
-        status = LCEM_STOP_MAXEVAL;
-        bk_message(res, "lbfgs: evaluation limit (%ld evaluations)", r.nev);
-        break;
+        bk_message(res, "lbfgs: evaluation limit (%ld evaluations)", r->nev);
+        return LCEM_STOP_MAXEVAL;
     case NLOPT_MAXTIME_REACHED:
-        status = LCEM_STOP_TIME;
         bk_message(res, "lbfgs: time limit (%.3g s)", p->max_time);
-        break;
+        return LCEM_STOP_TIME;
     case NLOPT_FAILURE:
     case NLOPT_ROUNDOFF_LIMITED:
         bk_message(res, "lbfgs: stalled (NLopt: %s; line search made no progress), gnorm = %.3e, "
                         "best point kept", nlopt_name(nr), gn);
-        status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
-        break;
+        return lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
     case NLOPT_OUT_OF_MEMORY:
-        status = lcem_error_set(err, LCEM_ERR_NOMEM, "lbfgs: NLopt ran out of memory (n = %lld, memory = %d)",
-                                (long long)n, o->memory);
-        break;
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "lbfgs: NLopt ran out of memory (n = %lld, memory = %d)",
+                              (long long)p->n, o->memory);
     case NLOPT_FORCED_STOP: /* only we force stops, and those returned above */
     case NLOPT_INVALID_ARGS:
     default:
-        status = lcem_error_set(err, LCEM_FAIL_BACKEND, "lbfgs: NLopt returned %d (%s)", (int)nr,
-                                nlopt_name(nr));
-        break;
+        return lcem_error_set(err, LCEM_FAIL_BACKEND, "lbfgs: NLopt returned %d (%s)", (int)nr,
+                              nlopt_name(nr));
     }
+}
 
-out:
-    if (r.zb && r.fb < INFINITY) lcem_vec_copy(z, r.zb, n);
-    res->status = status;
-    res->iterations = r.iter;
-    res->evaluations = r.nev;
-    res->hessians = nh;
-    res->f = r.fb;
+static int lb_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res,
+                       lcem_error *err)
+{
+    int status = bk_begin(p, res, "lbfgs", err);
+    if (status) return status;
+    const lb_opts *o = state;
+    double *w[W_COUNT] = {0};
+    bk_stiff st = {0};
+    lb_run r = {.p = p, .err = err, .fb = INFINITY};
+    long nh = 0;
+    double t0 = lcem_clock_now();
+    nlopt_result nr = NLOPT_FAILURE;
+    int capped = 0;
+    status = lb_setup(&r, o, w, z, &st, &nh, err);
+    if (status == 0) status = lb_runs(&r, o, w, &st, t0, &nr, &capped, res, err);
+    if (status == 0) status = lb_verdict(&r, o, nr, capped, res, err);
+    if (r.zb && r.fb < INFINITY) lcem_vec_copy(z, r.zb, p->n);
+    bk_result_set(res, status, r.iter, r.nev, nh, r.fb);
     bk_finish_message(res, "lbfgs", status, r.iter, err);
     bk_stiff_free(&st);
-    for (int k = 0; k < W_COUNT; k++) free(w[k]);
+    bk_free_all(w, W_COUNT);
     return status;
 }
 

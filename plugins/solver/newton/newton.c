@@ -57,29 +57,33 @@
 #include "bk_cholmod.h"
 #include "bk_noise.h"
 #include "bk_problem.h"
+#include "bk_progress.h"
 #include "bk_result.h"
 
 enum { P_HESSIAN, P_ORDERING, P_SUPERNODAL, P_SHIFT_MIN, P_ARMIJO, P_COUNT };
 
 static const lcem_param_spec nt_params[P_COUNT] = {
-    [P_HESSIAN] = {"hessian", LCEM_PARAM_ENUM, "1", 2, 0, 0, "psd|exact|auto", {0, 0}, 0,
-                   "Hessian model: psd (each point kernel projected onto its positive "
-                   "semidefinite part, LCEM_HESS_PSD), exact (indefinite where the energy is "
-                   "nonconvex; then the diagonal shift makes it definite), or auto (the exact "
-                   "Hessian where it is positive definite, else the PSD-projected one)"},
-    [P_ORDERING] = {"ordering", LCEM_PARAM_ENUM, "1", 2, 0, 0, "amd|metis|auto", {0, 0}, 0,
-                    "fill-reducing ordering of the Cholesky factor: AMD, METIS nested "
-                    "dissection, or auto (CHOLMOD's default: AMD, and METIS too when AMD's fill "
-                    "is poor, keeping the better)"},
-    [P_SUPERNODAL] = {"supernodal", LCEM_PARAM_BOOL, "1", 1, 0, 1, NULL, {0, 0}, 0,
-                      "supernodal factorisation (dense BLAS blocks); false: simplicial"},
-    [P_SHIFT_MIN] = {"shift_min", LCEM_PARAM_REAL, "1", 1e-8, 0.0, 1.0, NULL, {0, 0},
-                     LCEM_PARAM_MIN_OPEN,
-                     "first diagonal shift tried when the Hessian is not positive definite, "
-                     "relative to the mean |H_kk| (then x10 until CHOLMOD factors it)"},
-    [P_ARMIJO] = {"armijo", LCEM_PARAM_REAL, "1", 1e-4, 0.0, 0.5, NULL, {0, 0},
-                  LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN,
-                  "sufficient-decrease constant c1 of the backtracking line search"},
+    [P_HESSIAN] = {.key = "hessian", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 2,
+                   .choices = "psd|exact|auto",
+                   .doc = "Hessian model: psd (each point kernel projected onto its positive "
+                          "semidefinite part, LCEM_HESS_PSD), exact (indefinite where the energy is "
+                          "nonconvex; then the diagonal shift makes it definite), or auto (the exact "
+                          "Hessian where it is positive definite, else the PSD-projected one)"},
+    [P_ORDERING] = {.key = "ordering", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 2,
+                    .choices = "amd|metis|auto",
+                    .doc = "fill-reducing ordering of the Cholesky factor: AMD, METIS nested "
+                           "dissection, or auto (CHOLMOD's default: AMD, and METIS too when AMD's fill "
+                           "is poor, keeping the better)"},
+    [P_SUPERNODAL] = {.key = "supernodal", .type = LCEM_PARAM_BOOL, .unit = "1", .def = 1,
+                      .min = 0, .max = 1,
+                      .doc = "supernodal factorisation (dense BLAS blocks); false: simplicial"},
+    [P_SHIFT_MIN] = {.key = "shift_min", .type = LCEM_PARAM_REAL, .unit = "1", .def = 1e-8,
+                     .min = 0.0, .max = 1.0, .flags = LCEM_PARAM_MIN_OPEN,
+                     .doc = "first diagonal shift tried when the Hessian is not positive definite, "
+                            "relative to the mean |H_kk| (then x10 until CHOLMOD factors it)"},
+    [P_ARMIJO] = {.key = "armijo", .type = LCEM_PARAM_REAL, .unit = "1", .def = 1e-4,
+                  .min = 0.0, .max = 0.5, .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN,
+                  .doc = "sufficient-decrease constant c1 of the backtracking line search"},
 };
 
 enum { HM_PSD = 0, HM_EXACT = 1, HM_AUTO = 2 };
@@ -131,267 +135,263 @@ static double nt_dscale(const double *hval, const int *colptr, const int *rowind
     return dscale;
 }
 
-/* Factorise A + shift I and solve for d = -(A + shift I)^-1 g.  *ok = 1 if
- * the factor is positive definite and d is a finite descent direction. */
-static int nt_direction(cholmod_sparse *A, cholmod_factor *L, cholmod_common *c, const double *g, double *rhs,
-                        double *d, cholmod_dense *B, cholmod_dense **X, cholmod_dense **Y, cholmod_dense **E,
-                        double shift, int64_t n, int *ok, lcem_error *err)
-{
-    double beta[2] = {shift, 0.0};
-    *ok = 0;
-    if (!cholmod_factorize_p(A, beta, NULL, 0, L, c) || c->status < 0)
-        return lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_factorize failed: %s",
-                              lcem_cholmod_status_name(c->status));
-    if (!lcem_cholmod_posdef(L, c)) return 0;
-    for (int64_t k = 0; k < n; k++) rhs[k] = -g[k];
-    if (!cholmod_solve2(CHOLMOD_A, L, B, NULL, X, NULL, Y, E, c))
-        return lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_solve failed: %s",
-                              lcem_cholmod_status_name(c->status));
-    lcem_vec_copy(d, (*X)->x, n);
-    *ok = lcem_vec_finite(d, n) && lcem_vec_dot(g, d, n) < 0.0;
-    return 0;
-}
-
 enum { W_X, W_G, W_D, W_XT, W_GT, W_RHS, W_COUNT };
 
-static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res,
-                       lcem_error *err)
-{
-    const nt_opts *o = state;
-    int64_t n = p->n;
-    double *w[W_COUNT] = {0}, *hval = NULL;
-    int *colptr = NULL, *rowind = NULL;
-    cholmod_common c;
-    cholmod_factor *L = NULL;
-    cholmod_dense *X = NULL, *Y = NULL, *E = NULL;
-    int started = 0, status = 0;
-    long nev = 0, nh = 0, iter = 0, shifted = 0, nexact = 0, nexact_fail = 0, nsteep = 0;
-    double f = INFINITY, tau = 0.0;
-
-    bk_res_init(res);
-    if (!p->hess_pattern || !p->hessian) {
-        status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
-                                "the 'newton' backend needs Hessians; some energy term of this "
-                                "scene provides none");
-        goto out;
-    }
-    const lcem_csc *H = p->hess_pattern;
-    if (H->ncol != n || H->nrow != n || !H->upper || n > 0x7fffffff) {
-        status = lcem_error_set(err, LCEM_ERR_INVALID,
-                                "newton: reduced Hessian pattern is %d x %d (upper = %d), expected "
-                                "%lld x %lld upper", H->nrow, H->ncol, H->upper, (long long)n,
-                                (long long)n);
-        goto out;
-    }
-    int nnz = H->colptr[n];
-    for (int k = 0; k < W_COUNT; k++)
-        if (!(w[k] = bk_alloc(n))) goto nomem;
-    if (!(hval = bk_alloc(nnz))) goto nomem;
-    /* private copies: CHOLMOD's matrix type has no const */
-    colptr = malloc(sizeof(int) * (size_t)(n + 1));
-    rowind = malloc(sizeof(int) * (size_t)(nnz > 0 ? nnz : 1));
-    if (!colptr || !rowind) goto nomem;
-    memcpy(colptr, H->colptr, sizeof(int) * (size_t)(n + 1));
-    if (nnz > 0) memcpy(rowind, H->rowind, sizeof(int) * (size_t)nnz);
-    double *x = w[W_X], *g = w[W_G], *d = w[W_D], *xt = w[W_XT], *gt = w[W_GT], *rhs = w[W_RHS];
-
-    lcem_vec_copy(x, z, n);
-    if ((status = bk_start(p, x, &f, g, &nev, err)) != 0) goto out;
-    if ((status = bk_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
-        if (!status) status = LCEM_CONVERGED_GRAD;
-        goto out;
-    }
-
-    bk_chol_start(&c, o->ordering, o->supernodal);
-    started = 1;
-    cholmod_sparse A = bk_chol_view((size_t)n, colptr, rowind, hval);
-    L = cholmod_analyze(&A, &c);
-    if (!L) {
-        if (c.status == CHOLMOD_NOT_INSTALLED)
-            status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
-                                    "newton: ordering = 'metis' but this CHOLMOD build has no "
-                                    "METIS (Partition module); use 'amd' or 'auto'");
-        else
-            status = lcem_error_set(err, LCEM_FAIL_LINALG, "newton: cholmod_analyze failed: %s",
-                                    lcem_cholmod_status_name(c.status));
-        goto out;
-    }
-    {
-        char msg[200];
-        snprintf(msg, sizeof msg, "newton: %s ordering, %s factor, nnz(L) = %.0f, %.3g Mflop per factorisation",
-                 bk_chol_ordering_name(L->ordering), L->is_super ? "supernodal" : "simplicial", c.lnz,
-                 1e-6 * c.fl);
-        bk_log(p, 0, msg);
-    }
-
-    bk_ls_opts ls = {.c1 = o->armijo, .fnoise = 0.0, .max_trials = 60};
-    cholmod_dense B = bk_chol_dense_view((size_t)n, rhs);
-    /* the rounding level of the energy, for the line search's acceptance of
-     * steps whose decrease is below it (bk_fnoise: 8 extra evaluations) */
-    double fnoise = 0.0;
-    if ((status = bk_fnoise(p, x, f, &nev, &fnoise, err)) < 0) goto out;
-    status = 0;
+/* One minimize call: the problem, the work arrays, the CHOLMOD objects and
+ * the state carried from one iteration to the next. */
+typedef struct nt_run {
+    const lcem_problem *p;
+    const nt_opts *o;
+    int64_t n;
+    int nnz;
+    double *w[W_COUNT], *hval;
+    int *colptr, *rowind; /* private copies: CHOLMOD's matrix type has no const */
+    bk_chol chol;
+    cholmod_sparse A;     /* view of colptr, rowind, hval */
+    cholmod_dense B;      /* view of w[W_RHS] */
+    bk_ls_opts ls;
+    double f, tau, fnoise; /* energy at x; last shift; energy rounding (J) */
+    long nev, nh, iter, shifted, nexact, nexact_fail, nsteep;
     /* hessian = auto: the exact Hessian while it is positive definite
      * (quadratic convergence where the point kernels are not convex at the
      * minimiser), the PSD-projected one where it is not; after a failure
      * the exact one is tried again after 1, 2, 4, 8 iterations */
-    int skip_exact = 0, backoff = 1;
-    /* the rounding floor of the gradient: on fine meshes (8e-9 at 400 x 160
-     * for the Down-Up sheet) the host's gnorm cannot go below a level set by
-     * the rounding of the assembled gradient, and Newton steps there only
-     * shuffle noise.  Progress = gnorm below 0.9 x its best, or an energy
-     * decrease beyond the energy's rounding; 5 iterations without either
-     * end the run as stalled. */
-    double gn_best = bk_gnorm(p, g), f_best = f;
-    int no_progress = 0;
+    int skip_exact, backoff;
+    bk_progress prog;
+} nt_run;
 
+/* One iteration's search: the shift t of the model, the step found. */
+typedef struct nt_step {
+    double t, dscale, alpha, ft;
+    int have_d, used_exact, fallback;
+} nt_step;
+
+/* Factorise H + shift I and solve for d = -(H + shift I)^-1 g.  *have_d = 1
+ * if the factor is positive definite and d is a finite descent direction. */
+static int nt_solve(nt_run *r, double shift, int *have_d, lcem_error *err)
+{
+    int64_t n = r->n;
+    const double *g = r->w[W_G];
+    double *d = r->w[W_D], *rhs = r->w[W_RHS];
+    int posdef, status = bk_chol_factor(&r->chol, &r->A, shift, &posdef, "newton", err);
+    *have_d = 0;
+    if (status || !posdef) return status;
+    for (int64_t k = 0; k < n; k++) rhs[k] = -g[k];
+    if ((status = bk_chol_solve(&r->chol, &r->B, d, "newton", err)) != 0) return status;
+    *have_d = lcem_vec_finite(d, n) && lcem_vec_dot(g, d, n) < 0.0;
+    return 0;
+}
+
+/* Allocation, the start (iteration 0) and the symbolic factorisation.
+ * Returns 0 to iterate, or the run's status. */
+static int nt_setup(nt_run *r, const double *z, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    int64_t n = r->n;
+    if (!p->hess_pattern || !p->hessian)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                              "the 'newton' backend needs Hessians; some energy term of this "
+                              "scene provides none");
+    int status = bk_chol_check_pattern(p, "newton", err);
+    if (status) return status;
+    const lcem_csc *H = p->hess_pattern;
+    r->nnz = H->colptr[n];
+    r->colptr = malloc(sizeof(int) * (size_t)(n + 1));
+    r->rowind = malloc(sizeof(int) * (size_t)(r->nnz > 0 ? r->nnz : 1));
+    if (bk_alloc_all(r->w, W_COUNT, n) || !(r->hval = bk_alloc(r->nnz)) || !r->colptr || !r->rowind)
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "newton: out of memory (n = %lld)", (long long)n);
+    memcpy(r->colptr, H->colptr, sizeof(int) * (size_t)(n + 1));
+    if (r->nnz > 0) memcpy(r->rowind, H->rowind, sizeof(int) * (size_t)r->nnz);
+
+    double *x = r->w[W_X], *g = r->w[W_G];
+    lcem_vec_copy(x, z, n);
+    if ((status = bk_start(p, x, &r->f, g, &r->nev, err)) != 0) return status;
+    if ((status = bk_report_start(p, r->nev, r->f, g, x)) != 0) return status;
+
+    r->A = bk_chol_view((size_t)n, r->colptr, r->rowind, r->hval);
+    if ((status = bk_chol_analyze(&r->chol, &r->A, r->o->ordering, r->o->supernodal, "newton", err)) != 0)
+        return status;
+    const cholmod_factor *L = r->chol.L;
+    char msg[200];
+    snprintf(msg, sizeof msg, "newton: %s ordering, %s factor, nnz(L) = %.0f, %.3g Mflop per factorisation",
+             bk_chol_ordering_name(L->ordering), L->is_super ? "supernodal" : "simplicial", r->chol.c.lnz,
+             1e-6 * r->chol.c.fl);
+    bk_log(p, 0, msg);
+
+    r->ls = (bk_ls_opts){.c1 = r->o->armijo, .fnoise = 0.0, .max_trials = 60};
+    r->B = bk_chol_dense_view((size_t)n, r->w[W_RHS]);
+    /* the rounding level of the energy, for the line search's acceptance of
+     * steps whose decrease is below it (bk_fnoise: 8 extra evaluations) */
+    if ((status = bk_fnoise(p, x, r->f, &r->nev, &r->fnoise, err)) < 0) return status;
+    r->backoff = 1;
+    bk_progress_init(&r->prog, bk_gnorm(p, g), r->f);
+    return 0;
+}
+
+/* hessian = auto: factor the exact Hessian; where it is not positive
+ * definite, fall back to the PSD model for 1, 2, 4, 8 iterations. */
+static int nt_try_exact(nt_run *r, nt_step *s, lcem_error *err)
+{
+    int status = nt_assemble(r->p, r->w[W_X], r->hval, r->nnz, 0u, &r->nh, err);
+    if (status == 0) status = nt_solve(r, 0.0, &s->have_d, err);
+    if (status) return status;
+    if (s->have_d) {
+        s->used_exact = 1;
+        s->t = 0.0;
+        r->backoff = 1;
+        return 0;
+    }
+    char msg[160];
+    snprintf(msg, sizeof msg, "newton: iteration %ld: the exact Hessian is not positive definite; "
+             "PSD model (exact again in %d iterations)", r->iter + 1, r->backoff + 1);
+    bk_log(r->p, 0, msg);
+    r->skip_exact = r->backoff;
+    r->backoff = r->backoff < 8 ? 2 * r->backoff : 8;
+    r->nexact_fail++;
+    return 0;
+}
+
+/* Factorise H + t dscale I, t from the last iteration / 10, x10 until
+ * definite. */
+static int nt_shift_until_definite(nt_run *r, nt_step *s, lcem_solver_result *res, lcem_error *err)
+{
     for (;;) {
-        int have_d = 0, used_exact = 0, ls_retries = 0, ok = 0, fallback = 0;
-        unsigned flags = o->hmode == HM_EXACT ? 0u : LCEM_HESS_PSD;
-        double alpha = 0.0, ft = INFINITY, dscale = 1.0;
-        double t = tau / 10.0 >= o->shift_min ? tau / 10.0 : 0.0;
-        int try_exact = o->hmode == HM_AUTO && skip_exact == 0;
-        if (o->hmode == HM_AUTO && skip_exact > 0) skip_exact--;
-        if (try_exact) {
-            if ((status = nt_assemble(p, x, hval, nnz, 0u, &nh, err)) != 0) goto out;
-            if ((status = nt_direction(&A, L, &c, g, rhs, d, &B, &X, &Y, &E, 0.0, n, &have_d, err)) != 0) goto out;
-            if (have_d) {
-                used_exact = 1;
-                t = 0.0;
-                backoff = 1;
-            } else {
-                char msg[160];
-                snprintf(msg, sizeof msg, "newton: iteration %ld: the exact Hessian is not positive definite; "
-                         "PSD model (exact again in %d iterations)", iter + 1, backoff + 1);
-                bk_log(p, 0, msg);
-                skip_exact = backoff;
-                backoff = backoff < 8 ? 2 * backoff : 8;
-                nexact_fail++;
-            }
-        }
-        if (!have_d) {
-            if ((status = nt_assemble(p, x, hval, nnz, flags, &nh, err)) != 0) goto out;
-        }
-        dscale = nt_dscale(hval, colptr, rowind, (int)n);
-        for (;;) {
-            if (!have_d) {
-                /* factorise H + t dscale I, t from the last iteration / 10, x10
-                 * until definite */
-                for (;;) {
-                    if ((status = nt_direction(&A, L, &c, g, rhs, d, &B, &X, &Y, &E, t * dscale, n, &have_d,
-                                               err)) != 0)
-                        goto out;
-                    if (have_d) break;
-                    t = t > 0.0 ? 10.0 * t : o->shift_min;
-                    if (t > 1e12) {
-                        bk_message(res, "newton: no positive definite shift of the Hessian up to tau = 1e12 "
-                                        "(iteration %ld)", iter + 1);
-                        status = lcem_error_set(err, LCEM_FAIL_LINALG, "%s", res->message);
-                        goto out;
-                    }
-                }
-            }
-            ls.fnoise = fmax(16.0 * DBL_EPSILON * fabs(f), 4.0 * fnoise);
-            int rc = bk_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &alpha, &nev, err);
-            if (rc < 0 && rc != LCEM_FAIL_STALLED) {
-                status = rc;
-                goto out;
-            }
-            if (rc == 0) {
-                ok = 1;
-                break;
-            }
-            if (used_exact) {
-                /* the exact Newton step failed: continue with the PSD model */
-                used_exact = 0;
-                have_d = 0;
-                if ((status = nt_assemble(p, x, hval, nnz, LCEM_HESS_PSD, &nh, err)) != 0) goto out;
-                dscale = nt_dscale(hval, colptr, rowind, (int)n);
-                continue;
-            }
-            /* no acceptable step along this direction: lean towards the
-             * (mass-free) gradient direction with a bigger shift */
-            if (++ls_retries > 3) break;
-            t = fmax(100.0 * t, 1e-2);
-            have_d = 0;
-        }
-        if (!ok) {
-            /* last resort: steepest descent in the mass metric, d = -M^-1 g,
-             * from the minimiser of the model along d (or a step of 1e-3 of
-             * the length scale where the model has no curvature there) */
-            for (int64_t k = 0; k < n; k++) d[k] = -g[k] / (p->mass_lumped ? p->mass_lumped[k] : 1.0);
-            lcem_csc_symv(H, hval, d, rhs);
-            double gd = -lcem_vec_dot(g, d, n), dhd = lcem_vec_dot(d, rhs, n);
-            double a0 = dhd > 0.0 ? gd / dhd : 1e-3 * bk_length_scale(p, x) / fmax(lcem_vec_norm_inf(d, n), DBL_MIN);
-            int rc = bk_armijo(p, &ls, x, f, g, d, a0, xt, &ft, gt, &alpha, &nev, err);
-            if (rc < 0 && rc != LCEM_FAIL_STALLED) {
-                status = rc;
-                goto out;
-            }
-            ok = rc == 0;
-            fallback = ok;
-            nsteep += ok;
-        }
-        if (!ok) {
-            bk_message(res, "newton: stalled: no decrease along shifted Newton directions nor the "
-                            "steepest-descent direction (iteration %ld, gnorm %.3e), best point kept",
-                       iter + 1, bk_gnorm(p, g));
-            status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
-            goto out;
-        }
-        if (!fallback) {
-            tau = t;
-            if (t > 0.0) shifted++;
-            if (used_exact) nexact++;
-        }
-        double step = alpha * lcem_vec_norm(d, n);
-        lcem_vec_copy(x, xt, n);
-        lcem_vec_copy(g, gt, n);
-        f = ft;
-        iter++;
-        if ((status = bk_report(p, iter, nev, f, g, step, x)) != 0) break;
-        double gn = bk_gnorm(p, g);
-        if (gn < 0.9 * gn_best || f < f_best - 4.0 * fnoise) {
-            no_progress = 0;
-            gn_best = fmin(gn_best, gn);
-            f_best = fmin(f_best, f);
-        } else if (++no_progress >= 5) {
-            bk_message(res, "newton: stalled at the gradient's rounding floor: no progress in 5 iterations "
-                            "(gnorm %.3e, best %.3e, gtol %.1e; energy change below its rounding %.1e J), "
-                            "best point kept", gn, gn_best, p->gtol, fnoise);
-            status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
-            goto out;
+        int status = nt_solve(r, s->t * s->dscale, &s->have_d, err);
+        if (status || s->have_d) return status;
+        s->t = s->t > 0.0 ? 10.0 * s->t : r->o->shift_min;
+        if (s->t > 1e12) {
+            bk_message(res, "newton: no positive definite shift of the Hessian up to tau = 1e12 "
+                            "(iteration %ld)", r->iter + 1);
+            return lcem_error_set(err, LCEM_FAIL_LINALG, "%s", res->message);
         }
     }
-    goto out;
+}
 
-nomem:
-    status = lcem_error_set(err, LCEM_ERR_NOMEM, "newton: out of memory (n = %lld)", (long long)n);
-out:
+/* The model steps: the direction of the (shifted) model, then the line
+ * search; an exact step that fails falls back to the PSD model, then the
+ * shift is raised (x100, at least 1e-2) up to three times, leaning towards a
+ * scaled gradient step.  *ok = 1 if a step was accepted (in xt, gt, ft). */
+static int nt_model_step(nt_run *r, nt_step *s, int *ok, lcem_solver_result *res, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    double *x = r->w[W_X], *g = r->w[W_G];
+    int ls_retries = 0, status;
+    for (;;) {
+        if (!s->have_d && (status = nt_shift_until_definite(r, s, res, err)) != 0) return status;
+        r->ls.fnoise = fmax(16.0 * DBL_EPSILON * fabs(r->f), 4.0 * r->fnoise);
+        int rc = bk_armijo(p, &r->ls, x, r->f, g, r->w[W_D], 1.0, r->w[W_XT], &s->ft, r->w[W_GT], &s->alpha,
+                           &r->nev, err);
+        if (rc < 0 && rc != LCEM_FAIL_STALLED) return rc;
+        if (rc == 0) {
+            *ok = 1;
+            return 0;
+        }
+        if (s->used_exact) {
+            /* the exact Newton step failed: continue with the PSD model */
+            s->used_exact = 0;
+            s->have_d = 0;
+            if ((status = nt_assemble(p, x, r->hval, r->nnz, LCEM_HESS_PSD, &r->nh, err)) != 0) return status;
+            s->dscale = nt_dscale(r->hval, r->colptr, r->rowind, (int)r->n);
+            continue;
+        }
+        /* no acceptable step along this direction: lean towards the
+         * (mass-free) gradient direction with a bigger shift */
+        if (++ls_retries > 3) return 0;
+        s->t = fmax(100.0 * s->t, 1e-2);
+        s->have_d = 0;
+    }
+}
+
+/* Last resort: steepest descent in the mass metric, d = -M^-1 g, from the
+ * minimiser of the model along d (or a step of 1e-3 of the length scale
+ * where the model has no curvature there). */
+static int nt_steepest_step(nt_run *r, nt_step *s, int *ok, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    int64_t n = r->n;
+    double *x = r->w[W_X], *g = r->w[W_G], *d = r->w[W_D], *rhs = r->w[W_RHS];
+    for (int64_t k = 0; k < n; k++) d[k] = -g[k] / (p->mass_lumped ? p->mass_lumped[k] : 1.0);
+    lcem_csc_symv(p->hess_pattern, r->hval, d, rhs);
+    double gd = -lcem_vec_dot(g, d, n), dhd = lcem_vec_dot(d, rhs, n);
+    double a0 = dhd > 0.0 ? gd / dhd : 1e-3 * bk_length_scale(p, x) / fmax(lcem_vec_norm_inf(d, n), DBL_MIN);
+    int rc = bk_armijo(p, &r->ls, x, r->f, g, d, a0, r->w[W_XT], &s->ft, r->w[W_GT], &s->alpha, &r->nev, err);
+    if (rc < 0 && rc != LCEM_FAIL_STALLED) return rc;
+    *ok = rc == 0;
+    s->fallback = *ok;
+    r->nsteep += *ok;
+    return 0;
+}
+
+/* One Newton iteration: search, accept, report, stall test.  Returns 0 to
+ * go on, or the run's status. */
+static int nt_iterate(nt_run *r, lcem_solver_result *res, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    const nt_opts *o = r->o;
+    int64_t n = r->n;
+    double *x = r->w[W_X], *g = r->w[W_G];
+    nt_step s = {.t = r->tau / 10.0 >= o->shift_min ? r->tau / 10.0 : 0.0, .dscale = 1.0, .ft = INFINITY};
+    int ok = 0, status;
+    int try_exact = o->hmode == HM_AUTO && r->skip_exact == 0;
+    if (o->hmode == HM_AUTO && r->skip_exact > 0) r->skip_exact--;
+    if (try_exact && (status = nt_try_exact(r, &s, err)) != 0) return status;
+    if (!s.have_d) {
+        unsigned flags = o->hmode == HM_EXACT ? 0u : LCEM_HESS_PSD;
+        if ((status = nt_assemble(p, x, r->hval, r->nnz, flags, &r->nh, err)) != 0) return status;
+    }
+    s.dscale = nt_dscale(r->hval, r->colptr, r->rowind, (int)n);
+    if ((status = nt_model_step(r, &s, &ok, res, err)) != 0) return status;
+    if (!ok && (status = nt_steepest_step(r, &s, &ok, err)) != 0) return status;
+    if (!ok) {
+        bk_message(res, "newton: stalled: no decrease along shifted Newton directions nor the "
+                        "steepest-descent direction (iteration %ld, gnorm %.3e), best point kept",
+                   r->iter + 1, bk_gnorm(p, g));
+        return lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
+    }
+    if (!s.fallback) {
+        r->tau = s.t;
+        if (s.t > 0.0) r->shifted++;
+        if (s.used_exact) r->nexact++;
+    }
+    double step = s.alpha * lcem_vec_norm(r->w[W_D], n);
+    lcem_vec_copy(x, r->w[W_XT], n);
+    lcem_vec_copy(g, r->w[W_GT], n);
+    r->f = s.ft;
+    r->iter++;
+    if ((status = bk_report(p, r->iter, r->nev, r->f, g, step, x)) != 0) return status;
+    double gn = bk_gnorm(p, g);
+    if (bk_progress_idle(&r->prog, gn, r->f, r->fnoise) >= 5)
+        return bk_progress_stall(&r->prog, res, "newton", gn, p->gtol, r->fnoise, err);
+    return 0;
+}
+
+static void nt_free(nt_run *r)
+{
+    bk_chol_free(&r->chol);
+    free(r->colptr);
+    free(r->rowind);
+    free(r->hval);
+    bk_free_all(r->w, W_COUNT);
+}
+
+static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res,
+                       lcem_error *err)
+{
+    int status = bk_begin(p, res, "newton", err);
+    if (status) return status;
+    nt_run r = {.p = p, .o = state, .n = p->n, .f = INFINITY};
+    status = nt_setup(&r, z, err);
+    while (status == 0) status = nt_iterate(&r, res, err);
     /* Newton is monotone: the current point is the best one */
-    if (w[W_X] && f < INFINITY) lcem_vec_copy(z, w[W_X], n);
-    res->status = status;
-    res->iterations = iter;
-    res->evaluations = nev;
-    res->hessians = nh;
-    res->f = f;
+    if (r.w[W_X] && r.f < INFINITY) lcem_vec_copy(z, r.w[W_X], r.n);
+    bk_result_set(res, status, r.iter, r.nev, r.nh, r.f);
     if (status > 0)
         bk_message(res, "newton: %s after %ld iterations (%s ordering; %ld exact, %ld shifted, %ld "
                         "steepest-descent steps, last tau %.1e)",
-                   lcem_solver_status_name(status), iter, L ? bk_chol_ordering_name(L->ordering) : "no", nexact, shifted,
-                   nsteep, tau);
-    bk_finish_message(res, "newton", status, iter, err);
-    if (started) {
-        cholmod_free_dense(&X, &c);
-        cholmod_free_dense(&Y, &c);
-        cholmod_free_dense(&E, &c);
-        cholmod_free_factor(&L, &c);
-        cholmod_finish(&c);
-    }
-    free(colptr);
-    free(rowind);
-    free(hval);
-    for (int k = 0; k < W_COUNT; k++) free(w[k]);
+                   lcem_solver_status_name(status), r.iter, r.chol.L ? bk_chol_ordering_name(r.chol.L->ordering) : "no",
+                   r.nexact, r.shifted, r.nsteep, r.tau);
+    bk_finish_message(res, "newton", status, r.iter, err);
+    nt_free(&r);
     return status;
 }
 

@@ -69,34 +69,42 @@
 #include "bk_cholmod.h"
 #include "bk_noise.h"
 #include "bk_problem.h"
+#include "bk_progress.h"
 #include "bk_result.h"
 
 enum { P_MEMORY, P_REFERENCE, P_REFACTOR, P_ORDERING, P_SUPERNODAL, P_ARMIJO, P_BLAS_THREADS, P_STALL, P_COUNT };
 
 static const lcem_param_spec pl_params[P_COUNT] = {
-    [P_MEMORY] = {"memory", LCEM_PARAM_INT, "1", 12, 1, 500, NULL, {0, 0}, 0,
-                  "number of correction pairs (s, y) kept"},
-    [P_REFERENCE] = {"reference", LCEM_PARAM_ENUM, "1", 0, 0, 0, "scalar|psd", {0, 0}, 0,
-                     "the preconditioner P: scalar (the coordinate-averaged PSD Hessian at the "
-                     "start times I3, LCEM_HESS_SCALAR: three scalar factors) or psd (the full "
-                     "PSD-projected Hessian at the start: one coupled factor)"},
-    [P_REFACTOR] = {"refactor", LCEM_PARAM_INT, "1", 30, 0, 1000000, NULL, {0, 0}, 0,
-                    "recompute and refactorise P at the current point when the gradient norm "
-                    "has not fallen tenfold within this many iterations (0: never, P from the "
-                    "start only)"},
-    [P_ORDERING] = {"ordering", LCEM_PARAM_ENUM, "1", 2, 0, 0, "amd|metis|auto", {0, 0}, 0,
-                    "fill-reducing ordering of the Cholesky factor of P (as in newton)"},
-    [P_SUPERNODAL] = {"supernodal", LCEM_PARAM_BOOL, "1", 1, 0, 1, NULL, {0, 0}, 0,
-                      "supernodal factorisation (dense BLAS blocks); false: simplicial"},
-    [P_ARMIJO] = {"armijo", LCEM_PARAM_REAL, "1", 1e-4, 0.0, 0.5, NULL, {0, 0},
-                  LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN,
-                  "sufficient-decrease constant c1 of the backtracking line search"},
-    [P_BLAS_THREADS] = {"blas_threads", LCEM_PARAM_INT, "1", 1, 0, 1024, NULL, {0, 0}, 0,
-                        "OpenBLAS threads during the solve (0: the library's default); 1 keeps "
-                        "idle BLAS threads from spinning against the assembly threads"},
-    [P_STALL] = {"stall", LCEM_PARAM_INT, "1", 30, 1, 1000000, NULL, {0, 0}, 0,
-                 "iterations without progress (gradient norm below 0.9 x its best, or an energy "
-                 "decrease beyond its rounding) after which the run ends as stalled"},
+    [P_MEMORY] = {.key = "memory", .type = LCEM_PARAM_INT, .unit = "1", .def = 12,
+                  .min = 1, .max = 500,
+                  .doc = "number of correction pairs (s, y) kept"},
+    [P_REFERENCE] = {.key = "reference", .type = LCEM_PARAM_ENUM, .unit = "1",
+                     .choices = "scalar|psd",
+                     .doc = "the preconditioner P: scalar (the coordinate-averaged PSD Hessian at the "
+                            "start times I3, LCEM_HESS_SCALAR: three scalar factors) or psd (the full "
+                            "PSD-projected Hessian at the start: one coupled factor)"},
+    [P_REFACTOR] = {.key = "refactor", .type = LCEM_PARAM_INT, .unit = "1", .def = 30,
+                    .min = 0, .max = 1000000,
+                    .doc = "recompute and refactorise P at the current point when the gradient norm "
+                           "has not fallen tenfold within this many iterations (0: never, P from the "
+                           "start only)"},
+    [P_ORDERING] = {.key = "ordering", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 2,
+                    .choices = "amd|metis|auto",
+                    .doc = "fill-reducing ordering of the Cholesky factor of P (as in newton)"},
+    [P_SUPERNODAL] = {.key = "supernodal", .type = LCEM_PARAM_BOOL, .unit = "1", .def = 1,
+                      .min = 0, .max = 1,
+                      .doc = "supernodal factorisation (dense BLAS blocks); false: simplicial"},
+    [P_ARMIJO] = {.key = "armijo", .type = LCEM_PARAM_REAL, .unit = "1", .def = 1e-4,
+                  .min = 0.0, .max = 0.5, .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN,
+                  .doc = "sufficient-decrease constant c1 of the backtracking line search"},
+    [P_BLAS_THREADS] = {.key = "blas_threads", .type = LCEM_PARAM_INT, .unit = "1", .def = 1,
+                        .min = 0, .max = 1024,
+                        .doc = "OpenBLAS threads during the solve (0: the library's default); 1 keeps "
+                               "idle BLAS threads from spinning against the assembly threads"},
+    [P_STALL] = {.key = "stall", .type = LCEM_PARAM_INT, .unit = "1", .def = 30,
+                 .min = 1, .max = 1000000,
+                 .doc = "iterations without progress (gradient norm below 0.9 x its best, or an energy "
+                        "decrease beyond its rounding) after which the run ends as stalled"},
 };
 
 enum { REF_SCALAR = 0, REF_PSD = 1 };
@@ -135,24 +143,15 @@ typedef struct precond {
     int *keep;             /* nnz_full: compact position or -1 */
     int *colptr, *rowind;  /* compact pattern */
     double *val;
-    cholmod_common c;
-    int started;
-    cholmod_sparse A;
-    cholmod_factor *L;
-    cholmod_dense *X, *Y, *E;
+    cholmod_sparse A;      /* view of colptr, rowind, val */
+    bk_chol chol;
     double shift;          /* diagonal shift that made P factor (absolute) */
     double t_factor;       /* s, last factorisation */
 } precond;
 
 static void pc_free(precond *pc)
 {
-    if (pc->started) {
-        cholmod_free_dense(&pc->X, &pc->c);
-        cholmod_free_dense(&pc->Y, &pc->c);
-        cholmod_free_dense(&pc->E, &pc->c);
-        cholmod_free_factor(&pc->L, &pc->c);
-        cholmod_finish(&pc->c);
-    }
+    bk_chol_free(&pc->chol);
     free(pc->hfull);
     free(pc->keep);
     free(pc->colptr);
@@ -226,11 +225,9 @@ static int pc_factor(precond *pc, const lcem_problem *p, lcem_error *err)
     if (!(dmean > 0.0)) dmean = 1.0;
     double t0 = lcem_clock_now(), tau = 0.0;
     for (;;) {
-        double beta[2] = {tau * dmean, 0.0};
-        if (!cholmod_factorize_p(&pc->A, beta, NULL, 0, pc->L, &pc->c) || pc->c.status < 0)
-            return lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_factorize failed: %s",
-                                  lcem_cholmod_status_name(pc->c.status));
-        if (lcem_cholmod_posdef(pc->L, &pc->c)) break;
+        int posdef, status = bk_chol_factor(&pc->chol, &pc->A, tau * dmean, &posdef, "plbfgs", err);
+        if (status) return status;
+        if (posdef) break;
         tau = tau > 0.0 ? 10.0 * tau : 1e-12;
         if (tau > 1e6)
             return lcem_error_set(err, LCEM_FAIL_LINALG,
@@ -251,11 +248,7 @@ static int pc_factor(precond *pc, const lcem_problem *p, lcem_error *err)
 static int pc_solve(precond *pc, const double *b, double *y, lcem_error *err)
 {
     cholmod_dense B = bk_chol_dense_view((size_t)pc->n, (double *)b);
-    if (!cholmod_solve2(CHOLMOD_A, pc->L, &B, NULL, &pc->X, NULL, &pc->Y, &pc->E, &pc->c))
-        return lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_solve failed: %s",
-                              lcem_cholmod_status_name(pc->c.status));
-    lcem_vec_copy(y, pc->X->x, pc->n);
-    return 0;
+    return bk_chol_solve(&pc->chol, &B, y, "plbfgs", err);
 }
 
 /* The correction pairs, a ring buffer of the newest `cap`. */
@@ -315,198 +308,208 @@ static int two_loop(pairs *m, precond *pc, const double *g, double *d, double *q
 
 enum { W_X, W_G, W_D, W_XT, W_GT, W_Q, W_COUNT };
 
-static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res, lcem_error *err)
-{
-    const pl_opts *o = state;
-    int64_t n = p->n;
-    double *w[W_COUNT] = {0}, *alpha = NULL;
+/* One minimize call: the problem, the work arrays, the preconditioner, the
+ * correction pairs and the state carried from one iteration to the next. */
+typedef struct pl_run {
+    const lcem_problem *p;
+    const pl_opts *o;
+    int64_t n;
+    double *w[W_COUNT], *alpha; /* alpha: memory doubles for the two-loop recursion */
     precond pc;
     pairs mem;
-    memset(&pc, 0, sizeof pc);
-    memset(&mem, 0, sizeof mem);
-    int status = 0;
-    long nev = 0, nh = 0, iter = 0, resets = 0, skipped = 0, refactors = 0;
-    double f = INFINITY;
     bk_blas_threads blas;
-    bk_blas_threads_limit(&blas, o->blas_threads);
+    bk_ls_opts ls;
+    double f, fnoise;  /* energy at x; its rounding level (J) */
+    long nev, nh, iter, resets, skipped, refactors;
+    long it_mark;      /* iteration of the last factorisation or tenfold drop of gnorm */
+    double gn_mark;
+    bk_progress prog;
+} pl_run;
 
-    bk_res_init(res);
-    if (!p->hess_pattern || !p->hessian) {
-        status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
-                                "the 'plbfgs' backend builds its preconditioner from Hessian "
-                                "values; some energy term of this scene provides none");
-        goto out;
-    }
-    const lcem_csc *H = p->hess_pattern;
-    if (H->ncol != n || H->nrow != n || !H->upper || n > 0x7fffffff) {
-        status = lcem_error_set(err, LCEM_ERR_INVALID,
-                                "plbfgs: reduced Hessian pattern is %d x %d (upper = %d), expected "
-                                "%lld x %lld upper", H->nrow, H->ncol, H->upper, (long long)n, (long long)n);
-        goto out;
-    }
-    for (int k = 0; k < W_COUNT; k++)
-        if (!(w[k] = bk_alloc(n))) goto nomem;
-    if (pairs_init(&mem, o->memory, n) || !(alpha = bk_alloc(o->memory))) goto nomem;
-    double *x = w[W_X], *g = w[W_G], *d = w[W_D], *xt = w[W_XT], *gt = w[W_GT], *q = w[W_Q];
-
-    lcem_vec_copy(x, z, n);
-    if ((status = bk_start(p, x, &f, g, &nev, err)) != 0) goto out;
-    if ((status = bk_report(p, 0, nev, f, g, 0.0, x)) != 0 || n == 0) {
-        if (!status) status = LCEM_CONVERGED_GRAD;
-        goto out;
-    }
-
+/* The preconditioner at x: values, symbolic and numeric factorisation, and
+ * the log line that describes it. */
+static int pl_precondition(pl_run *r, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    const pl_opts *o = r->o;
+    precond *pc = &r->pc;
     double t0 = lcem_clock_now();
-    if ((status = pc_build(&pc, p, o, x, &nh, err)) != 0) goto out;
-    bk_chol_start(&pc.c, o->ordering, o->supernodal);
-    pc.started = 1;
-    pc.L = cholmod_analyze(&pc.A, &pc.c);
-    if (!pc.L) {
-        if (pc.c.status == CHOLMOD_NOT_INSTALLED)
-            status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
-                                    "plbfgs: ordering = 'metis' but this CHOLMOD build has no METIS; "
-                                    "use 'amd' or 'auto'");
-        else
-            status = lcem_error_set(err, LCEM_FAIL_LINALG, "plbfgs: cholmod_analyze failed: %s",
-                                    lcem_cholmod_status_name(pc.c.status));
-        goto out;
-    }
-    double lnz = pc.c.lnz, fl = pc.c.fl;
-    if ((status = pc_factor(&pc, p, err)) != 0) goto out;
-    {
-        char msg[260];
-        snprintf(msg, sizeof msg,
-                 "plbfgs: %s reference operator: nnz(P) = %d of the Hessian's %d, %s ordering, "
-                 "nnz(L) = %.0f, %.3g Mflop, set-up %.2f s (factorisation %.2f s)",
-                 o->reference == REF_SCALAR ? "scalar" : "PSD", pc.colptr[n], pc.nnz_full,
-                 bk_chol_ordering_name(pc.L->ordering), lnz, 1e-6 * fl, lcem_clock_now() - t0, pc.t_factor);
-        bk_log(p, 0, msg);
-    }
+    int status = pc_build(pc, p, o, r->w[W_X], &r->nh, err);
+    if (status) return status;
+    if ((status = bk_chol_analyze(&pc->chol, &pc->A, o->ordering, o->supernodal, "plbfgs", err)) != 0)
+        return status;
+    double lnz = pc->chol.c.lnz, fl = pc->chol.c.fl;
+    if ((status = pc_factor(pc, p, err)) != 0) return status;
+    char msg[260];
+    snprintf(msg, sizeof msg,
+             "plbfgs: %s reference operator: nnz(P) = %d of the Hessian's %d, %s ordering, "
+             "nnz(L) = %.0f, %.3g Mflop, set-up %.2f s (factorisation %.2f s)",
+             o->reference == REF_SCALAR ? "scalar" : "PSD", pc->colptr[r->n], pc->nnz_full,
+             bk_chol_ordering_name(pc->chol.L->ordering), lnz, 1e-6 * fl, lcem_clock_now() - t0, pc->t_factor);
+    bk_log(p, 0, msg);
+    return 0;
+}
 
-    double fnoise = 0.0;
-    if ((status = bk_fnoise(p, x, f, &nev, &fnoise, err)) < 0) goto out;
-    status = 0;
-    bk_ls_opts ls = {.c1 = o->armijo, .fnoise = 0.0, .max_trials = 60, .wolfe_eps = 0.0};
-    double gn_best = bk_gnorm(p, g), f_best = f;
-    int no_progress = 0;
-    long it_mark = 0; /* iteration of the last factorisation or tenfold drop of gnorm */
-    double gn_mark = gn_best;
+/* Allocation, the start (iteration 0), the preconditioner and the energy's
+ * rounding level.  Returns 0 to iterate, or the run's status. */
+static int pl_setup(pl_run *r, const double *z, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    int64_t n = r->n;
+    if (!p->hess_pattern || !p->hessian)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                              "the 'plbfgs' backend builds its preconditioner from Hessian "
+                              "values; some energy term of this scene provides none");
+    int status = bk_chol_check_pattern(p, "plbfgs", err);
+    if (status) return status;
+    if (bk_alloc_all(r->w, W_COUNT, n) || pairs_init(&r->mem, r->o->memory, n) ||
+        !(r->alpha = bk_alloc(r->o->memory)))
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "plbfgs: out of memory (n = %lld, memory = %d)",
+                              (long long)n, r->o->memory);
+    double *x = r->w[W_X], *g = r->w[W_G];
+    lcem_vec_copy(x, z, n);
+    if ((status = bk_start(p, x, &r->f, g, &r->nev, err)) != 0) return status;
+    if ((status = bk_report_start(p, r->nev, r->f, g, x)) != 0) return status;
+    if ((status = pl_precondition(r, err)) != 0) return status;
+    if ((status = bk_fnoise(p, x, r->f, &r->nev, &r->fnoise, err)) < 0) return status;
+    r->ls = (bk_ls_opts){.c1 = r->o->armijo, .fnoise = 0.0, .max_trials = 60, .wolfe_eps = 0.0};
+    bk_progress_init(&r->prog, bk_gnorm(p, g), r->f);
+    r->gn_mark = r->prog.gn_best;
+    return 0;
+}
 
-    for (;;) {
-        if (o->refactor > 0 && iter - it_mark >= o->refactor) {
-            /* slow progress: the operator at the current point is the better model */
-            if ((status = pc_values(&pc, p, o, x, &nh, err)) != 0) goto out;
-            if ((status = pc_factor(&pc, p, err)) != 0) goto out;
-            mem.len = 0; /* the pairs were scaled for the old P */
-            refactors++;
-            it_mark = iter;
-            gn_mark = bk_gnorm(p, g);
-            no_progress = 0;
-        }
-        if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
-        if (!(lcem_vec_dot(g, d, n) < 0.0) || !lcem_vec_finite(d, n)) {
-            mem.len = 0;
-            resets++;
-            if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
-        }
-        ls.fnoise = fmax(16.0 * DBL_EPSILON * fabs(f), 4.0 * fnoise);
-        /* an uphill slack of 1e-12 |f| for slope-accepted steps: well above
-         * the rounding of f (whose ECnoise estimate at the start can be low
-         * by a factor of a few), far below any energy digit that matters */
-        ls.wolfe_eps = fmax(ls.fnoise, 1e-12 * fabs(f));
-        double a = 0.0, ft = INFINITY;
-        int rc = bk_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &a, &nev, err);
-        if (rc < 0 && rc != LCEM_FAIL_STALLED) {
-            status = rc;
-            goto out;
-        }
-        if (rc != 0 && mem.len > 0) {
-            /* the quasi-Newton model misleads: start afresh from P^-1 */
-            mem.len = 0;
-            resets++;
-            if ((status = two_loop(&mem, &pc, g, d, q, alpha, err)) != 0) goto out;
-            rc = bk_armijo(p, &ls, x, f, g, d, 1.0, xt, &ft, gt, &a, &nev, err);
-            if (rc < 0 && rc != LCEM_FAIL_STALLED) {
-                status = rc;
-                goto out;
-            }
-        }
-        if (rc != 0) {
-            bk_message(res, "plbfgs: stalled: no decrease along the preconditioned gradient "
-                            "(iteration %ld, gnorm %.3e), best point kept", iter + 1, bk_gnorm(p, g));
-            status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
-            goto out;
-        }
-        double step = a * lcem_vec_norm(d, n);
-        /* the new pair s = xt - x, y = gt - g (in d and q, free now; copied
-         * into the ring only if kept, so a skipped pair never overwrites the
-         * oldest one) */
-        double *s = d, *y = q;
-        for (int64_t k = 0; k < n; k++) {
-            s[k] = xt[k] - x[k];
-            y[k] = gt[k] - g[k];
-        }
-        lcem_vec_copy(x, xt, n);
-        lcem_vec_copy(g, gt, n);
-        f = ft;
-        double sy = lcem_vec_dot(s, y, n);
-        if (sy > 1e-12 * lcem_vec_norm(s, n) * lcem_vec_norm(y, n)) {
-            int slot = (mem.head + 1) % mem.cap;
-            lcem_vec_copy(mem.s[slot], s, n);
-            lcem_vec_copy(mem.y[slot], y, n);
-            mem.head = slot;
-            mem.rho[slot] = 1.0 / sy;
-            if (mem.len < mem.cap) mem.len++;
-            /* gamma = s.y / y.P^-1 y (xt is free now) */
-            if ((status = pc_solve(&pc, y, xt, err)) != 0) goto out;
-            double ypy = lcem_vec_dot(y, xt, n);
-            mem.gamma = ypy > 0.0 ? sy / ypy : 1.0;
-        } else {
-            skipped++;
-        }
-        iter++;
-        if ((status = bk_report(p, iter, nev, f, g, step, x)) != 0) break;
-        double gn = bk_gnorm(p, g);
-        if (gn < 0.1 * gn_mark) {
-            gn_mark = gn;
-            it_mark = iter;
-        }
-        if (gn < 0.9 * gn_best || f < f_best - 4.0 * fnoise) {
-            no_progress = 0;
-            gn_best = fmin(gn_best, gn);
-            f_best = fmin(f_best, f);
-        } else if (++no_progress >= o->stall) {
-            bk_message(res, "plbfgs: stalled at the gradient's rounding floor: no progress in %d iterations "
-                            "(gnorm %.3e, best %.3e, gtol %.1e; energy change below its rounding %.1e J), "
-                            "best point kept", o->stall, gn, gn_best, p->gtol, fnoise);
-            status = lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
-            goto out;
-        }
+/* The search of one iteration: d = -H g by the two-loop recursion (reset to
+ * -P^-1 g where that is no descent direction), then the line search, once
+ * more from P^-1 if the quasi-Newton model misleads.  On success the trial
+ * point is in xt, gt, *ft, the step length in *a. */
+static int pl_search(pl_run *r, double *a, double *ft, lcem_solver_result *res, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    int64_t n = r->n;
+    double *x = r->w[W_X], *g = r->w[W_G], *d = r->w[W_D], *q = r->w[W_Q];
+    int status;
+    if ((status = two_loop(&r->mem, &r->pc, g, d, q, r->alpha, err)) != 0) return status;
+    if (!(lcem_vec_dot(g, d, n) < 0.0) || !lcem_vec_finite(d, n)) {
+        r->mem.len = 0;
+        r->resets++;
+        if ((status = two_loop(&r->mem, &r->pc, g, d, q, r->alpha, err)) != 0) return status;
     }
-    goto out;
+    r->ls.fnoise = fmax(16.0 * DBL_EPSILON * fabs(r->f), 4.0 * r->fnoise);
+    /* an uphill slack of 1e-12 |f| for slope-accepted steps: well above
+     * the rounding of f (whose ECnoise estimate at the start can be low
+     * by a factor of a few), far below any energy digit that matters */
+    r->ls.wolfe_eps = fmax(r->ls.fnoise, 1e-12 * fabs(r->f));
+    int rc = bk_armijo(p, &r->ls, x, r->f, g, d, 1.0, r->w[W_XT], ft, r->w[W_GT], a, &r->nev, err);
+    if (rc < 0 && rc != LCEM_FAIL_STALLED) return rc;
+    if (rc != 0 && r->mem.len > 0) {
+        /* the quasi-Newton model misleads: start afresh from P^-1 */
+        r->mem.len = 0;
+        r->resets++;
+        if ((status = two_loop(&r->mem, &r->pc, g, d, q, r->alpha, err)) != 0) return status;
+        rc = bk_armijo(p, &r->ls, x, r->f, g, d, 1.0, r->w[W_XT], ft, r->w[W_GT], a, &r->nev, err);
+        if (rc < 0 && rc != LCEM_FAIL_STALLED) return rc;
+    }
+    if (rc != 0) {
+        bk_message(res, "plbfgs: stalled: no decrease along the preconditioned gradient "
+                        "(iteration %ld, gnorm %.3e), best point kept", r->iter + 1, bk_gnorm(p, g));
+        return lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
+    }
+    return 0;
+}
 
-nomem:
-    status = lcem_error_set(err, LCEM_ERR_NOMEM, "plbfgs: out of memory (n = %lld, memory = %d)", (long long)n,
-                            o->memory);
-out:
+/* Move to the accepted trial point and keep the new pair s = xt - x,
+ * y = gt - g if its curvature s.y is positive enough.  The pair is built in
+ * d and q (free now) and copied into the ring only if kept, so a skipped
+ * pair never overwrites the oldest one. */
+static int pl_accept(pl_run *r, double ft, lcem_error *err)
+{
+    int64_t n = r->n;
+    pairs *m = &r->mem;
+    double *x = r->w[W_X], *g = r->w[W_G], *xt = r->w[W_XT], *gt = r->w[W_GT];
+    double *s = r->w[W_D], *y = r->w[W_Q];
+    for (int64_t k = 0; k < n; k++) {
+        s[k] = xt[k] - x[k];
+        y[k] = gt[k] - g[k];
+    }
+    lcem_vec_copy(x, xt, n);
+    lcem_vec_copy(g, gt, n);
+    r->f = ft;
+    double sy = lcem_vec_dot(s, y, n);
+    if (!(sy > 1e-12 * lcem_vec_norm(s, n) * lcem_vec_norm(y, n))) {
+        r->skipped++;
+        return 0;
+    }
+    int slot = (m->head + 1) % m->cap;
+    lcem_vec_copy(m->s[slot], s, n);
+    lcem_vec_copy(m->y[slot], y, n);
+    m->head = slot;
+    m->rho[slot] = 1.0 / sy;
+    if (m->len < m->cap) m->len++;
+    /* gamma = s.y / y.P^-1 y (xt is free now) */
+    int status = pc_solve(&r->pc, y, xt, err);
+    if (status) return status;
+    double ypy = lcem_vec_dot(y, xt, n);
+    m->gamma = ypy > 0.0 ? sy / ypy : 1.0;
+    return 0;
+}
+
+/* One iteration: refactorisation on slow progress, search, accept, report,
+ * stall test.  Returns 0 to go on, or the run's status. */
+static int pl_iterate(pl_run *r, lcem_solver_result *res, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    const pl_opts *o = r->o;
+    double *x = r->w[W_X], *g = r->w[W_G];
+    int status;
+    if (o->refactor > 0 && r->iter - r->it_mark >= o->refactor) {
+        /* slow progress: the operator at the current point is the better model */
+        if ((status = pc_values(&r->pc, p, o, x, &r->nh, err)) != 0) return status;
+        if ((status = pc_factor(&r->pc, p, err)) != 0) return status;
+        r->mem.len = 0; /* the pairs were scaled for the old P */
+        r->refactors++;
+        r->it_mark = r->iter;
+        r->gn_mark = bk_gnorm(p, g);
+        r->prog.idle = 0;
+    }
+    double a = 0.0, ft = INFINITY;
+    if ((status = pl_search(r, &a, &ft, res, err)) != 0) return status;
+    double step = a * lcem_vec_norm(r->w[W_D], r->n);
+    if ((status = pl_accept(r, ft, err)) != 0) return status;
+    r->iter++;
+    if ((status = bk_report(p, r->iter, r->nev, r->f, g, step, x)) != 0) return status;
+    double gn = bk_gnorm(p, g);
+    if (gn < 0.1 * r->gn_mark) {
+        r->gn_mark = gn;
+        r->it_mark = r->iter;
+    }
+    if (bk_progress_idle(&r->prog, gn, r->f, r->fnoise) >= o->stall)
+        return bk_progress_stall(&r->prog, res, "plbfgs", gn, p->gtol, r->fnoise, err);
+    return 0;
+}
+
+static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res, lcem_error *err)
+{
+    int status = bk_begin(p, res, "plbfgs", err);
+    if (status) return status;
+    const pl_opts *o = state;
+    pl_run r = {.p = p, .o = o, .n = p->n, .f = INFINITY};
+    bk_blas_threads_limit(&r.blas, o->blas_threads);
+    status = pl_setup(&r, z, err);
+    while (status == 0) status = pl_iterate(&r, res, err);
     /* monotone (Armijo): the current point is the best one */
-    if (w[W_X] && f < INFINITY) lcem_vec_copy(z, w[W_X], n);
-    res->status = status;
-    res->iterations = iter;
-    res->evaluations = nev;
-    res->hessians = nh;
-    res->f = f;
+    if (r.w[W_X] && r.f < INFINITY) lcem_vec_copy(z, r.w[W_X], r.n);
+    bk_result_set(res, status, r.iter, r.nev, r.nh, r.f);
     if (status > 0)
         bk_message(res, "plbfgs: %s after %ld iterations (%s reference, %ld memory resets, %ld pairs "
                         "skipped, %ld refactorisations)",
-                   lcem_solver_status_name(status), iter, o->reference == REF_SCALAR ? "scalar" : "PSD", resets, skipped,
-                   refactors);
-    bk_finish_message(res, "plbfgs", status, iter, err);
-    pc_free(&pc);
-    bk_blas_threads_restore(&blas);
-    pairs_free(&mem);
-    free(alpha);
-    for (int k = 0; k < W_COUNT; k++) free(w[k]);
+                   lcem_solver_status_name(status), r.iter, o->reference == REF_SCALAR ? "scalar" : "PSD",
+                   r.resets, r.skipped, r.refactors);
+    bk_finish_message(res, "plbfgs", status, r.iter, err);
+    pc_free(&r.pc);
+    bk_blas_threads_restore(&r.blas);
+    pairs_free(&r.mem);
+    free(r.alpha);
+    bk_free_all(r.w, W_COUNT);
     return status;
 }
 
