@@ -15,8 +15,10 @@
  * rowind, val).  y must not alias x.  The summation order is fixed: y is
  * zeroed; column by column, the off-diagonal entry (i, j) adds a x_j to y_i
  * at once, while the diagonal and the mirrored entries a x_i are summed in
- * one accumulator that is added to y_j after the column.  A caller whose
- * results must not change in the last bit keeps to this one routine. */
+ * one accumulator that is added to y_j after the column.  With rows sorted
+ * within each column (lcem_csc's rule: the diagonal comes last) this gives
+ * the same bits as adding every product straight into y entry by entry, the
+ * order of the core's former copies (stability, check). */
 static inline void lcem_csc_symv_raw(int n, const int *colptr, const int *rowind, const double *val,
                                      const double *x, double *y)
 {

@@ -74,9 +74,9 @@ static void test_csc(void)
 {
     enum { N = 6 };
     double dense[N][N] = {
-        {4.0, 1.0, 0.0, 0.0, -2.0, 0.0}, {1.0, 3.0, 0.5, 0.0, 0.0, 0.0},
-        {0.0, 0.5, 0.0, 0.0, 1.5, 0.0},  {0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
-        {-2.0, 0.0, 1.5, 0.0, 5.0, 0.25}, {0.0, 0.0, 0.0, 0.0, 0.25, 2.0},
+        {4.1, 1.3, 0.0, 0.0, -2.2, 0.0}, {1.3, 3.7, 0.3, 0.0, 0.0, 0.0},
+        {0.0, 0.3, 0.0, 0.0, 1.9, 0.0},  {0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+        {-2.2, 0.0, 1.9, 0.0, 5.3, 0.7}, {0.0, 0.0, 0.0, 0.0, 0.7, 2.9},
     };
     int colptr[N + 1], rowind[N * N];
     double val[N * N];
@@ -90,7 +90,7 @@ static void test_csc(void)
             }
     }
     colptr[N] = nz;
-    const double x[N] = {1.0, -1.0, 2.0, 7.0, 0.5, -3.0};
+    const double x[N] = {0.1, -1.3, 2.7, 7.0, 0.35, -3.1}; /* inexact: the summation order shows */
     double y[N] = {99, 99, 99, 99, 99, 99}, y2[N];
     lcem_csc_symv_raw(N, colptr, rowind, val, x, y);
     for (int i = 0; i < N; i++) {
@@ -104,6 +104,42 @@ static void test_csc(void)
     /* n = 0: nothing read or written */
     int cp0[1] = {0};
     lcem_csc_symv_raw(0, cp0, NULL, NULL, NULL, NULL);
+}
+
+/* The documented summation order on a 200 x 200 band matrix with
+ * pseudo-random entries (inexact sums, so another order shows in the last
+ * bits): the same bits as adding each product straight into y, entry by
+ * entry (rows sorted, so each diagonal comes last). */
+static void test_csc_order(void)
+{
+    enum { N = 200, BAND = 12 };
+    static int colptr[N + 1], rowind[N * (BAND + 1)];
+    static double val[N * (BAND + 1)];
+    double x[N], y[N], yd[N] = {0};
+    uint64_t seed = 0x9e3779b97f4a7c15ull;
+    int nz = 0;
+    for (int j = 0; j < N; j++) {
+        colptr[j] = nz;
+        for (int i = j > BAND ? j - BAND : 0; i <= j; i++) {
+            seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+            if (i != j && (seed >> 62) == 0) continue; /* a quarter of the band left out */
+            rowind[nz] = i;
+            val[nz++] = (double)(seed >> 11) / 9007199254740992.0 - 0.3;
+        }
+    }
+    colptr[N] = nz;
+    for (int i = 0; i < N; i++) {
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        x[i] = (double)(seed >> 11) / 9007199254740992.0 * 1e-3 - 4e-4;
+    }
+    lcem_csc_symv_raw(N, colptr, rowind, val, x, y);
+    for (int j = 0; j < N; j++)
+        for (int q = colptr[j]; q < colptr[j + 1]; q++) {
+            int i = rowind[q];
+            yd[i] += val[q] * x[j];
+            if (i != j) yd[j] += val[q] * x[i];
+        }
+    CHECK(memcmp(y, yd, sizeof y) == 0);
 }
 
 static void test_levenshtein(void)
@@ -244,6 +280,7 @@ int main(void)
     test_clock();
     test_vec();
     test_csc();
+    test_csc_order();
     test_levenshtein();
     test_status();
     test_ranges();

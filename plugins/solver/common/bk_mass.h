@@ -110,18 +110,6 @@ static inline void bk_mass_apply(const bk_mass *m, const double *x, double *y)
     for (int64_t k = 0; k < m->n; k++) y[k] = (m->lumped ? m->lumped[k] : 1.0) * x[k];
 }
 
-/* x^T M x */
-static inline double bk_mass_norm2(bk_mass *m, const double *x)
-{
-    if (m->consistent) {
-        lcem_csc_symv(m->pat, m->val, x, m->q);
-        return lcem_vec_dot(x, m->q, m->n);
-    }
-    double s = 0.0;
-    for (int64_t k = 0; k < m->n; k++) s += (m->lumped ? m->lumped[k] : 1.0) * x[k] * x[k];
-    return s;
-}
-
 /* x^T M y */
 static inline double bk_mass_dot(bk_mass *m, const double *x, const double *y)
 {
@@ -133,6 +121,9 @@ static inline double bk_mass_dot(bk_mass *m, const double *x, const double *y)
     for (int64_t k = 0; k < m->n; k++) s += (m->lumped ? m->lumped[k] : 1.0) * x[k] * y[k];
     return s;
 }
+
+/* x^T M x (the same operations as bk_mass_dot(m, x, x), so the same bits) */
+static inline double bk_mass_norm2(bk_mass *m, const double *x) { return bk_mass_dot(m, x, x); }
 
 /* x = M^-1 b.  Consistent: PCG, x on entry is the initial guess (warm start
  * from the previous solve); fails with LCEM_FAIL_LINALG if cg_maxit
