@@ -32,8 +32,8 @@
  * reference (40 x 16) psd needs 111 iterations (linear convergence, rate
  * 0.8), exact + shift 84, auto 33.
  *
- * Globalisation: the +inf-aware backtracking Armijo search of the common
- * header (an inadmissible trial halves the step), which also accepts a step
+ * Globalisation: the +inf-aware backtracking Armijo search of bk_armijo.h
+ * (an inadmissible trial halves the step), which also accepts a step
  * below the energy's rounding noise (measured once by bk_fnoise) if the
  * gradient norm drops.  When it finds no step: an exact-Hessian direction
  * falls back to the PSD model; then the shift is raised (x100, at least

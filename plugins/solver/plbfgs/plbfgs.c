@@ -41,7 +41,7 @@
  * other quotient, s.P s / s.y, needs no solve but is larger by
  * Cauchy-Schwarz: on the Down-Up sheet its steps were cut back in one
  * iteration out of two, 35 % more evaluations to the same error); the +inf-aware
- * backtracking Armijo search of the common header from alpha = 1, which
+ * backtracking Armijo search of bk_armijo.h from alpha = 1, which
  * also accepts a step in the approximate-Wolfe slope band if f rose by at
  * most max(its rounding, 1e-12 |f|) (steps that f can no longer resolve); a pair is
  * kept only if s.y > 1e-12 |s| |y| (BFGS needs positive curvature; Armijo
