@@ -21,7 +21,7 @@ srcs=()
 for f in "$top"/core/*.c; do
   [ "$(basename "$f")" = main.c ] || srcs+=("$f")
 done
-flags=(-std=c11 -g -O1 -D_GNU_SOURCE "-I$top/core/include" "-I$top/core" "-I$top/core/util" $(pkg-config --cflags lua5.4)
+flags=(-std=c11 -g -O1 -D_GNU_SOURCE "-I$top/core/include" "-I$top/core" $(pkg-config --cflags lua5.4)
        "-DLCEM_BUILD_ROOT=\"/nonexistent\"" "-DLCEM_BUILD_PLUGIN_DIR=\"$plugdir\""
        "-DLCEM_INSTALL_PLUGIN_DIR=\"$plugdir\"" "-DLCEM_SOURCE_SHARE_DIR=\"$top/share\""
        "-DLCEM_INSTALL_SHARE_DIR=\"$top/share\"" "-DLCEM_NOT_BUILT=\"\""
