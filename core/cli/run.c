@@ -12,6 +12,7 @@
 #include "io/record.h"
 #include "lua/lua_lcem.h"
 #include "plugin/plugin_loader.h"
+#include "util/lcem_clock.h"
 
 #include <lauxlib.h>
 #include <lualib.h>
@@ -19,7 +20,6 @@
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 /* The command line of a run. */
 typedef struct run_args {
@@ -187,13 +187,6 @@ static int msghandler(lua_State *L)
 
 /* ---- the run -------------------------------------------------------------------- */
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 /* Strip "stack traceback:..." for the one-line JSON message. */
 static void first_part(const char *msg, char *buf, size_t size)
 {
@@ -323,10 +316,10 @@ static int run_with(const run_args *a, lcem_registry *reg)
     struct sigaction sa = {.sa_handler = on_sigint};
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
-    double t0 = now_s();
+    double t0 = lcem_clock_now();
     outcome out;
     run_script(L, a, &host, &out);
-    double wall = now_s() - t0;
+    double wall = lcem_clock_now() - t0;
     sigaction(SIGINT, &(struct sigaction){.sa_handler = SIG_DFL}, NULL);
     sig_L = NULL;
     int rc = a->json ? write_summary(a, &host, &out, wall) : out.rc;

@@ -6,6 +6,8 @@
  */
 #include "cli/cli.h"
 
+#include "util/lcem_status.h"
+
 #include <stdarg.h>
 #include <unistd.h>
 
@@ -44,7 +46,7 @@ void lcem_terminal_event(void *ud, const lcem_event *ev)
         break;
     case LCEM_EVENT_LEVEL:
         fprintf(t->err, "lcem: %s: %s, %ld iterations, %.2f s, E = %.10e J\n", ev->stage,
-                ev->lv->skipped ? "skipped" : lcem_status_key(ev->lv->status), ev->lv->iterations, ev->lv->wall_time,
+                ev->lv->skipped ? "skipped" : lcem_solver_status_key(ev->lv->status), ev->lv->iterations, ev->lv->wall_time,
                 ev->lv->energy);
         break;
     }

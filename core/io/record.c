@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "io/json.h"
+#include "util/lcem_status.h"
 
 void lcem_run_record_free(lcem_run_record *r)
 {
@@ -111,7 +112,7 @@ static void record_level(lcem_rec_level *o, const lcem_level_result *lv)
 {
     o->cells[0] = lv->cells[0];
     o->cells[1] = lv->cells[1];
-    snprintf(o->status, sizeof o->status, "%s", lv->skipped ? "skipped" : lcem_status_key(lv->status));
+    snprintf(o->status, sizeof o->status, "%s", lv->skipped ? "skipped" : lcem_solver_status_key(lv->status));
     o->iterations = lv->iterations;
     o->evaluations = lv->evaluations;
     o->hessians = lv->hessians;
@@ -123,7 +124,7 @@ static void record_level(lcem_rec_level *o, const lcem_level_result *lv)
 void lcem_record_solve_result(lcem_rec_solve *rs, const lcem_scene *s, int status, const lcem_solve_result *res,
                               const char *msg)
 {
-    snprintf(rs->status, sizeof rs->status, "%s", lcem_status_key(status));
+    snprintf(rs->status, sizeof rs->status, "%s", lcem_solver_status_key(status));
     rs->code = status;
     rs->iterations = res->solver.iterations;
     rs->evaluations = res->solver.evaluations;

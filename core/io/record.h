@@ -54,7 +54,7 @@ typedef struct lcem_rec_scene {
 /* One mesh level of a coarse-to-fine solve (scene:solve{levels = N}). */
 typedef struct lcem_rec_level {
     int cells[2];
-    char status[32];         /* lcem_status_key, or "skipped" (no time left), "checked" */
+    char status[32];         /* lcem_solver_status_key (util/lcem_status.h), or "skipped" (no time left), "checked" */
     long iterations, evaluations, hessians;
     double gtol;             /* the level's stopping rule (relative gradient norm) */
     double wall_time;        /* s, this level's solve */
@@ -72,7 +72,7 @@ typedef struct lcem_rec_solve {
     double gtol, ftol, max_time;
     long max_iter, max_evals;
     char history[256];
-    char status[32];         /* lcem_status_key, or "failed", "interrupted", "checked" */
+    char status[32];         /* lcem_solver_status_key (util/lcem_status.h), or "failed", "interrupted", "checked" */
     int code;                /* lcem_solver_status or the lcem error code */
     long iterations, evaluations, hessians; /* of the final (finest) level */
     double wall_time;        /* s, all levels and the transfers between them */

@@ -4,6 +4,8 @@
  */
 #include "lua/lua_params.h"
 
+#include "util/lcem_levenshtein.h"
+
 #include <lauxlib.h>
 #include <math.h>
 #include <stdarg.h>
@@ -53,27 +55,6 @@ int lcem_lua_raise(lua_State *L, int level, const char *where, const char *fmt, 
     lua_pushstring(L, msg);
     lua_concat(L, 2);
     return lua_error(L);
-}
-
-static size_t edit_distance(const char *a, const char *b)
-{
-    size_t la = strlen(a), lb = strlen(b);
-    if (la > 63 || lb > 63) return (size_t)-1;
-    size_t row[64];
-    for (size_t j = 0; j <= lb; j++) row[j] = j;
-    for (size_t i = 1; i <= la; i++) {
-        size_t diag = row[0];
-        row[0] = i;
-        for (size_t j = 1; j <= lb; j++) {
-            size_t up = row[j];
-            size_t best = diag + (a[i - 1] != b[j - 1]);
-            if (up + 1 < best) best = up + 1;
-            if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
-            row[j] = best;
-            diag = up;
-        }
-    }
-    return row[lb];
 }
 
 static const char *type_noun(const lcem_param_spec *p)
@@ -192,7 +173,7 @@ static void unknown_key(lua_State *L, const lcem_lua_params *p, const char *key,
     for (size_t k = 0; k < p->n; k++) {
         size_t used = strlen(known);
         snprintf(known + used, sizeof known - used, "%s%s", k ? ", " : "", p->spec[k].key);
-        size_t d = edit_distance(key, p->spec[k].key);
+        size_t d = lcem_levenshtein(key, p->spec[k].key);
         if (d < best) {
             best = d;
             best_key = p->spec[k].key;

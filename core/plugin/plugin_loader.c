@@ -7,6 +7,8 @@
 #endif
 #include "plugin/plugin_loader.h"
 
+#include "util/lcem_levenshtein.h"
+
 #include <dirent.h>
 #include <dlfcn.h>
 #include <errno.h>
@@ -413,27 +415,6 @@ const lcem_registry_item *lcem_registry_item_at(lcem_registry *r, size_t k)
     return k < r->nitems ? &r->items[k]->pub : NULL;
 }
 
-static size_t levenshtein(const char *a, const char *b)
-{
-    size_t la = strlen(a), lb = strlen(b);
-    if (la > 63 || lb > 63) return (size_t)-1;
-    size_t row[64];
-    for (size_t j = 0; j <= lb; j++) row[j] = j;
-    for (size_t i = 1; i <= la; i++) {
-        size_t diag = row[0];
-        row[0] = i;
-        for (size_t j = 1; j <= lb; j++) {
-            size_t up = row[j];
-            size_t best = diag + (a[i - 1] != b[j - 1]);
-            if (row[j] + 1 < best) best = row[j] + 1;
-            if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
-            row[j] = best;
-            diag = up;
-        }
-    }
-    return row[lb];
-}
-
 /* Append to a bounded buffer. */
 static void cat(char *buf, size_t size, const char *fmt, const char *s)
 {
@@ -486,7 +467,7 @@ int lcem_registry_find(lcem_registry *r, lcem_plugin_kind kind, const char *name
                 dup = 1;
         if (dup) continue;
         cat(known, sizeof known, nk++ ? ", %s" : "%s", it->handle.name);
-        size_t d = levenshtein(name, it->handle.name);
+        size_t d = lcem_levenshtein(name, it->handle.name);
         if (d < best_d) {
             best_d = d;
             snprintf(best, sizeof best, "%s", it->handle.name);

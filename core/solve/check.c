@@ -6,7 +6,8 @@
 #include <string.h>
 
 #include "problem/problem.h"
-#include "solve/run.h" /* lcem_run_now */
+#include "util/lcem_clock.h"
+#include "util/lcem_csc.h"
 
 #define NE 16 /* steps per term */
 
@@ -14,18 +15,6 @@ static double urand(unsigned *st)
 {
     *st = *st * 1103515245u + 12345u;
     return ((*st >> 8) & 0xffffff) / (double)0xffffff * 2 - 1;
-}
-
-/* y = H x for an upper-stored symmetric CSC */
-static void symv(const lcem_csc *h, const double *v, const double *x, double *y)
-{
-    memset(y, 0, sizeof(double) * (size_t)h->ncol);
-    for (int c = 0; c < h->ncol; c++)
-        for (int p = h->colptr[c]; p < h->colptr[c + 1]; p++) {
-            int i = h->rowind[p];
-            y[i] += v[p] * x[c];
-            if (i != c) y[c] += v[p] * x[i];
-        }
 }
 
 /* The slope of log r against log eps in the asymptotic range: the mean of
@@ -82,7 +71,7 @@ static int check_term(lcem_prob *p, check_ws *w, int t, int has_h, lcem_check_re
     if (rc) return rc;
     for (int64_t k = 0; k < n; k++) gd += w->g[k] * w->d[k];
     if (has_h) {
-        symv(&w->hp, w->hv, w->d, w->Hd);
+        lcem_csc_symv(&w->hp, w->hv, w->d, w->Hd);
         for (int64_t k = 0; k < n; k++) dHd += w->d[k] * w->Hd[k];
     }
     double eps[NE], r1[NE], r2[NE];
@@ -137,7 +126,7 @@ static int ws_init(check_ws *w, lcem_prob *p, lcem_error *err)
 int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, lcem_check_result *res, lcem_error *err)
 {
     memset(res, 0, sizeof *res);
-    double t0 = lcem_run_now();
+    double t0 = lcem_clock_now();
     lcem_prob *p;
     int rc = lcem_scene_problem(s, &p, err);
     if (rc) return rc;
@@ -163,7 +152,7 @@ int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, lcem_check
     if (res->nterms)
         for (int t = 0; t < nterms; t++) lcem_scene_enable_term(s, t, enabled[t], NULL);
     ws_free(&w);
-    res->wall_time = lcem_run_now() - t0;
+    res->wall_time = lcem_clock_now() - t0;
     return rc;
 }
 

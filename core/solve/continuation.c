@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "fem/refine.h"
+#include "util/lcem_status.h"
 
 /* ---- transfers ------------------------------------------------------------------- */
 
@@ -69,7 +70,7 @@ static void warn(const lcem_solve_opts *o, const char *name, const lcem_level_re
 {
     char text[LCEM_ERROR_MSG_MAX];
     snprintf(text, sizeof text, "%s%s%s ended %s%s%s; continuing on the finer mesh", o->origin ? o->origin : "",
-             o->origin ? ": " : "", name, lcem_status_key(lv->status), lv->message[0] ? ": " : "", lv->message);
+             o->origin ? ": " : "", name, lcem_solver_status_key(lv->status), lv->message[0] ? ": " : "", lv->message);
     lcem_solve_emit(o, &(lcem_event){.kind = LCEM_EVENT_LOG, .stage = name, .level = 1, .text = text});
 }
 
@@ -92,7 +93,7 @@ static int solve_level(stage *st, lcem_scene *cur, int k, lcem_error *err)
 {
     const lcem_solve_opts *o = st->o;
     lcem_level_result *lv = &st->level[k];
-    double left = o->max_time > 0 ? o->max_time - (lcem_run_now() - st->t0) : 0;
+    double left = o->max_time > 0 ? o->max_time - (lcem_clock_now() - st->t0) : 0;
     if (st->spent || (o->max_time > 0 && left <= 0)) {
         st->spent = lv->skipped = 1;
         return LCEM_OK;
@@ -174,7 +175,7 @@ static int time_spent(stage *st, lcem_solve_result *r, lcem_error *err)
     int rc = lcem_scene_evaluate(st->s, &r->energy, NULL, err);
     if (rc) return rc;
     lv->energy = r->energy.total;
-    r->wall_time = lcem_run_now() - st->t0;
+    r->wall_time = lcem_clock_now() - st->t0;
     r->solver.status = LCEM_STOP_TIME;
     r->solver.f = r->energy.total;
     snprintf(r->solver.message, sizeof r->solver.message, "max_time = %g s spent on the coarse levels", st->o->max_time);
@@ -207,7 +208,7 @@ static int prepare(stage *st, lcem_error *err)
 int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r, lcem_error *err)
 {
     memset(r, 0, sizeof *r);
-    stage st = {.s = s, .o = o, .t0 = lcem_run_now()};
+    stage st = {.s = s, .o = o, .t0 = lcem_clock_now()};
     int rc = lcem_solve_opts_check(o, err);
     if (!rc) rc = prepare(&st, err);
     if (!rc && st.nlev > 1) rc = coarse_levels(&st, err);
@@ -217,7 +218,7 @@ int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result 
     }
     if (st.spent) return time_spent(&st, r, err);
     lcem_solve_opts fo = *o;
-    if (st.nlev > 1 && o->max_time > 0) fo.max_time = fmax(o->max_time - (lcem_run_now() - st.t0), 1e-3);
+    if (st.nlev > 1 && o->max_time > 0) fo.max_time = fmax(o->max_time - (lcem_clock_now() - st.t0), 1e-3);
     rc = lcem_solve_run(s, &fo, r, err);
     if (rc < 0 && rc >= LCEM_ERR_INTERNAL) { /* an lcem error, not a backend status */
         stage_into(&st, r);
@@ -227,6 +228,6 @@ int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result 
     r->solver.status = status;
     level_from_run(&st.level[st.nlev - 1], status, r);
     stage_into(&st, r);
-    if (st.nlev > 1) r->wall_time = lcem_run_now() - st.t0;
+    if (st.nlev > 1) r->wall_time = lcem_clock_now() - st.t0;
     return rc < 0 ? rc : status;
 }

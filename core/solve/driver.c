@@ -5,6 +5,8 @@
  */
 #include "solve/run.h"
 
+#include "util/lcem_status.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,7 +90,7 @@ static int finish(lcem_run *r, double *z, int st, lcem_solve_result *res, lcem_e
     res->solver.f = res->energy.total;
     res->history_rows = r->mon.rows;
     res->inadmissible = r->inadmissible;
-    if (!res->solver.message[0]) snprintf(res->solver.message, sizeof res->solver.message, "%s", lcem_status_name(st));
+    if (!res->solver.message[0]) snprintf(res->solver.message, sizeof res->solver.message, "%s", lcem_solver_status_name(st));
     int rc3 = lcem_monitor_close(&r->mon, 1, st < 0 && !err ? NULL : &e2);
     if (rc3 && st >= 0) {
         if (err) *err = e2;
@@ -126,10 +128,10 @@ int lcem_solve_run(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r
         return rc;
     }
     lcem_prob_restrict(p, lcem_scene_configuration(s), z);
-    r.mon.t0 = lcem_run_now();
+    r.mon.t0 = lcem_clock_now();
     res->solver.multipliers = mult;
     int st = b->minimize(state, &r.abi, z, &res->solver, err);
-    res->wall_time = lcem_run_now() - r.mon.t0;
+    res->wall_time = lcem_clock_now() - r.mon.t0;
     b->destroy(state);
     if (o->progress) lcem_solve_emit(o, &(lcem_event){.kind = LCEM_EVENT_SOLVE_END, .stage = o->stage_name});
     st = finish(&r, z, st, res, err);

@@ -9,14 +9,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
-
-double lcem_run_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 void lcem_solve_emit(const lcem_solve_opts *o, const lcem_event *ev)
 {
@@ -98,7 +90,7 @@ static int stop_reason(lcem_monitor *m, const lcem_iterate *it, double gn, doubl
 int lcem_monitor_report(lcem_monitor *m, const lcem_iterate *it, double gn, const double *terms, const double *z)
 {
     m->reports++;
-    double wall = lcem_run_now() - m->t0;
+    double wall = lcem_clock_now() - m->t0;
     if (m->hist) history_row(m, it, wall, gn, terms);
     if (m->o->progress) {
         lcem_event ev = {.kind = LCEM_EVENT_ITERATE, .stage = m->o->stage_name, .report = m->reports,

@@ -15,6 +15,7 @@
 #include "io/outfile.h"
 #include "problem/problem.h"
 #include "solve/solve.h"
+#include "util/lcem_clock.h"
 
 /* The monitor of one run. */
 typedef struct lcem_monitor {
@@ -51,9 +52,6 @@ typedef struct lcem_run {
 
 /* Fill r->abi for the backend b (patterns and mass as it requires). */
 int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err);
-
-/* Monotonic wall clock (s). */
-double lcem_run_now(void);
 
 /* The monitor: open the history (header with the term labels), report one
  * iteration (returns 0 or a positive stop status), emit a log line, close

@@ -158,15 +158,6 @@ typedef struct lcem_solve_result {
  * filled; a level or a callback failed). */
 int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r, lcem_error *err);
 
-/* A readable name of a solver status ("converged (gradient)", ...), and the
- * machine-readable key of the JSON summary and of Lua results
- * ("converged-gradient", "converged-energy", "max-iterations",
- * "max-evaluations", "max-time", "interrupted", "failed-stalled",
- * "failed-nonfinite", "failed-linalg", "failed-backend", "running", or
- * "failed" for any other negative code). */
-const char *lcem_status_name(int status);
-const char *lcem_status_key(int status);
-
 /* ---- checkpoints -------------------------------------------------------------- */
 
 /* The control points of a running stage, with the mesh and the stage name,

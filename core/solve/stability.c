@@ -6,10 +6,10 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "fem/dense.h"
 #include "problem/problem.h"
+#include "util/lcem_clock.h"
 
 /* Checks shared by both builds, so that a build without CHOLMOD still
  * reports bad arguments first. */
@@ -47,33 +47,15 @@ int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info 
 
 #include <suitesparse/cholmod.h>
 
+#include "util/lcem_cholmod.h"
+#include "util/lcem_csc.h"
+#include "util/lcem_vec.h"
+
 #define LANCZOS_TOL 1e-10    /* Ritz residual relative to theta */
 #define MAX_RESTARTS 300
 #define ZERO_REL 1e-12       /* zero_tol / G */
 #define SHIFT_START_REL 1e-9 /* first negative shift / G, unless the probe says more */
 #define ROW_BLOCK 256
-
-static double now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
-
-static const char *status_name(int st)
-{
-    switch (st) {
-    case CHOLMOD_OK: return "ok";
-    case CHOLMOD_NOT_INSTALLED: return "method not installed";
-    case CHOLMOD_OUT_OF_MEMORY: return "out of memory";
-    case CHOLMOD_TOO_LARGE: return "integer overflow (matrix too large)";
-    case CHOLMOD_INVALID: return "invalid input";
-    case CHOLMOD_GPU_PROBLEM: return "GPU problem";
-    case CHOLMOD_NOT_POSDEF: return "not positive definite";
-    case CHOLMOD_DSMALL: return "tiny diagonal entry";
-    default: return "unknown status";
-    }
-}
 
 typedef struct ws {
     int64_t n;
@@ -124,26 +106,10 @@ static void ws_free(ws *w)
     free(w->idx);
 }
 
-static double dot(const double *x, const double *y, int64_t n)
-{
-    double s = 0;
-    for (int64_t i = 0; i < n; i++) s += x[i] * y[i];
-    return s;
-}
-
-/* y = H x, H symmetric given by its upper CSC */
+/* y = H x over the reduced pattern */
 static void symv(const ws *w, const double *val, const double *x, double *y)
 {
-    memset(y, 0, sizeof(double) * (size_t)w->n);
-    for (int64_t j = 0; j < w->n; j++) {
-        double xj = x[j], yj = 0;
-        for (int p = w->colptr[j]; p < w->colptr[j + 1]; p++) {
-            int i = w->rowind[p];
-            y[i] += val[p] * xj;
-            if (i != j) yj += val[p] * x[i];
-        }
-        y[j] += yj;
-    }
+    lcem_csc_symv_raw((int)w->n, w->colptr, w->rowind, val, x, y);
 }
 
 /* Factorise H - sigma M; *pd = 1 if positive definite. */
@@ -154,16 +120,10 @@ static int factor(ws *w, double sigma, int *pd, lcem_stability_info *info, lcem_
     info->factorizations++;
     if (!cholmod_factorize(&w->A, w->L, &w->c) || w->c.status < 0)
         return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_factorize failed at shift %g: %s", sigma,
-                              status_name(w->c.status));
+                              lcem_cholmod_status_name(w->c.status));
     /* LL^T stops at the first non-positive pivot; an LDL^T factor (only if
      * CHOLMOD ignored final_ll) needs every D_jj > 0 */
-    *pd = w->c.status != CHOLMOD_NOT_POSDEF && w->L->minor >= w->L->n;
-    if (*pd && !w->L->is_super && !w->L->is_ll) {
-        const int *lp = w->L->p;
-        const double *lx = w->L->x;
-        for (size_t j = 0; j < w->L->n; j++)
-            if (!(lx[lp[j]] > 0.0)) *pd = 0;
-    }
+    *pd = lcem_cholmod_posdef(w->L, &w->c);
     return LCEM_OK;
 }
 
@@ -173,7 +133,7 @@ static int apply_op(ws *w, const double *v, double *out, lcem_error *err)
     double *b = w->B.x;
     for (int64_t i = 0; i < w->n; i++) b[i] = w->sq[i] * v[i];
     if (!cholmod_solve2(CHOLMOD_A, w->L, &w->B, NULL, &w->X, NULL, &w->Yw, &w->E, &w->c))
-        return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_solve failed: %s", status_name(w->c.status));
+        return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_solve failed: %s", lcem_cholmod_status_name(w->c.status));
     const double *x = w->X->x;
     for (int64_t i = 0; i < w->n; i++) out[i] = w->sq[i] * x[i];
     return LCEM_OK;
@@ -196,7 +156,7 @@ static void orthogonalise(const ws *w, int j, double *v, double *h)
     for (int i = 0; i < j; i++) h[i] = 0;
     for (int pass = 0; pass < 2; pass++)
         for (int i = 0; i < j; i++) {
-            double c = dot(w->V + (size_t)i * n, v, n);
+            double c = lcem_vec_dot(w->V + (size_t)i * n, v, n);
             h[i] += c;
             const double *vi = w->V + (size_t)i * n;
             for (int64_t r = 0; r < n; r++) v[r] -= c * vi[r];
@@ -220,9 +180,9 @@ static int random_vector(ws *w, int j, lcem_error *err)
     double *v = w->V + (size_t)j * n;
     for (int attempt = 0; attempt < 8; attempt++) {
         for (int64_t r = 0; r < n; r++) v[r] = uniform(&w->rng);
-        double n0 = sqrt(dot(v, v, n));
+        double n0 = sqrt(lcem_vec_dot(v, v, n));
         orthogonalise(w, j, v, w->hc);
-        double nv = sqrt(dot(v, v, n));
+        double nv = sqrt(lcem_vec_dot(v, v, n));
         if (nv > 1e-8 * n0) {
             for (int64_t r = 0; r < n; r++) v[r] /= nv;
             return LCEM_OK;
@@ -247,10 +207,10 @@ static int expand(ws *w, int j0, double *beta, lcem_stability_info *info, lcem_e
             if ((rc = apply_op(w, v, next, err))) return rc;
             info->iterations++;
         }
-        double n0 = sqrt(dot(next, next, n));
+        double n0 = sqrt(lcem_vec_dot(next, next, n));
         orthogonalise(w, j + 1, next, w->hc);
         w->T[j * m + j] = w->hc[j];
-        double b = sqrt(dot(next, next, n));
+        double b = sqrt(lcem_vec_dot(next, next, n));
         if (!isfinite(b))
             return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: non-finite Lanczos vector at step %d", j);
         if (b <= 1e-12 * n0) { /* invariant subspace: start a new block */
@@ -323,7 +283,7 @@ static int alloc(void *pp, size_t elem, size_t count, ws *w, lcem_error *err)
 /* H = Z^T (d2 Pi / dx2) Z at the configuration with the constraints applied. */
 static int hessian(ws *w, lcem_scene *s, lcem_prob *p, int nnz, lcem_stability_info *info, lcem_error *err)
 {
-    double t0 = now();
+    double t0 = lcem_clock_now();
     size_t nf = 3 * (size_t)lcem_scene_ncontrol(s);
     double *xs;
     int rc = alloc(&xs, sizeof(double), nf, w, err);
@@ -340,7 +300,7 @@ static int hessian(ws *w, lcem_scene *s, lcem_prob *p, int nnz, lcem_stability_i
                               (long long)e.bad_element);
     if ((rc = alloc(&w->h, sizeof(double), (size_t)nnz, w, err))) return rc;
     lcem_prob_reduce_hessian(p, e.hess, w->h);
-    info->time_hessian = now() - t0;
+    info->time_hessian = lcem_clock_now() - t0;
     for (int q = 0; q < nnz; q++)
         if (!isfinite(w->h[q]))
             return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: the Hessian has a non-finite entry (%g)", w->h[q]);
@@ -421,7 +381,7 @@ static int analyse(ws *w, int nnz, lcem_error *err)
                            .xtype = CHOLMOD_REAL, .dtype = CHOLMOD_DOUBLE};
     w->L = cholmod_analyze(&w->A, &w->c);
     if (!w->L)
-        return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_analyze failed: %s", status_name(w->c.status));
+        return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: cholmod_analyze failed: %s", lcem_cholmod_status_name(w->c.status));
     const int m = w->m;
     rc = alloc(&w->V, sizeof(double), (size_t)(m + 1) * (size_t)n, w, err);
     if (!rc) rc = alloc(&w->T, sizeof(double), (size_t)m * m, w, err);
@@ -579,7 +539,7 @@ static int analysis(ws *w, lcem_scene *s, lcem_prob *p, int k, int nnz, double *
     double G = 0, glo = 0;
     if (!status) status = gershgorin(w, &G, &glo, info, err);
     if (status) return status;
-    double t0 = now();
+    double t0 = lcem_clock_now();
     if ((status = analyse(w, nnz, err))) return status;
     int pd = 0;
     double sigma = 0;
@@ -588,13 +548,13 @@ static int analysis(ws *w, lcem_scene *s, lcem_prob *p, int k, int nnz, double *
     if (!pd && (status = negative_shift(w, G, glo, &sigma, info, err))) return status;
     info->shift = sigma;
     info->nnz_factor = w->c.lnz;
-    info->time_factor = now() - t0;
-    t0 = now();
+    info->time_factor = lcem_clock_now() - t0;
+    t0 = lcem_clock_now();
     int nconv = 0;
     if ((status = lanczos(w, k, &nconv, info, err))) return status;
     info->converged = nconv;
     if ((status = eigenvalues(w, k, sigma, lam, info, err))) return status;
-    info->time_lanczos = now() - t0;
+    info->time_lanczos = lcem_clock_now() - t0;
     return nconv == k ? LCEM_OK : LCEM_STOP_MAXITER;
 }
 
