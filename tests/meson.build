@@ -31,6 +31,11 @@ test_plugin_loader = executable('test_plugin_loader', files('unit/test_plugin_lo
 test('unit/plugin_loader', test_plugin_loader, args: [meson.current_build_dir() / 'inputs' / 'plugins'],
   depends: test_plugin_modules, suite: 'unit')
 
+# ---- a stage from C: stress flag, clone, levels, events, restart, stop (the fire plugin)
+test('unit/solve', executable('test_solve', files('unit/test_solve.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep]), args: [build_plugin_dir, meson.current_build_dir()],
+  depends: solver_plugins['fire'], suite: 'unit', timeout: 120)
+
 # ---- the core's layers (docs/architecture.md): includes point down, Lua only in
 # the binding and the CLI, the terminal only in the CLI
 test('unit/layers', find_program('layers/check.sh'), args: [meson.project_source_root()], suite: 'unit')
