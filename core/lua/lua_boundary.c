@@ -239,12 +239,9 @@ void lcem_lua_boundary_copy(lua_State *L, lcem_lua_scene *dst, const lcem_lua_sc
 int lcem_lua_scene_set_boundary(lua_State *L)
 {
     lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
-    char at[LCEM_LUA_WHERE_MAX], val[64];
+    char at[LCEM_LUA_WHERE_MAX];
     lcem_lua_where(L, 1, at, sizeof at);
-    if (lua_type(L, 2) != LUA_TTABLE)
-        return RAISE_AT(L, at, "scene:set_boundary: expects a table { left = ..., right = ..., bottom = ..., top = ... }, "
-                        "got %s", lcem_lua_describe(L, 2, val, sizeof val));
-    lua_settop(L, 2);
+    lcem_lua_expect_table(L, 2, "scene:set_boundary", "{ left = ..., right = ..., bottom = ..., top = ... }", at);
     luaL_checkstack(L, 24, "scene:set_boundary");
     lcem_lua_check_keys(L, 2, lcem_edge_names, "scene:set_boundary", at);
     lcem_lua_bc bc[4];

@@ -82,13 +82,10 @@ static const lcem_param_spec pvd_schema[P_NKEYS] = {
 static int scene_write(lua_State *L)
 {
     static const char *const owner = "scene:write";
-    char at[LCEM_LUA_WHERE_MAX], val[64];
+    char at[LCEM_LUA_WHERE_MAX];
     lcem_lua_where(L, 1, at, sizeof at);
     lcem_scene *s = self_scene(L, "write", at);
-    if (lua_type(L, 2) != LUA_TTABLE)
-        return RAISE_AT(L, at, "scene:write: expects a table { vtu = \"out/x.vtu\", net = ..., csv = ..., sub = %d }, got %s",
-                        SUB_DEFAULT, lcem_lua_describe(L, 2, val, sizeof val));
-    lua_settop(L, 2);
+    lcem_lua_expect_table(L, 2, owner, "{ vtu = \"out/x.vtu\", net = ..., csv = ..., sub = 2 }", at);
     lcem_lua_params *p = lcem_lua_params_new(L, write_schema, W_NKEYS, owner);
     lcem_lua_params_read(L, p, 2, NULL, 0, at);
     const char *path[3] = {p->values[W_VTU].s, p->values[W_NET].s, p->values[W_CSV].s};
@@ -175,12 +172,7 @@ static int scene_write_pvd(lua_State *L)
     char at[LCEM_LUA_WHERE_MAX], val[64];
     lcem_lua_where(L, 1, at, sizeof at);
     (void)self_scene(L, "write_pvd", at);
-    if (lua_type(L, 2) != LUA_TTABLE)
-        return RAISE_AT(L, at,
-                        "scene:write_pvd: expects a table { file = \"out/run.pvd\", datasets = { \"out/a.vtu\", ... }, "
-                        "times = { ... } }, got %s",
-                        lcem_lua_describe(L, 2, val, sizeof val));
-    lua_settop(L, 2);
+    lcem_lua_expect_table(L, 2, owner, "{ file = \"out/run.pvd\", datasets = { \"out/a.vtu\", ... }, times = { ... } }", at);
     lcem_lua_params *p = lcem_lua_params_new(L, pvd_schema, P_NKEYS, owner);
     lcem_lua_params_read(L, p, 2, NULL, 0, at);
     const char *file = p->values[P_FILE].s;

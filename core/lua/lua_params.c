@@ -516,6 +516,14 @@ void lcem_lua_where(lua_State *L, int level, char *buf, size_t size)
     if (!buf[0]) snprintf(buf, size, "?");
 }
 
+void lcem_lua_expect_table(lua_State *L, int idx, const char *owner, const char *shape, const char *at)
+{
+    char val[64];
+    if (lua_type(L, idx) != LUA_TTABLE)
+        lcem_lua_raise(L, 0, at, "%s: expects a table %s, got %s", owner, shape, lcem_lua_describe(L, idx, val, sizeof val));
+    lua_settop(L, idx);
+}
+
 /* Every key of the table at idx must be a string among keys[] (NULL-ended). */
 void lcem_lua_check_keys(lua_State *L, int idx, const char *const *keys, const char *owner, const char *at)
 {

@@ -123,6 +123,11 @@ LCEM_PRINTF(4, 5) int lcem_lua_raise(lua_State *L, int level, const char *where,
 /* "file:line" of the Lua caller `level` up (luaL_where without the ": "). */
 void lcem_lua_where(lua_State *L, int level, char *buf, size_t size);
 
+/* The argument at idx must be a table: otherwise raise "<at>: <owner>:
+ * expects a table <shape>, got <value>"; then drop everything above idx
+ * (lua_settop). */
+void lcem_lua_expect_table(lua_State *L, int idx, const char *owner, const char *shape, const char *at);
+
 /* Every key of the table at idx must be a string among keys[] (NULL-ended);
  * otherwise raise "<at>: <owner>: unknown key 'k' (= v); known keys: ...". */
 void lcem_lua_check_keys(lua_State *L, int idx, const char *const *keys, const char *owner, const char *at);

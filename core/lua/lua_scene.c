@@ -308,12 +308,9 @@ static void add_terms(lua_State *L, lcem_lua_scene *sc, int sc_idx, int idx, int
 static int l_scene(lua_State *L)
 {
     lcem_lua_host *host = lcem_lua_get_host(L);
-    char at[LCEM_LUA_WHERE_MAX], val[64];
+    char at[LCEM_LUA_WHERE_MAX];
     lcem_lua_where(L, 1, at, sizeof at);
-    if (lua_type(L, 1) != LUA_TTABLE)
-        return RAISE_AT(L, at, "lcem.scene: expects a table { size = ..., cells = ..., terms = ..., boundary = ... }, "
-                        "got %s", lcem_lua_describe(L, 1, val, sizeof val));
-    lua_settop(L, 1);
+    lcem_lua_expect_table(L, 1, "lcem.scene", "{ size = ..., cells = ..., terms = ..., boundary = ... }", at);
     luaL_checkstack(L, 48, "lcem.scene");
 
     /* 1. Validate everything while no C resource exists. */

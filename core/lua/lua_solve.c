@@ -222,12 +222,9 @@ int lcem_lua_scene_solve(lua_State *L)
 {
     lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
     lcem_lua_host *host = sc->host;
-    char at[LCEM_LUA_WHERE_MAX], val[64], stage[128];
+    char at[LCEM_LUA_WHERE_MAX], stage[128];
     lcem_lua_where(L, 1, at, sizeof at);
-    if (lua_type(L, 2) != LUA_TTABLE)
-        return RAISE_AT(L, at, "scene:solve: expects a table { backend = \"...\", gtol = ..., ... }, got %s",
-                        lcem_lua_describe(L, 2, val, sizeof val));
-    lua_settop(L, 2);
+    lcem_lua_expect_table(L, 2, "scene:solve", "{ backend = \"...\", gtol = ..., ... }", at);
     lcem_solve_opts so;
     read_options(L, sc, &so, stage, at);
     so.origin = at;
