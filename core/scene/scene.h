@@ -133,9 +133,10 @@ typedef enum lcem_bc_kind {
  * length s in [0, edge length] (s runs with X1 on bottom/top, with X2 on
  * left/right).  slope(s): for CLAMPED, the derivative dx/dn across the edge
  * along the reference inward-normal coordinate (NULL = the reference slope,
- * i.e. the unit inward direction).  Callbacks are called during
- * lcem_scene_build_constraints only.  Prescribing the same edge twice is an
- * error. */
+ * i.e. the unit inward direction).  Callbacks are called while the
+ * constraints are built (lcem_scene_build_constraints, and in every clone,
+ * lcem_scene_clone): their user data must outlive the scene and its clones.
+ * Prescribing the same edge twice is an error. */
 int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_cb gamma,
                         void *gamma_ud, lcem_curve_cb slope, void *slope_ud, lcem_error *err);
 
