@@ -6,7 +6,7 @@ solver_common = include_directories('solver/common')
 
 energy_plugins = {}
 all_plugins = []
-foreach name : ['frozen', 'unconstrained', 'laplacian', 'pressure']
+foreach name : ['frozen', 'unconstrained', 'relaxed', 'laplacian', 'pressure']
   energy_plugins += {name: shared_module('lcem_energy_' + name, 'energy' / name / name + '.c',
     name_prefix: '',
     include_directories: [public_inc, energy_common],

@@ -200,6 +200,7 @@ typedef struct point {
     double field[2 * NPAR_MAX];
     int degenerate; /* Cbar isotropic or nearly (lambda1 ~ lambda2) */
     int admissible; /* expected finite energy */
+    double hscale;  /* Taylor steps are scaled by this (the smoothness scale there) */
 } point;
 
 /* Evaluate a batch of points.  Returns the kernel's status. */
@@ -307,9 +308,13 @@ static void cbar_of(const double F[6], double c[3])
     c[2] = dot(F, F + 3, 3);
 }
 
-enum { K_IDENTITY, K_NEAR_DEG, K_COMPRESSION, K_STRETCH, K_SHEAR, K_RANDOM1, K_RANDOM2, K_RANDOM3, NKINDS };
+enum {
+    K_IDENTITY, K_NEAR_DEG, K_COMPRESSION, K_STRETCH, K_SHEAR, K_RANDOM1, K_RANDOM2, K_RANDOM3,
+    K_NEAR_ID, K_ONSET, K_EDGE24, NKINDS
+};
 static const char *kind_names[NKINDS] = {"identity",     "near-degenerate", "compression", "large-stretch",
-                                         "simple-shear", "random1",         "random2",     "random3"};
+                                         "simple-shear", "random1",         "random2",     "random3",
+                                         "near-identity", "shear-onset",    "edge-of-24"};
 
 /* Fill the packed inputs of p from its F (and random data for the rest). */
 static void pack_point(const term *t, point *p)
@@ -329,6 +334,7 @@ static void make_point(const term *t, int kind, point *p)
     memset(p, 0, sizeof *p);
     snprintf(p->name, sizeof p->name, "%s", kind_names[kind]);
     p->admissible = 1;
+    p->hscale = 1.0;
     p->X[0] = 1e-2 * urand(), p->X[1] = 4e-3 * urand();
     for (int k = 0; k < t->nfield / 2; k++) {
         const double th = PI * urand();
@@ -351,6 +357,18 @@ static void make_point(const term *t, int kind, point *p)
         memcpy(p->F, F, sizeof F);
         break;
     }
+    case K_NEAR_ID:
+        /* C = I + O(3e-3): the flat start, perturbed; steps stay well inside
+         * the deviator, so a term smooth off the isotropic set is smooth here */
+        make_F(1.0 + 2e-3, 1.0 - 1e-3, th, 1, p->F);
+        p->hscale = 0.1;
+        break;
+    case K_ONSET:
+        /* lam1 = sqrt(a) lam3 with lam2 = 1, (24) holding strictly: where the
+         * minimum over a3 of (16) starts to tilt the director (relaxed) */
+        make_F(pow(param_r(t, "a", 2.0), 0.25), 1.0, th, 1, p->F);
+        break;
+    case K_EDGE24: make_F(1.0 / 0.81, 0.9, th, 1, p->F); break; /* lam1 lam2^2 = 1: boundary of (24) */
     default: {
         double c[3];
         do {
@@ -504,24 +522,94 @@ static void check_slopes(const term *t, const char *what, slopes s)
     m->r1 = fmin(m->r1, s.r1), m->r2 = fmin(m->r2, s.r2), m->g2 = fmin(m->g2, s.g2), m->n++;
 }
 
+/* ---- branches: where a term is C^2 only piecewise ---------------------- */
+
+/* Offset of the named output field in a point's field vector, -1 if none. */
+static int field_offset(const term *t, const char *name, int *stride)
+{
+    int off = -1, st = 0;
+    for (size_t f = 0; f < t->ops->n_fields; f++) {
+        if (!strcmp(t->ops->fields[f].name, name)) off = st;
+        st += t->ops->fields[f].ncomp;
+    }
+    if (stride) *stride = st;
+    return off;
+}
+
+/* The `branch` field at p (a term that declares one is C^2 inside a branch
+ * and only C^1 across, e.g. relaxed); 0 for terms without it. */
+static double branch_at(const term *t, const point *p)
+{
+    int stride, ob = field_offset(t, "branch", &stride);
+    double out[64];
+    if (ob < 0 || stride > 64) return 0.0;
+    if (eval_fields(t, p, 1, out) != 0) return NAN;
+    return out[ob];
+}
+
+/* Does the branch change at any point taylor() evaluates along d? */
+static int segment_crosses(const term *t, const point *p0, const double *d, double hscale)
+{
+    const double b0 = branch_at(t, p0);
+    for (int k = 0; k < NH + 6; k++) {
+        point p = *p0;
+        const double h = k < NH ? hscale * 1e-2 * pow(10.0, -0.5 * k) : hscale * 1e-9 * (k - NH + 1);
+        for (int i = 0; i < t->nin; i++) p.u[i] += h * d[i];
+        if (branch_at(t, &p) != b0) return 1;
+    }
+    return 0;
+}
+
 /* A Taylor test along random directions: a new direction only when the
  * last one was inconclusive (NAN), at most 4; a measured rate that is too
- * low fails at once. */
+ * low fails at once.  For a term with branches, only directions that stay
+ * in p's branch over the whole segment count (one-sided at a branch
+ * boundary: the kernel's Hessian there is one side's); taylor_across tests
+ * the others. */
 static void taylor_random(const term *t, const point *p, double hscale, const char *what)
 {
     double d[NIN_MAX];
     char label[64];
     slopes s = {NAN, NAN, NAN};
-    int tries = 0;
-    while (tries < 4) {
+    const int branched = field_offset(t, "branch", NULL) >= 0;
+    int tries = 0, draws = 0, skipped = 0;
+    while (tries < 4 && draws < 64) {
         make_direction(t, d);
+        draws++;
+        if (branched && segment_crosses(t, p, d, hscale)) {
+            skipped++;
+            continue;
+        }
         tries++;
         s = taylor(t, p, d, hscale, 0);
         if (!isnan(s.r1) && !isnan(s.r2) && !isnan(s.g2)) break;
     }
-    if (!(s.r1 >= 1.9 && s.r2 >= 2.9 && s.g2 >= 1.9)) taylor(t, p, d, hscale, 1); /* show the data */
-    snprintf(label, sizeof label, tries > 1 ? "%.40s (d #%d)" : "%.40s", what, tries);
+    if (tries == 0) fprintf(stderr, "  %s at %s: every direction leaves the branch\n", t->label, p->name);
+    else if (!(s.r1 >= 1.9 && s.r2 >= 2.9 && s.g2 >= 1.9)) taylor(t, p, d, hscale, 1); /* show the data */
+    if (skipped) snprintf(label, sizeof label, "%.30s (in branch %g)", what, branch_at(t, p));
+    else snprintf(label, sizeof label, tries > 1 ? "%.40s (d #%d)" : "%.40s", what, tries);
     check_slopes(t, label, s);
+}
+
+/* Across a branch boundary W is C^1 with a Lipschitz gradient: r1 ~ h^2
+ * still holds (r2 and g2 cannot).  Tested along the first of up to 64
+ * random directions whose segment changes branch; silent where no boundary
+ * is within reach of the steps. */
+static void taylor_across(const term *t, const point *p, double hscale, const char *what)
+{
+    double d[NIN_MAX];
+    char a[16], label[64];
+    if (field_offset(t, "branch", NULL) < 0) return;
+    for (int draw = 0; draw < 64; draw++) {
+        make_direction(t, d);
+        if (!segment_crosses(t, p, d, hscale)) continue;
+        slopes s = taylor(t, p, d, hscale, 0);
+        fmt_slope(a, sizeof a, s.r1);
+        snprintf(label, sizeof label, "%.30s across branches", what);
+        printf("  %-48s %-16s r1 %-6s (C^1 only: r2, g2 not expected)\n", t->label, label, a);
+        CHECK(s.r1 >= 1.9);
+        return;
+    }
 }
 
 /* ---- descriptor and schema ---------------------------------------------- */
@@ -777,6 +865,40 @@ static void test_closed_forms(const term *t, const point *pts, int npts)
     }
 }
 
+/* relaxed: the branch from mu1 = lam1^2 against a mu3 = a / det of the
+ * effective C (away from the boundaries, where the smoothing and the
+ * onset allowance cannot matter), the 3-D director split into its tangential
+ * part along F director_ref (cos tilt) and its normal part (sin tilt), no
+ * tilt and no shear outside the tilted branch. */
+static void check_relaxed_fields(const term *t, const point *p, const double *o, const double cp[3])
+{
+    int st;
+    const int ob = field_offset(t, "branch", &st), od = field_offset(t, "director", NULL);
+    const int ot = field_offset(t, "director_tilt", NULL), os = field_offset(t, "shear", NULL);
+    const int orf = field_offset(t, "director_ref", NULL);
+    CHECK(ob >= 0 && od >= 0 && ot >= 0 && os >= 0 && orf >= 0);
+    if (ob < 0 || od < 0 || ot < 0 || os < 0 || orf < 0) return;
+    double l1, l2, e[2], y[3], nrm[3];
+    const double a = param_r(t, "a", 2.0);
+    lcem_sym2_eig(cp, &l1, &l2, e);
+    const double r = l1 * lcem_sym2_det(cp) / a; /* mu1 / (a mu3) */
+    if (r > 1.0 + 1e-6) CHECK(o[ob] == 0.0);
+    if (r < 1.0 - 1e-6 && r * a * a > 1.0 + 1e-6) CHECK(o[ob] == 1.0);
+    if (r * a * a < 1.0 - 1e-6) CHECK(o[ob] == 2.0);
+    CHECK(o[ot] >= 0.0 && o[ot] <= 0.5 * PI);
+    CHECK(o[os] >= 0.0);
+    if (o[ob] == 0.0) CHECK(o[ot] == 0.0 && o[os] == 0.0);
+    if (o[ob] == 2.0) CHECK(o[ot] == 0.5 * PI && o[os] == 0.0);
+    const double *a1 = p->F, *a2 = p->F + 3;
+    const double c[3] = {a1[1] * a2[2] - a1[2] * a2[1], a1[2] * a2[0] - a1[0] * a2[2], a1[0] * a2[1] - a1[1] * a2[0]};
+    for (int j = 0; j < 3; j++) {
+        nrm[j] = c[j] / norm(c, 3);
+        y[j] = o[orf] * a1[j] + o[orf + 1] * a2[j];
+    }
+    const double len = norm(y, 3);
+    for (int j = 0; j < 3; j++) CHECK_ABS(o[od + j], cos(o[ot]) * y[j] / len + sin(o[ot]) * nrm[j], 1e-14);
+}
+
 /* Output fields: finite, unit directors, 0/1 flags, and what each means. */
 static void test_fields(const term *t, const point *pts, int npts)
 {
@@ -826,7 +948,8 @@ static void test_fields(const term *t, const point *pts, int npts)
             const double len = norm(y, 3);
             for (int j = 0; j < 3; j++) CHECK_ABS(o[off_dir + j], y[j] / len, 1e-14);
         }
-        if (!strcmp(ops->name, "unconstrained")) {
+        if (!strcmp(ops->name, "relaxed")) check_relaxed_fields(t, p, o, cp);
+        if (!strcmp(ops->name, "unconstrained") || !strcmp(ops->name, "relaxed")) {
             /* director_ref = g0 E1' (E1' the top eigenvector of the effective C) */
             double v[2] = {o[off_ref], o[off_ref + 1]}, y[3];
             if (is_nematic(t)) {
@@ -847,7 +970,8 @@ static void test_fields(const term *t, const point *pts, int npts)
             }
             for (int j = 0; j < 3; j++) y[j] = o[off_ref] * p->F[j] + o[off_ref + 1] * p->F[3 + j];
             const double len = norm(y, 3);
-            for (int j = 0; j < 3; j++) CHECK_ABS(o[off_dir + j], y[j] / len, 1e-14);
+            if (!strcmp(ops->name, "unconstrained"))
+                for (int j = 0; j < 3; j++) CHECK_ABS(o[off_dir + j], y[j] / len, 1e-14);
         }
     }
     free(out);
@@ -916,13 +1040,34 @@ static void test_consistency(const term *t, const point *pts, int npts)
     free(W), free(G), free(HH);
 }
 
+/* Does a central-difference stencil of step h around p leave p's branch? */
+static int stencil_crosses(const term *t, const point *p, double h)
+{
+    if (field_offset(t, "branch", NULL) < 0 || !(h > 0)) return 0;
+    const double b0 = branch_at(t, p);
+    for (int j = 0; j < t->nin; j++)
+        for (int m = -2; m <= 2; m++) {
+            point a = *p;
+            a.u[j] += m * h;
+            if (branch_at(t, &a) != b0) return 1;
+        }
+    return 0;
+}
+
 /* Fourth-order central differences of W (gradient, step hg) and of dW
- * (Hessian, step hh; hh = 0 skips it). */
+ * (Hessian, step hh; hh = 0 skips it).  Where the stencil straddles a
+ * branch boundary W is only C^1: the Hessian there is one side's and is not
+ * compared, and the gradient is differenced with h = 1e-7 (the error of the
+ * stencil on a jump J of d2W is J h / 6). */
 static void fd_check(const term *t, const point *p, double hg, double hh, double tol, const char *what)
 {
     const int nin = t->nin;
     double w, g[NIN_MAX], H[NIN_MAX * NIN_MAX], gfd[NIN_MAX], Hfd[NIN_MAX * NIN_MAX];
     static const double wt[4] = {1.0 / 12, -8.0 / 12, 8.0 / 12, -1.0 / 12}, at[4] = {-2, -1, 1, 2};
+    if (stencil_crosses(t, p, hg) || stencil_crosses(t, p, hh)) {
+        printf("  %-48s %-30s (stencil crosses a branch boundary: gradient only)\n", t->label, what);
+        hg = fmin(hg, 1e-7), hh = 0.0;
+    }
     CHECK(eval_all(t, p, &w, g, H) == 0);
     CHECK(isfinite(w) && all_finite(g, nin) && all_finite(H, (size_t)nin * nin));
     for (int j = 0; j < nin; j++) {
@@ -954,7 +1099,7 @@ static void fd_check(const term *t, const point *p, double hg, double hh, double
     CHECK(eh <= tol * sh);
 }
 
-/* The degenerate point of a term with `smoothing` (unconstrained). */
+/* The degenerate point of a term with `smoothing` (unconstrained, relaxed). */
 static void test_smoothing(const term *t0, const point *pts, int npts)
 {
     const int ke = find_param(t0->ops, "smoothing");
@@ -1004,15 +1149,21 @@ static void test_smoothing(const term *t0, const point *pts, int npts)
             const double dd[2][3] = {{1, -1, 0}, {0, 0, 1}};
             double n[2];
             point_n0(&t, id, n);
-            /* dW/dC at I: k[(1 - alpha/2)(1,1,0) - (1,1,0) - beta (n1^2, n2^2, 2 n1 n2)] */
-            const double be = param_r(&t, "beta", 0);
-            const double ge[3] = {k * (-0.5 * al - be * n[0] * n[0]), k * (-0.5 * al - be * n[1] * n[1]),
+            /* dW/dC at I = k[c_tr (1,1,0) - beta (n1^2, n2^2, 2 n1 n2)], and the
+             * deviatoric Hessian block is c_dev k d2(1/det) = 2 c_dev k:
+             * unconstrained (25): c_tr = (1 - alpha/2) - 1, c_dev = 1;
+             * relaxed (22), tilted branch at I (docs/energies.md):
+             * c_tr = (1 - a^(-1/2))/2, c_dev = 1 - dPhi/dmu3 = a^(-1/2). */
+            const int rel = !strcmp(t.ops->name, "relaxed");
+            const double be = param_r(&t, "beta", 0), ra = 1.0 / sqrt(param_r(&t, "a", 2.0));
+            const double ctr = rel ? 0.5 * (1.0 - ra) : -0.5 * al, cdev = rel ? ra : 1.0;
+            const double ge[3] = {k * (ctr - be * n[0] * n[0]), k * (ctr - be * n[1] * n[1]),
                                   k * (-2.0 * be * n[0] * n[1])};
             for (int i = 0; i < 3; i++) CHECK_ABS(g[i], ge[i], 1e-14 * k);
             for (int j = 0; j < 2; j++) {
                 double Hd[3];
                 for (int i = 0; i < 3; i++) Hd[i] = dot(H + 3 * i, dd[j], 3);
-                CHECK_REL(dot(dd[j], Hd, 3), 2.0 * k, 1e-14);
+                CHECK_REL(dot(dd[j], Hd, 3), 2.0 * cdev * k, 1e-14);
             }
         }
         /* Central differences see the even kink as smooth: W is consistent
@@ -1064,8 +1215,9 @@ static void test_term(term *t)
         for (int rep = 0; rep < 2; rep++) {
             char what[48];
             snprintf(what, sizeof what, "%.31s/%d", pts[k].name, rep);
-            taylor_random(t, &pts[k], 1.0, what);
+            taylor_random(t, &pts[k], pts[k].hscale, what);
         }
+        taylor_across(t, &pts[k], pts[k].hscale, pts[k].name);
     }
     test_consistency(t, pts, NKINDS);
     test_inadmissible(t, &pts[K_RANDOM1]);

@@ -3,6 +3,8 @@
  * and unconstrained (25), share: the common parameters and their checks, the
  * reference-state transform, 1/det C and its derivatives, the batch driver,
  * and the (24) validity test.
+ * The relaxed term (22) uses them too, and the smoothed largest eigenvalue
+ * and the director helpers of the output fields below.
  *
  * Header-only (everything static inline) because each plugin is one .c file
  * compiled alone.  Nothing here is exported.
@@ -155,6 +157,28 @@ static inline double membrane_inv_det(const double c[3], double *g, double *H)
                 H[3 * i + j] = 2.0 * dD[i] * dD[j] * iD * iD * iD - d2D[3 * i + j] * iD * iD;
     }
     return iD;
+}
+
+/* lmax_eps(C) = tr/2 + sqrt(((C11 - C22)/2)^2 + C12^2 + eps^2): the largest
+ * eigenvalue of C, smoothed for eps > 0 (0 <= lmax_eps - lmax <= eps), with
+ * gradient and Hessian (either may be NULL).  With eps = 0 at an exactly
+ * isotropic C the deviatoric parts of both are 0: the root is even in the
+ * deviator, so this is also what central differences give. */
+static inline double membrane_lmax(double eps, const double c[3], double *g, double *H)
+{
+    const double d = 0.5 * (c[0] - c[1]);
+    const double r = sqrt(d * d + c[2] * c[2] + eps * eps); /* lmax_eps - tr/2 */
+    const int degenerate = !(r > 0.0);
+    /* r^2 = d^2 + C12^2 + eps^2: dr = v / r, d2r = M / r - v v^T / r^3 */
+    const double v[3] = {0.5 * d, -0.5 * d, c[2]};
+    static const double M[9] = {0.25, -0.25, 0, -0.25, 0.25, 0, 0, 0, 1};
+    if (g)
+        for (int i = 0; i < 3; i++) g[i] = (i < 2 ? 0.5 : 0.0) + (degenerate ? 0.0 : v[i] / r);
+    if (H)
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                H[3 * i + j] = degenerate ? 0.0 : M[3 * i + j] / r - v[i] * v[j] / (r * r * r);
+    return 0.5 * (c[0] + c[1]) + r;
 }
 
 /* The preferred director at point q: the per-point field if the host passed
@@ -317,6 +341,41 @@ static inline double membrane_wrinkle(const double cp[3])
     double l1, l2, e[2];
     lcem_sym2_eig(cp, &l1, &l2, e);
     return sqrt(l1) * l2 < 1.0 - MEMBRANE_WRINKLE_TOL ? 1.0 : 0.0;
+}
+
+/* The reference-plane axis of the largest stretch: E1 of cp, or n where cp
+ * is isotropic (every direction is E1 there); in the nematic reference (T
+ * not NULL) E1' lives in the virtual isotropic state and g0 E1' / |g0 E1'|
+ * maps it onto the sheet.  Sign chosen so that its angle is in [0, pi). */
+static inline void membrane_stretch_axis(const membrane_state *s, const double n[2],
+                                         const double cp[3], const double *T, double e[2])
+{
+    double l1, l2;
+    lcem_sym2_eig(cp, &l1, &l2, e);
+    if (l1 - l2 <= 1e-12 * l1) e[0] = n[0], e[1] = n[1];
+    if (T) {
+        double g[3], y[2], len;
+        membrane_g0(s, n, g);
+        y[0] = g[0] * e[0] + g[2] * e[1];
+        y[1] = g[2] * e[0] + g[1] * e[1];
+        len = hypot(y[0], y[1]);
+        e[0] = y[0] / len, e[1] = y[1] / len;
+    }
+    if (e[1] < 0.0 || (e[1] == 0.0 && e[0] < 0.0)) e[0] = -e[0], e[1] = -e[1];
+}
+
+/* The unit normal f1 x f2 / |f1 x f2| of the deformed surface from F;
+ * zeros when F is not available or degenerate. */
+static inline void membrane_normal(const lcem_qp_data *in, size_t q, double nrm[3])
+{
+    nrm[0] = nrm[1] = nrm[2] = 0.0;
+    if (!in->F) return;
+    const double *a = in->F + 6 * q, *b = a + 3;
+    const double y[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                         a[0] * b[1] - a[1] * b[0]};
+    const double len = sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]);
+    if (!(len > 0.0) || !isfinite(len)) return;
+    for (int i = 0; i < 3; i++) nrm[i] = y[i] / len;
 }
 
 /* The spatial image F v / |F v| of a reference direction v; zeros when F is
