@@ -46,6 +46,11 @@ test_kernels = executable('test_kernels', files('plugins/test_kernels.c'),
 foreach name, mod : energy_plugins
   test('plugins/kernels-' + name, test_kernels, args: [mod.full_path()], depends: mod, suite: 'plugins')
 endforeach
+test_relaxed = executable('test_relaxed', files('plugins/test_relaxed.c'),
+  include_directories: [test_inc, public_inc], dependencies: [m_dep, dl_dep])
+test('plugins/relaxed', test_relaxed, args: [energy_plugins['relaxed'].full_path(),
+  energy_plugins['unconstrained'].full_path()], depends: [energy_plugins['relaxed'],
+  energy_plugins['unconstrained']], suite: 'plugins', timeout: 300)
 
 if import('fs').exists('plugins/test_backends.c')
   test_backends = executable('test_backends', files('plugins/test_backends.c'),
@@ -103,6 +108,8 @@ test('scenarios/levels', lcem_exe, args: ['run', files('scenarios/levels.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 300)
 test('scenarios/backends_convex', lcem_exe, args: ['run', files('scenarios/backends_convex.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 600)
+test('scenarios/relaxed', lcem_exe, args: ['run', files('scenarios/relaxed.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 300)
 
 # ---- hard cases (scripts/hard/): every backend per scenario, expected outcome asserted
 foreach name : ['flat_start', 'downup_ell', 'compression', 'boundary_motion', 'inversion', 'cone', 'params']

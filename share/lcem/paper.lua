@@ -39,8 +39,9 @@ M.reported = {
 
 function M.declare(case)
   return lcem.parameters {
-    model = { default = "unconstrained", choices = { "frozen", "unconstrained" },
-              doc = "director model: frozen (26) or unconstrained (25)" },
+    model = { default = "unconstrained", choices = { "frozen", "unconstrained", "relaxed" },
+              doc = "director model: frozen (26), unconstrained (25), or relaxed: (22) minimised exactly over "
+                    .. "the transverse shear a3 (the unconstrained director free to tilt out of the plane)" },
     cells = { default = "400x160", doc = "mesh cells nx x ny (paper: 400x160, h = 0.025 mm)" },
     quadrature = { default = 4, min = 1, max = 10, doc = "triangle quadrature exactness degree" },
     prescribed = { default = "positioned", choices = { "positioned", "clamped" },
@@ -57,7 +58,7 @@ function M.declare(case)
     pressure_stage = { default = "first", choices = { "first", "all" },
                        doc = "the pressure acts in the first stage only (then removed: the paper's imperfection), "
                              .. "or in every stage (a loaded equilibrium)" },
-    smoothing = { default = 1e-8, min = 0, max = 1e-2, doc = "unconstrained: smoothing of lambda_max at C = I" },
+    smoothing = { default = 1e-8, min = 0, max = 1e-2, doc = "unconstrained, relaxed: smoothing of lambda_max at C = I" },
     ell = { default = M.ell, min = 0, doc = "nematic penetration depth sqrt(c/mu) (m)" },
     backend = { default = "newton", doc = "minimisation backend (lcem plugins)" },
     gtol = { default = 1e-8, min = 0, doc = "stopping rule: relative gradient norm (docs/backends.md)" },
@@ -88,7 +89,7 @@ function M.build(case, P)
   local y0, y1 = M.l2 / 2 - R * math.sin(M.angle / 2), M.l2 / 2 + R * math.sin(M.angle / 2)
   local membrane = lcem.term(model, {
     mu_t = M.mu_t, a = M.a, beta = M.beta, n0 = { 0, 1 }, reference = P.reference,
-    smoothing = model == "unconstrained" and P.smoothing or nil,
+    smoothing = (model == "unconstrained" or model == "relaxed") and P.smoothing or nil,
   }, "membrane")
   local terms = { membrane, lcem.term("laplacian", { mu_t = M.mu_t, ell = P.ell }, "laplacian") }
   if P.pressure ~= 0 then
@@ -135,7 +136,7 @@ function M.outputs(scene, case, P, tag, stages)
                 title = "membrane energy density (figs. 11, 14): " .. title }
   fig.density { csv = csv, field = "energy_density.laplacian", png = tag .. "_laplacian_density.png",
                 title = "Laplacian energy density (figs. 11, 14): " .. title }
-  if P.model == "unconstrained" then
+  if P.model == "unconstrained" or P.model == "relaxed" then
     fig.director { csv = csv, field = "membrane.director_ref", png = tag .. "_director.png",
                    title = "director (fig. 15): " .. title }
   end
