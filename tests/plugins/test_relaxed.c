@@ -393,6 +393,8 @@ static void check_special(const lcem_energy_ops *orel, const lcem_energy_ops *ou
 
 /* ---- the table of docs/energies.md ------------------------------------- */
 
+static const char *const bname[3] = {"planar", "tilted", "normal"};
+
 static void print_table(const lcem_energy_ops *orel, const lcem_energy_ops *ounc)
 {
     static const struct {
@@ -407,11 +409,13 @@ static void print_table(const lcem_energy_ops *orel, const lcem_energy_ops *ounc
         {"simple shear 0.3", {{1, 0.3}, {0, 1}}},
         {"uniaxial 1.1 along n0 (X2)", {{1, 0}, {0, 1.1}}},
         {"uniaxial 1.1 across n0 (X1)", {{1.1, 0}, {0, 1}}},
+        {"uniaxial 0.99 along n0 (X2)", {{1, 0}, {0, 0.99}}},
+        {"uniaxial 0.95 along n0 (X2)", {{1, 0}, {0, 0.95}}},
+        {"uniaxial 0.95 across n0 (X1)", {{0.95, 0}, {0, 1}}},
         {"equibiaxial 1.05", {{1.05, 0}, {0, 1.05}}},
         {"equibiaxial 0.95", {{0.95, 0}, {0, 0.95}}},
         {"uniaxial 1.5 along n0 (X2)", {{1, 0}, {0, 1.5}}},
     };
-    static const char *bname[3] = {"planar", "tilted", "normal"};
     const int nd = sizeof defs / sizeof defs[0];
     for (int ref = 0; ref < 2; ref++) {
         const material m = {.mu_t = 7.937, .a = 2.0, .beta = 0.05, .n = {0.0, 1.0}, .nematic = ref};
@@ -430,16 +434,43 @@ static void print_table(const lcem_energy_ops *orel, const lcem_energy_ops *ounc
             double fl[16];
             const double wr = term_w(&rel, c, fl), wu = term_w(&unc, c, NULL), wb = brute_w(&m, c, NULL);
             const int b = (int)fl[rel.of_branch];
-            printf("| %s | %.6f | %.6f | %.6f | %.6f | %s | %.2f | %.4f |\n", defs[i].name, wu, wr, wu - wr, wb,
+            double v[4] = {wu, wr, wu - wr, wb};
+            for (int j = 0; j < 4; j++) v[j] = fabs(v[j]) < 5e-7 ? 0.0 : v[j]; /* no "-0.000000" */
+            printf("| %s | %.6f | %.6f | %.6f | %.6f | %s | %.2f | %.4f |\n", defs[i].name, v[0], v[1], v[2], v[3],
                    b >= 0 && b <= 2 ? bname[b] : "?", fl[rel.of_tilt] * 180.0 / PI, fl[rel.of_shear]);
+            CHECK_ABS(wr, wb, 1e-11 * mat_k(&m) * (1.0 + fabs(wb))); /* the table shows checked numbers */
         }
         term_close(&rel), term_close(&unc);
     }
-    const material m = {.mu_t = 7.937, .a = 2.0};
-    const double k = mat_k(&m);
-    printf("\nAt C = I in the isotropic reference the gap is k (1 - a^(-1/2))^2 = %.6f J/m^2, "
-           "times l1 l2 = 10 mm x 4 mm: %.4f x 10^-6 N m.\n",
-           k * pow(1 - 1 / sqrt(m.a), 2), k * pow(1 - 1 / sqrt(m.a), 2) * 40e-6 * 1e6);
+}
+
+/* The gap at C = I, and two points showing that (24) is neither sufficient
+ * nor necessary for (25) = (22). */
+static void print_facts(const lcem_energy_ops *orel, const lcem_energy_ops *ounc)
+{
+    const material m = {.mu_t = 7.937, .a = 2.0, .beta = 0.05, .n = {0.0, 1.0}};
+    const double k = mat_k(&m), gap = k * pow(1 - 1 / sqrt(m.a), 2);
+    static const double I[3] = {1, 1, 0};
+    term rel, unc;
+    if (term_open(&rel, orel, &m, 0.0) != 0 || term_open(&unc, ounc, &m, 0.0) != 0) return;
+    printf("\nAt C = I in the isotropic reference the gap is k (1 - a^(-1/2))^2 = %.6f J/m^2 (%.2f %% of (25)'s "
+           "W2D(I)), times l1 l2 = 10 mm x 4 mm: %.4f x 10^-6 N m.\n",
+           gap, 100.0 * gap / term_w(&unc, I, NULL), gap * 40e-6 * 1e6);
+    static const struct {
+        double l1, l2;
+    } ex[] = {{sqrt(1.1), sqrt(1.1)}, {2.0, 0.6}};
+    for (int i = 0; i < 2; i++) {
+        double c[3], fl[16];
+        c_of(ex[i].l1, ex[i].l2, 0.0, c);
+        const double l3 = 1.0 / (ex[i].l1 * ex[i].l2), wr = term_w(&rel, c, fl), wu = term_w(&unc, c, NULL);
+        const int b = (int)fl[rel.of_branch];
+        printf("\nlam1 = %.6f, lam2 = %.6f (isotropic reference): lam3 = %.6f, (24) %s (lam1 lam2^2 = %.6f), "
+               "sqrt(a) lam3 = %.6f: branch %s, W25 - W = %.6f J/m^2 (brute force %.6f).\n",
+               ex[i].l1, ex[i].l2, l3, ex[i].l1 * ex[i].l2 * ex[i].l2 > 1.0 ? "holds" : "fails",
+               ex[i].l1 * ex[i].l2 * ex[i].l2, sqrt(m.a) * l3, b >= 0 && b <= 2 ? bname[b] : "?", wu - wr,
+               wu - brute_w(&m, c, NULL));
+    }
+    term_close(&rel), term_close(&unc);
 }
 
 int main(int argc, char **argv)
@@ -455,7 +486,8 @@ int main(int argc, char **argv)
         return test_summary("test_relaxed");
     if (table) {
         print_table(rel, unc);
-        return 0;
+        print_facts(rel, unc);
+        return test_failures_ ? 1 : 0;
     }
     static const double as[3] = {2.0, 1.3, 5.0}, bs[3] = {0.05, 0.2, 0.0};
     for (int i = 0; i < 3; i++)
