@@ -2,7 +2,8 @@
 -- section 4 (issue 7): every reading of the open choices of MODEL.md, both
 -- director models, Up-Up and Down-Up, at several resolutions, beside the
 -- paper's six numbers; the stability of every final state; the paper's
--- qualitative claims checked on our results; the figures.
+-- qualitative claims checked on our results; the figures; Down-Up with the
+-- exact relaxation (22) (`relaxed`) against (25) (`unconstrained`).
 --
 --   build/core/lcem run scripts/study/paper_study.lua [--set resolutions=50x20,100x40]
 --
@@ -189,28 +190,35 @@ out("- The exact cylinder of radius R is admissible in Up-Up under every reading
 out("- With the isotropic reference the flat sheet is prestressed (hard spot 5): W2D(I) A = %.4f x 1e-6 N m, two orders above the reported values, and the membrane energy of our minima sits far below it (column `membrane rel` is negative): the true minimisers relax the prestress by in-plane deformation.", e6(flat_iso))
 
 -- ---- qualitative claims ---------------------------------------------------------
-local function director_fraction(row)
-  -- fraction of the sheet where the director lies within 30 degrees of X1
+-- the named columns of the scene's sampled points (one value per point, in order)
+local function sample_columns(row, names)
   local csv = row.tag .. "_points.csv"
   row.scene:write { csv = csv, sub = 1 }
   local f = assert(io.open(csv))
-  local header = f:read("l")
-  local cols, ia = {}, nil
-  for name in header:gmatch("[^,]+") do cols[#cols + 1] = name end
-  for i, name in ipairs(cols) do if name == "membrane.director_angle" then ia = i end end
-  local n, m = 0, 0
+  local idx, out = {}, {}
+  local i = 0
+  for name in f:read("l"):gmatch("[^,]+") do
+    i = i + 1
+    for _, want in ipairs(names) do if name == want then idx[i] = want; out[want] = {} end end
+  end
+  for _, want in ipairs(names) do assert(out[want], csv .. ": no column " .. want) end
   for line in f:lines() do
-    if #line > 0 then
-      local i, v = 0, nil
-      for x in line:gmatch("[^,]+") do i = i + 1; if i == ia then v = tonumber(x) end end
-      if v then
-        n = n + 1
-        if v < math.rad(30) or v > math.rad(150) then m = m + 1 end
-      end
+    local j = 0
+    for x in line:gmatch("[^,]+") do
+      j = j + 1
+      if idx[j] then local t = out[idx[j]]; t[#t + 1] = tonumber(x) end
     end
   end
   f:close()
-  return n > 0 and m / n or 0
+  return out
+end
+
+local function director_fraction(row)
+  -- fraction of the sheet where the director lies within 30 degrees of X1
+  local ang = sample_columns(row, { "membrane.director_angle" })["membrane.director_angle"]
+  local m = 0
+  for _, v in ipairs(ang) do if v < math.rad(30) or v > math.rad(150) then m = m + 1 end end
+  return #ang > 0 and m / #ang or 0
 end
 
 out("")
@@ -233,7 +241,7 @@ out("2. *The director turns from (0,1) to (1,0) in a diamond-shaped midsection i
 out("3. *In Up-Up it does not turn.* The same fraction in Up-Up: %.1f %%; %s.", 100 * fu,
   fu < 0.05 and "holds" or "does not hold on our minimiser")
 out("")
-out("## Figures (%s cells, unconstrained Down-Up, the reading above)", finest)
+out("## Figures (%s cells, the reading above)", finest)
 out("")
 local tag = S.docs .. "/img/paper_down_up_unconstrained"
 paper.outputs(un.scene, "down_up", un.P, tag, un.stages)
@@ -241,10 +249,14 @@ local tagu = S.docs .. "/img/paper_up_up_unconstrained"
 paper.outputs(uu.scene, "up_up", uu.P, tagu, uu.stages)
 local tagf = S.docs .. "/img/paper_down_up_frozen"
 paper.outputs(fr.scene, "down_up", fr.P, tagf, fr.stages)
-for _, t in ipairs { { tag, "unconstrained Down-Up" }, { tagf, "frozen Down-Up" }, { tagu, "unconstrained Up-Up" } } do
+local rx = run("down_up", "relaxed", finest, default)
+local tagr = S.docs .. "/img/paper_down_up_relaxed"
+paper.outputs(rx.scene, "down_up", rx.P, tagr, rx.stages)
+for _, t in ipairs { { tag, "unconstrained Down-Up" }, { tagf, "frozen Down-Up" }, { tagu, "unconstrained Up-Up" },
+                     { tagr, "relaxed Down-Up" } } do
   out("### %s", t[2])
   out("")
-  for _, f in ipairs { "shape", "isolines", "history", "membrane_density", "laplacian_density", "director" } do
+  for _, f in ipairs { "shape", "isolines", "history", "membrane_density", "laplacian_density", "director", "tilt" } do
     local png = t[1] .. "_" .. f .. ".png"
     local fh = io.open(png)
     if fh then
@@ -254,7 +266,63 @@ for _, t in ipairs { { tag, "unconstrained Down-Up" }, { tagf, "frozen Down-Up" 
   end
   out("")
 end
-fr.scene:close(); un.scene:close(); uu.scene:close()
+fr.scene:close(); un.scene:close(); uu.scene:close(); rx.scene:close()
+
+-- ---- the exact relaxation (22) against (25), Down-Up ------------------------------
+-- every reading and resolution of the tables above, from the same start as the
+-- unconstrained rows there
+local function tilt_stats(row)
+  local c = sample_columns(row, { "membrane.branch", "membrane.director_tilt" })
+  local n, tilted, normal, tmax = #c["membrane.branch"], 0, 0, 0
+  for i, b in ipairs(c["membrane.branch"]) do
+    if b == 1 then tilted = tilted + 1 elseif b == 2 then normal = normal + 1 end
+    tmax = math.max(tmax, c["membrane.director_tilt"][i])
+  end
+  return n > 0 and tilted / n or 0, n > 0 and normal / n or 0, tmax
+end
+
+local unconstrained_rows = {}
+for _, row in ipairs(results) do
+  if row.case == "down_up" and row.model == "unconstrained" then
+    unconstrained_rows[row.cells .. "|" .. key(row.reading)] = row
+  end
+end
+local cmp, nlower, nequal, nhigher = {}, 0, 0, 0
+for _, cells in ipairs(resolutions) do
+  for _, reading in ipairs(readings) do
+    local r = run("down_up", "relaxed", cells, reading)
+    r.tilted, r.normal, r.tilt_max = tilt_stats(r)
+    r.scene:close()
+    r.scene = nil
+    r.u = assert(unconstrained_rows[cells .. "|" .. key(reading)])
+    r.gain = (r.u.membrane + r.u.laplacian) - (r.membrane + r.laplacian)
+    local scale = 1e-6 * math.abs(r.u.membrane_rel + r.u.laplacian) + 1e-15
+    if r.gain > scale then nlower = nlower + 1 elseif r.gain < -scale then nhigher = nhigher + 1 else nequal = nequal + 1 end
+    cmp[#cmp + 1] = r
+    io.stderr:write(("study: %s down_up relaxed %s: %s, membrane rel %.4f, laplacian %.4f, lower by %.4f (1e-6 N m), tilted %.3f\n")
+      :format(cells, key(reading), r.status, e6(r.membrane_rel), e6(r.laplacian), e6(r.gain), r.tilted))
+  end
+end
+out("## Down-Up with the exact relaxation (22): `relaxed` against `unconstrained`")
+out("")
+local flat_relaxed = k * (1 + 2 / math.sqrt(paper.a) - paper.beta) * l1 * l2 -- relaxed W2D(I) A, isotropic
+local function f4(x) x = e6(x); return ("%.4f"):format(math.abs(x) < 5e-5 and 0 or x) end -- no "-0.0000"
+out("The term `relaxed` (docs/energies.md) evaluates (22) for the unconstrained director exactly: the transverse shear a3 is minimised at every point, so the director may tilt out of the sheet, and W2D <= (25) everywhere, with equality where the larger in-plane stretch exceeds sqrt(a) times the normal one (the `planar` branch). Every reading and mesh of the tables above, Down-Up, the same start and backend as the unconstrained rows there. Membrane energies are absolute here: the flat sheet of the isotropic reference costs %.4f with `unconstrained` but %.4f with `relaxed` (the director tilts there), so the two have no common baseline; in the nematic reference both flat sheets cost 0. *Lower by* is the unconstrained total (membrane + Laplacian) minus the relaxed one; *tilted* and *normal* are the fractions of the sampled points in those branches, *max tilt* the largest angle of the director out of the sheet.",
+  e6(flat_iso), e6(flat_relaxed))
+out("")
+out("| cells | edges | top/bottom | reference | imperfection | membrane, unconstrained | membrane, relaxed | Laplacian, unconstrained | Laplacian, relaxed | lower by | tilted | normal | max tilt (deg) | status | iterations | lambda_min |")
+out("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+for _, r in ipairs(cmp) do
+  local g = r.reading
+  out("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %.3f | %.3f | %.1f | %s | %d | %s |", r.cells, g.prescribed,
+    g.top_bottom, g.reference, g.pressure and ("%g Pa"):format(S.pressure) or "none", f4(r.u.membrane), f4(r.membrane),
+    f4(r.u.laplacian), f4(r.laplacian), f4(r.gain), r.tilted, r.normal, math.deg(r.tilt_max), r.status, r.iterations,
+    r.lam and ("%.3e"):format(r.lam) or "n/a")
+end
+out("")
+out("Of these %d equilibria, %d are lower with `relaxed`, %d equal to 1e-6 relative (see their tilted fractions), and %d higher (`relaxed` reached another equilibrium from the same start).",
+  #cmp, nlower, nequal, nhigher)
+out("")
 
 -- ---- dynamic relaxation the paper's way versus the other backends --------------
 out("## Which equilibrium each backend reaches")

@@ -140,6 +140,10 @@ function M.outputs(scene, case, P, tag, stages)
     fig.director { csv = csv, field = "membrane.director_ref", png = tag .. "_director.png",
                    title = "director (fig. 15): " .. title }
   end
+  if P.model == "relaxed" then
+    fig.density { csv = csv, field = "membrane.director_tilt", unit = "rad", png = tag .. "_tilt.png",
+                  title = "director tilt out of the sheet (transverse shear of (22)): " .. title }
+  end
 end
 
 function M.run(case)
