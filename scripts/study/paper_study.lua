@@ -134,7 +134,14 @@ for _, row in ipairs(results) do
     end
   end
 end
-for _, s in pairs(score) do if not best or s.sum < best.sum then best = s end end
+-- in key order: ties (absolute = relative in the nematic reference) resolve the same on every run
+local score_keys = {}
+for kk in pairs(score) do score_keys[#score_keys + 1] = kk end
+table.sort(score_keys)
+for _, kk in ipairs(score_keys) do
+  local s = score[kk]
+  if not best or s.sum < best.sum then best = s end
+end
 
 out("# The paper's computations: interpretation study")
 out("")

@@ -16,8 +16,10 @@
  *       = mu1 + mu3 - 2 sqrt(mu1 mu3 / a)   otherwise      tilted director
  *       = alpha mu3                        mu3 >= a mu1   director along N
  *
- * so W2D = W25 - k Psi with Psi = (lam1/sqrt(a) - lam3)^2 >= 0 where the
- * director tilts.  No iteration is needed anywhere.  Phi is C^1 in (mu1, mu3)
+ * so W2D = W25 - k Psi with Psi = (lam1/sqrt(a) - lam3)^2 where the director
+ * tilts and alpha (mu3 - mu1) where it is normal (Psi >= 0: a minimum over
+ * more a3 than (25) uses).  (24) plays no role: (25) is exact exactly on the
+ * planar branch.  No iteration is needed anywhere.  Phi is C^1 in (mu1, mu3)
  * (envelope theorem: dPhi/dmu1 = alpha rho*), its second derivatives jump
  * where rho* reaches 1 or 0; the kernel returns the planar side's Hessian on
  * the closed set mu1 >= a mu3 (1 - ONSET_TOL).  mu1 is smoothed as in
