@@ -147,7 +147,7 @@ out("# The paper's computations: interpretation study")
 out("")
 out("Regenerate with `bash tools/make_docs_paper.sh` (runs the main job into `out/` and `build/core/lcem run scripts/study/paper_study.lua --set resolutions=%s`). Every number below is produced by that run; nothing is typed by hand.", S.resolutions)
 out("")
-out("Model and data as in `../shared/MODEL.md`: sheet %g mm x %g mm, mu t = %g N/m, a = %g, beta = %g, ell = %g mm; edges X1 = 0 and X1 = l1 prescribed as circular arcs of length l2 and opening angle 80 degrees (R = %.4f mm). Backend `%s`, stopping rule: relative gradient norm <= %g (see `docs/backends.md`), at most %g s per stage. Energies in 1e-6 N m.",
+out("Model and data as in [model.md](model.md): sheet %g mm x %g mm, mu t = %g N/m, a = %g, beta = %g, ell = %g mm; edges X1 = 0 and X1 = l1 prescribed as circular arcs of length l2 and opening angle 80 degrees (R = %.4f mm). Backend `%s`, stopping rule: relative gradient norm <= %g (see `docs/backends.md`), at most %g s per stage. Energies in 1e-6 N m.",
   l1 * 1e3, l2 * 1e3, paper.mu_t, paper.a, paper.beta, paper.ell * 1e3, R * 1e3, S.backend, S.gtol, S.max_time)
 out("")
 out("## The open choices")
