@@ -31,6 +31,10 @@ test_plugin_loader = executable('test_plugin_loader', files('unit/test_plugin_lo
 test('unit/plugin_loader', test_plugin_loader, args: [meson.current_build_dir() / 'inputs' / 'plugins'],
   depends: test_plugin_modules, suite: 'unit')
 
+# ---- the core's layers (docs/architecture.md): includes point down, Lua only in
+# the binding and the CLI, the terminal only in the CLI
+test('unit/layers', find_program('layers/check.sh'), args: [meson.project_source_root()], suite: 'unit')
+
 # ---- the private helpers of core/util (CHOLMOD's part only where it is built)
 test('unit/util', executable('test_util', files('unit/test_util.c'), include_directories: test_inc,
   c_args: cholmod_dep.found() ? ['-DLCEM_HAVE_CHOLMOD'] : [],

@@ -9,8 +9,7 @@
 #include <string.h>
 
 #include "io/json.h"
-
-static const char *const edge_key[4] = {"left", "right", "bottom", "top"};
+#include "util/lcem_status.h"
 
 void lcem_run_record_free(lcem_run_record *r)
 {
@@ -113,7 +112,7 @@ static void record_level(lcem_rec_level *o, const lcem_level_result *lv)
 {
     o->cells[0] = lv->cells[0];
     o->cells[1] = lv->cells[1];
-    snprintf(o->status, sizeof o->status, "%s", lv->skipped ? "skipped" : lcem_status_key(lv->status));
+    snprintf(o->status, sizeof o->status, "%s", lv->skipped ? "skipped" : lcem_solver_status_key(lv->status));
     o->iterations = lv->iterations;
     o->evaluations = lv->evaluations;
     o->hessians = lv->hessians;
@@ -125,7 +124,7 @@ static void record_level(lcem_rec_level *o, const lcem_level_result *lv)
 void lcem_record_solve_result(lcem_rec_solve *rs, const lcem_scene *s, int status, const lcem_solve_result *res,
                               const char *msg)
 {
-    snprintf(rs->status, sizeof rs->status, "%s", lcem_status_key(status));
+    snprintf(rs->status, sizeof rs->status, "%s", lcem_solver_status_key(status));
     rs->code = status;
     rs->iterations = res->solver.iterations;
     rs->evaluations = res->solver.evaluations;
@@ -244,7 +243,7 @@ static void json_scene(lcem_json *j, const lcem_rec_scene *s, size_t index)
     }
     lcem_json_end_array(j);
     lcem_json_begin_object(j, "boundary");
-    for (int e = 0; e < 4; e++) lcem_json_string(j, edge_key[e], s->boundary[e]);
+    for (int e = 0; e < 4; e++) lcem_json_string(j, lcem_edge_names[e], s->boundary[e]);
     lcem_json_end_object(j);
     lcem_json_bool(j, "pin", s->pin);
     lcem_json_end_object(j);
@@ -294,7 +293,7 @@ static void json_solve_tail(lcem_json *j, const lcem_rec_solve *s, const lcem_re
     if (s->have_reaction && sc)
         for (int e = 0; e < 4; e++) {
             if (sc->bc_kind[e] == LCEM_BC_FREE) continue;
-            lcem_json_begin_array(j, edge_key[e]);
+            lcem_json_begin_array(j, lcem_edge_names[e]);
             for (int c = 0; c < 3; c++) lcem_json_number(j, NULL, s->reaction[e][c]);
             lcem_json_end_array(j);
         }
