@@ -2,6 +2,7 @@ core_src = files(
   'assembly.c', 'boxspline.c', 'outfile.c', 'check.c', 'constraints.c', 'dense.c', 'json.c',
   'mass.c', 'mesh.c', 'pattern.c', 'plugin_loader.c', 'problem.c', 'quadrature.c',
   'reduce.c', 'refine.c', 'sample.c', 'scene.c', 'stability.c', 'tables.c', 'vtu.c', 'csvout.c')
+subdir('fem/loop')  # adds the Loop discretisation's sources to core_src
 
 core_args = [
   '-DLCEM_BUILD_ROOT="' + meson.project_build_root() + '"',

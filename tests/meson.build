@@ -18,6 +18,17 @@ foreach name, src : unit_tests
   test('unit/' + name, exe, suite: 'unit', timeout: 300)
 endforeach
 
+# ---- Loop subdivision elements on unstructured meshes (core/fem/loop)
+loop_unit_tests = {
+  'loop_trimesh': files('unit/test_loop_trimesh.c'),
+  'loop_eval': files('unit/test_loop_eval.c'),
+  'loop_meshgen': files('unit/test_loop_meshgen.c'),
+}
+foreach name, src : loop_unit_tests
+  test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,
+    dependencies: [lcem_core_dep]), suite: 'unit', timeout: 300)
+endforeach
+
 test('unit/json', executable('test_json', files('unit/test_json.c'), include_directories: test_inc,
   dependencies: [lcem_core_dep]), suite: 'unit')
 

@@ -1,0 +1,7 @@
+# core/fem/loop: Loop subdivision elements on unstructured triangle meshes,
+# compiled into the core library (the parent's core_src).
+core_src += files(
+  'trimesh.c',
+  'loop_eval.c',
+  'meshgen.c',
+)

@@ -1,0 +1,159 @@
+/* tests/unit/test_loop_meshgen.c - lcem's own meshes: every generated mesh
+ * passes the full validation of trimesh.h; the star has its extraordinary
+ * centre and regular vertices elsewhere; the disc and the annulus are
+ * regular in the interior with 3 triangles at the boundary vertices (2 at
+ * the disc's six hexagon corners), their boundary vertices lie on the
+ * circles, and the polygonal area converges to the exact one at order 2;
+ * bad parameters fail with their value in the message. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fem/loop/meshgen.h"
+#include "fem/loop/trimesh.h"
+#include "test_util.h"
+
+static lcem_trimesh *validate(lcem_meshgen_out *g)
+{
+    lcem_trimesh *m = NULL;
+    lcem_error err = {0};
+    lcem_trimesh_opts o = {.planar = 1};
+    int rc = lcem_trimesh_create(g->nv, g->xyz, g->nt, g->tri, &o, &m, &err);
+    if (rc) fprintf(stderr, "validation: %s\n", err.msg);
+    CHECK(rc == 0);
+    if (m) CHECK(!m->flipped);
+    return m;
+}
+
+static double area(const lcem_trimesh *m)
+{
+    double a = 0;
+    for (int t = 0; t < m->nt; t++) a += lcem_trimesh_area2d(m, t);
+    return a;
+}
+
+static void test_star(void)
+{
+    for (int n = 3; n <= 16; n++) {
+        lcem_meshgen_out g;
+        lcem_error err;
+        CHECK(lcem_meshgen_star(n, 4, 0.5, &g, &err) == 0);
+        lcem_trimesh *m = validate(&g);
+        if (!m) continue;
+        CHECK(m->valence[0] == n && m->nloops == 1);
+        for (int v = 1; v < m->nv; v++)
+            if (!m->on_boundary[v]) CHECK(m->valence[v] == 6);
+        lcem_trimesh_destroy(&m);
+        lcem_meshgen_free(&g);
+    }
+}
+
+/* interior valence 6; boundary triangle counts in [kmin, kmax] with ncorner
+ * vertices at kmin (if kmin < kmax); boundary points at radius R_k */
+static void check_regular(const lcem_trimesh *m, int kmin, int kmax, int ncorner)
+{
+    int nk = 0;
+    for (int v = 0; v < m->nv; v++) {
+        if (!m->on_boundary[v]) {
+            CHECK(m->valence[v] == 6);
+            continue;
+        }
+        int k = m->ntri_at[v];
+        CHECK(k >= kmin && k <= kmax);
+        nk += k == kmin;
+    }
+    if (kmin < kmax) CHECK(nk == ncorner);
+}
+
+static void test_disc(void)
+{
+    const double R = 2e-3;
+    double prev = 0;
+    for (int lev = 0; lev < 4; lev++) {
+        double h = R / (4 << lev);
+        lcem_meshgen_out g;
+        lcem_error err;
+        CHECK(lcem_meshgen_disc(R, h, &g, &err) == 0);
+        lcem_trimesh *m = validate(&g);
+        if (!m) continue;
+        CHECK(m->nloops == 1 && m->ncomponents == 1);
+        check_regular(m, 2, 3, 6);
+        double rmax = 0, amin = 180, emax = 0;
+        for (int v = 0; v < m->nv; v++)
+            if (m->on_boundary[v]) rmax = fmax(rmax, fabs(hypot(m->xyz[3 * v], m->xyz[3 * v + 1]) - R));
+        for (int h2 = 0; h2 < 3 * m->nt; h2++) {
+            const double *a = m->xyz + 3 * m->tri[h2], *b = m->xyz + 3 * lcem_trimesh_he_to(m, h2);
+            const double *c = m->xyz + 3 * m->tri[h2 - h2 % 3 + (h2 % 3 + 2) % 3];
+            double ux = b[0] - a[0], uy = b[1] - a[1], wx = c[0] - a[0], wy = c[1] - a[1];
+            amin = fmin(amin, acos((ux * wx + uy * wy) / (hypot(ux, uy) * hypot(wx, wy))) * 180 / M_PI);
+            emax = fmax(emax, hypot(ux, uy));
+        }
+        CHECK_ABS(rmax, 0, 1e-15);
+        /* the conformal boundary correspondence keeps every angle away from
+         * 0 under refinement (equal angles on the circle did not: 9 deg at R/128) */
+        CHECK(emax <= 1.5 * h && amin >= 40);
+        double e = fabs(area(m) - M_PI * R * R) / (M_PI * R * R);
+        if (lev > 0) {
+            double order = log(prev / e) / log(2.0);
+            fprintf(stderr, "disc h = R/%d: area error %.3e, order %.2f, min angle %.1f deg\n", 4 << lev, e, order,
+                    amin);
+            CHECK(order > 1.9 && order < 2.1);
+        }
+        prev = e;
+        lcem_trimesh_destroy(&m);
+        lcem_meshgen_free(&g);
+    }
+}
+
+static void test_annulus(void)
+{
+    const double R1 = 0.5, R2 = 2;
+    double prev = 0;
+    for (int lev = 0; lev < 4; lev++) {
+        double h = 0.5 / (1 << lev);
+        lcem_meshgen_out g;
+        lcem_error err;
+        CHECK(lcem_meshgen_annulus(R1, R2, h, &g, &err) == 0);
+        lcem_trimesh *m = validate(&g);
+        if (!m) continue;
+        CHECK(m->nloops == 2);
+        check_regular(m, 3, 3, 0);
+        for (int v = 0; v < m->nv; v++)
+            if (m->on_boundary[v]) {
+                double r = hypot(m->xyz[3 * v], m->xyz[3 * v + 1]);
+                CHECK(fabs(r - R1) < 1e-14 || fabs(r - R2) < 1e-14);
+            }
+        double ex = M_PI * (R2 * R2 - R1 * R1), e = fabs(area(m) - ex) / ex;
+        if (lev > 0) {
+            double order = log(prev / e) / log(2.0);
+            fprintf(stderr, "annulus h = %g: area error %.3e, order %.2f\n", h, e, order);
+            CHECK(order > 1.8 && order < 2.2);
+        }
+        prev = e;
+        lcem_trimesh_destroy(&m);
+        lcem_meshgen_free(&g);
+    }
+}
+
+static void test_bad(void)
+{
+    lcem_meshgen_out g;
+    lcem_error err;
+    CHECK(lcem_meshgen_star(2, 3, 1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "valence 2"));
+    CHECK(lcem_meshgen_star(17, 3, 1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "valence 17"));
+    CHECK(lcem_meshgen_star(5, 0, 1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "rings = 0"));
+    CHECK(lcem_meshgen_disc(-1, 0.1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "R = -1"));
+    CHECK(lcem_meshgen_disc(1, 0, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "h = 0"));
+    CHECK(lcem_meshgen_disc(1, NAN, &g, &err) == LCEM_ERR_INVALID);
+    CHECK(lcem_meshgen_annulus(2, 1, 0.1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "2, 1"));
+    CHECK(lcem_meshgen_annulus(1, 2, -0.1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "h = -0.1"));
+}
+
+int main(void)
+{
+    test_star();
+    test_disc();
+    test_annulus();
+    test_bad();
+    return test_summary("loop_meshgen");
+}
