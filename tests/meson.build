@@ -23,6 +23,7 @@ loop_unit_tests = {
   'loop_trimesh': files('unit/test_loop_trimesh.c'),
   'loop_eval': files('unit/test_loop_eval.c'),
   'loop_meshgen': files('unit/test_loop_meshgen.c'),
+  'loop_refine': files('unit/test_loop_refine.c'),
 }
 foreach name, src : loop_unit_tests
   test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,

@@ -521,6 +521,15 @@ static int step(work *w, item *it, item **stack, int *nst, int K, const out *o, 
     return 0;
 }
 
+void lcem_loop_child_point(double xi1, double xi2, int *child, double xc[2], double J[4])
+{
+    pt q = {.b = {1 - xi1 - xi2, xi1, xi2}, .J = {1, 0, 0, 1}};
+    *child = which_child(&q);
+    to_child(&q, *child);
+    xc[0] = q.b[1], xc[1] = q.b[2];
+    memcpy(J, q.J, sizeof q.J);
+}
+
 static int check_point(double x1, double x2, double b[3], lcem_error *err)
 {
     const double tol = 1e-12;

@@ -97,6 +97,13 @@ int lcem_loop_eval(const lcem_loop_patch *p, double xi1, double xi2, double *N, 
 int lcem_loop_eval_batch(const lcem_loop_patch *p, int n, const double *xi, double *N, double *dN, double *d2N,
                          lcem_error *err);
 
+/* The child of a triangle holding (xi1, xi2) under one subdivision step:
+ * child i < 3 is the corner child (t_i, m_{i,i+1}, m_{i-1,i}), child 3 the
+ * middle one (m_01, m_12, m_20) (m_ij: midpoint of t_i t_j); xc its
+ * coordinates there and J = d(xc)/d(xi) (2 x 2, row-major).  Points on a
+ * child boundary go to the first corner child with b_i >= 1/2. */
+void lcem_loop_child_point(double xi1, double xi2, int *child, double xc[2], double J[4]);
+
 /* Limit position and the two tangent masks of vertex v of m (interior):
  * w[0] for v, w[1 + k] for its k-th neighbour of lcem_trimesh_fan; tangent
  * masks t1[k] = cos(2 pi k / n), t2[k] = sin(2 pi k / n) over the

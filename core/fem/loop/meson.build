@@ -4,4 +4,6 @@ core_src += files(
   'trimesh.c',
   'loop_eval.c',
   'meshgen.c',
+  'loop_net.c',
+  'loop_refine.c',
 )

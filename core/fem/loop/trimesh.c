@@ -453,7 +453,7 @@ int lcem_trimesh_create(int nv, const double *xyz, int nt, const int *tri, const
         }
     double diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
                        (hi[2] - lo[2]) * (hi[2] - lo[2]));
-    if (!(diag > 0)) {
+    if (!(diag > 0) && !(o && o->topology_only)) {
         lcem_trimesh_destroy(&m);
         char w[512];
         where(o, NULL, 0, w, sizeof w);
@@ -462,10 +462,11 @@ int lcem_trimesh_create(int nv, const double *xyz, int nt, const int *tri, const
     /* topology before geometry, so that a non-manifold input is named as
      * such rather than as a bad triangle; a planar mesh given clockwise is
      * reversed by check_geometry and its adjacency rebuilt */
-    if (!rc) rc = check_duplicates(m, o, diag, err);
+    int geo = !(o && o->topology_only);
+    if (!rc && geo) rc = check_duplicates(m, o, diag, err);
     if (!rc) rc = build_twins(m, o, err);
     if (!rc) rc = build_vertices(m, o, err);
-    if (!rc) rc = check_geometry(m, o, diag, err);
+    if (!rc && geo) rc = check_geometry(m, o, diag, err);
     if (!rc && m->flipped) { /* reversed: rebuild the adjacency of the new orientation */
         rc = build_twins(m, o, err);
         if (!rc) rc = build_vertices(m, o, err);

@@ -63,6 +63,10 @@ typedef struct lcem_trimesh_opts {
     const long *ttag;     /* user tag of each triangle, or NULL = index */
     const int *vline;     /* source line of each vertex, or NULL */
     const int *tline;     /* source line of each triangle, or NULL */
+    int topology_only;    /* 1: skip the geometric checks (duplicates,
+                             degenerate and inverted triangles), e.g. for a
+                             ghost layer, whose vertices are unknowns, not
+                             a geometry */
 } lcem_trimesh_opts;
 
 typedef struct lcem_trimesh {
