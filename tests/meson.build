@@ -24,11 +24,18 @@ loop_unit_tests = {
   'loop_eval': files('unit/test_loop_eval.c'),
   'loop_meshgen': files('unit/test_loop_meshgen.c'),
   'loop_refine': files('unit/test_loop_refine.c'),
+  'loop_msh': files('unit/test_loop_msh.c'),
 }
 foreach name, src : loop_unit_tests
   test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,
     dependencies: [lcem_core_dep]), suite: 'unit', timeout: 300)
 endforeach
+# meshes from the installed gmsh, if any (the test exits 77 = skipped without it)
+gmsh_prog = find_program('gmsh', required: false)
+test('unit/loop_gmsh', executable('test_loop_gmsh', files('unit/test_loop_gmsh.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep]),
+  args: [gmsh_prog.found() ? gmsh_prog.full_path() : '', meson.current_source_dir() / 'inputs' / 'msh'],
+  suite: 'unit', timeout: 300)
 
 test('unit/json', executable('test_json', files('unit/test_json.c'), include_directories: test_inc,
   dependencies: [lcem_core_dep]), suite: 'unit')

@@ -6,4 +6,5 @@ core_src += files(
   'meshgen.c',
   'loop_net.c',
   'loop_refine.c',
+  'msh.c',
 )
