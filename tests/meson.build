@@ -25,6 +25,7 @@ loop_unit_tests = {
   'loop_meshgen': files('unit/test_loop_meshgen.c'),
   'loop_refine': files('unit/test_loop_refine.c'),
   'loop_msh': files('unit/test_loop_msh.c'),
+  'loop_tables': files('unit/test_loop_tables.c'),
 }
 foreach name, src : loop_unit_tests
   test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,

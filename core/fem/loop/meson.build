@@ -7,4 +7,6 @@ core_src += files(
   'loop_net.c',
   'loop_refine.c',
   'msh.c',
+  'loop_quad.c',
+  'loop_tables.c',
 )
