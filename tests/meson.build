@@ -31,6 +31,8 @@ foreach name, src : loop_unit_tests
   test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,
     dependencies: [lcem_core_dep]), suite: 'unit', timeout: 300)
 endforeach
+# the measurements of docs/loop.md (tools/make_docs_loop.sh)
+bench_loop = executable('bench_loop', files('bench/bench_loop.c'), dependencies: [lcem_core_dep])
 # meshes from the installed gmsh, if any (the test exits 77 = skipped without it)
 gmsh_prog = find_program('gmsh', required: false)
 test('unit/loop_gmsh', executable('test_loop_gmsh', files('unit/test_loop_gmsh.c'), include_directories: test_inc,

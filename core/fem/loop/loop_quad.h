@@ -34,11 +34,16 @@ extern "C" {
 
 typedef struct lcem_loop_quad_opts {
     int degree;    /* rule on regular elements (1..12); default 4 */
-    int ev_levels; /* subdivision levels towards an extraordinary corner (0..30); default 4 */
-    int ev_degree; /* rule on the pieces of elements with an extraordinary vertex; default 4 */
+    int ev_levels; /* subdivision levels towards an extraordinary corner (0..30); default 6 */
+    int ev_degree; /* rule on the pieces of elements with an extraordinary vertex; default 6 */
 } lcem_loop_quad_opts;
 
-#define LCEM_LOOP_QUAD_DEFAULTS {.degree = 4, .ev_levels = 4, .ev_degree = 4}
+/* Defaults (docs/loop.md, "Quadrature"): with 6 levels the error of the
+ * rule on an element at an extraordinary vertex is set by the base degree,
+ * no longer by the vertex; degree 6 there keeps it below 1e-5 of the
+ * element's int |lap x|^2 for valences 3..8 at 228 points per element
+ * (such elements are a vanishing fraction of a mesh). */
+#define LCEM_LOOP_QUAD_DEFAULTS {.degree = 4, .ev_levels = 6, .ev_degree = 6}
 
 /* Number of points of the rule on an element whose corner i is
  * extraordinary when irregular[i] != 0; negative on bad options (err says

@@ -1,0 +1,358 @@
+/*
+ * tests/bench/bench_loop.c - the measurements of docs/loop.md (run by
+ * tools/make_docs_loop.sh; one section per argument):
+ *
+ *   quadrature   error of the composite rule of loop_quad.h on the elements
+ *                at an extraordinary vertex, against degree and levels;
+ *   convergence  area and int |lap x|^2 of a smooth graph surface over the
+ *                star of an extraordinary vertex, errors and orders against h
+ *                under exact refinement of the reference;
+ *   boundary     accuracy of the trace and slope of positioned and clamped
+ *                edges on curved outlines (loop_bc.h).
+ *
+ * Measures, never asserts; prints Markdown.  Everything is computed with
+ * the public functions of core/fem/loop.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fem/loop/loop.h"
+#include "fem/loop/loop_tables.h"
+#include "fem/loop/meshgen.h"
+
+/* ---- the smooth surface z = f(X, Y): a Gaussian bump at the vertex ---------------------
+ * Analytic, and below 2e-11 of its peak on the boundary of the integration
+ * region (which stays 0.4 away from the vertex), so that the region's
+ * boundary adds no error terms of its own: what is measured is the
+ * interior, and the vertex. */
+#define F_AMP 0.2
+#define F_SIG 0.08
+static const double f_c[2] = {0.02, -0.01};
+
+static double f_val(double x, double y)
+{
+    double dx = x - f_c[0], dy = y - f_c[1];
+    return F_AMP * exp(-(dx * dx + dy * dy) / (F_SIG * F_SIG));
+}
+
+static void f_grad(double x, double y, double g[2])
+{
+    double v = f_val(x, y), s2 = F_SIG * F_SIG;
+    g[0] = -2 * (x - f_c[0]) / s2 * v;
+    g[1] = -2 * (y - f_c[1]) / s2 * v;
+}
+
+static double f_lap(double x, double y)
+{
+    double dx = x - f_c[0], dy = y - f_c[1], s2 = F_SIG * F_SIG;
+    return f_val(x, y) * (4 * (dx * dx + dy * dy) / (s2 * s2) - 4 / s2);
+}
+
+/* int over the plane of (lap f)^2 = 4 pi A^2 / sigma^2 */
+static double f_lap2_plane(void) { return 4 * M_PI * F_AMP * F_AMP / (F_SIG * F_SIG); }
+
+/* int over the plane of sqrt(1 + |grad f|^2) - 1 (f is radial about c):
+ * 2 pi int_0^10sigma (sqrt(1 + f'(r)^2) - 1) r dr, composite 10-point
+ * Gauss-Legendre on 400 panels (converged to rounding) */
+static double f_excess_plane(void)
+{
+    static const double x[5] = {0.1488743389816312, 0.4333953941292472, 0.6794095682990244, 0.8650633666889845,
+                                0.9739065285171717};
+    static const double w[5] = {0.2955242247147529, 0.2692667193099963, 0.2190863625159820, 0.1494513491505806,
+                                0.0666713443086881};
+    const int np = 400;
+    double R = 10 * F_SIG, hp = R / np, s = 0;
+    for (int p = 0; p < np; p++)
+        for (int k = 0; k < 10; k++) {
+            double r = hp * (p + 0.5 * (1 + (k < 5 ? -x[k] : x[k - 5]))), wk = 0.5 * hp * w[k < 5 ? k : k - 5];
+            double g = 2 * r / (F_SIG * F_SIG) * F_AMP * exp(-r * r / (F_SIG * F_SIG));
+            s += wk * g * g / (sqrt(1 + g * g) + 1) * r;
+        }
+    return 2 * M_PI * s;
+}
+
+static void die(const lcem_error *err)
+{
+    fprintf(stderr, "bench_loop: %s\n", err->msg);
+    exit(1);
+}
+
+/* ---- nets: a star refined by exact subdivision ---------------------------------------- */
+
+typedef struct level {
+    lcem_loop_net *net;
+    double *X; /* reference control points (exact refinement of the coarse net) */
+} level;
+
+static void make_levels(int n, int rings, double h, int nlev, level *lv)
+{
+    lcem_meshgen_out g;
+    lcem_error err;
+    lcem_trimesh *ph = NULL;
+    lcem_trimesh_opts o = {.planar = 1};
+    if (lcem_meshgen_star(n, rings, h, &g, &err) || lcem_trimesh_create(g.nv, g.xyz, g.nt, g.tri, &o, &ph, &err) ||
+        lcem_loop_net_create(ph, NULL, &lv[0].net, &err))
+        die(&err);
+    lcem_meshgen_free(&g);
+    lcem_trimesh_destroy(&ph);
+    int nx = lv[0].net->nphys + lv[0].net->nghost;
+    lv[0].X = malloc(sizeof(double) * 3 * (size_t)nx);
+    memcpy(lv[0].X, lv[0].net->mesh->xyz, sizeof(double) * 3 * (size_t)nx);
+    for (int l = 1; l < nlev; l++) {
+        lcem_loop_prolong P;
+        if (lcem_loop_net_refine(lv[l - 1].net, &lv[l].net, &P, &err)) die(&err);
+        lv[l].X = malloc(sizeof(double) * 3 * (size_t)P.nrow);
+        lcem_loop_prolong_apply(&P, lv[l - 1].X, lv[l].X);
+        lcem_loop_prolong_free(&P);
+    }
+}
+
+static void free_levels(level *lv, int nlev)
+{
+    for (int l = 0; l < nlev; l++) {
+        lcem_loop_net_destroy(&lv[l].net);
+        free(lv[l].X);
+    }
+}
+
+/* Control points of the graph of f over the reference: x, y from the
+ * reference, z interpolating f at the limit points of the physical vertices
+ * (ghost z by the ghost rule), by the iteration z += f - limit(z). */
+static double *graph_controls(const level *L)
+{
+    const lcem_loop_net *n = L->net;
+    int nx = n->nphys + n->nghost;
+    double *x = malloc(sizeof(double) * 3 * (size_t)nx), *F = malloc(sizeof(double) * (size_t)n->nphys);
+    double *lim = malloc(sizeof(double) * (size_t)n->nphys);
+    memcpy(x, L->X, sizeof(double) * 3 * (size_t)nx);
+    int nb[LCEM_TRIMESH_MAX_VALENCE + 1];
+    double w[LCEM_TRIMESH_MAX_VALENCE + 1];
+    lcem_error err;
+    for (int v = 0; v < n->nphys; v++) { /* the reference limit point of v */
+        int k = lcem_loop_limit_mask(n->mesh, v, w, NULL, NULL, &err);
+        lcem_trimesh_fan(n->mesh, v, nb, NULL, LCEM_TRIMESH_MAX_VALENCE + 1);
+        double px = w[0] * L->X[3 * v], py = w[0] * L->X[3 * v + 1];
+        for (int j = 0; j < k; j++) px += w[1 + j] * L->X[3 * nb[j]], py += w[1 + j] * L->X[3 * nb[j] + 1];
+        F[v] = f_val(px, py);
+        x[3 * v + 2] = F[v];
+    }
+    for (int it = 0; it < 400; it++) {
+        for (int i = 0; i < n->nghost; i++) { /* ghost z by the ghost rule */
+            double z = 0;
+            for (int j = 0; j < 3; j++)
+                if (n->gterm[i][j] >= 0) z += n->gcoef[i][j] * x[3 * n->gterm[i][j] + 2];
+            x[3 * (n->nphys + i) + 2] = z;
+        }
+        double res = 0;
+        for (int v = 0; v < n->nphys; v++) {
+            int k = lcem_loop_limit_mask(n->mesh, v, w, NULL, NULL, &err);
+            lcem_trimesh_fan(n->mesh, v, nb, NULL, LCEM_TRIMESH_MAX_VALENCE + 1);
+            double z = w[0] * x[3 * v + 2];
+            for (int j = 0; j < k; j++) z += w[1 + j] * x[3 * nb[j] + 2];
+            lim[v] = z;
+            res = fmax(res, fabs(F[v] - z));
+        }
+        for (int v = 0; v < n->nphys; v++) x[3 * v + 2] += F[v] - lim[v];
+        if (res < 1e-15) break;
+    }
+    free(F);
+    free(lim);
+    return x;
+}
+
+/* ---- integrals over a range of elements -------------------------------------------------- */
+
+typedef struct integ {
+    double area, lap2;         /* discrete: area of x minus the reference area, int |lap x|^2 dA */
+    double area_ex, lap2_ex;   /* exact f over the same reference region */
+    double ref_area;           /* area of the reference region */
+    long points;
+} integ;
+
+static integ integrate(const level *L, const double *x, int e0, int e1, const lcem_loop_quad_opts *q, int want_exact)
+{
+    integ r = {0};
+    lcem_error err;
+    const lcem_loop_net *n = L->net;
+    enum { CAP = 20000 };
+    static double xi[2 * CAP], w[CAP], N[CAP * LCEM_LOOP_MAXCTRL], dN[2 * CAP * LCEM_LOOP_MAXCTRL],
+        d2N[3 * CAP * LCEM_LOOP_MAXCTRL];
+    for (int e = e0; e < e1; e++) {
+        const lcem_loop_patch *p = &n->patch[e];
+        int irr[3], K = p->nctrl;
+        lcem_loop_quad_corners(p, irr);
+        int nq = lcem_loop_quad_points(irr, q, CAP, xi, w, &err);
+        if (nq < 0 || lcem_loop_eval_batch(p, nq, xi, N, dN, d2N, &err)) die(&err);
+        double P[3 * LCEM_LOOP_MAXCTRL], Wk[4 * LCEM_LOOP_MAXCTRL];
+        for (int k = 0; k < K; k++) memcpy(P + 3 * k, L->X + 3 * p->ctrl[k], 3 * sizeof(double));
+        for (int j = 0; j < nq; j++) {
+            double J, Xp[3];
+            if (lcem_loop_weights(K, N + (size_t)j * K, dN + (size_t)j * 2 * K, d2N + (size_t)j * 3 * K, P, Wk, &J, Xp, e,
+                                  &err))
+                die(&err);
+            double B[4][3] = {{0}};
+            for (int k = 0; k < K; k++)
+                for (int b = 1; b < 4; b++)
+                    for (int c = 0; c < 3; c++) B[b][c] += Wk[4 * k + b] * x[3 * p->ctrl[k] + c];
+            double cr[3] = {B[1][1] * B[2][2] - B[1][2] * B[2][1], B[1][2] * B[2][0] - B[1][0] * B[2][2],
+                            B[1][0] * B[2][1] - B[1][1] * B[2][0]};
+            double dA = w[j] * J;
+            /* the excess over the reference area, summed as such so that it
+             * keeps its relative accuracy */
+            double c2 = cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2];
+            r.area += dA * (c2 - 1) / (sqrt(c2) + 1);
+            r.ref_area += dA;
+            r.lap2 += dA * (B[3][0] * B[3][0] + B[3][1] * B[3][1] + B[3][2] * B[3][2]);
+            if (want_exact) {
+                double g[2], l = f_lap(Xp[0], Xp[1]);
+                f_grad(Xp[0], Xp[1], g);
+                double g2 = g[0] * g[0] + g[1] * g[1];
+                r.area_ex += dA * g2 / (sqrt(1 + g2) + 1);
+                r.lap2_ex += dA * l * l;
+            }
+            r.points++;
+        }
+    }
+    return r;
+}
+
+/* the elements of level l that descend from the coarse triangles of the
+ * star's first two rings (they come first in meshgen_star): 4 n of them */
+static void star_range(const level *lv, int l, int *e0, int *e1)
+{
+    int n = lv[0].net->mesh->valence[0];
+    *e0 = 0;
+    *e1 = 4 * n << (2 * l);
+}
+
+/* ---- sections ---------------------------------------------------------------------------- */
+
+static void section_quadrature(void)
+{
+    const int vals[] = {3, 4, 5, 7, 8};
+    const int degs[] = {4, 6, 8}, levs[] = {0, 2, 4, 6, 8, 12};
+    printf("Discrete surface: the graph of f over the star mesh of the valence (3 rings, h = 1/4, refined once "
+           "exactly, so h = 1/8), z interpolating f at the vertices' limit points.  Integrals over the elements that "
+           "touch the extraordinary vertex; each entry is the relative difference to the composite rule with "
+           "degree 12 and 24 levels, for the area excess (area - reference area) | the integral of |lap x|^2.\n\n");
+    printf("| valence | degree |");
+    for (size_t k = 0; k < sizeof levs / sizeof *levs; k++) printf(" L = %d |", levs[k]);
+    printf(" points per element at L = 4 |\n|---:|---:|");
+    for (size_t k = 0; k < sizeof levs / sizeof *levs; k++) printf("---:|");
+    printf("---:|\n");
+    for (size_t v = 0; v < sizeof vals / sizeof *vals; v++) {
+        level lv[2];
+        make_levels(vals[v], 3, 0.25, 2, lv);
+        double *x = graph_controls(&lv[1]);
+        /* the elements at the vertex: corner children 0 of the coarse star's first ring */
+        lcem_loop_quad_opts ref = {.degree = 12, .ev_levels = 24, .ev_degree = 12};
+        integ R = {0};
+        for (int e = 0; e < vals[v]; e++) {
+            integ t = integrate(&lv[1], x, 4 * e, 4 * e + 1, &ref, 0);
+            R.area += t.area, R.lap2 += t.lap2;
+        }
+        for (size_t d = 0; d < sizeof degs / sizeof *degs; d++) {
+            printf("| %d | %d |", vals[v], degs[d]);
+            long pts = 0;
+            for (size_t k = 0; k < sizeof levs / sizeof *levs; k++) {
+                lcem_loop_quad_opts q = {.degree = degs[d], .ev_levels = levs[k], .ev_degree = degs[d]};
+                integ S = {0};
+                for (int e = 0; e < vals[v]; e++) {
+                    integ t = integrate(&lv[1], x, 4 * e, 4 * e + 1, &q, 0);
+                    S.area += t.area, S.lap2 += t.lap2, S.points += t.points;
+                }
+                printf(" %.1e \\| %.1e |", fabs(S.area - R.area) / fabs(R.area), fabs(S.lap2 - R.lap2) / R.lap2);
+                if (levs[k] == 4) pts = S.points / vals[v];
+            }
+            printf(" %ld |\n", pts);
+        }
+        free(x);
+        free_levels(lv, 2);
+    }
+    printf("\n");
+}
+
+static void row(int n, int l, const integ *r, const integ *d, double *pa, double *pl)
+{
+    double ea = fabs(r->area - r->area_ex) / r->area_ex, el = fabs(r->lap2 - r->lap2_ex) / r->lap2_ex;
+    printf("| %d | %d | 1/%d | %.12e | %.3e |", n, l, 4 << l, r->area, ea);
+    if (l) printf(" %.2f |", log2(*pa / ea));
+    else printf(" - |");
+    printf(" %.10f | %.3e |", r->lap2, el);
+    if (l) printf(" %.2f |", log2(*pl / el));
+    else printf(" - |");
+    printf(" %.1e \\| %.1e |\n", fabs(d->area - r->area) / r->area, fabs(d->lap2 - r->lap2) / r->lap2);
+    *pa = ea, *pl = el;
+}
+
+static void section_convergence(int nlev)
+{
+    const int vals[] = {3, 4, 5, 6, 7, 8};
+    lcem_loop_quad_opts q = {.degree = 8, .ev_levels = 16, .ev_degree = 8};
+    lcem_loop_quad_opts qc = {.degree = 12, .ev_levels = 24, .ev_degree = 12};
+    printf("Reference: the star mesh of the valence (3 rings, h0 = 1/4: the disc of radius 3/4 about the vertex), "
+           "refined exactly, so the reference parametrisation and the region below are the same at every level.  "
+           "Surface: the graph of the Gaussian f = %g exp(-|X - c|^2 / %g^2), c = (%g, %g) next to the vertex, z "
+           "interpolating f at the limit points of the vertices.  Integrals over the region covered by the coarse "
+           "triangles of the first two rings (at least 0.4 from the vertex, where f < 2e-11 %g); exact values: the "
+           "integrals of the exact f over the whole plane, int (lap f)^2 = 4 pi A^2 / sigma^2 and the area excess by "
+           "a converged radial quadrature.  Composite rule: degree 8, 16 levels.  Orders are "
+           "log2 of successive error ratios.  The last column is the relative difference (area excess | int "
+           "|lap x|^2) that the default rule of loop_quad.h (degree %d, %d levels of degree %d at extraordinary "
+           "vertices) makes on the same discrete surface.\n\n",
+           F_AMP, F_SIG, f_c[0], f_c[1], F_AMP, ((lcem_loop_quad_opts)LCEM_LOOP_QUAD_DEFAULTS).degree,
+           ((lcem_loop_quad_opts)LCEM_LOOP_QUAD_DEFAULTS).ev_levels, ((lcem_loop_quad_opts)LCEM_LOOP_QUAD_DEFAULTS).ev_degree);
+    printf("| valence | level | h | area excess | rel. error | order | int \\|lap x\\|^2 | rel. error | order | "
+           "default rule: quadrature error |\n");
+    printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    double qcheck = 0, plane = 0;
+    for (size_t v = 0; v < sizeof vals / sizeof *vals; v++) {
+        level *lv = malloc(sizeof *lv * (size_t)nlev);
+        make_levels(vals[v], 3, 0.25, nlev, lv);
+        double pa = 0, pl = 0;
+        for (int l = 0; l < nlev; l++) {
+            double *x = graph_controls(&lv[l]);
+            int e0, e1;
+            star_range(lv, l, &e0, &e1);
+            integ r = integrate(&lv[l], x, e0, e1, &q, 1);
+            /* the exact values: f is below 2e-11 of its peak outside the region, so its
+             * integrals over the plane serve (checked against the region at the finest level) */
+            if (l == nlev - 1) {
+                plane = fmax(plane, fabs(r.lap2_ex - f_lap2_plane()) / f_lap2_plane());
+                plane = fmax(plane, fabs(r.area_ex - f_excess_plane()) / f_excess_plane());
+            }
+            r.lap2_ex = f_lap2_plane();
+            r.area_ex = f_excess_plane();
+            const lcem_loop_quad_opts qd = LCEM_LOOP_QUAD_DEFAULTS;
+            integ d = integrate(&lv[l], x, e0, e1, &qd, 0);
+            row(vals[v], l, &r, &d, &pa, &pl);
+            if (l == 3) { /* the rule is converged: compare with a much finer one */
+                integ c = integrate(&lv[l], x, e0, e1, &qc, 1);
+                qcheck = fmax(qcheck, fmax(fabs(c.area - r.area) / fabs(c.area), fabs(c.lap2 - r.lap2) / c.lap2));
+            }
+            free(x);
+        }
+        free_levels(lv, nlev);
+        free(lv);
+    }
+    printf("\nChecks of the measurement itself: at the finest level the integrals of the exact f over the region "
+           "(the same rule on the reference) differ from the plane values %.10f (int (lap f)^2) and %.12e (area "
+           "excess) by at most %.1e (relative); at level 3 the degree-8/16-level rule differs from a "
+           "degree-12/24-level one by at most %.1e (relative, either integral).\n\n",
+           f_lap2_plane(), f_excess_plane(), plane, qcheck);
+}
+
+int main(int argc, char **argv)
+{
+    for (int a = 1; a < argc; a++) {
+        if (!strcmp(argv[a], "quadrature")) section_quadrature();
+        else if (!strcmp(argv[a], "convergence")) section_convergence(7);
+        else {
+            fprintf(stderr, "bench_loop: unknown section '%s' (quadrature, convergence, boundary)\n", argv[a]);
+            return 1;
+        }
+    }
+    return 0;
+}
