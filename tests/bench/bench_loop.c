@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "fem/loop/loop.h"
+#include "fem/loop/loop_bc.h"
 #include "fem/loop/loop_tables.h"
 #include "fem/loop/meshgen.h"
 
@@ -344,11 +345,168 @@ static void section_convergence(int nlev)
            f_lap2_plane(), f_excess_plane(), plane, qcheck);
 }
 
+/* ---- boundary: trace and slope of prescribed edges ----------------------------------------- */
+
+/* the prescribed deformation phi of the reference plane and its derivative */
+static void phi(const double X[3], double x[3], double D[3][2])
+{
+    double a = X[0], b = X[1];
+    x[0] = a + 0.05 * b * b;
+    x[1] = b - 0.04 * a * b;
+    x[2] = 0.3 * a * a - 0.2 * b * b + 0.1 * a * b;
+    D[0][0] = 1, D[0][1] = 0.1 * b;
+    D[1][0] = -0.04 * b, D[1][1] = 1 - 0.04 * a;
+    D[2][0] = 0.6 * a + 0.1 * b, D[2][1] = -0.4 * b + 0.1 * a;
+}
+
+static int target(void *ud, int tag, const double X[3], const double nu[3], double x[3], double dxdnu[3],
+                  lcem_error *err)
+{
+    (void)ud, (void)tag, (void)err;
+    double D[3][2];
+    phi(X, x, D);
+    for (int c = 0; c < 3; c++) dxdnu[c] = D[c][0] * nu[0] + D[c][1] * nu[1];
+    return 0;
+}
+
+typedef struct bres {
+    double trace, slope;     /* max errors over all boundary edges */
+    double trace_r, slope_r; /* over the edges whose vertices have 3 triangles (regular ghost layer) */
+    double leak, drift, hmax;
+    int nunk;
+} bres;
+
+/* the trace errors of x on every prescribed edge (16 points each) */
+static void measure(const lcem_loop_net *net, const lcem_trimesh *ph, const double *x, bres *r, double *pts)
+{
+    lcem_error err;
+    int np = 0;
+    for (int h = 0; h < 3 * net->nelem; h++) {
+        if (net->btag[h] < 0) continue;
+        int reg = ph->ntri_at[net->mesh->tri[h]] == 3 && ph->ntri_at[lcem_trimesh_he_to(net->mesh, h)] == 3;
+        for (int j = 0; j < 16; j++) {
+            double X[3], nu[3], p[3], sl[3], y[3], D[3][2];
+            if (lcem_loop_bc_trace(net, net->mesh->xyz, x, h / 3, h % 3, (j + 0.5) / 16, X, nu, p, sl, &err)) die(&err);
+            phi(X, y, D);
+            double dt = 0, ds = 0;
+            for (int c = 0; c < 3; c++) {
+                double sc = D[c][0] * nu[0] + D[c][1] * nu[1];
+                dt += (p[c] - y[c]) * (p[c] - y[c]);
+                ds += (sl[c] - sc) * (sl[c] - sc);
+                pts[3 * np + c] = p[c];
+            }
+            np++;
+            r->trace = fmax(r->trace, sqrt(dt));
+            r->slope = fmax(r->slope, sqrt(ds));
+            if (reg) r->trace_r = fmax(r->trace_r, sqrt(dt)), r->slope_r = fmax(r->slope_r, sqrt(ds));
+        }
+    }
+}
+
+/* impose the edges of every tag on the flat reference and measure; then move
+ * every free point by phi and measure how far the edge curve moved (0 when
+ * it depends on the constrained points only) */
+static bres boundary_case(const lcem_meshgen_out *g, int kind)
+{
+    lcem_error err;
+    lcem_trimesh *ph = NULL;
+    lcem_loop_net *net = NULL;
+    lcem_trimesh_opts o = {.planar = 1};
+    if (lcem_trimesh_create(g->nv, g->xyz, g->nt, g->tri, &o, &ph, &err) || lcem_loop_net_create(ph, NULL, &net, &err))
+        die(&err);
+    int tags[8], kinds[8], nt = ph->nloops;
+    for (int k = 0; k < nt; k++) tags[k] = k, kinds[k] = kind;
+    int nx = net->nphys + net->nghost;
+    double *x = malloc(sizeof(double) * 3 * (size_t)nx);
+    memcpy(x, net->mesh->xyz, sizeof(double) * 3 * (size_t)nx);
+    lcem_loop_bc_spec spec = {.ntags = nt, .tags = tags, .kind = kinds, .target = target};
+    lcem_loop_bc bc;
+    if (lcem_loop_bc_build(net, net->mesh->xyz, x, &spec, &bc, &err)) die(&err);
+    lcem_loop_bc_apply(&bc, x);
+    bres r = {.leak = bc.leakage, .nunk = bc.nunknowns};
+    int nb = 0;
+    for (int h = 0; h < 3 * net->nelem; h++) {
+        if (net->btag[h] < 0) continue;
+        nb++;
+        const double *a = net->mesh->xyz + 3 * net->mesh->tri[h], *b = net->mesh->xyz + 3 * lcem_trimesh_he_to(net->mesh, h);
+        r.hmax = fmax(r.hmax, hypot(a[0] - b[0], a[1] - b[1]));
+    }
+    double *p0 = malloc(sizeof(double) * 3 * 16 * (size_t)nb), *p1 = malloc(sizeof(double) * 3 * 16 * (size_t)nb);
+    measure(net, ph, x, &r, p0);
+    for (int v = 0; v < nx; v++)
+        if (bc.kind[v] == LCEM_LOOP_DOF_FREE) {
+            double y[3], D[3][2];
+            phi(net->mesh->xyz + 3 * v, y, D);
+            memcpy(x + 3 * v, y, sizeof y);
+        }
+    lcem_loop_bc_apply(&bc, x);
+    bres moved = {0};
+    measure(net, ph, x, &moved, p1);
+    for (int k = 0; k < 3 * 16 * nb; k++) r.drift = fmax(r.drift, fabs(p1[k] - p0[k]));
+    free(p0), free(p1);
+    lcem_loop_bc_free(&bc);
+    free(x);
+    lcem_loop_net_destroy(&net);
+    lcem_trimesh_destroy(&ph);
+    return r;
+}
+
+static void order_cell(int l, double prev, double cur)
+{
+    if (l && prev > 0 && cur > 0) printf(" %.2f |", log2(prev / cur));
+    else printf(" - |");
+}
+
+static void section_boundary(void)
+{
+    printf("The flat reference of each mesh with every boundary loop prescribed (the configuration is the reference "
+           "with the constraints imposed), the curve and slope of the map phi(X, Y) = (X + 0.05 Y^2, Y - 0.04 X Y, "
+           "0.3 X^2 - 0.2 Y^2 + 0.1 X Y) taken at the reference's boundary points; errors are the largest over 16 "
+           "points per boundary edge, over all edges and over the edges whose two vertices have 3 triangles "
+           "(where the ghost layer is regular).  'leakage' is the largest sum of |weights| that free control points "
+           "keep on the trace (or h times on the slope) at a fit sample; 'drift' is how far the edge curve moves "
+           "when every free control point is then moved by phi (0 when the curve depends on constrained points "
+           "only).\n\n");
+    printf("| mesh | edges | h | unknowns | max \\|trace - phi\\| | order | (regular edges) | order | max \\|dx/dnu - Dphi "
+           "nu\\| | order | (regular edges) | order | leakage | drift |\n");
+    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (int m = 0; m < 2; m++)
+        for (int kind = 1; kind <= 2; kind++) {
+            bres prev = {0};
+            for (int l = 0; l < 5; l++) {
+                lcem_meshgen_out g;
+                lcem_error err;
+                double h = 0.5 / (1 << l);
+                if ((m == 0 ? lcem_meshgen_disc(1.0, h, &g, &err) : lcem_meshgen_annulus(0.4, 1.0, h, &g, &err)))
+                    die(&err);
+                bres r = boundary_case(&g, kind);
+                printf("| %s | %s | %.4f | %d | %.3e |", m == 0 ? "disc R = 1" : "annulus 0.4 < r < 1",
+                       kind == 1 ? "positioned" : "clamped", r.hmax, r.nunk, r.trace);
+                order_cell(l, prev.trace, r.trace);
+                printf(" %.3e |", r.trace_r);
+                order_cell(l, prev.trace_r, r.trace_r);
+                if (kind == 2) {
+                    printf(" %.3e |", r.slope);
+                    order_cell(l, prev.slope, r.slope);
+                    printf(" %.3e |", r.slope_r);
+                    order_cell(l, prev.slope_r, r.slope_r);
+                } else {
+                    printf(" (free) | | | |");
+                }
+                printf(" %.1e | %.1e |\n", r.leak, r.drift);
+                prev = r;
+                lcem_meshgen_free(&g);
+            }
+        }
+    printf("\n");
+}
+
 int main(int argc, char **argv)
 {
     for (int a = 1; a < argc; a++) {
         if (!strcmp(argv[a], "quadrature")) section_quadrature();
         else if (!strcmp(argv[a], "convergence")) section_convergence(7);
+        else if (!strcmp(argv[a], "boundary")) section_boundary();
         else {
             fprintf(stderr, "bench_loop: unknown section '%s' (quadrature, convergence, boundary)\n", argv[a]);
             return 1;

@@ -1,9 +1,10 @@
 /* tests/unit/test_loop_meshgen.c - lcem's own meshes: every generated mesh
  * passes the full validation of trimesh.h; the star has its extraordinary
- * centre and regular vertices elsewhere; the disc and the annulus are
- * regular in the interior with 3 triangles at the boundary vertices (2 at
- * the disc's six hexagon corners), their boundary vertices lie on the
- * circles, and the polygonal area converges to the exact one at order 2;
+ * centre and regular vertices elsewhere; the annulus is regular in the
+ * interior, the disc too except six vertices of valence 5, both have 3
+ * triangles at every boundary vertex, their boundary vertices lie on the
+ * circles, the disc's angles stay above 50 degrees under refinement, and
+ * the polygonal area converges to the exact one at order 2;
  * bad parameters fail with their value in the message. */
 #include <math.h>
 #include <stdlib.h>
@@ -48,21 +49,19 @@ static void test_star(void)
     }
 }
 
-/* interior valence 6; boundary triangle counts in [kmin, kmax] with ncorner
- * vertices at kmin (if kmin < kmax); boundary points at radius R_k */
-static void check_regular(const lcem_trimesh *m, int kmin, int kmax, int ncorner)
+/* 3 triangles at every boundary vertex; interior valence 6 except nfive of valence 5 */
+static void check_regular(const lcem_trimesh *m, int nfive)
 {
-    int nk = 0;
+    int n5 = 0;
     for (int v = 0; v < m->nv; v++) {
-        if (!m->on_boundary[v]) {
-            CHECK(m->valence[v] == 6);
-            continue;
+        if (m->on_boundary[v]) {
+            CHECK(m->ntri_at[v] == 3);
+        } else {
+            CHECK(m->valence[v] == 6 || m->valence[v] == 5);
+            n5 += m->valence[v] == 5;
         }
-        int k = m->ntri_at[v];
-        CHECK(k >= kmin && k <= kmax);
-        nk += k == kmin;
     }
-    if (kmin < kmax) CHECK(nk == ncorner);
+    CHECK(n5 == nfive);
 }
 
 static void test_disc(void)
@@ -77,7 +76,7 @@ static void test_disc(void)
         lcem_trimesh *m = validate(&g);
         if (!m) continue;
         CHECK(m->nloops == 1 && m->ncomponents == 1);
-        check_regular(m, 2, 3, 6);
+        check_regular(m, 6);
         double rmax = 0, amin = 180, emax = 0;
         for (int v = 0; v < m->nv; v++)
             if (m->on_boundary[v]) rmax = fmax(rmax, fabs(hypot(m->xyz[3 * v], m->xyz[3 * v + 1]) - R));
@@ -89,9 +88,7 @@ static void test_disc(void)
             emax = fmax(emax, hypot(ux, uy));
         }
         CHECK_ABS(rmax, 0, 1e-15);
-        /* the conformal boundary correspondence keeps every angle away from
-         * 0 under refinement (equal angles on the circle did not: 9 deg at R/128) */
-        CHECK(emax <= 1.5 * h && amin >= 40);
+        CHECK(emax <= 1.5 * h && amin >= 50);
         double e = fabs(area(m) - M_PI * R * R) / (M_PI * R * R);
         if (lev > 0) {
             double order = log(prev / e) / log(2.0);
@@ -117,7 +114,7 @@ static void test_annulus(void)
         lcem_trimesh *m = validate(&g);
         if (!m) continue;
         CHECK(m->nloops == 2);
-        check_regular(m, 3, 3, 0);
+        check_regular(m, 0);
         for (int v = 0; v < m->nv; v++)
             if (m->on_boundary[v]) {
                 double r = hypot(m->xyz[3 * v], m->xyz[3 * v + 1]);

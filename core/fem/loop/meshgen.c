@@ -210,47 +210,35 @@ static int tutte(lcem_meshgen_out *o, const char *fixed, lcem_error *err)
     return rc;
 }
 
-/* G(x) = int_0^x sin(u)^(-1/3) du for 0 <= x <= pi/2, by the substitution
- * u = v^(3/2) that removes the end singularity (smooth integrand, 24-point
- * Gauss-Legendre: exact to rounding). */
-static double g_half(double x)
+/* The disc's connectivity: the hexagonal patch of rc rings (6 rc points on
+ * its last ring) and `band` rings of 6 rc points each around it, joined
+ * like the annulus (staggered rings).  Every boundary vertex then has 3
+ * triangles; the core's six corners become interior vertices of valence 5. */
+static int disc_topology(int rc, int band, lcem_meshgen_out *o, lcem_error *err)
 {
-    static const double gx[12] = {0.0640568928626056260850430826247, 0.191118867473616309158639820757,
-                                  0.315042679696163374386793291320, 0.433793507626045138487084231914,
-                                  0.545421471388839535658375617218, 0.648093651936975569252495786911,
-                                  0.740124191578554364243828103099, 0.820001985973902921953949872670,
-                                  0.886415527004401034213154341983, 0.938274552002732758523649001709,
-                                  0.974728555971309498198391993009, 0.995187219997021360179997409700};
-    static const double gw[12] = {0.127938195346752156974056165225, 0.125837456346828296121375382512,
-                                  0.121670472927803391204463153476, 0.115505668053725601353344483907,
-                                  0.107444270115965634782577342446, 0.0976186521041138882698806644642,
-                                  0.0861901615319532759171852029838, 0.0733464814110803057340336152531,
-                                  0.0592985849154367807463677585001, 0.0442774388174198061686027482113,
-                                  0.0285313886289336631813078159519, 0.0123412297999871995468056670700};
-    double b = pow(x, 2.0 / 3.0), s = 0;
-    for (int k = 0; k < 24; k++) {
-        double v = 0.5 * b * (1 + (k < 12 ? -gx[k] : gx[k - 12])), w = gw[k < 12 ? k : k - 12];
-        double u = pow(v, 1.5), sinc = u > 0 ? sin(u) / u : 1.0;
-        s += w * 1.5 * pow(sinc, -1.0 / 3.0);
+    int N = 6 * rc, ncore = 1 + 3 * rc * (rc + 1);
+    long nv = ncore + (long)band * N, nt = 6L * rc * rc + 2L * band * N;
+    lcem_meshgen_out core;
+    int rc2 = star_topology(6, rc, &core, "disc mesh", err);
+    if (rc2) return rc2;
+    rc2 = alloc_out(o, nv, nt, "disc mesh", err);
+    if (rc2) {
+        lcem_meshgen_free(&core);
+        return rc2;
     }
-    return 0.5 * b * s;
-}
-
-static double g_full(double x) { return x <= 0.5 * M_PI ? g_half(x) : 2 * g_half(0.5 * M_PI) - g_half(M_PI - x); }
-
-/* Angle on the circle of the point at fraction sigma along a side of the
- * regular hexagon under the conformal (Schwarz-Christoffel) map of the disc
- * onto it, F' = (1 - w^6)^(-1/3): arc length along a side is proportional to
- * G(3 phi); inverted by bisection. */
-static double sc_angle(double sigma)
-{
-    double target = sigma * g_full(M_PI), lo = 0, hi = M_PI;
-    for (int it = 0; it < 200 && hi - lo > 1e-16; it++) {
-        double mid = 0.5 * (lo + hi);
-        if (g_full(mid) < target) lo = mid;
-        else hi = mid;
+    memcpy(o->tri, core.tri, sizeof(int) * 3 * (size_t)core.nt);
+    o->nt = core.nt;
+    lcem_meshgen_free(&core);
+    for (int j = 0; j < band; j++) {
+        /* ring j (the core's last ring for j = 0) and ring j + 1 */
+        int a0 = j == 0 ? star_vertex(6, rc, 0, 0) : ncore + (j - 1) * N, b0 = ncore + j * N;
+        for (int k = 0; k < N; k++) {
+            int ak = a0 + k, ak1 = a0 + (k + 1) % N, bk = b0 + k, bk1 = b0 + (k + 1) % N;
+            push_tri(o, ak, bk, ak1);
+            push_tri(o, ak1, bk, bk1);
+        }
     }
-    return 0.5 * (lo + hi) / 3.0;
+    return 0;
 }
 
 int lcem_meshgen_disc(double R, double h, lcem_meshgen_out *o, lcem_error *err)
@@ -259,26 +247,28 @@ int lcem_meshgen_disc(double R, double h, lcem_meshgen_out *o, lcem_error *err)
     if (!(h > 0) || !isfinite(h) || R / h > 4000)
         return lcem_error_set(err, LCEM_ERR_INVALID, "disc mesh: h = %g must be in (R/4000, inf) (R = %g)", h, R);
     int rings = (int)ceil(R / h - 1e-9);
-    if (rings < 1) rings = 1;
-    int rc = star_topology(6, rings, o, "disc mesh", err);
-    if (rc) return rc;
+    if (rings < 2) rings = 2;
+    /* the band's rings keep 6 rc points while the circumference grows: a
+     * quarter of the rings keeps the band's elements near the core's size */
+    int band = rings / 4 > 1 ? rings / 4 : 1, rc = rings - band;
+    int rc2 = disc_topology(rc, band, o, err);
+    if (rc2) return rc2;
     char *fixed = calloc((size_t)o->nv, 1);
     if (!fixed) {
         lcem_meshgen_free(o);
         return lcem_error_set(err, LCEM_ERR_NOMEM, "disc mesh: out of memory");
     }
-    for (int s = 0; s < 6; s++)
-        for (int i = 0; i < rings; i++) {
-            int v = star_vertex(6, rings, s, i);
-            double th = M_PI * s / 3.0 + sc_angle((double)i / rings);
-            o->xyz[3 * v] = R * cos(th);
-            o->xyz[3 * v + 1] = R * sin(th);
-            fixed[v] = 1;
-        }
-    rc = tutte(o, fixed, err);
+    int N = 6 * rc, b0 = o->nv - N;
+    for (int k = 0; k < N; k++) {
+        double th = 2 * M_PI * (k + 0.5 * band) / N;
+        o->xyz[3 * (b0 + k)] = R * cos(th);
+        o->xyz[3 * (b0 + k) + 1] = R * sin(th);
+        fixed[b0 + k] = 1;
+    }
+    rc2 = tutte(o, fixed, err);
     free(fixed);
-    if (rc) lcem_meshgen_free(o);
-    return rc;
+    if (rc2) lcem_meshgen_free(o);
+    return rc2;
 }
 
 /* ---- annulus: conformal log-polar lattice ---------------------------------------- */

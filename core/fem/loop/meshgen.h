@@ -14,18 +14,18 @@
  *              at radius r h with n r vertices at equal angles.  Every other
  *              interior vertex is regular: the mesh of convergence studies at
  *              an extraordinary vertex.
- *   disc     - the hexagonal lattice patch of ceil(R / h) rings, laid onto
- *              the disc of radius R: the boundary vertices go where the
- *              conformal (Schwarz-Christoffel) map of the disc onto the
- *              hexagon puts them, the interior by a Tutte (uniform
- *              barycentric) embedding, the discrete harmonic extension,
- *              which approximates that conformal map.  Tutte's theorem
+ *   disc     - a hexagonal lattice patch (the star of valence 6) of
+ *              3/4 ceil(R / h) rings with a band of the remaining rings
+ *              around it whose rings all have the patch's 6 rc points
+ *              (staggered, as in the annulus), laid onto the disc of radius
+ *              R by a Tutte (uniform barycentric) embedding with the
+ *              boundary at equal angles on the circle.  Tutte's theorem
  *              guarantees that no triangle is inverted; the angles stay
- *              above 40 degrees under refinement (elements shrink like
- *              h^1.5 at the six hexagon corners).  All interior vertices are
- *              regular; the boundary vertices have 3 triangles, except 6
- *              with 2 (the corners), so that the ghost layer (loop_net.h) is
- *              regular everywhere too.
+ *              above 50 degrees under refinement; edges are h to 1.4 h.
+ *              Every boundary vertex has 3 triangles, so the ghost layer
+ *              (loop.h) is regular along the whole circle and positioned
+ *              edges are exact (loop_bc.h); the price is six interior
+ *              vertices of valence 5 (the patch's corners).
  *   annulus  - radii R1 < R2: the three-direction lattice on log-polar
  *              coordinates (log r, theta), a conformal map, so the triangles
  *              keep their shape and scale with r; n = ceil(2 pi R2 / h) points

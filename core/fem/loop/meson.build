@@ -9,4 +9,5 @@ core_src += files(
   'msh.c',
   'loop_quad.c',
   'loop_tables.c',
+  'loop_bc.c',
 )
