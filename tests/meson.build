@@ -27,6 +27,7 @@ loop_unit_tests = {
   'loop_msh': files('unit/test_loop_msh.c'),
   'loop_tables': files('unit/test_loop_tables.c'),
   'loop_bc': files('unit/test_loop_bc.c'),
+  'loop_convergence': files('unit/test_loop_convergence.c'),
 }
 foreach name, src : loop_unit_tests
   test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,

@@ -118,48 +118,21 @@ static void free_levels(level *lv, int nlev)
     }
 }
 
-/* Control points of the graph of f over the reference: x, y from the
- * reference, z interpolating f at the limit points of the physical vertices
- * (ghost z by the ghost rule), by the iteration z += f - limit(z). */
+static int graph_map(void *ud, const double X[3], double out[3], lcem_error *err)
+{
+    (void)ud, (void)err;
+    out[0] = X[0], out[1] = X[1], out[2] = f_val(X[0], X[1]);
+    return 0;
+}
+
+/* control points of the graph of f over the reference: interpolating it at
+ * the vertices' limit points */
 static double *graph_controls(const level *L)
 {
-    const lcem_loop_net *n = L->net;
-    int nx = n->nphys + n->nghost;
-    double *x = malloc(sizeof(double) * 3 * (size_t)nx), *F = malloc(sizeof(double) * (size_t)n->nphys);
-    double *lim = malloc(sizeof(double) * (size_t)n->nphys);
-    memcpy(x, L->X, sizeof(double) * 3 * (size_t)nx);
-    int nb[LCEM_TRIMESH_MAX_VALENCE + 1];
-    double w[LCEM_TRIMESH_MAX_VALENCE + 1];
+    int nx = L->net->nphys + L->net->nghost;
+    double *x = malloc(sizeof(double) * 3 * (size_t)nx);
     lcem_error err;
-    for (int v = 0; v < n->nphys; v++) { /* the reference limit point of v */
-        int k = lcem_loop_limit_mask(n->mesh, v, w, NULL, NULL, &err);
-        lcem_trimesh_fan(n->mesh, v, nb, NULL, LCEM_TRIMESH_MAX_VALENCE + 1);
-        double px = w[0] * L->X[3 * v], py = w[0] * L->X[3 * v + 1];
-        for (int j = 0; j < k; j++) px += w[1 + j] * L->X[3 * nb[j]], py += w[1 + j] * L->X[3 * nb[j] + 1];
-        F[v] = f_val(px, py);
-        x[3 * v + 2] = F[v];
-    }
-    for (int it = 0; it < 400; it++) {
-        for (int i = 0; i < n->nghost; i++) { /* ghost z by the ghost rule */
-            double z = 0;
-            for (int j = 0; j < 3; j++)
-                if (n->gterm[i][j] >= 0) z += n->gcoef[i][j] * x[3 * n->gterm[i][j] + 2];
-            x[3 * (n->nphys + i) + 2] = z;
-        }
-        double res = 0;
-        for (int v = 0; v < n->nphys; v++) {
-            int k = lcem_loop_limit_mask(n->mesh, v, w, NULL, NULL, &err);
-            lcem_trimesh_fan(n->mesh, v, nb, NULL, LCEM_TRIMESH_MAX_VALENCE + 1);
-            double z = w[0] * x[3 * v + 2];
-            for (int j = 0; j < k; j++) z += w[1 + j] * x[3 * nb[j] + 2];
-            lim[v] = z;
-            res = fmax(res, fabs(F[v] - z));
-        }
-        for (int v = 0; v < n->nphys; v++) x[3 * v + 2] += F[v] - lim[v];
-        if (res < 1e-15) break;
-    }
-    free(F);
-    free(lim);
+    if (lcem_loop_net_interpolate(L->net, L->X, graph_map, NULL, x, NULL, &err)) die(&err);
     return x;
 }
 
@@ -373,7 +346,7 @@ typedef struct bres {
     double trace, slope;     /* max errors over all boundary edges */
     double trace_r, slope_r; /* over the edges whose vertices have 3 triangles (regular ghost layer) */
     double leak, drift, hmax;
-    int nunk;
+    int nunk, fixed_inner; /* fit unknowns; interior physical points fixed */
 } bres;
 
 /* the trace errors of x on every prescribed edge (16 points each) */
@@ -406,7 +379,7 @@ static void measure(const lcem_loop_net *net, const lcem_trimesh *ph, const doub
 /* impose the edges of every tag on the flat reference and measure; then move
  * every free point by phi and measure how far the edge curve moved (0 when
  * it depends on the constrained points only) */
-static bres boundary_case(const lcem_meshgen_out *g, int kind)
+static bres boundary_case(const lcem_meshgen_out *g, int kind, int ties_only)
 {
     lcem_error err;
     lcem_trimesh *ph = NULL;
@@ -419,11 +392,12 @@ static bres boundary_case(const lcem_meshgen_out *g, int kind)
     int nx = net->nphys + net->nghost;
     double *x = malloc(sizeof(double) * 3 * (size_t)nx);
     memcpy(x, net->mesh->xyz, sizeof(double) * 3 * (size_t)nx);
-    lcem_loop_bc_spec spec = {.ntags = nt, .tags = tags, .kind = kinds, .target = target};
+    lcem_loop_bc_spec spec = {.ntags = nt, .tags = tags, .kind = kinds, .target = target, .ties_only = ties_only};
     lcem_loop_bc bc;
     if (lcem_loop_bc_build(net, net->mesh->xyz, x, &spec, &bc, &err)) die(&err);
     lcem_loop_bc_apply(&bc, x);
     bres r = {.leak = bc.leakage, .nunk = bc.nunknowns};
+    for (int v = 0; v < net->nphys; v++) r.fixed_inner += bc.kind[v] == LCEM_LOOP_DOF_FIXED && !ph->on_boundary[v];
     int nb = 0;
     for (int h = 0; h < 3 * net->nelem; h++) {
         if (net->btag[h] < 0) continue;
@@ -466,26 +440,34 @@ static void section_boundary(void)
            "(where the ghost layer is regular).  'leakage' is the largest sum of |weights| that free control points "
            "keep on the trace (or h times on the slope) at a fit sample; 'drift' is how far the edge curve moves "
            "when every free control point is then moved by phi (0 when the curve depends on constrained points "
-           "only).\n\n");
-    printf("| mesh | edges | h | unknowns | max \\|trace - phi\\| | order | (regular edges) | order | max \\|dx/dnu - Dphi "
-           "nu\\| | order | (regular edges) | order | leakage | drift |\n");
-    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-    for (int m = 0; m < 2; m++)
-        for (int kind = 1; kind <= 2; kind++) {
+           "only); 'fixed inside' counts the physical interior control points the constraints fix (clamped: the "
+           "first ring; positioned: the neighbours of boundary vertices without 3 triangles).\n\n");
+    printf("| mesh | edges | h | unknowns | fixed inside | max \\|trace - phi\\| | order | (regular edges) | order | max "
+           "\\|dx/dnu - Dphi nu\\| | order | (regular edges) | order | leakage | drift |\n");
+    printf("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    static const double outer[] = {0, 0, 2, 0, 2, 1, 1, 1.5, 0, 1};
+    static const double holes[] = {0.5, 0.4, 0.5, 0.7, 0.8, 0.7, 0.8, 0.4, 1.3, 0.3, 1.6, 0.3, 1.45, 0.6};
+    static const int hn[] = {4, 3};
+    const char *names[3] = {"disc R = 1", "annulus 0.4 < r < 1", "pentagon with 2 holes"};
+    for (int m = 0; m < 3; m++)
+        for (int kind = 1; kind <= (m == 2 ? 3 : 2); kind++) {
+            const char *kname[4] = {"", "positioned", "clamped", "positioned, ties only"};
             bres prev = {0};
             for (int l = 0; l < 5; l++) {
                 lcem_meshgen_out g;
                 lcem_error err;
                 double h = 0.5 / (1 << l);
-                if ((m == 0 ? lcem_meshgen_disc(1.0, h, &g, &err) : lcem_meshgen_annulus(0.4, 1.0, h, &g, &err)))
-                    die(&err);
-                bres r = boundary_case(&g, kind);
-                printf("| %s | %s | %.4f | %d | %.3e |", m == 0 ? "disc R = 1" : "annulus 0.4 < r < 1",
-                       kind == 1 ? "positioned" : "clamped", r.hmax, r.nunk, r.trace);
+                int rc = m == 0 ? lcem_meshgen_disc(1.0, h, &g, &err)
+                         : m == 1 ? lcem_meshgen_annulus(0.4, 1.0, h, &g, &err)
+                                  : lcem_meshgen_polygon(5, outer, 2, hn, holes, 0.4 * h, &g, &err);
+                if (rc) die(&err);
+                bres r = boundary_case(&g, kind == 3 ? 1 : kind, kind == 3);
+                printf("| %s | %s | %.4f | %d | %d | %.3e |", names[m], kname[kind], r.hmax, r.nunk, r.fixed_inner,
+                       r.trace);
                 order_cell(l, prev.trace, r.trace);
                 printf(" %.3e |", r.trace_r);
                 order_cell(l, prev.trace_r, r.trace_r);
-                if (kind == 2) {
+                if (kind == 2) { /* (the slope of positioned edges is free) */
                     printf(" %.3e |", r.slope);
                     order_cell(l, prev.slope, r.slope);
                     printf(" %.3e |", r.slope_r);

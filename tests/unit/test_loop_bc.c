@@ -7,7 +7,8 @@
  *    when every free point moves); trace error order > 3.5 for both kinds,
  *    slope error order > 2.5 for clamped edges, on a smooth non-affine map;
  *  - dependent ghosts follow their masters (x_g = 2 d - x_c);
- *  - a lattice rectangle's corners (1 and 2 triangles) report a leakage;
+ *  - at a lattice rectangle's corners (1 and 2 triangles) the default fixes
+ *    the interior neighbours (no leakage), ties_only reports a leakage;
  *  - bad specifications fail with the offending value.
  */
 #include <math.h>
@@ -186,10 +187,20 @@ static void test_corners_and_errors(void)
     int tags[2] = {0, 0}, kinds[2] = {LCEM_LOOP_EDGE_POSITIONED, LCEM_LOOP_EDGE_POSITIONED};
     lcem_loop_bc_spec spec = {.ntags = 1, .tags = tags, .kind = kinds, .target = target};
     lcem_loop_bc bc;
-    /* a rectangle's corners have 1 and 2 triangles: the positioned curve there keeps free weights */
+    /* a rectangle's corners have 1 and 2 triangles: by default their interior
+     * neighbours are fixed and the curve depends on constrained points only;
+     * with ties only the curve there keeps free weights */
+    CHECK(lcem_loop_bc_build(net, net->mesh->xyz, x, &spec, &bc, &err) == 0);
+    CHECK_ABS(bc.leakage, 0, 1e-14);
+    int nfixed = 0;
+    for (int v = 0; v < net->nphys; v++) nfixed += bc.kind[v] == LCEM_LOOP_DOF_FIXED && !ph->on_boundary[v];
+    CHECK(nfixed == 2); /* the interior neighbours of the two corners with 2 triangles */
+    lcem_loop_bc_free(&bc);
+    spec.ties_only = 1;
     CHECK(lcem_loop_bc_build(net, net->mesh->xyz, x, &spec, &bc, &err) == 0);
     CHECK(bc.leakage > 1e-3 && bc.leakage < 0.2);
     lcem_loop_bc_free(&bc);
+    spec.ties_only = 0;
     kinds[0] = LCEM_LOOP_EDGE_CLAMPED;
     CHECK(lcem_loop_bc_build(net, net->mesh->xyz, x, &spec, &bc, &err) == 0);
     CHECK_ABS(bc.leakage, 0, 1e-14);

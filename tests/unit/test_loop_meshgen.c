@@ -4,7 +4,9 @@
  * interior, the disc too except six vertices of valence 5, both have 3
  * triangles at every boundary vertex, their boundary vertices lie on the
  * circles, the disc's angles stay above 50 degrees under refinement, and
- * the polygonal area converges to the exact one at order 2;
+ * the polygonal area converges to the exact one at order 2; a polygon with
+ * two holes is meshed exactly (area), with bounded angles and a regular
+ * lattice inside;
  * bad parameters fail with their value in the message. */
 #include <math.h>
 #include <stdlib.h>
@@ -132,6 +134,61 @@ static void test_annulus(void)
     }
 }
 
+static void test_polygon(void)
+{
+    const double outer[] = {0, 0, 2, 0, 2, 1, 1, 1.5, 0, 1};
+    const double holes[] = {0.5, 0.4, 0.5, 0.7, 0.8, 0.7, 0.8, 0.4, 1.3, 0.3, 1.6, 0.3, 1.45, 0.6};
+    const int hn[] = {4, 3};
+    const double exact = 2.5 - 0.09 - 0.045;
+    for (int l = 0; l < 4; l++) {
+        double h = 0.2 / (1 << l);
+        lcem_meshgen_out g;
+        lcem_error err;
+        CHECK(lcem_meshgen_polygon(5, outer, 2, hn, holes, h, &g, &err) == 0);
+        lcem_trimesh *m = validate(&g);
+        if (!m) continue;
+        CHECK(m->nloops == 3 && m->ncomponents == 1);
+        CHECK_REL(area(m), exact, 1e-13); /* a polygonal domain is meshed exactly */
+        double amin = 180, emax = 0;
+        int interior6 = 0, interior = 0;
+        for (int h2 = 0; h2 < 3 * m->nt; h2++) {
+            const double *a = m->xyz + 3 * m->tri[h2], *b = m->xyz + 3 * lcem_trimesh_he_to(m, h2);
+            const double *c = m->xyz + 3 * m->tri[h2 - h2 % 3 + (h2 % 3 + 2) % 3];
+            double ux = b[0] - a[0], uy = b[1] - a[1], wx = c[0] - a[0], wy = c[1] - a[1];
+            amin = fmin(amin, acos((ux * wx + uy * wy) / (hypot(ux, uy) * hypot(wx, wy))) * 180 / M_PI);
+            emax = fmax(emax, hypot(ux, uy));
+        }
+        for (int v = 0; v < m->nv; v++)
+            if (!m->on_boundary[v]) interior++, interior6 += m->valence[v] == 6;
+        fprintf(stderr, "polygon h = %g: %d triangles, min angle %.1f deg, longest edge %.2f h, %d of %d interior vertices regular\n",
+                h, m->nt, amin, emax / h, interior6, interior);
+        CHECK(amin > 20 && emax < 1.8 * h);
+        if (l == 3) CHECK(interior6 > 0.9 * interior); /* the lattice inside */
+        lcem_trimesh_destroy(&m);
+        lcem_meshgen_free(&g);
+    }
+    /* bad polygons */
+    lcem_meshgen_out g;
+    lcem_error err;
+    const double cw[] = {0, 0, 0, 1, 1, 1, 1, 0};
+    CHECK(lcem_meshgen_polygon(4, cw, 0, NULL, NULL, 0.1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "clockwise"));
+    const double bow[] = {0, 0, 3, 0, 3, 2, 1, -1, 0, 2};
+    CHECK(lcem_meshgen_polygon(5, bow, 0, NULL, NULL, 0.1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "crosses"));
+    const double out_hole[] = {3, 3, 3.2, 3, 3.1, 3.2};
+    const int h3[] = {3};
+    CHECK(lcem_meshgen_polygon(5, outer, 1, h3, out_hole, 0.1, &g, &err) == LCEM_ERR_INVALID &&
+          strstr(err.msg, "hole 0") && strstr(err.msg, "not inside"));
+    const double nested[] = {0.2, 0.2, 0.9, 0.2, 0.9, 0.9, 0.2, 0.9, 0.4, 0.4, 0.6, 0.4, 0.5, 0.6};
+    const int hn2[] = {4, 3};
+    CHECK(lcem_meshgen_polygon(5, outer, 2, hn2, nested, 0.1, &g, &err) == LCEM_ERR_INVALID &&
+          strstr(err.msg, "hole 1 lies inside hole 0"));
+    const double zero[] = {0, 0, 1, 0, 1, 0, 0, 1};
+    CHECK(lcem_meshgen_polygon(4, zero, 0, NULL, NULL, 0.1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "length 0"));
+    CHECK(lcem_meshgen_polygon(2, outer, 0, NULL, NULL, 0.1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "2 points"));
+    CHECK(lcem_meshgen_polygon(5, outer, 0, NULL, NULL, -1, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "h = -1"));
+    CHECK(lcem_meshgen_polygon(5, outer, 0, NULL, NULL, 1e-5, &g, &err) == LCEM_ERR_INVALID && strstr(err.msg, "use gmsh"));
+}
+
 static void test_bad(void)
 {
     lcem_meshgen_out g;
@@ -151,6 +208,7 @@ int main(void)
     test_star();
     test_disc();
     test_annulus();
+    test_polygon();
     test_bad();
     return test_summary("loop_meshgen");
 }

@@ -102,6 +102,19 @@ void lcem_loop_net_extend(const lcem_loop_net *net, double *x);
 int lcem_loop_net_eval(const lcem_loop_net *net, const double *x, int e, double xi1, double xi2, double p[3],
                        double d1[2][3], double d2[3][3], lcem_error *err);
 
+/* A map of the reference: out = phi(X) at the reference point X. */
+typedef int (*lcem_loop_map_fn)(void *ud, const double X[3], double out[3], lcem_error *err);
+
+/* Control points x (3 per net vertex) whose limit surface interpolates phi
+ * at the limit points of the physical vertices of the reference Xref (the
+ * ghosts follow the ghost rules), by the iteration x += phi - limit(x)
+ * (a contraction: Loop's limit weights are positive with centre weight >=
+ * 0.4).  A linear map gives x = its values at Xref.  *residual (if not
+ * NULL) receives the final max |limit(x) - phi| (m); LCEM_ERR_NUMERIC if it
+ * stays above 1e-12 of the map's size after 2000 iterations. */
+int lcem_loop_net_interpolate(const lcem_loop_net *net, const double *Xref, lcem_loop_map_fn phi, void *ud, double *x,
+                              double *residual, lcem_error *err);
+
 /* Exact Loop refinement: the net of the fine physical mesh (each element
  * split into four: child 4e + i at corner i = (t_i, m_{i,i+1}, m_{i-1,i}),
  * 4e + 3 the middle (m_01, m_12, m_20); fine vertices: the coarse physical

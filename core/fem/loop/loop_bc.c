@@ -166,6 +166,16 @@ static void fix(fit *f, int v, int tag)
     if (f->role[v] == R_FREE) f->role[v] = R_FIXED, f->tag[v] = tag;
 }
 
+/* a physical boundary vertex whose number of physical triangles is not 3:
+ * its ghost layer is not the straight edge's */
+static int irregular(const fit *f, int v)
+{
+    const lcem_loop_net *net = f->net;
+    int tr[LCEM_TRIMESH_MAX_VALENCE + 1], n = lcem_trimesh_fan(net->mesh, v, NULL, tr, LCEM_TRIMESH_MAX_VALENCE + 1), k = 0;
+    for (int j = 0; j < n; j++) k += tr[j] < net->nelem;
+    return k != 3;
+}
+
 /* boundary vertices, ghosts and (clamped) the first ring */
 static void roles(fit *f)
 {
@@ -184,12 +194,22 @@ static void roles(fit *f)
             fix(f, g, f->tag[-1 - ge]);
         }
     }
-    /* clamped: the physical neighbours of the clamped edges' vertices */
+    /* clamped edges, and positioned ones at vertices whose ghost layer is not
+     * the straight edge's (unless ties_only): the physical neighbours of
+     * their vertices, and there the edge ghosts too */
     int nb[LCEM_TRIMESH_MAX_VALENCE + 1];
+    if (!f->spec->ties_only)
+        for (int i = 0; i < net->nghost; i++) {
+            int g = net->nphys + i, ge = net->gedge[i];
+            if (ge < 0 || f->role[g] != R_TIED) continue;
+            if (irregular(f, E->tri[ge]) || irregular(f, lcem_trimesh_he_to(E, ge))) f->role[g] = R_FIXED;
+        }
     for (int h = 0; h < 3 * net->nelem; h++) {
-        if (f->ekind[h] != LCEM_LOOP_EDGE_CLAMPED) continue;
+        int strict = f->ekind[h] == LCEM_LOOP_EDGE_POSITIONED && !f->spec->ties_only;
+        if (f->ekind[h] == LCEM_LOOP_EDGE_FREE || (!strict && f->ekind[h] != LCEM_LOOP_EDGE_CLAMPED)) continue;
         for (int end = 0; end < 2; end++) {
             int v = end ? lcem_trimesh_he_to(E, h) : E->tri[h];
+            if (f->ekind[h] == LCEM_LOOP_EDGE_POSITIONED && !irregular(f, v)) continue;
             int n = lcem_trimesh_fan(E, v, nb, NULL, LCEM_TRIMESH_MAX_VALENCE + 1);
             for (int k = 0; k < n; k++)
                 if (nb[k] < net->nphys && f->role[nb[k]] == R_FREE) f->role[nb[k]] = R_FIXED, f->tag[nb[k]] = f->etag[h];

@@ -23,11 +23,18 @@
  *     jointly to gamma and to the slope dx/dnu = sigma (the slope term
  *     weighted by the squared edge length).
  *
- * Elsewhere (a boundary vertex with 4 or more triangles, the junction with
- * a free edge) some free control points keep a small weight on the trace or
- * the slope: `leakage` reports the largest sum of |weights| of free points
- * over the samples, the fit uses their current values, and docs/loop.md
- * measures the effect.  The least-squares system is solved by a profile
+ *     At a boundary vertex with k != 3 triangles (a corner, or an irregular
+ *     mesh) no tie can cancel the interior points' weights on the trace (as
+ *     at the corners of the structured rectangle): by default those interior
+ *     neighbours and the edges' ghosts there are fixed too, so the curve is
+ *     exact everywhere, at the price of holding the slope at those vertices;
+ *     ties_only = 1 keeps the slope free and accepts a curve that moves with
+ *     the free points there (docs/loop.md measures both).
+ *
+ * Where free control points keep a weight on the trace or the slope (the
+ * junction with a free edge, ties_only), `leakage` reports the largest sum
+ * of |weights| of free points over the samples and the fit uses their
+ * current values.  The least-squares system is solved by a profile
  * Cholesky factorisation with a small Tikhonov shift towards the current
  * values (directions the trace cannot see stay where they are) followed by
  * iterated-Tikhonov steps.
@@ -62,6 +69,11 @@ typedef struct lcem_loop_bc_spec {
     lcem_loop_bc_target target; /* the curve and slope */
     void *ud;
     int nsamples;               /* Gauss points per edge, 1..8; 0 = 6 */
+    int ties_only;              /* positioned edges: 0 (default) fixes, at a boundary vertex
+                                   whose number of triangles is not 3, its edges' ghosts and
+                                   its interior neighbours (the curve is then exact, but the
+                                   slope is held there); 1 keeps the ghost ties there (the
+                                   slope stays free, the curve keeps a `leakage`) */
 } lcem_loop_bc_spec;
 
 typedef struct lcem_loop_bc {

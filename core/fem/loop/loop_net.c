@@ -239,3 +239,52 @@ int lcem_loop_net_eval(const lcem_loop_net *n, const double *x, int e, double xi
     }
     return 0;
 }
+
+/* limit point of physical vertex v of control points x */
+static void limit_point(const lcem_loop_net *n, const double *x, int v, double out[3])
+{
+    int nb[LCEM_TRIMESH_MAX_VALENCE + 1];
+    int k = lcem_trimesh_fan(n->mesh, v, nb, NULL, LCEM_TRIMESH_MAX_VALENCE + 1);
+    double chi = lcem_loop_chi(k);
+    for (int c = 0; c < 3; c++) {
+        double s = (1 - k * chi) * x[3 * v + c];
+        for (int j = 0; j < k; j++) s += chi * x[3 * nb[j] + c];
+        out[c] = s;
+    }
+}
+
+int lcem_loop_net_interpolate(const lcem_loop_net *n, const double *Xref, lcem_loop_map_fn phi, void *ud, double *x,
+                              double *residual, lcem_error *err)
+{
+    double *F = malloc(sizeof(double) * 3 * (size_t)n->nphys), *L = malloc(sizeof(double) * 3 * (size_t)n->nphys);
+    if (!F || !L) {
+        free(F), free(L);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "loop interpolate: out of memory");
+    }
+    double scale = 0, res = INFINITY;
+    int rc = 0;
+    for (int v = 0; v < n->nphys && !rc; v++) {
+        double X[3];
+        limit_point(n, Xref, v, X);
+        rc = phi(ud, X, F + 3 * v, err);
+        for (int c = 0; c < 3; c++) scale = fmax(scale, fabs(F[3 * v + c]));
+        memcpy(x + 3 * v, F + 3 * v, 3 * sizeof(double));
+    }
+    for (int it = 0; it < 2000 && !rc; it++) {
+        lcem_loop_net_extend(n, x);
+        res = 0;
+        for (int v = 0; v < n->nphys; v++) {
+            limit_point(n, x, v, L + 3 * v);
+            for (int c = 0; c < 3; c++) res = fmax(res, fabs(F[3 * v + c] - L[3 * v + c]));
+        }
+        if (res <= 1e-15 * scale) break;
+        for (int k = 0; k < 3 * n->nphys; k++) x[k] += F[k] - L[k];
+    }
+    if (!rc) lcem_loop_net_extend(n, x);
+    if (!rc && !(res <= 1e-12 * scale))
+        rc = lcem_error_set(err, LCEM_ERR_NUMERIC, "loop interpolate: residual %g after 2000 iterations (map size %g)",
+                            res, scale);
+    if (residual) *residual = res;
+    free(F), free(L);
+    return rc;
+}

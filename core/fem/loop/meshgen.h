@@ -34,7 +34,8 @@
  *              <= h along each side, an equilateral lattice of spacing h
  *              inside (kept at >= 0.5 h from the boundary), and their
  *              Delaunay triangulation restricted to the domain (boundary
- *              segments are split until the triangulation contains them).
+ *              segments are split until the triangulation contains them;
+ *              angles above 20 degrees, edges up to about 1.6 h).
  *              Regular in the lattice part, irregular in one band along the
  *              boundary.  The outer polygon must be counter-clockwise, holes
  *              clockwise or counter-clockwise (either), none may cross.

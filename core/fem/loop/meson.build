@@ -4,6 +4,7 @@ core_src += files(
   'trimesh.c',
   'loop_eval.c',
   'meshgen.c',
+  'meshgen_polygon.c',
   'loop_net.c',
   'loop_refine.c',
   'msh.c',
