@@ -8,7 +8,9 @@
  *                star of an extraordinary vertex, errors and orders against h
  *                under exact refinement of the reference;
  *   boundary     accuracy of the trace and slope of positioned and clamped
- *                edges on curved outlines (loop_bc.h).
+ *                edges on curved outlines (loop_bc.h);
+ *   refinement   the limit surface before and after exact refinement;
+ *   meshes       quality of lcem's own meshes (meshgen.h).
  *
  * Measures, never asserts; prints Markdown.  Everything is computed with
  * the public functions of core/fem/loop.
@@ -216,6 +218,9 @@ static void section_quadrature(void)
     printf(" points per element at L = 4 |\n|---:|---:|");
     for (size_t k = 0; k < sizeof levs / sizeof *levs; k++) printf("---:|");
     printf("---:|\n");
+    double dflt[5][2];
+    long dpts = 0;
+    const lcem_loop_quad_opts qd0 = LCEM_LOOP_QUAD_DEFAULTS;
     for (size_t v = 0; v < sizeof vals / sizeof *vals; v++) {
         level lv[2];
         make_levels(vals[v], 3, 0.25, 2, lv);
@@ -242,22 +247,39 @@ static void section_quadrature(void)
             }
             printf(" %ld |\n", pts);
         }
+        const lcem_loop_quad_opts qd = LCEM_LOOP_QUAD_DEFAULTS;
+        integ D = {0};
+        for (int e = 0; e < vals[v]; e++) {
+            integ t = integrate(&lv[1], x, 4 * e, 4 * e + 1, &qd, 0);
+            D.area += t.area, D.lap2 += t.lap2, D.points += t.points;
+        }
+        dflt[v][0] = fabs(D.area - R.area) / fabs(R.area), dflt[v][1] = fabs(D.lap2 - R.lap2) / R.lap2;
+        dpts = D.points / vals[v];
         free(x);
         free_levels(lv, 2);
     }
-    printf("\n");
+    printf("\nThe default rule (degree %d on regular elements; %d levels of degree %d at an extraordinary vertex, %ld "
+           "points per such element) on the same elements, relative error of the area excess | of int |lap x|^2:",
+           qd0.degree, qd0.ev_levels, qd0.ev_degree, dpts);
+    for (size_t v = 0; v < sizeof vals / sizeof *vals; v++)
+        printf("%s valence %d: %.1e | %.1e", v ? ";" : "", vals[v], dflt[v][0], dflt[v][1]);
+    printf(".\n\n");
 }
+
+static int below, entries; /* default-rule errors below the discretisation error */
 
 static void row(int n, int l, const integ *r, const integ *d, double *pa, double *pl)
 {
     double ea = fabs(r->area - r->area_ex) / r->area_ex, el = fabs(r->lap2 - r->lap2_ex) / r->lap2_ex;
+    double qa = fabs(d->area - r->area) / r->area, ql = fabs(d->lap2 - r->lap2) / r->lap2;
+    below += (qa < ea) + (ql < el), entries += 2;
     printf("| %d | %d | 1/%d | %.12e | %.3e |", n, l, 4 << l, r->area, ea);
     if (l) printf(" %.2f |", log2(*pa / ea));
     else printf(" - |");
     printf(" %.10f | %.3e |", r->lap2, el);
     if (l) printf(" %.2f |", log2(*pl / el));
     else printf(" - |");
-    printf(" %.1e \\| %.1e |\n", fabs(d->area - r->area) / r->area, fabs(d->lap2 - r->lap2) / r->lap2);
+    printf(" %.1e \\| %.1e |\n", qa, ql);
     *pa = ea, *pl = el;
 }
 
@@ -281,7 +303,7 @@ static void section_convergence(int nlev)
     printf("| valence | level | h | area excess | rel. error | order | int \\|lap x\\|^2 | rel. error | order | "
            "default rule: quadrature error |\n");
     printf("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-    double qcheck = 0, plane = 0;
+    double qcheck = 0, plane = 0, fin[6][4];
     for (size_t v = 0; v < sizeof vals / sizeof *vals; v++) {
         level *lv = malloc(sizeof *lv * (size_t)nlev);
         make_levels(vals[v], 3, 0.25, nlev, lv);
@@ -301,6 +323,11 @@ static void section_convergence(int nlev)
             r.area_ex = f_excess_plane();
             const lcem_loop_quad_opts qd = LCEM_LOOP_QUAD_DEFAULTS;
             integ d = integrate(&lv[l], x, e0, e1, &qd, 0);
+            if (l >= nlev - 3) { /* errors of the last three levels, for the summary */
+                double ea = fabs(r.area - r.area_ex) / r.area_ex, el = fabs(r.lap2 - r.lap2_ex) / r.lap2_ex;
+                if (l == nlev - 3) fin[v][0] = ea, fin[v][1] = el;
+                if (l == nlev - 1) fin[v][2] = ea, fin[v][3] = el;
+            }
             row(vals[v], l, &r, &d, &pa, &pl);
             if (l == 3) { /* the rule is converged: compare with a much finer one */
                 integ c = integrate(&lv[l], x, e0, e1, &qc, 1);
@@ -311,6 +338,13 @@ static void section_convergence(int nlev)
         free_levels(lv, nlev);
         free(lv);
     }
+    printf("\nOrders fitted over the last three levels (h = 1/%d to 1/%d), area excess | int |lap x|^2:", 4 << (nlev - 3),
+           4 << (nlev - 1));
+    for (size_t v = 0; v < sizeof vals / sizeof *vals; v++)
+        printf("%s valence %d: %.2f | %.2f", v ? ";" : "", vals[v], 0.5 * log2(fin[v][0] / fin[v][2]),
+               0.5 * log2(fin[v][1] / fin[v][3]));
+    printf(".  The default rule's quadrature error is below the discretisation error in %d of the %d entries.\n",
+           below, entries);
     printf("\nChecks of the measurement itself: at the finest level the integrals of the exact f over the region "
            "(the same rule on the reference) differ from the plane values %.10f (int (lap f)^2) and %.12e (area "
            "excess) by at most %.1e (relative); at level 3 the degree-8/16-level rule differs from a "
@@ -483,14 +517,168 @@ static void section_boundary(void)
     printf("\n");
 }
 
+/* ---- exact refinement: the limit surface before and after ----------------------------------- */
+
+static double urand(unsigned *st)
+{
+    *st = *st * 1103515245u + 12345u;
+    return ((*st >> 8) & 0xffffff) / (double)0x1000000;
+}
+
+static void refine_case(const char *name, lcem_meshgen_out *g, int planar)
+{
+    lcem_error err;
+    lcem_trimesh *ph = NULL;
+    lcem_loop_net *n[3] = {NULL};
+    lcem_trimesh_opts o = {.planar = planar};
+    if (lcem_trimesh_create(g->nv, g->xyz, g->nt, g->tri, &o, &ph, &err) || lcem_loop_net_create(ph, NULL, &n[0], &err))
+        die(&err);
+    double *x[3];
+    unsigned seed = 7;
+    int nc = n[0]->nphys + n[0]->nghost;
+    x[0] = malloc(sizeof(double) * 3 * (size_t)nc);
+    for (int k = 0; k < 3 * nc; k++) x[0][k] = urand(&seed) - 0.5; /* a random net, ghosts included */
+    for (int l = 0; l < 2; l++) {
+        lcem_loop_prolong P;
+        if (lcem_loop_net_refine(n[l], &n[l + 1], &P, &err)) die(&err);
+        x[l + 1] = malloc(sizeof(double) * 3 * (size_t)P.nrow);
+        lcem_loop_prolong_apply(&P, x[l], x[l + 1]);
+        lcem_loop_prolong_free(&P);
+    }
+    double diff[3] = {0, 0, 0}, scale[3] = {0, 0, 0};
+    for (int e = 0; e < n[0]->nelem; e++)
+        for (int r = 0; r < 8; r++) {
+            double a = urand(&seed), b = urand(&seed);
+            if (a + b > 1) a = 1 - a, b = 1 - b;
+            double p[3], d1[2][3], d2[3][3], q[3], e1[2][3], e2[3][3], y[2] = {a, b}, J[4] = {1, 0, 0, 1};
+            int fe = e;
+            if (lcem_loop_net_eval(n[0], x[0], e, a, b, p, d1, d2, &err)) die(&err);
+            for (int l = 0; l < 2; l++) {
+                int ch;
+                double yc[2], Jl[4];
+                lcem_loop_child_point(y[0], y[1], &ch, yc, Jl);
+                fe = 4 * fe + ch, y[0] = yc[0], y[1] = yc[1];
+                double Jn[4] = {Jl[0] * J[0] + Jl[1] * J[2], Jl[0] * J[1] + Jl[1] * J[3], Jl[2] * J[0] + Jl[3] * J[2],
+                                Jl[2] * J[1] + Jl[3] * J[3]};
+                memcpy(J, Jn, sizeof J);
+            }
+            if (lcem_loop_net_eval(n[2], x[2], fe, y[0], y[1], q, e1, e2, &err)) die(&err);
+            for (int c = 0; c < 3; c++) {
+                double G[2] = {J[0] * e1[0][c] + J[2] * e1[1][c], J[1] * e1[0][c] + J[3] * e1[1][c]};
+                double A0 = e2[0][c] * J[0] + e2[1][c] * J[2], A1 = e2[0][c] * J[1] + e2[1][c] * J[3];
+                double B0 = e2[1][c] * J[0] + e2[2][c] * J[2], B1 = e2[1][c] * J[1] + e2[2][c] * J[3];
+                double H[3] = {J[0] * A0 + J[2] * B0, J[0] * A1 + J[2] * B1, J[1] * A1 + J[3] * B1};
+                diff[0] = fmax(diff[0], fabs(q[c] - p[c])), scale[0] = fmax(scale[0], fabs(p[c]));
+                for (int k = 0; k < 2; k++)
+                    diff[1] = fmax(diff[1], fabs(G[k] - d1[k][c])), scale[1] = fmax(scale[1], fabs(d1[k][c]));
+                for (int k = 0; k < 3; k++)
+                    diff[2] = fmax(diff[2], fabs(H[k] - d2[k][c])), scale[2] = fmax(scale[2], fabs(d2[k][c]));
+            }
+        }
+    printf("| %s | %d | %d | %d | %.1e | %.1e | %.1e |\n", name, n[0]->nelem, n[0]->nev, n[2]->nelem,
+           diff[0] / scale[0], diff[1] / scale[1], diff[2] / scale[2]);
+    for (int l = 0; l < 3; l++) {
+        free(x[l]);
+        lcem_loop_net_destroy(&n[l]);
+    }
+    lcem_trimesh_destroy(&ph);
+}
+
+static void section_refinement(void)
+{
+    printf("A random control net (ghosts included, not from the ghost rules) refined twice; the limit surfaces "
+           "compared at 8 random points of every coarse element (position, first and second derivatives, each "
+           "relative to its largest value; derivatives through the child maps).\n\n");
+    printf("| mesh | elements | with an extraordinary vertex | after two refinements | position | 1st derivatives | "
+           "2nd derivatives |\n|---|---:|---:|---:|---:|---:|---:|\n");
+    lcem_meshgen_out g;
+    lcem_error err;
+    static const double outer[] = {0, 0, 2, 0, 2, 1, 1, 1.5, 0, 1};
+    static const double holes[] = {0.5, 0.4, 0.5, 0.7, 0.8, 0.7, 0.8, 0.4, 1.3, 0.3, 1.6, 0.3, 1.45, 0.6};
+    static const int hn[] = {4, 3};
+    for (int n = 3; n <= 8; n++) {
+        char name[64];
+        snprintf(name, sizeof name, "star of valence %d, 3 rings", n);
+        if (lcem_meshgen_star(n, 3, 0.25, &g, &err)) die(&err);
+        refine_case(name, &g, 1);
+        lcem_meshgen_free(&g);
+    }
+    if (lcem_meshgen_disc(1.0, 0.25, &g, &err)) die(&err);
+    refine_case("disc", &g, 1);
+    lcem_meshgen_free(&g);
+    if (lcem_meshgen_polygon(5, outer, 2, hn, holes, 0.2, &g, &err)) die(&err);
+    refine_case("pentagon with 2 holes", &g, 1);
+    lcem_meshgen_free(&g);
+    printf("\n");
+}
+
+/* ---- the generators ------------------------------------------------------------------------------- */
+
+static void mesh_row(const char *name, double h, lcem_meshgen_out *g)
+{
+    lcem_error err;
+    lcem_trimesh *m = NULL;
+    lcem_trimesh_opts o = {.planar = 1};
+    if (lcem_trimesh_create(g->nv, g->xyz, g->nt, g->tri, &o, &m, &err)) die(&err);
+    double amin = 180, emin = INFINITY, emax = 0;
+    for (int h2 = 0; h2 < 3 * m->nt; h2++) {
+        const double *a = m->xyz + 3 * m->tri[h2], *b = m->xyz + 3 * lcem_trimesh_he_to(m, h2);
+        const double *c = m->xyz + 3 * m->tri[h2 - h2 % 3 + (h2 % 3 + 2) % 3];
+        double ux = b[0] - a[0], uy = b[1] - a[1], wx = c[0] - a[0], wy = c[1] - a[1];
+        amin = fmin(amin, acos((ux * wx + uy * wy) / (hypot(ux, uy) * hypot(wx, wy))) * 180 / M_PI);
+        emin = fmin(emin, hypot(ux, uy)), emax = fmax(emax, hypot(ux, uy));
+    }
+    int ev = 0, nb = 0, nb3 = 0;
+    for (int v = 0; v < m->nv; v++) {
+        if (m->on_boundary[v]) nb++, nb3 += m->ntri_at[v] == 3;
+        else ev += m->valence[v] != 6;
+    }
+    printf("| %s | %g | %d | %d | %.1f | %.2f | %.2f | %d | %d of %d |\n", name, h, m->nv, m->nt, amin, emin / h,
+           emax / h, ev, nb3, nb);
+    lcem_trimesh_destroy(&m);
+}
+
+static void section_meshes(void)
+{
+    printf("| mesh | h | vertices | triangles | min angle (deg) | shortest edge / h | longest edge / h | interior "
+           "vertices of valence != 6 | boundary vertices with 3 triangles |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    static const double outer[] = {0, 0, 2, 0, 2, 1, 1, 1.5, 0, 1};
+    static const double holes[] = {0.5, 0.4, 0.5, 0.7, 0.8, 0.7, 0.8, 0.4, 1.3, 0.3, 1.6, 0.3, 1.45, 0.6};
+    static const int hn[] = {4, 3};
+    lcem_meshgen_out g;
+    lcem_error err;
+    for (int l = 0; l < 4; l++) {
+        double h = 0.2 / (1 << l);
+        if (lcem_meshgen_disc(1.0, h, &g, &err)) die(&err);
+        mesh_row("disc R = 1", h, &g);
+        lcem_meshgen_free(&g);
+    }
+    for (int l = 0; l < 4; l++) {
+        double h = 0.2 / (1 << l);
+        if (lcem_meshgen_annulus(0.4, 1.0, h, &g, &err)) die(&err);
+        mesh_row("annulus 0.4 < r < 1", h, &g);
+        lcem_meshgen_free(&g);
+    }
+    for (int l = 0; l < 4; l++) {
+        double h = 0.2 / (1 << l);
+        if (lcem_meshgen_polygon(5, outer, 2, hn, holes, h, &g, &err)) die(&err);
+        mesh_row("pentagon with 2 holes", h, &g);
+        lcem_meshgen_free(&g);
+    }
+    printf("\n");
+}
+
 int main(int argc, char **argv)
 {
     for (int a = 1; a < argc; a++) {
         if (!strcmp(argv[a], "quadrature")) section_quadrature();
         else if (!strcmp(argv[a], "convergence")) section_convergence(7);
         else if (!strcmp(argv[a], "boundary")) section_boundary();
+        else if (!strcmp(argv[a], "refinement")) section_refinement();
+        else if (!strcmp(argv[a], "meshes")) section_meshes();
         else {
-            fprintf(stderr, "bench_loop: unknown section '%s' (quadrature, convergence, boundary)\n", argv[a]);
+            fprintf(stderr, "bench_loop: unknown section '%s' (quadrature, convergence, boundary, refinement, meshes)\n",
+                    argv[a]);
             return 1;
         }
     }
