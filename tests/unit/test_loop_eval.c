@@ -281,6 +281,21 @@ static void pu_and_fd(const lcem_loop_patch *p, const double *c, unsigned *seed,
     }
 }
 
+/* partition of unity (value, derivatives), finite differences (1st, 2nd),
+ * continuity across edges (C0, C1, C2): the same tolerances everywhere */
+static void check_all(const char *name, const double res[4], const double mis[3])
+{
+    fprintf(stderr, "%s: PU %.1e/%.1e  FD %.1e/%.1e  C0 %.1e C1 %.1e C2 %.1e\n", name, res[0], res[1], res[2], res[3],
+            mis[0], mis[1], mis[2]);
+    CHECK_ABS(res[0], 0, 1e-14);
+    CHECK_ABS(res[1], 0, 1e-11);
+    CHECK_ABS(res[2], 0, 1e-7);
+    CHECK_ABS(res[3], 0, 1e-6);
+    CHECK_ABS(mis[0], 0, 1e-14);
+    CHECK_ABS(mis[1], 0, 1e-11);
+    CHECK_ABS(mis[2], 0, 1e-9);
+}
+
 static void test_star(int n)
 {
     lcem_meshgen_out g;
@@ -345,15 +360,9 @@ static void test_star(int n)
     }
     const double us[] = {0.7, 0.4, 0.1, 1e-2, 1e-4, 1e-6};
     all_edges(m, c, usable, us, 6, mis);
-    fprintf(stderr, "valence %2d: PU %.1e/%.1e  FD %.1e/%.1e  C0 %.1e C1 %.1e C2 %.1e\n", n, res[0], res[1], res[2],
-            res[3], mis[0], mis[1], mis[2]);
-    CHECK_ABS(res[0], 0, 1e-14);
-    CHECK_ABS(res[1], 0, 1e-11);
-    CHECK_ABS(res[2], 0, 1e-7);
-    CHECK_ABS(res[3], 0, 1e-6);
-    CHECK_ABS(mis[0], 0, 1e-14);
-    CHECK_ABS(mis[1], 0, 1e-11);
-    CHECK_ABS(mis[2], 0, 1e-9);
+    char name[32];
+    snprintf(name, sizeof name, "valence %2d", n);
+    check_all(name, res, mis);
     free(usable);
     free(c);
     lcem_trimesh_destroy(&m);
@@ -381,15 +390,7 @@ static void test_closed(const char *name, int nv, const double *x, int nt, const
     }
     const double us[] = {0.5, 0.2, 1e-3};
     all_edges(m, c, usable, us, 3, mis);
-    fprintf(stderr, "%s: PU %.1e/%.1e  FD %.1e/%.1e  C0 %.1e C1 %.1e C2 %.1e\n", name, res[0], res[1], res[2], res[3],
-            mis[0], mis[1], mis[2]);
-    CHECK_ABS(res[0], 0, 1e-14);
-    CHECK_ABS(res[1], 0, 1e-11);
-    CHECK_ABS(res[2], 0, 1e-7);
-    CHECK_ABS(res[3], 0, 1e-6);
-    CHECK_ABS(mis[0], 0, 1e-14);
-    CHECK_ABS(mis[1], 0, 1e-11);
-    CHECK_ABS(mis[2], 0, 1e-9);
+    check_all(name, res, mis);
     free(usable);
     free(c);
     lcem_trimesh_destroy(&m);

@@ -35,6 +35,19 @@ static double area(const lcem_trimesh *m)
     return a;
 }
 
+/* smallest angle (degrees) and longest edge */
+static void quality(const lcem_trimesh *m, double *amin, double *emax)
+{
+    *amin = 180, *emax = 0;
+    for (int h = 0; h < 3 * m->nt; h++) {
+        const double *a = m->xyz + 3 * m->tri[h], *b = m->xyz + 3 * lcem_trimesh_he_to(m, h);
+        const double *c = m->xyz + 3 * m->tri[h - h % 3 + (h % 3 + 2) % 3];
+        double ux = b[0] - a[0], uy = b[1] - a[1], wx = c[0] - a[0], wy = c[1] - a[1];
+        *amin = fmin(*amin, acos((ux * wx + uy * wy) / (hypot(ux, uy) * hypot(wx, wy))) * 180 / M_PI);
+        *emax = fmax(*emax, hypot(ux, uy));
+    }
+}
+
 static void test_star(void)
 {
     for (int n = 3; n <= 16; n++) {
@@ -79,16 +92,10 @@ static void test_disc(void)
         if (!m) continue;
         CHECK(m->nloops == 1 && m->ncomponents == 1);
         check_regular(m, 6);
-        double rmax = 0, amin = 180, emax = 0;
+        double rmax = 0, amin, emax;
         for (int v = 0; v < m->nv; v++)
             if (m->on_boundary[v]) rmax = fmax(rmax, fabs(hypot(m->xyz[3 * v], m->xyz[3 * v + 1]) - R));
-        for (int h2 = 0; h2 < 3 * m->nt; h2++) {
-            const double *a = m->xyz + 3 * m->tri[h2], *b = m->xyz + 3 * lcem_trimesh_he_to(m, h2);
-            const double *c = m->xyz + 3 * m->tri[h2 - h2 % 3 + (h2 % 3 + 2) % 3];
-            double ux = b[0] - a[0], uy = b[1] - a[1], wx = c[0] - a[0], wy = c[1] - a[1];
-            amin = fmin(amin, acos((ux * wx + uy * wy) / (hypot(ux, uy) * hypot(wx, wy))) * 180 / M_PI);
-            emax = fmax(emax, hypot(ux, uy));
-        }
+        quality(m, &amin, &emax);
         CHECK_ABS(rmax, 0, 1e-15);
         CHECK(emax <= 1.5 * h && amin >= 50);
         double e = fabs(area(m) - M_PI * R * R) / (M_PI * R * R);
@@ -149,15 +156,9 @@ static void test_polygon(void)
         if (!m) continue;
         CHECK(m->nloops == 3 && m->ncomponents == 1);
         CHECK_REL(area(m), exact, 1e-13); /* a polygonal domain is meshed exactly */
-        double amin = 180, emax = 0;
+        double amin, emax;
         int interior6 = 0, interior = 0;
-        for (int h2 = 0; h2 < 3 * m->nt; h2++) {
-            const double *a = m->xyz + 3 * m->tri[h2], *b = m->xyz + 3 * lcem_trimesh_he_to(m, h2);
-            const double *c = m->xyz + 3 * m->tri[h2 - h2 % 3 + (h2 % 3 + 2) % 3];
-            double ux = b[0] - a[0], uy = b[1] - a[1], wx = c[0] - a[0], wy = c[1] - a[1];
-            amin = fmin(amin, acos((ux * wx + uy * wy) / (hypot(ux, uy) * hypot(wx, wy))) * 180 / M_PI);
-            emax = fmax(emax, hypot(ux, uy));
-        }
+        quality(m, &amin, &emax);
         for (int v = 0; v < m->nv; v++)
             if (!m->on_boundary[v]) interior++, interior6 += m->valence[v] == 6;
         fprintf(stderr, "polygon h = %g: %d triangles, min angle %.1f deg, longest edge %.2f h, %d of %d interior vertices regular\n",

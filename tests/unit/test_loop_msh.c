@@ -210,6 +210,8 @@ static void test_bad(void)
     BAD("ds.msh", "4.1 0 8", "4.1 0 4", "ds.msh:2: data-size 4", NULL);
     BAD("notmsh.msh", "$MeshFormat", "$Mesh", "notmsh.msh:1: not a gmsh mesh", "'$Mesh'");
     BAD("num.msh", "1 1 0\n0 1 0\n", "1 1 0\n0 1x 0\n", "num.msh:32: expected a node coordinate", "'1x'");
+    BAD("hex.msh", "1 1 0\n0 1 0\n", "1 1 0\n0x1 1 0\n", "hex.msh:32: expected a node coordinate", "'0x1'");
+    BAD("nan.msh", "1 1 0\n0 1 0\n", "1 1 0\nnan 1 0\n", "nan.msh:32: expected a node coordinate", "'nan'");
     BAD("tag.msh", "22 2 3 9\n", "22 2 3 99\n", "tag.msh:49: element 22 refers to node 99", NULL);
     BAD("quad.msh", "2 1 2 4\n21 1 2 9\n22 2 3 9\n23 3 4 9\n24 4 1 9\n", "2 1 3 1\n21 1 2 3 4\n",
         "quad.msh:48: element 21 has type 3 (quadrangle)", "-order 1");
@@ -247,7 +249,7 @@ int main(void)
     test_bad();
     /* clean up the files written */
     const char *names[] = {"square.msh", "cw.msh", "bin.msh", "bintrunc.msh", "empty.msh", "v22.msh", "v40.msh",
-                           "ft.msh", "ds.msh", "notmsh.msh", "num.msh", "tag.msh", "quad.msh", "trunc.msh",
+                           "ft.msh", "ds.msh", "notmsh.msh", "num.msh", "hex.msh", "nan.msh", "tag.msh", "quad.msh", "trunc.msh",
                            "count.msh", "nodecount.msh", "dup.msh", "line.msh", "quote.msh", "end.msh", "vol.msh",
                            "zero.msh", "skip.msh", "nonmanifold.msh", "inverted.msh", "notri.msh"};
     for (size_t k = 0; k < sizeof names / sizeof *names; k++) {

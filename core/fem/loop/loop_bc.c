@@ -7,6 +7,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "grow.h"
+
 /* roles of control points in the fit */
 enum { R_FREE = 0, R_FIXED = 1, R_TIED = 2 };
 
@@ -132,11 +134,11 @@ typedef struct fit {
     signed char *ekind;   /* 3 nelem: LCEM_LOOP_EDGE_* of element half-edges */
     int *etag;
     /* rows: samples of the trace (and slope) */
-    int nrow, nent, cap_start, cap_rhs, cap_w, cap_leak, cap_id, cap_val;
+    int nrow, nent;
+    long cap_start, cap_rhs, cap_w, cap_leak, cap_id, cap_val, cap_slope;
     int *rstart, *rid;    /* row r: unknowns rid[rstart[r] .. rstart[r+1]) */
     double *rval, *rrhs, *rw, *rleak;
     signed char *rslope;  /* 1 for a slope row */
-    int cap_slope;
     double *u0;           /* 3 n prior */
 } fit;
 
@@ -238,18 +240,6 @@ static void number(fit *f)
 
 /* ---- rows: one per sample of the trace or the slope ------------------------------------- */
 
-static int grow(void **p, int *cap, int need, size_t sz)
-{
-    if (need <= *cap) return 0;
-    int c = *cap ? *cap : 256;
-    while (c < need) c *= 2;
-    void *q = realloc(*p, sz * (size_t)c);
-    if (!q) return -1;
-    *p = q;
-    *cap = c;
-    return 0;
-}
-
 /* Add the row sum_k B[k] x_{ctrl_k} = target (weight w) in the unknowns;
  * free points go to the right-hand side with their current values. */
 static int add_row(fit *f, const int *ctrl, int K, const double *B, const double target[3], double w, int slope,
@@ -288,13 +278,13 @@ static int add_row(fit *f, const int *ctrl, int K, const double *B, const double
         leak += fabs(fw[q]);
         for (int d = 0; d < 3; d++) rhs[d] -= fw[q] * x[3 * fv[q] + d];
     }
-    if (grow((void **)&f->rstart, &f->cap_start, f->nrow + 2, sizeof(int)) ||
-        grow((void **)&f->rrhs, &f->cap_rhs, 3 * (f->nrow + 1), sizeof(double)) ||
-        grow((void **)&f->rw, &f->cap_w, f->nrow + 1, sizeof(double)) ||
-        grow((void **)&f->rleak, &f->cap_leak, f->nrow + 1, sizeof(double)) ||
-        grow((void **)&f->rid, &f->cap_id, f->nent + n, sizeof(int)) ||
-        grow((void **)&f->rval, &f->cap_val, f->nent + n, sizeof(double)) ||
-        grow((void **)&f->rslope, &f->cap_slope, f->nrow + 1, 1))
+    if (lcem_loop_grow((void **)&f->rstart, &f->cap_start, f->nrow + 2, sizeof(int)) ||
+        lcem_loop_grow((void **)&f->rrhs, &f->cap_rhs, 3 * (f->nrow + 1), sizeof(double)) ||
+        lcem_loop_grow((void **)&f->rw, &f->cap_w, f->nrow + 1, sizeof(double)) ||
+        lcem_loop_grow((void **)&f->rleak, &f->cap_leak, f->nrow + 1, sizeof(double)) ||
+        lcem_loop_grow((void **)&f->rid, &f->cap_id, f->nent + n, sizeof(int)) ||
+        lcem_loop_grow((void **)&f->rval, &f->cap_val, f->nent + n, sizeof(double)) ||
+        lcem_loop_grow((void **)&f->rslope, &f->cap_slope, f->nrow + 1, 1))
         return -1;
     if (f->nrow == 0) f->rstart[0] = 0;
     memcpy(f->rid + f->nent, ids, sizeof(int) * (size_t)n);

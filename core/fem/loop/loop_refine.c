@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "grow.h"
 #include "loop.h"
 
 void lcem_loop_prolong_free(lcem_loop_prolong *P)
@@ -31,22 +32,16 @@ void lcem_loop_prolong_apply(const lcem_loop_prolong *P, const double *x, double
 
 typedef struct rows {
     lcem_loop_prolong *P;
-    int cap;
+    long capc, capv;
 } rows;
 
 static int push(rows *r, int col, double val)
 {
     lcem_loop_prolong *P = r->P;
     int n = P->rowptr[P->nrow + 1]; /* end of the row being written */
-    if (n >= r->cap) {
-        int cap = 2 * r->cap + 64;
-        int *c = realloc(P->col, sizeof(int) * (size_t)cap);
-        if (c) P->col = c;
-        double *v = realloc(P->val, sizeof(double) * (size_t)cap);
-        if (v) P->val = v;
-        if (!c || !v) return -1;
-        r->cap = cap;
-    }
+    if (lcem_loop_grow((void **)&P->col, &r->capc, n + 1L, sizeof(int)) ||
+        lcem_loop_grow((void **)&P->val, &r->capv, n + 1L, sizeof(double)))
+        return -1;
     P->col[n] = col;
     P->val[n] = val;
     P->rowptr[P->nrow + 1] = n + 1;
@@ -233,7 +228,7 @@ int lcem_loop_net_refine(const lcem_loop_net *c, lcem_loop_net **fine, lcem_loop
         int nf = (*fine)->nphys + (*fine)->nghost;
         P->ncol = c->nphys + c->nghost;
         P->rowptr = calloc((size_t)nf + 2, sizeof(int)); /* one spare: end_row opens the next row */
-        rows r = {.P = P, .cap = 0};
+        rows r = {.P = P};
         if (!P->rowptr) rc = lcem_error_set(err, LCEM_ERR_NOMEM, "loop refine: out of memory");
         if (!rc) rc = build_rows(c, *fine, eid, ne, &r, err);
         if (!rc && P->nrow != nf)

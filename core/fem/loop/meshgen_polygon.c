@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "grow.h"
 #include "meshgen.h"
 #include "trimesh.h"
 
@@ -294,32 +295,22 @@ static int check_nesting(const poly *P, lcem_error *err)
 }
 
 typedef struct pts {
-    int n, cap;
-    double *x;
+    int n, ns;
+    double *x;  /* 2 per point */
     int *seg;   /* boundary segments, 2 per segment (indices into x) */
-    int ns, caps;
+    long cap, caps;
 } pts;
 
 static int push_pt(pts *q, double x, double y)
 {
-    if (q->n >= q->cap) {
-        int c = q->cap ? 2 * q->cap : 1024;
-        double *nx = realloc(q->x, sizeof(double) * 2 * (size_t)c);
-        if (!nx) return -1;
-        q->x = nx, q->cap = c;
-    }
+    if (lcem_loop_grow((void **)&q->x, &q->cap, 2L * (q->n + 1), sizeof(double))) return -1;
     q->x[2 * q->n] = x, q->x[2 * q->n + 1] = y;
     return q->n++;
 }
 
 static int push_seg(pts *q, int a, int b)
 {
-    if (q->ns >= q->caps) {
-        int c = q->caps ? 2 * q->caps : 1024;
-        int *ns = realloc(q->seg, sizeof(int) * 2 * (size_t)c);
-        if (!ns) return -1;
-        q->seg = ns, q->caps = c;
-    }
+    if (lcem_loop_grow((void **)&q->seg, &q->caps, 2L * (q->ns + 1), sizeof(int))) return -1;
     q->seg[2 * q->ns] = a, q->seg[2 * q->ns + 1] = b;
     q->ns++;
     return 0;

@@ -10,6 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "grow.h"
+
 #define MSH_MAX_BYTES 2000000000L
 #define MSH_MAX_COUNT 100000000L
 
@@ -125,6 +127,9 @@ static int get_double(rd *r, double *v, const char *what)
     } else {
         char tok[128];
         if (!token(r, tok, sizeof tok)) return fail(r, "unexpected end of file, expected %s", what);
+        /* decimal notation only: strtod would also take hexadecimal, "inf" and "nan" */
+        if (strspn(tok, "0123456789+-.eE") != strlen(tok))
+            return fail(r, "expected %s (a number), found '%s'", what, tok);
         char *end;
         errno = 0;
         *v = strtod(tok, &end);
@@ -322,18 +327,6 @@ typedef struct elems {
     int *pent;
 } elems;
 
-static int grow(void **p, long *cap, long need, size_t sz)
-{
-    if (need <= *cap) return 0;
-    long c = *cap ? *cap : 64;
-    while (c < need) c *= 2;
-    void *q = realloc(*p, sz * (size_t)c);
-    if (!q) return -1;
-    *p = q;
-    *cap = c;
-    return 0;
-}
-
 typedef struct ecap {
     long t, tt, tl, te, l, lt, ll, le, p, pe;
 } ecap;
@@ -342,28 +335,28 @@ static int store(rd *r, elems *el, ecap *cap, int type, int etag, long tag, cons
 {
     int oom = 0;
     if (type == 2) {
-        oom |= grow((void **)&el->tri, &cap->t, 3 * (el->nt + 1), sizeof(long));
-        oom |= grow((void **)&el->ttag, &cap->tt, el->nt + 1, sizeof(long));
-        oom |= grow((void **)&el->tline, &cap->tl, el->nt + 1, sizeof(int));
-        oom |= grow((void **)&el->tent, &cap->te, el->nt + 1, sizeof(int));
+        oom |= lcem_loop_grow((void **)&el->tri, &cap->t, 3 * (el->nt + 1), sizeof(long));
+        oom |= lcem_loop_grow((void **)&el->ttag, &cap->tt, el->nt + 1, sizeof(long));
+        oom |= lcem_loop_grow((void **)&el->tline, &cap->tl, el->nt + 1, sizeof(int));
+        oom |= lcem_loop_grow((void **)&el->tent, &cap->te, el->nt + 1, sizeof(int));
         if (!oom) {
             memcpy(el->tri + 3 * el->nt, nds, 3 * sizeof(long));
             el->ttag[el->nt] = tag, el->tline[el->nt] = line, el->tent[el->nt] = etag;
             el->nt++;
         }
     } else if (type == 1) {
-        oom |= grow((void **)&el->lin, &cap->l, 2 * (el->nl + 1), sizeof(long));
-        oom |= grow((void **)&el->ltag, &cap->lt, el->nl + 1, sizeof(long));
-        oom |= grow((void **)&el->lline, &cap->ll, el->nl + 1, sizeof(int));
-        oom |= grow((void **)&el->lent, &cap->le, el->nl + 1, sizeof(int));
+        oom |= lcem_loop_grow((void **)&el->lin, &cap->l, 2 * (el->nl + 1), sizeof(long));
+        oom |= lcem_loop_grow((void **)&el->ltag, &cap->lt, el->nl + 1, sizeof(long));
+        oom |= lcem_loop_grow((void **)&el->lline, &cap->ll, el->nl + 1, sizeof(int));
+        oom |= lcem_loop_grow((void **)&el->lent, &cap->le, el->nl + 1, sizeof(int));
         if (!oom) {
             memcpy(el->lin + 2 * el->nl, nds, 2 * sizeof(long));
             el->ltag[el->nl] = tag, el->lline[el->nl] = line, el->lent[el->nl] = etag;
             el->nl++;
         }
     } else {
-        oom |= grow((void **)&el->pt, &cap->p, el->np + 1, sizeof(long));
-        oom |= grow((void **)&el->pent, &cap->pe, el->np + 1, sizeof(int));
+        oom |= lcem_loop_grow((void **)&el->pt, &cap->p, el->np + 1, sizeof(long));
+        oom |= lcem_loop_grow((void **)&el->pent, &cap->pe, el->np + 1, sizeof(int));
         if (!oom) {
             el->pt[el->np] = nds[0], el->pent[el->np] = etag;
             el->np++;
@@ -580,9 +573,9 @@ static int sections(rd *r, lcem_msh *m, nodes *nd, elems *el)
     for (;;) {
         r->binary = 0;
         if (!token(r, tok, sizeof tok)) break;
-        if (tok[0] != '$') return fail(r, "expected a section ($Name), found '%s'", tok);
         if (!have_format && strcmp(tok, "$MeshFormat"))
             return fail(r, "not a gmsh mesh: the file must start with $MeshFormat, found '%s'", tok);
+        if (tok[0] != '$') return fail(r, "expected a section ($Name), found '%s'", tok);
         /* a binary section's data start after its header line */
         int bin = m->binary && (!strcmp(tok, "$Entities") || !strcmp(tok, "$Nodes") || !strcmp(tok, "$Elements"));
         if (bin) {
