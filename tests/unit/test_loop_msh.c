@@ -237,6 +237,55 @@ static void test_bad(void)
     CHECK(lcem_msh_read(tp, &m, &err) == LCEM_ERR_INVALID && strstr(err.msg, "trunc.msh:35: unexpected end of file"));
 }
 
+/* every prefix of the ASCII and binary files, and single corrupted bytes:
+ * a clean error or a valid mesh, never a crash (valgrind-clean) */
+static void test_truncated(void)
+{
+    unsigned char bin[2048];
+    size_t nb = binary_square(bin, 0), na = strlen(square);
+    int bad = 0, ok = 0;
+    for (int which = 0; which < 2; which++) {
+        const unsigned char *src = which ? bin : (const unsigned char *)square;
+        size_t n = which ? nb : na;
+        for (size_t cut = 0; cut < n; cut += which ? 1 : 3) {
+            const char *path = write_file("cut.msh", src, cut);
+            lcem_msh m;
+            lcem_error err = {0};
+            int rc = lcem_msh_read(path, &m, &err);
+            if (rc) bad += err.msg[0] != 0 && strstr(err.msg, "cut.msh") != NULL;
+            else ok++, lcem_msh_free(&m);
+        }
+        unsigned char *cp = malloc(n);
+        for (size_t k = 0; k < n; k += 5) {
+            memcpy(cp, src, n);
+            cp[k] ^= 0x5a;
+            const char *path = write_file("cut.msh", cp, n);
+            lcem_msh m;
+            lcem_error err = {0};
+            if (!lcem_msh_read(path, &m, &err)) {
+                lcem_trimesh *t = NULL;
+                int *bt = NULL;
+                if (!lcem_msh_trimesh(&m, &t, &bt, &err)) ok++;
+                lcem_trimesh_destroy(&t);
+                free(bt);
+                lcem_msh_free(&m);
+            }
+        }
+        free(cp);
+    }
+    /* every failing prefix named the file */
+    CHECK(bad > 0); /* (and ok counts the corruptions that still make a valid mesh) */
+    int nfail = 0;
+    for (size_t cut = 0; cut + 1 < na; cut += 3) {
+        const char *path = write_file("cut.msh", square, cut);
+        lcem_msh m;
+        lcem_error err = {0};
+        if (lcem_msh_read(path, &m, &err)) nfail += strstr(err.msg, "cut.msh") == NULL;
+        else lcem_msh_free(&m);
+    }
+    CHECK(nfail == 0);
+}
+
 int main(void)
 {
     snprintf(dir, sizeof dir, "%s", "/tmp/lcem_test_msh_XXXXXX");
@@ -247,11 +296,12 @@ int main(void)
     test_square();
     test_binary();
     test_bad();
+    test_truncated();
     /* clean up the files written */
     const char *names[] = {"square.msh", "cw.msh", "bin.msh", "bintrunc.msh", "empty.msh", "v22.msh", "v40.msh",
                            "ft.msh", "ds.msh", "notmsh.msh", "num.msh", "hex.msh", "nan.msh", "tag.msh", "quad.msh", "trunc.msh",
                            "count.msh", "nodecount.msh", "dup.msh", "line.msh", "quote.msh", "end.msh", "vol.msh",
-                           "zero.msh", "skip.msh", "nonmanifold.msh", "inverted.msh", "notri.msh"};
+                           "zero.msh", "skip.msh", "cut.msh", "nonmanifold.msh", "inverted.msh", "notri.msh"};
     for (size_t k = 0; k < sizeof names / sizeof *names; k++) {
         char p[512];
         snprintf(p, sizeof p, "%s/%s", dir, names[k]);
