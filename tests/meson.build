@@ -18,6 +18,30 @@ foreach name, src : unit_tests
   test('unit/' + name, exe, suite: 'unit', timeout: 300)
 endforeach
 
+# ---- Loop subdivision elements on unstructured meshes (core/fem/loop)
+loop_unit_tests = {
+  'loop_trimesh': files('unit/test_loop_trimesh.c'),
+  'loop_eval': files('unit/test_loop_eval.c'),
+  'loop_meshgen': files('unit/test_loop_meshgen.c'),
+  'loop_refine': files('unit/test_loop_refine.c'),
+  'loop_msh': files('unit/test_loop_msh.c'),
+  'loop_tables': files('unit/test_loop_tables.c'),
+  'loop_bc': files('unit/test_loop_bc.c'),
+  'loop_convergence': files('unit/test_loop_convergence.c'),
+}
+foreach name, src : loop_unit_tests
+  test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,
+    dependencies: [lcem_core_dep]), suite: 'unit', timeout: 300)
+endforeach
+# the measurements of docs/loop.md (tools/make_docs_loop.sh)
+bench_loop = executable('bench_loop', files('bench/bench_loop.c'), dependencies: [lcem_core_dep])
+# meshes from the installed gmsh, if any (the test exits 77 = skipped without it)
+gmsh_prog = find_program('gmsh', required: false)
+test('unit/loop_gmsh', executable('test_loop_gmsh', files('unit/test_loop_gmsh.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep]),
+  args: [gmsh_prog.found() ? gmsh_prog.full_path() : '', meson.current_source_dir() / 'inputs' / 'msh'],
+  suite: 'unit', timeout: 300)
+
 test('unit/json', executable('test_json', files('unit/test_json.c'), include_directories: test_inc,
   dependencies: [lcem_core_dep]), suite: 'unit')
 
