@@ -9,6 +9,7 @@ core_src = files(
   'solve/solve_opts.c', 'solve/check.c', 'solve/stability.c',
   'io/outfile.c', 'io/vtu.c', 'io/csvout.c', 'io/json.c', 'io/record.c',
   'param/schema.c', 'plugin/plugin_loader.c')
+subdir('fem/loop')  # adds the Loop discretisation's sources to core_src
 
 core_args = [
   '-DLCEM_BUILD_ROOT="' + meson.project_build_root() + '"',
