@@ -24,8 +24,8 @@ bad=0
 files=0
 for dir in "${!allow[@]}"; do
   [ -d "$dir" ] || { echo "core/$dir: missing (the layer list in tests/layers/check.sh is stale)"; bad=1; continue; }
-  for f in "$dir"/*.[ch]; do
-    [ -e "$f" ] || continue
+  # a subfolder belongs to its folder's layer (fem/loop is fem)
+  while IFS= read -r f; do
     files=$((files + 1))
     # private includes: "folder/name.h" ("lcem/..." is the public API, open to all)
     while IFS=: read -r line inc; do
@@ -48,7 +48,7 @@ for dir in "${!allow[@]}"; do
            echo "core/$f:$line: writes to the terminal: only cli/ does (report through an event or an error)"; done |
            grep . && bad=1 ;;
     esac
-  done
+  done < <(find "$dir" -name '*.[ch]' | sort)
 done
 for d in */; do
   d=${d%/}
