@@ -19,6 +19,15 @@ nlopt_dep = dependency('nlopt', required: get_option('nlopt'))
 ipopt_dep = dependency('ipopt', required: get_option('ipopt'))
 cholmod_dep = cc.find_library('cholmod', required: get_option('cholmod'),
   has_headers: ['suitesparse/cholmod.h'])
+# PETSc's headers include mpi.h, which Debian's petsc.pc does not point to:
+# the MPI dependency is part of the PETSc backend's (petsc-dev pulls in
+# Open MPI).  Both or neither.
+petsc_dep = dependency('petsc', required: get_option('petsc'))
+petsc_mpi_dep = dependency('', required: false)
+if petsc_dep.found()
+  petsc_mpi_dep = dependency('mpi', language: 'c', required: get_option('petsc'))
+endif
+petsc_found = petsc_dep.found() and petsc_mpi_dep.found()
 
 prefix = get_option('prefix')
 plugin_install_dir = get_option('libdir') / 'lcem' / 'plugins'
@@ -34,6 +43,9 @@ if not ipopt_dep.found()
 endif
 if not cholmod_dep.found()
   not_built += 'newton (libsuitesparse-dev: CHOLMOD not found)'
+endif
+if not petsc_found
+  not_built += 'petsc (petsc-dev: PETSc or its MPI not found)'
 endif
 
 public_inc = include_directories('core/include')

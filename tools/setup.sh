@@ -6,7 +6,7 @@ cd "$(dirname "$0")/.."
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
 pkgs="build-essential meson ninja-build pkg-config liblua5.4-dev lua5.4 libnlopt-dev
-      coinor-libipopt-dev libsuitesparse-dev libopenblas-dev gnuplot-nox"
+      coinor-libipopt-dev libsuitesparse-dev libopenblas-dev petsc-dev gnuplot-nox"
 missing=""
 for p in $pkgs; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

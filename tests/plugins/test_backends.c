@@ -345,6 +345,16 @@ static const variant variants[] = {
     {"newton", "ordering=amd", {"ordering=amd", NULL}},
     {"newton", "ordering=metis", {"ordering=metis", NULL}},
     {"newton", "supernodal=false", {"supernodal=false", NULL}},
+    {"petsc", "method=bnls", {"method=bnls", NULL}},
+    {"petsc", "method=bqnls", {"method=bqnls", NULL}},
+    {"petsc", "method=lmvm", {"method=lmvm", NULL}},
+    {"petsc", "pc=icc", {"pc=icc", NULL}},
+    {"petsc", "pc=cholesky", {"pc=cholesky", NULL}},
+    {"petsc", "pc=cholesky factor=petsc", {"pc=cholesky", "factor=petsc", NULL}},
+    {"petsc", "pc=jacobi", {"pc=jacobi", NULL}},
+    {"petsc", "pc=none", {"pc=none", NULL}},
+    {"petsc", "pc_operator=exact", {"pc_operator=exact", NULL}},
+    {"petsc", "bnls pc_operator=exact", {"method=bnls", "pc_operator=exact", NULL}},
 };
 
 int main(int argc, char **argv)

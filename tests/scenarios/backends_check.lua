@@ -12,7 +12,7 @@ the value that failed.
 
 local M = {}
 
-M.ALL = { "newton", "plbfgs", "ipopt", "lbfgs", "fire", "dynrelax" }
+M.ALL = { "newton", "plbfgs", "petsc", "ipopt", "lbfgs", "fire", "dynrelax" }
 
 local function fail(fmt, ...) error(("backends: " .. fmt):format(...), 0) end
 M.fail = fail
