@@ -65,8 +65,11 @@ if import('fs').exists('plugins/test_backends.c')
   test_backends = executable('test_backends', files('plugins/test_backends.c'),
     include_directories: [test_inc, public_inc, util_inc], dependencies: [m_dep, dl_dep])
   foreach name, mod : solver_plugins
+    # petsc: what MPI_Init keeps until exit is not a leak of ours (the file says why)
+    lsan = name == 'petsc' ? {'LSAN_OPTIONS': 'fast_unwind_on_malloc=0:suppressions='
+      + meson.current_source_dir() / 'plugins' / 'lsan_mpi_init.supp'} : {}
     test('plugins/backend-' + name, test_backends, args: [mod.full_path()], depends: mod,
-      suite: 'plugins', timeout: 300)
+      env: lsan, suite: 'plugins', timeout: 300)
   endforeach
 endif
 
