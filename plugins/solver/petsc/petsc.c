@@ -71,26 +71,29 @@
 
 _Static_assert(sizeof(PetscScalar) == sizeof(double), "lcem needs PETSc with real double scalars");
 
-enum { P_METHOD, P_PC, P_PC_OPERATOR, P_FACTOR, P_KSP_RTOL, P_KSP_MAX_IT, P_MEMORY, P_COUNT };
+enum { P_METHOD, P_PC, P_PC_OPERATOR, P_FACTOR, P_GAMG_THRESHOLD, P_KSP_RTOL, P_KSP_MAX_IT, P_MEMORY, P_COUNT };
 enum { M_BNTR, M_BNLS, M_BQNLS, M_LMVM };
-enum { PC_GAMG, PC_ICC, PC_CHOLESKY, PC_JACOBI, PC_NONE_ };
+enum { PC_GAMG, PC_HYPRE, PC_ICC, PC_CHOLESKY, PC_JACOBI, PC_NONE_ };
 enum { OP_PSD, OP_EXACT };
 enum { F_AUTO, F_PETSC, F_CHOLMOD, F_MUMPS };
 
 static const char *const method_name[] = {[M_BNTR] = TAOBNTR, [M_BNLS] = TAOBNLS, [M_BQNLS] = TAOBQNLS,
                                           [M_LMVM] = TAOLMVM};
-static const char *const pc_name[] = {[PC_GAMG] = "gamg", [PC_ICC] = "icc", [PC_CHOLESKY] = "cholesky",
-                                      [PC_JACOBI] = "jacobi", [PC_NONE_] = "none"};
+static const char *const pc_name[] = {[PC_GAMG] = "gamg", [PC_HYPRE] = "hypre", [PC_ICC] = "icc",
+                                      [PC_CHOLESKY] = "cholesky", [PC_JACOBI] = "jacobi", [PC_NONE_] = "none"};
 
 static const lcem_param_spec pt_params[P_COUNT] = {
     [P_METHOD] = {"method", LCEM_PARAM_ENUM, "1", M_BNTR, 0, 0, "bntr|bnls|bqnls|lmvm", {0, 0}, 0,
                   "TAO method: bntr (Newton trust region, Steihaug-Toint CG on the exact Hessian), bnls "
                   "(Newton line search), bqnls (L-BFGS quasi-Newton, line search), lmvm (TAO's "
-                  "unconstrained limited-memory variable metric); pc applies to bntr and bnls"},
-    [P_PC] = {"pc", LCEM_PARAM_ENUM, "1", PC_GAMG, 0, 0, "gamg|icc|cholesky|jacobi|none", {0, 0}, 0,
-              "PETSc preconditioner of the Newton CG: gamg (smoothed-aggregation algebraic multigrid, "
-              "interpolation kept across Newton steps), icc (incomplete Cholesky, level 0, positive "
-              "definite shift), cholesky (a complete sparse factor, see factor), jacobi, none"},
+                  "unconstrained limited-memory variable metric); pc applies to bntr, bnls and, as the initial "
+                  "inverse Hessian, bqnls"},
+    [P_PC] = {"pc", LCEM_PARAM_ENUM, "1", PC_CHOLESKY, 0, 0, "gamg|hypre|icc|cholesky|jacobi|none", {0, 0}, 0,
+              "PETSc preconditioner of the Newton CG (bqnls: its initial inverse Hessian): gamg "
+              "(smoothed-aggregation algebraic multigrid, see gamg_threshold; interpolation kept across "
+              "Newton steps), hypre (BoomerAMG through PETSc), icc (incomplete Cholesky, level 0, positive "
+              "definite shift), cholesky (a complete sparse factor, see factor; the default: the fastest of "
+              "these on the Down-Up sheet at 100 x 40 and 200 x 80), jacobi, none"},
     [P_PC_OPERATOR] = {"pc_operator", LCEM_PARAM_ENUM, "1", OP_PSD, 0, 0, "psd|exact", {0, 0}, 0,
                        "matrix the preconditioner is built from: psd (the Hessian with every point "
                        "kernel projected onto its positive semidefinite part: a definite "
@@ -99,6 +102,10 @@ static const lcem_param_spec pt_params[P_COUNT] = {
     [P_FACTOR] = {"factor", LCEM_PARAM_ENUM, "1", F_AUTO, 0, 0, "auto|petsc|cholmod|mumps", {0, 0}, 0,
                   "package of pc = cholesky: PETSc's own, CHOLMOD or MUMPS through PETSc; auto takes "
                   "the first of cholmod, mumps, petsc that this PETSc provides"},
+    [P_GAMG_THRESHOLD] = {"gamg_threshold", LCEM_PARAM_REAL, "1", 0.1, 0.0, 1.0, NULL, {0, 0}, LCEM_PARAM_MAX_OPEN,
+                          "pc = gamg: couplings weaker than this (relative, PCGAMGSetThreshold) are dropped from "
+                          "the aggregation graph (PETSc's default 0 keeps all: 4181 CG iterations against 942 "
+                          "with 0.1 on the 50 x 20 Down-Up sheet)"},
     [P_KSP_RTOL] = {"ksp_rtol", LCEM_PARAM_REAL, "1", 1e-5, 0.0, 1.0, NULL, {0, 0},
                     LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN,
                     "relative residual at which the Newton CG stops (KSPSetTolerances rtol)"},
@@ -111,7 +118,7 @@ static const lcem_param_spec pt_params[P_COUNT] = {
 
 typedef struct pt_opts {
     int method, pc, pc_operator, factor, ksp_max_it, memory;
-    double ksp_rtol;
+    double gamg_threshold, ksp_rtol;
 } pt_opts;
 
 static int pt_create(void **state, const lcem_param_value *v, lcem_error *err)
@@ -122,6 +129,7 @@ static int pt_create(void **state, const lcem_param_value *v, lcem_error *err)
                    .pc = (int)v[P_PC].i,
                    .pc_operator = (int)v[P_PC_OPERATOR].i,
                    .factor = (int)v[P_FACTOR].i,
+                   .gamg_threshold = v[P_GAMG_THRESHOLD].r,
                    .ksp_rtol = v[P_KSP_RTOL].r,
                    .ksp_max_it = (int)v[P_KSP_MAX_IT].i,
                    .memory = (int)v[P_MEMORY].i};
@@ -170,7 +178,11 @@ static int pt_petsc_error(lcem_error *err, PetscErrorCode ierr, const char *what
     const char *text = NULL;
     char *specific = NULL;
     PetscErrorMessage((int)ierr, &text, &specific);
-    int code = ierr == PETSC_ERR_MEM ? LCEM_ERR_NOMEM : LCEM_FAIL_BACKEND;
+    /* a factorisation that meets a zero or negative pivot (CHOLMOD on an
+     * indefinite operator) is linear algebra, the rest PETSc's */
+    int code = ierr == PETSC_ERR_MEM ? LCEM_ERR_NOMEM
+               : ierr == PETSC_ERR_MAT_CH_ZRPVT || ierr == PETSC_ERR_MAT_LU_ZRPVT ? LCEM_FAIL_LINALG
+                                                                                  : LCEM_FAIL_BACKEND;
     return lcem_error_set(err, code, "petsc: %s failed: PETSc error %d (%s)%s%.120s", what, (int)ierr,
                           text ? text : "unknown", specific && specific[0] ? ": " : "", specific ? specific : "");
 }
@@ -271,6 +283,7 @@ typedef struct pt_run {
     double *hval;
     PetscScalar *aval, *pval;
     Mat H, P;
+    PC j0;                /* bqnls: the initial inverse Hessian */
 } pt_run;
 
 /* The host's energy (and gradient) at x into the cache: a cache hit if x is
@@ -361,9 +374,12 @@ static int pt_fill(pt_run *r, const double *x, unsigned flags, Mat M)
     PetscScalar *dst;
     /* Get/Restore of the matrix's own array: the values change in place and
      * the matrix state increases, so the PC is set up again numerically */
-    if (MatSeqAIJGetArray(M, &dst)) return r->host_rc = LCEM_FAIL_BACKEND;
-    for (int64_t q = 0; q < r->pat.nnz; q++) dst[q] = r->sf * r->hval[r->pat.src[q]];
-    if (MatSeqAIJRestoreArray(M, &dst)) return r->host_rc = LCEM_FAIL_BACKEND;
+    PetscErrorCode ierr = MatSeqAIJGetArray(M, &dst);
+    if (!ierr) {
+        for (int64_t q = 0; q < r->pat.nnz; q++) dst[q] = r->sf * r->hval[r->pat.src[q]];
+        ierr = MatSeqAIJRestoreArray(M, &dst);
+    }
+    if (ierr) return r->host_rc = pt_petsc_error(r->err, ierr, "the Hessian update");
     return 0;
 }
 
@@ -441,20 +457,26 @@ static PetscErrorCode pt_factor_type(const pt_opts *o, Mat P, MatSolverType *typ
     return 0;
 }
 
-/* KSP tolerances and the preconditioner of the Newton methods. */
-static PetscErrorCode pt_setup_pc(Tao tao, const pt_opts *o, Mat P, const char **factor, int *unavailable)
+/* The type of pc (operators already set or set later). */
+static PetscErrorCode pt_pc_type(PC pc, const pt_opts *o, Mat P, const char **factor, int *unavailable)
 {
-    KSP ksp;
-    PC pc;
-    PetscCall(TaoGetKSP(tao, &ksp));
-    PetscCall(KSPSetTolerances(ksp, o->ksp_rtol, PETSC_DEFAULT, PETSC_DEFAULT, o->ksp_max_it));
-    PetscCall(KSPGetPC(ksp, &pc));
     switch (o->pc) {
     case PC_GAMG:
         PetscCall(PCSetType(pc, PCGAMG));
         /* the pattern never changes: keep the aggregates and the prolongator,
          * redo only the Galerkin products after each new Hessian */
         PetscCall(PCGAMGSetReuseInterpolation(pc, PETSC_TRUE));
+        PetscReal th = o->gamg_threshold;
+        PetscCall(PCGAMGSetThreshold(pc, &th, 1));
+        break;
+    case PC_HYPRE:
+#ifdef PETSC_HAVE_HYPRE
+        PetscCall(PCSetType(pc, PCHYPRE));
+        PetscCall(PCHYPRESetType(pc, "boomeramg"));
+#else
+        *factor = "hypre";
+        *unavailable = 1;
+#endif
         break;
     case PC_ICC:
         PetscCall(PCSetType(pc, PCICC));
@@ -481,6 +503,30 @@ static PetscErrorCode pt_setup_pc(Tao tao, const pt_opts *o, Mat P, const char *
     return 0;
 }
 
+/* bqnls: J0^-1 = the preconditioner of the PSD Hessian at the start, as in
+ * plbfgs (the quasi-Newton pairs then learn only what it misses). */
+static PetscErrorCode pt_setup_j0(Tao tao, pt_run *r, const char **factor, int *unavailable)
+{
+    Mat B;
+    PetscCall(TaoGetLMVMMatrix(tao, &B));
+    PetscCall(MatLMVMSetHistorySize(B, r->o->memory));
+    if (!r->P) return 0;
+    const PetscScalar *x;
+    Vec X;
+    PetscCall(TaoGetSolution(tao, &X));
+    PetscCall(VecGetArrayRead(X, &x));
+    int rc = pt_fill(r, x, LCEM_HESS_PSD, r->P);
+    PetscCall(VecRestoreArrayRead(X, &x));
+    if (rc < 0) return PETSC_ERR_USER;
+    PetscCall(PCCreate(PETSC_COMM_SELF, &r->j0));
+    PetscCall(PCSetOperators(r->j0, r->P, r->P));
+    PetscCall(pt_pc_type(r->j0, r->o, r->P, factor, unavailable));
+    if (*unavailable) return 0;
+    PetscCall(PCSetUp(r->j0));
+    PetscCall(MatLMVMSetJ0PC(B, r->j0));
+    return 0;
+}
+
 /* The run's TAO: method, callbacks, tolerances, limits. */
 static PetscErrorCode pt_setup_tao(Tao tao, pt_run *r, Vec X, const char **factor, int *unavailable)
 {
@@ -492,22 +538,26 @@ static PetscErrorCode pt_setup_tao(Tao tao, pt_run *r, Vec X, const char **facto
     PetscCall(TaoSetObjectiveAndGradient(tao, NULL, pt_objgrad, r));
     /* only the host's rule stops on the gradient (pt_converged) */
     PetscCall(TaoSetTolerances(tao, 0.0, 0.0, 0.0));
+    /* after TaoSetType, which sets method defaults (BNK: 50 iterations,
+     * LMVM: 4000 evaluations) unless these were set: the host's limits */
     PetscCall(TaoSetMaximumIterations(tao, r->p->max_iter > 0 && r->p->max_iter < PETSC_MAX_INT
                                                ? (PetscInt)r->p->max_iter : PETSC_MAX_INT));
+    PetscCall(TaoSetMaximumFunctionEvaluations(tao, -1));
     PetscCall(TaoSetConvergenceTest(tao, pt_converged, r));
     if (pt_newton(o)) {
+        KSP ksp;
+        PC pc;
         PetscCall(TaoSetHessian(tao, r->H, r->P, pt_hessian, r));
-        PetscCall(pt_setup_pc(tao, o, r->P, factor, unavailable));
+        PetscCall(TaoGetKSP(tao, &ksp));
+        PetscCall(KSPSetTolerances(ksp, o->ksp_rtol, PETSC_DEFAULT, PETSC_DEFAULT, o->ksp_max_it));
+        PetscCall(KSPGetPC(ksp, &pc));
+        PetscCall(pt_pc_type(pc, o, r->P, factor, unavailable));
         /* TAO's default first radius is 100 (m here); start from the size of
          * the configuration, which BNK's interpolation then refines */
         double L = lcem_vec_norm(r->zlast, r->n);
         PetscCall(TaoSetInitialTrustRegionRadius(tao, L > 0.0 ? L : 1.0));
     }
-    if (o->method == M_BQNLS) {
-        Mat B;
-        PetscCall(TaoGetLMVMMatrix(tao, &B));
-        PetscCall(MatLMVMSetHistorySize(B, o->memory));
-    }
+    if (o->method == M_BQNLS) PetscCall(pt_setup_j0(tao, r, factor, unavailable));
     if (r->p->log && !*unavailable) {
         char msg[240];
         int len = snprintf(msg, sizeof msg, "petsc: PETSc %d.%d.%d, TAO %s, n = %lld, F = %g Pi", PETSC_VERSION_MAJOR,
@@ -520,24 +570,30 @@ static PetscErrorCode pt_setup_tao(Tao tao, pt_run *r, Vec X, const char **facto
             snprintf(msg + len, sizeof msg - (size_t)len, ", KSP %s, PC %s%s%s from the %s Hessian, nnz = %lld", kt,
                      pc_name[o->pc], (*factor)[0] ? " by " : "", *factor,
                      r->P != r->H ? "PSD" : "exact", (long long)r->pat.nnz);
+        } else if (r->j0 && len > 0 && (size_t)len < sizeof msg) {
+            snprintf(msg + len, sizeof msg - (size_t)len, ", memory %d, J0^-1 = PC %s%s%s of the PSD Hessian at the "
+                     "start, nnz = %lld", o->memory, pc_name[o->pc], (*factor)[0] ? " by " : "", *factor,
+                     (long long)r->pat.nnz);
         }
         r->p->log(r->p->ctx, 0, msg);
     }
     return 0;
 }
 
-/* The AIJ matrices on the full pattern (P = H when the PC uses H). */
+/* The AIJ matrices on the full pattern: H (Newton methods) and P (the
+ * preconditioner's, when it is not H). */
 static PetscErrorCode pt_setup_mats(pt_run *r)
 {
     PetscInt n = (PetscInt)r->n;
-    PetscCall(MatCreateSeqAIJWithArrays(PETSC_COMM_SELF, n, n, r->pat.rowptr, r->pat.colind, r->aval, &r->H));
-    PetscCall(MatSetOption(r->H, MAT_SYMMETRIC, PETSC_TRUE));
-    PetscCall(MatSetOption(r->H, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
-    if (r->pval) {
-        PetscCall(MatCreateSeqAIJWithArrays(PETSC_COMM_SELF, n, n, r->pat.rowptr, r->pat.colind, r->pval, &r->P));
-        PetscCall(MatSetOption(r->P, MAT_SYMMETRIC, PETSC_TRUE));
-        PetscCall(MatSetOption(r->P, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
-    } else {
+    Mat *m[2] = {&r->H, &r->P};
+    PetscScalar *v[2] = {r->aval, r->pval};
+    for (int k = 0; k < 2; k++) {
+        if (!v[k]) continue;
+        PetscCall(MatCreateSeqAIJWithArrays(PETSC_COMM_SELF, n, n, r->pat.rowptr, r->pat.colind, v[k], m[k]));
+        PetscCall(MatSetOption(*m[k], MAT_SYMMETRIC, PETSC_TRUE));
+        PetscCall(MatSetOption(*m[k], MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
+    }
+    if (r->H && !r->P) {
         PetscCall(PetscObjectReference((PetscObject)r->H));
         r->P = r->H;
     }
@@ -589,7 +645,7 @@ static PetscErrorCode pt_solve(pt_run *r, double *z, TaoConvergedReason *reason,
     PetscErrorCode ierr;
     *reason = TAO_CONTINUE_ITERATING;
     *lits = 0;
-    if (pt_newton(r->o)) PetscCall(pt_setup_mats(r));
+    PetscCall(pt_setup_mats(r));
     PetscCall(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, (PetscInt)r->n, z, &X));
     ierr = TaoCreate(PETSC_COMM_SELF, &tao);
     if (!ierr) ierr = pt_setup_tao(tao, r, X, factor, unavailable);
@@ -597,62 +653,131 @@ static PetscErrorCode pt_solve(pt_run *r, double *z, TaoConvergedReason *reason,
     if (!ierr && !*unavailable) ierr = TaoGetConvergedReason(tao, reason);
     if (!ierr && !*unavailable) ierr = TaoGetLinearSolveIterations(tao, lits);
     TaoDestroy(&tao);
+    PCDestroy(&r->j0);
     VecDestroy(&X);
     MatDestroy(&r->P);
     MatDestroy(&r->H);
     return ierr;
 }
 
+/* Which matrices a run needs: H (the Newton methods' Hessian) and P (the
+ * preconditioner's operator when it is not H: the PSD Hessian). */
+static int pt_needs_h(const pt_opts *o) { return pt_newton(o); }
+static int pt_needs_p(const pt_opts *o)
+{
+    if (o->pc == PC_NONE_) return 0;
+    return o->method == M_BQNLS || (pt_newton(o) && o->pc_operator == OP_PSD);
+}
+
+/* What the problem must offer; 0 or the error (err filled). */
+static int pt_check(const pt_opts *o, const lcem_problem *p, lcem_error *err)
+{
+    int64_t n = p->n; /* n precedes everything a host of any size has */
+    if (p->struct_size < offsetof(lcem_problem, max_evals) + sizeof p->max_evals)
+        return lcem_error_set(err, LCEM_ERR_PLUGIN, "petsc: the host's lcem_problem has %u bytes, this backend "
+                              "reads %zu", (unsigned)p->struct_size, sizeof *p);
+    if (n > (int64_t)PETSC_MAX_INT)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "petsc: n = %lld exceeds PetscInt", (long long)n);
+    if (!pt_needs_h(o) && !pt_needs_p(o)) return 0;
+    if (!p->hess_pattern || !p->hessian)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "the 'petsc' backend with method = %s, pc = %s needs "
+                              "Hessians; some energy term of this scene provides none (lmvm, and bqnls with pc = "
+                              "none, do not)", method_name[o->method], pc_name[o->pc]);
+    const lcem_csc *H = p->hess_pattern;
+    if (H->ncol != n || H->nrow != n || !H->upper)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "petsc: reduced Hessian pattern is %d x %d (upper = %d), "
+                              "expected %lld x %lld upper", H->nrow, H->ncol, H->upper, (long long)n, (long long)n);
+    return 0;
+}
+
 enum { W_CZ, W_CG, W_LAST, W_BEST, W_COUNT };
+
+/* The run's arrays (freed by pt_free, also after a partial failure). */
+static int pt_alloc(pt_run *r, double **w, lcem_error *err)
+{
+    int64_t n = r->n;
+    for (int k = 0; k < W_COUNT; k++)
+        if (!(w[k] = calloc((size_t)(n > 0 ? n : 1), sizeof(double)))) goto nomem;
+    r->cz = w[W_CZ], r->cg = w[W_CG], r->zlast = w[W_LAST], r->zbest = w[W_BEST];
+    if (pt_needs_h(r->o) || pt_needs_p(r->o)) {
+        int rc = pt_pattern_build(&r->pat, r->p->hess_pattern, err);
+        if (rc) return rc;
+        size_t na = (size_t)(r->pat.nnz > 0 ? r->pat.nnz : 1), nu = (size_t)r->p->hess_pattern->colptr[n];
+        if (!(r->hval = malloc(sizeof(double) * (nu > 0 ? nu : 1)))) goto nomem;
+        if (pt_needs_h(r->o) && !(r->aval = calloc(na, sizeof(PetscScalar)))) goto nomem;
+        if (pt_needs_p(r->o) && !(r->pval = calloc(na, sizeof(PetscScalar)))) goto nomem;
+    }
+    return 0;
+nomem:
+    return lcem_error_set(err, LCEM_ERR_NOMEM, "petsc: out of memory (n = %lld)", (long long)n);
+}
+
+static void pt_free(pt_run *r, double **w)
+{
+    pt_pattern_free(&r->pat);
+    free(r->hval);
+    free(r->aval);
+    free(r->pval);
+    for (int k = 0; k < W_COUNT; k++) free(w[k]);
+}
+
+/* The energy scale of TAO's F = sf Pi: sf = 2^-k with 2^k about
+ * max(|Pi(z0)|, |g0| |z0|_inf) (J), so that F ~ 1 and F / sf is exact. */
+static double pt_scale(const pt_run *r, const double *z)
+{
+    double L = fmax(lcem_vec_norm_inf(z, r->n), DBL_MIN);
+    double scale = fmax(fabs(r->cf), lcem_vec_norm(r->cg, r->n) * L);
+    return scale > 0.0 && scale < INFINITY ? ldexp(1.0, -ilogb(scale)) : 1.0;
+}
+
+/* The status after TaoSolve returned ierr (or the run was refused). */
+static int pt_outcome(pt_run *r, PetscErrorCode ierr, TaoConvergedReason reason, int unavailable,
+                      const char *factor, lcem_solver_result *res, lcem_error *err)
+{
+    if (unavailable)
+        return strcmp(factor, "hypre") == 0
+                   ? lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "petsc: this PETSc was built without hypre (pc = hypre)")
+                   : lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "petsc: this PETSc has no Cholesky factorisation by "
+                                    "'%s' for AIJ matrices (factor = %s); use factor = auto", factor,
+                                    pt_params[P_FACTOR].choices);
+    if (r->host_rc < 0) return r->host_rc; /* err filled by the host or pt_fill */
+    if (ierr) return pt_petsc_error(err, ierr, "TaoSolve");
+    if (r->stop > 0) return r->stop;
+    return pt_status(reason, r, res, err);
+}
+
+static void pt_message(const pt_opts *o, const pt_run *r, int status, long lits, lcem_solver_result *res,
+                       const lcem_error *err)
+{
+    if (res->message[0]) return;
+    if (status < 0) {
+        snprintf(res->message, sizeof res->message, "%.255s", err->msg);
+        return;
+    }
+    const char *on = pt_needs_p(o) ? (pt_newton(o) ? " on the PSD Hessian" : " of the PSD Hessian at the start as "
+                                      "J0^-1") : "";
+    snprintf(res->message, sizeof res->message, "petsc: %s after %ld iterations (TAO %s%s%s%s, %ld CG iterations, "
+             "%ld inadmissible trial points)", lcem_solver_status_name(status), res->iterations,
+             method_name[o->method], pt_needs_h(o) || pt_needs_p(o) ? ", pc " : "",
+             pt_needs_h(o) || pt_needs_p(o) ? pc_name[o->pc] : "", on, lits, r->ninf);
+}
 
 static int pt_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res, lcem_error *err)
 {
     const pt_opts *o = state;
-    res->status = 0;
-    res->iterations = res->evaluations = res->hessians = 0;
-    res->f = NAN;
-    res->message[0] = '\0';
-    res->have_multipliers = 0;
-    int64_t n = p->n; /* n precedes everything a host of any size has */
-    int early = 0;
-    if (p->struct_size < offsetof(lcem_problem, max_evals) + sizeof p->max_evals)
-        early = lcem_error_set(err, LCEM_ERR_PLUGIN, "petsc: the host's lcem_problem has %u bytes, this backend "
-                               "reads %zu", (unsigned)p->struct_size, sizeof *p);
-    else if (pt_newton(o) && (!p->hess_pattern || !p->hessian))
-        early = lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "the 'petsc' backend with method = %s needs Hessians; "
-                               "some energy term of this scene provides none (bqnls and lmvm do not)",
-                               method_name[o->method]);
-    else if (pt_newton(o) && (p->hess_pattern->ncol != n || p->hess_pattern->nrow != n || !p->hess_pattern->upper))
-        early = lcem_error_set(err, LCEM_ERR_INVALID, "petsc: reduced Hessian pattern is %d x %d (upper = %d), "
-                               "expected %lld x %lld upper", p->hess_pattern->nrow, p->hess_pattern->ncol,
-                               p->hess_pattern->upper, (long long)n, (long long)n);
-    else if (n > (int64_t)PETSC_MAX_INT)
-        early = lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "petsc: n = %lld exceeds PetscInt", (long long)n);
-    if (early) {
+    *res = (lcem_solver_result){.f = NAN, .multipliers = res->multipliers};
+    int status = pt_check(o, p, err);
+    if (status) {
         snprintf(res->message, sizeof res->message, "%.255s", err->msg);
-        return res->status = early;
+        return res->status = status;
     }
+    int64_t n = p->n;
     pt_run r = {.p = p, .o = o, .n = n, .sf = 1.0, .iter = -1, .err = err};
     double *w[W_COUNT] = {0};
-    int status = 0;
     TaoConvergedReason reason = TAO_CONTINUE_ITERATING;
     PetscInt lits = 0;
-    const char *factor = "";
-    int unavailable = 0;
-    for (int k = 0; k < W_COUNT; k++)
-        if (!(w[k] = calloc((size_t)(n > 0 ? n : 1), sizeof(double)))) goto nomem;
-    r.cz = w[W_CZ], r.cg = w[W_CG], r.zlast = w[W_LAST], r.zbest = w[W_BEST];
-    if (pt_newton(o)) {
-        if ((status = pt_pattern_build(&r.pat, p->hess_pattern, err)) != 0) goto out;
-        size_t na = (size_t)(r.pat.nnz > 0 ? r.pat.nnz : 1);
-        r.hval = malloc(sizeof(double) * (size_t)(p->hess_pattern->colptr[n] > 0 ? p->hess_pattern->colptr[n] : 1));
-        r.aval = calloc(na, sizeof(PetscScalar));
-        if (o->pc_operator == OP_PSD && o->pc != PC_NONE_) r.pval = calloc(na, sizeof(PetscScalar));
-        if (!r.hval || !r.aval || (o->pc_operator == OP_PSD && o->pc != PC_NONE_ && !r.pval)) goto nomem;
-    }
-
-    /* the start: inadmissible = failure; n = 0 or a start the host accepts
-     * ends here, without PETSc */
+    if ((status = pt_alloc(&r, w, err)) != 0) goto out;
+    /* the start: inadmissible = failure; n = 0 ends here, without PETSc */
     if ((status = pt_at(&r, z, 1)) < 0) goto out;
     if (!(r.cf < INFINITY)) {
         status = lcem_error_set(err, LCEM_FAIL_NONFINITE, "the energy at the start point is not finite "
@@ -661,38 +786,19 @@ static int pt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     }
     lcem_vec_copy(r.zlast, z, n);
     r.flast = r.cf;
-    double gn0 = p->gnorm ? p->gnorm(p->ctx, r.cg) : lcem_vec_norm(r.cg, n);
     if (n == 0) {
         lcem_iterate it = {.iter = 0, .nevals = r.nevals, .f = r.cf, .g = r.cg, .step = 0.0};
         int s = p->report ? p->report(p->ctx, &it, z) : 0;
-        r.iter = 0, r.fbest = r.cf, r.gnbest = gn0, r.have_last = 1;
+        r.iter = 0, r.fbest = r.cf, r.gnbest = 0.0, r.have_last = 1;
         status = s > 0 ? s : LCEM_CONVERGED_GRAD;
         goto out;
     }
-    {
-        /* F = sf Pi with sf = 2^-k, 2^k the energy scale max(|Pi|, |g| L) */
-        double L = fmax(lcem_vec_norm_inf(z, n), DBL_MIN), scale = fmax(fabs(r.cf), lcem_vec_norm(r.cg, n) * L);
-        r.sf = scale > 0.0 && scale < INFINITY ? ldexp(1.0, -ilogb(scale)) : 1.0;
-    }
+    r.sf = pt_scale(&r, z);
     if ((status = pt_init(err)) != 0) goto out;
+    const char *factor = "";
+    int unavailable = 0;
     PetscErrorCode ierr = pt_solve(&r, z, &reason, &lits, &factor, &unavailable);
-    if (unavailable) {
-        status = lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "petsc: this PETSc has no Cholesky factorisation by "
-                                "'%s' for AIJ matrices (factor = %s); use factor = auto", factor,
-                                pt_params[P_FACTOR].choices);
-    } else if (r.host_rc < 0) {
-        status = r.host_rc; /* err filled by the host or pt_fill */
-    } else if (ierr) {
-        status = pt_petsc_error(err, ierr, "TaoSolve");
-    } else if (r.stop > 0) {
-        status = r.stop;
-    } else {
-        status = pt_status(reason, &r, res, err);
-    }
-    goto out;
-
-nomem:
-    status = lcem_error_set(err, LCEM_ERR_NOMEM, "petsc: out of memory (n = %lld)", (long long)n);
+    status = pt_outcome(&r, ierr, reason, unavailable, factor, res, err);
 out:
     /* the host's accepted point on convergence, the best reported one
      * otherwise (the start if nothing was reported) */
@@ -700,26 +806,16 @@ out:
         int accepted = status == LCEM_CONVERGED_GRAD || status == LCEM_CONVERGED_ENERGY;
         lcem_vec_copy(z, accepted ? r.zlast : r.zbest, n);
         res->f = accepted ? r.flast : r.fbest;
-    } else if (r.cvalid && r.cf < INFINITY && w[W_LAST]) {
+    } else if (r.cvalid && r.cf < INFINITY) {
+        lcem_vec_copy(z, r.cz, n);
         res->f = r.cf;
     }
     res->status = status;
     res->iterations = r.iter > 0 ? r.iter : 0;
     res->evaluations = r.nevals;
     res->hessians = r.nhess;
-    if (status > 0 && !res->message[0])
-        snprintf(res->message, sizeof res->message, "petsc: %s after %ld iterations (TAO %s%s%s%s, %ld CG "
-                 "iterations, %ld inadmissible trial points)", lcem_solver_status_name(status), res->iterations,
-                 method_name[o->method], pt_newton(o) ? ", pc " : "", pt_newton(o) ? pc_name[o->pc] : "",
-                 pt_newton(o) && o->pc_operator == OP_PSD && o->pc != PC_NONE_ ? " on the PSD Hessian" : "",
-                 (long)lits, r.ninf);
-    else if (status < 0 && !res->message[0])
-        snprintf(res->message, sizeof res->message, "%.255s", err->msg);
-    pt_pattern_free(&r.pat);
-    free(r.hval);
-    free(r.aval);
-    free(r.pval);
-    for (int k = 0; k < W_COUNT; k++) free(w[k]);
+    pt_message(o, &r, status, (long)lits, res, err);
+    pt_free(&r, w);
     return status;
 }
 
