@@ -65,7 +65,6 @@
 
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
-#include "lcem_clock.h"
 #include "lcem_status.h"
 #include "lcem_vec.h"
 
