@@ -9,7 +9,8 @@
  *          (negative curvature ends CG on the trust-region boundary), the
  *          preconditioner `pc` built from `pc_operator`;
  *   bnls   Newton line search (More-Thuente), same linear solver;
- *   bqnls  quasi-Newton (L-BFGS, `memory` pairs) with a line search;
+ *   bqnls  quasi-Newton (L-BFGS, `memory` pairs) with a line search, its
+ *          initial inverse Hessian `pc` of the PSD Hessian at the start;
  *   lmvm   TAO's unconstrained limited-memory variable metric.
  *
  * Data layout (sequential now, written for the MPI step): the Hessian is one
