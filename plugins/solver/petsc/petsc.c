@@ -66,6 +66,7 @@
 
 #include "lcem/plugin.h"
 #include "lcem/solver.h"
+#include "bk_result.h"
 #include "lcem_status.h"
 #include "lcem_vec.h"
 
@@ -672,10 +673,7 @@ static int pt_needs_p(const pt_opts *o)
 /* What the problem must offer; 0 or the error (err filled). */
 static int pt_check(const pt_opts *o, const lcem_problem *p, lcem_error *err)
 {
-    int64_t n = p->n; /* n precedes everything a host of any size has */
-    if (p->struct_size < offsetof(lcem_problem, max_evals) + sizeof p->max_evals)
-        return lcem_error_set(err, LCEM_ERR_PLUGIN, "petsc: the host's lcem_problem has %u bytes, this backend "
-                              "reads %zu", (unsigned)p->struct_size, sizeof *p);
+    int64_t n = p->n; /* read after bk_begin checked struct_size */
     if (n > (int64_t)PETSC_MAX_INT)
         return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "petsc: n = %lld exceeds PetscInt", (long long)n);
     if (!pt_needs_h(o) && !pt_needs_p(o)) return 0;
@@ -765,8 +763,9 @@ static void pt_message(const pt_opts *o, const pt_run *r, int status, long lits,
 static int pt_minimize(void *state, const lcem_problem *p, double *z, lcem_solver_result *res, lcem_error *err)
 {
     const pt_opts *o = state;
-    *res = (lcem_solver_result){.f = NAN, .multipliers = res->multipliers};
-    int status = pt_check(o, p, err);
+    int status = bk_begin(p, res, "petsc", err);
+    if (status) return status;
+    status = pt_check(o, p, err);
     if (status) {
         snprintf(res->message, sizeof res->message, "%.255s", err->msg);
         return res->status = status;
