@@ -24,6 +24,7 @@ static const char *type_name(lcem_param_type t)
     case LCEM_PARAM_BOOL: return "boolean";
     case LCEM_PARAM_ENUM: return "choice";
     case LCEM_PARAM_FIELD2: return "field2";
+    case LCEM_PARAM_FIELD1: return "field1";
     }
     return "?";
 }
@@ -33,7 +34,8 @@ static void print_param(const lcem_param_spec *p)
     char a[40], b[40], def[128];
     switch (p->type) {
     case LCEM_PARAM_REAL:
-    case LCEM_PARAM_INT: lcem_fmt_number(p->def, def, sizeof def); break;
+    case LCEM_PARAM_INT:
+    case LCEM_PARAM_FIELD1: lcem_fmt_number(p->def, def, sizeof def); break;
     case LCEM_PARAM_BOOL: snprintf(def, sizeof def, "%s", p->def != 0 ? "true" : "false"); break;
     case LCEM_PARAM_ENUM:
         def[0] = '\'';
@@ -48,7 +50,7 @@ static void print_param(const lcem_param_spec *p)
     }
     if (p->flags & LCEM_PARAM_REQUIRED) snprintf(def, sizeof def, "required");
     printf("    %-14s %-8s %-8s default %-12s", p->key, type_name(p->type), p->unit && *p->unit ? p->unit : "1", def);
-    if (p->type == LCEM_PARAM_REAL || p->type == LCEM_PARAM_INT)
+    if (p->type == LCEM_PARAM_REAL || p->type == LCEM_PARAM_INT || p->type == LCEM_PARAM_FIELD1)
         printf(" range %s%s, %s%s", (p->flags & LCEM_PARAM_MIN_OPEN) ? "(" : "[", lcem_fmt_number(p->min, a, sizeof a),
                lcem_fmt_number(p->max, b, sizeof b), (p->flags & LCEM_PARAM_MAX_OPEN) ? ")" : "]");
     else if (p->type == LCEM_PARAM_ENUM) {
@@ -59,6 +61,9 @@ static void print_param(const lcem_param_spec *p)
             lcem_enum_name(p->choices, k, c, sizeof c);
             printf("%s'%s'", k ? ", " : "", c);
         }
+    }
+    if (p->type == LCEM_PARAM_FIELD1) {
+        printf(", constant or function(X1, X2)");
     } else if (p->type == LCEM_PARAM_FIELD2) {
         printf(" constant {a, b} or function(X1, X2)%s", (p->flags & LCEM_PARAM_UNIT_VEC) ? ", normalised" : "");
     }

@@ -1,7 +1,8 @@
 /*
  * core/fem/term.h - an energy term instance inside a scene: the plugin's ops,
  * its state, its validated parameter values and, for parameters given as
- * functions of the reference point, their values at every quadrature point.
+ * functions of the reference point (FIELD2, FIELD1), their values at every
+ * quadrature point.
  * Owned by the scene.
  */
 #ifndef LCEM_TERM_H
@@ -19,11 +20,14 @@ typedef struct lcem_term {
     void *state;                /* from ops->create, owned */
     lcem_param_value *values;   /* ops->n_params, owned copy */
     int nin;                    /* packed input length */
-    int nfield;                 /* 2 x number of FIELD2 parameters */
+    int nfield;                 /* field columns: 2 per FIELD2, 1 per FIELD1 parameter */
     double *field;              /* nelem x nq x nfield, or NULL if nfield = 0 */
     int enabled;
     int stress_index;           /* index of the parameter flagged LCEM_PARAM_STRESS
                                    (the term's stress scale), or -1 */
+    double stress;              /* that parameter's value (N/m): the constant, or
+                                   the largest over the quadrature points of a
+                                   FIELD1 function; 0 without one */
 } lcem_term;
 
 #endif

@@ -167,6 +167,12 @@ static void json_param_value(lcem_json *j, const char *key, const lcem_param_spe
 {
     switch (s->type) {
     case LCEM_PARAM_REAL: lcem_json_number(j, key, v->r); break;
+    case LCEM_PARAM_FIELD1:
+        if (v->is_field)
+            lcem_json_string(j, key, "function");
+        else
+            lcem_json_number(j, key, v->r);
+        break;
     case LCEM_PARAM_INT: lcem_json_int(j, key, v->i); break;
     case LCEM_PARAM_BOOL: lcem_json_bool(j, key, (int)v->i); break;
     case LCEM_PARAM_ENUM: lcem_json_string(j, key, enum_name); break;

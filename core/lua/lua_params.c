@@ -65,6 +65,7 @@ static const char *type_noun(const lcem_param_spec *p)
     case LCEM_PARAM_BOOL: return "a boolean (true or false)";
     case LCEM_PARAM_ENUM: return "a string";
     case LCEM_PARAM_FIELD2: return "a table {a, b} of two numbers or a function (X1, X2) -> a, b";
+    case LCEM_PARAM_FIELD1: return "a number or a function (X1, X2) -> number";
     case LCEM_PARAM_STRING: return (p->flags & LCEM_PARAM_FILE) ? "a file name (a string)" : "a string";
     case LCEM_PARAM_FUNCTION: return p->doc ? p->doc : "a function"; /* "a function(s, X1, X2) returning ..." */
     }
@@ -132,6 +133,7 @@ lcem_lua_params *lcem_lua_params_new(lua_State *L, const lcem_param_spec *spec, 
         p->fields[k].key = spec[k].key;
         p->fields[k].owner = p->owner;
         p->fields[k].unit_vec = (spec[k].flags & LCEM_PARAM_UNIT_VEC) != 0;
+        p->fields[k].ncomp = spec[k].type == LCEM_PARAM_FIELD1 ? 1 : 2;
         set_default(p, k);
     }
     if (luaL_newmetatable(L, LCEM_LUA_PARAMS_MT)) {
@@ -187,7 +189,8 @@ static void unknown_key(lua_State *L, const lcem_lua_params *p, const char *key,
 static void wrong_type(lua_State *L, const lcem_lua_params *p, const lcem_param_spec *s, int vidx, site at)
 {
     char val[64], what[64] = "";
-    if (s->type == LCEM_PARAM_REAL || s->type == LCEM_PARAM_INT) snprintf(what, sizeof what, " (%s)", lcem_param_unit(s));
+    if (s->type == LCEM_PARAM_REAL || s->type == LCEM_PARAM_INT || s->type == LCEM_PARAM_FIELD1)
+        snprintf(what, sizeof what, " (%s)", lcem_param_unit(s));
     lcem_lua_raise(L, at.level, at.where, "%s: '%s' must be %s%s, got %s", p->owner, s->key, type_noun(s), what,
                    lcem_lua_describe(L, vidx, val, sizeof val));
 }
@@ -309,6 +312,14 @@ static void check_value(lua_State *L, const lcem_lua_params *p, size_t k, int vi
     switch ((int)s->type) {
     case LCEM_PARAM_REAL:
     case LCEM_PARAM_INT: check_number(L, p, s, vidx, out, at); break;
+    case LCEM_PARAM_FIELD1:
+        if (lua_type(L, vidx) == LUA_TFUNCTION) {
+            out->keep_ref = 1;
+            out->v.is_field = 1;
+        } else {
+            check_number(L, p, s, vidx, out, at);
+        }
+        break;
     case LCEM_PARAM_BOOL:
         if (lua_type(L, vidx) != LUA_TBOOLEAN) wrong_type(L, p, s, vidx, at);
         out->v.i = lua_toboolean(L, vidx);
@@ -405,7 +416,8 @@ static void commit(lua_State *L, lcem_lua_params *p, size_t k, int idx, const pe
         p->values[k].s = lua_tostring(L, -1);
         lua_pop(L, 1);
     }
-    p->values[k].is_field = p->spec[k].type == LCEM_PARAM_FIELD2 && f->ref != LUA_NOREF;
+    p->values[k].is_field =
+        (p->spec[k].type == LCEM_PARAM_FIELD2 || p->spec[k].type == LCEM_PARAM_FIELD1) && f->ref != LUA_NOREF;
     if (p->values[k].is_field) p->any_function = 1;
 }
 
@@ -476,7 +488,7 @@ int lcem_lua_field_call(void *ud, const double X[2], double out[2], lcem_error *
     lua_rawgeti(L, LUA_REGISTRYINDEX, f->ref);
     lua_pushnumber(L, X[0]);
     lua_pushnumber(L, X[1]);
-    int rc = lcem_lua_pcall_numbers(L, 2, out, 2, who, point, "2 numbers", err);
+    int rc = lcem_lua_pcall_numbers(L, 2, out, f->ncomp, who, point, f->ncomp == 1 ? "1 number" : "2 numbers", err);
     if (rc || !f->unit_vec) return rc;
     double nrm = hypot(out[0], out[1]);
     if (!(nrm > 0))
@@ -500,6 +512,14 @@ int lcem_lua_params_bind(lcem_lua_params *p, lua_State *L, const double centre[2
         double v[2];
         int rc = lcem_lua_field_call(&p->fields[k], centre, v, err);
         if (rc) return rc;
+        if (p->spec[k].type == LCEM_PARAM_FIELD1) {
+            /* the value create() sees: in range, like every quadrature point's */
+            char who[LCEM_LUA_OWNER_MAX + LCEM_LUA_WHERE_MAX + 48];
+            snprintf(who, sizeof who, "%s: field given at %s", p->owner, p->fields[k].where);
+            if ((rc = lcem_param_check_point(&p->spec[k], v[0], centre, who, err))) return rc;
+            p->values[k].r = v[0];
+            continue;
+        }
         p->values[k].v[0] = v[0];
         p->values[k].v[1] = v[1];
     }

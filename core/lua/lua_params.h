@@ -29,6 +29,9 @@
  *   FIELD2 a table {a, b} of exactly two finite numbers, or a Lua function
  *          (X1, X2) -> a, b called later through lcem_lua_field_call;
  *          UNIT_VEC: normalised, a zero vector is an error;
+ *   FIELD1 a number (as REAL), or a Lua function (X1, X2) -> number called
+ *          later through lcem_lua_field_call (the scene checks its value at
+ *          every quadrature point, lcem_lua_params_bind at the centre);
  * and, in lcem's own schemas (schema.h):
  *   STRING   a string (FILE: a non-empty file name); values[k].s points to
  *            the Lua string, kept alive by the params userdata;
@@ -51,12 +54,13 @@
 #define LCEM_LUA_OWNER_MAX 96
 #define LCEM_LUA_WHERE_MAX 256
 
-/* A FIELD2 function given in Lua; a valid lcem_field_fn user-data. */
+/* A FIELD2 or FIELD1 function given in Lua; a valid lcem_field_fn user-data. */
 typedef struct lcem_lua_field {
     lua_State *L;   /* the thread to call in: set (lcem_lua_params_bind) before any call */
     int ref;        /* registry reference of the value this key keeps alive: a FIELD2
                        function (then values[k].is_field) or a STRING; LUA_NOREF = none */
     int unit_vec;   /* normalise the result; zero is an error */
+    int ncomp;      /* numbers the function returns: 2 (FIELD2) or 1 (FIELD1) */
     const char *key;                /* schema key (plugin-owned, static) */
     const char *owner;              /* points to the owning lcem_lua_params' owner */
     char where[LCEM_LUA_WHERE_MAX]; /* "file:line:" where the table was written */
@@ -72,7 +76,7 @@ typedef struct lcem_lua_params {
     lcem_lua_field *fields;         /* n; fields[k].ref != LUA_NOREF iff values[k].is_field */
     char (*enum_names)[64];         /* n; values[k].s points here for ENUM */
     unsigned char *given;           /* n; 1 if the key was in the table last read */
-    int any_function;               /* 1 if some FIELD2 value is a function */
+    int any_function;               /* 1 if some FIELD2 or FIELD1 value is a function */
 } lcem_lua_params;
 
 /* Push a new lcem_lua_params userdata (values = schema defaults, no
@@ -92,13 +96,14 @@ void lcem_lua_params_read(lua_State *L, lcem_lua_params *p, int idx, const lcem_
 void lcem_lua_params_set_thread(lcem_lua_params *p, lua_State *L);
 
 /* Set the thread used by p's field functions and evaluate each function's
- * value at `centre` (the sheet's centre, m) into values[k].v.  Returns 0 or
- * a negative error (never raises). */
+ * value at `centre` (the sheet's centre, m) into values[k].v (FIELD2) or
+ * values[k].r (FIELD1, checked against its range).  Returns 0 or a
+ * negative error (never raises). */
 int lcem_lua_params_bind(lcem_lua_params *p, lua_State *L, const double centre[2], lcem_error *err);
 
 /* An lcem_field_fn (core/scene.h) for a lcem_lua_field (ud): calls the function with
- * (X1, X2) under lua_pcall; errors (a Lua error, not exactly two finite
- * numbers, a zero unit vector) come back as LCEM_ERR_CALLBACK naming the
+ * (X1, X2) under lua_pcall into out[0..ncomp-1]; errors (a Lua error, not
+ * exactly ncomp finite numbers, a zero unit vector) come back as LCEM_ERR_CALLBACK naming the
  * field, its owner, X and the Lua message (with its file:line). */
 int lcem_lua_field_call(void *ud, const double X[2], double out[2], lcem_error *err);
 

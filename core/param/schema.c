@@ -85,7 +85,8 @@ lcem_param_value lcem_param_default(const lcem_param_spec *s)
 {
     lcem_param_value v = {.r = 0};
     switch ((int)s->type) {
-    case LCEM_PARAM_REAL: v.r = s->def; break;
+    case LCEM_PARAM_REAL:
+    case LCEM_PARAM_FIELD1: v.r = s->def; break;
     case LCEM_PARAM_INT:
     case LCEM_PARAM_BOOL:
     case LCEM_PARAM_ENUM:
@@ -189,8 +190,8 @@ static int check_one(const lcem_param_spec *p, const char *owner, int host, lcem
     if (host) known |= LCEM_PARAM_FILE;
     if ((p->flags & LCEM_PARAM_UNIT_VEC) && p->type != LCEM_PARAM_FIELD2)
         return bad(err, owner, p->key, "UNIT_VEC on a non-FIELD2 parameter");
-    if ((p->flags & LCEM_PARAM_STRESS) && p->type != LCEM_PARAM_REAL)
-        return bad(err, owner, p->key, "STRESS (the term's stress scale) on a non-REAL parameter");
+    if ((p->flags & LCEM_PARAM_STRESS) && p->type != LCEM_PARAM_REAL && p->type != LCEM_PARAM_FIELD1)
+        return bad(err, owner, p->key, "STRESS (the term's stress scale) on a parameter that is not REAL or FIELD1");
     if ((p->flags & LCEM_PARAM_FILE) && p->type != LCEM_PARAM_STRING)
         return bad(err, owner, p->key, "FILE on a non-STRING parameter");
     if (p->flags & ~known) {
@@ -199,7 +200,8 @@ static int check_one(const lcem_param_spec *p, const char *owner, int host, lcem
     }
     switch ((int)p->type) {
     case LCEM_PARAM_REAL:
-    case LCEM_PARAM_INT: return check_numeric_spec(p, owner, err);
+    case LCEM_PARAM_INT:
+    case LCEM_PARAM_FIELD1: return check_numeric_spec(p, owner, err);
     case LCEM_PARAM_BOOL:
         if (!(p->flags & LCEM_PARAM_REQUIRED) && p->def != 0.0 && p->def != 1.0) {
             snprintf(msg, sizeof msg, "boolean default %g is not 0 or 1", p->def);
@@ -263,10 +265,27 @@ static int out_of_range(const lcem_param_spec *s, const char *val, const char *o
                           lcem_param_range_text(s, rng, sizeof rng), s->doc ? s->doc : lcem_param_unit(s));
 }
 
+int lcem_param_check_point(const lcem_param_spec *s, double v, const double X[2], const char *owner, lcem_error *err)
+{
+    char val[40], x1[40], x2[40], rng[96];
+    lcem_fmt_number(v, val, sizeof val);
+    lcem_fmt_number(X[0], x1, sizeof x1);
+    lcem_fmt_number(X[1], x2, sizeof x2);
+    if (!isfinite(v))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: '%s' = %s at X = (%s, %s) is not a finite number", owner,
+                              s->key, val, x1, x2);
+    if (lcem_param_in_range(s, v)) return 0;
+    return lcem_error_set(err, LCEM_ERR_INVALID, "%s: '%s' = %s at X = (%s, %s) is out of range %s (%s)", owner, s->key,
+                          val, x1, x2, lcem_param_range_text(s, rng, sizeof rng), s->doc ? s->doc : lcem_param_unit(s));
+}
+
 int lcem_param_check(const lcem_param_spec *s, const lcem_param_value *v, const char *owner, lcem_error *err)
 {
     char val[64];
     switch ((int)s->type) {
+    case LCEM_PARAM_FIELD1:
+        if (v->is_field) return 0; /* the scene checks every point (lcem_param_check_point) */
+        /* fall through - a constant is checked as a REAL */
     case LCEM_PARAM_REAL:
         lcem_fmt_number(v->r, val, sizeof val);
         if (!isfinite(v->r))

@@ -44,7 +44,8 @@
  * bounds integral); defaults inside their range (respecting MIN_OPEN /
  * MAX_OPEN) unless REQUIRED; BOOL default 0/1; ENUM choices non-empty,
  * unique, default index valid; FIELD2 default finite (non-zero if
- * UNIT_VEC); UNIT_VEC only on FIELD2.  `owner` names the schema's owner in
+ * UNIT_VEC); UNIT_VEC only on FIELD2; FIELD1 as REAL; STRESS only on REAL
+ * and FIELD1.  `owner` names the schema's owner in
  * the message ("plugin /x.so: parameter 'mu_t': ...").  The host-only
  * kinds and flags are refused. */
 int lcem_schema_check(const lcem_param_spec *params, size_t n, const char *owner, lcem_error *err);
@@ -73,7 +74,7 @@ const char *lcem_param_unit(const lcem_param_spec *p);
  * "nan", "inf"). */
 const char *lcem_fmt_number(double v, char *buf, size_t size);
 
-/* The default value of spec k (REAL/INT/BOOL/ENUM/FIELD2; the ENUM's name
+/* The default value of spec k (REAL/INT/BOOL/ENUM/FIELD2/FIELD1; the ENUM's name
  * is not set: s = NULL; STRING: s = NULL). */
 lcem_param_value lcem_param_default(const lcem_param_spec *p);
 
@@ -82,9 +83,15 @@ lcem_param_value lcem_param_default(const lcem_param_spec *p);
  * calls this, so that both front ends share one rule and one message. */
 int lcem_param_check(const lcem_param_spec *s, const lcem_param_value *v, const char *owner, lcem_error *err);
 
+/* The rule of a REAL or FIELD1 spec for the value v of a field at the
+ * reference point X (m): finite and in range.  "<owner>: 'a' = 0.5 at X =
+ * (0.001, 0.002) is out of range (1, inf] (<doc>)".  The scene applies it
+ * at every quadrature point of a FIELD1 function. */
+int lcem_param_check_point(const lcem_param_spec *s, double v, const double X[2], const char *owner, lcem_error *err);
+
 /* Check values a C program filled (schema order) against the schema:
  * REAL finite and in range, INT in range, BOOL 0/1, ENUM a valid index,
- * FIELD2 finite (non-zero for UNIT_VEC), STRING non-NULL where
+ * FIELD2 finite (non-zero for UNIT_VEC), FIELD1 as REAL unless is_field, STRING non-NULL where
  * REQUIRED and a valid file name for FILE.  Returns 0 or LCEM_ERR_INVALID
  * "<owner>: '<key>' = <value> is out of range [a, b] (<doc>)". */
 int lcem_params_check(const lcem_param_spec *spec, size_t n, const lcem_param_value *v, const char *owner,

@@ -285,8 +285,7 @@ double lcem_prob_stress_scale(const lcem_prob *p)
     double sig = 0;
     for (int t = 0; t < p->nterms; t++) {
         const lcem_term *term = p->terms[t];
-        if (term->stress_index >= 0 && term->values[term->stress_index].r > sig)
-            sig = term->values[term->stress_index].r;
+        if (term->stress_index >= 0 && term->stress > sig) sig = term->stress;
     }
     return sig > 0 ? sig : 1.0;
 }

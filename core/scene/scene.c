@@ -10,8 +10,10 @@
 
 #include "fem/mass.h"
 #include "fem/quadrature.h"
+#include "param/schema.h"
 
-/* The callbacks of a term's FIELD2 parameters, kept for lcem_scene_clone. */
+/* The callbacks of a term's field parameters (FIELD2, FIELD1), kept for
+ * lcem_scene_clone. */
 typedef struct term_fields {
     lcem_field_fn *fn; /* n_params, or NULL: no function */
     void **ud;
@@ -140,67 +142,146 @@ void lcem_scene_destroy(lcem_scene **ps)
 
 /* ---- terms ------------------------------------------------------------------ */
 
-/* The FIELD2 values of term t at quadrature point q of element e at X. */
+/* A FIELD2 parameter's value at X from its callback: finite, normalised
+ * for UNIT_VEC. */
+static int field2_point(const lcem_term *t, const lcem_param_spec *p, lcem_field_fn fn, void *ud, const double X[2],
+                        double v[2], lcem_error *err)
+{
+    int rc = fn(ud, X, v, err);
+    if (rc < 0) {
+        lcem_error_prefix(err, "parameter '%s' of '%s' at X = (%g, %g): ", p->key, t->label, X[0], X[1]);
+        return rc;
+    }
+    if (!isfinite(v[0]) || !isfinite(v[1]))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "parameter '%s' of '%s' at X = (%g, %g) is (%g, %g): not finite",
+                              p->key, t->label, X[0], X[1], v[0], v[1]);
+    if (p->flags & LCEM_PARAM_UNIT_VEC) {
+        double l = hypot(v[0], v[1]);
+        if (!(l > 0))
+            return lcem_error_set(err, LCEM_ERR_INVALID,
+                                  "parameter '%s' of '%s' at X = (%g, %g) is the zero vector; a direction is needed",
+                                  p->key, t->label, X[0], X[1]);
+        v[0] /= l;
+        v[1] /= l;
+    }
+    return LCEM_OK;
+}
+
+/* The field parameters' values of term t at X into dst (schema order:
+ * 2 columns per FIELD2, 1 per FIELD1; constants from t->values).  A FIELD1
+ * value must be in its spec's range at every point. */
 static int field_point(const lcem_term *t, const term_fields *cb, const double X[2], double *dst, lcem_error *err)
 {
     const lcem_energy_ops *ops = t->ops;
     int f = 0;
     for (size_t k = 0; k < ops->n_params; k++) {
         const lcem_param_spec *p = &ops->params[k];
-        if (p->type != LCEM_PARAM_FIELD2) continue;
-        double v[2] = {t->values[k].v[0], t->values[k].v[1]};
-        if (cb->fn && cb->fn[k]) {
-            int rc = cb->fn[k](cb->ud ? cb->ud[k] : NULL, X, v, err);
-            if (rc < 0) {
-                lcem_error_prefix(err, "parameter '%s' of '%s' at X = (%g, %g): ", p->key, t->label, X[0], X[1]);
-                return rc;
+        lcem_field_fn fn = cb->fn ? cb->fn[k] : NULL;
+        void *ud = cb->ud ? cb->ud[k] : NULL;
+        if (p->type == LCEM_PARAM_FIELD2) {
+            double v[2] = {t->values[k].v[0], t->values[k].v[1]};
+            int rc = fn ? field2_point(t, p, fn, ud, X, v, err) : LCEM_OK;
+            if (rc) return rc;
+            dst[f++] = v[0];
+            dst[f++] = v[1];
+        } else if (p->type == LCEM_PARAM_FIELD1) {
+            double v[2] = {t->values[k].r, 0.0};
+            if (fn) {
+                char owner[96];
+                int rc = fn(ud, X, v, err);
+                if (rc < 0) {
+                    lcem_error_prefix(err, "parameter '%s' of '%s' at X = (%g, %g): ", p->key, t->label, X[0], X[1]);
+                    return rc;
+                }
+                snprintf(owner, sizeof owner, "term '%s'", t->label);
+                if ((rc = lcem_param_check_point(p, v[0], X, owner, err))) return rc;
             }
-            if (!isfinite(v[0]) || !isfinite(v[1]))
-                return lcem_error_set(err, LCEM_ERR_INVALID, "parameter '%s' of '%s' at X = (%g, %g) is (%g, %g): not finite",
-                                      p->key, t->label, X[0], X[1], v[0], v[1]);
-            if (p->flags & LCEM_PARAM_UNIT_VEC) {
-                double l = hypot(v[0], v[1]);
-                if (!(l > 0))
-                    return lcem_error_set(err, LCEM_ERR_INVALID,
-                                          "parameter '%s' of '%s' at X = (%g, %g) is the zero vector; a direction is needed",
-                                          p->key, t->label, X[0], X[1]);
-                v[0] /= l;
-                v[1] /= l;
-            }
+            dst[f++] = v[0];
         }
-        dst[f++] = v[0];
-        dst[f++] = v[1];
     }
     return LCEM_OK;
 }
 
-/* Fill t->field from the FIELD2 callbacks (NULL entries: constants): always
+/* create() with the FIELD1 values of one point (row, schema-order columns)
+ * in place of the constants, so that the plugin's own checks across
+ * parameters (beta < 1/a) hold there too; the state is dropped. */
+static int probe_point(const lcem_term *t, lcem_param_value *v, const double *row, const double X[2], lcem_error *err)
+{
+    const lcem_energy_ops *ops = t->ops;
+    for (size_t k = 0; k < ops->n_params; k++)
+        if (ops->params[k].type == LCEM_PARAM_FIELD1) v[k].r = row[lcem_field_column(ops->params, ops->n_params, k)];
+    void *state = NULL;
+    int rc = ops->create(&state, v, err);
+    if (rc < 0) {
+        lcem_error_prefix(err, "term '%s' at X = (%g, %g): ", t->label, X[0], X[1]);
+        return rc;
+    }
+    if (state) ops->destroy(state);
+    return LCEM_OK;
+}
+
+/* 1 if term t has a FIELD1 parameter given as a function. */
+static int has_field1_function(const lcem_term *t, const term_fields *cb)
+{
+    for (size_t k = 0; cb->fn && k < t->ops->n_params; k++)
+        if (t->ops->params[k].type == LCEM_PARAM_FIELD1 && cb->fn[k]) return 1;
+    return 0;
+}
+
+/* The term's stress scale: its STRESS parameter's constant or, for a
+ * FIELD1 function, the largest value over the quadrature points. */
+static void stress_of(lcem_term *t, int64_t npoints)
+{
+    t->stress = 0;
+    if (t->stress_index < 0) return;
+    t->stress = t->values[t->stress_index].r;
+    if (t->ops->params[t->stress_index].type != LCEM_PARAM_FIELD1 || !t->field) return;
+    const int col = lcem_field_column(t->ops->params, t->ops->n_params, (size_t)t->stress_index);
+    for (int64_t q = 0; q < npoints; q++) t->stress = fmax(t->stress, t->field[(size_t)q * t->nfield + col]);
+}
+
+/* Fill t->field from the field callbacks (NULL entries: constants): always
  * per quadrature point, constants replicated - one contract for kernels. */
 static int eval_fields(lcem_scene *s, lcem_term *t, const term_fields *cb, lcem_error *err)
 {
     const lcem_energy_ops *ops = t->ops;
-    int nfield = 0;
-    for (size_t k = 0; k < ops->n_params; k++)
-        if (ops->params[k].type == LCEM_PARAM_FIELD2) nfield += 2;
+    const int nfield = lcem_field_count(ops->params, ops->n_params);
+    const int probe = has_field1_function(t, cb);
     t->nfield = nfield;
     free(t->field);
     t->field = NULL;
-    if (!nfield) return LCEM_OK;
     const lcem_mesh *m = &s->mesh;
     const int nq = s->tab.nq;
+    if (!nfield) {
+        stress_of(t, 0);
+        return LCEM_OK;
+    }
     t->field = malloc(sizeof(double) * (size_t)m->nelem * nq * nfield);
-    if (!t->field) return alloc_fail(err, "parameter fields");
-    for (int64_t e = 0; e < m->nelem; e++) {
+    lcem_param_value *v = probe ? malloc(sizeof *v * ops->n_params) : NULL;
+    if (!t->field || (probe && !v)) {
+        free(v);
+        return alloc_fail(err, "parameter fields");
+    }
+    if (v) memcpy(v, t->values, sizeof *v * ops->n_params);
+    const double *last = NULL;
+    int rc = LCEM_OK;
+    for (int64_t e = 0; e < m->nelem && !rc; e++) {
         int ci, cj, o;
         lcem_mesh_element(m, e, &ci, &cj, &o);
         const double *Xr = s->tab.X + (size_t)lcem_tables_class(&s->tab, e) * nq * 2;
-        for (int q = 0; q < nq; q++) {
+        for (int q = 0; q < nq && !rc; q++) {
             double X[2] = {ci * m->h1 + Xr[2 * q], cj * m->h2 + Xr[2 * q + 1]};
-            int rc = field_point(t, cb, X, t->field + ((size_t)e * nq + q) * nfield, err);
-            if (rc) return rc;
+            double *row = t->field + ((size_t)e * nq + q) * nfield;
+            rc = field_point(t, cb, X, row, err);
+            if (!rc && probe && (!last || memcmp(last, row, sizeof(double) * nfield) != 0)) {
+                rc = probe_point(t, v, row, X, err);
+                last = row;
+            }
         }
     }
-    return LCEM_OK;
+    free(v);
+    if (!rc) stress_of(t, m->nelem * nq);
+    return rc;
 }
 
 /* Copy the callback arrays (NULL: no function at all). */
@@ -253,7 +334,9 @@ static int term_setup(lcem_scene *s, lcem_term *t, term_fields *cb, const lcem_p
 static int stress_index(const lcem_energy_ops *ops)
 {
     for (size_t k = 0; k < ops->n_params; k++)
-        if (ops->params[k].type == LCEM_PARAM_REAL && (ops->params[k].flags & LCEM_PARAM_STRESS)) return (int)k;
+        if ((ops->params[k].type == LCEM_PARAM_REAL || ops->params[k].type == LCEM_PARAM_FIELD1) &&
+            (ops->params[k].flags & LCEM_PARAM_STRESS))
+            return (int)k;
     return -1;
 }
 

@@ -9,13 +9,18 @@
  * For every plugin: the entry point, ABI versions and descriptor; the
  * parameter schema; create() on every combination of enum choices, of zero
  * and non-zero values of parameters whose default is 0, and of constant and
- * per-point FIELD2 values; create() refusing out-of-range values; then, on
+ * per-point field values (FIELD2 and FIELD1: every point its own values, the
+ * FIELD1 ones drawn around the constants); create() refusing out-of-range
+ * values; then, on
  * packed inputs built for the declared inputs (Cbar from deformation
  * gradients: identity, near-degenerate, strong compression, large stretch,
  * simple shear, random), Taylor tests of the first and second derivatives,
  * symmetry, batch and NULL-pointer consistency, +inf on inadmissible or
- * non-finite input, output fields, and closed-form values of the terms this
- * file knows by name (frozen, unconstrained).  For a term with a `smoothing`
+ * non-finite input, output fields, closed-form values of the terms this
+ * file knows by name (frozen, unconstrained) at each point's own parameter
+ * values, and, with per-point values, the same numbers as a term created
+ * with those values as constants (the field path against the constant
+ * path).  For a term with a `smoothing`
  * parameter (unconstrained) also: behaviour at and near the degenerate
  * point C = I and the convergence of the energy as eps -> 0.
  *
@@ -102,8 +107,8 @@ typedef struct term {
     char label[256];
     void *state;
     int nin;
-    int nfield;    /* 2 x number of FIELD2 parameters */
-    int use_field; /* pass per-point FIELD2 values */
+    int nfield;    /* field columns: 2 per FIELD2, 1 per FIELD1 parameter */
+    int use_field; /* pass per-point field values (FIELD2, FIELD1) */
 } term;
 
 static int find_param(const lcem_energy_ops *ops, const char *key)
@@ -118,6 +123,10 @@ static double param_r(const term *t, const char *key, double fallback)
     int k = find_param(t->ops, key);
     return k < 0 ? fallback : t->vals[k].r;
 }
+
+struct point;
+static double param_at(const term *t, const struct point *p, const char *key, double fallback);
+static int in_range(const lcem_param_spec *p, double v);
 
 static long long param_i(const term *t, const char *key, long long fallback)
 {
@@ -143,6 +152,10 @@ static void term_defaults(term *t, const lcem_energy_ops *ops, const char *path)
         lcem_param_value *v = &t->vals[k];
         switch (p->type) {
         case LCEM_PARAM_REAL: v->r = p->def; break;
+        case LCEM_PARAM_FIELD1:
+            v->r = p->def;
+            t->nfield += 1;
+            break;
         case LCEM_PARAM_INT:
         case LCEM_PARAM_BOOL: v->i = (long long)p->def; break;
         case LCEM_PARAM_ENUM: set_enum(t, (int)k, (long long)p->def); break;
@@ -177,7 +190,8 @@ static void term_destroy(term *t)
 
 /* One kinematic point: the packed inputs and what the core would hand the
  * kernel besides. */
-typedef struct point {
+typedef struct point point;
+struct point {
     char name[32];
     double u[NIN_MAX];
     double F[6];    /* f1, f2 */
@@ -186,7 +200,18 @@ typedef struct point {
     int degenerate; /* Cbar isotropic or nearly (lambda1 ~ lambda2) */
     int admissible; /* expected finite energy */
     double hscale;  /* Taylor steps are scaled by this (the smoothness scale there) */
-} point;
+};
+
+/* The value of a REAL or FIELD1 parameter the term sees at p: the point's
+ * own for a FIELD1 with per-point values (p not NULL), else the constant. */
+static double param_at(const term *t, const point *p, const char *key, double fallback)
+{
+    int k = find_param(t->ops, key);
+    if (k < 0) return fallback;
+    if (p && t->use_field && t->ops->params[k].type == LCEM_PARAM_FIELD1)
+        return p->field[lcem_field_column(t->ops->params, t->ops->n_params, (size_t)k)];
+    return t->vals[k].r;
+}
 
 /* Evaluate a batch of points.  Returns the kernel's status. */
 static int eval_points(const term *t, const point *pts, size_t n, double *w, double *dw, double *d2w)
@@ -321,9 +346,21 @@ static void make_point(const term *t, int kind, point *p)
     p->admissible = 1;
     p->hscale = 1.0;
     p->X[0] = 1e-2 * urand(), p->X[1] = 4e-3 * urand();
-    for (int k = 0; k < t->nfield / 2; k++) {
-        const double th = PI * urand();
-        p->field[2 * k] = cos(th), p->field[2 * k + 1] = sin(th);
+    for (size_t k = 0; k < t->ops->n_params; k++) {
+        const lcem_param_spec *s = &t->ops->params[k];
+        const int col = lcem_field_column(t->ops->params, t->ops->n_params, k);
+        if (s->type == LCEM_PARAM_FIELD2) {
+            const double th = PI * urand();
+            p->field[col] = cos(th), p->field[col + 1] = sin(th);
+        } else if (s->type == LCEM_PARAM_FIELD1) {
+            /* around the constant (a 0 constant: within 0.37 of the range's end),
+             * inside the range; for the membranes (1 +- 0.2) keeps beta < 1/a */
+            const double c = t->vals[k].r, mag = c != 0.0 ? fabs(c) : 0.37 * fmin(fabs(s->max), 1e4);
+            double v = c + 0.2 * mag * srand1();
+            if (c == 0.0) v = mag * srand1();
+            if (!in_range(s, v)) v = c;
+            p->field[col] = v;
+        }
     }
     const double th = PI * urand();
     switch (kind) {
@@ -351,7 +388,7 @@ static void make_point(const term *t, int kind, point *p)
     case K_ONSET:
         /* lam1 = sqrt(a) lam3 with lam2 = 1, (24) holding strictly: where the
          * minimum over a3 of (16) starts to tilt the director (relaxed) */
-        make_F(pow(param_r(t, "a", 2.0), 0.25), 1.0, th, 1, p->F);
+        make_F(pow(param_at(t, p, "a", 2.0), 0.25), 1.0, th, 1, p->F);
         break;
     case K_EDGE24: make_F(1.0 / 0.81, 0.9, th, 1, p->F); break; /* lam1 lam2^2 = 1: boundary of (24) */
     default: {
@@ -577,24 +614,28 @@ static void taylor_random(const term *t, const point *p, double hscale, const ch
 }
 
 /* Across a branch boundary W is C^1 with a Lipschitz gradient: r1 ~ h^2
- * still holds (r2 and g2 cannot).  Tested along the first of up to 64
- * random directions whose segment changes branch; silent where no boundary
- * is within reach of the steps. */
+ * still holds (r2 and g2 cannot).  Tested along random directions whose
+ * segment changes branch (of up to 64 draws): a new one only while the
+ * rate is inconclusive (NAN, as in taylor_random), at most 4; silent where
+ * no boundary is within reach of the steps. */
 static void taylor_across(const term *t, const point *p, double hscale, const char *what)
 {
     double d[NIN_MAX];
     char a[16], label[64];
+    slopes s = {NAN, NAN, NAN};
+    int tries = 0;
     if (field_offset(t, "branch", NULL) < 0) return;
-    for (int draw = 0; draw < 64; draw++) {
+    for (int draw = 0; draw < 64 && tries < 4 && isnan(s.r1); draw++) {
         make_direction(t, d);
         if (!segment_crosses(t, p, d, hscale)) continue;
-        slopes s = taylor(t, p, d, hscale, 0);
-        fmt_slope(a, sizeof a, s.r1);
-        snprintf(label, sizeof label, "%.30s across branches", what);
-        printf("  %-48s %-16s r1 %-6s (C^1 only: r2, g2 not expected)\n", t->label, label, a);
-        CHECK(s.r1 >= 1.9);
-        return;
+        tries++;
+        s = taylor(t, p, d, hscale, 0);
     }
+    if (!tries) return;
+    fmt_slope(a, sizeof a, s.r1);
+    snprintf(label, sizeof label, tries > 1 ? "%.26s across (d #%d)" : "%.30s across branches", what, tries);
+    printf("  %-48s %-16s r1 %-6s (C^1 only: r2, g2 not expected)\n", t->label, label, a);
+    CHECK(s.r1 >= 1.9);
 }
 
 /* ---- descriptor and schema ---------------------------------------------- */
@@ -652,6 +693,7 @@ static const lcem_energy_ops *load(const char *path)
         switch (p->type) {
         case LCEM_PARAM_REAL:
         case LCEM_PARAM_INT:
+        case LCEM_PARAM_FIELD1:
             CHECK(p->min <= p->max);
             CHECK(isfinite(p->def) && in_range(p, p->def));
             break;
@@ -678,7 +720,7 @@ static const lcem_energy_ops *load(const char *path)
     for (size_t k = 0; k < ops->n_params; k++) {
         const lcem_param_spec *p = &ops->params[k];
         printf("    %-10s %-6s def ", p->key, p->unit);
-        if (p->type == LCEM_PARAM_FIELD2) printf("{%g, %g}", p->def_vec[0], p->def_vec[1]);
+        if (p->type == LCEM_PARAM_FIELD2) printf("{%g, %g} (field2)", p->def_vec[0], p->def_vec[1]);
         else if (p->type == LCEM_PARAM_ENUM) printf("%g of \"%s\"", p->def, p->choices);
         else printf("%g in %s%g, %g%s", p->def, (p->flags & LCEM_PARAM_MIN_OPEN) ? "(" : "[", p->min,
                     p->max, (p->flags & LCEM_PARAM_MAX_OPEN) ? ")" : "]");
@@ -708,7 +750,7 @@ static void test_create_rejects(const lcem_energy_ops *ops, const char *path)
     for (size_t k = 0; k < ops->n_params; k++) {
         const lcem_param_spec *p = &ops->params[k];
         term_defaults(&t, ops, path);
-        if (p->type == LCEM_PARAM_REAL) {
+        if (p->type == LCEM_PARAM_REAL || p->type == LCEM_PARAM_FIELD1) {
             if (isfinite(p->min)) {
                 t.vals[k].r = (p->flags & LCEM_PARAM_MIN_OPEN) ? p->min : p->min - 1.0 - fabs(p->min);
                 snprintf(what, sizeof what, "%s = %g", p->key, t.vals[k].r);
@@ -748,8 +790,12 @@ static void test_create_rejects(const lcem_energy_ops *ops, const char *path)
 
 static int is_nematic(const term *t) { return param_i(t, "reference", 0) == 1; }
 
-static double membrane_k(const term *t) { return 0.5 * param_r(t, "mu_t", 0) * cbrt(param_r(t, "a", 1)); }
-static double membrane_alpha(const term *t) { return 1.0 - 1.0 / param_r(t, "a", 1); }
+/* k and alpha the term sees at p (NULL: its constants). */
+static double membrane_k(const term *t, const point *p)
+{
+    return 0.5 * param_at(t, p, "mu_t", 0) * cbrt(param_at(t, p, "a", 1));
+}
+static double membrane_alpha(const term *t, const point *p) { return 1.0 - 1.0 / param_at(t, p, "a", 1); }
 
 /* The preferred director the term sees at point p. */
 static void point_n0(const term *t, const point *p, double n[2])
@@ -759,21 +805,20 @@ static void point_n0(const term *t, const point *p, double n[2])
         n[0] = 0.0, n[1] = 1.0;
         return;
     }
-    int col = 0;
-    for (int j = 0; j < k; j++) col += t->ops->params[j].type == LCEM_PARAM_FIELD2 ? 2 : 0;
+    const int col = lcem_field_column(t->ops->params, t->ops->n_params, (size_t)k);
     const double *v = t->use_field ? p->field + col : t->vals[k].v;
     const double len = hypot(v[0], v[1]);
     n[0] = v[0] / len, n[1] = v[1] / len;
 }
 
-/* The effective tensor: C, or g0 C g0 in the nematic reference. */
-static void effective_c(const term *t, const double n[2], const double c[3], double cp[3])
+/* The effective tensor at p: C, or g0 C g0 in the nematic reference. */
+static void effective_c(const term *t, const point *p, const double n[2], const double c[3], double cp[3])
 {
     if (!is_nematic(t)) {
         memcpy(cp, c, 3 * sizeof *c);
         return;
     }
-    const double a = param_r(t, "a", 2.0), s = pow(a, -1.0 / 6.0), r = sqrt(a) - 1.0;
+    const double a = param_at(t, p, "a", 2.0), s = pow(a, -1.0 / 6.0), r = sqrt(a) - 1.0;
     double g[2][2] = {{s * (1 + r * n[0] * n[0]), s * r * n[0] * n[1]}, {s * r * n[0] * n[1], s * (1 + r * n[1] * n[1])}};
     double C[2][2] = {{c[0], c[2]}, {c[2], c[1]}}, GC[2][2], R[2][2];
     for (int i = 0; i < 2; i++)
@@ -785,9 +830,9 @@ static void effective_c(const term *t, const double n[2], const double c[3], dou
 
 /* Closed forms of (26) and (25), written independently of the plugins:
  * frozen from its definition, unconstrained from the principal stretches. */
-static double closed_form(const term *t, const double c[3], const double n[2])
+static double closed_form(const term *t, const point *pt, const double c[3], const double n[2])
 {
-    const double k = membrane_k(t), al = membrane_alpha(t), be = param_r(t, "beta", 0);
+    const double k = membrane_k(t, pt), al = membrane_alpha(t, pt), be = param_at(t, pt, "beta", 0);
     double l1, l2, e[2];
     lcem_sym2_eig(c, &l1, &l2, e);
     const double q = lcem_sym2_quad(c, n);
@@ -797,26 +842,26 @@ static double closed_form(const term *t, const double c[3], const double n[2])
     }
     /* (25): lam1^2/a + lam2^2 + 1/(lam1 lam2)^2 - beta sum lam^2 (E.n0)^2 */
     const double e1n = e[0] * n[0] + e[1] * n[1], e2n = -e[1] * n[0] + e[0] * n[1];
-    return k * (l1 / param_r(t, "a", 2) + l2 + 1.0 / (l1 * l2) - be * (l1 * e1n * e1n + l2 * e2n * e2n));
+    return k * (l1 / param_at(t, pt, "a", 2) + l2 + 1.0 / (l1 * l2) - be * (l1 * e1n * e1n + l2 * e2n * e2n));
 }
 
-static double closed_form_ref(const term *t, const double c[3], const double n[2])
+static double closed_form_ref(const term *t, const point *pt, const double c[3], const double n[2])
 {
     static const double I[3] = {1, 1, 0};
     double cp[3], gg[3];
-    effective_c(t, n, c, cp);
-    if (!is_nematic(t)) return closed_form(t, cp, n);
-    effective_c(t, n, I, gg);
-    return closed_form(t, cp, n) - closed_form(t, gg, n);
+    effective_c(t, pt, n, c, cp);
+    if (!is_nematic(t)) return closed_form(t, pt, cp, n);
+    effective_c(t, pt, n, I, gg);
+    return closed_form(t, pt, cp, n) - closed_form(t, pt, gg, n);
 }
 
 static void test_closed_forms(const term *t, const point *pts, int npts)
 {
-    const double k = membrane_k(t), al = membrane_alpha(t), be = param_r(t, "beta", 0);
     const double eps = param_r(t, "smoothing", 0.0);
-    const double tol_abs = 1e-12 * k + k * al * eps;
     for (int i = 0; i < npts; i++) {
         const point *p = &pts[i];
+        const double k = membrane_k(t, p), al = membrane_alpha(t, p), be = param_at(t, p, "beta", 0);
+        const double tol_abs = 1e-12 * k + k * al * eps;
         double n[2], w;
         point_n0(t, p, n);
         /* C = I */
@@ -838,13 +883,13 @@ static void test_closed_forms(const term *t, const point *pts, int npts)
             else if (!is_nematic(t) && strcmp(t->ops->name, "frozen") == 0)
                 expect = k * (1.0 + lam2 + 1.0 / lam2 - al - be);
             else if (!is_nematic(t)) expect = k * (1.0 + lam2 - al * lam2 + 1.0 / lam2 - be);
-            else expect = closed_form_ref(t, q.u, n);
+            else expect = closed_form_ref(t, p, q.u, n);
             CHECK_ABS(w, expect, tol_abs + 1e-13 * fabs(expect));
         }
         /* every admissible point against the independent closed form */
         if (p->admissible) {
             w = eval_w(t, p);
-            const double expect = closed_form_ref(t, p->u, n);
+            const double expect = closed_form_ref(t, p, p->u, n);
             CHECK_ABS(w, expect, tol_abs + 1e-12 * fmax(1.0, fabs(expect)) * k);
         }
     }
@@ -864,7 +909,7 @@ static void check_relaxed_fields(const term *t, const point *p, const double *o,
     CHECK(ob >= 0 && od >= 0 && ot >= 0 && os >= 0 && orf >= 0);
     if (ob < 0 || od < 0 || ot < 0 || os < 0 || orf < 0) return;
     double l1, l2, e[2], y[3], nrm[3];
-    const double a = param_r(t, "a", 2.0);
+    const double a = param_at(t, p, "a", 2.0);
     lcem_sym2_eig(cp, &l1, &l2, e);
     const double r = l1 * lcem_sym2_det(cp) / a; /* mu1 / (a mu3) */
     if (r > 1.0 + 1e-6) CHECK(o[ob] == 0.0);
@@ -906,7 +951,7 @@ static void test_fields(const term *t, const point *pts, int npts)
         double n[2], cp[3], l1, l2, e[2];
         point_n0(t, p, n);
         const int cb = lcem_input_offset(ops->inputs, LCEM_IN_CBAR);
-        if (cb >= 0) effective_c(t, n, p->u + cb, cp);
+        if (cb >= 0) effective_c(t, p, n, p->u + cb, cp);
         if (off_ref >= 0) CHECK_ABS(hypot(o[off_ref], o[off_ref + 1]), 1.0, 1e-12);
         if (off_dir >= 0) CHECK_ABS(lcem_vec_norm(o + off_dir, 3), 1.0, 1e-12);
         if (off_wr >= 0) {
@@ -939,7 +984,7 @@ static void test_fields(const term *t, const point *pts, int npts)
             double v[2] = {o[off_ref], o[off_ref + 1]}, y[3];
             if (is_nematic(t)) {
                 /* g0^-1 = a^(1/6) (I + (a^(-1/2) - 1) n n^T) */
-                const double a = param_r(t, "a", 2), si = pow(a, 1.0 / 6.0), ri = 1.0 / sqrt(a) - 1.0;
+                const double a = param_at(t, p, "a", 2), si = pow(a, 1.0 / 6.0), ri = 1.0 / sqrt(a) - 1.0;
                 double w2[2] = {si * (v[0] + ri * n[0] * (n[0] * v[0] + n[1] * v[1])),
                                 si * (v[1] + ri * n[1] * (n[0] * v[0] + n[1] * v[1]))};
                 const double len = hypot(w2[0], w2[1]);
@@ -1089,7 +1134,8 @@ static void test_smoothing(const term *t0, const point *pts, int npts)
 {
     const int ke = find_param(t0->ops, "smoothing");
     term t = *t0;
-    const double k = membrane_k(&t), al = membrane_alpha(&t);
+    t.use_field = 0; /* the smoothing at the constants: the bounds below are k alpha eps */
+    const double k = membrane_k(&t, NULL), al = membrane_alpha(&t, NULL);
     const point *id = NULL, *nd = NULL;
     for (int i = 0; i < npts; i++) {
         if (!strcmp(pts[i].name, "identity")) id = &pts[i];
@@ -1184,6 +1230,55 @@ static void test_smoothing(const term *t0, const point *pts, int npts)
     }
 }
 
+/* With per-point values, each point must give the numbers of a term
+ * created with that point's values as constants: the field path of the
+ * kernel (and of its output fields) against its constant path. */
+static void test_field_path(const term *t, const point *pts, int npts)
+{
+    const int nin = t->nin;
+    const lcem_energy_ops *ops = t->ops;
+    int nfl = 0, nbad = 0;
+    for (size_t f = 0; f < ops->n_fields; f++) nfl += ops->fields[f].ncomp;
+    for (int i = 0; i < npts; i++) {
+        term c = *t;
+        c.use_field = 0;
+        for (size_t k = 0; k < ops->n_params; k++) {
+            const int col = lcem_field_column(ops->params, ops->n_params, k);
+            if (col < 0) continue;
+            c.vals[k].is_field = 0;
+            if (ops->params[k].type == LCEM_PARAM_FIELD1) c.vals[k].r = pts[i].field[col];
+            else c.vals[k].v[0] = pts[i].field[col], c.vals[k].v[1] = pts[i].field[col + 1];
+        }
+        if (term_create(&c) != 0) {
+            CHECK(0);
+            continue;
+        }
+        double w1, w2, g1[NIN_MAX], g2[NIN_MAX], H1[NIN_MAX * NIN_MAX], H2[NIN_MAX * NIN_MAX];
+        CHECK(eval_all(t, &pts[i], &w1, g1, H1) == 0);
+        CHECK(eval_all(&c, &pts[i], &w2, g2, H2) == 0);
+        /* to round-off of the energy's scale: in the nematic reference W is a
+         * difference W(g0 C g0) - W(g0 g0) of O(k) numbers, and W(g0 g0) is
+         * computed once per term, for the constant n0, on the field path */
+        const double sg = max_abs(g2, nin), sh = max_abs(H2, nin * nin);
+        int ok = w1 == w2 || fabs(w1 - w2) <= 1e-13 * fmax(fabs(w2), sg) || (isinf(w1) && isinf(w2));
+        for (int j = 0; j < nin; j++) ok &= fabs(g1[j] - g2[j]) <= 1e-13 * sg;
+        for (int j = 0; j < nin * nin; j++) ok &= fabs(H1[j] - H2[j]) <= 1e-13 * sh;
+        if (nfl && nfl <= 64) {
+            double f1[64], f2[64];
+            CHECK(eval_fields(t, &pts[i], 1, f1) == 0);
+            CHECK(eval_fields(&c, &pts[i], 1, f2) == 0);
+            for (int j = 0; j < nfl; j++) ok &= fabs(f1[j] - f2[j]) <= 1e-13 * fmax(1.0, fabs(f2[j]));
+        }
+        CHECK(ok);
+        if (!ok)
+            fprintf(stderr, "  %s at %s: W %.17g vs %.17g as constants\n", t->label, pts[i].name, w1, w2);
+        nbad += !ok;
+        term_destroy(&c);
+    }
+    printf("  %-48s per-point values = the same values as constants at %d points: %s\n", t->label, npts,
+           nbad ? "FAILED" : "ok");
+}
+
 static void test_term(term *t)
 {
     point pts[NKINDS];
@@ -1208,8 +1303,32 @@ static void test_term(term *t)
     test_inadmissible(t, &pts[K_RANDOM1]);
     if (membrane) test_closed_forms(t, pts, NKINDS);
     if (t->ops->n_fields) test_fields(t, pts, NKINDS);
+    if (t->use_field) test_field_path(t, pts, NKINDS);
     term_destroy(t);
     if (has_smoothing) test_smoothing(t, pts, NKINDS);
+}
+
+/* A term may refuse a field for some combination of its other parameters
+ * (pressure: a follower load must be uniform); then create() fails with
+ * LCEM_ERR_INVALID naming a field parameter's key, and nothing more is
+ * tested for it.  Returns 1 if it refused. */
+static int refuses_fields(const term *t)
+{
+    lcem_error err;
+    lcem_error_clear(&err);
+    void *state = NULL;
+    int rc = t->ops->create(&state, t->vals, &err);
+    if (rc == 0) {
+        t->ops->destroy(state);
+        return 0;
+    }
+    int named = 0;
+    for (size_t k = 0; k < t->ops->n_params; k++)
+        if (lcem_field_column(t->ops->params, t->ops->n_params, k) >= 0 && strstr(err.msg, t->ops->params[k].key))
+            named = 1;
+    CHECK(rc == LCEM_ERR_INVALID && named && state == NULL);
+    printf("  %-48s refuses per-point values -> \"%s\"\n", t->label, err.msg);
+    return 1;
 }
 
 /* Every combination of enum choices, zero / non-zero values of parameters
@@ -1220,8 +1339,8 @@ static void test_plugin(const lcem_energy_ops *ops, const char *path)
     for (size_t k = 0; k < ops->n_params; k++) {
         const lcem_param_spec *p = &ops->params[k];
         if (p->type == LCEM_PARAM_ENUM) ke[ne++] = (int)k;
-        if (p->type == LCEM_PARAM_REAL && p->def == 0.0) kz[nz++] = (int)k;
-        if (p->type == LCEM_PARAM_FIELD2) nf++;
+        if ((p->type == LCEM_PARAM_REAL || p->type == LCEM_PARAM_FIELD1) && p->def == 0.0) kz[nz++] = (int)k;
+        if (p->type == LCEM_PARAM_FIELD2 || p->type == LCEM_PARAM_FIELD1) nf++;
     }
     int ncombo = 1;
     for (int i = 0; i < ne; i++) ncombo *= enum_count(ops->params[ke[i]].choices);
@@ -1253,8 +1372,12 @@ static void test_plugin(const lcem_energy_ops *ops, const char *path)
             t.use_field = rest % 2;
             if (t.use_field)
                 len += snprintf(t.label + len, sizeof t.label - len, "%sfield", len > (int)strlen(ops->name) + 1 ? "," : "");
+            /* as the host does: the values of field parameters are functions */
+            for (size_t k = 0; k < ops->n_params; k++)
+                if (lcem_field_column(ops->params, ops->n_params, k) >= 0) t.vals[k].is_field = t.use_field;
         }
         snprintf(t.label + len, sizeof t.label - len, "}");
+        if (t.use_field && refuses_fields(&t)) continue;
         test_term(&t);
     }
 }
@@ -1294,7 +1417,7 @@ static void print_table(const lcem_energy_ops **ops, int nops)
            param_r(&terms[0], "mu_t", 0), param_r(&terms[0], "a", 0), param_r(&terms[0], "beta", 0));
     if (find_param(terms[nt - 1].ops, "smoothing") >= 0)
         printf(", smoothing = %g", param_r(&terms[nt - 1], "smoothing", 0));
-    printf("), so k = %.6f N/m, alpha = %.6f.\n\n", membrane_k(&terms[0]), membrane_alpha(&terms[0]));
+    printf("), so k = %.6f N/m, alpha = %.6f.\n\n", membrane_k(&terms[0], NULL), membrane_alpha(&terms[0], NULL));
     printf("W2D in J/m^2; `*` marks points where (24) fails (wrinkle = 1).\n\n");
     printf("| deformation | (C11, C22, C12) |");
     for (int i = 0; i < nt; i++) printf(" %s |", terms[i].label);
@@ -1333,7 +1456,7 @@ static void print_table(const lcem_energy_ops **ops, int nops)
         for (int j = 0; j < 3; j++) g[j] = fabs(g[j]) < 5e-7 ? 0.0 : g[j]; /* no "-0.000000" */
         printf("| %s | %.6f | %.6f | %.6f |\n", terms[i].label, g[0], g[1], g[2]);
     }
-    const double k = membrane_k(&terms[0]), al = membrane_alpha(&terms[0]), be = param_r(&terms[0], "beta", 0);
+    const double k = membrane_k(&terms[0], NULL), al = membrane_alpha(&terms[0], NULL), be = param_r(&terms[0], "beta", 0);
     printf("\nFlat-sheet absolute energy (isotropic reference) W2D(I) = k (3 - alpha - beta) = %.6f J/m^2; "
            "times l1 l2 = 10 mm x 4 mm: %.4f x 10^-6 N m.\n",
            k * (3 - al - be), k * (3 - al - be) * 40e-6 * 1e6);

@@ -1,6 +1,7 @@
 /*
  * tests/unit/test_lua_params.c - Lua table validation against a schema:
- * accepted values, defaults, normalisation, base values, FIELD2 functions,
+ * accepted values, defaults, normalisation, base values, FIELD2 and FIELD1
+ * functions,
  * and every error kind with the script's file:line in its message.
  */
 #include "lua/lua_params.h"
@@ -26,6 +27,19 @@ static const lcem_param_spec spec[] = {
      .flags = LCEM_PARAM_REQUIRED, .doc = "anisotropy"},
 };
 #define NSPEC (sizeof spec / sizeof spec[0])
+
+/* a scalar field parameter (FIELD1), as the membrane terms' a */
+static const lcem_param_spec field1_spec[] = {
+    {.key = "a", .type = LCEM_PARAM_FIELD1, .unit = "1", .def = 2.0, .min = 1.0, .max = INFINITY,
+     .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_STRESS, .doc = "anisotropy"},
+};
+
+static int l_check1(lua_State *L)
+{
+    lcem_lua_params *p = lcem_lua_params_new(L, field1_spec, 1, "term 'f1'");
+    lcem_lua_params_read(L, p, 1, NULL, 1, NULL);
+    return 1;
+}
 
 /* lcem's own schemas may use the host-only kinds (param/schema.h) */
 static const lcem_param_spec host_spec[] = {
@@ -89,6 +103,7 @@ int main(void)
     luaL_openlibs(L);
     lua_register(L, "check", l_check);
     lua_register(L, "host", l_host);
+    lua_register(L, "check1", l_check1);
 
     /* accepted values and defaults */
     const char *msg = run("return check{ a = 2, mu_t = 7.937, count = 4.0, mode = 'nematic', n0 = {3, 4} }");
@@ -172,6 +187,57 @@ int main(void)
     expect_error("return check{ mu_t = 2 }", "scenario.lua:1: term 'test': required key 'a' is missing (1, anisotropy)");
     expect_error("return check{ a = 2, 7 }", "keys must be names (key = value), got the key 1 (= 7)");
     expect_error("return check(5)", "parameters must be a table, got 5");
+
+    /* FIELD1: a number, or a function (X1, X2) -> number checked at the
+     * centre by bind and at every point by the scene (lcem_param_check_point) */
+    msg = run("return check1{ a = 3 }");
+    CHECK(msg == NULL);
+    if (!msg) CHECK(last->values[0].r == 3.0 && !last->values[0].is_field && !last->any_function);
+    msg = run("return check1{ a = function(x, y) return 1 + x end }");
+    CHECK(msg == NULL);
+    if (!msg) {
+        lcem_error err;
+        double out[2];
+        CHECK(last->values[0].is_field && last->any_function && last->fields[0].ncomp == 1);
+        CHECK(lcem_lua_params_bind(last, L, (double[2]){1, 2}, &err) == 0);
+        CHECK_REL(last->values[0].r, 2.0, 0);
+        CHECK(lcem_lua_field_call(&last->fields[0], (double[2]){0.5, 7}, out, &err) == 0);
+        CHECK_REL(out[0], 1.5, 0);
+        CHECK(lcem_lua_params_bind(last, L, (double[2]){0, 2}, &err) == LCEM_ERR_INVALID);
+        CHECK(strstr(err.msg, "term 'f1': field given at scenario.lua:1: 'a' = 1 at X = (0, 2) is out of range (1, inf]") !=
+              NULL);
+        if (!strstr(err.msg, "out of range (1, inf]")) fprintf(stderr, "%s\n", err.msg);
+    }
+    msg = run("return check1{ a = function(x, y) return x, y end }");
+    CHECK(msg == NULL);
+    if (!msg) {
+        lcem_error err;
+        CHECK(lcem_lua_params_bind(last, L, (double[2]){3, 2}, &err) == LCEM_ERR_CALLBACK);
+        CHECK(strstr(err.msg, "returned 2 values at X = (3, 2); expected 1 number") != NULL);
+    }
+    expect_error("return check1{ a = 'x' }", "scenario.lua:1: term 'f1': 'a' must be a number or a function (X1, X2) -> number (1), got 'x'");
+    expect_error("return check1{ a = 1 }", "term 'f1': 'a' = 1 is out of range (1, inf] (anisotropy)");
+    expect_error("return check1{ a = {2, 3} }", "'a' must be a number or a function");
+    {
+        lcem_error err;
+        CHECK(lcem_schema_check(field1_spec, 1, "plugin f", &err) == 0);
+        lcem_param_spec bad = field1_spec[0];
+        bad.def = 0.5;
+        CHECK(lcem_schema_check(&bad, 1, "plugin f", &err) == LCEM_ERR_PLUGIN);
+        CHECK(strstr(err.msg, "default 0.5 outside its range (1, inf]") != NULL);
+        bad = field1_spec[0];
+        bad.flags |= LCEM_PARAM_UNIT_VEC;
+        CHECK(lcem_schema_check(&bad, 1, "plugin f", &err) == LCEM_ERR_PLUGIN);
+        CHECK(lcem_param_check_point(&field1_spec[0], 0.25, (double[2]){1e-3, 2e-3}, "term 'x'", &err) == LCEM_ERR_INVALID);
+        CHECK(strstr(err.msg, "term 'x': 'a' = 0.25 at X = (0.001, 0.002) is out of range (1, inf] (anisotropy)") != NULL);
+        CHECK(lcem_param_check_point(&field1_spec[0], NAN, (double[2]){0, 0}, "term 'x'", &err) == LCEM_ERR_INVALID);
+        CHECK(strstr(err.msg, "'a' = nan at X = (0, 0) is not a finite number") != NULL);
+        CHECK(lcem_param_check_point(&field1_spec[0], 1.5, (double[2]){0, 0}, "term 'x'", &err) == 0);
+        lcem_param_value v = {.r = 0.5};
+        CHECK(lcem_params_check(field1_spec, 1, &v, "term", &err) == LCEM_ERR_INVALID);
+        v.is_field = 1; /* a function: checked per point, not here */
+        CHECK(lcem_params_check(field1_spec, 1, &v, "term", &err) == 0);
+    }
 
     /* host-only kinds: strings kept alive, functions and structured values
      * left to the caller, `given` per key */

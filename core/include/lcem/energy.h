@@ -25,8 +25,19 @@
  * tensor notation).  The Hessian d2w is row-major nin x nin and symmetric.
  *
  * Non-differentiated data: the reference point X, the per-point values of
- * FIELD2 parameters, the spectral data of Cbar (if LCEM_IN_EIG is declared)
- * and F (whenever the scene computes it, for output fields).
+ * field parameters (FIELD2, FIELD1), the spectral data of Cbar (if
+ * LCEM_IN_EIG is declared) and F (whenever the scene computes it, for output
+ * fields).
+ *
+ * Field parameters (lcem/param.h).  lcem_qp_data.field holds, per point,
+ * one row of nfield numbers: the values of every FIELD2 (2 columns) and
+ * FIELD1 (1 column) parameter, in schema order, constants replicated;
+ * lcem_field_column gives a parameter's first column.  A plugin whose
+ * schema has no FIELD1 parameter sees exactly the layout of lcem 0.1.0
+ * (2 columns per FIELD2).  A kernel must also accept field == NULL (then
+ * every field parameter has its constant value from create()); the host
+ * passes NULL only if nfield = 0, test drivers may pass it to exercise the
+ * constant path.
  *
  * Energy: a kernel returns +INFINITY (never NaN) where the energy is not
  * defined (det Cbar <= 0, non-finite input); derivatives are then ignored.
@@ -93,16 +104,39 @@ typedef struct lcem_qp_data {
     int nin;             /* packed input length per point */
     const double *u;     /* n x nin packed inputs */
     const double *X;     /* n x 2 reference point in the frame (m) */
-    int nfield;          /* 2 x number of FIELD2 parameters */
-    const double *field; /* n x nfield: the FIELD2 parameters' values at each
-                            point, 2 per parameter in schema order (constants
-                            replicated); NULL only if nfield = 0 */
+    int nfield;          /* field columns per point: 2 per FIELD2 and 1 per
+                            FIELD1 parameter (see above) */
+    const double *field; /* n x nfield: the field parameters' values at each
+                            point, in schema order (constants replicated);
+                            NULL only if nfield = 0 */
     const double *eig;   /* n x 4: lam1^2 >= lam2^2 (eigenvalues of Cbar) and
                             the unit eigenvector E1 of lam1^2 (2 numbers);
                             NULL unless LCEM_IN_EIG was declared */
     const double *F;     /* n x 6 as LCEM_IN_GRAD, or NULL; for output fields */
     const double *normal;/* n x 3 unit normal of the deformed surface, or NULL */
 } lcem_qp_data;
+
+/* The first column of parameter k in a row of lcem_qp_data.field (the
+ * columns of the FIELD2 and FIELD1 parameters before it), or -1 if
+ * parameter k is not a field parameter.  Header-inline: plugins compute it
+ * once, in create(). */
+static inline int lcem_field_column(const lcem_param_spec *params, size_t n_params, size_t k)
+{
+    int col = 0;
+    if (k >= n_params) return -1;
+    for (size_t j = 0; j < k; j++)
+        col += params[j].type == LCEM_PARAM_FIELD2 ? 2 : params[j].type == LCEM_PARAM_FIELD1 ? 1 : 0;
+    return params[k].type == LCEM_PARAM_FIELD2 || params[k].type == LCEM_PARAM_FIELD1 ? col : -1;
+}
+
+/* The number of field columns of a schema (lcem_qp_data.nfield). */
+static inline int lcem_field_count(const lcem_param_spec *params, size_t n_params)
+{
+    int col = 0;
+    for (size_t j = 0; j < n_params; j++)
+        col += params[j].type == LCEM_PARAM_FIELD2 ? 2 : params[j].type == LCEM_PARAM_FIELD1 ? 1 : 0;
+    return col;
+}
 
 /* What a kernel writes.  dw / d2w are NULL when not wanted. */
 typedef struct lcem_qp_out {

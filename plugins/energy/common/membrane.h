@@ -6,6 +6,9 @@
  * The relaxed term (22) uses them too, and the smoothed largest eigenvalue
  * and the director helpers of the output fields below.
  *
+ * mu_t, a and beta are FIELD1 parameters and n0 a FIELD2: each may vary
+ * over the sheet (membrane_at gives the state of a point).
+ *
  * Header-only (everything static inline) because each plugin is one .c file
  * compiled alone.  Nothing here is exported.
  *
@@ -45,16 +48,18 @@ enum {
 /* The parameters both membrane terms share, in MEMBRANE_P_* order (one
  * schema, so the two terms cannot drift apart). */
 #define MEMBRANE_PARAM_SPECS \
-    [MEMBRANE_P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 7.937, \
+    [MEMBRANE_P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_FIELD1, .unit = "N/m", .def = 7.937, \
                          .min = 0.0, .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_STRESS, \
-                         .doc = "Shear modulus times thickness, mu t."}, \
-    [MEMBRANE_P_A] = {.key = "a", .type = LCEM_PARAM_REAL, .unit = "1", .def = 2.0, .min = 1.0, \
+                         .doc = "Shear modulus times thickness, mu t; a constant or a function of " \
+                                "(X1, X2)."}, \
+    [MEMBRANE_P_A] = {.key = "a", .type = LCEM_PARAM_FIELD1, .unit = "1", .def = 2.0, .min = 1.0, \
                       .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN, \
-                      .doc = "Anisotropy of the step-length tensor g (10); alpha = 1 - 1/a."}, \
-    [MEMBRANE_P_BETA] = {.key = "beta", .type = LCEM_PARAM_REAL, .unit = "1", .def = 0.05, \
+                      .doc = "Anisotropy of the step-length tensor g (10); alpha = 1 - 1/a; a " \
+                             "constant or a function of (X1, X2) (a programmed metric)."}, \
+    [MEMBRANE_P_BETA] = {.key = "beta", .type = LCEM_PARAM_FIELD1, .unit = "1", .def = 0.05, \
                          .min = 0.0, .max = 1.0, .flags = LCEM_PARAM_MAX_OPEN, \
                          .doc = "Non-ideality (13), a preference for stretch along n0; must also " \
-                                "be < 1/a."}, \
+                                "be < 1/a; a constant or a function of (X1, X2)."}, \
     [MEMBRANE_P_N0] = {.key = "n0", .type = LCEM_PARAM_FIELD2, .unit = "1", .def_vec = {0.0, 1.0}, \
                        .flags = LCEM_PARAM_UNIT_VEC, \
                        .doc = "Preferred (initial) in-plane director, a constant or a function of " \
@@ -67,8 +72,11 @@ enum {
 
 enum { MEMBRANE_REF_ISOTROPIC = 0, MEMBRANE_REF_NEMATIC = 1 };
 
-/* n0 is the first (and only) FIELD2 parameter: columns 0-1 of in->field. */
-#define MEMBRANE_N0_FIELD_COL 0
+/* The columns of the field parameters in a row of in->field (lcem/energy.h:
+ * schema order, 1 per FIELD1, 2 per FIELD2): mu_t, a, beta, then n0.
+ * tests/plugins/test_kernels.c builds the rows from the schema itself, so a
+ * column that disagrees with it fails there. */
+enum { MEMBRANE_COL_MU_T = 0, MEMBRANE_COL_A = 1, MEMBRANE_COL_BETA = 2, MEMBRANE_N0_FIELD_COL = 3 };
 
 /* The (24) test lam1 lam2^2 >= 1 is applied with this relative allowance:
  * the flat sheet sits exactly on the boundary lam1 lam2^2 = 1 in both
@@ -83,7 +91,7 @@ typedef double (*membrane_density_fn)(const membrane_state *s, const double c[3]
                                       const double n[2], double *g, double *H);
 
 struct membrane_state {
-    double mu_t, a, beta; /* as given */
+    double mu_t, a, beta; /* as given (at this point, for a per-point copy) */
     double k;             /* mu_t a^(1/3) / 2 (N/m) */
     double alpha;         /* 1 - 1/a */
     double eps;           /* smoothing of lambda_max (unconstrained only; 0 for frozen) */
@@ -93,6 +101,7 @@ struct membrane_state {
     double g0_stretch;    /* a^(1/2) - 1 */
     double T[9];          /* C' = T C for the constant n0 (identity if isotropic) */
     double w_ref;         /* W(g0 g0), subtracted in the nematic reference; else 0 */
+    membrane_density_fn fn; /* the term's W2D (w_ref of per-point copies) */
 };
 
 /* g0 = a^(-1/6) (I + (a^(1/2) - 1) n n^T), packed (g11, g22, g12). */
@@ -230,60 +239,10 @@ static inline void membrane_zero(double *dw, double *d2w)
     if (d2w) memset(d2w, 0, 9 * sizeof *d2w);
 }
 
-/* The batch driver of eval: +inf outside the admissible set, the reference
- * transform, the chain rule through T. */
-static inline int membrane_eval(const membrane_state *s, const lcem_qp_data *in, lcem_qp_out *out,
-                                membrane_density_fn fn, const char *term, lcem_error *err)
+/* The checks of the common scalar parameters (create() and, for per-point
+ * values, the kernels: one rule, one message). */
+static inline int membrane_check(double mu_t, double a, double beta, const char *term, lcem_error *err)
 {
-    if (in->nin != 3)
-        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nin = %d, expected 3 (CBAR)", term, in->nin);
-    if (in->field && in->nfield < 2)
-        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nfield = %d, expected 2 (n0)", term,
-                              in->nfield);
-    for (size_t q = 0; q < in->n; q++) {
-        const double *c = in->u + 3 * q;
-        double *dw = out->dw ? out->dw + 3 * q : NULL;
-        double *d2w = out->d2w ? out->d2w + 9 * q : NULL;
-        double n[2], cp[3], Tloc[9], gp[3], Hp[9];
-        int rc = membrane_director(s, in, q, n, term, err);
-        if (rc) return rc;
-        if (!membrane_admissible(c)) {
-            out->w[q] = INFINITY;
-            membrane_zero(dw, d2w);
-            continue;
-        }
-        const double *T = membrane_effective(s, in, n, c, cp, Tloc);
-        double w;
-        if (T) {
-            w = fn(s, cp, n, dw ? gp : NULL, d2w ? Hp : NULL) - s->w_ref;
-            if (dw) membrane_pull_grad(T, gp, dw);
-            if (d2w) membrane_pull_hess(T, Hp, d2w);
-        } else {
-            w = fn(s, cp, n, dw, d2w);
-        }
-        /* det C so small that 1/det overflows: still "no energy". */
-        int bad = !isfinite(w);
-        for (int i = 0; dw && i < 3; i++) bad |= !isfinite(dw[i]);
-        for (int i = 0; d2w && i < 9; i++) bad |= !isfinite(d2w[i]);
-        if (bad) {
-            w = INFINITY;
-            membrane_zero(dw, d2w);
-        }
-        out->w[q] = w;
-    }
-    return 0;
-}
-
-/* Checks and derived constants of the common parameters; then W(g0 g0)
- * with the term's own density (so the flat sheet is exactly 0 in the
- * nematic reference, smoothing included). */
-static inline int membrane_create(void **state, const lcem_param_value *v, double eps,
-                                  membrane_density_fn fn, const char *term, lcem_error *err)
-{
-    *state = NULL;
-    const double mu_t = v[MEMBRANE_P_MU_T].r, a = v[MEMBRANE_P_A].r, beta = v[MEMBRANE_P_BETA].r;
-    const double *n0 = v[MEMBRANE_P_N0].v;
-    const long long ref = v[MEMBRANE_P_REFERENCE].i;
     if (!(mu_t > 0.0) || !isfinite(mu_t))
         return lcem_error_set(err, LCEM_ERR_INVALID, "%s: mu_t = %g must be > 0", term, mu_t);
     if (!(a > 1.0) || !isfinite(a))
@@ -297,6 +256,46 @@ static inline int membrane_create(void **state, const lcem_param_value *v, doubl
                               "%s: beta = %g must be < 1/a = %g (a = %g), else W2D is unbounded "
                               "below under stretch along n0",
                               term, beta, 1.0 / a, a);
+    return 0;
+}
+
+/* The derived constants of (mu_t, a, beta) for the unit n0 (s->eps,
+ * s->reference and s->fn set); then W(g0 g0) with the term's own density,
+ * so the flat sheet is exactly 0 in the nematic reference, smoothing
+ * included.  W(g0 g0) does not depend on the direction of n0 (W2D is
+ * isotropic in (C, n0) jointly), so a per-point n0 shares it. */
+static inline void membrane_setup(membrane_state *s, double mu_t, double a, double beta, const double n0[2])
+{
+    s->mu_t = mu_t, s->a = a, s->beta = beta;
+    s->k = 0.5 * mu_t * cbrt(a);
+    s->alpha = 1.0 - 1.0 / a;
+    s->n0[0] = n0[0], s->n0[1] = n0[1];
+    s->g0_scale = pow(a, -1.0 / 6.0);
+    s->g0_stretch = sqrt(a) - 1.0;
+    s->w_ref = 0.0;
+    if (s->reference == MEMBRANE_REF_NEMATIC) {
+        double g[3], gg[3];
+        static const double I[3] = {1.0, 1.0, 0.0};
+        membrane_g0(s, s->n0, g);
+        membrane_transform(g, s->T);
+        membrane_matvec(s->T, I, gg);
+        s->w_ref = s->fn(s, gg, s->n0, NULL, NULL);
+    } else {
+        static const double Id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        memcpy(s->T, Id, sizeof Id);
+    }
+}
+
+/* Checks and derived constants of the common parameters. */
+static inline int membrane_create(void **state, const lcem_param_value *v, double eps,
+                                  membrane_density_fn fn, const char *term, lcem_error *err)
+{
+    *state = NULL;
+    const double mu_t = v[MEMBRANE_P_MU_T].r, a = v[MEMBRANE_P_A].r, beta = v[MEMBRANE_P_BETA].r;
+    const double *n0 = v[MEMBRANE_P_N0].v;
+    const long long ref = v[MEMBRANE_P_REFERENCE].i;
+    int rc = membrane_check(mu_t, a, beta, term, err);
+    if (rc) return rc;
     const double len = hypot(n0[0], n0[1]);
     if (!(len > 0.0) || !isfinite(len))
         return lcem_error_set(err, LCEM_ERR_INVALID, "%s: n0 = {%g, %g} is not a direction", term,
@@ -307,27 +306,80 @@ static inline int membrane_create(void **state, const lcem_param_value *v, doubl
 
     membrane_state *s = malloc(sizeof *s);
     if (!s) return lcem_error_set(err, LCEM_ERR_NOMEM, "%s: out of memory for the state", term);
-    s->mu_t = mu_t, s->a = a, s->beta = beta;
-    s->k = 0.5 * mu_t * cbrt(a);
-    s->alpha = 1.0 - 1.0 / a;
     s->eps = eps;
     s->reference = (int)ref;
-    s->n0[0] = n0[0] / len, s->n0[1] = n0[1] / len;
-    s->g0_scale = pow(a, -1.0 / 6.0);
-    s->g0_stretch = sqrt(a) - 1.0;
-    s->w_ref = 0.0;
-    if (s->reference == MEMBRANE_REF_NEMATIC) {
-        double g[3], gg[3];
-        static const double I[3] = {1.0, 1.0, 0.0};
-        membrane_g0(s, s->n0, g);
-        membrane_transform(g, s->T);
-        membrane_matvec(s->T, I, gg);
-        s->w_ref = fn(s, gg, s->n0, NULL, NULL);
-    } else {
-        static const double Id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-        memcpy(s->T, Id, sizeof Id);
-    }
+    s->fn = fn;
+    const double n[2] = {n0[0] / len, n0[1] / len};
+    membrane_setup(s, mu_t, a, beta, n);
     *state = s;
+    return 0;
+}
+
+/* The state at point q: s itself where the point's mu_t, a and beta are
+ * s's (constants are replicated exactly), else *loc rebuilt from them
+ * (checked as in create: the host checked them at set-up, this keeps a
+ * caller that did not from reaching NaNs).  NULL with err filled if the
+ * values are invalid. */
+static inline const membrane_state *membrane_at(const membrane_state *s, const lcem_qp_data *in, size_t q,
+                                                membrane_state *loc, const char *term, lcem_error *err)
+{
+    if (!in->field) return s;
+    const double *f = in->field + q * (size_t)in->nfield;
+    const double mu_t = f[MEMBRANE_COL_MU_T], a = f[MEMBRANE_COL_A], beta = f[MEMBRANE_COL_BETA];
+    if (mu_t == s->mu_t && a == s->a && beta == s->beta) return s;
+    if (membrane_check(mu_t, a, beta, term, err)) {
+        lcem_error_prefix(err, "point %zu: ", q);
+        return NULL;
+    }
+    *loc = *s;
+    membrane_setup(loc, mu_t, a, beta, s->n0);
+    return loc;
+}
+
+/* The batch driver of eval: +inf outside the admissible set, the reference
+ * transform, the chain rule through T. */
+static inline int membrane_eval(const membrane_state *s, const lcem_qp_data *in, lcem_qp_out *out,
+                                membrane_density_fn fn, const char *term, lcem_error *err)
+{
+    if (in->nin != 3)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nin = %d, expected 3 (CBAR)", term, in->nin);
+    if (in->field && in->nfield < MEMBRANE_N0_FIELD_COL + 2)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nfield = %d, expected %d (mu_t, a, beta, n0)",
+                              term, in->nfield, MEMBRANE_N0_FIELD_COL + 2);
+    for (size_t q = 0; q < in->n; q++) {
+        const double *c = in->u + 3 * q;
+        double *dw = out->dw ? out->dw + 3 * q : NULL;
+        double *d2w = out->d2w ? out->d2w + 9 * q : NULL;
+        double n[2], cp[3], Tloc[9], gp[3], Hp[9];
+        membrane_state loc;
+        const membrane_state *sq = membrane_at(s, in, q, &loc, term, err);
+        if (!sq) return LCEM_ERR_INVALID;
+        int rc = membrane_director(sq, in, q, n, term, err);
+        if (rc) return rc;
+        if (!membrane_admissible(c)) {
+            out->w[q] = INFINITY;
+            membrane_zero(dw, d2w);
+            continue;
+        }
+        const double *T = membrane_effective(sq, in, n, c, cp, Tloc);
+        double w;
+        if (T) {
+            w = fn(sq, cp, n, dw ? gp : NULL, d2w ? Hp : NULL) - sq->w_ref;
+            if (dw) membrane_pull_grad(T, gp, dw);
+            if (d2w) membrane_pull_hess(T, Hp, d2w);
+        } else {
+            w = fn(sq, cp, n, dw, d2w);
+        }
+        /* det C so small that 1/det overflows: still "no energy". */
+        int bad = !isfinite(w);
+        for (int i = 0; dw && i < 3; i++) bad |= !isfinite(dw[i]);
+        for (int i = 0; d2w && i < 9; i++) bad |= !isfinite(d2w[i]);
+        if (bad) {
+            w = INFINITY;
+            membrane_zero(dw, d2w);
+        }
+        out->w[q] = w;
+    }
     return 0;
 }
 

@@ -64,9 +64,11 @@ static int frozen_eval(const void *state, const lcem_qp_data *in, lcem_qp_out *o
 /* Per point: director_ref (2), director (3), wrinkle (1). */
 static int frozen_fields(const void *state, const lcem_qp_data *in, double *out, lcem_error *err)
 {
-    const membrane_state *s = state;
     for (size_t q = 0; q < in->n; q++) {
         double *o = out + 6 * q, n[2], cp[3], Tloc[9];
+        membrane_state loc;
+        const membrane_state *s = membrane_at(state, in, q, &loc, term, err);
+        if (!s) return LCEM_ERR_INVALID;
         int rc = membrane_director(s, in, q, n, term, err);
         if (rc) return rc;
         o[0] = n[0], o[1] = n[1];

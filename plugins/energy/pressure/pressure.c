@@ -13,6 +13,14 @@
  *   dead      w = -p x3             a fixed force p per reference area along +X3.
  *
  * Both push a flat sheet with f1 x f2 = +X3 towards +X3 when p > 0.
+ *
+ * p is a FIELD1 parameter (column 0 of in->field).  A dead load may vary
+ * over the reference sheet, p(X1, X2): w = -p(X) x3 is the potential of the
+ * force density p(X) along +X3.  A follower pressure may not: a normal
+ * pressure that varies over the surface is not conservative, and
+ * -(p(X)/3) x.(f1 x f2) is then not its potential (integrating the
+ * variation by parts leaves grad p terms that depend on the origin), so
+ * create() refuses mode = follower with a p given as a function.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -31,13 +39,24 @@ typedef struct pressure_state {
     int mode;
 } pressure_state;
 
+static int check_p(double p, lcem_error *err)
+{
+    if (!(fabs(p) <= 1e9))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: p = %g Pa must be in [-1e9, 1e9]", term, p);
+    return 0;
+}
+
 static int pressure_create(void **state, const lcem_param_value *v, lcem_error *err)
 {
     const double p = v[P_P].r;
     const long long mode = v[P_MODE].i;
     *state = NULL;
-    if (!(fabs(p) <= 1e9))
-        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: p = %g Pa must be in [-1e9, 1e9]", term, p);
+    if (check_p(p, err)) return LCEM_ERR_INVALID;
+    if (mode == MODE_FOLLOWER && v[P_P].is_field)
+        return lcem_error_set(err, LCEM_ERR_INVALID,
+                              "%s: p given as a function of (X1, X2) needs mode = 'dead': a follower "
+                              "pressure that varies over the sheet is not the work of a potential",
+                              term);
     if (mode != MODE_FOLLOWER && mode != MODE_DEAD)
         return lcem_error_set(err, LCEM_ERR_INVALID,
                               "%s: mode = %lld must be 0 (follower) or 1 (dead)", term, mode);
@@ -77,7 +96,14 @@ static int pressure_eval(const void *state, const lcem_qp_data *in, lcem_qp_out 
     if (in->nin != 9)
         return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nin = %d, expected 9 (POS, GRAD)", term,
                               in->nin);
+    if (in->field && in->nfield < 1)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nfield = %d, expected 1 (p)", term, in->nfield);
     for (size_t q = 0; q < in->n; q++) {
+        const double p = in->field ? in->field[q * (size_t)in->nfield] : s->p;
+        if (p != s->p && check_p(p, err)) {
+            lcem_error_prefix(err, "point %zu: ", q);
+            return LCEM_ERR_INVALID;
+        }
         const double *x = in->u + 9 * q, *f1 = x + 3, *f2 = x + 6;
         double *dw = out->dw ? out->dw + 9 * q : NULL;
         double *d2w = out->d2w ? out->d2w + 81 * q : NULL;
@@ -90,13 +116,13 @@ static int pressure_eval(const void *state, const lcem_qp_data *in, lcem_qp_out 
             continue;
         }
         if (s->mode == MODE_DEAD) {
-            out->w[q] = -s->p * x[2];
-            if (dw) dw[2] = -s->p;
+            out->w[q] = -p * x[2];
+            if (dw) dw[2] = -p;
             continue;
         }
         /* w = -(p/3) det[x, f1, f2]: trilinear, so each derivative is a
          * cross product of the other two. */
-        const double c = -s->p / 3.0;
+        const double c = -p / 3.0;
         double n[3], a[3], b[3];
         cross(f1, f2, n);
         const double w = c * (x[0] * n[0] + x[1] * n[1] + x[2] * n[2]);
@@ -121,8 +147,9 @@ static int pressure_eval(const void *state, const lcem_qp_data *in, lcem_qp_out 
 }
 
 static const lcem_param_spec params[] = {
-    [P_P] = {.key = "p", .type = LCEM_PARAM_REAL, .unit = "Pa", .def = 0.0, .min = -1e9, .max = 1e9,
-             .doc = "Pressure; > 0 pushes along the normal f1 x f2 (follower) or along +X3 (dead)."},
+    [P_P] = {.key = "p", .type = LCEM_PARAM_FIELD1, .unit = "Pa", .def = 0.0, .min = -1e9, .max = 1e9,
+             .doc = "Pressure; > 0 pushes along the normal f1 x f2 (follower) or along +X3 (dead); a "
+                    "constant, or (dead only) a function of (X1, X2)."},
     [P_MODE] = {.key = "mode", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 0,
                 .choices = "follower|dead",
                 .doc = "follower: -p times the cone volume (normal pressure); dead: fixed force p "

@@ -129,10 +129,13 @@ enum { NFIELD = 10 };
 
 /* One point's fields: director_ref (2), director (3), wrinkle (1),
  * director_angle (1), branch (1), director_tilt (1), shear (1). */
-static int relaxed_point_fields(const membrane_state *s, const lcem_qp_data *in, size_t q,
+static int relaxed_point_fields(const membrane_state *s0, const lcem_qp_data *in, size_t q,
                                 double *o, lcem_error *err)
 {
     double n[2], cp[3], Tloc[9], e[2] = {0.0, 0.0}, t1[3], nrm[3];
+    membrane_state loc;
+    const membrane_state *s = membrane_at(s0, in, q, &loc, term, err);
+    if (!s) return LCEM_ERR_INVALID;
     int rc = membrane_director(s, in, q, n, term, err);
     if (rc) return rc;
     memset(o, 0, NFIELD * sizeof *o);

@@ -84,9 +84,11 @@ static int unconstrained_eval(const void *state, const lcem_qp_data *in, lcem_qp
 static int unconstrained_fields(const void *state, const lcem_qp_data *in, double *out,
                                 lcem_error *err)
 {
-    const membrane_state *s = state;
     for (size_t q = 0; q < in->n; q++) {
         double *o = out + 7 * q, n[2], cp[3], Tloc[9], e[2] = {0.0, 0.0}, l1, l2;
+        membrane_state loc;
+        const membrane_state *s = membrane_at(state, in, q, &loc, term, err);
+        if (!s) return LCEM_ERR_INVALID;
         int rc = membrane_director(s, in, q, n, term, err);
         if (rc) return rc;
         const double *T = membrane_effective(s, in, n, in->u + (size_t)in->nin * q, cp, Tloc);
