@@ -55,6 +55,11 @@ test_plugin_loader = executable('test_plugin_loader', files('unit/test_plugin_lo
 test('unit/plugin_loader', test_plugin_loader, args: [meson.current_build_dir() / 'inputs' / 'plugins'],
   depends: test_plugin_modules, suite: 'unit')
 
+# ---- a stage from C: stress flag, clone, levels, events, restart, stop (the fire plugin)
+test('unit/solve', executable('test_solve', files('unit/test_solve.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep]), args: [build_plugin_dir, meson.current_build_dir()],
+  depends: solver_plugins['fire'], suite: 'unit', timeout: 120)
+
 # ---- the core's layers (docs/architecture.md): includes point down, Lua only in
 # the binding and the CLI, the terminal only in the CLI
 test('unit/layers', find_program('layers/check.sh'), args: [meson.project_source_root()], suite: 'unit')
@@ -98,8 +103,11 @@ if import('fs').exists('plugins/test_backends.c')
   test_backends = executable('test_backends', files('plugins/test_backends.c'),
     include_directories: [test_inc, public_inc, util_inc], dependencies: [m_dep, dl_dep])
   foreach name, mod : solver_plugins
+    # petsc: what MPI_Init keeps until exit is not a leak of ours (the file says why)
+    lsan = name == 'petsc' ? {'LSAN_OPTIONS': 'fast_unwind_on_malloc=0:suppressions='
+      + meson.current_source_dir() / 'plugins' / 'lsan_mpi_init.supp'} : {}
     test('plugins/backend-' + name, test_backends, args: [mod.full_path()], depends: mod,
-      suite: 'plugins', timeout: 300)
+      env: lsan, suite: 'plugins', timeout: 300)
   endforeach
 endif
 
