@@ -39,7 +39,7 @@ install_headers(
   subdir: 'lcem')
 
 lua_src = files('lua/lua_module.c', 'lua/lua_term.c', 'lua/lua_scene.c', 'lua/lua_boundary.c', 'lua/lua_solve.c',
-  'lua/lua_scenario_params.c', 'lua/lua_params.c', 'lua/lua_output.c',
+  'lua/lua_scenario_params.c', 'lua/lua_params.c', 'lua/lua_output.c', 'lua/lua_sample.c', 'lua/lua_api.c',
   'cli/main.c', 'cli/run.c', 'cli/terminal.c', 'cli/plugins.c')
 lcem_exe = executable('lcem', lua_src,
   c_args: core_args,

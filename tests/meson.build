@@ -141,6 +141,9 @@ test('scenarios/homogeneous', lcem_exe, args: ['run', files('scenarios/homogeneo
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua')],
   depends: all_plugins, suite: 'scenarios')
+# fields back in Lua (scene:sample, reactions) and field-valued parameters
+test('scenarios/sample_fields', lcem_exe, args: ['run', files('scenarios/sample_fields.lua'), '--quiet'],
+  depends: all_plugins, suite: 'scenarios')
 test('scenarios/check_paper', lcem_exe,
   args: ['check', files('scenarios/check_paper.lua'),
          '--set', 'cells=20x8', '--set', 'pressure=50'],

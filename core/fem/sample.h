@@ -1,13 +1,28 @@
 /*
- * core/fem/sample.h - the limit surface and every field sampled on a structured
- * lattice of the reference rectangle, for writers (VTU, CSV) and figures.
+ * core/fem/sample.h - the limit surface and every field sampled at points of
+ * the reference rectangle: on a structured lattice for writers (VTU, CSV)
+ * and figures, and at arbitrary reference points for analyses (the Lua
+ * scene:sample).
  *
- * Points: (i h1 / sub, j h2 / sub) for i = 0 .. nx sub, j = 0 .. ny sub,
- * row by row (i fastest).  Cells: each lattice square split along its (1,1)
- * diagonal, like the mesh.  Fields at every point:
- *   "energy_density.<label>"  1  J/m^2 per reference area, each term
- *   "<label>.<field>"         n  each term's own output fields
- * plus the position x, the displacement x - X and the unit normal.
+ * Lattice points: (i h1 / sub, j h2 / sub) for i = 0 .. nx sub, j = 0 ..
+ * ny sub, row by row (i fastest).  Cells: each lattice square split along
+ * its (1,1) diagonal, like the mesh.  Always at every point: the position x
+ * (m), the unit normal f1 x f2 / |f1 x f2| (zero where the surface is
+ * degenerate) and the field "displacement" (3, m: x - X).  With
+ * LCEM_SAMPLE_KINEMATICS, in this order (a flat reference, theta = X):
+ *   "F"                  6  1      f1 = dx/dX1, f2 = dx/dX2 (the columns of Fbar)
+ *   "C"                  3  1      Cbar = Fbar^T Fbar as (C11, C22, C12)
+ *   "stretches"          2  1      principal stretches lam1 >= lam2 (sqrt of
+ *                                  the eigenvalues of Cbar)
+ *   "curvatures"         2  1/m    principal curvatures k1 >= k2 of the
+ *                                  deformed surface, positive where it bends
+ *                                  towards its normal (b = x,ab . normal)
+ *   "mean_curvature"     1  1/m    H = (k1 + k2) / 2
+ *   "gaussian_curvature" 1  1/m^2  K = k1 k2 = det b / det Cbar
+ * (curvatures NaN where the surface is degenerate).  With LCEM_SAMPLE_TERMS,
+ * for every term:
+ *   "energy_density.<label>"  1  J/m^2 per reference area
+ *   "<label>.<field>"         n  the term's own output fields
  */
 #ifndef LCEM_SAMPLE_H
 #define LCEM_SAMPLE_H
@@ -16,9 +31,16 @@
 #include "fem/mesh.h"
 
 #define LCEM_SAMPLE_MAX_FIELDS 64
+#define LCEM_SAMPLE_MAX_SUB 16
+
+/* What to sample besides x, the normal and the displacement. */
+enum lcem_sample_what {
+    LCEM_SAMPLE_KINEMATICS = 1u << 0, /* F, C, stretches, curvatures (above) */
+    LCEM_SAMPLE_TERMS = 1u << 1       /* each term's density and output fields */
+};
 
 typedef struct lcem_sample {
-    int nu, nv;          /* points per direction */
+    int nu, nv;          /* lattice: points per direction; arbitrary points: npoints, 1 */
     int64_t npoints;
     double *X;           /* npoints x 2 reference point (m) */
     double *x;           /* npoints x 3 position (m) */
@@ -39,9 +61,23 @@ void lcem_surface_eval(const lcem_mesh *m, const double *ctrl, const double X[2]
 
 /* Sample the surface of control points x (3 per node of a->mesh) and the
  * fields of a's terms with `sub` points per cell edge (1 .. 16).  Flat
- * references only (LCEM_ERR_UNSUPPORTED otherwise).  FIELD2 parameters take
- * the values of the nearest quadrature point. */
+ * references only (LCEM_ERR_UNSUPPORTED otherwise).  FIELD2 and FIELD1
+ * parameters take the values of the nearest quadrature point.  The same as
+ * lcem_sample_lattice(a, x, sub, LCEM_SAMPLE_TERMS, ...). */
 int lcem_sample_surface(const lcem_assembler *a, const double *x, int sub, lcem_sample *out, lcem_error *err);
+
+/* The lattice of lcem_sample_surface with the fields `what` asks for. */
+int lcem_sample_lattice(const lcem_assembler *a, const double *x, int sub, unsigned what, lcem_sample *out,
+                        lcem_error *err);
+
+/* The same at n reference points X (n x 2, m; n >= 1), each inside the
+ * closed rectangle (else LCEM_ERR_INVALID naming the point's index, from
+ * 0, and its coordinates).  A point on an element edge takes the element
+ * the lattice sampler would (the fields that are only continuous, such as
+ * the energy densities, are one-sided there).  out->nu = n, out->nv = 1. */
+int lcem_sample_points(const lcem_assembler *a, const double *x, const double *X, int64_t n, unsigned what,
+                       lcem_sample *out, lcem_error *err);
+
 void lcem_sample_free(lcem_sample *smp);
 /* Index of a field by name, or -1. */
 int lcem_sample_field(const lcem_sample *smp, const char *name);

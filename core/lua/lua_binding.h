@@ -11,6 +11,9 @@
  *   lua_scenario_params.c  lcem.parameters (the scenario's --set keys)
  *   lua_params.c           the one validator: Lua tables against schemas
  *   lua_output.c           scene:write, scene:write_pvd
+ *   lua_sample.c           scene:sample, scene:reactions (fields back in Lua)
+ *   lua_api.c              registration from documented entries, lcem.api
+ *                          (lua_api.h: every function and method has one)
  *
  * Binding-layer rules (STYLE habit 4): errors are raised with
  * lcem_lua_raise ("file:line: ..."), and only while no C resource is live
@@ -19,6 +22,7 @@
 #ifndef LCEM_LUA_BINDING_H
 #define LCEM_LUA_BINDING_H
 
+#include "lua/lua_api.h"
 #include "lua/lua_lcem.h"
 #include "lua/lua_params.h"
 #include "scene/scene.h"
@@ -40,7 +44,6 @@ typedef struct lcem_lua_term {
     char where[LCEM_LUA_WHERE_MAX];
 } lcem_lua_term;
 
-int lcem_lua_term_new(lua_State *L);     /* lcem.term(name, params [, label]) */
 int lcem_lua_term_tostring(lua_State *L);
 
 /* ---- scenes (lua_scene.c) ----------------------------------------------- */
@@ -138,15 +141,22 @@ void lcem_lua_boundary_copy(lua_State *L, lcem_lua_scene *dst, const lcem_lua_sc
 /* "free", "positioned", "clamped" */
 const char *lcem_lua_bc_kind_name(int kind);
 
-int lcem_lua_scene_set_boundary(lua_State *L); /* scene:set_boundary{...} */
+/* The documentation of the `boundary` table and of a boundary descriptor. */
+#define LCEM_LUA_BOUNDARY_NTABLES 2
+extern const lcem_lua_table_doc lcem_lua_boundary_tables[LCEM_LUA_BOUNDARY_NTABLES];
 
 /* "free", or "positioned 'arc' (scenario.lua:7)": edge e for the run record. */
 void lcem_lua_boundary_describe(const lcem_lua_scene *sc, int e, char *buf, size_t size);
 
 /* ---- solve and parameters ----------------------------------------------- */
 
-int lcem_lua_scene_solve(lua_State *L); /* scene:solve{...} (lua_solve.c) */
-int lcem_lua_parameters(lua_State *L);  /* lcem.parameters{...} (lua_scenario_params.c) */
+/* (scene:solve is in lua_solve.c, lcem.parameters in lua_scenario_params.c;
+ * both registered from their lcem_lua_fn_list, lua_api.h.) */
+
+/* ---- fields (lua_sample.c) ---------------------------------------------- */
+
+/* Push { <edge> = {Fx, Fy, Fz} } (N) for the prescribed edges of s. */
+void lcem_lua_push_reactions(lua_State *L, const lcem_scene *s, const double total[4][3]);
 
 /* ---- module (lua_module.c) ---------------------------------------------- */
 

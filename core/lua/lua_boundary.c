@@ -236,7 +236,7 @@ void lcem_lua_boundary_copy(lua_State *L, lcem_lua_scene *dst, const lcem_lua_sc
     }
 }
 
-int lcem_lua_scene_set_boundary(lua_State *L)
+static int scene_set_boundary(lua_State *L)
 {
     lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
     char at[LCEM_LUA_WHERE_MAX];
@@ -265,3 +265,37 @@ int lcem_lua_scene_set_boundary(lua_State *L)
     }
     return 0;
 }
+
+/* ---- documentation ------------------------------------------------------------ */
+
+static const lcem_param_spec edges_schema[4] = {
+    {.key = "left", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X1 = 0: \"free\" or a boundary descriptor"},
+    {.key = "right", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X1 = l1"},
+    {.key = "bottom", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X2 = 0"},
+    {.key = "top", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X2 = l2"},
+};
+
+const lcem_lua_table_doc lcem_lua_boundary_tables[LCEM_LUA_BOUNDARY_NTABLES] = {
+    {.name = "boundary", .doc = "the edges' conditions; an edge not given is free", .keys = edges_schema,
+     .nkeys = LCEM_LUA_COUNT(edges_schema)},
+    {.name = "boundary descriptor",
+     .doc = "one edge's condition, as the helpers of lcem.geometry make it (geo.arc, geo.line, geo.fixed).  "
+            "kind \"positioned\": the surface passes through the curve on the edge; \"clamped\": its slope "
+            "across the edge is prescribed too.  curve(s, X1, X2) is the point of the edge at reference arc "
+            "length s (s runs with X2 on left/right, with X1 on bottom/top; (X1, X2) is the reference point); "
+            "slope(s, X1, X2), clamped only, is the derivative dx/dn across the edge along the inward reference "
+            "normal (default: the reference slope, the unit inward direction).  Curves of edges that share a "
+            "corner must agree there.",
+     .keys = boundary_schema, .nkeys = B_NKEYS},
+};
+
+static const lcem_lua_fn_doc fns[] = {
+    {.name = "set_boundary", .fn = scene_set_boundary,
+     .call = "scene:set_boundary{ left = B, right = B, bottom = B, top = B }",
+     .doc = "New conditions for the edges named (a stage: continuation in the boundary motion); the others are "
+            "kept.  The next evaluate or solve moves the constrained control points onto the new curves and "
+            "keeps the free ones.",
+     .tables = lcem_lua_boundary_tables, .ntables = LCEM_LUA_BOUNDARY_NTABLES},
+};
+
+const lcem_lua_fn_list lcem_lua_boundary_fns = {fns, LCEM_LUA_COUNT(fns)};

@@ -7,9 +7,11 @@
  *   lcem.version -> "0.1.0"
  *   lcem.term(...)        lua_term.c
  *   lcem.scene{...}       lua_scene.c (methods: lua_scene.c, lua_boundary.c,
- *                         lua_solve.c, lua_output.c)
+ *                         lua_solve.c, lua_sample.c, lua_output.c)
  *   lcem.parameters{...}  lua_scenario_params.c
  *   lcem.mkdir(dir)       create dir and its missing parents (no shell)
+ *   lcem.api([name])      the documented API as tables (lua_api.c)
+ * Every function is registered from its documented entry (lua_api.h).
  */
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
@@ -49,11 +51,21 @@ static int l_mkdir(lua_State *L)
 
 /* ---- registration --------------------------------------------------------- */
 
-static const luaL_Reg module_fns[] = {
-    {"term", lcem_lua_term_new},
-    {"parameters", lcem_lua_parameters},
-    {"mkdir", l_mkdir},
-    {NULL, NULL},
+static const lcem_lua_fn_doc fns[] = {
+    {.name = "mkdir", .fn = l_mkdir, .call = "lcem.mkdir(dir)",
+     .doc = "Create the directory dir and its missing parents (no shell is involved: the name is never "
+            "interpreted); an existing directory is fine.  Errors name the directory."},
+    {.name = "api", .fn = lcem_lua_api, .call = "lcem.api([name]) -> reference",
+     .doc = "This reference as Lua tables: every function, method, key and result field with its doc "
+            "(docs/lua.md is generated from it by `lcem doc lua`); with a name, the schema and output fields "
+            "of that energy term or backend."},
+    {.name = "version", .fn = NULL, .call = "lcem.version",
+     .doc = "The version of lcem, a string \"" LCEM_VERSION_STRING "\"."},
+};
+static const lcem_lua_fn_list module_own = {fns, LCEM_LUA_COUNT(fns)};
+
+const lcem_lua_fn_list *const lcem_lua_module_lists[] = {
+    &lcem_lua_term_fns, &lcem_lua_scene_fns, &lcem_lua_parameters_fns, &module_own, NULL,
 };
 
 static int open_lcem(lua_State *L)
@@ -63,8 +75,9 @@ static int open_lcem(lua_State *L)
         lua_setfield(L, -2, "__tostring");
     }
     lua_pop(L, 1);
-    luaL_newlib(L, module_fns);
-    lcem_lua_scene_register(L); /* the scene metatable; sets lcem.scene in the table on top */
+    lcem_lua_scene_register(L); /* the scene metatable */
+    lua_newtable(L);
+    for (const lcem_lua_fn_list *const *l = lcem_lua_module_lists; *l; l++) lcem_lua_register_fns(L, -1, *l, 0);
     lua_pushliteral(L, LCEM_VERSION_STRING);
     lua_setfield(L, -2, "version");
     return 1;

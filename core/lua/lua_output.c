@@ -11,6 +11,7 @@
 #include "lua/lua_output.h"
 
 #include "io/csvout.h"
+#include "lua/lua_api.h"
 #include "lua/lua_params.h"
 #include "fem/sample.h"
 #include "scene/scene.h"
@@ -264,23 +265,29 @@ static int scene_write_pvd(lua_State *L)
     return 1;
 }
 
-/* ---- registration ----------------------------------------------------------------- */
+/* ---- documentation ----------------------------------------------------------------- */
 
-int lcem_lua_output_register(lua_State *L, int scene_mt_index)
-{
-    static const luaL_Reg methods[] = {
-        {"write", scene_write},
-        {"write_pvd", scene_write_pvd},
-        {NULL, NULL},
-    };
-    scene_mt_index = lua_absindex(L, scene_mt_index);
-    if (lua_getfield(L, scene_mt_index, "__index") != LUA_TTABLE)
-        return luaL_error(L, "lcem: the scene metatable has no __index table to add output methods to");
-    for (const luaL_Reg *m = methods; m->name; m++) {
-        lua_pushvalue(L, scene_mt_index); /* upvalue 1: the metatable, to recognise scenes */
-        lua_pushcclosure(L, m->func, 1);
-        lua_setfield(L, -2, m->name);
-    }
-    lua_pop(L, 1);
-    return 0;
-}
+static const lcem_lua_result_doc write_result[] = {
+    {"vtu", "string", "", "the VTU file written (if asked)"},
+    {"net", "string", "", "the control-net VTU written (if asked)"},
+    {"csv", "string", "", "the CSV grid written (if asked)"},
+    {"sub", "integer", "1", "the sample points per cell edge used"},
+    {"points", "integer", "1", "sample points (with vtu or csv)"},
+    {"cells", "integer", "1", "sample triangles (with vtu or csv)"},
+};
+
+static const lcem_lua_fn_doc fns[] = {
+    {.name = "write", .fn = scene_write,
+     .call = "scene:write{ vtu = \"out/x.vtu\", net = \"out/x_net.vtu\", csv = \"out/x.csv\", sub = 2 } -> written",
+     .doc = "Write the current configuration: the sampled limit surface with every field (VTU for ParaView, "
+            "CSV for gnuplot; one sampling for both) and the control net.  At least one file; the paths must "
+            "differ; each file is written atomically (no partial file on failure).",
+     .keys = write_schema, .nkeys = W_NKEYS, .result = write_result, .nresult = LCEM_LUA_COUNT(write_result)},
+    {.name = "write_pvd", .fn = scene_write_pvd,
+     .call = "scene:write_pvd{ file = \"out/run.pvd\", datasets = { \"out/a.vtu\", ... }, times = { ... } } -> file",
+     .doc = "A ParaView collection of VTU files that exist (e.g. one per stage), referenced relative to the "
+            "PVD's directory so the folder can be moved as a whole.",
+     .keys = pvd_schema, .nkeys = P_NKEYS},
+};
+
+const lcem_lua_fn_list lcem_lua_output_fns = {fns, LCEM_LUA_COUNT(fns)};

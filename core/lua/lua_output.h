@@ -31,14 +31,9 @@
 #ifndef LCEM_LUA_OUTPUT_H
 #define LCEM_LUA_OUTPUT_H
 
-#include <lua.h>
-
-/* Add the methods above to the __index table of the scene metatable at
- * stack index scene_mt_index (left on the stack unchanged).  The scene
- * userdata must begin with its lcem_scene * (NULL once closed), as the
- * scene userdata of lua_lcem.c does; a userdata whose metatable is not this
- * one is refused.  Returns 0; raises a Lua error if the metatable has no
- * __index table (a host bug). */
-int lcem_lua_output_register(lua_State *L, int scene_mt_index);
+/* The methods above are registered from lcem_lua_output_fns (lua_api.h)
+ * with the scene metatable as upvalue 1: a userdata whose metatable is not
+ * that one is refused; the scene userdata begins with its lcem_scene *
+ * (NULL once closed), as lcem_lua_scene does. */
 
 #endif

@@ -150,7 +150,7 @@ static char default_type(lua_State *L, int dt, const char *owner, const char *at
  * default; returns the default's type tag. */
 static char check_declaration(lua_State *L, const char *key, const char *at)
 {
-    static const char *const dkeys[] = {"default", "doc", "choices", "min", "max", NULL};
+    static const char *const dkeys[] = {"default", "doc", "choices", "min", "max", NULL}; /* decl_schema's */
     char val[64], msg[512], owner[128];
     snprintf(owner, sizeof owner, "lcem.parameters: '%s'", key);
     if (lua_getfield(L, 1, key) != LUA_TTABLE)
@@ -242,7 +242,7 @@ static void resolve(lua_State *L, lcem_lua_host *host, const char *key, char t, 
     lua_remove(L, decl); /* the value stays on top */
 }
 
-int lcem_lua_parameters(lua_State *L)
+static int parameters(lua_State *L)
 {
     lcem_lua_host *host = lcem_lua_get_host(L);
     char at[LCEM_LUA_WHERE_MAX], val[64];
@@ -272,3 +272,41 @@ int lcem_lua_parameters(lua_State *L)
     host->record.have_params = 1;
     return 1;
 }
+
+/* ---- documentation ------------------------------------------------------------ */
+
+/* The keys of a declaration (check_declaration reads them; a test compares
+ * the two lists). */
+static const lcem_param_spec decl_schema[] = {
+    {.key = "default", .type = LCEM_PARAM_ANY, .unit = "1", .flags = LCEM_PARAM_REQUIRED,
+     .doc = "the value without --set: an integer, a number, a boolean or a string; --set values are parsed to "
+            "its type"},
+    {.key = "doc", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_REQUIRED,
+     .doc = "what the parameter is (shown by `lcem run SCENE.lua --help` and recorded in the JSON summary)"},
+    {.key = "choices", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "a list of the allowed values"},
+    {.key = "min", .type = LCEM_PARAM_REAL, .unit = "1", .def = -INFINITY, .min = -INFINITY, .max = INFINITY,
+     .doc = "the smallest allowed value (numeric defaults only)"},
+    {.key = "max", .type = LCEM_PARAM_REAL, .unit = "1", .def = INFINITY, .min = -INFINITY, .max = INFINITY,
+     .doc = "the largest allowed value (numeric defaults only)"},
+};
+
+static const lcem_lua_table_doc tables[] = {
+    {.name = "declaration", .doc = "one parameter of lcem.parameters", .keys = decl_schema,
+     .nkeys = LCEM_LUA_COUNT(decl_schema)},
+};
+
+static const lcem_lua_result_doc result[] = {
+    {"<key>", "as its default", "", "each declared parameter's value: its default, or the last --set key=value"},
+};
+
+static const lcem_lua_fn_doc fns[] = {
+    {.name = "parameters", .fn = parameters,
+     .call = "lcem.parameters{ key = { default = v, doc = \"...\", choices = { ... }, min = a, max = b }, ... } -> values",
+     .doc = "The scenario's own parameters, documented: `lcem run SCENE.lua --set key=value` overrides them "
+            "(parsed to the default's type, checked against choices and range; an undeclared --set key is an "
+            "error), `lcem run SCENE.lua --help` lists them without running the scenario (it stops at this "
+            "call).  At most one call per run; call it before building scenes.",
+     .result = result, .nresult = LCEM_LUA_COUNT(result), .tables = tables, .ntables = LCEM_LUA_COUNT(tables)},
+};
+
+const lcem_lua_fn_list lcem_lua_parameters_fns = {fns, LCEM_LUA_COUNT(fns)};

@@ -636,37 +636,115 @@ void lcem_lua_check_levels(lua_State *L, int levels, const int cells[2], int cur
     if (lcem_levels_check(levels, cells, !curved, &err)) RAISE_AT(L, at, "%s: %s", owner, err.msg);
 }
 
-/* ---- registration ------------------------------------------------------------- */
+/* ---- documentation and registration ------------------------------------------------- */
 
-static const luaL_Reg scene_methods[] = {
-    {"set_configuration", scene_set_configuration},
-    {"apply_constraints", scene_apply_constraints},
-    {"evaluate", scene_evaluate},
-    {"solve", lcem_lua_scene_solve},
-    {"set_term", scene_set_term},
-    {"enable_term", scene_enable_term},
-    {"set_boundary", lcem_lua_scene_set_boundary},
-    {"info", scene_info},
-    {"set_reference", scene_set_reference},
-    {"stability", scene_stability},
-    {"close", scene_close},
-    {NULL, NULL},
+static const lcem_lua_result_doc evaluate_result[] = {
+    {"total", "number", "J", "the total energy (sum of the enabled terms)"},
+    {"terms.<label>", "number", "J", "each term's energy, by its label (disabled terms: 0)"},
+    {"gnorm", "number", "1",
+     "the gradient norm of the stopping rule, relative to the stress scale sigma (inf if inadmissible)"},
+    {"admissible", "boolean", "", "false if some element is inverted (an energy is +inf)"},
+};
+
+static const lcem_lua_result_doc stability_result[] = {
+    {"eigenvalues", "list", "N/m^3",
+     "the k smallest eigenvalues of the constrained Hessian in the lumped-mass metric, ascending"},
+    {"residuals", "list", "N/m^3", "the residual norm of each eigenpair"},
+    {"positive_definite", "boolean", "", "every eigenvalue is positive: a strict local minimum"},
+    {"negative", "integer", "1", "the number of negative eigenvalues found (the index of a saddle)"},
+    {"zero", "integer", "1", "the number of eigenvalues zero to round-off"},
+    {"shift", "number", "N/m^3", "the shift of the shift-invert iteration"},
+    {"converged", "integer", "1", "the number of converged eigenpairs"},
+    {"iterations", "integer", "1", "Lanczos iterations"},
+    {"time", "number", "s", "wall time (Hessian, factorisation, iterations)"},
+    {"ok", "boolean", "", "all k eigenpairs converged"},
+};
+
+static const lcem_lua_result_doc info_result[] = {
+    {"control_points", "integer", "1", "control points, the ghost ring included"},
+    {"nodes", "integer", "1", "mesh nodes (nx + 1)(ny + 1)"},
+    {"dofs", "integer", "1", "unknowns: 3 per control point"},
+    {"elements", "integer", "1", "triangles: 2 nx ny"},
+    {"cells", "{nx, ny}", "1", "the mesh"},
+    {"size", "{l1, l2}", "m", "the reference rectangle"},
+    {"terms", "list", "", "the terms' labels in order"},
+    {"free", "integer", "1", "unknowns after the constraints are eliminated"},
+    {"constraints", "integer", "1", "rows of A x = b"},
+    {"quad_points", "integer", "1", "quadrature points per evaluation"},
+    {"quad_degree", "integer", "1", "the exactness degree of the quadrature rule in use"},
+    {"constraint_residual", "number", "m", "max |A x - b| at the current configuration"},
+    {"corner_mismatch", "number", "m", "the largest disagreement of two edge curves dropped at a corner"},
+};
+
+static const lcem_lua_fn_doc scene_fn[] = {
+    {.name = "scene", .fn = l_scene,
+     .call = "lcem.scene{ size = {l1, l2}, cells = {nx, ny}, terms = { term, ... }, boundary = { ... }, ... } -> scene",
+     .doc = "A scene: the reference rectangle meshed with quartic box-splines, the energy terms, the edges' "
+            "conditions and a configuration.  The initial configuration is the flat reference with the "
+            "constraints applied.  Every key is checked; a scene is closed by scene:close(), a <close> "
+            "variable or the garbage collector.  A sheet with no prescribed edge needs pin = true for the "
+            "backends that cannot handle rigid-body motions.",
+     .keys = lcem_scene_schema, .nkeys = LCEM_SCENE_NKEYS, .tables = lcem_lua_boundary_tables,
+     .ntables = LCEM_LUA_BOUNDARY_NTABLES},
+};
+const lcem_lua_fn_list lcem_lua_scene_fns = {scene_fn, LCEM_LUA_COUNT(scene_fn)};
+
+static const lcem_lua_fn_doc methods[] = {
+    {.name = "set_configuration", .fn = scene_set_configuration,
+     .call = "scene:set_configuration(function(X1, X2) return x, y, z end | nil)",
+     .doc = "Set the control points from a map of the reference point (m -> m) by the box-spline "
+            "quasi-interpolant (exact for cubic maps), then impose the constraints; nil: the flat reference.  "
+            "A start for a solve (e.g. a small bump that breaks the up/down symmetry of a flat sheet)."},
+    {.name = "set_reference", .fn = scene_set_reference,
+     .call = "scene:set_reference(function(X1, X2) return x, y, z end)",
+     .doc = "A curved reference surface over the parameter rectangle: Fbar, Cbar and the Laplacian are then "
+            "taken on it and energies are per unit area of the curved sheet.  Resets the configuration to "
+            "it.  Not with levels > 1, scene:sample or scene:write's sampled outputs."},
+    {.name = "apply_constraints", .fn = scene_apply_constraints, .call = "scene:apply_constraints()",
+     .doc = "Make the current control points satisfy the edges' constraints exactly (the free part is kept)."},
+    {.name = "evaluate", .fn = scene_evaluate, .call = "scene:evaluate() -> energy",
+     .doc = "The energies at the current configuration.", .result = evaluate_result,
+     .nresult = LCEM_LUA_COUNT(evaluate_result)},
+    {.name = "stability", .fn = scene_stability, .call = "scene:stability{ k = 4 } -> spectrum",
+     .doc = "The smallest eigenvalues of the constrained exact Hessian (shift-invert Lanczos): is the "
+            "configuration a minimum, a saddle (negative eigenvalues) or degenerate?  Recorded with the "
+            "scene's latest solve in the JSON summary.",
+     .keys = stability_schema, .nkeys = LCEM_LUA_COUNT(stability_schema), .result = stability_result,
+     .nresult = LCEM_LUA_COUNT(stability_result)},
+    {.name = "set_term", .fn = scene_set_term, .call = "scene:set_term(label | index, { key = value, ... })",
+     .doc = "New parameter values for a term (a new stage: e.g. the imperfection pressure off); keys not "
+            "given keep their current values.  Checked against the term's schema like lcem.term."},
+    {.name = "enable_term", .fn = scene_enable_term, .call = "scene:enable_term(label | index, true | false)",
+     .doc = "Switch a term on or off for the following evaluations and solves."},
+    {.name = "info", .fn = scene_info, .call = "scene:info() -> sizes",
+     .doc = "The sizes of the discrete problem (builds the constraints if needed).", .result = info_result,
+     .nresult = LCEM_LUA_COUNT(info_result)},
+    {.name = "close", .fn = scene_close, .call = "scene:close()",
+     .doc = "Release the scene's memory now (also done by a <close> variable and by the garbage collector); "
+            "a closed scene refuses every method."},
+};
+const lcem_lua_fn_list lcem_lua_scene_methods = {methods, LCEM_LUA_COUNT(methods)};
+
+const lcem_lua_fn_list *const lcem_lua_scene_method_lists[] = {
+    &lcem_lua_scene_methods, &lcem_lua_boundary_fns, &lcem_lua_solve_fns, &lcem_lua_sample_fns,
+    &lcem_lua_output_fns, NULL,
 };
 
 void lcem_lua_scene_register(lua_State *L)
 {
     if (luaL_newmetatable(L, LCEM_LUA_SCENE_MT)) {
+        int mt = lua_gettop(L);
         lua_pushcfunction(L, scene_gc);
         lua_setfield(L, -2, "__gc");
         lua_pushcfunction(L, scene_close);
         lua_setfield(L, -2, "__close");
         lua_pushcfunction(L, scene_tostring);
         lua_setfield(L, -2, "__tostring");
-        luaL_newlib(L, scene_methods);
-        lua_setfield(L, -2, "__index");
-        lcem_lua_output_register(L, lua_gettop(L)); /* scene:write, scene:write_pvd */
+        lua_newtable(L);
+        /* every method gets the metatable as upvalue 1 (lua_output.c uses it) */
+        for (const lcem_lua_fn_list *const *l = lcem_lua_scene_method_lists; *l; l++)
+            lcem_lua_register_fns(L, lua_gettop(L), *l, mt);
+        lua_setfield(L, mt, "__index");
     }
     lua_pop(L, 1);
-    lua_pushcfunction(L, l_scene);
-    lua_setfield(L, -2, "scene");
 }

@@ -218,7 +218,7 @@ static void interrupted_level(const lcem_solve_result *res, char *buf, size_t si
             snprintf(buf, size, " (level %dx%d)", res->level[k].cells[0], res->level[k].cells[1]);
 }
 
-int lcem_lua_scene_solve(lua_State *L)
+static int scene_solve(lua_State *L)
 {
     lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
     lcem_lua_host *host = sc->host;
@@ -253,6 +253,10 @@ int lcem_lua_scene_solve(lua_State *L)
     push_outcome(L, sc, (size_t)ri, &res.energy);
     lua_pushinteger(L, res.inadmissible); /* trial points the backend backed off from */
     lua_setfield(L, -2, "inadmissible");
+    if (res.have_reaction) {
+        lcem_lua_push_reactions(L, sc->s, res.reaction);
+        lua_setfield(L, -2, "reactions");
+    }
     if (host->interrupted) {
         char lv[64];
         interrupted_level(&res, lv, sizeof lv);
@@ -263,3 +267,59 @@ int lcem_lua_scene_solve(lua_State *L)
             r->message[0] ? ": " : "", r->message);
     return 1;
 }
+
+/* ---- documentation ------------------------------------------------------------- */
+
+static const lcem_lua_result_doc solve_result[] = {
+    {"status", "string", "",
+     "why it stopped: one of the status keys (listed with lcem.api().statuses; a failure \"failed-...\" is "
+     "returned, not raised), or \"checked\" under `lcem check`"},
+    {"code", "integer", "1", "the same as a number (lcem/solver.h: > 0 a stop reason, < 0 a failure)"},
+    {"message", "string", "", "the backend's last word"},
+    {"stage", "string", "", "the stage's name"},
+    {"backend", "string", "", "the backend's name"},
+    {"iterations", "integer", "1", "iterations of the final level"},
+    {"evaluations", "integer", "1", "energy-and-gradient evaluations of the final level"},
+    {"hessians", "integer", "1", "Hessian assemblies of the final level"},
+    {"inadmissible", "integer", "1", "trial points with an inverted element the backend backed off from"},
+    {"wall_time", "number", "s", "the whole call"},
+    {"gnorm", "number", "1", "the stopping rule's gradient norm at the final point (relative to sigma)"},
+    {"admissible", "boolean", "", "false if the final point has an inverted element"},
+    {"energy.total", "number", "J", "the total energy at the final point"},
+    {"energy.terms.<label>", "number", "J", "each term's energy at the final point"},
+    {"energy.gnorm", "number", "1", "as gnorm"},
+    {"energy.admissible", "boolean", "", "as admissible"},
+    {"reactions.<edge>", "{Fx, Fy, Fz}", "N",
+     "the total force each prescribed edge exerts on the sheet at the final point (scene:reactions)"},
+    {"total_iterations", "integer", "1", "iterations over all levels"},
+    {"total_evaluations", "integer", "1", "evaluations over all levels"},
+    {"total_hessians", "integer", "1", "Hessian assemblies over all levels"},
+    {"levels[].cells", "{nx, ny}", "1", "each mesh level, coarsest first (one entry without continuation)"},
+    {"levels[].status", "string", "", "the level's status (\"skipped\" once the time budget is spent)"},
+    {"levels[].iterations", "integer", "1", "the level's iterations"},
+    {"levels[].evaluations", "integer", "1", "the level's evaluations"},
+    {"levels[].hessians", "integer", "1", "the level's Hessian assemblies"},
+    {"levels[].gtol", "number", "1", "the level's stopping bound"},
+    {"levels[].wall_time", "number", "s", "the level's backend run"},
+    {"levels[].energy", "number", "J", "the energy at the level's final point"},
+    {"bad", "integer", "1", "under `lcem check` only: the failed comparisons"},
+};
+
+static const lcem_lua_fn_doc fns[] = {
+    {.name = "solve", .fn = scene_solve,
+     .call = "scene:solve{ backend = \"newton\", gtol = 1e-8, ... } -> result",
+     .doc = "Minimise the energy from the current configuration with a backend (`lcem plugins` lists them and "
+            "their options; docs/backends.md compares them); the best point becomes the scene's "
+            "configuration, also when the backend fails.  The stopping rule is the same for every backend: "
+            "the gradient norm relative to sigma, the largest stress scale of the terms (a membrane's mu_t) "
+            "unless the scene sets stress_scale.  levels = N > 1 solves coarse-to-fine: on cells / 2^(N-1) "
+            "first, each finer level from the exact refinement of the coarser result, the scene's own mesh "
+            "last (cells divisible by 2^(N-1), a flat reference); max_time is the budget of all levels.  A "
+            "backend failure is returned (status \"failed-...\"), a failure of lcem itself (a callback error, "
+            "bad constraints) raises, and so does SIGINT after keeping the best point.  Under `lcem check` it "
+            "runs a finite-difference check of every term instead.",
+     .keys = lcem_solve_schema, .nkeys = LCEM_SOLVE_NKEYS, .result = solve_result,
+     .nresult = LCEM_LUA_COUNT(solve_result)},
+};
+
+const lcem_lua_fn_list lcem_lua_solve_fns = {fns, LCEM_LUA_COUNT(fns)};

@@ -20,7 +20,7 @@ int lcem_lua_term_tostring(lua_State *L)
     return 1;
 }
 
-int lcem_lua_term_new(lua_State *L)
+static int term_new(lua_State *L)
 {
     lcem_lua_host *host = lcem_lua_get_host(L);
     char val[64];
@@ -52,3 +52,15 @@ int lcem_lua_term_new(lua_State *L)
     lua_setiuservalue(L, -2, 1);
     return 1;
 }
+
+static const lcem_lua_fn_doc fns[] = {
+    {.name = "term", .fn = term_new, .call = "lcem.term(name, { key = value, ... } [, label]) -> term",
+     .doc = "An energy term's descriptor for lcem.scene's `terms`: the plugin `name` (the energy terms below; "
+            "`lcem plugins` lists every one found) with its parameters, checked against the term's schema "
+            "now.  `label` (default: name) names its energy in results, samples and outputs; unique within a "
+            "scene.  A parameter whose type is \"number or function(X1, X2)\" or \"{a, b} or function(X1, X2)\" "
+            "may be a Lua function of the reference point, evaluated once per quadrature point when the scene "
+            "is built (and again for each coarse level); its value must be in range at every point."},
+};
+
+const lcem_lua_fn_list lcem_lua_term_fns = {fns, LCEM_LUA_COUNT(fns)};

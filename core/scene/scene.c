@@ -637,9 +637,22 @@ int lcem_scene_reactions(lcem_scene *s, double total[4][3], lcem_error *err)
 
 int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err)
 {
+    return lcem_scene_sample_lattice(s, sub, LCEM_SAMPLE_TERMS, out, err);
+}
+
+int lcem_scene_sample_lattice(lcem_scene *s, int sub, unsigned what, lcem_sample *out, lcem_error *err)
+{
     lcem_assembler a;
     lcem_prob_assembler(s->prob, &a);
-    return lcem_sample_surface(&a, s->x, sub, out, err);
+    return lcem_sample_lattice(&a, s->x, sub, what, out, err);
+}
+
+int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned what, lcem_sample *out,
+                             lcem_error *err)
+{
+    lcem_assembler a;
+    lcem_prob_assembler(s->prob, &a);
+    return lcem_sample_points(&a, s->x, X, n, what, out, err);
 }
 
 /* ---- clones on other meshes ---------------------------------------------------------- */

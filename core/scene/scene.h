@@ -237,6 +237,14 @@ int lcem_scene_problem(lcem_scene *s, lcem_prob **p, lcem_error *err);
  * points per cell edge (fem/sample.h; flat references only). */
 int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err);
 
+/* The same with the fields `what` asks for (lcem_sample_what). */
+int lcem_scene_sample_lattice(lcem_scene *s, int sub, unsigned what, lcem_sample *out, lcem_error *err);
+
+/* The current configuration and the fields `what` asks for at n reference
+ * points X (n x 2, m) inside the sheet (lcem_sample_points). */
+int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned what, lcem_sample *out,
+                             lcem_error *err);
+
 /* ---- copies on other meshes ------------------------------------------------ */
 
 /* A new scene like s on `cells`: the same size, quadrature, threads, stress

@@ -68,17 +68,10 @@ local R = hard.sweep { case = "cone-radial", build = build,
   solve = { gtol = 1e-8, max_time = A.max_time },
   limits = { fire = { max_iter = A.max_iter }, dynrelax = { max_iter = A.max_iter } },
   note = function(scene, r)
-    local path = os.tmpname()
-    scene:write { csv = path, sub = 1 }
     local zmin, zmax = math.huge, -math.huge
-    local fh = assert(io.open(path, "r"))
-    fh:read("l")
-    for line in fh:lines() do
-      local z = line ~= "" and tonumber(line:match("^[^,]*,[^,]*,[^,]*,[^,]*,([^,]*)")) or nil
-      if z then zmin, zmax = math.min(zmin, z), math.max(zmax, z) end
+    for _, x in ipairs(scene:sample { at = "nodes", fields = { "x" } }.x) do
+      zmin, zmax = math.min(zmin, x[3]), math.max(zmax, x[3])
     end
-    fh:close()
-    os.remove(path)
     height[r.backend] = zmax - zmin
     return ("height %.3f mm (flat %.4e J)"):format((zmax - zmin) * 1e3, flat)
   end }

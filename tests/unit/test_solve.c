@@ -255,7 +255,7 @@ static void test_stress_flag_rules(void)
     const lcem_param_spec on_int[] = {
         {.key = "n", .type = LCEM_PARAM_INT, .unit = "1", .def = 1, .min = 0, .max = 2, .flags = LCEM_PARAM_STRESS}};
     CHECK(lcem_schema_check(on_int, 1, "plugin x", &err) == LCEM_ERR_PLUGIN);
-    CHECK(strstr(err.msg, "STRESS (the term's stress scale) on a non-REAL parameter") != NULL);
+    CHECK(strstr(err.msg, "STRESS (the term's stress scale) on a parameter that is not REAL or FIELD1") != NULL);
     const lcem_param_spec twice[] = {
         {.key = "a", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 1, .min = 0, .max = 2, .flags = LCEM_PARAM_STRESS},
         {.key = "b", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 1, .min = 0, .max = 2, .flags = LCEM_PARAM_STRESS}};
