@@ -1,10 +1,11 @@
-# The library, by layer (dependencies point down: solve/io -> scene -> problem -> bc -> fem).
+# The library, by layer (dependencies point down: solve/io -> mg -> scene -> problem -> bc -> fem).
 core_src = files(
   'fem/assembly.c', 'fem/boxspline.c', 'fem/dense.c', 'fem/mass.c', 'fem/mesh.c',
   'fem/pattern.c', 'fem/quadrature.c', 'fem/refine.c', 'fem/sample.c', 'fem/tables.c',
   'bc/constraints.c', 'bc/reduce.c',
   'problem/problem.c',
   'scene/scene.c', 'scene/scene_opts.c',
+  'mg/csr.c', 'mg/transfer.c', 'mg/smooth.c', 'mg/coarse.c', 'mg/mg.c',
   'solve/continuation.c', 'solve/driver.c', 'solve/services.c', 'solve/monitor.c', 'solve/checkpoint.c',
   'solve/solve_opts.c', 'solve/status.c', 'solve/check.c', 'solve/stability.c',
   'io/outfile.c', 'io/vtu.c', 'io/csvout.c', 'io/json.c', 'io/record.c',

@@ -5,28 +5,17 @@
 #include <string.h>
 
 
-/* The coarse node (i, j), or NULL if it lies outside the ghost ring or is a
- * dead corner: the refinement stencils must never reach one. */
-static const double *coarse_at(const lcem_mesh *c, const double *xc, int i, int j)
+int lcem_refine_stencil(const lcem_mesh *c, int I, int J, int64_t node[LCEM_REFINE_MAXSTENCIL],
+                        double w[LCEM_REFINE_MAXSTENCIL])
 {
-    if (!lcem_mesh_node_used(c, i, j)) return NULL;
-    return xc + 3 * lcem_mesh_node(c, i, j);
-}
-
-/* Fine node (I, J) by the even or the edge rule; -1 if a stencil point is
- * missing (an internal error: the mesh layout guarantees it is not). */
-static int refine_node(const lcem_mesh *c, const double *xc, int I, int J, double out[3])
-{
-    const double *p[7];
-    double w[7];
+    int ci[LCEM_REFINE_MAXSTENCIL], cj[LCEM_REFINE_MAXSTENCIL];
     int n;
     int i = I >> 1, j = J >> 1; /* floor division, also for -1 */
     if (!(I & 1) && !(J & 1)) {
         static const int nb[6][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, -1}};
-        p[0] = coarse_at(c, xc, i, j);
-        w[0] = 10.0 / 16.0;
+        ci[0] = i, cj[0] = j, w[0] = 10.0 / 16.0;
         for (int k = 0; k < 6; k++) {
-            p[k + 1] = coarse_at(c, xc, i + nb[k][0], j + nb[k][1]);
+            ci[k + 1] = i + nb[k][0], cj[k + 1] = j + nb[k][1];
             w[k + 1] = 1.0 / 16.0;
         }
         n = 7;
@@ -41,19 +30,33 @@ static int refine_node(const lcem_mesh *c, const double *xc, int I, int J, doubl
         } else { /* (1,1) diagonal: the lower and upper triangles' third vertices */
             r[0] = i + 1, r[1] = j, s[0] = i, s[1] = j + 1;
         }
-        p[0] = coarse_at(c, xc, i, j);
-        p[1] = coarse_at(c, xc, i + di, j + dj);
-        p[2] = coarse_at(c, xc, r[0], r[1]);
-        p[3] = coarse_at(c, xc, s[0], s[1]);
+        ci[0] = i, cj[0] = j;
+        ci[1] = i + di, cj[1] = j + dj;
+        ci[2] = r[0], cj[2] = r[1];
+        ci[3] = s[0], cj[3] = s[1];
         w[0] = w[1] = 3.0 / 8.0;
         w[2] = w[3] = 1.0 / 8.0;
         n = 4;
     }
-    for (int k = 0; k < n; k++)
-        if (!p[k]) return -1;
+    /* the stencils must never reach outside the ghost ring or a dead corner */
+    for (int k = 0; k < n; k++) {
+        if (!lcem_mesh_node_used(c, ci[k], cj[k])) return -1;
+        node[k] = lcem_mesh_node(c, ci[k], cj[k]);
+    }
+    return n;
+}
+
+/* Fine node (I, J) by the even or the edge rule; -1 if a stencil point is
+ * missing (an internal error: the mesh layout guarantees it is not). */
+static int refine_node(const lcem_mesh *c, const double *xc, int I, int J, double out[3])
+{
+    int64_t nd[LCEM_REFINE_MAXSTENCIL];
+    double w[LCEM_REFINE_MAXSTENCIL];
+    int n = lcem_refine_stencil(c, I, J, nd, w);
+    if (n < 0) return -1;
     for (int d = 0; d < 3; d++) {
         double v = 0;
-        for (int k = 0; k < n; k++) v += w[k] * p[k][d];
+        for (int k = 0; k < n; k++) v += w[k] * xc[3 * nd[k] + d];
         out[d] = v;
     }
     return 0;

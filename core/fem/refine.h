@@ -25,6 +25,19 @@
 #include "lcem/common.h"
 #include "fem/mesh.h"
 
+/* The largest refinement stencil (the even rule). */
+#define LCEM_REFINE_MAXSTENCIL 7
+
+/* The stencil of fine node (I, J) (-1 <= I <= 2 nx + 1, -1 <= J <= 2 ny + 1,
+ * not a fine dead corner) on the coarse mesh c: the coarse nodes and their
+ * weights, x_fine(I, J) = sum_k w[k] x_coarse(node[k]).  Returns the count
+ * (7 for the even rule, 4 for the edge rule), or -1 if the stencil leaves
+ * the coarse ghost ring (a fine node outside the refined mesh).  The weights
+ * act on each coordinate alike: this is also the prolongation of the
+ * multigrid hierarchy (mg/). */
+int lcem_refine_stencil(const lcem_mesh *c, int I, int J, int64_t node[LCEM_REFINE_MAXSTENCIL],
+                        double w[LCEM_REFINE_MAXSTENCIL]);
+
 /* Refine the control net xc (3 per node of `coarse`) into xf (3 per node of
  * `fine`).  fine must have 2 nx x 2 ny cells of the same rectangle as
  * coarse (LCEM_ERR_INVALID otherwise).  xc and xf must not overlap. */
