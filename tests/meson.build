@@ -18,6 +18,10 @@ foreach name, src : unit_tests
   test('unit/' + name, exe, suite: 'unit', timeout: 300)
 endforeach
 
+# the multigrid preconditioner (core/mg) on real scenes: needs the energy plugins
+test('unit/mg', executable('test_mg', files('unit/test_mg.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep]), depends: all_plugins, suite: 'unit', timeout: 300)
+
 test('unit/json', executable('test_json', files('unit/test_json.c'), include_directories: test_inc,
   dependencies: [lcem_core_dep]), suite: 'unit')
 

@@ -42,6 +42,8 @@
 #define LCEM_MG_H
 
 #include "lcem/common.h"
+#include "mg/smooth.h"   /* lcem_mg_smoother_kind */
+#include "mg/transfer.h" /* lcem_mg_projection */
 #include "scene/scene.h"
 
 #define LCEM_MG_MAX_LEVELS 12
@@ -51,7 +53,7 @@ enum lcem_mg_coarse_op { LCEM_MG_GALERKIN = 0, LCEM_MG_REDISCRETISED = 1 };
 /* Settings.  Defaults: LCEM_MG_OPTS_DEFAULT. */
 typedef struct lcem_mg_opts {
     int max_levels;   /* 0: as many as the mesh allows (at most LCEM_MG_MAX_LEVELS) */
-    int coarse_size;  /* stop coarsening at this many free unknowns (default 2000) */
+    int coarse_size;  /* stop coarsening at this many free unknowns (default 500) */
     int coarse_op;    /* lcem_mg_coarse_op (default Galerkin) */
     int smoother;     /* lcem_mg_smoother_kind (mg/smooth.h; default Chebyshev) */
     int degree;       /* Chebyshev degree, or Gauss-Seidel sweeps (default 3) */
@@ -64,7 +66,7 @@ typedef struct lcem_mg_opts {
 } lcem_mg_opts;
 
 #define LCEM_MG_OPTS_DEFAULT                                                                         \
-    {.max_levels = 0, .coarse_size = 2000, .coarse_op = LCEM_MG_GALERKIN, .smoother = 0, .degree = 3, \
+    {.max_levels = 0, .coarse_size = 500, .coarse_op = LCEM_MG_GALERKIN, .smoother = 0, .degree = 3, \
      .ratio = 12.0, .gamma = 1, .projection = 0, .strip = 4}
 
 typedef struct lcem_mg lcem_mg;

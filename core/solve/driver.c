@@ -30,6 +30,7 @@ static int check_backend(lcem_scene *s, lcem_prob *p, const lcem_solver_ops *b, 
 
 static void run_free(lcem_run *r)
 {
+    lcem_run_services_free(r);
     free(r->zc);
     free(r->gz);
     free(r->mon.xs);

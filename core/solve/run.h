@@ -13,6 +13,7 @@
 #include <stdio.h>
 
 #include "io/outfile.h"
+#include "mg/mg.h"
 #include "problem/problem.h"
 #include "solve/solve.h"
 
@@ -47,7 +48,18 @@ typedef struct lcem_run {
     double cache[LCEM_MAX_TERMS];
     int cache_ok;
     double *gz;             /* scratch reduced gradient */
+    /* the operator services (hess_setup / hess_apply, precond_*), built on
+     * a backend's first request and freed with the run */
+    double *hv;             /* reduced Hessian values of the last hess_setup */
+    double *hv_z;           /* its point */
+    unsigned hv_flags;
+    int hv_ok;              /* hv holds the model hv_flags at hv_z */
+    lcem_mg *mg;            /* the multigrid preconditioner */
+    lcem_mg_opts mg_opts;   /* the settings it was made with */
 } lcem_run;
+
+/* Free what the operator services allocated. */
+void lcem_run_services_free(lcem_run *r);
 
 /* Fill r->abi for the backend b (patterns and mass as it requires). */
 int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err);

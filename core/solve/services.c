@@ -11,6 +11,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "lcem_csc.h"
+
 static void svc_expand(void *ctx, const double *z, double *x) { lcem_prob_expand(((lcem_run *)ctx)->p, z, x); }
 static void svc_restrict(void *ctx, const double *x, double *z) { lcem_prob_restrict(((lcem_run *)ctx)->p, x, z); }
 
@@ -86,6 +88,105 @@ static int svc_report(void *ctx, const lcem_iterate *it, const double *z)
     return lcem_monitor_report(&r->mon, it, gn, r->cache, z);
 }
 
+/* ---- operator services ---------------------------------------------------------- */
+
+/* The reduced Hessian model `flags` at z into r->hv (the reduced pattern
+ * is built on first use). */
+static int svc_hess_setup(void *ctx, const double *z, unsigned flags, lcem_error *err)
+{
+    lcem_run *r = ctx;
+    int rc = lcem_prob_hessian_pattern(r->p, 1, &r->hr, err);
+    if (rc) return rc;
+    size_t n = (size_t)(r->abi.n > 0 ? r->abi.n : 1);
+    if (!r->hv) r->hv = malloc(sizeof(double) * (size_t)(r->hr.colptr[r->hr.ncol] > 0 ? r->hr.colptr[r->hr.ncol] : 1));
+    if (!r->hv_z) r->hv_z = malloc(sizeof(double) * n);
+    if (!r->hv || !r->hv_z) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the Hessian products");
+    r->hv_ok = 0;
+    rc = hessian(r, 0, z, r->hv, flags, err);
+    if (rc) return rc;
+    memcpy(r->hv_z, z, sizeof(double) * (size_t)r->abi.n);
+    r->hv_flags = flags & (LCEM_HESS_PSD | LCEM_HESS_SCALAR);
+    r->hv_ok = 1;
+    return LCEM_OK;
+}
+
+static int svc_hess_apply(void *ctx, const double *v, double *out, lcem_error *err)
+{
+    lcem_run *r = ctx;
+    if (!r->hv_ok) return lcem_error_set(err, LCEM_ERR_INVALID, "hess_apply before a successful hess_setup");
+    lcem_csc_symv(&r->hr, r->hv, v, out);
+    return LCEM_OK;
+}
+
+/* The backend's settings as the hierarchy's (0 = default). */
+static int mg_settings(const lcem_precond_opts *po, lcem_mg_opts *o, lcem_error *err)
+{
+    *o = (lcem_mg_opts)LCEM_MG_OPTS_DEFAULT;
+    if (!po) return LCEM_OK;
+    if (po->struct_size < offsetof(lcem_precond_opts, strip) + sizeof po->strip)
+        return lcem_error_set(err, LCEM_ERR_PLUGIN, "precond_setup: lcem_precond_opts of %u bytes is too short",
+                              (unsigned)po->struct_size);
+    if (po->levels < 0 || po->coarse_op < 0 || po->coarse_op > 2 || po->smoother < 0 || po->smoother > 2 ||
+        po->degree < 0 || po->degree > 64 || po->cycle < 0 || po->cycle > 2 || po->strip < -1 || po->strip > 16)
+        return lcem_error_set(err, LCEM_ERR_INVALID,
+                              "precond_setup: bad settings (levels %d, coarse_op %d, smoother %d, degree %d, cycle %d, "
+                              "strip %d)",
+                              po->levels, po->coarse_op, po->smoother, po->degree, po->cycle, po->strip);
+    o->max_levels = po->levels;
+    if (po->coarse_op == LCEM_PRECOND_REDISCRETISED) o->coarse_op = LCEM_MG_REDISCRETISED;
+    if (po->smoother == LCEM_PRECOND_GAUSS_SEIDEL) {
+        o->smoother = LCEM_MG_SGS;
+        o->degree = 1;
+    }
+    if (po->degree > 0) o->degree = po->degree;
+    if (po->cycle == 2) o->gamma = 2;
+    if (po->strip) o->strip = po->strip < 0 ? 0 : po->strip;
+    return LCEM_OK;
+}
+
+static int svc_precond_setup(void *ctx, const double *z, unsigned flags, const lcem_precond_opts *po, lcem_error *err)
+{
+    lcem_run *r = ctx;
+    lcem_mg_opts o;
+    int rc = mg_settings(po, &o, err);
+    if (rc) return rc;
+    if (r->mg && memcmp(&o, &r->mg_opts, sizeof o) != 0) lcem_mg_destroy(&r->mg);
+    const int first = !r->mg;
+    if (first) {
+        rc = lcem_mg_create(&r->mg, r->s, &o, err);
+        if (rc) return rc;
+        r->mg_opts = o;
+    }
+    /* the model just assembled for hess_apply at the same point is reused */
+    flags &= LCEM_HESS_PSD | LCEM_HESS_SCALAR;
+    const int reuse = r->hv_ok && r->hv_flags == flags && memcmp(r->hv_z, z, sizeof(double) * (size_t)r->abi.n) == 0;
+    if (!reuse) r->hessians++;
+    rc = lcem_mg_setup(r->mg, z, flags, reuse ? r->hv : NULL, err);
+    if (rc) return rc;
+    if (first) {
+        char line[LCEM_ERROR_MSG_MAX];
+        lcem_mg_describe(r->mg, line, sizeof line);
+        lcem_monitor_log(&r->mon, 0, line);
+    }
+    return LCEM_OK;
+}
+
+static int svc_precond_apply(void *ctx, const double *res, double *out, lcem_error *err)
+{
+    lcem_run *r = ctx;
+    if (!r->mg) return lcem_error_set(err, LCEM_ERR_INVALID, "precond_apply before a successful precond_setup");
+    return lcem_mg_apply(r->mg, res, out, err);
+}
+
+void lcem_run_services_free(lcem_run *r)
+{
+    lcem_mg_destroy(&r->mg);
+    free(r->hv);
+    free(r->hv_z);
+    r->hv = r->hv_z = NULL;
+    r->hv_ok = 0;
+}
+
 int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err)
 {
     lcem_prob *p = r->p;
@@ -130,6 +231,10 @@ int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err)
         .max_time = r->o->max_time,
         .max_iter = r->o->max_iter,
         .max_evals = r->o->max_evals,
+        .hess_setup = want_hess ? svc_hess_setup : NULL,
+        .hess_apply = want_hess ? svc_hess_apply : NULL,
+        .precond_setup = want_hess ? svc_precond_setup : NULL,
+        .precond_apply = want_hess ? svc_precond_apply : NULL,
     };
     return LCEM_OK;
 }

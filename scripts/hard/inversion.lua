@@ -125,17 +125,20 @@ local R = hard.sweep { case = "fold-near/amp=0.99", build = build(0.99),
 -- plbfgs's first step, -P^-1 g with P the coordinate-averaged Hessian of the
 -- start (LCEM_HESS_SCALAR), is too long in the compressed in-plane
 -- direction (the average spreads the 1/det C stiffness over the three
--- coordinates) and jumps over det C = 0 into a folded stationary point,
--- which the energy cannot tell from an unfolded one (measured: 3.8 % folded,
--- 5.6e-5 J against -3.8e-7 J).  Asserted as measured, so that a change shows.
-local folds_here = { plbfgs = true }
-hard.expect(R, { ref = "newton", rtol = 1e-8, distinct = folds_here })
+-- coordinates) and leaves the basin of the reference minimum.  Where it
+-- lands depends on rounding: with P^-1 applied to the gradient once per
+-- iteration and reused by the two-loop recursion (issue 21) it ends in an
+-- unfolded local minimum (measured: 1.2e-5 J against -3.8e-7 J); before,
+-- in a folded stationary point (3.8 % folded, 5.6e-5 J).  Asserted as
+-- measured, so that a change shows: a distinct minimum, and no backend
+-- folded at the end.
+local distinct_here = { plbfgs = true }
+hard.expect(R, { ref = "newton", rtol = 1e-8, distinct = distinct_here })
 for _, b in ipairs(R.order) do
-  if folds_here[b] then
-    if not (folded[b] > 0) then hard.fail("fold-near/%s: unfolded now (update the expectation)", b) end
-  elseif folded[b] ~= 0 then
-    hard.fail("fold-near/%s: %.3f of the sheet folded at the end", b, folded[b])
+  if distinct_here[b] and math.abs(R[b].energy.total - R.newton.energy.total) <= 1e-8 * math.abs(R.newton.energy.total) then
+    hard.fail("fold-near/%s: reaches the reference minimum now (update the expectation)", b)
   end
+  if folded[b] ~= 0 then hard.fail("fold-near/%s: %.3f of the sheet folded at the end", b, folded[b]) end
 end
 
 local R2

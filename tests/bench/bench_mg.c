@@ -26,6 +26,7 @@
 #include "lcem_clock.h"
 #include "lcem_csc.h"
 #include "lcem_vec.h"
+#include "mg_measure.h"
 #include "mg/mg.h"
 #include "mg/smooth.h"
 #include "mg/transfer.h"
@@ -72,14 +73,6 @@ static int parse_variant(const char *spec, variant *v)
     return 0;
 }
 
-static double urand(uint64_t *s)
-{
-    *s ^= *s << 13;
-    *s ^= *s >> 7;
-    *s ^= *s << 17;
-    return (double)(*s >> 11) / 9007199254740992.0 - 0.5;
-}
-
 /* The operator A that is measured: the preconditioner's own A_0, or a
  * Hessian model assembled separately (op). */
 typedef struct oper {
@@ -88,59 +81,11 @@ typedef struct oper {
     const double *val;
 } oper;
 
-static void op_apply(const oper *o, const double *x, double *y)
+static void op_apply(void *ud, const double *x, double *y)
 {
+    const oper *o = ud;
     if (o->val) lcem_csc_symv(&o->csc, o->val, x, y);
     else lcem_mg_operator(o->mg, x, y);
-}
-
-/* Stationary iteration factor and PCG iterations for A with M. */
-static void measure(lcem_mg *mg, const oper *A, int n, double *rho, int *pcg_it, double *t_cycle)
-{
-    double *xs = malloc(sizeof(double) * n), *b = malloc(sizeof(double) * n), *x = calloc(n, sizeof(double));
-    double *r = malloc(sizeof(double) * n), *z = malloc(sizeof(double) * n), *e = malloc(sizeof(double) * n);
-    double *p = malloc(sizeof(double) * n), *q = malloc(sizeof(double) * n);
-    uint64_t seed = 12345;
-    lcem_error err;
-    for (int i = 0; i < n; i++) xs[i] = urand(&seed);
-    op_apply(A, xs, b);
-    double en_prev = 0, en6 = 0, en20 = 0, tc = INFINITY;
-    for (int it = 0; it <= 20; it++) {
-        for (int i = 0; i < n; i++) e[i] = x[i] - xs[i];
-        op_apply(A, e, q);
-        double en = sqrt(fabs(lcem_vec_dot(e, q, n)));
-        if (it == 6) en6 = en;
-        if (it == 20) en20 = en;
-        en_prev = en;
-        op_apply(A, x, r);
-        for (int i = 0; i < n; i++) r[i] = b[i] - r[i];
-        double t0 = lcem_clock_now();
-        lcem_mg_apply(mg, r, z, &err);
-        tc = fmin(tc, lcem_clock_now() - t0);
-        lcem_vec_axpy(x, 1.0, z, n);
-    }
-    (void)en_prev;
-    *rho = en6 > 0 ? pow(en20 / en6, 1.0 / 14.0) : 0;
-    *t_cycle = tc;
-    /* PCG from zero */
-    lcem_vec_zero(x, n);
-    lcem_vec_copy(r, b, n);
-    lcem_mg_apply(mg, r, z, &err);
-    lcem_vec_copy(p, z, n);
-    double rz = lcem_vec_dot(r, z, n), r0 = sqrt(rz);
-    int k;
-    for (k = 0; k < 200 && sqrt(fabs(rz)) > 1e-8 * r0; k++) {
-        op_apply(A, p, q);
-        double a = rz / lcem_vec_dot(p, q, n);
-        lcem_vec_axpy(x, a, p, n);
-        lcem_vec_axpy(r, -a, q, n);
-        lcem_mg_apply(mg, r, z, &err);
-        double rz2 = lcem_vec_dot(r, z, n);
-        for (int i = 0; i < n; i++) p[i] = z[i] + rz2 / rz * p[i];
-        rz = rz2;
-    }
-    *pcg_it = k;
-    free(xs), free(b), free(x), free(r), free(z), free(e), free(p), free(q);
 }
 
 static int run(lcem_registry *reg, int nx, int ny, int threads, const variant *v)
@@ -192,16 +137,14 @@ static int run(lcem_registry *reg, int nx, int ny, int threads, const variant *v
         if (hop) rc = lcem_prob_eval_free(p, z, &e, &err);
         A.val = hop;
     }
-    double rho, tc;
-    int its;
-    measure(mg, &A, n, &rho, &its, &tc);
+    mgm_result m = mgm_measure(mg, op_apply, &A, n);
     free(hop);
     lcem_mg_info in;
     lcem_mg_get_info(mg, &in);
     int64_t incons = 0;
     for (int k = 0; k + 1 < in.levels; k++) incons += in.inconsistent[k];
     printf("| %s | %dx%d | %d | %d | %lld | %.1f | %.3f | %d | %.2f | %.1f | %.1f |\n", v->label, nx, ny, n, in.levels,
-           (long long)incons, in.cycle_work, rho, its, 1e3 * tg, tsetup / tg, tc / tg);
+           (long long)incons, in.cycle_work, m.factor, m.pcg, 1e3 * tg, tsetup / tg, m.t_cycle / tg);
     fflush(stdout);
     free(z), free(g);
     lcem_mg_destroy(&mg);

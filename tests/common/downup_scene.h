@@ -26,7 +26,7 @@
 #define DU_ANGLE (80.0 * M_PI / 180.0)
 
 /* The initial guess: the arcs blended in X1 (lcem_map_fn). */
-static int du_blend(void *ud, const double X[2], double out[3], lcem_error *err)
+static inline int du_blend(void *ud, const double X[2], double out[3], lcem_error *err)
 {
     (void)ud;
     (void)err;
@@ -41,7 +41,7 @@ static int du_blend(void *ud, const double X[2], double out[3], lcem_error *err)
 /* An edge of the initial guess (lcem_curve_cb): ud points at the side,
  * -1 left (the arc bulging down), +1 right (up), -2 bottom, +2 top (the
  * straight lines between the arcs' end points). */
-static int du_arc(void *ud, double s, double out[3], lcem_error *err)
+static inline int du_arc(void *ud, double s, double out[3], lcem_error *err)
 {
     int side = *(const int *)ud;
     double X[2] = {side == 1 ? DU_L1 : 0.0, s};
@@ -49,7 +49,7 @@ static int du_arc(void *ud, double s, double out[3], lcem_error *err)
     return du_blend(NULL, X, out, err);
 }
 
-static void du_defaults(const lcem_energy_ops *o, lcem_param_value *v)
+static inline void du_defaults(const lcem_energy_ops *o, lcem_param_value *v)
 {
     for (size_t k = 0; k < o->n_params; k++) {
         memset(&v[k], 0, sizeof v[k]);
@@ -61,7 +61,7 @@ static void du_defaults(const lcem_energy_ops *o, lcem_param_value *v)
 }
 
 /* Set the choice parameter `key` of term ops to `choice` (by name). */
-static void du_set_choice(const lcem_energy_ops *o, lcem_param_value *v, const char *key, const char *choice)
+static inline void du_set_choice(const lcem_energy_ops *o, lcem_param_value *v, const char *key, const char *choice)
 {
     for (size_t k = 0; k < o->n_params; k++) {
         if (strcmp(o->params[k].key, key) != 0) continue;
@@ -86,7 +86,7 @@ typedef struct du_opts {
 
 static const int du_side[4] = {-1, 1, -2, 2};
 
-static int du_build(lcem_scene **out, lcem_registry *reg, const du_opts *d, lcem_error *err)
+static inline int du_build(lcem_scene **out, lcem_registry *reg, const du_opts *d, lcem_error *err)
 {
     const lcem_energy_ops *mem, *lap;
     int rc = lcem_registry_energy(reg, d->membrane, &mem, err);

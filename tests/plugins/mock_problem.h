@@ -24,6 +24,12 @@
  *                    right end: the Newton step from the start has
  *                    delta lambda = -2 and crosses the barrier.
  *
+ * The operator services of the appended lcem_problem fields are there too
+ * (with Hessians): hess_setup/hess_apply over the assembled reduced
+ * (tridiagonal) Hessian, and precond_setup/precond_apply as the exact
+ * inverse of the requested model by a tridiagonal LDL^T solve (shifted
+ * until its pivots are positive): a perfect, SPD "multigrid".
+ *
  * The monitor (report) implements a simple version of the host's rule
  * (gnorm <= gtol, an iteration limit, an optional interrupt at the k-th
  * report) and checks every report: finite energy, point and gradient, and
@@ -39,6 +45,7 @@
 #include <string.h>
 
 #include "lcem/solver.h"
+#include "lcem_csc.h"
 
 enum mock_kind { MOCK_QUARTIC = 0, MOCK_DOUBLEWELL = 1, MOCK_BARRIER = 2 };
 
@@ -58,6 +65,9 @@ typedef struct mock_problem {
     double *A_val, *b;
     double *xw, *gw, *hw, *zc, *gc;
     double *z0;
+    double *hv, *pd, *pl; /* operator services: H values; LDL^T pivots and multipliers */
+    int hv_ok, pc_ok;
+    long precond_setups, precond_applies;
 
     /* counters and monitor state */
     long evals, evals_full, hessians, hessians_full, inf_evals;
@@ -204,6 +214,66 @@ static int mock_hessian(void *ctx, const double *z, double *val, unsigned flags,
     return 0;
 }
 
+/* ------------------------------------------------- operator services */
+
+static int mock_hess_setup(void *ctx, const double *z, unsigned flags, lcem_error *err)
+{
+    mock_problem *mp = ctx;
+    mp->hv_ok = mock_hessian(ctx, z, mp->hv, flags, err) == 0;
+    return 0;
+}
+
+static int mock_hess_apply(void *ctx, const double *v, double *out, lcem_error *err)
+{
+    mock_problem *mp = ctx;
+    if (!mp->hv_ok) return lcem_error_set(err, LCEM_ERR_INVALID, "mock: hess_apply before hess_setup");
+    lcem_csc_symv(&mp->hred, mp->hv, v, out);
+    return 0;
+}
+
+/* LDL^T of the reduced tridiagonal model (entry (k-1, k) is the first of
+ * column k when present), shifted by 1e-12, 1e-11 ... of its largest
+ * diagonal until every pivot is positive. */
+static int mock_precond_setup(void *ctx, const double *z, unsigned flags, const struct lcem_precond_opts *o,
+                              lcem_error *err)
+{
+    mock_problem *mp = ctx;
+    (void)o;
+    int n = (int)mp->prob.n;
+    double *val = malloc(sizeof(double) * (size_t)(mp->hred_colptr[n] + 1));
+    if (!val) return lcem_error_set(err, LCEM_ERR_NOMEM, "mock: out of memory");
+    mock_hessian(ctx, z, val, flags, err);
+    mp->precond_setups++;
+    double dmax = 0;
+    for (int k = 0; k < n; k++) dmax = fmax(dmax, fabs(val[mp->hred_colptr[k + 1] - 1]));
+    for (double shift = 0;; shift = shift > 0 ? 10 * shift : 1e-12 * dmax) {
+        int ok = 1;
+        for (int k = 0; k < n && ok; k++) {
+            int q0 = mp->hred_colptr[k], q1 = mp->hred_colptr[k + 1];
+            double off = q1 - q0 == 2 ? val[q0] : 0.0;
+            mp->pl[k] = k > 0 ? off / mp->pd[k - 1] : 0.0;
+            mp->pd[k] = val[q1 - 1] + shift - mp->pl[k] * off;
+            ok = mp->pd[k] > 0;
+        }
+        if (ok) break;
+    }
+    free(val);
+    mp->pc_ok = 1;
+    return 0;
+}
+
+static int mock_precond_apply(void *ctx, const double *r, double *out, lcem_error *err)
+{
+    mock_problem *mp = ctx;
+    if (!mp->pc_ok) return lcem_error_set(err, LCEM_ERR_INVALID, "mock: precond_apply before precond_setup");
+    int n = (int)mp->prob.n;
+    mp->precond_applies++;
+    for (int k = 0; k < n; k++) out[k] = r[k] - (k > 0 ? mp->pl[k] * out[k - 1] : 0.0);
+    for (int k = 0; k < n; k++) out[k] /= mp->pd[k];
+    for (int k = n - 2; k >= 0; k--) out[k] -= mp->pl[k + 1] * out[k + 1];
+    return 0;
+}
+
 static double mock_gnorm(void *ctx, const double *g)
 {
     mock_problem *mp = ctx;
@@ -265,7 +335,7 @@ static void mock_destroy(mock_problem *mp)
                  mp->full_of, mp->hred_colptr, mp->hred_rowind, mp->hred_map, mp->hfull_colptr,
                  mp->hfull_rowind, mp->m_colptr, mp->m_rowind, mp->m_val, mp->m_lumped,
                  mp->A_rowptr, mp->A_colind, mp->A_val, mp->b, mp->xw, mp->gw, mp->hw, mp->zc,
-                 mp->gc, mp->z0};
+                 mp->gc, mp->z0, mp->hv, mp->pd, mp->pl};
     for (size_t i = 0; i < sizeof p / sizeof p[0]; i++) free(p[i]);
     memset(mp, 0, sizeof *mp);
 }
@@ -300,6 +370,9 @@ static int mock_create(mock_problem *mp, int kind, int with_hessian)
     MOCK_ALLOC(mp->zc, nn);
     MOCK_ALLOC(mp->gc, nn);
     MOCK_ALLOC(mp->z0, nn);
+    MOCK_ALLOC(mp->hv, 2 * nn);
+    MOCK_ALLOC(mp->pd, nn);
+    MOCK_ALLOC(mp->pl, nn);
 
     double h = mp->h, wmu = mp->w * mp->mu;
     double *x0 = mp->xw; /* the start, full space */
@@ -432,6 +505,10 @@ static int mock_create(mock_problem *mp, int kind, int with_hessian)
     p->log = mock_log;
     p->gtol = 1e-9;
     p->ftol = 0.0;
+    p->hess_setup = with_hessian ? mock_hess_setup : NULL;
+    p->hess_apply = with_hessian ? mock_hess_apply : NULL;
+    p->precond_setup = with_hessian ? mock_precond_setup : NULL;
+    p->precond_apply = with_hessian ? mock_precond_apply : NULL;
     mp->max_iter = 2000000;
     return 0;
 #undef MOCK_ALLOC
@@ -444,6 +521,8 @@ nomem:
 static void mock_reset(mock_problem *mp)
 {
     mp->evals = mp->evals_full = mp->hessians = mp->hessians_full = mp->inf_evals = 0;
+    mp->precond_setups = mp->precond_applies = 0;
+    mp->hv_ok = mp->pc_ok = 0;
     mp->reports = mp->bad_reports = mp->mismatch_reports = 0;
     mp->last_iter = 0;
     mp->last_f = mp->last_gnorm = NAN;

@@ -166,11 +166,17 @@ typedef struct run_out {
 
 static double ref_energy[3];
 
+/* struct_size of the host's problem in run_one (0: the whole struct) and
+ * the service counts of its last run. */
+static uint32_t host_size;
+static long last_precond_setups, last_precond_applies;
+
 static int run_one(const lcem_solver_ops *ops, void *state, int kind, int with_hessian,
                    long interrupt_at, run_out *out)
 {
     mock_problem mp;
     if (mock_create(&mp, kind, with_hessian) != 0) return -1;
+    if (host_size) mp.prob.struct_size = host_size;
     mp.interrupt_at = interrupt_at;
     if (!(ops->requires & LCEM_SOLVER_USES_MASS)) { /* the host's rule for the consistent mass */
         mp.prob.mass_pattern = NULL;
@@ -186,6 +192,8 @@ static int run_one(const lcem_solver_ops *ops, void *state, int kind, int with_h
     out->rc = ops->minimize(state, &mp.prob, out->z, &out->res, &out->err);
     out->reports = mp.reports;
     out->inf_evals = mp.inf_evals;
+    last_precond_setups = mp.precond_setups;
+    last_precond_applies = mp.precond_applies;
     mock_eval(&mp, out->z, &out->f_at_z, mp.gc, NULL);
     out->gnorm_at_z = mock_gnorm(&mp, mp.gc);
     CHECK(mp.bad_reports == 0);
@@ -338,6 +346,47 @@ static void check_short_problem(const lcem_solver_ops *ops)
     ops->destroy(state);
 }
 
+/* The operator services (hess_setup .. precond_apply, appended to the
+ * version-1 problem): a backend that uses them does so on a host that has
+ * them, and on an older host (struct_size ending before them) it either
+ * falls back (newtonkrylov: assembled Hessian, Jacobi) and still converges,
+ * or, asked for the host's preconditioner explicitly, fails cleanly with
+ * LCEM_ERR_UNSUPPORTED naming the service. */
+static void check_services(const lcem_solver_ops *ops, const char *const *mg_over)
+{
+    lcem_param_value vals[64];
+    lcem_error err = {0};
+    void *state = NULL;
+    if (make_values(ops, mg_over, vals) != 0 || ops->create(&state, vals, &err) != 0) {
+        CHECK(!"create failed");
+        return;
+    }
+    run_out o;
+    run_one(ops, state, MOCK_QUARTIC, 1, 0, &o);
+    print_run(ops, "host preconditioner", "quartic", &o);
+    CHECK(o.rc == LCEM_CONVERGED_GRAD);
+    CHECK(last_precond_setups >= 1 && last_precond_applies >= 1);
+    host_size = (uint32_t)offsetof(lcem_problem, hess_setup);
+    run_one(ops, state, MOCK_QUARTIC, 1, 0, &o);
+    print_run(ops, "older host, mg asked", "quartic", &o);
+    CHECK(o.rc == LCEM_ERR_UNSUPPORTED);
+    CHECK(strstr(o.err.msg, "precond_setup") != NULL);
+    CHECK(last_precond_setups == 0 && o.res.evaluations == 0);
+    ops->destroy(state);
+    if (strcmp(ops->name, "newtonkrylov") == 0) { /* default precond = auto: the fallback */
+        state = create_default(ops);
+        for (int kind = 0; kind < 3 && state; kind++) {
+            run_one(ops, state, kind, 1, 0, &o);
+            print_run(ops, "older host, auto", kind_name[kind], &o);
+            CHECK(o.rc == LCEM_CONVERGED_GRAD);
+            CHECK(last_precond_setups == 0);
+            if (kind != MOCK_DOUBLEWELL) CHECK_ENERGY(o.f_at_z, ref_energy[kind]);
+        }
+        if (state) ops->destroy(state);
+    }
+    host_size = 0;
+}
+
 /* A stray ipopt.opt in the working directory must not change a run. */
 static void check_ipopt_option_file(const lcem_solver_ops *ops)
 {
@@ -379,6 +428,11 @@ static const variant variants[] = {
     {"newton", "ordering=amd", {"ordering=amd", NULL}},
     {"newton", "ordering=metis", {"ordering=metis", NULL}},
     {"newton", "supernodal=false", {"supernodal=false", NULL}},
+    {"plbfgs", "precond=mg", {"precond=mg", NULL}},
+    {"plbfgs", "precond=mg reference=psd", {"precond=mg", "reference=psd", NULL}},
+    {"newtonkrylov", "hessian=psd", {"hessian=psd", NULL}},
+    {"newtonkrylov", "precond=jacobi", {"precond=jacobi", NULL}},
+    {"newtonkrylov", "precond_model=scalar", {"precond_model=scalar", "precond_every=3", NULL}},
 };
 
 int main(int argc, char **argv)
@@ -409,6 +463,9 @@ int main(int argc, char **argv)
         check_no_hessian(ops);
         check_short_problem(ops);
         if (strcmp(ops->name, "ipopt") == 0) check_ipopt_option_file(ops);
+        static const char *const mg_pl[] = {"precond=mg", NULL}, *const mg_nk[] = {"precond=mg", NULL};
+        if (strcmp(ops->name, "plbfgs") == 0) check_services(ops, mg_pl);
+        if (strcmp(ops->name, "newtonkrylov") == 0) check_services(ops, mg_nk);
     }
     return test_summary("test_backends");
 }

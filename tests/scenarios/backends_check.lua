@@ -12,7 +12,18 @@ the value that failed.
 
 local M = {}
 
-M.ALL = { "newton", "plbfgs", "ipopt", "lbfgs", "fire", "dynrelax" }
+-- A run is a backend name, or "backend:key=value,key=value" with backend
+-- options (plbfgs with the host's multigrid instead of its factor).
+M.ALL = { "newton", "plbfgs", "plbfgs:precond=mg", "newtonkrylov", "ipopt", "lbfgs", "fire", "dynrelax" }
+
+-- The backend and its options of a run name.
+function M.spec(run)
+  local b, rest = run:match("^([%w_]+):(.*)$")
+  if not b then return run, nil end
+  local opts = {}
+  for k, v in rest:gmatch("([%w_]+)=([^,]+)") do opts[k] = tonumber(v) or v end
+  return b, opts
+end
 
 local function fail(fmt, ...) error(("backends: " .. fmt):format(...), 0) end
 M.fail = fail
@@ -24,9 +35,13 @@ M.finite = finite
 -- "scene:solve: no backend 'name'" before touching the scene: return nil
 -- then, rethrow anything else.
 function M.try_solve(scene, t)
-  local ok, r = pcall(scene.solve, scene, t)
+  local b, opts = M.spec(t.backend)
+  local u = {}
+  for k, v in pairs(t) do u[k] = v end
+  u.backend, u.options = b, opts
+  local ok, r = pcall(scene.solve, scene, u)
   if ok then return r end
-  if tostring(r):find("no backend '" .. t.backend .. "'", 1, true) then return nil end
+  if tostring(r):find("no backend '" .. b .. "'", 1, true) then return nil end
   error(r, 0)
 end
 
@@ -122,7 +137,7 @@ function M.check_agree(results, order, rtol)
 end
 
 function M.row(b, r, rows)
-  return ("  %-9s %-19s %7d it %7d evals %5d hess %8.3f s  E = %.15e J  gnorm %.2e  history %d rows")
+  return ("  %-17s %-19s %7d it %7d evals %5d hess %8.3f s  E = %.15e J  gnorm %.2e  history %d rows")
     :format(b, r.status, r.iterations, r.evaluations, r.hessians, r.wall_time, r.energy.total, r.gnorm, rows)
 end
 

@@ -37,6 +37,7 @@ local A = lcem.parameters {
   pressure = { default = 0.5, doc = "dead pressure along +X3 (Pa)" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of every backend" },
   rtol = { default = 1e-8, min = 0, doc = "required relative agreement of the final energies" },
+  rtol_mg = { default = 1e-10, min = 0, doc = "required relative agreement of the multigrid backends with newton" },
   max_time = { default = 600.0, min = 0, doc = "time limit per backend solve (s; a debug sanitizer build is 10-30x slower than the release build)" },
 }
 
@@ -98,6 +99,20 @@ for _, b in ipairs({ "fire", "dynrelax" }) do
   if not results[b] then bc.fail("the '%s' backend has no external dependency and must be built", b) end
 end
 local worst = bc.check_agree(results, order, A.rtol)
+-- the multigrid-preconditioned backends (issue 21) agree with newton to 1e-10
+local mg_worst = 0
+for _, b in ipairs({ "plbfgs:precond=mg", "newtonkrylov" }) do
+  if results[b] and results.newton then
+    local rel = math.abs(results[b].energy.total - results.newton.energy.total) / math.abs(results.newton.energy.total)
+    mg_worst = math.max(mg_worst, rel)
+    if not (rel <= A.rtol_mg) then
+      bc.fail("%s: final energy %.17g J differs from newton's %.17g J by %.2e relative (tolerance %.0e)", b,
+              results[b].energy.total, results.newton.energy.total, rel, A.rtol_mg)
+    end
+  end
+end
+print(("backends_convex: plbfgs:precond=mg and newtonkrylov agree with newton to %.1e relative (tolerance %.0e)")
+  :format(mg_worst, A.rtol_mg))
 print(("backends_convex: %d backends (%s) agree to %.1e relative (tolerance %.0e)%s; %.1f s CPU")
   :format(#order, table.concat(order, ", "), worst, A.rtol,
           #missing > 0 and ("; not built: " .. table.concat(missing, ", ")) or "", os.clock() - t_all))

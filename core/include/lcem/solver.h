@@ -94,6 +94,8 @@ enum lcem_hess_flags {
                                   Implies LCEM_HESS_PSD's definiteness. */
 };
 
+struct lcem_precond_opts; /* below */
+
 /* One iteration as reported to the monitor. */
 typedef struct lcem_iterate {
     long iter;       /* iterations so far (backend's own count) */
@@ -163,7 +165,68 @@ typedef struct lcem_problem {
      * max_time (s, 0 = none). */
     double gtol, ftol, max_time;
     long max_iter, max_evals;
+
+    /* ---- operator services (appended to version 1) ------------------------
+     * A backend reads these only if the host's struct holds them:
+     * struct_size >= offsetof(lcem_problem, precond_apply) +
+     * sizeof(prob->precond_apply) (an older host does not; the backend then
+     * falls back or reports the missing service).  Each pointer may also be
+     * NULL: that host has no such service. */
+
+    /* Products with a reduced Hessian model: hess_setup fixes the point z
+     * (n free variables) and the model (flags as for hessian(): 0 exact,
+     * LCEM_HESS_PSD, LCEM_HESS_SCALAR), hess_apply returns out = H v (n
+     * each, out not aliasing v) for that setting as often as needed.  The
+     * host chooses how (assembled once per set-up, or matrix-free); one
+     * set-up costs about one Hessian evaluation (counted as one), one
+     * product about a third of a gradient evaluation on the paper's sheet.
+     * Returns 0 or a negative error (LCEM_ERR_NUMERIC at an inadmissible
+     * z). */
+    int (*hess_setup)(void *ctx, const double *z, unsigned flags, lcem_error *err);
+    int (*hess_apply)(void *ctx, const double *v, double *out, lcem_error *err);
+
+    /* A preconditioner: precond_setup builds, at z, an approximation M of
+     * the inverse of the reduced Hessian model `flags` (as above); each
+     * precond_apply then returns out = M r (n each, out not aliasing r).
+     * The host's is a multigrid cycle over its mesh hierarchy (the exact
+     * subdivision of the surface), tuned by opts (NULL: the host's
+     * defaults).  Contract: M is a fixed linear operator between set-ups,
+     * symmetric, and positive definite whenever the model is (always for
+     * LCEM_HESS_PSD and LCEM_HESS_SCALAR on a problem without free
+     * rigid-body motions; for the exact model only where it is positive
+     * definite).  Cost: a set-up is about one Hessian evaluation plus the
+     * coarse operators; one application a few products with the model.
+     * precond_setup returns 0, LCEM_ERR_UNSUPPORTED where the host cannot
+     * build one for this problem (err says why, e.g. a curved reference),
+     * LCEM_ERR_INVALID for bad opts, or another negative error.  A mesh
+     * that cannot be coarsened is accepted: its one level is solved
+     * directly (then M is the exact inverse, at a factorisation's cost). */
+    int (*precond_setup)(void *ctx, const double *z, unsigned flags, const struct lcem_precond_opts *opts,
+                         lcem_error *err);
+    int (*precond_apply)(void *ctx, const double *r, double *out, lcem_error *err);
 } lcem_problem;
+
+/* Settings of the host's multigrid preconditioner (precond_setup).  A
+ * field left 0 means the host's default; struct_size = sizeof when built
+ * (the host reads no field beyond it). */
+enum lcem_precond_choice {
+    LCEM_PRECOND_DEFAULT = 0,
+    LCEM_PRECOND_GALERKIN = 1,      /* coarse_op: P^T A P */
+    LCEM_PRECOND_REDISCRETISED = 2, /* coarse_op: the coarse mesh's own model */
+    LCEM_PRECOND_CHEBYSHEV = 1,     /* smoother: Chebyshev on nodal/strip block Jacobi */
+    LCEM_PRECOND_GAUSS_SEIDEL = 2   /* smoother: symmetric block Gauss-Seidel */
+};
+
+typedef struct lcem_precond_opts {
+    uint32_t struct_size;
+    int levels;       /* mesh levels at most (0: as many as the mesh allows) */
+    int coarse_op;    /* LCEM_PRECOND_GALERKIN (default) or _REDISCRETISED */
+    int smoother;     /* LCEM_PRECOND_CHEBYSHEV (default) or _GAUSS_SEIDEL */
+    int degree;       /* Chebyshev degree or Gauss-Seidel sweeps (default 3) */
+    int cycle;        /* 1: V-cycle (default), 2: W-cycle */
+    int strip;        /* control-point lines per free-edge block of the
+                         smoother (default 4; -1: none) */
+} lcem_precond_opts;
 
 /* What minimize reports back. */
 typedef struct lcem_solver_result {

@@ -68,11 +68,15 @@
 #include "bk_blas_threads.h"
 #include "bk_cholmod.h"
 #include "bk_noise.h"
+#include "bk_precond.h"
 #include "bk_problem.h"
 #include "bk_progress.h"
 #include "bk_result.h"
 
-enum { P_MEMORY, P_REFERENCE, P_REFACTOR, P_ORDERING, P_SUPERNODAL, P_ARMIJO, P_BLAS_THREADS, P_STALL, P_COUNT };
+enum {
+    P_MEMORY, P_REFERENCE, P_REFACTOR, P_ORDERING, P_SUPERNODAL, P_ARMIJO, P_BLAS_THREADS, P_STALL, P_PRECOND,
+    P_MG_CYCLE, P_MG_SMOOTHER, P_MG_DEGREE, P_MG_COARSE, P_COUNT
+};
 
 static const lcem_param_spec pl_params[P_COUNT] = {
     [P_MEMORY] = {.key = "memory", .type = LCEM_PARAM_INT, .unit = "1", .def = 12,
@@ -105,13 +109,19 @@ static const lcem_param_spec pl_params[P_COUNT] = {
                  .min = 1, .max = 1000000,
                  .doc = "iterations without progress (gradient norm below 0.9 x its best, or an energy "
                         "decrease beyond its rounding) after which the run ends as stalled"},
+    [P_PRECOND] = {.key = "precond", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 0, .choices = "factor|mg",
+                   .doc = "how P^-1 is applied: factor (a CHOLMOD factorisation of P) or mg (one cycle of the "
+                          "host's multigrid preconditioner on P: no factorisation of the fine operator)"},
+    BK_MG_PARAM_SPECS(P_MG_CYCLE, P_MG_SMOOTHER, P_MG_DEGREE, P_MG_COARSE),
 };
 
 enum { REF_SCALAR = 0, REF_PSD = 1 };
+enum { PC_FACTOR = 0, PC_MG = 1 };
 
 typedef struct pl_opts {
-    int memory, reference, refactor, ordering, supernodal, blas_threads, stall;
+    int memory, reference, refactor, ordering, supernodal, blas_threads, stall, precond;
     double armijo;
+    lcem_precond_opts mg;
 } pl_opts;
 
 static int pl_create(void **state, const lcem_param_value *v, lcem_error *err)
@@ -126,6 +136,8 @@ static int pl_create(void **state, const lcem_param_value *v, lcem_error *err)
     o->armijo = v[P_ARMIJO].r;
     o->blas_threads = (int)v[P_BLAS_THREADS].i;
     o->stall = (int)v[P_STALL].i;
+    o->precond = (int)v[P_PRECOND].i;
+    o->mg = bk_mg_opts_from(v, P_MG_CYCLE, P_MG_SMOOTHER, P_MG_DEGREE, P_MG_COARSE);
     *state = o;
     return 0;
 }
@@ -147,6 +159,7 @@ typedef struct precond {
     bk_chol chol;
     double shift;          /* diagonal shift that made P factor (absolute) */
     double t_factor;       /* s, last factorisation */
+    const lcem_problem *mg; /* precond = mg: the host whose multigrid applies P^-1 */
 } precond;
 
 static void pc_free(precond *pc)
@@ -244,18 +257,24 @@ static int pc_factor(precond *pc, const lcem_problem *p, lcem_error *err)
     return 0;
 }
 
-/* y = P^-1 b */
+/* y = P^-1 b: the factor's solves, or one multigrid cycle */
 static int pc_solve(precond *pc, const double *b, double *y, lcem_error *err)
 {
+    if (pc->mg) return pc->mg->precond_apply(pc->mg->ctx, b, y, err);
     cholmod_dense B = bk_chol_dense_view((size_t)pc->n, (double *)b);
     return bk_chol_solve(&pc->chol, &B, y, "plbfgs", err);
 }
 
-/* The correction pairs, a ring buffer of the newest `cap`. */
+/* The correction pairs, a ring buffer of the newest `cap`, with
+ * w = P^-1 y of each: the two-loop recursion then needs P^-1 of the
+ * gradient only (P^-1 q = P^-1 g - sum alpha_i w_i, P being linear), and
+ * w of a new pair is the difference of two of those, so one application of
+ * P^-1 per iteration serves the direction and gamma. */
 typedef struct pairs {
     int cap, len, head; /* head: slot of the newest */
-    double **s, **y, *rho;
+    double **s, **y, **w, *rho;
     double gamma;
+    int pending;        /* the newest pair's w is still to be formed */
 } pairs;
 
 static void pairs_free(pairs *m)
@@ -263,9 +282,11 @@ static void pairs_free(pairs *m)
     for (int k = 0; k < m->cap; k++) {
         if (m->s) free(m->s[k]);
         if (m->y) free(m->y[k]);
+        if (m->w) free(m->w[k]);
     }
     free(m->s);
     free(m->y);
+    free(m->w);
     free(m->rho);
 }
 
@@ -276,26 +297,27 @@ static int pairs_init(pairs *m, int cap, int64_t n)
     m->gamma = 1.0;
     m->s = calloc((size_t)cap, sizeof(double *));
     m->y = calloc((size_t)cap, sizeof(double *));
+    m->w = calloc((size_t)cap, sizeof(double *));
     m->rho = calloc((size_t)cap, sizeof(double));
-    if (!m->s || !m->y || !m->rho) return -1;
+    if (!m->s || !m->y || !m->w || !m->rho) return -1;
     for (int k = 0; k < cap; k++)
-        if (!(m->s[k] = bk_alloc(n)) || !(m->y[k] = bk_alloc(n))) return -1;
+        if (!(m->s[k] = bk_alloc(n)) || !(m->y[k] = bk_alloc(n)) || !(m->w[k] = bk_alloc(n))) return -1;
     return 0;
 }
 
-/* d = -H g by the two-loop recursion, H0 = gamma P^-1; alpha: cap doubles. */
-static int two_loop(pairs *m, precond *pc, const double *g, double *d, double *q, double *alpha,
-                    lcem_error *err)
+/* d = -H g by the two-loop recursion, H0 = gamma P^-1, from u = P^-1 g;
+ * alpha: cap doubles. */
+static void two_loop(const pairs *m, int64_t n, const double *g, const double *u, double *d, double *q,
+                     double *alpha)
 {
-    int64_t n = pc->n;
     lcem_vec_copy(q, g, n);
+    lcem_vec_copy(d, u, n);
     for (int k = 0; k < m->len; k++) { /* newest to oldest */
         int i = (m->head - k + m->cap) % m->cap;
         alpha[i] = m->rho[i] * lcem_vec_dot(m->s[i], q, n);
         lcem_vec_axpy(q, -alpha[i], m->y[i], n);
+        lcem_vec_axpy(d, -alpha[i], m->w[i], n);
     }
-    int rc = pc_solve(pc, q, d, err);
-    if (rc < 0) return rc;
     if (m->len > 0) lcem_vec_scale(d, m->gamma, n);
     for (int k = m->len - 1; k >= 0; k--) { /* oldest to newest */
         int i = (m->head - k + m->cap) % m->cap;
@@ -303,10 +325,9 @@ static int two_loop(pairs *m, precond *pc, const double *g, double *d, double *q
         lcem_vec_axpy(d, alpha[i] - beta, m->s[i], n);
     }
     lcem_vec_scale(d, -1.0, n);
-    return 0;
 }
 
-enum { W_X, W_G, W_D, W_XT, W_GT, W_Q, W_COUNT };
+enum { W_X, W_G, W_D, W_XT, W_GT, W_Q, W_U, W_UPREV, W_COUNT };
 
 /* One minimize call: the problem, the work arrays, the preconditioner, the
  * correction pairs and the state carried from one iteration to the next. */
@@ -326,13 +347,32 @@ typedef struct pl_run {
     bk_progress prog;
 } pl_run;
 
+/* The preconditioner at x by the host's multigrid (precond = mg). */
+static int pl_precondition_mg(pl_run *r, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    const pl_opts *o = r->o;
+    unsigned flags = o->reference == REF_SCALAR ? LCEM_HESS_SCALAR : LCEM_HESS_PSD;
+    double t0 = lcem_clock_now();
+    int status = p->precond_setup(p->ctx, r->w[W_X], flags, &o->mg, err);
+    r->nh++;
+    if (status) return status;
+    r->pc.mg = p;
+    char msg[160];
+    snprintf(msg, sizeof msg, "plbfgs: %s reference operator by multigrid, set-up %.2f s",
+             o->reference == REF_SCALAR ? "scalar" : "PSD", lcem_clock_now() - t0);
+    bk_log(p, 0, msg);
+    return 0;
+}
+
 /* The preconditioner at x: values, symbolic and numeric factorisation, and
- * the log line that describes it. */
+ * the log line that describes it (or the multigrid's set-up). */
 static int pl_precondition(pl_run *r, lcem_error *err)
 {
     const lcem_problem *p = r->p;
     const pl_opts *o = r->o;
     precond *pc = &r->pc;
+    if (o->precond == PC_MG) return pl_precondition_mg(r, err);
     double t0 = lcem_clock_now();
     int status = pc_build(pc, p, o, r->w[W_X], &r->nh, err);
     if (status) return status;
@@ -350,6 +390,20 @@ static int pl_precondition(pl_run *r, lcem_error *err)
     return 0;
 }
 
+/* The preconditioner again at the current point (refactor): new values and
+ * factorisation, or a new multigrid set-up. */
+static int pl_refresh(pl_run *r, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    if (r->o->precond == PC_MG) {
+        unsigned flags = r->o->reference == REF_SCALAR ? LCEM_HESS_SCALAR : LCEM_HESS_PSD;
+        r->nh++;
+        return p->precond_setup(p->ctx, r->w[W_X], flags, &r->o->mg, err);
+    }
+    int status = pc_values(&r->pc, p, r->o, r->w[W_X], &r->nh, err);
+    return status ? status : pc_factor(&r->pc, p, err);
+}
+
 /* Allocation, the start (iteration 0), the preconditioner and the energy's
  * rounding level.  Returns 0 to iterate, or the run's status. */
 static int pl_setup(pl_run *r, const double *z, lcem_error *err)
@@ -360,7 +414,11 @@ static int pl_setup(pl_run *r, const double *z, lcem_error *err)
         return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
                               "the 'plbfgs' backend builds its preconditioner from Hessian "
                               "values; some energy term of this scene provides none");
-    int status = bk_chol_check_pattern(p, "plbfgs", err);
+    if (r->o->precond == PC_MG && !bk_has_precond(p))
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                              "precond = 'mg' needs the host's multigrid preconditioner "
+                              "(lcem_problem.precond_setup), which this host does not offer; use precond = 'factor'");
+    int status = r->o->precond == PC_FACTOR ? bk_chol_check_pattern(p, "plbfgs", err) : 0;
     if (status) return status;
     if (bk_alloc_all(r->w, W_COUNT, n) || pairs_init(&r->mem, r->o->memory, n) ||
         !(r->alpha = bk_alloc(r->o->memory)))
@@ -378,6 +436,26 @@ static int pl_setup(pl_run *r, const double *z, lcem_error *err)
     return 0;
 }
 
+/* u = P^-1 g at the current point, the w = P^-1 y of a pair kept by the
+ * last step (the difference of this u and the last one) and with it
+ * gamma = s.y / y.P^-1 y of the newest pair (Shanno-Phua in the P metric). */
+static int pl_apply_p(pl_run *r, lcem_error *err)
+{
+    int64_t n = r->n;
+    pairs *m = &r->mem;
+    double *u = r->w[W_U], *up = r->w[W_UPREV];
+    int status = pc_solve(&r->pc, r->w[W_G], u, err);
+    if (status) return status;
+    if (m->pending && m->len > 0) {
+        int i = m->head;
+        for (int64_t k = 0; k < n; k++) m->w[i][k] = u[k] - up[k];
+        double ypy = lcem_vec_dot(m->y[i], m->w[i], n);
+        m->gamma = ypy > 0.0 ? 1.0 / (m->rho[i] * ypy) : 1.0;
+    }
+    m->pending = 0;
+    return 0;
+}
+
 /* The search of one iteration: d = -H g by the two-loop recursion (reset to
  * -P^-1 g where that is no descent direction), then the line search, once
  * more from P^-1 if the quasi-Newton model misleads.  On success the trial
@@ -386,13 +464,14 @@ static int pl_search(pl_run *r, double *a, double *ft, lcem_solver_result *res, 
 {
     const lcem_problem *p = r->p;
     int64_t n = r->n;
-    double *x = r->w[W_X], *g = r->w[W_G], *d = r->w[W_D], *q = r->w[W_Q];
-    int status;
-    if ((status = two_loop(&r->mem, &r->pc, g, d, q, r->alpha, err)) != 0) return status;
+    double *x = r->w[W_X], *g = r->w[W_G], *d = r->w[W_D], *q = r->w[W_Q], *u = r->w[W_U];
+    int status = pl_apply_p(r, err);
+    if (status) return status;
+    two_loop(&r->mem, n, g, u, d, q, r->alpha);
     if (!(lcem_vec_dot(g, d, n) < 0.0) || !lcem_vec_finite(d, n)) {
         r->mem.len = 0;
         r->resets++;
-        if ((status = two_loop(&r->mem, &r->pc, g, d, q, r->alpha, err)) != 0) return status;
+        two_loop(&r->mem, n, g, u, d, q, r->alpha);
     }
     r->ls.fnoise = fmax(16.0 * DBL_EPSILON * fabs(r->f), 4.0 * r->fnoise);
     /* an uphill slack of 1e-12 |f| for slope-accepted steps: well above
@@ -405,7 +484,7 @@ static int pl_search(pl_run *r, double *a, double *ft, lcem_solver_result *res, 
         /* the quasi-Newton model misleads: start afresh from P^-1 */
         r->mem.len = 0;
         r->resets++;
-        if ((status = two_loop(&r->mem, &r->pc, g, d, q, r->alpha, err)) != 0) return status;
+        two_loop(&r->mem, n, g, u, d, q, r->alpha);
         rc = bk_armijo(p, &r->ls, x, r->f, g, d, 1.0, r->w[W_XT], ft, r->w[W_GT], a, &r->nev, err);
         if (rc < 0 && rc != LCEM_FAIL_STALLED) return rc;
     }
@@ -418,10 +497,11 @@ static int pl_search(pl_run *r, double *a, double *ft, lcem_solver_result *res, 
 }
 
 /* Move to the accepted trial point and keep the new pair s = xt - x,
- * y = gt - g if its curvature s.y is positive enough.  The pair is built in
- * d and q (free now) and copied into the ring only if kept, so a skipped
- * pair never overwrites the oldest one. */
-static int pl_accept(pl_run *r, double ft, lcem_error *err)
+ * y = gt - g if its curvature s.y is positive enough (its w and gamma come
+ * with the next P^-1 g, pl_apply_p).  The pair is built in d and q (free
+ * now) and copied into the ring only if kept, so a skipped pair never
+ * overwrites the oldest one. */
+static void pl_accept(pl_run *r, double ft)
 {
     int64_t n = r->n;
     pairs *m = &r->mem;
@@ -433,11 +513,14 @@ static int pl_accept(pl_run *r, double ft, lcem_error *err)
     }
     lcem_vec_copy(x, xt, n);
     lcem_vec_copy(g, gt, n);
+    double *t = r->w[W_UPREV]; /* u of this point becomes the previous one */
+    r->w[W_UPREV] = r->w[W_U];
+    r->w[W_U] = t;
     r->f = ft;
     double sy = lcem_vec_dot(s, y, n);
     if (!(sy > 1e-12 * lcem_vec_norm(s, n) * lcem_vec_norm(y, n))) {
         r->skipped++;
-        return 0;
+        return;
     }
     int slot = (m->head + 1) % m->cap;
     lcem_vec_copy(m->s[slot], s, n);
@@ -445,12 +528,7 @@ static int pl_accept(pl_run *r, double ft, lcem_error *err)
     m->head = slot;
     m->rho[slot] = 1.0 / sy;
     if (m->len < m->cap) m->len++;
-    /* gamma = s.y / y.P^-1 y (xt is free now) */
-    int status = pc_solve(&r->pc, y, xt, err);
-    if (status) return status;
-    double ypy = lcem_vec_dot(y, xt, n);
-    m->gamma = ypy > 0.0 ? sy / ypy : 1.0;
-    return 0;
+    m->pending = 1;
 }
 
 /* One iteration: refactorisation on slow progress, search, accept, report,
@@ -459,13 +537,13 @@ static int pl_iterate(pl_run *r, lcem_solver_result *res, lcem_error *err)
 {
     const lcem_problem *p = r->p;
     const pl_opts *o = r->o;
-    double *x = r->w[W_X], *g = r->w[W_G];
+    double *g = r->w[W_G];
     int status;
     if (o->refactor > 0 && r->iter - r->it_mark >= o->refactor) {
         /* slow progress: the operator at the current point is the better model */
-        if ((status = pc_values(&r->pc, p, o, x, &r->nh, err)) != 0) return status;
-        if ((status = pc_factor(&r->pc, p, err)) != 0) return status;
+        if ((status = pl_refresh(r, err)) != 0) return status;
         r->mem.len = 0; /* the pairs were scaled for the old P */
+        r->mem.pending = 0;
         r->refactors++;
         r->it_mark = r->iter;
         r->gn_mark = bk_gnorm(p, g);
@@ -474,9 +552,9 @@ static int pl_iterate(pl_run *r, lcem_solver_result *res, lcem_error *err)
     double a = 0.0, ft = INFINITY;
     if ((status = pl_search(r, &a, &ft, res, err)) != 0) return status;
     double step = a * lcem_vec_norm(r->w[W_D], r->n);
-    if ((status = pl_accept(r, ft, err)) != 0) return status;
+    pl_accept(r, ft);
     r->iter++;
-    if ((status = bk_report(p, r->iter, r->nev, r->f, g, step, x)) != 0) return status;
+    if ((status = bk_report(p, r->iter, r->nev, r->f, g, step, r->w[W_X])) != 0) return status;
     double gn = bk_gnorm(p, g);
     if (gn < 0.1 * r->gn_mark) {
         r->gn_mark = gn;
