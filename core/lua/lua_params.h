@@ -20,7 +20,7 @@
  * recorded by a geometry helper).
  *
  * Rules, per type (after `nil` = "not given"; the range and vector rules
- * are lcem_param_check's, core/plugin/schema.h, shared with C callers):
+ * are lcem_param_check's, core/param/schema.h, shared with C callers):
  *   REAL   a number, finite, in range ([min, max], open ends per the
  *          MIN_OPEN / MAX_OPEN flags);
  *   INT    a number with an integral value (3 or 3.0), in range;
@@ -43,7 +43,7 @@
 
 #include "lcem/common.h"
 #include "lcem/param.h"
-#include "plugin/schema.h" /* lcem_fmt_number, the host-only kinds */
+#include "param/schema.h" /* lcem_fmt_number, the host-only kinds */
 
 #include <lua.h>
 
@@ -102,6 +102,16 @@ int lcem_lua_params_bind(lcem_lua_params *p, lua_State *L, const double centre[2
  * field, its owner, X and the Lua message (with its file:line). */
 int lcem_lua_field_call(void *ud, const double X[2], double out[2], lcem_error *err);
 
+/* The one way C calls back into Lua for numbers: the function and its
+ * nargs number arguments are on top of L's stack; call it under lua_pcall
+ * and expect exactly nout finite numbers, into out.  The stack is left as
+ * it was before the function was pushed.  Returns 0, or LCEM_ERR_CALLBACK
+ * with err "<who> failed at <point>: <Lua message>", "<who> returned 2
+ * values at <point>; expected <expected>" or "<who> returned 'x' as value 2
+ * at <point>; expected a finite number".  Never raises. */
+int lcem_lua_pcall_numbers(lua_State *L, int nargs, double *out, int nout, const char *who, const char *point,
+                           const char *expected, lcem_error *err);
+
 /* Describe the Lua value at idx for a message: "7.9", "'abc'", "true",
  * "nil", "a table", "a function" (into buf, returns buf). */
 const char *lcem_lua_describe(lua_State *L, int idx, char *buf, size_t size);
@@ -112,6 +122,11 @@ LCEM_PRINTF(4, 5) int lcem_lua_raise(lua_State *L, int level, const char *where,
 
 /* "file:line" of the Lua caller `level` up (luaL_where without the ": "). */
 void lcem_lua_where(lua_State *L, int level, char *buf, size_t size);
+
+/* The argument at idx must be a table: otherwise raise "<at>: <owner>:
+ * expects a table <shape>, got <value>"; then drop everything above idx
+ * (lua_settop). */
+void lcem_lua_expect_table(lua_State *L, int idx, const char *owner, const char *shape, const char *at);
 
 /* Every key of the table at idx must be a string among keys[] (NULL-ended);
  * otherwise raise "<at>: <owner>: unknown key 'k' (= v); known keys: ...". */
