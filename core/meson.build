@@ -1,7 +1,7 @@
 # The library, by layer (dependencies point down: solve/io -> mg -> scene -> problem -> bc -> fem).
 core_src = files(
   'fem/assembly.c', 'fem/boxspline.c', 'fem/dense.c', 'fem/mass.c', 'fem/mesh.c',
-  'fem/pattern.c', 'fem/quadrature.c', 'fem/refine.c', 'fem/sample.c', 'fem/tables.c',
+  'fem/pattern.c', 'fem/pool.c', 'fem/quadrature.c', 'fem/refine.c', 'fem/sample.c', 'fem/tables.c',
   'bc/constraints.c', 'bc/reduce.c',
   'problem/problem.c',
   'scene/scene.c', 'scene/scene_opts.c',

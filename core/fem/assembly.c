@@ -473,22 +473,17 @@ static void run_strip(job *jb, work *wk, int s)
             }
 }
 
-typedef struct thread_arg {
-    job *jb;
-    work *wk;
-} thread_arg;
-
-static void *worker(void *p)
+/* One member of the team: strips of the current phase until none is left
+ * (which member runs which strip does not matter: see assembly.h). */
+static void worker(void *ud, int t)
 {
-    thread_arg *ta = p;
-    job *jb = ta->jb;
+    job *jb = ud;
     for (;;) {
         int k = atomic_fetch_add(&jb->next, 1);
         int s = 2 * k + jb->phase;
         if (s >= jb->nstrips) break;
-        run_strip(jb, ta->wk, s);
+        run_strip(jb, &jb->wk[t], s);
     }
-    return NULL;
 }
 
 int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, lcem_error *err)
@@ -520,6 +515,7 @@ int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, l
                 ((in & (LCEM_IN_GRAD | LCEM_IN_CBAR)) ? (1 << B_F1) | (1 << B_F2) : 0) |
                 ((in & LCEM_IN_LAPX) ? 1 << B_LAP : 0);
     int nth = a->threads < 1 ? 1 : a->threads;
+    if (a->pool && nth > lcem_pool_threads(a->pool)) nth = lcem_pool_threads(a->pool);
     if (nth > (jb.nstrips + 1) / 2) nth = (jb.nstrips + 1) / 2;
     if (nth < 1) nth = 1;
     jb.strip_energy = calloc((size_t)jb.nstrips * (a->nterms ? a->nterms : 1), sizeof(double));
@@ -534,24 +530,15 @@ int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, l
     if (out->hval) memset(out->hval, 0, sizeof(double) * (size_t)a->pat->nnz);
     if (out->elem_energy) memset(out->elem_energy, 0, sizeof(double) * (size_t)(m->nelem * a->nterms));
 
-    thread_arg ta[64];
-    pthread_t th[64];
-    if (nth > 64) nth = 64;
+    /* the problem's persistent team, or one for this call */
+    lcem_pool *pool = a->pool, *own = NULL;
+    if (!pool && nth > 1 && lcem_pool_create(&own, nth, err) == LCEM_OK) pool = own;
     for (int phase = 0; phase < 2 && !atomic_load(&jb.failed); phase++) {
         jb.phase = phase;
         atomic_store(&jb.next, 0);
-        int started = 0;
-        for (int t = 1; t < nth; t++) {
-            ta[t].jb = &jb;
-            ta[t].wk = &jb.wk[t];
-            if (pthread_create(&th[t], NULL, worker, &ta[t]) != 0) break;
-            started++;
-        }
-        ta[0].jb = &jb;
-        ta[0].wk = &jb.wk[0];
-        worker(&ta[0]);
-        for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
+        lcem_pool_run(pool, nth, worker, &jb);
     }
+    lcem_pool_destroy(&own);
     pthread_mutex_destroy(&jb.lock);
 
     int rc = jb.rc;

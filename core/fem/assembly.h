@@ -9,7 +9,9 @@
  * strips first, then odd ones, so concurrently processed strips never touch
  * the same control point, and every global entry receives its contributions
  * in an order that does not depend on the number of threads.  1 and N
- * threads give identical bits.
+ * threads give identical bits.  The threads are a persistent team
+ * (fem/pool.h) owned by the caller (the problem object); without one, a
+ * team is made for the call.
  */
 #ifndef LCEM_ASSEMBLY_H
 #define LCEM_ASSEMBLY_H
@@ -17,6 +19,7 @@
 #include "lcem/common.h"
 #include "fem/mesh.h"
 #include "fem/pattern.h"
+#include "fem/pool.h"
 #include "fem/tables.h"
 #include "fem/term.h"
 
@@ -29,6 +32,7 @@ typedef struct lcem_assembler {
     lcem_term *const *terms;
     int nterms;
     int threads; /* >= 1 */
+    lcem_pool *pool; /* the team to run on (borrowed), or NULL */
 } lcem_assembler;
 
 typedef struct lcem_asm_out {

@@ -108,6 +108,33 @@ void lcem_csr_matvec_rows(const lcem_csr *a, const double *x, double *y, int r0,
 
 void lcem_csr_matvec(const lcem_csr *a, const double *x, double *y) { lcem_csr_matvec_rows(a, x, y, 0, a->nrow); }
 
+typedef struct mv_job {
+    const lcem_csr *a;
+    const double *x;
+    double *y;
+    int parts;
+} mv_job;
+
+static void mv_part(void *ud, int t)
+{
+    const mv_job *j = ud;
+    int n = j->a->nrow;
+    lcem_csr_matvec_rows(j->a, j->x, j->y, (int)((int64_t)n * t / j->parts), (int)((int64_t)n * (t + 1) / j->parts));
+}
+
+#define TEAM_MIN_ENTRIES 200000 /* below this a product runs alone */
+
+void lcem_csr_matvec_team(const lcem_csr *a, const double *x, double *y, lcem_pool *team)
+{
+    int k = lcem_pool_threads(team);
+    if (k <= 1 || a->rowptr[a->nrow] < TEAM_MIN_ENTRIES) {
+        lcem_csr_matvec(a, x, y);
+        return;
+    }
+    mv_job j = {.a = a, .x = x, .y = y, .parts = k};
+    lcem_pool_run(team, k, mv_part, &j);
+}
+
 int lcem_csr_transpose(const lcem_csr *a, lcem_csr *t, lcem_error *err)
 {
     memset(t, 0, sizeof *t);

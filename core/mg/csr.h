@@ -19,6 +19,7 @@
 
 #include <stdint.h>
 
+#include "fem/pool.h"
 #include "lcem/common.h"
 
 typedef struct lcem_csr {
@@ -46,6 +47,10 @@ void lcem_csr_fill_upper(lcem_csr *a, const int64_t *pos, int64_t nnz_csc, const
 void lcem_csr_matvec(const lcem_csr *a, const double *x, double *y);
 /* y = A x over rows r0 .. r1-1 only (the unit of work of a thread). */
 void lcem_csr_matvec_rows(const lcem_csr *a, const double *x, double *y, int r0, int r1);
+/* y = A x with the rows split over the team (NULL: alone); every row is
+ * summed by one thread in column order, so the bits do not depend on the
+ * team.  Small matrices run alone (waking the team costs more). */
+void lcem_csr_matvec_team(const lcem_csr *a, const double *x, double *y, lcem_pool *team);
 
 /* t = A^T (structure and values). */
 int lcem_csr_transpose(const lcem_csr *a, lcem_csr *t, lcem_error *err);

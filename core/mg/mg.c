@@ -48,6 +48,7 @@ struct lcem_mg {
     int ready;               /* a set-up succeeded */
     double *acc;             /* spgemm accumulator */
     double *xfine;           /* rediscretised: the level-0 configuration */
+    lcem_pool *team;         /* the level-0 problem's thread team (borrowed) */
     lcem_mg_info info;
 };
 
@@ -180,6 +181,7 @@ int lcem_mg_create(lcem_mg **out, lcem_scene *s, const lcem_mg_opts *o, lcem_err
     mg->s = s;
     double t0 = lcem_clock_now();
     rc = make_levels(mg, err);
+    if (!rc) mg->team = lcem_prob_pool(mg->lv[0].prob);
     size_t nmax = 1;
     for (int k = 0; k < mg->nl; k++) nmax = (size_t)mg->lv[k].n > nmax ? (size_t)mg->lv[k].n : nmax;
     if (!rc && !(mg->acc = calloc(nmax, sizeof(double)))) rc = nomem(err, "the hierarchy");
@@ -345,6 +347,7 @@ static int level_smoother(lcem_mg *mg, level *L, lcem_error *err)
         rc = lcem_mg_smoother_setup(&L->sm, &L->A, L->node, ns, idx, cnt, mg->o.smoother, mg->o.degree, mg->o.ratio,
                                     err);
     L->have_sm = rc == 0;
+    L->sm.team = mg->team;
     for (int t = 0; t < 4; t++) free(idx[t]);
     return rc;
 }
@@ -387,10 +390,10 @@ static int cycle(lcem_mg *mg, int l, lcem_error *err)
     int n = L->n;
     lcem_vec_zero(L->x, n);
     lcem_mg_smooth(&L->sm, &L->A, L->b, L->x, 1, 0);
-    lcem_csr_matvec(&L->A, L->x, L->r);
+    lcem_csr_matvec_team(&L->A, L->x, L->r, mg->team);
     for (int i = 0; i < n; i++) L->r[i] = L->b[i] - L->r[i];
     level *C = &mg->lv[l + 1];
-    lcem_csr_matvec(&L->PT, L->r, C->b);
+    lcem_csr_matvec_team(&L->PT, L->r, C->b, mg->team);
     int rc = cycle(mg, l + 1, err);
     if (rc) return rc;
     const double *corr = C->x;
@@ -398,13 +401,13 @@ static int cycle(lcem_mg *mg, int l, lcem_error *err)
         /* W-cycle: the coarse level once more on what its first cycle left */
         lcem_vec_copy(C->acc, C->x, C->n);
         lcem_vec_copy(C->keep, C->b, C->n);
-        lcem_csr_matvec(&C->A, C->acc, C->r);
+        lcem_csr_matvec_team(&C->A, C->acc, C->r, mg->team);
         for (int i = 0; i < C->n; i++) C->b[i] = C->keep[i] - C->r[i];
         if ((rc = cycle(mg, l + 1, err)) != 0) return rc;
         lcem_vec_axpy(C->acc, 1.0, C->x, C->n);
         corr = C->acc;
     }
-    lcem_csr_matvec(&L->P, corr, L->r);
+    lcem_csr_matvec_team(&L->P, corr, L->r, mg->team);
     lcem_vec_axpy(L->x, 1.0, L->r, n);
     lcem_mg_smooth(&L->sm, &L->A, L->b, L->x, 0, 1);
     return LCEM_OK;
@@ -422,7 +425,7 @@ int lcem_mg_apply(lcem_mg *mg, const double *r, double *out, lcem_error *err)
     return LCEM_OK;
 }
 
-void lcem_mg_operator(const lcem_mg *mg, const double *x, double *y) { lcem_csr_matvec(&mg->lv[0].A, x, y); }
+void lcem_mg_operator(const lcem_mg *mg, const double *x, double *y) { lcem_csr_matvec_team(&mg->lv[0].A, x, y, mg->team); }
 
 void lcem_mg_get_info(const lcem_mg *mg, lcem_mg_info *info) { *info = mg->info; }
 

@@ -182,7 +182,7 @@ static double estimate_lmax(lcem_mg_smoother *s, const lcem_csr *A)
     double rz = lcem_vec_dot(r, z, n), alpha[LANCZOS_STEPS], beta[LANCZOS_STEPS], d[LANCZOS_STEPS], e[LANCZOS_STEPS];
     int m = 0;
     for (int k = 0; k < LANCZOS_STEPS && rz > 0.0; k++) {
-        lcem_csr_matvec(A, p, q);
+        lcem_csr_matvec_team(A, p, q, s->team);
         double pq = lcem_vec_dot(p, q, n);
         if (!(pq > 0.0)) break;
         alpha[k] = rz / pq;
@@ -304,7 +304,7 @@ static void chebyshev(lcem_mg_smoother *s, const lcem_csr *A, const double *b, d
     if (zero) {
         lcem_vec_copy(r, b, n);
     } else {
-        lcem_csr_matvec(A, x, t);
+        lcem_csr_matvec_team(A, x, t, s->team);
         for (int i = 0; i < n; i++) r[i] = b[i] - t[i];
     }
     lcem_mg_block_solve(s, r, d);
@@ -312,7 +312,7 @@ static void chebyshev(lcem_mg_smoother *s, const lcem_csr *A, const double *b, d
     for (int k = 1;; k++) {
         lcem_vec_axpy(x, 1.0, d, n);
         if (k >= s->degree) break;
-        lcem_csr_matvec(A, d, t);
+        lcem_csr_matvec_team(A, d, t, s->team);
         lcem_vec_axpy(r, -1.0, t, n);
         double rho2 = 1.0 / (2.0 * sigma - rho);
         lcem_mg_block_solve(s, r, t);

@@ -66,6 +66,7 @@ typedef struct lcem_mg_smoother {
     int *local;         /* n: its position in that strip */
     double lmax;        /* estimated largest eigenvalue of D^-1 A (x 1.1) */
     double *r, *d, *t;  /* work: n each */
+    lcem_pool *team;    /* for the products (borrowed; NULL: alone) */
 } lcem_mg_smoother;
 
 /* Blocks: strips (nstrips of them, strip t has the strip_n[t] unknowns

@@ -25,6 +25,7 @@ struct lcem_prob {
     double *xs;       /* a full configuration */
     double *gx;       /* a full gradient */
     double *hfull;    /* full Hessian values (with the pattern) */
+    lcem_pool *pool;  /* the assembly's persistent thread team (threads > 1) */
 };
 
 static int nomem(lcem_error *err, const char *what)
@@ -44,6 +45,13 @@ int lcem_prob_create(lcem_prob **out, const lcem_prob_desc *d, lcem_error *err)
     if (!p->xs || !p->gx) {
         lcem_prob_destroy(&p);
         return nomem(err, "the problem's scratch");
+    }
+    if (d->threads > 1) {
+        int rc = lcem_pool_create(&p->pool, d->threads, err);
+        if (rc) {
+            lcem_prob_destroy(&p);
+            return rc;
+        }
     }
     *out = p;
     return LCEM_OK;
@@ -68,6 +76,7 @@ void lcem_prob_destroy(lcem_prob **pp)
     free(p->xs);
     free(p->gx);
     free(p->hfull);
+    lcem_pool_destroy(&p->pool);
     free(p);
     *pp = NULL;
 }
@@ -103,6 +112,8 @@ void lcem_prob_tables_changed(lcem_prob *p)
      * the masses on the tables */
     lcem_prob_drop_constraints(p);
 }
+
+lcem_pool *lcem_prob_pool(const lcem_prob *p) { return p->pool; }
 
 const lcem_dofmap *lcem_prob_dofmap(const lcem_prob *p) { return p->have_map ? &p->map : NULL; }
 
@@ -181,6 +192,7 @@ void lcem_prob_assembler(const lcem_prob *p, lcem_assembler *a)
         .terms = p->terms,
         .nterms = p->nterms,
         .threads = p->d.threads,
+        .pool = p->pool,
     };
 }
 

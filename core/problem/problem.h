@@ -20,7 +20,8 @@
  * lcem_prob_set_constraints).  Everything else is the problem's.
  *
  * Thread-safety: one problem must not be evaluated by two threads at once
- * (it has one set of scratch arrays); assembly itself is threaded.
+ * (it has one set of scratch arrays); assembly itself is threaded, on a
+ * team of d.threads created with the problem (fem/pool.h).
  *
  * Units: x, z in m; energies in J; gradients in N; Hessians in N/m; masses
  * in m^2.
@@ -64,6 +65,10 @@ void lcem_prob_drop_constraints(lcem_prob *p);
 int lcem_prob_has_constraints(const lcem_prob *p);
 /* The owner rebuilt the tables and the lumped masses in place. */
 void lcem_prob_tables_changed(lcem_prob *p);
+
+/* The persistent thread team of the assembly (fem/pool.h; NULL for one
+ * thread), for other parallel loops of the same problem (mg/). */
+lcem_pool *lcem_prob_pool(const lcem_prob *p);
 
 /* The dof map (NULL without constraints): sizes n_full, n_free, m, the
  * rows of A x = b, the owner of each row. */

@@ -1,6 +1,7 @@
 /*
  * tests/bench/bench_assembly.c - assembly throughput (quadrature points per
- * second) for energy+gradient and for energy+gradient+Hessian, on 1 and 2
+ * second) for energy+gradient and for energy+gradient+Hessian, and the
+ * Hessian's cost per stored (upper-triangle) nonzero, on 1 and 2
  * threads, for a membrane-only scene and for membrane + Laplacian, on the
  * paper's Down-Up initial guess.  A benchmark, not a test: it measures and
  * prints a Markdown table (docs/discretisation.md embeds it).
@@ -56,8 +57,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench_assembly: %s\n", err.msg);
         return 1;
     }
-    printf("| scene | threads | gradient (points/s) | Hessian (points/s) | gradient (ms) | Hessian (ms) |\n");
-    printf("|---|---|---|---|---|---|\n");
+    printf("| scene | threads | gradient (points/s) | Hessian (points/s) | gradient (ms) | Hessian (ms) | Hessian "
+           "(ns per stored nonzero) |\n");
+    printf("|---|---|---|---|---|---|---|\n");
     for (int withlap = 0; withlap < 2; withlap++)
         for (int th = 1; th <= 2; th++) {
             lcem_scene_opts o = LCEM_SCENE_OPTS_DEFAULT;
@@ -96,9 +98,9 @@ int main(int argc, char **argv)
                 th_ = fmin(th_, lcem_clock_now() - t0);
             }
             double npts = (double)lcem_assembly_points(&a);
-            printf("| %s, %dx%d, %d points | %d | %.3g | %.3g | %.1f | %.1f |\n",
+            printf("| %s, %dx%d, %d points | %d | %.3g | %.3g | %.1f | %.1f | %.1f |\n",
                    withlap ? "membrane + Laplacian" : "membrane only", nx, ny, (int)npts, th, npts / tg,
-                   npts / th_, 1e3 * tg, 1e3 * th_);
+                   npts / th_, 1e3 * tg, 1e3 * th_, 1e9 * th_ / (double)pat->nnz);
             free(g);
             free(hfull);
             lcem_scene_destroy(&s);

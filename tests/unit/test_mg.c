@@ -10,6 +10,7 @@
  *     scalar reference operator and the PSD Hessian), both smoothers, V and
  *     W cycles, Galerkin and rediscretised coarse operators;
  *   - one level is the exact coarse solve: A M r = r;
+ *   - 1 and 2 threads give the same bits;
  *   - its convergence factor on the scalar reference operator does not grow
  *     with the mesh (three meshes halving h, asserted loosely).
  */
@@ -26,11 +27,13 @@
 
 static lcem_registry *reg;
 
+static int threads = 2;
+
 static lcem_scene *build(int nx, int ny, int edges)
 {
     lcem_error err;
     lcem_scene *s = NULL;
-    du_opts d = {.nx = nx, .ny = ny, .threads = 2, .membrane = "unconstrained", .reference = "nematic", .edges = edges};
+    du_opts d = {.nx = nx, .ny = ny, .threads = threads, .membrane = "unconstrained", .reference = "nematic", .edges = edges};
     int rc = du_build(&s, reg, &d, &err);
     if (rc) fprintf(stderr, "test_mg: %s\n", err.msg);
     CHECK(rc == 0);
@@ -187,6 +190,38 @@ static void check_variants(void)
     lcem_scene_destroy(&s);
 }
 
+/* 1 and 2 threads (the assembly's team, and the multigrid's products on
+ * it): the same bits. */
+static void check_threads(void)
+{
+    double *out[2] = {NULL, NULL};
+    int n = 0;
+    for (int t = 0; t < 2; t++) {
+        threads = t + 1;
+        lcem_scene *s = build(80, 32, LCEM_BC_POSITIONED);
+        if (!s) continue;
+        const lcem_mg_opts o = LCEM_MG_OPTS_DEFAULT;
+        lcem_mg *mg = hierarchy(s, &o, LCEM_HESS_PSD, &n);
+        if (mg) {
+            lcem_error err;
+            double *r = malloc(sizeof(double) * n);
+            out[t] = malloc(sizeof(double) * n);
+            uint64_t seed = 31;
+            for (int k = 0; k < n; k++) r[k] = mgm_urand(&seed);
+            CHECK(lcem_mg_apply(mg, r, out[t], &err) == 0);
+            free(r);
+            lcem_mg_destroy(&mg);
+        }
+        lcem_scene_destroy(&s);
+    }
+    threads = 2;
+    CHECK(out[0] && out[1] && memcmp(out[0], out[1], sizeof(double) * n) == 0);
+    printf("threads: one cycle on 1 and 2 threads gives %s bits (%d unknowns)\n",
+           out[0] && out[1] && memcmp(out[0], out[1], sizeof(double) * n) == 0 ? "the same" : "DIFFERENT", n);
+    free(out[0]);
+    free(out[1]);
+}
+
 /* The factor on the scalar reference operator at three meshes. */
 static void check_mesh_independence(void)
 {
@@ -230,6 +265,7 @@ int main(void)
     check_transfer(LCEM_BC_POSITIONED, LCEM_MG_PROJ_LSQ, 0);
     check_transfer(LCEM_BC_FREE, LCEM_MG_PROJ_INJECT, 6); /* the 3-2-1 pins */
     check_variants();
+    check_threads();
     check_mesh_independence();
     lcem_registry_destroy(&reg);
     return test_summary("test_mg");
