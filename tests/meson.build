@@ -152,6 +152,17 @@ test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua
 # fields back in Lua (scene:sample, reactions) and field-valued parameters
 test('scenarios/sample_fields', lcem_exe, args: ['run', files('scenarios/sample_fields.lua'), '--quiet'],
   depends: all_plugins, suite: 'scenarios')
+# the Lua reference's checks, the methods' real results against it, field parameters' validation
+test('scenarios/api_doc', lcem_exe, args: ['run', files('scenarios/api_doc.lua'), '--quiet'],
+  depends: all_plugins, suite: 'scenarios')
+# the two examples of docs/lua.md: a cone on a square, a shape programmed by patterned a
+test('scenarios/cone_square', lcem_exe, args: ['run', meson.project_source_root() / 'scripts' / 'cone_square.lua',
+  '--quiet'], depends: all_plugins, suite: 'scenarios', timeout: 300)
+test('scenarios/patterned_strip', lcem_exe, args: ['run', meson.project_source_root() / 'scripts' / 'patterned_strip.lua',
+  '--quiet'], depends: all_plugins, suite: 'scenarios', timeout: 600)
+# docs/lua.md is current (`lcem doc lua`), and `lcem run SCENE.lua --help`
+test('docs/lua', find_program('docs/lua_md.sh'), args: [lcem_exe.full_path(), meson.project_source_root()],
+  depends: [lcem_exe] + all_plugins, suite: 'docs', timeout: 300)
 test('scenarios/check_paper', lcem_exe,
   args: ['check', files('scenarios/check_paper.lua'),
          '--set', 'cells=20x8', '--set', 'pressure=50'],

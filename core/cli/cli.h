@@ -6,6 +6,7 @@
  *               the exit code and the JSON summary
  *   terminal.c  what the user sees: the progress line, log lines, check lines
  *   plugins.c   `lcem plugins`
+ *   doc.c       `lcem doc lua`: the Lua API reference (docs/lua.md)
  *
  * The CLI owns the terminal: the library and the Lua binding report through
  * the event callback below and never print.
@@ -15,6 +16,7 @@
 
 #include <stdio.h>
 
+#include "lua/lua_lcem.h"
 #include "solve/check.h"
 #include "solve/solve.h"
 
@@ -31,10 +33,13 @@ void lcem_terminal_init(lcem_terminal *t);
 void lcem_terminal_event(void *ud, const lcem_event *ev);
 /* The line of term `term` of a check result (on t->out). */
 void lcem_terminal_check(void *ud, const lcem_check_result *res, int term);
+/* One parameter of `lcem run SCENE.lua --help` (on t->out). */
+void lcem_terminal_param_help(void *ud, const lcem_lua_param_help *p);
 /* "lcem: <message>" on t->err. */
 void lcem_terminal_error(lcem_terminal *t, const char *fmt, ...) LCEM_PRINTF(2, 3);
 
 int lcem_cli_plugins(void);
+int lcem_cli_doc(int argc, char **argv);
 int lcem_cli_run(const char *command, int argc, char **argv);
 void lcem_cli_usage(FILE *f);
 

@@ -3,7 +3,9 @@
  *
  *   lcem run SCENE.lua [--set key=value ...] [--json FILE] [--quiet]
  *   lcem check SCENE.lua [--set key=value ...] [--json FILE] [--quiet]
+ *   lcem run SCENE.lua --help     the scenario's parameters (nothing is run)
  *   lcem plugins
+ *   lcem doc lua                   the Lua API reference (docs/lua.md) on stdout
  *   lcem --help | --version
  *
  * Exit codes: 0 success; 1 the scenario failed (a Lua error, a bad input,
@@ -26,17 +28,21 @@ void lcem_cli_usage(FILE *f)
     fputs("usage: lcem run SCENE.lua [--set key=value ...] [--json FILE] [--quiet]\n"
           "       lcem check SCENE.lua [--set key=value ...] [--json FILE] [--quiet]\n"
           "       lcem plugins\n"
+          "       lcem doc lua\n"
           "       lcem --help | --version\n"
           "\n"
           "  run      run a Lua scenario (see scripts/ for examples)\n"
           "  check    run it with every scene:solve replaced by a finite-difference\n"
           "           check of each term's gradient and Hessian on that scene\n"
           "  plugins  list the energy terms and backends found, with their parameters\n"
+          "  doc lua  print the Lua API reference (docs/lua.md) from the binding's own docs\n"
           "\n"
           "  --set key=value  override a parameter the scenario declares with\n"
           "                   lcem.parameters{...} (repeatable)\n"
           "  --json FILE      write a JSON summary of the run (written atomically)\n"
           "  --quiet          no progress output\n"
+          "  --help           with SCENE.lua: list the parameters it declares, their\n"
+          "                   docs and defaults, and exit without running it\n"
           "  --checkpoint-every S  write the running stage's configuration every S seconds\n"
           "  --checkpoint FILE     where (default lcem.checkpoint), atomically\n"
           "  --restart FILE   the stage named in FILE starts from its configuration\n"
@@ -70,6 +76,7 @@ int main(int argc, char **argv)
         }
         return lcem_cli_plugins();
     }
+    if (strcmp(cmd, "doc") == 0) return lcem_cli_doc(argc - 2, argv + 2);
     if (strcmp(cmd, "run") == 0 || strcmp(cmd, "check") == 0) return lcem_cli_run(cmd, argc - 2, argv + 2);
     fprintf(stderr, "lcem: unknown command '%s'\n\n", cmd);
     lcem_cli_usage(stderr);

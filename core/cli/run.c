@@ -26,6 +26,7 @@ typedef struct run_args {
     const char *command; /* "run" or "check" */
     const char *script, *json;
     int quiet;
+    int help; /* --help: list the scenario's parameters, run nothing */
     double ckpt_every;
     const char *ckpt_path, *restart;
     const char **keys, **vals; /* --set key=value */
@@ -101,6 +102,10 @@ static int parse_one(run_args *a, int argc, char **argv, int *i)
         fprintf(stderr, "lcem: --json expects a file name\n");
         return 2;
     }
+    if (strcmp(s, "--help") == 0 || strcmp(s, "-h") == 0) {
+        a->help = 1;
+        return 0;
+    }
     if (strcmp(s, "--quiet") == 0 || strcmp(s, "-q") == 0) {
         a->quiet = 1;
         return 0;
@@ -135,6 +140,7 @@ static int parse_args(run_args *a, const char *command, int argc, char **argv)
         int rc = parse_one(a, argc, argv, &i);
         if (rc) return rc;
     }
+    if (!a->script && a->help) return 0;
     if (!a->script) {
         fprintf(stderr, "lcem: %s: no scenario file given\n", command);
         return 2;
@@ -231,13 +237,18 @@ static void run_script(lua_State *L, const run_args *a, const lcem_lua_host *hos
     *out = (outcome){.status = "ok", .rc = 0};
     lua_pushcfunction(L, msghandler);
     int base = lua_gettop(L);
-    if (luaL_loadfilex(L, a->script, "t") != LUA_OK) {
+    int st = luaL_loadfilex(L, a->script, "t");
+    if (st != LUA_OK) {
         /* the message already carries "file:line:" (or "cannot open ...") */
         snprintf(out->msg, sizeof out->msg, "%s", lua_tostring(L, -1));
         fprintf(stderr, "lcem: %s\n", out->msg);
         out->status = "failed";
         out->rc = 1;
-    } else if (lua_pcall(L, 0, 0, base) != LUA_OK) {
+    } else if ((st = lua_pcall(L, 0, 0, base)) != LUA_OK && host->help_done == 1) {
+        /* --help: lcem.parameters listed them and stopped the script */
+    } else if (a->help && (st == LUA_OK || host->help_done == 2)) {
+        printf("%s declares no parameters (it calls no lcem.parameters{} before its first scene)\n", a->script);
+    } else if (st != LUA_OK) {
         const char *m = lua_tostring(L, -1);
         snprintf(out->msg, sizeof out->msg, "%s", m ? m : "(error object is not a string)");
         fprintf(stderr, "lcem: %s\n", out->msg);
@@ -250,7 +261,7 @@ static void run_script(lua_State *L, const run_args *a, const lcem_lua_host *hos
         fprintf(stderr, "lcem: %s\n", out->msg);
         out->status = "failed";
         out->rc = 1;
-    } else if (host->check_mode) {
+    } else if (host->check_mode && !a->help) {
         check_summary(host, out);
     }
     lua_settop(L, 0);
@@ -299,6 +310,8 @@ static int run_with(const run_args *a, lcem_registry *reg)
         .events = lcem_terminal_event,
         .events_ud = &term,
         .check_report = lcem_terminal_check,
+        .help = a->help,
+        .param_help = lcem_terminal_param_help,
         .set_keys = a->keys,
         .set_values = a->vals,
         .n_set = a->nset,
@@ -322,7 +335,7 @@ static int run_with(const run_args *a, lcem_registry *reg)
     double wall = lcem_clock_now() - t0;
     sigaction(SIGINT, &(struct sigaction){.sa_handler = SIG_DFL}, NULL);
     sig_L = NULL;
-    int rc = a->json ? write_summary(a, &host, &out, wall) : out.rc;
+    int rc = a->json && !a->help ? write_summary(a, &host, &out, wall) : out.rc;
     /* Close the Lua state first: scenes (userdata) are destroyed in __gc. */
     lua_close(L);
     sig_host = NULL;
@@ -334,6 +347,11 @@ int lcem_cli_run(const char *command, int argc, char **argv)
 {
     run_args a;
     int rc = parse_args(&a, command, argc, argv);
+    if (!rc && a.help && !a.script) {
+        lcem_cli_usage(stdout);
+        args_free(&a);
+        return 0;
+    }
     if (rc == 2) {
         fputc('\n', stderr);
         lcem_cli_usage(stderr);
@@ -342,7 +360,7 @@ int lcem_cli_run(const char *command, int argc, char **argv)
     lcem_error_clear(&err);
     lcem_registry *reg = NULL;
     /* Fail before a long run, not after it. */
-    if (!rc && a.json && lcem_json_check_writable(a.json, &err)) {
+    if (!rc && a.json && !a.help && lcem_json_check_writable(a.json, &err)) {
         fprintf(stderr, "lcem: --json: %s\n", err.msg);
         rc = 1;
     }

@@ -65,6 +65,15 @@ void lcem_terminal_check(void *ud, const lcem_check_result *r, int t)
     fprintf(out, "  %s\n", r->pass[t] ? "ok" : "FAILED");
 }
 
+void lcem_terminal_param_help(void *ud, const lcem_lua_param_help *p)
+{
+    lcem_terminal *t = ud;
+    if (p->index == 0) fprintf(t->out, "parameters (override with --set key=value):\n");
+    fprintf(t->out, "  --set %s=%s  (%s, default %s%s%s)\n", p->key, p->value ? p->value : p->def, p->type, p->def,
+            *p->allowed ? "; " : "", p->allowed);
+    fprintf(t->out, "      %s%s\n", p->doc, p->value ? "  [given by --set]" : "");
+}
+
 void lcem_terminal_error(lcem_terminal *t, const char *fmt, ...)
 {
     va_list ap;

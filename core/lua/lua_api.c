@@ -3,7 +3,9 @@
  * (see lua_api.h).
  *
  *   lcem.api() -> { version, functions = { F, ... }, methods = { F, ... },
- *                   statuses = { {key, name, code}, ... } }
+ *                   statuses = { {key, name, code}, ... },
+ *                   terms = { name, ... }, backends = { name, ... } }
+ *       (terms, backends: the plugins found on the search path, sorted)
  *   lcem.api(name) -> { name, kind = "energy term" | "backend", summary,
  *                       keys = { K, ... }, fields = { {name, ncomp, unit, doc}, ... } }
  *       F = { name, call, doc, keys = { K, ... }, result = { {key, type, unit,
@@ -47,7 +49,7 @@ static const char *type_word(const lcem_param_spec *p)
     case LCEM_PARAM_FIELD1: return "number or function(X1, X2)";
     case LCEM_PARAM_STRING: return (p->flags & LCEM_PARAM_FILE) ? "file name" : "string";
     case LCEM_PARAM_FUNCTION: return "function";
-    case LCEM_PARAM_ANY: return "table";
+    case LCEM_PARAM_ANY: return "any (see its doc)";
     }
     return "?";
 }
@@ -200,6 +202,25 @@ static int api_plugin(lua_State *L, const char *name)
     return 1;
 }
 
+/* The names of the plugins of a kind found on the search path (the first
+ * of each name; later directories' twins are shadowed), sorted. */
+static void push_plugin_names(lua_State *L, lcem_registry *reg, lcem_plugin_kind kind)
+{
+    lua_newtable(L);
+    lua_Integer n = 0;
+    for (size_t k = 0; k < lcem_registry_count(reg); k++) {
+        const lcem_registry_item *it = lcem_registry_item_at(reg, k);
+        if (it->kind != kind || !it->ok || it->shadowed) continue;
+        lua_pushstring(L, it->plugin->name);
+        lua_rawseti(L, -2, ++n);
+    }
+    lua_getglobal(L, "table");
+    lua_getfield(L, -1, "sort");
+    lua_pushvalue(L, -3);
+    lua_call(L, 1, 0);
+    lua_pop(L, 1);
+}
+
 int lcem_lua_api(lua_State *L)
 {
     char val[64];
@@ -227,5 +248,10 @@ int lcem_lua_api(lua_State *L)
         lua_rawseti(L, -2, (lua_Integer)k + 1);
     }
     lua_setfield(L, -2, "statuses");
+    lcem_registry *reg = lcem_lua_get_host(L)->registry;
+    push_plugin_names(L, reg, LCEM_PLUGIN_ENERGY);
+    lua_setfield(L, -2, "terms");
+    push_plugin_names(L, reg, LCEM_PLUGIN_SOLVER);
+    lua_setfield(L, -2, "backends");
     return 1;
 }

@@ -38,6 +38,14 @@ static const lcem_param_spec boundary_schema[B_NKEYS] = {
                  .doc = "\"file:line\" where the descriptor was made"},
 };
 
+/* The keys of the boundary table, in lcem_edge order (the accepted keys). */
+static const lcem_param_spec edges_schema[4] = {
+    {.key = "left", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X1 = 0: \"free\" or a boundary descriptor"},
+    {.key = "right", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X1 = l1"},
+    {.key = "bottom", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X2 = 0"},
+    {.key = "top", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X2 = l2"},
+};
+
 const char *lcem_lua_bc_kind_name(int k)
 {
     return k == LCEM_BC_CLAMPED ? "clamped" : k == LCEM_BC_POSITIONED ? "positioned" : "free";
@@ -153,7 +161,7 @@ void lcem_lua_boundary_read_all(lua_State *L, int idx, const double size[2], lce
         RAISE_AT(L, at, "%s: 'boundary' must be a table { left = ..., right = ..., bottom = ..., top = ... }, got %s", owner,
                  lcem_lua_describe(L, idx, val, sizeof val));
     snprintf(what, sizeof what, "%s: boundary", owner);
-    if (ty == LUA_TTABLE) lcem_lua_check_keys(L, idx, lcem_edge_names, what, at);
+    if (ty == LUA_TTABLE) lcem_lua_check_schema_keys(L, idx, edges_schema, 4, what, at);
     for (int e = 0; e < 4; e++) {
         if (ty == LUA_TTABLE)
             lua_getfield(L, idx, lcem_edge_names[e]);
@@ -243,7 +251,7 @@ static int scene_set_boundary(lua_State *L)
     lcem_lua_where(L, 1, at, sizeof at);
     lcem_lua_expect_table(L, 2, "scene:set_boundary", "{ left = ..., right = ..., bottom = ..., top = ... }", at);
     luaL_checkstack(L, 24, "scene:set_boundary");
-    lcem_lua_check_keys(L, 2, lcem_edge_names, "scene:set_boundary", at);
+    lcem_lua_check_schema_keys(L, 2, edges_schema, 4, "scene:set_boundary", at);
     lcem_lua_bc bc[4];
     int given[4];
     for (int e = 0; e < 4; e++) {
@@ -267,13 +275,6 @@ static int scene_set_boundary(lua_State *L)
 }
 
 /* ---- documentation ------------------------------------------------------------ */
-
-static const lcem_param_spec edges_schema[4] = {
-    {.key = "left", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X1 = 0: \"free\" or a boundary descriptor"},
-    {.key = "right", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X1 = l1"},
-    {.key = "bottom", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X2 = 0"},
-    {.key = "top", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "the edge X2 = l2"},
-};
 
 const lcem_lua_table_doc lcem_lua_boundary_tables[LCEM_LUA_BOUNDARY_NTABLES] = {
     {.name = "boundary", .doc = "the edges' conditions; an edge not given is free", .keys = edges_schema,

@@ -38,6 +38,21 @@
 
 /* ---- the host ------------------------------------------------------------ */
 
+/* One declared parameter as `lcem run SCENE.lua --help` shows it (texts
+ * borrowed for the call). */
+typedef struct lcem_lua_param_help {
+    int index;           /* 0, 1, ... in the order of the keys (sorted) */
+    const char *key;
+    const char *type;    /* "integer", "number", "boolean", "string" */
+    const char *def;     /* the default, as Lua writes it */
+    const char *value;   /* the value after --set, or NULL if not overridden */
+    const char *allowed; /* "one of ...", "in [min, max]" or "" */
+    const char *doc;
+} lcem_lua_param_help;
+
+/* Help mode ends the script by raising this (with help_done set). */
+#define LCEM_LUA_HELP_MSG "lcem: --help: the parameters are listed; the scene is not run"
+
 typedef struct lcem_lua_host {
     lcem_registry *registry;   /* borrowed; plugins are looked up here */
     int check_mode;            /* 1: scene:solve runs lcem_scene_check instead */
@@ -56,6 +71,14 @@ typedef struct lcem_lua_host {
     const char *restart;       /* --restart FILE: the stage it names starts from it */
     int restarted;             /* set once the restart file has been used */
     int n_check_bad;           /* check mode: sum over all checks */
+    /* `lcem run SCENE.lua --help`: lcem.parameters validates the
+     * declarations, reports each to param_help (ud: events_ud) and stops
+     * the script; lcem.scene stops it too (nothing is ever solved).
+     * help_done: 1 stopped at lcem.parameters, 2 at lcem.scene (no
+     * parameters declared before the first scene). */
+    int help;
+    void (*param_help)(void *ud, const lcem_lua_param_help *p);
+    int help_done;
     /* Signal interplay (main.c's SIGINT handler): the scene inside
      * lcem_scene_solve, and whether SIGINT arrived. */
     lcem_scene *volatile running;

@@ -571,3 +571,12 @@ void lcem_lua_check_keys(lua_State *L, int idx, const char *const *keys, const c
     }
 }
 
+void lcem_lua_check_schema_keys(lua_State *L, int idx, const lcem_param_spec *spec, size_t n, const char *owner,
+                                const char *at)
+{
+    const char *keys[65]; /* the binding's tables have a few keys; a longer schema is cut */
+    if (n > 64) n = 64;
+    for (size_t k = 0; k < n; k++) keys[k] = spec[k].key;
+    keys[n] = NULL;
+    lcem_lua_check_keys(L, idx, keys, owner, at);
+}

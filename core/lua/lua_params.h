@@ -136,5 +136,8 @@ void lcem_lua_expect_table(lua_State *L, int idx, const char *owner, const char 
 /* Every key of the table at idx must be a string among keys[] (NULL-ended);
  * otherwise raise "<at>: <owner>: unknown key 'k' (= v); known keys: ...". */
 void lcem_lua_check_keys(lua_State *L, int idx, const char *const *keys, const char *owner, const char *at);
+/* The same with the keys of a schema (the documented keys are the accepted ones). */
+void lcem_lua_check_schema_keys(lua_State *L, int idx, const lcem_param_spec *spec, size_t n, const char *owner,
+                                const char *at);
 
 #endif

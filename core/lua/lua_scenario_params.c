@@ -6,7 +6,9 @@
  *       The scenario's documented parameters; the CLI's --set key=value
  *       overrides them, parsed to the default's type (integer, number,
  *       boolean, string) and checked against choices / range.  Called at
- *       most once per run.
+ *       most once per run.  Under `lcem run SCENE.lua --help` (host->help)
+ *       the declarations are validated, reported to host->param_help and
+ *       the script is stopped here (report_help).
  *
  */
 #include "lua/lua_binding.h"
@@ -146,18 +148,32 @@ static char default_type(lua_State *L, int dt, const char *owner, const char *at
     return t;
 }
 
+/* The keys of a declaration: the documented ones are the accepted ones
+ * (check_declaration checks against this schema). */
+static const lcem_param_spec decl_schema[] = {
+    {.key = "default", .type = LCEM_PARAM_ANY, .unit = "1", .flags = LCEM_PARAM_REQUIRED,
+     .doc = "the value without --set: an integer, a number, a boolean or a string; --set values are parsed to "
+            "its type"},
+    {.key = "doc", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_REQUIRED,
+     .doc = "what the parameter is (shown by `lcem run SCENE.lua --help` and recorded in the JSON summary)"},
+    {.key = "choices", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "a list of the allowed values"},
+    {.key = "min", .type = LCEM_PARAM_REAL, .unit = "1", .def = -INFINITY, .min = -INFINITY, .max = INFINITY,
+     .doc = "the smallest allowed value (numeric defaults only)"},
+    {.key = "max", .type = LCEM_PARAM_REAL, .unit = "1", .def = INFINITY, .min = -INFINITY, .max = INFINITY,
+     .doc = "the largest allowed value (numeric defaults only)"},
+};
+
 /* Validate the declaration of key (a table in the argument) and its
  * default; returns the default's type tag. */
 static char check_declaration(lua_State *L, const char *key, const char *at)
 {
-    static const char *const dkeys[] = {"default", "doc", "choices", "min", "max", NULL}; /* decl_schema's */
     char val[64], msg[512], owner[128];
     snprintf(owner, sizeof owner, "lcem.parameters: '%s'", key);
     if (lua_getfield(L, 1, key) != LUA_TTABLE)
         RAISE_AT(L, at, "%s must be a table { default = ..., doc = \"...\" }, got %s", owner,
                  lcem_lua_describe(L, -1, val, sizeof val));
     int decl = lua_gettop(L);
-    lcem_lua_check_keys(L, decl, dkeys, owner, at);
+    lcem_lua_check_schema_keys(L, decl, decl_schema, LCEM_LUA_COUNT(decl_schema), owner, at);
     char t = default_type(L, lua_getfield(L, decl, "default"), owner, at);
     lua_pop(L, 1);
     if (lua_getfield(L, decl, "doc") != LUA_TSTRING)
@@ -242,6 +258,76 @@ static void resolve(lua_State *L, lcem_lua_host *host, const char *key, char t, 
     lua_remove(L, decl); /* the value stays on top */
 }
 
+/* The value at idx as --help shows it: a string in full, quoted. */
+static const char *help_value(lua_State *L, int idx, char *buf, size_t size)
+{
+    if (lua_type(L, idx) == LUA_TSTRING) {
+        snprintf(buf, size, "\"%s\"", lua_tostring(L, idx));
+        return buf;
+    }
+    return lcem_lua_describe(L, idx, buf, size);
+}
+
+/* What a declaration allows beyond its type: "one of ...", "in [min, max]". */
+static const char *help_allowed(lua_State *L, int decl, char *buf, size_t size)
+{
+    char a[64], b[64];
+    buf[0] = '\0';
+    if (lua_getfield(L, decl, "choices") == LUA_TTABLE) {
+        int ch = lua_gettop(L);
+        snprintf(buf, size, "one of");
+        for (lua_Integer i = 1; i <= luaL_len(L, ch); i++) {
+            size_t used = strlen(buf);
+            lua_rawgeti(L, ch, i);
+            snprintf(buf + used, size - used, "%s %s", i > 1 ? "," : "", help_value(L, -1, a, sizeof a));
+            lua_pop(L, 1);
+        }
+    }
+    lua_pop(L, 1);
+    int has_min = lua_getfield(L, decl, "min") == LUA_TNUMBER;
+    int has_max = lua_getfield(L, decl, "max") == LUA_TNUMBER;
+    if (has_min || has_max) {
+        size_t used = strlen(buf);
+        snprintf(buf + used, size - used, "%sin [%s, %s]", used ? "; " : "",
+                 has_min ? lcem_lua_describe(L, -2, a, sizeof a) : "-inf",
+                 has_max ? lcem_lua_describe(L, -1, b, sizeof b) : "inf");
+    }
+    lua_pop(L, 2);
+    return buf;
+}
+
+/* --help: report every declaration (sorted keys at 2, values at 4) to the
+ * host and stop the script before it builds a scene. */
+static int report_help(lua_State *L, lcem_lua_host *host, int nkeys, const char *types)
+{
+    for (int i = 1; i <= nkeys && host->param_help; i++) {
+        char def[512], value[512], allowed[512];
+        lua_rawgeti(L, 2, i);
+        const char *key = lua_tostring(L, -1);
+        lua_getfield(L, 1, key);
+        int decl = lua_gettop(L);
+        lua_getfield(L, decl, "default");
+        lua_getfield(L, 4, key);
+        int overridden = 0;
+        for (size_t k = 0; k < host->n_set; k++) overridden |= strcmp(host->set_keys[k], key) == 0;
+        lua_getfield(L, decl, "doc");
+        char t = types[i - 1];
+        lcem_lua_param_help h = {
+            .index = i - 1,
+            .key = key,
+            .type = t == 'i' ? "integer" : t == 'n' ? "number" : t == 'b' ? "boolean" : "string",
+            .def = help_value(L, decl + 1, def, sizeof def),
+            .value = overridden ? help_value(L, decl + 2, value, sizeof value) : NULL,
+            .allowed = help_allowed(L, decl, allowed, sizeof allowed),
+            .doc = lua_tostring(L, -1),
+        };
+        host->param_help(host->events_ud, &h);
+        lua_settop(L, 4);
+    }
+    host->help_done = 1;
+    return luaL_error(L, "%s", LCEM_LUA_HELP_MSG);
+}
+
 static int parameters(lua_State *L)
 {
     lcem_lua_host *host = lcem_lua_get_host(L);
@@ -270,25 +356,11 @@ static int parameters(lua_State *L)
         lua_setfield(L, 4, key);
     }
     host->record.have_params = 1;
+    if (host->help) return report_help(L, host, nkeys, types);
     return 1;
 }
 
 /* ---- documentation ------------------------------------------------------------ */
-
-/* The keys of a declaration (check_declaration reads them; a test compares
- * the two lists). */
-static const lcem_param_spec decl_schema[] = {
-    {.key = "default", .type = LCEM_PARAM_ANY, .unit = "1", .flags = LCEM_PARAM_REQUIRED,
-     .doc = "the value without --set: an integer, a number, a boolean or a string; --set values are parsed to "
-            "its type"},
-    {.key = "doc", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_REQUIRED,
-     .doc = "what the parameter is (shown by `lcem run SCENE.lua --help` and recorded in the JSON summary)"},
-    {.key = "choices", .type = LCEM_PARAM_ANY, .unit = "1", .doc = "a list of the allowed values"},
-    {.key = "min", .type = LCEM_PARAM_REAL, .unit = "1", .def = -INFINITY, .min = -INFINITY, .max = INFINITY,
-     .doc = "the smallest allowed value (numeric defaults only)"},
-    {.key = "max", .type = LCEM_PARAM_REAL, .unit = "1", .def = INFINITY, .min = -INFINITY, .max = INFINITY,
-     .doc = "the largest allowed value (numeric defaults only)"},
-};
 
 static const lcem_lua_table_doc tables[] = {
     {.name = "declaration", .doc = "one parameter of lcem.parameters", .keys = decl_schema,

@@ -310,6 +310,10 @@ static int l_scene(lua_State *L)
     lcem_lua_host *host = lcem_lua_get_host(L);
     char at[LCEM_LUA_WHERE_MAX];
     lcem_lua_where(L, 1, at, sizeof at);
+    if (host->help) { /* --help never builds a scene: no parameters came before this one */
+        host->help_done = 2;
+        return luaL_error(L, "%s", LCEM_LUA_HELP_MSG);
+    }
     lcem_lua_expect_table(L, 1, "lcem.scene", "{ size = ..., cells = ..., terms = ..., boundary = ... }", at);
     luaL_checkstack(L, 48, "lcem.scene");
 
