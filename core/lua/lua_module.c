@@ -51,6 +51,24 @@ static int l_mkdir(lua_State *L)
 
 /* ---- registration --------------------------------------------------------- */
 
+static const lcem_lua_result_doc api_result[] = {
+    {"version", "string", "", "lcem.version"},
+    {"functions[]", "table", "",
+     "each module function F = { name, call, doc, keys = { K, ... }, result = { {key, type, unit, doc}, ... }, "
+     "tables = { {name, doc, keys = { K, ... }}, ... } }, as in this page"},
+    {"methods[]", "table", "", "each scene method, an F as above"},
+    {"statuses[]", "table", "", "each solve status { key, name, code } (the table of solve statuses)"},
+    {"terms", "list", "", "the names of the energy terms found, sorted"},
+    {"backends", "list", "", "the names of the backends found, sorted"},
+    {"name", "string", "", "with a name: the term's or backend's name"},
+    {"kind", "string", "", "with a name: \"energy term\" or \"backend\""},
+    {"summary", "string", "", "with a name: what it is"},
+    {"keys[]", "table", "",
+     "with a name: each key K = { key, type, unit, default, range, required, stress, doc } (absent default or "
+     "range: none), the words of the tables here"},
+    {"fields[]", "table", "", "with a name: each output field { name, ncomp, unit, doc }"},
+};
+
 static const lcem_lua_fn_doc fns[] = {
     {.name = "mkdir", .fn = l_mkdir, .call = "lcem.mkdir(dir)",
      .doc = "Create the directory dir and its missing parents (no shell is involved: the name is never "
@@ -58,7 +76,8 @@ static const lcem_lua_fn_doc fns[] = {
     {.name = "api", .fn = lcem_lua_api, .call = "lcem.api([name]) -> reference",
      .doc = "This reference as Lua tables: every function, method, key and result field with its doc "
             "(docs/lua.md is generated from it by `lcem doc lua`); with a name, the schema and output fields "
-            "of that energy term or backend."},
+            "of that energy term or backend.",
+     .result = api_result, .nresult = LCEM_LUA_COUNT(api_result)},
     {.name = "version", .fn = NULL, .call = "lcem.version",
      .doc = "The version of lcem, a string \"" LCEM_VERSION_STRING "\"."},
 };

@@ -2,9 +2,9 @@
 --  1. the checks of `lcem doc lua` (share/lcem/doc.lua) pass on lcem.api()
 --     and fail, naming the culprit, on copies with a key, a result field or
 --     a function undocumented, or a function registered without an entry;
---  2. every field of what the methods really return (evaluate, solve, info,
---     stability, sample, reactions, write, parameters) is a documented
---     result field;
+--  2. every field of what the functions and methods really return
+--     (evaluate, solve, info, stability, sample, reactions, write,
+--     parameters, api) is a documented result field;
 --  3. every FIELD1 parameter ("number or function(X1, X2)") of every energy
 --     term accepts a function, gives the same energy as the constant, and is
 --     validated at every point like the director: out of range, NaN, not a
@@ -91,7 +91,8 @@ end
 
 -- every leaf of t (descending into tables the docs do not name) is documented
 local function check_result(name, t, prefix)
-  local pats = patterns(find_fn(name == "parameters" and api.functions or api.methods, name))
+  local module_fn = name == "parameters" or name == "api"
+  local pats = patterns(find_fn(module_fn and api.functions or api.methods, name))
   local n = 0
   local function walk(v, path)
     if path ~= "" and documented(pats, path) then n = n + 1 return end
@@ -107,6 +108,9 @@ end
 if pcall(check_result, "info", { nodes = 1, bogus = 2 }) then fail("check_result accepted an undocumented field") end
 
 check_result("parameters", lcem.parameters { q = { default = 1, doc = "a parameter" } })
+check_result("api", lcem.api())
+check_result("api", lcem.api("frozen"))
+check_result("api", lcem.api("newton"))
 local scene <close> = lcem.scene {
   size = { 2e-3, 1e-3 }, cells = { 4, 2 }, threads = 1,
   terms = {
@@ -195,4 +199,4 @@ must_raise("beta >= 1/a at some points", { "beta = 0.6 must be < 1/a", "X = (" }
 -- the director's validation, for comparison: the same kind of message
 must_raise("a zero director at some points", { "'n0'", "zero vector" }, energy, "frozen", "n0",
   function(X1, X2) return X1 > 1e-3 and 0 or 1, 0 end)
-print(("api_doc: the reference's checks, the results of 8 methods and %d field parameters: ok"):format(nfield))
+print(("api_doc: the reference's checks, the results of 9 functions and methods and %d field parameters: ok"):format(nfield))
