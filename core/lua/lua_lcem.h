@@ -5,18 +5,14 @@
  * The CLI owns an lcem_lua_host (registry, --set overrides, mode flags, the
  * run record) and registers the module in a lua_State with lcem_lua_open;
  * scripts then `local lcem = require "lcem"`.  The host must outlive the
- * lua_State.  The Lua API is documented at the top of each binding file
- * (lua_binding.h lists them); in short:
+ * lua_State.  The Lua API is registered from documented entries
+ * (lua_api.h) and listed in full in docs/lua.md (`lcem doc lua`); in short:
  *
- *   lcem.version                        "0.1.0"
- *   lcem.term(name, {params} [, label]) -> term descriptor (validated now)
- *   lcem.scene{ size, cells, quadrature, threads, stress_scale, terms,
- *               boundary = {left, right, bottom, top}, pin, levels } -> scene
- *   lcem.parameters{ key = {default, doc, choices, min, max}, ... } -> values
- *   scene:set_configuration(fn|nil)  scene:apply_constraints()
- *   scene:evaluate()  scene:solve{...}  scene:set_term(t, {params})
- *   scene:enable_term(t, on)  scene:set_boundary{...}  scene:info()
- *   scene:close()
+ *   lcem.version  lcem.term(name, {params} [, label])  lcem.scene{...}
+ *   lcem.parameters{...}  lcem.mkdir(dir)  lcem.api([name])
+ *   scene:set_configuration  set_reference  apply_constraints  evaluate
+ *   stability  set_term  enable_term  info  close  set_boundary  solve
+ *   sample  reactions  write  write_pvd
  *
  * Errors in user input are Lua errors "file:line: what, key, value".  No C
  * resource is live when one is raised: every C object (a scene, validated
