@@ -28,6 +28,7 @@ typedef struct work {
     double X[MAXQ * 2], eig[MAXQ * 4], F[MAXQ * 6], nrm[MAXQ * 3];
     double G[MAXIN * NP], T[MAXIN * NP];
     double ge[36], He[36 * 36];
+    double S[MAXQ][LCEM_NBLOCK * LCEM_NBLOCK], Ke[144]; /* scalar reference: per point, per element */
     double psd[3 * NP * NP + NP], sub[NP * NP];
     lcem_error err;
 } work;
@@ -221,7 +222,7 @@ static void gather(const job *jb, work *wk, elem *el)
                 for (int c = 0; c < 3; c++) n[c] /= l;
         }
         if (jb->out->grad) memset(wk->dP[q], 0, sizeof(double) * NP);
-        if (jb->out->hval) memset(wk->dPP[q], 0, sizeof(double) * NP * NP);
+        if (jb->out->hval || jb->out->kval) memset(wk->dPP[q], 0, sizeof(double) * NP * NP);
     }
 }
 
@@ -233,7 +234,7 @@ static int eval_terms(const job *jb, work *wk, const elem *el, double *eterm)
     const lcem_assembler *a = jb->a;
     const int nq = a->tab->nq;
     const int blocks = jb->blocks;
-    const int want_grad = jb->out->grad != NULL, want_hess = jb->out->hval != NULL;
+    const int want_grad = jb->out->grad != NULL, want_hess = jb->out->hval || jb->out->kval;
     for (int t = 0; t < a->nterms; t++) {
         const lcem_term *term = a->terms[t];
         eterm[t] = 0;
@@ -276,34 +277,79 @@ static int eval_terms(const job *jb, work *wk, const elem *el, double *eterm)
     return 0;
 }
 
-/* LCEM_HESS_SCALAR: the coordinate average of each block pair,
- * PSD-projected, times I3 - a reference operator without coupling between
- * coordinates. */
-static void scalar_reference(const job *jb, work *wk)
+/* LCEM_HESS_SCALAR: at every point the coordinate average of each pair of
+ * active primal blocks, symmetrised and PSD-projected, into wk->S (nb x nb,
+ * bl: the active blocks). */
+static int scalar_blocks(const job *jb, work *wk, int bl[LCEM_NBLOCK])
 {
     const int nq = jb->a->tab->nq;
-    int bl[LCEM_NBLOCK], nb = 0;
+    int nb = 0;
     for (int b = 0; b < LCEM_NBLOCK; b++)
         if (jb->blocks >> b & 1) bl[nb++] = b;
     for (int q = 0; q < nq; q++) {
-        double *D = wk->dPP[q];
+        const double *D = wk->dPP[q];
+        double *S = wk->S[q];
         for (int i = 0; i < nb; i++)
             for (int j = 0; j < nb; j++) {
                 double v = 0;
                 for (int c = 0; c < 3; c++) v += D[(3 * bl[i] + c) * NP + 3 * bl[j] + c];
-                wk->sub[i * nb + j] = v / 3.0;
+                S[i * nb + j] = v / 3.0;
             }
         for (int i = 0; i < nb; i++) /* symmetrise before the projection */
             for (int j = 0; j < i; j++) {
-                double v = 0.5 * (wk->sub[i * nb + j] + wk->sub[j * nb + i]);
-                wk->sub[i * nb + j] = wk->sub[j * nb + i] = v;
+                double v = 0.5 * (S[i * nb + j] + S[j * nb + i]);
+                S[i * nb + j] = S[j * nb + i] = v;
             }
-        lcem_dense_psd_project(nb, wk->sub, wk->psd);
+        lcem_dense_psd_project(nb, S, wk->psd);
+    }
+    return nb;
+}
+
+/* The scalar reference times I3 as the point Hessians of the 3 x 3 path: a
+ * reference operator without coupling between coordinates. */
+static void scalar_reference(const job *jb, work *wk)
+{
+    int bl[LCEM_NBLOCK], nb = scalar_blocks(jb, wk, bl);
+    for (int q = 0; q < jb->a->tab->nq; q++) {
+        double *D = wk->dPP[q];
         memset(D, 0, sizeof(double) * NP * NP);
         for (int i = 0; i < nb; i++)
             for (int j = 0; j < nb; j++)
-                for (int c = 0; c < 3; c++) D[(3 * bl[i] + c) * NP + 3 * bl[j] + c] = wk->sub[i * nb + j];
+                for (int c = 0; c < 3; c++) D[(3 * bl[i] + c) * NP + 3 * bl[j] + c] = wk->S[q][i * nb + j];
     }
+}
+
+/* The element's scalar reference matrix K_kl = sum_q W_q[k]^T S_q W_q[l]
+ * (12 x 12, symmetric), scattered into both triangles of the nodal
+ * pattern. */
+static void scalar_element(const job *jb, work *wk, const elem *el)
+{
+    int bl[LCEM_NBLOCK], nb = scalar_blocks(jb, wk, bl);
+    double *Ke = wk->Ke;
+    memset(Ke, 0, sizeof wk->Ke);
+    for (int q = 0; q < jb->a->tab->nq; q++) {
+        const double *Wq = el->W + (size_t)q * 12 * LCEM_NBLOCK, *S = wk->S[q];
+        double T[12][LCEM_NBLOCK]; /* T[l][i] = sum_j S_ij W[l][bl_j] */
+        for (int l = 0; l < 12; l++)
+            for (int i = 0; i < nb; i++) {
+                double v = 0;
+                for (int j = 0; j < nb; j++) v += S[i * nb + j] * Wq[4 * l + bl[j]];
+                T[l][i] = v;
+            }
+        for (int k = 0; k < 12; k++)
+            for (int l = 0; l <= k; l++) {
+                double v = 0;
+                for (int i = 0; i < nb; i++) v += Wq[4 * k + bl[i]] * T[l][i];
+                Ke[12 * k + l] += v;
+            }
+    }
+    const lcem_pattern *np = jb->a->npat;
+    double *kv = jb->out->kval;
+    for (int k = 0; k < 12; k++)
+        for (int l = 0; l < 12; l++) {
+            double v = l <= k ? Ke[12 * k + l] : Ke[12 * l + k];
+            kv[lcem_pattern_npos(np, el->nodes[k], np->pairoff[el->o][l][k])] += v;
+        }
 }
 
 /* LCEM_HESS_PSD: each point's kernel Hessian onto its PSD part. */
@@ -418,6 +464,7 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
         if (jb->blocks >> b & 1)
             for (int c = 0; c < 3; c++) el.act[el.na++] = 3 * b + c;
     const int want_hess = jb->out->hval != NULL;
+    if (jb->out->kval) scalar_element(jb, wk, &el);
     if (want_hess && (jb->out->hflags & LCEM_HESS_SCALAR))
         scalar_reference(jb, wk);
     else if (want_hess && (jb->out->hflags & LCEM_HESS_PSD))
@@ -460,7 +507,7 @@ static void run_strip(job *jb, work *wk, int s)
                     atomic_store(&jb->inadmissible, 1);
                     for (int t = 0; t < a->nterms; t++)
                         if (eterm[t] == INFINITY) se[t] = INFINITY;
-                    if (jb->out->grad || jb->out->hval) {
+                    if (jb->out->grad || jb->out->hval || jb->out->kval) {
                         /* derivatives are meaningless now: stop early */
                         atomic_store(&jb->failed, 1);
                         return;
@@ -501,6 +548,8 @@ int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, l
                                   a->terms[t]->nin);
     if (out->hval && !a->pat)
         return lcem_error_set(err, LCEM_ERR_INTERNAL, "Hessian requested without a pattern");
+    if (out->kval && (!a->npat || !a->npat->nodal || !out->grad))
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "scalar reference operator requested without a nodal pattern or a gradient");
 
     job jb;
     memset(&jb, 0, sizeof jb);
@@ -528,6 +577,7 @@ int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, l
     pthread_mutex_init(&jb.lock, NULL);
     if (out->grad) memset(out->grad, 0, sizeof(double) * 3 * (size_t)m->nnodes);
     if (out->hval) memset(out->hval, 0, sizeof(double) * (size_t)a->pat->nnz);
+    if (out->kval) memset(out->kval, 0, sizeof(double) * (size_t)a->npat->nnz);
     if (out->elem_energy) memset(out->elem_energy, 0, sizeof(double) * (size_t)(m->nelem * a->nterms));
 
     /* the problem's persistent team, or one for this call */

@@ -29,6 +29,7 @@ typedef struct lcem_assembler {
     const lcem_mesh *mesh;
     const lcem_tables *tab;
     const lcem_pattern *pat; /* needed for Hessians */
+    const lcem_pattern *npat; /* the nodal pattern (lcem_pattern_build_nodal), needed for kval */
     lcem_term *const *terms;
     int nterms;
     int threads; /* >= 1 */
@@ -39,7 +40,11 @@ typedef struct lcem_asm_out {
     double *energy;       /* nterms: J (only enabled terms are nonzero) */
     double *grad;         /* 3 nnodes, or NULL */
     double *hval;         /* pat->nnz, or NULL */
-    unsigned hflags;      /* LCEM_HESS_PSD */
+    unsigned hflags;      /* LCEM_HESS_PSD, LCEM_HESS_SCALAR (for hval) */
+    double *kval;         /* npat->nnz: the scalar reference operator K on the
+                             nodal pattern, LCEM_HESS_SCALAR = K (x) I3 (a
+                             12 x 12 element matrix instead of 36 x 36; needs
+                             grad), or NULL */
     double *elem_energy;  /* nelem x nterms: element energies (J), or NULL */
     int admissible;       /* out: 0 if some point had infinite energy */
     int64_t bad_element;  /* out: first inadmissible element, or -1 */

@@ -20,11 +20,11 @@ static int cmp_off(const void *a, const void *b)
     return x[0] - y[0];
 }
 
-int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
+/* The stencil: all differences of patch offsets, sorted by (dj, di) so
+ * that it follows the global node order; the offset index and the order of
+ * every pair of local points. */
+static int stencil(lcem_pattern *p, lcem_error *err)
 {
-    memset(p, 0, sizeof *p);
-    /* the stencil: all differences of patch offsets, sorted by (dj, di) so
-     * that it follows the global node order */
     int di[2][12], dj[2][12], list[2 * 144][2], nl = 0;
     for (int o = 0; o < 2; o++) lcem_boxspline_offsets(o, di[o], dj[o]);
     for (int o = 0; o < 2; o++)
@@ -55,15 +55,19 @@ int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
                 p->pairoff[o][a][b] = (int8_t)lcem_pattern_offset(p, dd0, dd1);
                 p->lower[o][a][b] = (int8_t)(dd1 < 0 || (dd1 == 0 && dd0 < 0));
             }
+    return LCEM_OK;
+}
 
+/* The neighbours of every node (offsets coupled by some patch) and their
+ * ranks in the node's sorted neighbour list; nlow[c]: how many come
+ * before the node itself, nall[c]: how many in all (both may be NULL). */
+static int ranks(lcem_pattern *p, const lcem_mesh *m, int *nlow, int *nall, lcem_error *err)
+{
     int64_t nn = m->nnodes;
     uint64_t *mask = calloc((size_t)nn, sizeof *mask);
     p->rank = malloc((size_t)nn * LCEM_STENCIL);
-    p->n = (int)(3 * nn);
-    p->colptr = malloc(sizeof(int) * ((size_t)p->n + 1));
-    if (!mask || !p->rank || !p->colptr) {
+    if (!mask || !p->rank) {
         free(mask);
-        lcem_pattern_free(p);
         return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the Hessian pattern");
     }
     int self = lcem_pattern_offset(p, 0, 0);
@@ -75,25 +79,52 @@ int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
         for (int a = 0; a < 12; a++)
             for (int b = 0; b < 12; b++) mask[nodes[b]] |= 1ull << p->pairoff[o][a][b];
     }
-    /* ranks and column sizes */
-    int64_t nnz = 0;
     for (int64_t c = 0; c < nn; c++) {
-        int r = 0, nlow = 0;
+        int r = 0, lo = 0;
         for (int o = 0; o < LCEM_STENCIL; o++) {
             if (mask[c] >> o & 1) {
                 p->rank[c * LCEM_STENCIL + o] = (int8_t)r++;
-                if (o < self) nlow++;
+                if (o < self) lo++;
             } else {
                 p->rank[c * LCEM_STENCIL + o] = -1;
             }
         }
+        if (nlow) nlow[c] = lo;
+        if (nall) nall[c] = r;
+    }
+    free(mask);
+    return LCEM_OK;
+}
+
+int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
+{
+    memset(p, 0, sizeof *p);
+    int rc = stencil(p, err);
+    if (rc) return rc;
+    int64_t nn = m->nnodes;
+    int *nlow = malloc(sizeof(int) * (size_t)nn);
+    p->n = (int)(3 * nn);
+    p->colptr = malloc(sizeof(int) * ((size_t)p->n + 1));
+    if (!nlow || !p->colptr) {
+        free(nlow);
+        lcem_pattern_free(p);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the Hessian pattern");
+    }
+    if ((rc = ranks(p, m, nlow, NULL, err)) != 0) {
+        free(nlow);
+        lcem_pattern_free(p);
+        return rc;
+    }
+    int self = lcem_pattern_offset(p, 0, 0);
+    /* column sizes */
+    int64_t nnz = 0;
+    for (int64_t c = 0; c < nn; c++)
         for (int b = 0; b < 3; b++) {
             p->colptr[3 * c + b] = (int)nnz;
-            nnz += 3 * nlow + b + 1;
+            nnz += 3 * nlow[c] + b + 1;
         }
-    }
+    free(nlow);
     if (nnz > 2147483000LL) {
-        free(mask);
         lcem_pattern_free(p);
         return lcem_error_set(err, LCEM_ERR_INVALID, "Hessian pattern of %lld entries is too large",
                               (long long)nnz);
@@ -102,7 +133,6 @@ int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
     p->nnz = (int)nnz;
     p->rowind = malloc(sizeof(int) * (size_t)(nnz ? nnz : 1));
     if (!p->rowind) {
-        free(mask);
         lcem_pattern_free(p);
         return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the Hessian pattern");
     }
@@ -112,14 +142,57 @@ int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
         for (int b = 0; b < 3; b++) {
             int k = p->colptr[3 * c + b];
             for (int o = 0; o <= self; o++) {
-                if (!(mask[c] >> o & 1)) continue;
+                if (p->rank[c * LCEM_STENCIL + o] < 0) continue;
                 int64_t r = lcem_mesh_node(m, ci + p->offdi[o], cj + p->offdj[o]);
                 int na = o == self ? b + 1 : 3;
                 for (int a = 0; a < na; a++) p->rowind[k++] = (int)(3 * r + a);
             }
         }
     }
-    free(mask);
+    return LCEM_OK;
+}
+
+int lcem_pattern_build_nodal(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
+{
+    memset(p, 0, sizeof *p);
+    p->nodal = 1;
+    int rc = stencil(p, err);
+    if (rc) return rc;
+    int64_t nn = m->nnodes;
+    int *nall = malloc(sizeof(int) * (size_t)nn);
+    p->n = (int)nn;
+    p->colptr = malloc(sizeof(int) * ((size_t)nn + 1));
+    if (!nall || !p->colptr) {
+        free(nall);
+        lcem_pattern_free(p);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the scalar pattern");
+    }
+    if ((rc = ranks(p, m, NULL, nall, err)) != 0) {
+        free(nall);
+        lcem_pattern_free(p);
+        return rc;
+    }
+    int64_t nnz = 0;
+    for (int64_t c = 0; c < nn; c++) {
+        p->colptr[c] = (int)nnz;
+        nnz += nall[c];
+    }
+    free(nall);
+    p->colptr[nn] = (int)nnz;
+    p->nnz = (int)nnz;
+    p->rowind = malloc(sizeof(int) * (size_t)(nnz ? nnz : 1));
+    if (!p->rowind) {
+        lcem_pattern_free(p);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the scalar pattern");
+    }
+    for (int64_t c = 0; c < nn; c++) {
+        int ci, cj;
+        lcem_mesh_node_ij(m, c, &ci, &cj);
+        for (int o = 0; o < LCEM_STENCIL; o++)
+            if (p->rank[c * LCEM_STENCIL + o] >= 0)
+                p->rowind[p->colptr[c] + p->rank[c * LCEM_STENCIL + o]] =
+                    (int)lcem_mesh_node(m, ci + p->offdi[o], cj + p->offdj[o]);
+    }
     return LCEM_OK;
 }
 

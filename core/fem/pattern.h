@@ -16,7 +16,9 @@
 #define LCEM_STENCIL 37
 
 typedef struct lcem_pattern {
-    int n;            /* 3 nnodes */
+    int nodal;        /* 0: the Hessian's (3 x 3 blocks, upper); 1: the nodal
+                         scalar pattern (lcem_pattern_build_nodal) */
+    int n;            /* 3 nnodes (nodal: nnodes) */
     int nnz;
     int *colptr;      /* n + 1 */
     int *rowind;      /* nnz */
@@ -29,6 +31,13 @@ typedef struct lcem_pattern {
 } lcem_pattern;
 
 int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err);
+/* The nodal scalar pattern of the isotropic reference operator K
+ * (LCEM_HESS_SCALAR = K (x) I3): one entry per pair of coupled nodes, BOTH
+ * triangles, rows = nodes in CSR (colptr = row pointers, rowind = column
+ * nodes, sorted): a ninth of the Hessian's entries per coordinate pair,
+ * and the rows of a product are independent.  Entry (node r, node c with
+ * c = r + offset o) is at lcem_pattern_npos(p, r, o). */
+int lcem_pattern_build_nodal(lcem_pattern *p, const lcem_mesh *m, lcem_error *err);
 void lcem_pattern_free(lcem_pattern *p);
 
 /* Position in the value array of entry (row node r, coord a) x (column node
@@ -36,6 +45,13 @@ void lcem_pattern_free(lcem_pattern *p);
 static inline int lcem_pattern_pos(const lcem_pattern *p, int64_t c, int b, int o, int a)
 {
     return p->colptr[3 * c + b] + 3 * p->rank[c * LCEM_STENCIL + o] + a;
+}
+
+/* Position of entry (row node r, the node at offset o from it) in a nodal
+ * pattern's values. */
+static inline int lcem_pattern_npos(const lcem_pattern *p, int64_t r, int o)
+{
+    return p->colptr[r] + p->rank[r * LCEM_STENCIL + o];
 }
 
 /* Offset index of (di, dj), or -1. */

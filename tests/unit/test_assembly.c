@@ -2,7 +2,8 @@
  * kernels defined here (no plugins): exact area, polynomial reproduction of
  * the kinematic blocks, exact int |lap x|^2 for quadratic fields, the
  * Laplacian energy of a cylinder under refinement, L2-projection order,
- * Taylor tests of the assembled chain rule, and bit-identical threads. */
+ * Taylor tests of the assembled chain rule, bit-identical threads, and the
+ * nodal scalar reference operator against the LCEM_HESS_SCALAR Hessian. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,6 +11,7 @@
 #include "fem/assembly.h"
 #include "solve/check.h"
 #include "fem/mass.h"
+#include "fem/pattern.h"
 #include "scene/scene.h"
 #include "problem/problem.h"
 #include "test_util.h"
@@ -454,6 +456,82 @@ static void test_threads_identical(void)
     }
 }
 
+/* The nodal scalar reference operator K (kval, 12 x 12 element matrices on
+ * the nodal pattern) is the LCEM_HESS_SCALAR Hessian of the 3 x 3 path:
+ * hval = K (x) I3 entry by entry, nothing between different coordinates;
+ * K is stored exactly symmetric and is the same for 1 and 2 threads. */
+static void test_scalar_nodal(void)
+{
+    double *kv[2] = {NULL, NULL};
+    int knnz = 0;
+    for (int k = 0; k < 2; k++) {
+        lcem_scene *s = make(1.0, 0.7, 9, 7, 4, k + 1);
+        lcem_error err;
+        lcem_scene_add_term(s, "mem", &ops_mem, NULL, NULL, NULL, &err);
+        lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
+        lcem_scene_set_configuration(s, map_wavy, NULL, &err);
+        lcem_prob *pr;
+        CHECK(lcem_scene_problem(s, &pr, &err) == 0);
+        const lcem_pattern *pat = lcem_prob_pattern(pr, &err);
+        CHECK(pat != NULL);
+        const lcem_mesh *m = lcem_scene_mesh(s);
+        lcem_pattern np;
+        CHECK(lcem_pattern_build_nodal(&np, m, &err) == 0);
+        CHECK(np.nodal == 1 && np.n == m->nnodes);
+        size_t nf = 3 * (size_t)m->nnodes;
+        double *g = malloc(sizeof(double) * nf), *h = malloc(sizeof(double) * (size_t)pat->nnz);
+        kv[k] = malloc(sizeof(double) * (size_t)np.nnz);
+        knnz = np.nnz;
+        lcem_assembler a;
+        lcem_prob_assembler(pr, &a);
+        a.npat = &np;
+        double et[LCEM_MAX_TERMS];
+        lcem_asm_out out = {.energy = et, .grad = g, .hval = h, .hflags = LCEM_HESS_SCALAR, .kval = kv[k],
+                            .admissible = 1, .bad_element = -1};
+        CHECK(lcem_assemble(&a, lcem_scene_x(s), &out, &err) == 0);
+        /* without a gradient kval is refused, not silently wrong */
+        lcem_asm_out bad = {.energy = et, .kval = kv[k], .admissible = 1, .bad_element = -1};
+        CHECK(lcem_assemble(&a, lcem_scene_x(s), &bad, &err) == LCEM_ERR_INTERNAL);
+        CHECK(lcem_assemble(&a, lcem_scene_x(s), &out, &err) == 0);
+        double worst = 0, scale = 0, cross = 0;
+        long same = 0;
+        for (int j = 0; j < pat->n; j++)
+            for (int q = pat->colptr[j]; q < pat->colptr[j + 1]; q++) {
+                int i = pat->rowind[q];
+                if (i % 3 != j % 3) {
+                    cross = fmax(cross, fabs(h[q]));
+                    continue;
+                }
+                int r = i / 3, c = j / 3, pos = -1;
+                for (int t = np.colptr[c]; t < np.colptr[c + 1]; t++)
+                    if (np.rowind[t] == r) pos = t;
+                CHECK(pos >= 0);
+                if (pos < 0) continue;
+                worst = fmax(worst, fabs(h[q] - kv[k][pos]));
+                scale = fmax(scale, fabs(h[q]));
+                same++;
+            }
+        CHECK(same == 3L * (np.nnz + np.n) / 2); /* the upper triangle of K (x) I3 */
+        CHECK(scale > 0 && worst <= 1e-12 * scale);
+        CHECK(cross == 0);
+        long asym = 0;
+        for (int r = 0; r < np.n; r++)
+            for (int t = np.colptr[r]; t < np.colptr[r + 1]; t++) {
+                int c = np.rowind[t];
+                for (int u = np.colptr[c]; u < np.colptr[c + 1]; u++)
+                    if (np.rowind[u] == r && kv[k][u] != kv[k][t]) asym++;
+            }
+        CHECK(asym == 0);
+        free(g);
+        free(h);
+        lcem_pattern_free(&np);
+        lcem_scene_destroy(&s);
+    }
+    CHECK(memcmp(kv[0], kv[1], sizeof(double) * (size_t)knnz) == 0);
+    free(kv[0]);
+    free(kv[1]);
+}
+
 static void test_inversion(void)
 {
     lcem_scene *s = make(1.0, 1.0, 4, 4, 4, 1);
@@ -525,6 +603,7 @@ int main(void)
     test_l2_projection();
     test_taylor();
     test_threads_identical();
+    test_scalar_nodal();
     test_inversion();
     test_curved_reference();
     return test_summary("test_assembly");
