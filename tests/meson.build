@@ -107,8 +107,11 @@ if import('fs').exists('plugins/test_backends.c')
   test_backends = executable('test_backends', files('plugins/test_backends.c'),
     include_directories: [test_inc, public_inc, util_inc], dependencies: [m_dep, dl_dep])
   foreach name, mod : solver_plugins
+    # petsc: what MPI_Init keeps until exit is not a leak of ours (the file says why)
+    lsan = name == 'petsc' ? {'LSAN_OPTIONS': 'fast_unwind_on_malloc=0:suppressions='
+      + meson.current_source_dir() / 'plugins' / 'lsan_mpi_init.supp'} : {}
     test('plugins/backend-' + name, test_backends, args: [mod.full_path()], depends: mod,
-      suite: 'plugins', timeout: 300)
+      env: lsan, suite: 'plugins', timeout: 300)
   endforeach
 endif
 
@@ -145,6 +148,9 @@ test('scenarios/boundary_data', lcem_exe, args: ['run', files('scenarios/boundar
 test('scenarios/homogeneous', lcem_exe, args: ['run', files('scenarios/homogeneous.lua')],
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua')],
+  depends: all_plugins, suite: 'scenarios')
+# fields back in Lua (scene:sample, reactions) and field-valued parameters
+test('scenarios/sample_fields', lcem_exe, args: ['run', files('scenarios/sample_fields.lua'), '--quiet'],
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/check_paper', lcem_exe,
   args: ['check', files('scenarios/check_paper.lua'),

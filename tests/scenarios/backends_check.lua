@@ -14,7 +14,7 @@ local M = {}
 
 -- A run is a backend name, or "backend:key=value,key=value" with backend
 -- options (plbfgs with the host's multigrid instead of its factor).
-M.ALL = { "newton", "plbfgs", "plbfgs:precond=mg", "newtonkrylov", "ipopt", "lbfgs", "fire", "dynrelax" }
+M.ALL = { "newton", "plbfgs", "plbfgs:precond=mg", "newtonkrylov", "petsc", "ipopt", "lbfgs", "fire", "dynrelax" }
 
 -- The backend and its options of a run name.
 function M.spec(run)
