@@ -135,6 +135,10 @@ benchmark('assembly', bench_assembly, args: ['400', '160', '3'], depends: all_pl
 bench_mg = executable('bench_mg', files('bench/bench_mg.c'), include_directories: test_inc,
   dependencies: [lcem_core_dep])
 benchmark('multigrid', bench_mg, args: ['cells=100x40,200x80'], depends: all_plugins, timeout: 1800)
+# assembled against matrix-free Hessian products (docs/multigrid.md, issue 21 point 3)
+bench_hessfree = executable('bench_hessfree', files('bench/bench_hessfree.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep])
+benchmark('hessfree', bench_hessfree, args: ['cells=100x40,200x80'], depends: all_plugins, timeout: 1800)
 # docs/benchmarks.md, the whole speed-against-error report (issues 8, 9; about 70 min):
 #   ninja -C build bench-report     (options: BENCH_SET="--set sections=B ..." in the environment)
 run_target('bench-report', command: [find_program('sh'), meson.project_source_root() / 'tools' / 'make_docs_benchmarks.sh',

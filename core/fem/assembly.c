@@ -320,8 +320,12 @@ static void scalar_reference(const job *jb, work *wk)
 }
 
 /* The element's scalar reference matrix K_kl = sum_q W_q[k]^T S_q W_q[l]
- * (12 x 12, symmetric), scattered into both triangles of the nodal
- * pattern. */
+ * (12 x 12), scattered into both triangles of the nodal pattern.  Every
+ * entry is summed in the order element_hessian sums the same-coordinate
+ * entries of its 3 x 3 blocks (W[k] . (S W[l]), blocks ascending, points
+ * ascending), so K (x) I3 has the bits of the 36 x 36 path's
+ * LCEM_HESS_SCALAR Hessian; both triangles are computed, not mirrored, for
+ * that reason. */
 static void scalar_element(const job *jb, work *wk, const elem *el)
 {
     int bl[LCEM_NBLOCK], nb = scalar_blocks(jb, wk, bl);
@@ -337,7 +341,7 @@ static void scalar_element(const job *jb, work *wk, const elem *el)
                 T[l][i] = v;
             }
         for (int k = 0; k < 12; k++)
-            for (int l = 0; l <= k; l++) {
+            for (int l = 0; l < 12; l++) {
                 double v = 0;
                 for (int i = 0; i < nb; i++) v += Wq[4 * k + bl[i]] * T[l][i];
                 Ke[12 * k + l] += v;
@@ -346,10 +350,8 @@ static void scalar_element(const job *jb, work *wk, const elem *el)
     const lcem_pattern *np = jb->a->npat;
     double *kv = jb->out->kval;
     for (int k = 0; k < 12; k++)
-        for (int l = 0; l < 12; l++) {
-            double v = l <= k ? Ke[12 * k + l] : Ke[12 * l + k];
-            kv[lcem_pattern_npos(np, el->nodes[k], np->pairoff[el->o][l][k])] += v;
-        }
+        for (int l = 0; l < 12; l++)
+            kv[lcem_pattern_npos(np, el->nodes[k], np->pairoff[el->o][l][k])] += Ke[12 * k + l];
 }
 
 /* LCEM_HESS_PSD: each point's kernel Hessian onto its PSD part. */

@@ -17,6 +17,10 @@ struct lcem_prob {
     int have_map;
     lcem_pattern pat; /* built on first Hessian request */
     int have_pat;
+    lcem_pattern npat; /* nodal pattern: built on first LCEM_HESS_SCALAR request */
+    int have_npat;
+    double *kval;     /* the scalar reference K in npat */
+    int *kpos;        /* pat.nnz: the K entry of each Hessian entry, -1 across coordinates */
     lcem_reduced red; /* built on first reduced Hessian request */
     int have_red;
     double *ml;       /* lumped mass per free variable (with the map) */
@@ -73,6 +77,9 @@ void lcem_prob_destroy(lcem_prob **pp)
     if (!p) return;
     lcem_prob_drop_constraints(p);
     if (p->have_pat) lcem_pattern_free(&p->pat);
+    if (p->have_npat) lcem_pattern_free(&p->npat);
+    free(p->kval);
+    free(p->kpos);
     free(p->xs);
     free(p->gx);
     free(p->hfull);
@@ -127,6 +134,40 @@ static int need_pattern(lcem_prob *p, lcem_error *err)
     p->have_pat = 1;
     p->hfull = malloc(sizeof(double) * (size_t)p->pat.nnz);
     if (!p->hfull) return nomem(err, "the Hessian");
+    return LCEM_OK;
+}
+
+/* The nodal pattern of the scalar reference K and the map from the
+ * Hessian's pattern into it: entry (row 3r + a, column 3c + b) is K's
+ * (row r, column c) if a == b (the orientation in which the 3 x 3 path
+ * computes it: the same bits), else an exact zero of LCEM_HESS_SCALAR. */
+static int need_nodal(lcem_prob *p, lcem_error *err)
+{
+    int rc = need_pattern(p, err);
+    if (rc || p->have_npat) return rc;
+    if ((rc = lcem_pattern_build_nodal(&p->npat, p->d.mesh, err)) != 0) return rc;
+    p->have_npat = 1;
+    p->kval = malloc(sizeof(double) * (size_t)(p->npat.nnz > 0 ? p->npat.nnz : 1));
+    p->kpos = malloc(sizeof(int) * (size_t)(p->pat.nnz > 0 ? p->pat.nnz : 1));
+    if (!p->kval || !p->kpos) return nomem(err, "the scalar reference operator");
+    const lcem_pattern *h = &p->pat, *k = &p->npat;
+    const lcem_mesh *m = p->d.mesh;
+    const int self = lcem_pattern_offset(h, 0, 0);
+    int back[LCEM_STENCIL]; /* the offset from the row node back to the column node */
+    for (int o = 0; o < LCEM_STENCIL; o++) back[o] = lcem_pattern_offset(h, -h->offdi[o], -h->offdj[o]);
+    for (int64_t c = 0; c < m->nnodes; c++) {
+        int ci, cj;
+        lcem_mesh_node_ij(m, c, &ci, &cj);
+        for (int b = 0; b < 3; b++) {
+            int q = h->colptr[3 * c + b];
+            for (int o = 0; o <= self; o++) { /* the order of lcem_pattern_build */
+                if (h->rank[c * LCEM_STENCIL + o] < 0) continue;
+                const int64_t r = lcem_mesh_node(m, ci + h->offdi[o], cj + h->offdj[o]);
+                const int na = o == self ? b + 1 : 3;
+                for (int a = 0; a < na; a++) p->kpos[q++] = a == b ? lcem_pattern_npos(k, r, back[o]) : -1;
+            }
+        }
+    }
     return LCEM_OK;
 }
 
@@ -201,17 +242,22 @@ void lcem_prob_assembler(const lcem_prob *p, lcem_assembler *a)
 int lcem_prob_eval_full(lcem_prob *p, const double *x, lcem_prob_eval *e, lcem_error *err)
 {
     const int want_h = (e->want & LCEM_WANT_HESS) != 0, want_g = want_h || (e->want & LCEM_WANT_GRAD);
-    int rc = want_h ? need_pattern(p, err) : LCEM_OK;
+    /* LCEM_HESS_SCALAR through 12 x 12 element matrices of K, not the
+     * 36 x 36 ones of K (x) I3 (the same operator: fem/assembly.h) */
+    const int nodal = want_h && (e->hflags & LCEM_HESS_SCALAR);
+    int rc = nodal ? need_nodal(p, err) : want_h ? need_pattern(p, err) : LCEM_OK;
     if (rc) return rc;
     if (want_g && !e->grad) e->grad = p->gx;
     if (want_h && !e->hess) e->hess = p->hfull;
     lcem_assembler a;
     lcem_prob_assembler(p, &a);
+    if (nodal) a.npat = &p->npat;
     double en[LCEM_MAX_TERMS];
     lcem_asm_out out = {
         .energy = en,
         .grad = want_g ? e->grad : NULL,
-        .hval = want_h ? e->hess : NULL,
+        .hval = want_h && !nodal ? e->hess : NULL,
+        .kval = nodal ? p->kval : NULL,
         .hflags = e->hflags,
         .elem_energy = NULL,
         .admissible = 1,
@@ -219,6 +265,7 @@ int lcem_prob_eval_full(lcem_prob *p, const double *x, lcem_prob_eval *e, lcem_e
     };
     rc = lcem_assemble(&a, x, &out, err);
     if (rc) return rc;
+    for (int q = 0; nodal && q < p->pat.nnz; q++) e->hess[q] = p->kpos[q] >= 0 ? p->kval[p->kpos[q]] : 0.0;
     double tot = 0;
     for (int t = 0; t < p->nterms; t++) {
         e->term[t] = en[t];

@@ -458,8 +458,9 @@ static void test_threads_identical(void)
 
 /* The nodal scalar reference operator K (kval, 12 x 12 element matrices on
  * the nodal pattern) is the LCEM_HESS_SCALAR Hessian of the 3 x 3 path:
- * hval = K (x) I3 entry by entry, nothing between different coordinates;
- * K is stored exactly symmetric and is the same for 1 and 2 threads. */
+ * hval = K (x) I3 entry by entry to the bit, nothing between different
+ * coordinates; K is the same for 1 and 2 threads, and symmetric to
+ * rounding (each triangle summed in its own order). */
 static void test_scalar_nodal(void)
 {
     double *kv[2] = {NULL, NULL};
@@ -503,8 +504,8 @@ static void test_scalar_nodal(void)
                     continue;
                 }
                 int r = i / 3, c = j / 3, pos = -1;
-                for (int t = np.colptr[c]; t < np.colptr[c + 1]; t++)
-                    if (np.rowind[t] == r) pos = t;
+                for (int t = np.colptr[r]; t < np.colptr[r + 1]; t++) /* K's (row r, column c) */
+                    if (np.rowind[t] == c) pos = t;
                 CHECK(pos >= 0);
                 if (pos < 0) continue;
                 worst = fmax(worst, fabs(h[q] - kv[k][pos]));
@@ -512,16 +513,29 @@ static void test_scalar_nodal(void)
                 same++;
             }
         CHECK(same == 3L * (np.nnz + np.n) / 2); /* the upper triangle of K (x) I3 */
-        CHECK(scale > 0 && worst <= 1e-12 * scale);
+        CHECK(scale > 0 && worst == 0); /* the same sums in the same order: the same bits */
         CHECK(cross == 0);
-        long asym = 0;
+        double asym = 0;
         for (int r = 0; r < np.n; r++)
             for (int t = np.colptr[r]; t < np.colptr[r + 1]; t++) {
                 int c = np.rowind[t];
                 for (int u = np.colptr[c]; u < np.colptr[c + 1]; u++)
-                    if (np.rowind[u] == r && kv[k][u] != kv[k][t]) asym++;
+                    if (np.rowind[u] == r) asym = fmax(asym, fabs(kv[k][u] - kv[k][t]));
             }
-        CHECK(asym == 0);
+        CHECK(asym <= 1e-13 * scale);
+        /* the problem's LCEM_HESS_SCALAR Hessian goes the nodal way: the same values */
+        lcem_prob_eval pe = {.want = LCEM_WANT_HESS, .hflags = LCEM_HESS_SCALAR};
+        CHECK(lcem_prob_eval_full(pr, lcem_scene_x(s), &pe, &err) == 0);
+        double dev = 0;
+        long nz_cross = 0;
+        for (int j = 0; j < pat->n; j++)
+            for (int q = pat->colptr[j]; q < pat->colptr[j + 1]; q++) {
+                dev = fmax(dev, fabs(pe.hess[q] - h[q]));
+                nz_cross += pat->rowind[q] % 3 != j % 3 && pe.hess[q] != 0;
+            }
+        CHECK(dev == 0); /* the nodal path sums in the 3 x 3 path's order */
+        CHECK(nz_cross == 0);
+        CHECK(pe.total == et[0] + et[1]);
         free(g);
         free(h);
         lcem_pattern_free(&np);

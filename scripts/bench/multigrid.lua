@@ -1,0 +1,230 @@
+--[[
+scripts/bench/multigrid.lua - speed against error of the backends with and
+without the multigrid preconditioner on the paper's unconstrained Down-Up case
+(nematic reference, positioned edges, top/bottom free, quadrature 4, from the
+two arcs blended in X1: share/lcem/paper.lua's defaults).  Issue 21, points 5
+and 6.  Measures, asserts nothing; prints Markdown (docs/multigrid.md is made
+of its output by tools/make_docs_multigrid.sh).
+
+    build/core/lcem run scripts/bench/multigrid.lua --quiet \
+      [--set cells=100x40,200x80] [--set runs=plbfgs,plbfgs:precond=mg,newtonkrylov] \
+      [--set title=...]
+
+`runs`: comma-separated backend[:key=value:key=value...] (backend options).
+Per mesh, first a gradient probe: `lbfgs` stopped after `probe_evals`
+evaluations, whose wall time per evaluation is the time of one energy +
+gradient evaluation in this run (t_g).  Then every run to `gtol`; from its
+history CSV the wall time and the evaluations at which its relative energy
+error |E - E_ref| / |E_ref| first fell below 1e-3, 1e-6 and 1e-9, where E_ref is
+the lowest final energy of the mesh's runs that converged.  "Gradient
+equivalents" = time to 1e-6 / t_g: the machine-independent cost (issue 21's
+target: <= 80 at 400x160).  "CPU gradient equivalents": the whole run's CPU
+time (os.clock: all threads of the process) / the probe's CPU time per
+evaluation, which other processes on a loaded machine inflate far less than
+wall times (they take turns on the cores, not CPU time).  The solve's time includes every set-up (the
+factorisation, the multigrid hierarchy); it does not include building the
+scene.  Peak memory: the process's VmHWM after the mesh's runs (one process
+for all runs given: the largest of them, plus the scene).  The load average
+(/proc/loadavg) before and after each mesh is printed: the machine may be
+shared, and only times measured within minutes of each other compare.
+]]
+
+local lcem = require "lcem"
+local paper = require "lcem.paper"
+
+local A = lcem.parameters {
+  cells = { default = "100x40,200x80", doc = "comma-separated meshes nx x ny" },
+  runs = { default = "plbfgs,plbfgs:precond=mg,newtonkrylov,newton,petsc",
+           doc = "comma-separated backend[:key=value...] runs" },
+  gtol = { default = 1e-9, min = 0, doc = "stopping rule of every run (relative gradient norm)" },
+  max_time = { default = 300.0, min = 0, doc = "wall-time limit per run (s)" },
+  probe_evals = { default = 20, min = 2, max = 1000, doc = "evaluations of the gradient probe" },
+  threads = { default = 0, min = 0, max = 64, doc = "assembly threads (0 = all cores)" },
+  title = { default = "", doc = "heading of the tables ('' = none)" },
+}
+
+local ERRS = { 1e-3, 1e-6, 1e-9 }
+
+local function fail(fmt, ...) error(("multigrid bench: " .. fmt):format(...), 0) end
+
+local function split(s, sep)
+  local out = {}
+  for f in (s .. sep):gmatch("([^" .. sep .. "]*)" .. sep) do
+    if f ~= "" then out[#out + 1] = f end
+  end
+  return out
+end
+
+-- "plbfgs:precond=mg" -> backend, options
+local function parse_run(spec)
+  local parts = split(spec, ":")
+  local opts = {}
+  for k = 2, #parts do
+    local key, val = parts[k]:match("^([%w_]+)=([%w_%.%-]+)$")
+    if not key then fail("run '%s': '%s' is not key=value", spec, parts[k]) end
+    opts[key] = tonumber(val) or val
+  end
+  return parts[1], opts
+end
+
+local function params(cells)
+  return { model = "unconstrained", cells = cells, quadrature = 4, prescribed = "positioned", top_bottom = "free",
+           reference = "nematic", pressure = 0, pressure_mode = "dead", smoothing = 1e-8, ell = paper.ell,
+           threads = A.threads }
+end
+
+local function first_field(path, pattern)
+  local fh = io.open(path, "r")
+  if not fh then return nil end
+  local v
+  for line in fh:lines() do
+    v = v or line:match(pattern)
+  end
+  fh:close()
+  return v
+end
+
+local function loadavg() return first_field("/proc/loadavg", "^(%S+)") or "n/a" end
+local function vmhwm_mb()
+  local kb = first_field("/proc/self/status", "^VmHWM:%s*(%d+)")
+  return kb and tonumber(kb) / 1024 or nil
+end
+
+-- {t = wall_s, n = evaluations, e = energy_J} of every history row
+local function history(path)
+  local fh = io.open(path, "r")
+  if not fh then fail("history '%s' was not written", path) end
+  fh:read("l")
+  local rows = {}
+  for line in fh:lines() do
+    local f = split(line, ",")
+    rows[#rows + 1] = { n = tonumber(f[3]), t = tonumber(f[4]), e = tonumber(f[5]) }
+  end
+  fh:close()
+  return rows
+end
+
+local function solve(cells, backend, opts, hist, extra)
+  local scene = paper.build("down_up", params(cells))
+  local info = scene:info()
+  local c0 = os.clock()
+  local o = { backend = backend, options = opts, gtol = A.gtol, max_time = A.max_time, history = hist,
+              name = "bench", progress = false }
+  for k, v in pairs(extra or {}) do o[k] = v end
+  local r = scene:solve(o)
+  r.cpu = os.clock() - c0
+  scene:close()
+  return r, info
+end
+
+local function out(fmt, ...) print(fmt:format(...)) end
+
+-- the first row whose relative error is <= err: time, evaluations
+local function reach(rows, eref, err)
+  for _, row in ipairs(rows) do
+    if row.e and math.abs(row.e - eref) / math.abs(eref) <= err then return row.t, row.n end
+  end
+end
+
+local base = os.tmpname()
+local summary = {} -- per run label: list of {n, t6, g6}
+
+local function mesh(cells)
+  local la0 = loadavg()
+  local probe = solve(cells, "lbfgs", {}, nil, { gtol = 1e-300, max_evals = A.probe_evals })
+  local tg = probe.wall_time / math.max(probe.evaluations, 1)
+  local cg1 = probe.cpu / math.max(probe.evaluations, 1)
+  local res, free = {}, nil
+  for i, spec in ipairs(split(A.runs, ",")) do
+    local backend, opts = parse_run(spec)
+    local hist = ("%s_%d.csv"):format(base, i)
+    local ok, r, info = pcall(solve, cells, backend, opts, hist)
+    if ok then
+      free = info.free
+      res[#res + 1] = { label = spec, r = r, rows = history(hist) }
+    else
+      res[#res + 1] = { label = spec, failed = tostring(r) }
+    end
+    os.remove(hist)
+  end
+  local eref
+  for _, x in ipairs(res) do
+    if x.r and x.r.status:match("^converged") and (not eref or x.r.energy.total < eref) then eref = x.r.energy.total end
+  end
+  local mem = vmhwm_mb()
+  out("**%s cells**, %s free unknowns; one gradient t_g = %.1f ms (lbfgs probe, %d evaluations); reference "
+      .. "energy E_ref = %s; load average %s before, %s after; process peak memory %s.",
+      cells, tostring(free or "?"), 1e3 * tg, probe.evaluations,
+      eref and ("%.12e J"):format(eref) or "none (no run converged)", la0, loadavg(),
+      mem and ("%.0f MB"):format(mem) or "n/a")
+  out("")
+  out("| run | status | iterations | evaluations | Hessians | CG iterations | final energy (J) | rel. error | "
+      .. "time to 1e-3 (s) | time to 1e-6 (s) | evaluations to 1e-6 | gradient equivalents to 1e-6 | "
+      .. "time to 1e-9 (s) | wall (s) | CPU (s) | CPU gradient equivalents |")
+  out("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+  local best, cbest
+  for _, x in ipairs(res) do
+    if x.failed then
+      out("| `%s` | error: %s | | | | | | | | | | | | | | |", x.label, (x.failed:gsub("|", "/")))
+    else
+      local r, t, n = x.r, {}, {}
+      for k, e in ipairs(ERRS) do
+        if eref then t[k], n[k] = reach(x.rows, eref, e) end
+      end
+      local function ts(k) return t[k] and ("%.2f"):format(t[k]) or "–" end
+      local cg = r.message:match("(%d+) CG iterations") or r.message:match("(%d+) KSP iterations")
+      out("| `%s` | %s | %d | %d | %d | %s | %.9e | %s | %s | %s | %s | %s | %s | %.2f | %.2f | %.0f |", x.label, r.status,
+          r.iterations, r.evaluations, r.hessians, cg or "–", r.energy.total,
+          eref and ("%.1e"):format(math.abs(r.energy.total - eref) / math.abs(eref)) or "–", ts(1), ts(2),
+          n[2] and tostring(n[2]) or "–", t[2] and ("%.0f"):format(t[2] / tg) or "–", ts(3), r.wall_time, r.cpu,
+          r.cpu / cg1)
+      summary[x.label] = summary[x.label] or {}
+      if t[2] then table.insert(summary[x.label], { n = free, t = t[2], g = t[2] / tg }) end
+      if t[2] and (not best or t[2] < best.t) then best = { label = x.label, t = t[2], g = t[2] / tg } end
+      if not cbest or r.cpu / cg1 < cbest.g then cbest = { label = x.label, g = r.cpu / cg1 } end
+    end
+  end
+  out("")
+  if best then
+    out("Fastest to 1e-6 on %s: `%s`, %.2f s wall, %.0f gradient equivalents; fewest CPU gradient equivalents "
+        .. "for the whole run: `%s`, %.0f.", cells, best.label, best.t, best.g, cbest.label, cbest.g)
+    out("")
+  end
+end
+
+if A.title ~= "" then
+  out("### %s", A.title)
+  out("")
+end
+out("Runs to gtol = %g (relative gradient norm) or %g s; threads = %d (0 = all cores).", A.gtol, A.max_time, A.threads)
+out("")
+for _, cells in ipairs(split(A.cells, ",")) do mesh(cells) end
+os.remove(base)
+
+-- growth with the unknowns: least-squares slope of log(time to 1e-6) and of
+-- log(gradient equivalents x unknowns) against log(unknowns)
+local function slope(pts, f)
+  local n, sx, sy, sxx, sxy = #pts, 0, 0, 0, 0
+  for _, p in ipairs(pts) do
+    local x, y = math.log(p.n), math.log(f(p))
+    sx, sy, sxx, sxy = sx + x, sy + y, sxx + x * x, sxy + x * y
+  end
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx)
+end
+local rows = {}
+for _, spec in ipairs(split(A.runs, ",")) do
+  local pts = summary[spec]
+  if pts and #pts >= 2 then
+    rows[#rows + 1] = ("| `%s` | %d | %.2f | %.2f |"):format(spec, #pts, slope(pts, function(p) return p.t end),
+                                                          slope(pts, function(p) return p.g * p.n end))
+  end
+end
+if #rows > 0 then
+  out("Growth of the cost to 1e-6 with the free unknowns N (least-squares exponent over the meshes above that "
+      .. "reached it; two meshes give a slope, not a fit):")
+  out("")
+  out("| run | meshes | exponent of the time | exponent of gradient equivalents x N |")
+  out("|---|---|---|---|")
+  for _, l in ipairs(rows) do out("%s", l) end
+  out("")
+end

@@ -1,0 +1,157 @@
+#!/bin/sh
+# tools/make_docs_multigrid.sh - regenerate docs/multigrid.md (issue 21: the
+# multigrid preconditioner, matrix-free against assembled Hessian products,
+# the backends that use it against those that do not).
+#
+#   bash tools/make_docs_multigrid.sh [BUILD_DIR]
+#
+# One command for the whole page.  It runs, one after the other:
+#   1. BUILD_DIR/tests/bench_mg on MG_CELLS for the hierarchy, the cycle's
+#      convergence factor and its cost (variants MG_VARIANTS);
+#   2. BUILD_DIR/tests/bench_hessfree on MG_CELLS: assembled against
+#      matrix-free Hessian products;
+#   3. BUILD_DIR/core/lcem run scripts/bench/multigrid.lua, once per entry of
+#      MG_STAGES (each in its own process, so that its peak memory is its own):
+#      "cells|runs" pairs separated by spaces; every run is limited to
+#      MG_MAX_TIME s (default 300).
+# The defaults take about 20 minutes on an idle 2-core machine (much longer
+# on a loaded one: the page prints the load average of every part).  Every
+# figure of docs/multigrid.md comes from this run; the prose is in this script
+# and in the benches' headers.
+set -eu
+build=${1:-build}
+cd "$(dirname "$0")/.."
+build=${build#"$PWD"/}
+lcem=$build/core/lcem
+for x in "$lcem" "$build/tests/bench_mg" "$build/tests/bench_hessfree"; do
+  [ -x "$x" ] || { echo "make_docs_multigrid: $x not built (ninja -C $build)" >&2; exit 1; }
+done
+
+cells=${MG_CELLS:-100x40,200x80,400x160}
+variants=${MG_VARIANTS:-flags:scalar;flags:psd;flags:scalar,coarse:redisc;flags:scalar,smoother:sgs,degree:2}
+all=plbfgs,plbfgs:precond=mg,newtonkrylov,newtonkrylov:hessian=psd,newton,petsc
+maxt=${MG_MAX_TIME:-300}
+stages=${MG_STAGES:-"100x40,200x80|$all 400x160|$all 800x320|plbfgs:precond=mg,newtonkrylov"}
+
+# run from a snapshot of the executables and plugins: a rebuild of the tree
+# during the run must not swap a binary under it
+snap=$(mktemp -d "${TMPDIR:-/tmp}/lcem_mgdoc.XXXXXX")
+trap 'rm -rf "$snap"' EXIT
+mkdir -p "$snap/plugins" "$snap/share"
+cp "$lcem" "$snap/lcem"
+cp "$build/tests/bench_mg" "$build/tests/bench_hessfree" "$snap/"
+cp "$build"/plugins/lcem_*.so "$snap/plugins/"
+cp -r share/lcem "$snap/share/"
+export LCEM_PLUGIN_PATH="$snap/plugins"
+export LUA_PATH="$snap/share/?.lua;;"
+
+rev=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+dirty=$(git status --porcelain --untracked-files=no 2>/dev/null | grep -c . || true)
+start=$(date -u '+%Y-%m-%d %H:%M UTC')
+t0=$(date +%s)
+load() { cut -d' ' -f1-3 /proc/loadavg; }
+
+l0=$(load)
+mg=$("$snap/bench_mg" "cells=$cells" "variants=$variants")
+l1=$(load)
+hf=$("$snap/bench_hessfree" "cells=$cells")
+l2=$(load)
+runs=""
+for st in $stages; do
+  c=${st%%|*}
+  r=${st#*|}
+  part=$("$snap/lcem" run scripts/bench/multigrid.lua --quiet --set "cells=$c" --set "runs=$r" --set "max_time=$maxt")
+  runs="$runs
+\`build/core/lcem run scripts/bench/multigrid.lua --quiet --set cells=$c --set runs=$r --set max_time=$maxt\`:
+
+$part
+"
+done
+l3=$(load)
+t1=$(date +%s)
+
+cpu=$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')
+mem=$(awk '/MemTotal/ {printf "%.1f GiB", $2 / 1048576}' /proc/meminfo)
+out=docs/multigrid.md
+tmp=$out.tmp
+{
+printf 'Regenerate with `bash tools/make_docs_multigrid.sh` (it runs `%s/tests/bench_mg cells=%s variants=%s`, `%s/tests/bench_hessfree cells=%s` and `%s run scripts/bench/multigrid.lua` once per stage of `%s`); edit the prose in that script, never this file.\n\n' \
+  "$build" "$cells" "$variants" "$build" "$cells" "$lcem" "$stages"
+cat <<'EOF'
+# Multigrid: the preconditioner, the Hessian it needs, and the backends that use it
+
+The box-spline basis refines exactly by subdivision, so the grid hierarchy (the scene on
+cells / 2, / 4, ...) and the prolongation between consecutive levels are exact and free;
+`core/mg` builds a V-cycle on them (Galerkin or rediscretised coarse operators, Chebyshev
+or block Gauss-Seidel smoothers on nodal and edge-strip blocks, CHOLMOD on the coarsest
+level). `plbfgs` uses one cycle as its initial inverse Hessian (`precond=mg`) instead of
+its fine factorisation; `newtonkrylov` is a trust-region Newton whose Steihaug-Toint CG is
+preconditioned by it. All runs are the paper's unconstrained Down-Up case from its initial
+guess.
+
+EOF
+printf '## Machine and run\n\n'
+printf -- '- CPU: %s, %s logical CPUs, memory %s\n' "$cpu" "$(nproc)" "$mem"
+printf -- '- date: %s; the whole page took %s s; lcem at git %s (%s tracked files modified)\n' "$start" "$((t1 - t0))" "$rev" "$dirty"
+printf -- '- load average (1, 5, 15 min): %s before the multigrid table, %s before the Hessian table, %s before the backends, %s at the end\n\n' "$l0" "$l1" "$l2" "$l3"
+cat <<'EOF'
+**The machine is shared** (2 cores, several other jobs at once): a load average above 2
+means the wall times below are inflated by other processes, by different amounts from
+minute to minute. The figures that do not depend on the load are the counts (cycle
+convergence factors, PCG iterations, evaluations, Hessians, CG iterations) and, nearly, the
+CPU times and the ratios to one gradient measured in the same minute (columns "gradient
+equivalents"); compare those, not absolute seconds, with other reports.
+
+## 1. The cycle
+
+`tests/bench_mg`: per variant and mesh, the levels, the fine coordinates where the
+boundary projection changed a refined coarse correction, the cost of one cycle in products
+with the fine operator, the convergence factor of the stationary iteration x <- x + M (b - A x)
+on the level-0 operator (geometric mean of the A-norm error reduction, iterations 6..20, from
+a random error: mesh independence means this column does not grow with the mesh), the
+preconditioned CG iterations to 1e-8, and the set-up and one cycle in gradients.
+
+EOF
+printf '%s\n\n' "$mg"
+cat <<'EOF'
+## 2. Is assembling the Hessian needed? Matrix-free against assembled products
+
+`tests/bench_hessfree`, at the initial guess: the reduced Hessian models assembled (in
+gradients: each includes its gradient), the scalar reference operator through the 3 x 3
+path (36 x 36 element matrices, the same-coordinate entries kept) and through the nodal
+path (12 x 12 element matrices on the nodal pattern), one product with the assembled exact
+Hessian (the upper CSC on one thread, as `hess_apply` does it, and the symmetric CSR on the
+thread team, as the cycle does), and the matrix-free product by a difference of gradients
+(one gradient forward, two central) with its error against the assembled product. The last
+column is the break-even (t_H - t_g) / (t_fd - t_prod): the number of products one Hessian
+must serve before assembling it is cheaper than computing each product matrix-free.
+
+EOF
+printf '%s\n\n' "$hf"
+cat <<'EOF'
+How to read it against section 3: `newtonkrylov` makes one exact-Hessian set-up per Newton
+iteration and CG iterations / Newton iterations products with it (section 3's columns), and
+builds its multigrid on a second model (PSD); `newtonkrylov:hessian=psd` takes its products
+from the PSD model the cycle is built on, one assembly per iteration instead of two;
+where that quotient is above the break-even the assembled Hessian is the cheaper way to
+its products, and the difference products are also inexact (their error column bounds how
+tightly CG can solve with them). The multigrid itself needs its level-0 operator's entries
+in any case: the smoother's nodal and strip blocks are factored from them and the Galerkin
+coarse operators are P^T A P of them, so a matrix-free cycle would still assemble the
+block diagonal and would have to use rediscretised coarse operators (compare their factor in
+section 1). The nodal path makes the scalar reference operator (the cycle's cheapest model)
+at a fraction of the 3 x 3 path's cost and with a ninth of its entries per coordinate pair.
+
+## 3. Backends: speed against error
+
+`scripts/bench/multigrid.lua`: per mesh, the time of one gradient (an `lbfgs` probe), then
+each backend from the same initial guess to gtol; the error of a run at time t is
+|E(t) - E_ref| / |E_ref| against the lowest converged final energy on the same mesh. Energies
+in J (= N m); times are the solve's own clock, set-ups (factorisations, the hierarchy)
+included; evaluations are energy + gradient evaluations, Hessians are Hessian-model
+assemblies (for `newtonkrylov` both its product model and its preconditioner's).
+EOF
+printf '%s\n' "$runs"
+} > "$tmp"
+mv "$tmp" "$out"
+echo "make_docs_multigrid: wrote $out"
