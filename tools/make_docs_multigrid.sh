@@ -60,13 +60,16 @@ runs=""
 for st in $stages; do
   c=${st%%|*}
   r=${st#*|}
-  part=$("$snap/lcem" run scripts/bench/multigrid.lua --quiet --set "cells=$c" --set "runs=$r" --set "max_time=$maxt")
+  part=$("$snap/lcem" run scripts/bench/multigrid.lua --quiet --set "cells=$c" --set "runs=$r" --set "max_time=$maxt" \
+    --set "points=$snap/points.txt")
   runs="$runs
 \`build/core/lcem run scripts/bench/multigrid.lua --quiet --set cells=$c --set runs=$r --set max_time=$maxt\`:
 
 $part
 "
 done
+fit=$("$snap/lcem" run scripts/bench/multigrid.lua --quiet --set fit_only=true --set "points=$snap/points.txt")
+[ -n "$fit" ] || fit="No run reached 1e-6 on two meshes."
 l3=$(load)
 t1=$(date +%s)
 
@@ -150,8 +153,16 @@ each backend from the same initial guess to gtol; the error of a run at time t i
 in J (= N m); times are the solve's own clock, set-ups (factorisations, the hierarchy)
 included; evaluations are energy + gradient evaluations, Hessians are Hessian-model
 assemblies (for `newtonkrylov` both its product model and its preconditioner's).
+
+Issue 21's targets, to hold against the line "Fastest to 1e-6" under each table and the
+growth table at the end: 400 x 160 to 1e-6 in <= 5 s wall, set-up included, and <= 80
+gradient equivalents; 800 x 320 in <= 30 s; 1600 x 640 (3.1 M unknowns) in <= 120 s and
+<= 8 GB; the time growing no faster than N^1.1. A mesh or backend missing below was not run
+(the stages of this run are named at the top of the page; every stage is kept under about
+10 minutes on the shared machine).
 EOF
 printf '%s\n' "$runs"
+printf '### Growth over all stages\n\n%s\n' "$fit"
 } > "$tmp"
 mv "$tmp" "$out"
 echo "make_docs_multigrid: wrote $out"

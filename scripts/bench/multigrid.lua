@@ -41,6 +41,10 @@ local A = lcem.parameters {
   probe_evals = { default = 20, min = 2, max = 1000, doc = "evaluations of the gradient probe" },
   threads = { default = 0, min = 0, max = 64, doc = "assembly threads (0 = all cores)" },
   title = { default = "", doc = "heading of the tables ('' = none)" },
+  points = { default = "", doc = "file that collects (run, unknowns, time and gradient equivalents to 1e-6) "
+                                 .. "across invocations: appended to, and the growth table is fitted over all "
+                                 .. "its points ('' = this invocation's only)" },
+  fit_only = { default = false, doc = "only print the growth table of `points` (no runs)" },
 }
 
 local ERRS = { 1e-3, 1e-6, 1e-9 }
@@ -192,14 +196,47 @@ local function mesh(cells)
   end
 end
 
-if A.title ~= "" then
-  out("### %s", A.title)
+local order = {} -- run labels in order of first appearance
+for _, spec in ipairs(split(A.runs, ",")) do order[#order + 1] = spec end
+if not A.fit_only then
+  if A.title ~= "" then
+    out("### %s", A.title)
+    out("")
+  end
+  out("Runs to gtol = %g (relative gradient norm) or %g s; threads = %d (0 = all cores).", A.gtol, A.max_time,
+      A.threads)
   out("")
+  for _, cells in ipairs(split(A.cells, ",")) do mesh(cells) end
 end
-out("Runs to gtol = %g (relative gradient norm) or %g s; threads = %d (0 = all cores).", A.gtol, A.max_time, A.threads)
-out("")
-for _, cells in ipairs(split(A.cells, ",")) do mesh(cells) end
 os.remove(base)
+
+-- the points of earlier invocations, then this one's
+if A.points ~= "" then
+  local fh = io.open(A.points, "r")
+  local old = {}
+  if fh then
+    for line in fh:lines() do
+      local label, n, t, g = line:match("^(%S+) (%S+) (%S+) (%S+)$")
+      if not label then fail("points file '%s': bad line '%s'", A.points, line) end
+      old[label] = old[label] or {}
+      table.insert(old[label], { n = tonumber(n), t = tonumber(t), g = tonumber(g) })
+    end
+    fh:close()
+  end
+  local wh = io.open(A.points, "a")
+  if not wh then fail("cannot append to points file '%s'", A.points) end
+  for _, spec in ipairs(order) do
+    for _, p in ipairs(summary[spec] or {}) do wh:write(("%s %d %.17g %.17g\n"):format(spec, p.n, p.t, p.g)) end
+  end
+  wh:close()
+  for label, pts in pairs(old) do
+    local seen = false
+    for _, spec in ipairs(order) do seen = seen or spec == label end
+    if not seen then order[#order + 1] = label end
+    summary[label] = summary[label] or {}
+    for _, p in ipairs(pts) do table.insert(summary[label], 1, p) end
+  end
+end
 
 -- growth with the unknowns: least-squares slope of log(time to 1e-6) and of
 -- log(gradient equivalents x unknowns) against log(unknowns)
@@ -212,14 +249,15 @@ local function slope(pts, f)
   return (n * sxy - sx * sy) / (n * sxx - sx * sx)
 end
 local rows = {}
-for _, spec in ipairs(split(A.runs, ",")) do
+table.sort(order, function(a, b) return #(summary[a] or {}) > #(summary[b] or {}) or (#(summary[a] or {}) == #(summary[b] or {}) and a < b) end)
+for _, spec in ipairs(order) do
   local pts = summary[spec]
   if pts and #pts >= 2 then
     rows[#rows + 1] = ("| `%s` | %d | %.2f | %.2f |"):format(spec, #pts, slope(pts, function(p) return p.t end),
                                                           slope(pts, function(p) return p.g * p.n end))
   end
 end
-if #rows > 0 then
+if #rows > 0 and (A.fit_only or A.points == "") then
   out("Growth of the cost to 1e-6 with the free unknowns N (least-squares exponent over the meshes above that "
       .. "reached it; two meshes give a slope, not a fit):")
   out("")
