@@ -29,7 +29,7 @@ done
 
 cells=${MG_CELLS:-100x40,200x80,400x160}
 variants=${MG_VARIANTS:-flags:scalar;flags:psd;flags:scalar,coarse:redisc;flags:scalar,smoother:sgs,degree:2}
-all=plbfgs,plbfgs:precond=mg,newtonkrylov,newtonkrylov:hessian=psd,newton,petsc
+all=plbfgs,plbfgs:precond=mg,newtonkrylov,newtonkrylov:hessian=psd,newtonkrylov:hessian=matfree,newton,petsc
 maxt=${MG_MAX_TIME:-300}
 stages=${MG_STAGES:-"100x40,200x80|$all 400x160|$all 800x320|plbfgs:precond=mg,newtonkrylov"}
 

@@ -96,25 +96,55 @@ static int ranks(lcem_pattern *p, const lcem_mesh *m, int *nlow, int *nall, lcem
     return LCEM_OK;
 }
 
-int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
+/* What both patterns start with: the stencil, the ranks, colptr (n + 1)
+ * allocated, and per node the count of its neighbours before it (Hessian)
+ * or of all of them (nodal) in *count (allocated here). */
+static int begin(lcem_pattern *p, const lcem_mesh *m, int nodal, int **count, lcem_error *err)
 {
     memset(p, 0, sizeof *p);
+    p->nodal = nodal;
+    *count = NULL;
     int rc = stencil(p, err);
     if (rc) return rc;
-    int64_t nn = m->nnodes;
-    int *nlow = malloc(sizeof(int) * (size_t)nn);
-    p->n = (int)(3 * nn);
+    const int64_t nn = m->nnodes;
+    *count = malloc(sizeof(int) * (size_t)(nn > 0 ? nn : 1));
+    p->n = (int)(nodal ? nn : 3 * nn);
     p->colptr = malloc(sizeof(int) * ((size_t)p->n + 1));
-    if (!nlow || !p->colptr) {
-        free(nlow);
+    if (!*count || !p->colptr)
+        rc = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the %s pattern", nodal ? "scalar" : "Hessian");
+    if (!rc) rc = ranks(p, m, nodal ? NULL : *count, nodal ? *count : NULL, err);
+    if (rc) {
+        free(*count);
+        *count = NULL;
         lcem_pattern_free(p);
-        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the Hessian pattern");
     }
-    if ((rc = ranks(p, m, nlow, NULL, err)) != 0) {
-        free(nlow);
+    return rc;
+}
+
+/* nnz entries in all: the last colptr and rowind (allocated here), or the
+ * pattern freed and an error (int indices). */
+static int rows(lcem_pattern *p, int64_t nnz, lcem_error *err)
+{
+    const char *what = p->nodal ? "scalar" : "Hessian";
+    if (nnz > 2147483000LL) {
         lcem_pattern_free(p);
-        return rc;
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s pattern of %lld entries is too large", what, (long long)nnz);
     }
+    p->colptr[p->n] = (int)nnz;
+    p->nnz = (int)nnz;
+    p->rowind = malloc(sizeof(int) * (size_t)(nnz ? nnz : 1));
+    if (!p->rowind) {
+        lcem_pattern_free(p);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the %s pattern", what);
+    }
+    return LCEM_OK;
+}
+
+int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
+{
+    int *nlow, rc = begin(p, m, 0, &nlow, err);
+    if (rc) return rc;
+    const int64_t nn = m->nnodes;
     int self = lcem_pattern_offset(p, 0, 0);
     /* column sizes */
     int64_t nnz = 0;
@@ -124,18 +154,7 @@ int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
             nnz += 3 * nlow[c] + b + 1;
         }
     free(nlow);
-    if (nnz > 2147483000LL) {
-        lcem_pattern_free(p);
-        return lcem_error_set(err, LCEM_ERR_INVALID, "Hessian pattern of %lld entries is too large",
-                              (long long)nnz);
-    }
-    p->colptr[p->n] = (int)nnz;
-    p->nnz = (int)nnz;
-    p->rowind = malloc(sizeof(int) * (size_t)(nnz ? nnz : 1));
-    if (!p->rowind) {
-        lcem_pattern_free(p);
-        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the Hessian pattern");
-    }
+    if ((rc = rows(p, nnz, err)) != 0) return rc;
     for (int64_t c = 0; c < nn; c++) {
         int ci, cj;
         lcem_mesh_node_ij(m, c, &ci, &cj);
@@ -154,37 +173,16 @@ int lcem_pattern_build(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
 
 int lcem_pattern_build_nodal(lcem_pattern *p, const lcem_mesh *m, lcem_error *err)
 {
-    memset(p, 0, sizeof *p);
-    p->nodal = 1;
-    int rc = stencil(p, err);
+    int *nall, rc = begin(p, m, 1, &nall, err);
     if (rc) return rc;
-    int64_t nn = m->nnodes;
-    int *nall = malloc(sizeof(int) * (size_t)nn);
-    p->n = (int)nn;
-    p->colptr = malloc(sizeof(int) * ((size_t)nn + 1));
-    if (!nall || !p->colptr) {
-        free(nall);
-        lcem_pattern_free(p);
-        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the scalar pattern");
-    }
-    if ((rc = ranks(p, m, NULL, nall, err)) != 0) {
-        free(nall);
-        lcem_pattern_free(p);
-        return rc;
-    }
+    const int64_t nn = m->nnodes;
     int64_t nnz = 0;
     for (int64_t c = 0; c < nn; c++) {
         p->colptr[c] = (int)nnz;
         nnz += nall[c];
     }
     free(nall);
-    p->colptr[nn] = (int)nnz;
-    p->nnz = (int)nnz;
-    p->rowind = malloc(sizeof(int) * (size_t)(nnz ? nnz : 1));
-    if (!p->rowind) {
-        lcem_pattern_free(p);
-        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the scalar pattern");
-    }
+    if ((rc = rows(p, nnz, err)) != 0) return rc;
     for (int64_t c = 0; c < nn; c++) {
         int ci, cj;
         lcem_mesh_node_ij(m, c, &ci, &cj);

@@ -55,6 +55,7 @@ typedef struct lcem_run {
     double *hv_z;           /* its point */
     unsigned hv_flags;
     int hv_ok;              /* hv holds the model hv_flags at hv_z */
+    double *mf_g, *mf_z, *mf_gv; /* LCEM_HESS_MATFREE: g(hv_z), z + e v, g(z + e v) */
     lcem_mg *mg;            /* the multigrid preconditioner */
     lcem_mg_opts mg_opts;   /* the settings it was made with */
 } lcem_run;

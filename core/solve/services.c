@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "lcem_csc.h"
+#include "lcem_vec.h"
 
 static void svc_expand(void *ctx, const double *z, double *x) { lcem_prob_expand(((lcem_run *)ctx)->p, z, x); }
 static void svc_restrict(void *ctx, const double *x, double *z) { lcem_prob_restrict(((lcem_run *)ctx)->p, x, z); }
@@ -90,11 +91,66 @@ static int svc_report(void *ctx, const lcem_iterate *it, const double *z)
 
 /* ---- operator services ---------------------------------------------------------- */
 
+/* The reduced gradient at z into g (one evaluation), admissible or an
+ * error. */
+static int mf_grad(lcem_run *r, const double *z, double *g, lcem_error *err)
+{
+    lcem_prob_eval e = {.want = LCEM_WANT_GRAD, .grad = g};
+    r->evals++;
+    int rc = lcem_prob_eval_free(r->p, z, &e, err);
+    if (rc || e.admissible) return rc;
+    return lcem_error_set(err, LCEM_ERR_NUMERIC,
+                          "matrix-free Hessian product at an inadmissible configuration (element %lld inverted)",
+                          (long long)e.bad_element);
+}
+
+/* LCEM_HESS_MATFREE: only the point and its gradient. */
+static int mf_setup(lcem_run *r, const double *z, lcem_error *err)
+{
+    size_t n = (size_t)(r->abi.n > 0 ? r->abi.n : 1);
+    if (!r->hv_z) r->hv_z = malloc(sizeof(double) * n);
+    if (!r->mf_g) r->mf_g = malloc(sizeof(double) * n);
+    if (!r->mf_z) r->mf_z = malloc(sizeof(double) * n);
+    if (!r->mf_gv) r->mf_gv = malloc(sizeof(double) * n);
+    if (!r->hv_z || !r->mf_g || !r->mf_z || !r->mf_gv)
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the matrix-free Hessian products");
+    r->hv_ok = 0;
+    int rc = mf_grad(r, z, r->mf_g, err);
+    if (rc) return rc;
+    memcpy(r->hv_z, z, sizeof(double) * (size_t)r->abi.n);
+    r->hv_flags = LCEM_HESS_MATFREE;
+    r->hv_ok = 1;
+    return LCEM_OK;
+}
+
+/* H v by the forward difference of gradients (lcem/solver.h). */
+static int mf_apply(lcem_run *r, const double *v, double *out, lcem_error *err)
+{
+    const int64_t n = r->abi.n;
+    const double nv = lcem_vec_norm(v, n);
+    if (!(nv > 0)) {
+        lcem_vec_zero(out, n);
+        return LCEM_OK;
+    }
+    const double nz = lcem_vec_norm(r->hv_z, n), e = 1.4901161193847656e-08 * (nz > 0 ? nz : 1.0) / nv;
+    lcem_vec_waxpy(r->mf_z, r->hv_z, e, v, n);
+    int rc = mf_grad(r, r->mf_z, r->mf_gv, err);
+    if (rc) return rc;
+    for (int64_t i = 0; i < n; i++) out[i] = (r->mf_gv[i] - r->mf_g[i]) / e;
+    return LCEM_OK;
+}
+
 /* The reduced Hessian model `flags` at z into r->hv (the reduced pattern
  * is built on first use). */
 static int svc_hess_setup(void *ctx, const double *z, unsigned flags, lcem_error *err)
 {
     lcem_run *r = ctx;
+    if (flags & LCEM_HESS_MATFREE) {
+        if (flags != LCEM_HESS_MATFREE)
+            return lcem_error_set(err, LCEM_ERR_INVALID, "hess_setup: LCEM_HESS_MATFREE combined with flags 0x%x",
+                                  flags & ~(unsigned)LCEM_HESS_MATFREE);
+        return mf_setup(r, z, err);
+    }
     int rc = lcem_prob_hessian_pattern(r->p, 1, &r->hr, err);
     if (rc) return rc;
     size_t n = (size_t)(r->abi.n > 0 ? r->abi.n : 1);
@@ -114,6 +170,7 @@ static int svc_hess_apply(void *ctx, const double *v, double *out, lcem_error *e
 {
     lcem_run *r = ctx;
     if (!r->hv_ok) return lcem_error_set(err, LCEM_ERR_INVALID, "hess_apply before a successful hess_setup");
+    if (r->hv_flags == LCEM_HESS_MATFREE) return mf_apply(r, v, out, err);
     lcem_csc_symv(&r->hr, r->hv, v, out);
     return LCEM_OK;
 }
@@ -183,7 +240,10 @@ void lcem_run_services_free(lcem_run *r)
     lcem_mg_destroy(&r->mg);
     free(r->hv);
     free(r->hv_z);
-    r->hv = r->hv_z = NULL;
+    free(r->mf_g);
+    free(r->mf_z);
+    free(r->mf_gv);
+    r->hv = r->hv_z = r->mf_g = r->mf_z = r->mf_gv = NULL;
     r->hv_ok = 0;
 }
 

@@ -13,8 +13,10 @@ the value that failed.
 local M = {}
 
 -- A run is a backend name, or "backend:key=value,key=value" with backend
--- options (plbfgs with the host's multigrid instead of its factor).
-M.ALL = { "newton", "plbfgs", "plbfgs:precond=mg", "newtonkrylov", "petsc", "ipopt", "lbfgs", "fire", "dynrelax" }
+-- options (plbfgs with the host's multigrid instead of its factor, newtonkrylov with
+-- matrix-free Hessian products).
+M.ALL = { "newton", "plbfgs", "plbfgs:precond=mg", "newtonkrylov", "newtonkrylov:hessian=matfree", "petsc", "ipopt",
+          "lbfgs", "fire", "dynrelax" }
 
 -- The backend and its options of a run name.
 function M.spec(run)

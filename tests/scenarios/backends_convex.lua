@@ -101,7 +101,7 @@ end
 local worst = bc.check_agree(results, order, A.rtol)
 -- the multigrid-preconditioned backends (issue 21) agree with newton to 1e-10
 local mg_worst = 0
-for _, b in ipairs({ "plbfgs:precond=mg", "newtonkrylov" }) do
+for _, b in ipairs({ "plbfgs:precond=mg", "newtonkrylov", "newtonkrylov:hessian=matfree" }) do
   if results[b] and results.newton then
     local rel = math.abs(results[b].energy.total - results.newton.energy.total) / math.abs(results.newton.energy.total)
     mg_worst = math.max(mg_worst, rel)
@@ -111,7 +111,7 @@ for _, b in ipairs({ "plbfgs:precond=mg", "newtonkrylov" }) do
     end
   end
 end
-print(("backends_convex: plbfgs:precond=mg and newtonkrylov agree with newton to %.1e relative (tolerance %.0e)")
+print(("backends_convex: plbfgs:precond=mg, newtonkrylov and its matrix-free products agree with newton to %.1e relative (tolerance %.0e)")
   :format(mg_worst, A.rtol_mg))
 print(("backends_convex: %d backends (%s) agree to %.1e relative (tolerance %.0e)%s; %.1f s CPU")
   :format(#order, table.concat(order, ", "), worst, A.rtol,

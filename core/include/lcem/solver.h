@@ -79,7 +79,7 @@ enum lcem_hess_flags {
                                 positive semidefinite part before assembly
                                 (a definite Newton model; exact at minima where
                                 the kernels are convex) */
-    LCEM_HESS_SCALAR = 1u << 1 /* an isotropic reference operator instead of
+    LCEM_HESS_SCALAR = 1u << 1, /* an isotropic reference operator instead of
                                   the Hessian: at every point, the second
                                   derivative with respect to the primal blocks
                                   (x, dx/dX1, dx/dX2, lap x) is replaced by its
@@ -92,6 +92,14 @@ enum lcem_hess_flags {
                                   Cholesky factor splits into three scalar
                                   factors -- the preconditioner of plbfgs.
                                   Implies LCEM_HESS_PSD's definiteness. */
+    LCEM_HESS_MATFREE = 1u << 2 /* hess_setup only, alone: nothing is
+                                   assembled; hess_apply returns the exact
+                                   Hessian's product by a difference of
+                                   gradients, H v ~ (g(z + e v) - g(z)) / e,
+                                   e = sqrt(DBL_EPSILON) |z| / |v| (one
+                                   gradient evaluation per product and one per
+                                   set-up; relative error about 1e-8 on the
+                                   paper's sheet: docs/multigrid.md) */
 };
 
 struct lcem_precond_opts; /* below */
@@ -175,7 +183,8 @@ typedef struct lcem_problem {
 
     /* Products with a reduced Hessian model: hess_setup fixes the point z
      * (n free variables) and the model (flags as for hessian(): 0 exact,
-     * LCEM_HESS_PSD, LCEM_HESS_SCALAR), hess_apply returns out = H v (n
+     * LCEM_HESS_PSD, LCEM_HESS_SCALAR; or LCEM_HESS_MATFREE: the exact
+     * model without assembly), hess_apply returns out = H v (n
      * each, out not aliasing v) for that setting as often as needed.  The
      * host chooses how (assembled once per set-up, or matrix-free); one
      * set-up costs about one Hessian evaluation (counted as one), one

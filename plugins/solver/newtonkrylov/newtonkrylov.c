@@ -4,7 +4,8 @@
  * multigrid: no factorisation anywhere but on the coarsest mesh.
  *
  * Each iteration fixes the Hessian model for the products (hess_setup:
- * exact by default, or the PSD-projected one) and, every precond_every
+ * exact by default, or the PSD-projected one, or the exact one without
+ * assembly: products by differences of gradients, LCEM_HESS_MATFREE) and, every precond_every
  * iterations, the preconditioner M (precond_setup: a multigrid cycle on the
  * PSD-projected Hessian by default, or on the scalar reference operator),
  * then minimises the quadratic model m(p) = g.p + p.H p / 2 over the trust
@@ -58,10 +59,13 @@ enum {
 };
 
 static const lcem_param_spec nk_params[P_COUNT] = {
-    [P_HESSIAN] = {.key = "hessian", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 0, .choices = "exact|psd",
+    [P_HESSIAN] = {.key = "hessian", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 0,
+                   .choices = "exact|psd|matfree",
                    .doc = "Hessian model of the CG products: exact (indefinite away from a minimiser: negative "
-                          "curvature ends CG on the trust-region boundary) or psd (each point kernel projected "
-                          "onto its positive semidefinite part, LCEM_HESS_PSD)"},
+                          "curvature ends CG on the trust-region boundary), psd (each point kernel projected "
+                          "onto its positive semidefinite part, LCEM_HESS_PSD), or matfree (the exact model "
+                          "never assembled: each product one gradient difference, LCEM_HESS_MATFREE; cheaper "
+                          "while CG needs fewer products per iteration than an assembly costs gradients)"},
     [P_PRECOND] = {.key = "precond", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 0, .choices = "auto|mg|jacobi",
                    .doc = "CG preconditioner: mg (the host's multigrid cycle), jacobi (|diagonal| of the assembled "
                           "Hessian model), or auto (mg where the host offers it, else jacobi)"},
@@ -91,7 +95,7 @@ static const lcem_param_spec nk_params[P_COUNT] = {
 enum { PC_AUTO = 0, PC_MG = 1, PC_JACOBI = 2 };
 
 typedef struct nk_opts {
-    int exact, precond, scalar_pc, precond_every, cg_max, stall;
+    int exact, matfree, precond, scalar_pc, precond_every, cg_max, stall;
     double forcing, radius;
     lcem_precond_opts mg;
 } nk_opts;
@@ -100,7 +104,8 @@ static int nk_create(void **state, const lcem_param_value *v, lcem_error *err)
 {
     nk_opts *o = calloc(1, sizeof *o);
     if (!o) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for newtonkrylov options");
-    o->exact = v[P_HESSIAN].i == 0;
+    o->exact = v[P_HESSIAN].i != 1;
+    o->matfree = v[P_HESSIAN].i == 2;
     o->precond = (int)v[P_PRECOND].i;
     o->scalar_pc = v[P_PRECOND_MODEL].i == 1;
     o->precond_every = (int)v[P_PRECOND_EVERY].i;
@@ -130,7 +135,7 @@ typedef struct nk_run {
     bk_progress prog;
 } nk_run;
 
-static unsigned h_flags(const nk_opts *o) { return o->exact ? 0u : LCEM_HESS_PSD; }
+static unsigned h_flags(const nk_opts *o) { return o->matfree ? LCEM_HESS_MATFREE : o->exact ? 0u : LCEM_HESS_PSD; }
 
 /* ---- the operator and the preconditioner ------------------------------------ */
 
@@ -138,7 +143,7 @@ static unsigned h_flags(const nk_opts *o) { return o->exact ? 0u : LCEM_HESS_PSD
 static int nk_hess_setup(nk_run *r, lcem_error *err)
 {
     const lcem_problem *p = r->p;
-    r->nh++;
+    r->nh += !r->o->matfree; /* matrix-free: nothing assembled (a product costs a gradient: see ncg) */
     int rc = r->host_h ? p->hess_setup(p->ctx, r->w[W_X], h_flags(r->o), err)
                        : p->hessian(p->ctx, r->w[W_X], r->hval, h_flags(r->o), err);
     if (rc < 0) return rc;
@@ -268,6 +273,10 @@ static int nk_setup(nk_run *r, const double *z, lcem_error *err)
         return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
                               "the 'newtonkrylov' backend needs Hessians; some energy term of this scene provides none");
     if (!r->host_pc) r->host_h = 0; /* Jacobi needs the assembled diagonal: products from the same values */
+    if (o->matfree && !r->host_h)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                              "hessian = 'matfree' needs the host's Hessian products (lcem_problem.hess_setup) and "
+                              "its multigrid preconditioner; this host or precond = 'jacobi' offers neither");
     if (bk_alloc_all(r->w, W_COUNT, n) ||
         (!r->host_h && (!(r->hval = bk_alloc(p->hess_pattern->colptr[n])) || !(r->dinv = bk_alloc(n)))))
         return lcem_error_set(err, LCEM_ERR_NOMEM, "newtonkrylov: out of memory (n = %lld)", (long long)n);
@@ -280,7 +289,7 @@ static int nk_setup(nk_run *r, const double *z, lcem_error *err)
     bk_progress_init(&r->prog, bk_gnorm(p, g), r->f);
     char msg[200];
     snprintf(msg, sizeof msg, "newtonkrylov: %s Hessian products (%s), %s preconditioner%s",
-             o->exact ? "exact" : "PSD", r->host_h ? "host" : "assembled here",
+             o->matfree ? "matrix-free exact" : o->exact ? "exact" : "PSD", r->host_h ? "host" : "assembled here",
              r->host_pc ? "multigrid" : "Jacobi", r->host_pc ? (o->scalar_pc ? " on the scalar reference operator"
                                                                                : " on the PSD Hessian") : "");
     bk_log(p, 0, msg);
