@@ -1,7 +1,7 @@
 --[[
 scripts/hard/compression.lua - strong in-plane compression that violates
 (24), lam1 >= lam2 >= 1/(lam1 lam2): the wrinkling regime, where the 2-D
-membrane reduction is outside its validity (MODEL.md).
+membrane reduction is outside its validity (docs/model.md).
 
 A flat 10 mm x 4 mm sheet, left edge held, right edge pushed in along X1 by
 `squeeze` (default 30 %), top/bottom free, frozen director (26) with n0 along

@@ -1,5 +1,5 @@
 --[[
-scripts/hard/downup_ell.lua - hard spots 2 and 4 (MODEL.md): the Down-Up
+scripts/hard/downup_ell.lua - hard spots 2 and 4 (docs/model.md, "Where naive code breaks"): the Down-Up
 director rotation front with the unconstrained model (25) and a small
 penetration depth, ell = 2h and ell = h (h = l1/nx the mesh spacing).  The
 Laplacian term is the only regulariser of the non-convex membrane energy:

@@ -1,5 +1,5 @@
 --[[
-scripts/hard/flat_start.lua - hard spot 1 (MODEL.md): the unconstrained model
+scripts/hard/flat_start.lua - hard spot 1 (docs/model.md, "Where naive code breaks"): the unconstrained model
 (25) started exactly at C = I, where lambda_max(C) has no derivative (its
 gradient E1 x E1 is undefined, its Hessian carries 1/(lam1^2 - lam2^2)).
 

@@ -1,5 +1,5 @@
 --[[
-scripts/hard/inversion.lua - hard spot 3 (MODEL.md): inversion.  The
+scripts/hard/inversion.lua - hard spot 3 (docs/model.md, "Where naive code breaks"): inversion.  The
 membrane terms are +inf where det C <= 0, and a line search or step control
 must back off from +inf.  But C = F^T F has det C = |a1 x a2|^2 >= 0: a
 discrete trial step does not land on det C <= 0, it jumps *over* it into a

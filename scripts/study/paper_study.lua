@@ -1,5 +1,5 @@
 -- scripts/study/paper_study.lua - the interpretation study of the paper's
--- section 4 (issue 7): every reading of the open choices of MODEL.md, both
+-- section 4 (issue 7): every reading of the open choices of docs/model.md, both
 -- director models, Up-Up and Down-Up, at several resolutions, beside the
 -- paper's six numbers; the stability of every final state; the paper's
 -- qualitative claims checked on our results; the figures; Down-Up with the

@@ -1,6 +1,6 @@
 --[[
 share/lcem/paper.lua - the paper's two scenarios (section 4), Up-Up and
-Down-Up, with every open choice of MODEL.md as a documented parameter.
+Down-Up, with every open choice of docs/model.md as a documented parameter.
 
     local paper = require "lcem.paper"
     paper.run("down_up")      -- from scripts/down_up.lua
@@ -49,7 +49,7 @@ function M.declare(case)
     top_bottom = { default = "free", choices = { "free", "straight" },
                    doc = "top/bottom edges: free, or held straight between the arcs' end points" },
     reference = { default = "nematic", choices = { "isotropic", "nematic" },
-                  doc = "reference state of W2D (MODEL.md): nematic (flat sheet stress-free up to beta; the default: "
+                  doc = "reference state of W2D (docs/model.md): nematic (flat sheet stress-free up to beta; the default: "
                         .. "the isotropic reading, as written in 2.2.1, prestresses the flat sheet and reports "
                         .. "energies two orders above the paper's; docs/paper.md compares both), or isotropic" },
     pressure = { default = 0.0, doc = "imperfection pressure (Pa) of stage 1; 0 = no imperfection stage" },

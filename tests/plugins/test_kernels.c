@@ -1463,7 +1463,7 @@ static void print_table(const lcem_energy_ops **ops, int nops)
     for (int i = 0; i < nt; i++) term_destroy(&terms[i]);
 }
 
-/* The Laplacian energy of the exact Up-Up cylinder (MODEL.md): radius
+/* The Laplacian energy of the exact Up-Up cylinder (docs/model.md): radius
  * R = l2 / (80 deg), |Delta x| = 1/R, over l1 l2 = 10 mm x 4 mm. */
 static void print_cylinder(const lcem_energy_ops *ops)
 {

@@ -21,7 +21,7 @@ The check's steps run from 1e-2 down to 3e-7 and it reports the
 asymptotic slope (the smallest steps whose remainders stand clear of
 round-off; core/solve/check.h).  That matters for the unconstrained term in the
 isotropic reference: its lambda_max has a conical kink at isotropic Cbar
-(MODEL.md, hard spot 1), smoothed at the scale `smoothing` = 1e-8, and the
+(docs/model.md, hard spot 1), smoothed at the scale `smoothing` = 1e-8, and the
 random perturbation puts some quadrature point within |dev Cbar| ~ 1e-3 of
 it, so only steps below ~1e-4 are in the Taylor regime; the default
 smoothing is checked as it is used.

@@ -26,7 +26,7 @@ local R = l2 / math.rad(80)
 local cbar_t = mu_t * ell ^ 2
 local exact = cbar_t * l1 * l2 / R ^ 2
 
--- MODEL.md and docs/energies.md quote 3.046e-6 / 3.0458e-6 N m for this number
+-- docs/model.md and docs/energies.md quote 3.046e-6 / 3.0458e-6 N m for this number
 assert(math.abs(exact - 3.0458e-6) < 5e-11, ("exact cylinder energy %.6e N m, expected 3.0458e-6"):format(exact))
 
 local function cylinder(X1, X2)
