@@ -14,8 +14,10 @@
 #      MG_STAGES (each in its own process, so that its peak memory is its own):
 #      "cells|runs" pairs separated by spaces; every run is limited to
 #      MG_MAX_TIME s (default 300).
-# The defaults take about 20 minutes on an idle 2-core machine (much longer
-# on a loaded one: the page prints the load average of every part).  Every
+# The defaults run every backend up to 400x160 and the multigrid ones at
+# 800x320: tens of minutes on an idle 2-core machine, much longer on a loaded
+# one (the page prints the load average of every part; MG_CELLS, MG_VARIANTS,
+# MG_STAGES and MG_MAX_TIME choose less, and the page names what ran).  Every
 # figure of docs/multigrid.md comes from this run; the prose is in this script
 # and in the benches' headers.
 set -eu
@@ -63,7 +65,7 @@ for st in $stages; do
   part=$("$snap/lcem" run scripts/bench/multigrid.lua --quiet --set "cells=$c" --set "runs=$r" --set "max_time=$maxt" \
     --set "points=$snap/points.txt")
   runs="$runs
-\`build/core/lcem run scripts/bench/multigrid.lua --quiet --set cells=$c --set runs=$r --set max_time=$maxt\`:
+\`$lcem run scripts/bench/multigrid.lua --quiet --set cells=$c --set runs=$r --set max_time=$maxt\`:
 
 $part
 "
