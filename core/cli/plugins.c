@@ -74,7 +74,8 @@ static void print_inputs(unsigned in)
 {
     static const struct { unsigned bit; const char *name; } names[] = {
         {LCEM_IN_POS, "position"}, {LCEM_IN_GRAD, "deformation gradient"}, {LCEM_IN_CBAR, "Cbar"},
-        {LCEM_IN_LAPX, "Laplacian of x"}, {LCEM_IN_EIG, "eigen-data of Cbar"}};
+        {LCEM_IN_LAPX, "Laplacian of x"}, {LCEM_IN_D2X, "second derivatives of x"},
+        {LCEM_IN_EIG, "eigen-data of Cbar"}};
     int first = 1;
     for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
         if (in & names[k].bit) {

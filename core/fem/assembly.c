@@ -14,16 +14,21 @@
 #include "lcem/tensor2.h"
 
 #define MAXQ 64
-#define MAXIN 15
-#define NP 12 /* primal scalars per point: x, f1, f2, lap x */
+#define MAXIN 24 /* every differentiated input at once */
+#define NBLK (LCEM_NBLOCK + LCEM_NBLOCK2)
+#define NP LCEM_NPRIMAL /* primal scalars per point, at most */
 
-enum { B_POS = 0, B_F1 = 1, B_F2 = 2, B_LAP = 3 };
+enum { B_POS = 0, B_F1 = 1, B_F2 = 2, B_LAP = 3, B_X11 = 4, B_X12 = 5, B_X22 = 6 };
+
+/* The primal blocks of x_ab: only evaluated when a term declares D2X. */
+#define D2X_BLOCKS ((1 << B_X11) | (1 << B_X12) | (1 << B_X22))
 
 typedef struct work {
     double xe[36];
     double P[MAXQ][NP];
     double dP[MAXQ][NP];
-    double dPP[MAXQ][NP * NP];
+    double dPP[MAXQ][NP * NP]; /* row stride job.np */
+    double Wc[MAXQ][12 * NBLK]; /* W and W2 side by side, when D2X is active */
     double u[MAXQ * MAXIN], dw[MAXQ * MAXIN], d2w[MAXQ * MAXIN * MAXIN], w[MAXQ];
     double X[MAXQ * 2], eig[MAXQ * 4], F[MAXQ * 6], nrm[MAXQ * 3];
     double G[MAXIN * NP], T[MAXIN * NP];
@@ -42,6 +47,7 @@ typedef struct job {
     atomic_int inadmissible;
     double *strip_energy; /* nstrips x nterms */
     int blocks;           /* bitmask of active primal blocks */
+    int np;               /* primal scalars in use: 12, or 21 with D2X */
     unsigned inputs;
     work *wk;             /* one per thread */
     int rc;
@@ -80,13 +86,17 @@ void lcem_assembly_pack(unsigned in, const double *P, double *u, double *eig)
         if (in & LCEM_IN_EIG) lcem_sym2_eig(u + off, &eig[0], &eig[1], eig + 2);
         off += 3;
     }
-    if (in & LCEM_IN_LAPX) memcpy(u + off, P + 9, 3 * sizeof(double));
+    if (in & LCEM_IN_LAPX) {
+        memcpy(u + off, P + 9, 3 * sizeof(double));
+        off += 3;
+    }
+    if (in & LCEM_IN_D2X) memcpy(u + off, P + 12, 9 * sizeof(double));
 }
 
 /* Chain rule for one term at one point: add s * (G^T dw) to dP and
- * s * (G^T d2w G + sum_c dw_c d2C_c/dP2) to dPP. */
+ * s * (G^T d2w G + sum_c dw_c d2C_c/dP2) to dPP (row stride np). */
 static void chain(work *wk, int q, unsigned inputs, int nin, const double *dw, const double *d2w, double s,
-                  int want_hess)
+                  int want_hess, int np)
 {
     const double *P = wk->P[q];
     double *dP = wk->dP[q];
@@ -112,55 +122,63 @@ static void chain(work *wk, int q, unsigned inputs, int nin, const double *dw, c
         for (int c = 0; c < 3; c++) dP[9 + c] += s * dw[off + c];
         off += 3;
     }
+    if (inputs & LCEM_IN_D2X) { /* x_11, x_12, x_22 are primal blocks 4-6 */
+        for (int c = 0; c < 9; c++) dP[12 + c] += s * dw[off + c];
+        off += 9;
+    }
     if (!want_hess) return;
 
-    /* G = du/dP, nin x NP */
+    /* G = du/dP, nin x np */
     double *G = wk->G;
-    memset(G, 0, sizeof(double) * (size_t)nin * NP);
+    memset(G, 0, sizeof(double) * (size_t)nin * np);
     off = 0;
     if (inputs & LCEM_IN_POS) {
-        for (int c = 0; c < 3; c++) G[(off + c) * NP + c] = 1;
+        for (int c = 0; c < 3; c++) G[(off + c) * np + c] = 1;
         off += 3;
     }
     if (inputs & LCEM_IN_GRAD) {
-        for (int c = 0; c < 6; c++) G[(off + c) * NP + 3 + c] = 1;
+        for (int c = 0; c < 6; c++) G[(off + c) * np + 3 + c] = 1;
         off += 6;
     }
     if (inputs & LCEM_IN_CBAR) {
         for (int c = 0; c < 3; c++) {
-            G[off * NP + 3 + c] = 2 * P[3 + c];       /* C11 = f1.f1 */
-            G[(off + 1) * NP + 6 + c] = 2 * P[6 + c]; /* C22 = f2.f2 */
-            G[(off + 2) * NP + 3 + c] = P[6 + c];     /* C12 = f1.f2 */
-            G[(off + 2) * NP + 6 + c] = P[3 + c];
+            G[off * np + 3 + c] = 2 * P[3 + c];       /* C11 = f1.f1 */
+            G[(off + 1) * np + 6 + c] = 2 * P[6 + c]; /* C22 = f2.f2 */
+            G[(off + 2) * np + 3 + c] = P[6 + c];     /* C12 = f1.f2 */
+            G[(off + 2) * np + 6 + c] = P[3 + c];
         }
         off += 3;
     }
     if (inputs & LCEM_IN_LAPX) {
-        for (int c = 0; c < 3; c++) G[(off + c) * NP + 9 + c] = 1;
+        for (int c = 0; c < 3; c++) G[(off + c) * np + 9 + c] = 1;
         off += 3;
+    }
+    if (inputs & LCEM_IN_D2X) {
+        for (int c = 0; c < 9; c++) G[(off + c) * np + 12 + c] = 1;
+        off += 9;
     }
     /* T = d2w G, then dPP += s G^T T (only the columns G touches) */
     double *T = wk->T;
     for (int i = 0; i < nin; i++)
-        for (int p = 0; p < NP; p++) {
+        for (int p = 0; p < np; p++) {
             double v = 0;
-            for (int k = 0; k < nin; k++) v += d2w[i * nin + k] * G[k * NP + p];
-            T[i * NP + p] = v;
+            for (int k = 0; k < nin; k++) v += d2w[i * nin + k] * G[k * np + p];
+            T[i * np + p] = v;
         }
     double *dPP = wk->dPP[q];
-    for (int p = 0; p < NP; p++)
-        for (int r = 0; r < NP; r++) {
+    for (int p = 0; p < np; p++)
+        for (int r = 0; r < np; r++) {
             double v = 0;
-            for (int i = 0; i < nin; i++) v += G[i * NP + p] * T[i * NP + r];
-            dPP[p * NP + r] += s * v;
+            for (int i = 0; i < nin; i++) v += G[i * np + p] * T[i * np + r];
+            dPP[p * np + r] += s * v;
         }
     if (oc >= 0) { /* second derivatives of Cbar with respect to f1, f2 */
         double w11 = s * dw[oc], w22 = s * dw[oc + 1], w12 = s * dw[oc + 2];
         for (int c = 0; c < 3; c++) {
-            dPP[(3 + c) * NP + 3 + c] += 2 * w11;
-            dPP[(6 + c) * NP + 6 + c] += 2 * w22;
-            dPP[(3 + c) * NP + 6 + c] += w12;
-            dPP[(6 + c) * NP + 3 + c] += w12;
+            dPP[(3 + c) * np + 3 + c] += 2 * w11;
+            dPP[(6 + c) * np + 6 + c] += 2 * w22;
+            dPP[(3 + c) * np + 6 + c] += w12;
+            dPP[(6 + c) * np + 3 + c] += w12;
         }
     }
 }
@@ -171,8 +189,27 @@ typedef struct elem {
     int64_t nodes[12];
     int ci, cj, o;
     const double *W, *dA, *Xr; /* its class's weights, area elements, points */
+    const double *Wb;          /* the block weights read below: W, or wk->Wc with D2X */
+    int ws;                    /* their stride per control point: 4, or 7 with D2X */
     int act[NP], na;           /* the active primal components */
 } elem;
+
+/* With D2X, W (4 blocks) and W2 (3 blocks) of the element's points side by
+ * side, so that every loop below reads block b of control point k as
+ * Wq[ws k + b] whatever the inputs. */
+static void combine_weights(const lcem_tables *tab, int64_t cls, work *wk, elem *el)
+{
+    const int nq = tab->nq;
+    const double *W2 = tab->W2 + (size_t)cls * nq * 12 * LCEM_NBLOCK2;
+    for (int q = 0; q < nq; q++)
+        for (int k = 0; k < 12; k++) {
+            double *d = wk->Wc[q] + NBLK * k;
+            memcpy(d, el->W + ((size_t)q * 12 + k) * LCEM_NBLOCK, LCEM_NBLOCK * sizeof(double));
+            memcpy(d + LCEM_NBLOCK, W2 + ((size_t)q * 12 + k) * LCEM_NBLOCK2, LCEM_NBLOCK2 * sizeof(double));
+        }
+    el->Wb = wk->Wc[0];
+    el->ws = NBLK;
+}
 
 /* Gather the 12 control points and evaluate the active primal blocks, the
  * reference points, F and the normal at every quadrature point. */
@@ -191,15 +228,19 @@ static void gather(const job *jb, work *wk, elem *el)
     el->W = tab->W + (size_t)cls * nq * 12 * LCEM_NBLOCK;
     el->dA = tab->dA + (size_t)cls * nq;
     el->Xr = tab->X + (size_t)cls * nq * 2;
+    el->Wb = el->W;
+    el->ws = LCEM_NBLOCK;
+    if (blocks & D2X_BLOCKS) combine_weights(tab, cls, wk, el);
+    const int ws = el->ws;
     for (int q = 0; q < nq; q++) {
-        const double *Wq = el->W + (size_t)q * 12 * LCEM_NBLOCK;
+        const double *Wq = el->Wb + (size_t)q * 12 * ws;
         double *P = wk->P[q];
         memset(P, 0, sizeof(double) * NP);
-        for (int b = 0; b < LCEM_NBLOCK; b++) {
+        for (int b = 0; b < NBLK; b++) {
             if (!(blocks >> b & 1)) continue;
             double v0 = 0, v1 = 0, v2 = 0;
             for (int k = 0; k < 12; k++) {
-                double wkb = Wq[4 * k + b];
+                double wkb = Wq[ws * k + b];
                 v0 += wkb * wk->xe[3 * k];
                 v1 += wkb * wk->xe[3 * k + 1];
                 v2 += wkb * wk->xe[3 * k + 2];
@@ -221,7 +262,7 @@ static void gather(const job *jb, work *wk, elem *el)
                 for (int c = 0; c < 3; c++) n[c] /= l;
         }
         if (jb->out->grad) memset(wk->dP[q], 0, sizeof(double) * NP);
-        if (jb->out->hval) memset(wk->dPP[q], 0, sizeof(double) * NP * NP);
+        if (jb->out->hval) memset(wk->dPP[q], 0, sizeof(double) * (size_t)(jb->np * jb->np));
     }
 }
 
@@ -271,7 +312,7 @@ static int eval_terms(const job *jb, work *wk, const elem *el, double *eterm)
         if (want_grad)
             for (int q = 0; q < nq; q++)
                 chain(wk, q, in, nin, wk->dw + (size_t)q * nin, wk->d2w + (size_t)q * nin * nin, el->dA[q],
-                      want_hess);
+                      want_hess, jb->np);
     }
     return 0;
 }
@@ -281,16 +322,16 @@ static int eval_terms(const job *jb, work *wk, const elem *el, double *eterm)
  * coordinates. */
 static void scalar_reference(const job *jb, work *wk)
 {
-    const int nq = jb->a->tab->nq;
-    int bl[LCEM_NBLOCK], nb = 0;
-    for (int b = 0; b < LCEM_NBLOCK; b++)
+    const int nq = jb->a->tab->nq, np = jb->np;
+    int bl[NBLK], nb = 0;
+    for (int b = 0; b < NBLK; b++)
         if (jb->blocks >> b & 1) bl[nb++] = b;
     for (int q = 0; q < nq; q++) {
         double *D = wk->dPP[q];
         for (int i = 0; i < nb; i++)
             for (int j = 0; j < nb; j++) {
                 double v = 0;
-                for (int c = 0; c < 3; c++) v += D[(3 * bl[i] + c) * NP + 3 * bl[j] + c];
+                for (int c = 0; c < 3; c++) v += D[(3 * bl[i] + c) * np + 3 * bl[j] + c];
                 wk->sub[i * nb + j] = v / 3.0;
             }
         for (int i = 0; i < nb; i++) /* symmetrise before the projection */
@@ -299,40 +340,40 @@ static void scalar_reference(const job *jb, work *wk)
                 wk->sub[i * nb + j] = wk->sub[j * nb + i] = v;
             }
         lcem_dense_psd_project(nb, wk->sub, wk->psd);
-        memset(D, 0, sizeof(double) * NP * NP);
+        memset(D, 0, sizeof(double) * (size_t)(np * np));
         for (int i = 0; i < nb; i++)
             for (int j = 0; j < nb; j++)
-                for (int c = 0; c < 3; c++) D[(3 * bl[i] + c) * NP + 3 * bl[j] + c] = wk->sub[i * nb + j];
+                for (int c = 0; c < 3; c++) D[(3 * bl[i] + c) * np + 3 * bl[j] + c] = wk->sub[i * nb + j];
     }
 }
 
 /* LCEM_HESS_PSD: each point's kernel Hessian onto its PSD part. */
 static void psd_project(const job *jb, work *wk, const elem *el)
 {
-    const int nq = jb->a->tab->nq, na = el->na;
+    const int nq = jb->a->tab->nq, na = el->na, np = jb->np;
     for (int q = 0; q < nq; q++) {
         double *D = wk->dPP[q];
         for (int i = 0; i < na; i++)
-            for (int j = 0; j < na; j++) wk->sub[i * na + j] = D[el->act[i] * NP + el->act[j]];
+            for (int j = 0; j < na; j++) wk->sub[i * na + j] = D[el->act[i] * np + el->act[j]];
         if (lcem_dense_psd_project(na, wk->sub, wk->psd))
             for (int i = 0; i < na; i++)
-                for (int j = 0; j < na; j++) D[el->act[i] * NP + el->act[j]] = wk->sub[i * na + j];
+                for (int j = 0; j < na; j++) D[el->act[i] * np + el->act[j]] = wk->sub[i * na + j];
     }
 }
 
 /* Element gradient g_k = sum_q sum_b W[q][k][b] dP_b, scattered. */
 static void scatter_gradient(const job *jb, work *wk, const elem *el)
 {
-    const int nq = jb->a->tab->nq;
+    const int nq = jb->a->tab->nq, ws = el->ws;
     double *ge = wk->ge;
     memset(ge, 0, sizeof wk->ge);
     for (int q = 0; q < nq; q++) {
-        const double *Wq = el->W + (size_t)q * 12 * LCEM_NBLOCK;
+        const double *Wq = el->Wb + (size_t)q * 12 * ws;
         const double *dP = wk->dP[q];
         for (int k = 0; k < 12; k++)
-            for (int b = 0; b < LCEM_NBLOCK; b++) {
+            for (int b = 0; b < NBLK; b++) {
                 if (!(jb->blocks >> b & 1)) continue;
-                double wkb = Wq[4 * k + b];
+                double wkb = Wq[ws * k + b];
                 ge[3 * k] += wkb * dP[3 * b];
                 ge[3 * k + 1] += wkb * dP[3 * b + 1];
                 ge[3 * k + 2] += wkb * dP[3 * b + 2];
@@ -347,23 +388,23 @@ static void scatter_gradient(const job *jb, work *wk, const elem *el)
  * the blocks the upper-triangle scatter reads. */
 static void element_hessian(const job *jb, work *wk, const elem *el)
 {
-    const int nq = jb->a->tab->nq, blocks = jb->blocks;
+    const int nq = jb->a->tab->nq, blocks = jb->blocks, np = jb->np, ws = el->ws;
     double *He = wk->He;
     memset(He, 0, sizeof wk->He);
     for (int q = 0; q < nq; q++) {
-        const double *Wq = el->W + (size_t)q * 12 * LCEM_NBLOCK;
+        const double *Wq = el->Wb + (size_t)q * 12 * ws;
         const double *D = wk->dPP[q];
         double Tq[12][NP][3]; /* Tq[l][p][d] = sum_b' D[p][3b'+d] W[l][b'] */
         for (int l = 0; l < 12; l++)
             for (int i = 0; i < el->na; i++) {
                 int p = el->act[i];
                 double t0 = 0, t1 = 0, t2 = 0;
-                for (int b = 0; b < LCEM_NBLOCK; b++) {
+                for (int b = 0; b < NBLK; b++) {
                     if (!(blocks >> b & 1)) continue;
-                    double wlb = Wq[4 * l + b];
-                    t0 += D[p * NP + 3 * b] * wlb;
-                    t1 += D[p * NP + 3 * b + 1] * wlb;
-                    t2 += D[p * NP + 3 * b + 2] * wlb;
+                    double wlb = Wq[ws * l + b];
+                    t0 += D[p * np + 3 * b] * wlb;
+                    t1 += D[p * np + 3 * b + 1] * wlb;
+                    t2 += D[p * np + 3 * b + 2] * wlb;
                 }
                 Tq[l][p][0] = t0;
                 Tq[l][p][1] = t1;
@@ -373,9 +414,9 @@ static void element_hessian(const job *jb, work *wk, const elem *el)
             for (int l = 0; l < 12; l++) {
                 if (l != k && !jb->a->pat->lower[el->o][k][l]) continue;
                 double blk[3][3] = {{0}};
-                for (int b = 0; b < LCEM_NBLOCK; b++) {
+                for (int b = 0; b < NBLK; b++) {
                     if (!(blocks >> b & 1)) continue;
-                    double wkb = Wq[4 * k + b];
+                    double wkb = Wq[ws * k + b];
                     for (int c = 0; c < 3; c++)
                         for (int d = 0; d < 3; d++) blk[c][d] += wkb * Tq[l][3 * b + c][d];
                 }
@@ -414,7 +455,7 @@ static int element(job *jb, work *wk, int64_t e, double *eterm)
     gather(jb, wk, &el);
     int rc = eval_terms(jb, wk, &el, eterm);
     if (rc || !jb->out->grad) return rc;
-    for (int b = 0; b < LCEM_NBLOCK; b++)
+    for (int b = 0; b < NBLK; b++)
         if (jb->blocks >> b & 1)
             for (int c = 0; c < 3; c++) el.act[el.na++] = 3 * b + c;
     const int want_hess = jb->out->hval != NULL;
@@ -513,7 +554,8 @@ int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, l
     unsigned in = jb.inputs;
     jb.blocks = ((in & LCEM_IN_POS) ? 1 << B_POS : 0) |
                 ((in & (LCEM_IN_GRAD | LCEM_IN_CBAR)) ? (1 << B_F1) | (1 << B_F2) : 0) |
-                ((in & LCEM_IN_LAPX) ? 1 << B_LAP : 0);
+                ((in & LCEM_IN_LAPX) ? 1 << B_LAP : 0) | ((in & LCEM_IN_D2X) ? D2X_BLOCKS : 0);
+    jb.np = (in & LCEM_IN_D2X) ? NP : 3 * LCEM_NBLOCK;
     int nth = a->threads < 1 ? 1 : a->threads;
     if (a->pool && nth > lcem_pool_threads(a->pool)) nth = lcem_pool_threads(a->pool);
     if (nth > (jb.nstrips + 1) / 2) nth = (jb.nstrips + 1) / 2;

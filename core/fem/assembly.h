@@ -49,9 +49,13 @@ typedef struct lcem_asm_out {
  * (not accumulated).  Energies are +INFINITY when inadmissible. */
 int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, lcem_error *err);
 
+/* Primal scalars per point: x, f1, f2, lap x, then x_11, x_12, x_22. */
+#define LCEM_NPRIMAL (3 * (LCEM_NBLOCK + LCEM_NBLOCK2))
+
 /* Pack one point's kernel inputs (declared set `in`, canonical order) from
- * the primal blocks P = [x, f1, f2, lap x] (12 numbers); eig (4) receives
- * the spectral data of Cbar when LCEM_IN_EIG is declared. */
+ * the primal blocks P = [x, f1, f2, lap x, x_11, x_12, x_22] (LCEM_NPRIMAL
+ * numbers; the last 9 are read only for LCEM_IN_D2X); eig (4) receives the
+ * spectral data of Cbar when LCEM_IN_EIG is declared. */
 void lcem_assembly_pack(unsigned in, const double *P, double *u, double *eig);
 
 /* The union of the enabled terms' declared inputs. */

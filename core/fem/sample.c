@@ -178,9 +178,9 @@ static const double *nearest_field(const lcem_assembler *a, const lcem_term *tm,
 
 /* Every term's density and fields at sample point pt with primal blocks P. */
 static int sample_terms(const lcem_assembler *a, lcem_sample *p, const layout_ix *ix, int64_t pt, const locus *L,
-                        double P[12], const double X[2], lcem_error *err)
+                        const double P[LCEM_NPRIMAL], const double X[2], lcem_error *err)
 {
-    double u[16], eig[4], w, fvals[64];
+    double u[24], eig[4], w, fvals[64];
     for (int t = 0; t < a->nterms; t++) {
         const lcem_term *tm = a->terms[t];
         const lcem_energy_ops *ops = tm->ops;
@@ -251,15 +251,19 @@ static int sample_point(const lcem_assembler *a, const double *x, lcem_sample *p
                         const locus *L, const double X[2], lcem_error *err)
 {
     const lcem_mesh *m = a->mesh;
-    double W[12 * LCEM_NBLOCK], P[12], nrm[3], J;
+    double W[12 * LCEM_NBLOCK], W2[12 * LCEM_NBLOCK2], P[LCEM_NPRIMAL], nrm[3], J;
     int64_t nodes[12];
     lcem_mesh_patch(m, L->e, nodes);
-    int rc = lcem_tables_weights(m, L->o, L->s, L->t, NULL, W, &J, L->e, err);
+    int rc = lcem_tables_weights(m, L->o, L->s, L->t, NULL, W, W2, &J, L->e, err);
     if (rc) return rc;
     memset(P, 0, sizeof P);
-    for (int k = 0; k < 12; k++)
+    for (int k = 0; k < 12; k++) {
         for (int b = 0; b < LCEM_NBLOCK; b++)
             for (int c = 0; c < 3; c++) P[3 * b + c] += W[4 * k + b] * x[3 * nodes[k] + c];
+        for (int b = 0; b < LCEM_NBLOCK2; b++) /* x_11, x_12, x_22 (LCEM_IN_D2X) */
+            for (int c = 0; c < 3; c++)
+                P[3 * (LCEM_NBLOCK + b) + c] += W2[LCEM_NBLOCK2 * k + b] * x[3 * nodes[k] + c];
+    }
     memcpy(p->X + 2 * pt, X, 2 * sizeof(double));
     memcpy(p->x + 3 * pt, P, 3 * sizeof(double));
     nrm[0] = P[4] * P[8] - P[5] * P[7];

@@ -28,8 +28,28 @@ static void cross3(const double a[3], const double b[3], double c[3])
 
 static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+/* The x_ab weights of one patch function (LCEM_IN_D2X): the covariant
+ * Hessian D_ab = N,ab - Gamma^g_ab N,g in theta (ab = 11, 12, 22), turned
+ * into the orthonormal frame, H = AT^T D AT with AT[alpha][a] = A^alpha . T_a.
+ * Its trace is A^{ab} D_ab, the Laplacian weight: AT AT^T = A^{ab}. */
+static void second_derivatives(const double Ntt[3], const double Nt[2], const double Gam[2][3],
+                               const double AT[2][2], double *w2)
+{
+    double D[3];
+    for (int r = 0; r < 3; r++) D[r] = Ntt[r] - Gam[0][r] * Nt[0] - Gam[1][r] * Nt[1];
+    const double Dm[2][2] = {{D[0], D[1]}, {D[1], D[2]}};
+    static const int ab[3][2] = {{0, 0}, {0, 1}, {1, 1}};
+    for (int r = 0; r < 3; r++) {
+        const int a = ab[r][0], b = ab[r][1];
+        double v = 0;
+        for (int al = 0; al < 2; al++)
+            for (int be = 0; be < 2; be++) v += AT[al][a] * Dm[al][be] * AT[be][b];
+        w2[r] = v;
+    }
+}
+
 int lcem_tables_weights(const lcem_mesh *m, int orient, double s, double t, const double *P, double *Wq,
-                        double *J_out, int64_t e, lcem_error *err)
+                        double *W2q, double *J_out, int64_t e, lcem_error *err)
 {
     double N[12], dN[12][2], d2N[12][3];
     const double h[2] = {m->h1, m->h2};
@@ -90,6 +110,7 @@ int lcem_tables_weights(const lcem_mesh *m, int orient, double s, double t, cons
             for (int r = 0; r < 3; r++)
                 lap += Gup[r] * (Ntt[k][r] - Gam[0][r] * Nt[k][0] - Gam[1][r] * Nt[k][1]);
             w[3] = lap;
+            if (W2q) second_derivatives(Ntt[k], Nt[k], Gam, AT, W2q + LCEM_NBLOCK2 * k);
         }
         *J_out = J;
     }
@@ -99,12 +120,13 @@ int lcem_tables_weights(const lcem_mesh *m, int orient, double s, double t, cons
 /* Tabulate one element: patch control points P (12 x 3) of the reference,
  * or P == NULL for the flat sheet (then A_alpha = e_alpha exactly). */
 static int tabulate(const lcem_mesh *m, int orient, const lcem_quad_rule *rule, const double *P,
-                    double *W, double *dA, double *X, int64_t e, lcem_error *err)
+                    double *W, double *W2, double *dA, double *X, int64_t e, lcem_error *err)
 {
     for (int q = 0; q < rule->n; q++) {
         double s, t, J;
         lcem_tables_point(orient, rule->bary + 3 * q, &s, &t);
-        int rc = lcem_tables_weights(m, orient, s, t, P, W + (size_t)q * 12 * LCEM_NBLOCK, &J, e, err);
+        int rc = lcem_tables_weights(m, orient, s, t, P, W + (size_t)q * 12 * LCEM_NBLOCK,
+                                     W2 + (size_t)q * 12 * LCEM_NBLOCK2, &J, e, err);
         if (rc) return rc;
         dA[q] = rule->w[q] * 0.5 * m->h1 * m->h2 * J;
         /* the parameter point, relative to the square's corner: director
@@ -124,9 +146,10 @@ int lcem_tables_build(lcem_tables *t, const lcem_mesh *m, const lcem_quad_rule *
     t->nclass = t->flat ? 2 : m->nelem;
     size_t per = (size_t)t->nq;
     t->W = malloc(sizeof(double) * per * 12 * LCEM_NBLOCK * (size_t)t->nclass);
+    t->W2 = malloc(sizeof(double) * per * 12 * LCEM_NBLOCK2 * (size_t)t->nclass);
     t->dA = malloc(sizeof(double) * per * (size_t)t->nclass);
     t->X = malloc(sizeof(double) * per * 2 * (size_t)t->nclass);
-    if (!t->W || !t->dA || !t->X) {
+    if (!t->W || !t->W2 || !t->dA || !t->X) {
         lcem_tables_free(t);
         return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for basis tables (%lld classes)",
                               (long long)t->nclass);
@@ -141,7 +164,8 @@ int lcem_tables_build(lcem_tables *t, const lcem_mesh *m, const lcem_quad_rule *
                 for (int d = 0; d < 3; d++) P[3 * k + d] = Xref[3 * nodes[k] + d];
         }
         int rc = tabulate(m, orient, rule, t->flat ? NULL : P, t->W + (size_t)c * per * 12 * LCEM_NBLOCK,
-                          t->dA + (size_t)c * per, t->X + (size_t)c * per * 2, c, err);
+                          t->W2 + (size_t)c * per * 12 * LCEM_NBLOCK2, t->dA + (size_t)c * per,
+                          t->X + (size_t)c * per * 2, c, err);
         if (rc) {
             lcem_tables_free(t);
             return rc;
@@ -160,7 +184,8 @@ int lcem_tables_build(lcem_tables *t, const lcem_mesh *m, const lcem_quad_rule *
 void lcem_tables_free(lcem_tables *t)
 {
     free(t->W);
+    free(t->W2);
     free(t->dA);
     free(t->X);
-    t->W = t->dA = t->X = NULL;
+    t->W = t->W2 = t->dA = t->X = NULL;
 }

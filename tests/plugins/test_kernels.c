@@ -17,10 +17,12 @@
  * simple shear, random), Taylor tests of the first and second derivatives,
  * symmetry, batch and NULL-pointer consistency, +inf on inadmissible or
  * non-finite input, output fields, closed-form values of the terms this
- * file knows by name (frozen, unconstrained) at each point's own parameter
- * values, and, with per-point values, the same numbers as a term created
- * with those values as constants (the field path against the constant
- * path).  For a term with a `smoothing`
+ * file knows by name (frozen, unconstrained; secondgrad and bending, with the
+ * invariance under rotations of space of every term that declares the
+ * second derivatives D2X) at each point's own parameter values, and, with
+ * per-point values, the same numbers as a term created with those values as
+ * constants (the field path against the constant path).  For a term with a
+ * `smoothing`
  * parameter (unconstrained) also: behaviour at and near the degenerate
  * point C = I and the convergence of the energy as eps -> 0.
  *
@@ -46,7 +48,7 @@
 #include "lcem_vec.h"
 #include "test_util.h"
 
-#define NIN_MAX 15
+#define NIN_MAX 24 /* every differentiated input */
 #define NPAR_MAX 32
 #define NH 7
 #define PI 3.14159265358979323846
@@ -337,6 +339,8 @@ static void pack_point(const term *t, point *p)
     if ((o = lcem_input_offset(in, LCEM_IN_CBAR)) >= 0) cbar_of(p->F, p->u + o);
     if ((o = lcem_input_offset(in, LCEM_IN_LAPX)) >= 0)
         for (int i = 0; i < 3; i++) p->u[o + i] = 300.0 * srand1();
+    if ((o = lcem_input_offset(in, LCEM_IN_D2X)) >= 0) /* curvatures of a few mm radius */
+        for (int i = 0; i < 9; i++) p->u[o + i] = 300.0 * srand1();
 }
 
 static void make_point(const term *t, int kind, point *p)
@@ -408,9 +412,9 @@ static void make_point(const term *t, int kind, point *p)
 static void make_direction(const term *t, double *d)
 {
     const unsigned in = t->ops->inputs;
-    static const unsigned bits[4] = {LCEM_IN_POS, LCEM_IN_GRAD, LCEM_IN_CBAR, LCEM_IN_LAPX};
-    static const double scale[4] = {1e-3, 1.0, 1.0, 300.0};
-    for (int b = 0; b < 4; b++) {
+    static const unsigned bits[5] = {LCEM_IN_POS, LCEM_IN_GRAD, LCEM_IN_CBAR, LCEM_IN_LAPX, LCEM_IN_D2X};
+    static const double scale[5] = {1e-3, 1.0, 1.0, 300.0, 300.0};
+    for (int b = 0; b < 5; b++) {
         int o = lcem_input_offset(in, bits[b]);
         if (o < 0) continue;
         for (int i = 0; i < lcem_input_size(bits[b]); i++) d[o + i] = scale[b] * srand1();

@@ -18,11 +18,25 @@
  *                    frame; for a flat reference f_b = dx/dX_b)
  *   LCEM_IN_CBAR  3  Cbar = F^T F in the same frame as (C11, C22, C12)
  *   LCEM_IN_LAPX  3  the surface Laplacian of x, (B.1)-(B.2) (1/m)
+ *   LCEM_IN_D2X   9  the second derivatives of x in the same frame, as
+ *                    x_11, x_12, x_22 (each a 3-vector, 1/m): for a flat
+ *                    reference x_ab = d2x/dX_a dX_b; for a curved one the
+ *                    covariant Hessian of x on the reference surface,
+ *                    x_ab = T_a^alpha T_b^beta (x,alpha beta - Gamma^g_alpha beta x,g)
+ *                    with T_a^alpha = A^alpha . T_a, so that x_11 + x_22 is
+ *                    exactly LAPX.  Since the Christoffel term is tangent to
+ *                    the deformed surface, x_ab . n is the deformed surface's
+ *                    second fundamental form in the reference frame, for
+ *                    either reference.  (Appended to ABI version 1: a plugin
+ *                    without it sees the packed layout it always did; an
+ *                    older host refuses the bit as unknown.)
  *
  * Derivatives are with respect to exactly these numbers.  For CBAR, dw[k]
  * is the partial derivative with respect to the k-th listed component with
  * C12 treated as ONE independent variable (so dW/dC12 = 2 dW/dC_{12} in
- * tensor notation).  The Hessian d2w is row-major nin x nin and symmetric.
+ * tensor notation); likewise x_12 in D2X is one variable (|grad grad x|^2
+ * = |x_11|^2 + 2 |x_12|^2 + |x_22|^2 has dW/dx_12 = 4 x_12).  The Hessian
+ * d2w is row-major nin x nin and symmetric.
  *
  * Non-differentiated data: the reference point X, the per-point values of
  * field parameters (FIELD2, FIELD1), the spectral data of Cbar (if
@@ -59,10 +73,11 @@ enum lcem_input_bits {
     LCEM_IN_GRAD = 1u << 1,
     LCEM_IN_CBAR = 1u << 2,
     LCEM_IN_LAPX = 1u << 3,
+    LCEM_IN_D2X = 1u << 4, /* appended: second derivatives of x */
     LCEM_IN_EIG = 1u << 8 /* not differentiated: spectral data of Cbar */
 };
 
-#define LCEM_IN_DIFF_MASK (LCEM_IN_POS | LCEM_IN_GRAD | LCEM_IN_CBAR | LCEM_IN_LAPX)
+#define LCEM_IN_DIFF_MASK (LCEM_IN_POS | LCEM_IN_GRAD | LCEM_IN_CBAR | LCEM_IN_LAPX | LCEM_IN_D2X)
 
 /* Number of scalars of one differentiated input. */
 static inline int lcem_input_size(unsigned bit)
@@ -72,18 +87,20 @@ static inline int lcem_input_size(unsigned bit)
     case LCEM_IN_GRAD: return 6;
     case LCEM_IN_CBAR: return 3;
     case LCEM_IN_LAPX: return 3;
+    case LCEM_IN_D2X: return 9;
     default: return 0;
     }
 }
 
 /* Offset of input `bit` inside the packed per-point vector of a term that
- * declared `inputs`; -1 if not declared. */
+ * declared `inputs`; -1 if not declared.  New inputs come last in the
+ * order, so the offsets of the older ones never move. */
 static inline int lcem_input_offset(unsigned inputs, unsigned bit)
 {
-    static const unsigned order[4] = {LCEM_IN_POS, LCEM_IN_GRAD, LCEM_IN_CBAR, LCEM_IN_LAPX};
+    static const unsigned order[5] = {LCEM_IN_POS, LCEM_IN_GRAD, LCEM_IN_CBAR, LCEM_IN_LAPX, LCEM_IN_D2X};
     int off = 0;
     if (!(inputs & bit)) return -1;
-    for (int k = 0; k < 4; k++) {
+    for (int k = 0; k < 5; k++) {
         if (order[k] == bit) return off;
         if (inputs & order[k]) off += lcem_input_size(order[k]);
     }
@@ -94,7 +111,8 @@ static inline int lcem_input_offset(unsigned inputs, unsigned bit)
 static inline int lcem_input_count(unsigned inputs)
 {
     return lcem_input_size(inputs & LCEM_IN_POS) + lcem_input_size(inputs & LCEM_IN_GRAD) +
-           lcem_input_size(inputs & LCEM_IN_CBAR) + lcem_input_size(inputs & LCEM_IN_LAPX);
+           lcem_input_size(inputs & LCEM_IN_CBAR) + lcem_input_size(inputs & LCEM_IN_LAPX) +
+           lcem_input_size(inputs & LCEM_IN_D2X);
 }
 
 /* What the core hands a kernel for a batch of n points.  All arrays are
