@@ -899,6 +899,131 @@ static void test_closed_forms(const term *t, const point *pts, int npts)
     }
 }
 
+/* ---- terms of the second derivatives (LCEM_IN_D2X) ---------------------- */
+
+/* A FIELD2 parameter's value at p (the point's own with per-point values). */
+static void field2_at(const term *t, const point *p, const char *key, double v[2])
+{
+    const int k = find_param(t->ops, key);
+    v[0] = v[1] = 0.0;
+    if (k < 0) return;
+    if (t->use_field) {
+        const int col = lcem_field_column(t->ops->params, t->ops->n_params, (size_t)k);
+        v[0] = p->field[col], v[1] = p->field[col + 1];
+    } else
+        v[0] = t->vals[k].v[0], v[1] = t->vals[k].v[1];
+}
+
+/* secondgrad and bending from their definitions, in their own terms: the
+ * second fundamental form as the 2x2 matrix n . x_ab and the spontaneous
+ * curvature as Q diag(k1, k2) Q^T with Q the rotation by the axis' angle. */
+static double closed_form_d2(const term *t, const point *p)
+{
+    const unsigned in = t->ops->inputs;
+    const double *D = p->u + lcem_input_offset(in, LCEM_IN_D2X);
+    const double *x[2][2] = {{D, D + 3}, {D + 3, D + 6}};
+    if (!strcmp(t->ops->name, "secondgrad")) {
+        const double cb = param_r(t, "cbar_t", 0.0);
+        const double c = cb > 0.0 ? cb : param_r(t, "mu_t", 0) * pow(param_r(t, "ell", 0), 2);
+        double s = 0.0;
+        for (int a = 0; a < 2; a++)
+            for (int b = 0; b < 2; b++) s += lcem_vec_dot(x[a][b], x[a][b], 3);
+        return c * s;
+    }
+    const double *f = p->u + lcem_input_offset(in, LCEM_IN_GRAD), *f1 = f, *f2 = f + 3;
+    double m[3] = {f1[1] * f2[2] - f1[2] * f2[1], f1[2] * f2[0] - f1[0] * f2[2], f1[0] * f2[1] - f1[1] * f2[0]};
+    const double len = lcem_vec_norm(m, 3), nu = param_r(t, "nu", 0.5);
+    double k[2], d[2];
+    field2_at(t, p, "bbar", k);
+    field2_at(t, p, "bbar_dir", d);
+    const double th = atan2(d[1], d[0]), Q[2][2] = {{cos(th), -sin(th)}, {sin(th), cos(th)}};
+    double kap[2][2], sq = 0.0, tr = 0.0;
+    for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2; b++) {
+            const double bbar = Q[a][0] * k[0] * Q[b][0] + Q[a][1] * k[1] * Q[b][1];
+            kap[a][b] = lcem_vec_dot(x[a][b], m, 3) / len - bbar;
+            sq += kap[a][b] * kap[a][b];
+        }
+    tr = kap[0][0] + kap[1][1];
+    const double mu_t = param_r(t, "mu_t", 0), th_ = param_r(t, "t", 0);
+    /* Koiter (D/2)[(1 - nu) |kappa|^2 + nu tr^2], D = E t^3 / (12 (1 - nu^2)), E = 2 mu (1 + nu) */
+    const double E = 2.0 * (mu_t / th_) * (1.0 + nu), Dstiff = E * pow(th_, 3) / (12.0 * (1.0 - nu * nu));
+    return 0.5 * Dstiff * ((1.0 - nu) * sq + nu * tr * tr);
+}
+
+/* Apply a rotation of space to every 3-vector of the packed inputs. */
+static void rotate_inputs(const term *t, const double Rm[3][3], point *p)
+{
+    const unsigned in = t->ops->inputs;
+    static const unsigned bits[3] = {LCEM_IN_POS, LCEM_IN_GRAD, LCEM_IN_D2X};
+    for (int b = 0; b < 3; b++) {
+        const int o = lcem_input_offset(in, bits[b]);
+        for (int v = 0; o >= 0 && v < lcem_input_size(bits[b]) / 3; v++) {
+            double *y = p->u + o + 3 * v, r[3];
+            for (int i = 0; i < 3; i++) r[i] = Rm[i][0] * y[0] + Rm[i][1] * y[1] + Rm[i][2] * y[2];
+            memcpy(y, r, sizeof r);
+        }
+    }
+    const double F[6] = {p->F[0], p->F[1], p->F[2], p->F[3], p->F[4], p->F[5]};
+    for (int b = 0; b < 2; b++)
+        for (int i = 0; i < 3; i++)
+            p->F[3 * b + i] = Rm[i][0] * F[3 * b] + Rm[i][1] * F[3 * b + 1] + Rm[i][2] * F[3 * b + 2];
+}
+
+/* Every point against the closed form; W unchanged by a rotation of space
+ * (frame indifference: the kernels see vectors of space, never their
+ * components' meaning); bending on the exact cylinder x = (X1, R sin(X2/R),
+ * R cos(X2/R)): b = diag(0, -1/R) for the upward normal, so bbar = {0, -1/R}
+ * along X1 gives W = 0 and bbar = 0 gives (D/2) / R^2 (tr = |kappa| = 1/R). */
+static void test_d2_closed_forms(const term *t, const point *pts, int npts)
+{
+    int nbad = 0;
+    for (int i = 0; i < npts; i++) {
+        const point *p = &pts[i];
+        if (!p->admissible) continue;
+        const double w = eval_w(t, p), expect = closed_form_d2(t, p);
+        int ok = fabs(w - expect) <= 1e-12 * fmax(fabs(expect), 1e-30);
+        double q4[4], l = 0.0;
+        for (int k = 0; k < 4; k++) {
+            q4[k] = srand1();
+            l += q4[k] * q4[k];
+        }
+        for (int k = 0; k < 4; k++) q4[k] /= sqrt(l);
+        const double a = q4[0], x = q4[1], y = q4[2], z = q4[3];
+        const double Rm[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - z * a), 2 * (x * z + y * a)},
+                                 {2 * (x * y + z * a), 1 - 2 * (x * x + z * z), 2 * (y * z - x * a)},
+                                 {2 * (x * z - y * a), 2 * (y * z + x * a), 1 - 2 * (x * x + y * y)}};
+        point r = *p;
+        rotate_inputs(t, Rm, &r);
+        ok &= fabs(eval_w(t, &r) - w) <= 1e-12 * fmax(fabs(w), 1e-30);
+        if (!ok) fprintf(stderr, "  %s at %s: W %.17g, closed form %.17g\n", t->label, p->name, w, expect);
+        nbad += !ok;
+    }
+    CHECK(nbad == 0);
+    printf("  %-48s closed form and rotation invariance at %d points: %s\n", t->label, npts, nbad ? "FAILED" : "ok");
+    if (strcmp(t->ops->name, "bending") || t->use_field || param_r(t, "nu", 0.5) != 0.5) return;
+    /* the cylinder, at a point of its axis-parallel line X2 = R th */
+    const double R = 2.865e-3, th = 0.3, mu_t = param_r(t, "mu_t", 0), tt = param_r(t, "t", 0);
+    const double D = mu_t * tt * tt / 3.0; /* nu = 1/2: D = mu t^3 / (6 (1 - nu)) */
+    point c = pts[K_IDENTITY];
+    const double u[15] = {1, 0, 0, 0, cos(th), -sin(th), 0, 0, 0, 0, 0, 0, 0, -sin(th) / R, -cos(th) / R};
+    memcpy(c.u, u, sizeof u);
+    term m = *t;
+    const int kb = find_param(t->ops, "bbar");
+    m.vals[kb].v[0] = 0.0, m.vals[kb].v[1] = 0.0;
+    CHECK(term_create(&m) == 0);
+    const double w0 = eval_w(&m, &c);
+    term_destroy(&m);
+    m.vals[kb].v[1] = -1.0 / R;
+    CHECK(term_create(&m) == 0);
+    const double w1 = eval_w(&m, &c);
+    term_destroy(&m);
+    CHECK_REL(w0, 0.5 * D / (R * R) * (0.5 + 0.5), 1e-13);
+    CHECK_ABS(w1, 0.0, 1e-12 * w0);
+    printf("  %-48s cylinder R = %g m: W(bbar = 0) = %.6e J/m^2 (D/(2R^2) = %.6e), W(bbar = -1/R) = %.1e\n",
+           t->label, R, w0, 0.5 * D / (R * R), w1);
+}
+
 /* relaxed: the branch from mu1 = lam1^2 against a mu3 = a / det of the
  * effective C (away from the boundaries, where the smoothing and the
  * onset allowance cannot matter), the 3-D director split into its tangential
@@ -1306,6 +1431,7 @@ static void test_term(term *t)
     test_consistency(t, pts, NKINDS);
     test_inadmissible(t, &pts[K_RANDOM1]);
     if (membrane) test_closed_forms(t, pts, NKINDS);
+    if (t->ops->inputs & LCEM_IN_D2X) test_d2_closed_forms(t, pts, NKINDS);
     if (t->ops->n_fields) test_fields(t, pts, NKINDS);
     if (t->use_field) test_field_path(t, pts, NKINDS);
     term_destroy(t);

@@ -1,8 +1,10 @@
 /* tests/unit/test_assembly.c - the discretisation end to end, with energy
  * kernels defined here (no plugins): exact area, polynomial reproduction of
- * the kinematic blocks, exact int |lap x|^2 for quadratic fields, the
- * Laplacian energy of a cylinder under refinement, L2-projection order,
- * Taylor tests of the assembled chain rule, and bit-identical threads. */
+ * the kinematic blocks (the second derivatives x_ab of LCEM_IN_D2X too, and
+ * x_11 + x_22 = lap x on a curved reference), exact int |lap x|^2 for
+ * quadratic fields, the Laplacian energy of a cylinder under refinement,
+ * L2-projection order, Taylor tests of the assembled chain rule (with a
+ * term of f and x_ab), and bit-identical threads. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -59,6 +61,91 @@ static int k_repro(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lce
         }
         out->w[q] = w;
         if (out->dw) memset(out->dw + q * in->nin, 0, sizeof(double) * (size_t)in->nin);
+    }
+    return 0;
+}
+
+/* The cubic's second derivatives x_11, x_12, x_22 (9 numbers). */
+static void cubic_d2(const double X[2], double D[9])
+{
+    double a = X[0], b = X[1];
+    const double v[9] = {0.6 * b, 0.6 * a, 1.4, 0.6 * a, 0.5, -0.8 * b, -1.2 * b, 0.0, -0.8 * a};
+    memcpy(D, v, sizeof v);
+}
+
+/* w = |x - q|^2 + sum_ab |x_ab - q_ab|^2 + |lap x - x_11 - x_22|^2, inputs
+ * POS, LAPX, D2X: zero iff x_ab reproduces the cubic's and its trace is the
+ * Laplacian block. */
+static int k_repro2(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *u = in->u + q * in->nin, *L = u + 3, *D = u + 6;
+        double x[3], d1[3], d2[3], l[3], dd[9], w = 0;
+        cubic(in->X + 2 * q, x, d1, d2, l);
+        cubic_d2(in->X + 2 * q, dd);
+        for (int c = 0; c < 3; c++) w += pow(u[c] - x[c], 2) + pow(L[c] - D[c] - D[6 + c], 2);
+        for (int i = 0; i < 9; i++) w += pow(D[i] - dd[i], 2);
+        out->w[q] = w;
+        if (out->dw) memset(out->dw + q * in->nin, 0, sizeof(double) * (size_t)in->nin);
+    }
+    return 0;
+}
+
+/* w = |lap x - x_11 - x_22|^2 (inputs LAPX, D2X), for the curved reference. */
+static int k_trace(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *u = in->u + q * in->nin, *L = u, *D = u + 3;
+        double w = 0;
+        for (int c = 0; c < 3; c++) w += pow(L[c] - D[c] - D[6 + c], 2);
+        out->w[q] = w;
+        if (out->dw) memset(out->dw + q * in->nin, 0, sizeof(double) * (size_t)in->nin);
+    }
+    return 0;
+}
+
+/* A bending-like kernel of f and x_ab (inputs GRAD, D2X; u = f1, f2, x_11,
+ * x_12, x_22): w = s^2 + |x_11|^2 |f2|^2 + (x_12 . f2) with s = f1 . x_22, so
+ * that every block pair of the core's chain rule for D2X is exercised. */
+static int k_d2(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *u = in->u + q * 15, *f1 = u, *f2 = u + 3, *x11 = u + 6, *x12 = u + 9, *x22 = u + 12;
+        const double s = f1[0] * x22[0] + f1[1] * x22[1] + f1[2] * x22[2];
+        const double a = x11[0] * x11[0] + x11[1] * x11[1] + x11[2] * x11[2];
+        const double b = f2[0] * f2[0] + f2[1] * f2[1] + f2[2] * f2[2];
+        out->w[q] = s * s + a * b + x12[0] * f2[0] + x12[1] * f2[1] + x12[2] * f2[2];
+        if (out->dw) {
+            double *g = out->dw + q * 15;
+            for (int c = 0; c < 3; c++) {
+                g[c] = 2 * s * x22[c];
+                g[3 + c] = 2 * a * f2[c] + x12[c];
+                g[6 + c] = 2 * b * x11[c];
+                g[9 + c] = f2[c];
+                g[12 + c] = 2 * s * f1[c];
+            }
+        }
+        if (out->d2w) {
+            double *H = out->d2w + q * 225;
+            memset(H, 0, 225 * sizeof(double));
+            for (int i = 0; i < 3; i++) {
+                for (int j = 0; j < 3; j++) {
+                    H[i * 15 + j] = 2 * x22[i] * x22[j];                                     /* f1 f1 */
+                    H[i * 15 + 12 + j] = H[(12 + j) * 15 + i] = 2 * x22[i] * f1[j] + (i == j ? 2 * s : 0);
+                    H[(12 + i) * 15 + 12 + j] = 2 * f1[i] * f1[j];                           /* x22 x22 */
+                    H[(6 + i) * 15 + 3 + j] = H[(3 + j) * 15 + 6 + i] = 4 * x11[i] * f2[j]; /* x11 f2 */
+                }
+                H[(3 + i) * 15 + 3 + i] = 2 * a;
+                H[(6 + i) * 15 + 6 + i] = 2 * b;
+                H[(9 + i) * 15 + 3 + i] = H[(3 + i) * 15 + 9 + i] = 1; /* x12 f2 */
+            }
+        }
     }
     return 0;
 }
@@ -181,6 +268,9 @@ static const lcem_energy_ops ops_repro = OPS("repro", LCEM_IN_POS | LCEM_IN_GRAD
 static const lcem_energy_ops ops_lap = OPS("lap", LCEM_IN_LAPX, k_lap);
 static const lcem_energy_ops ops_mem = OPS("mem", LCEM_IN_CBAR, k_mem);
 static const lcem_energy_ops ops_pos = OPS("pos", LCEM_IN_POS | LCEM_IN_GRAD, k_pos);
+static const lcem_energy_ops ops_repro2 = OPS("repro2", LCEM_IN_POS | LCEM_IN_LAPX | LCEM_IN_D2X, k_repro2);
+static const lcem_energy_ops ops_trace = OPS("trace", LCEM_IN_LAPX | LCEM_IN_D2X, k_trace);
+static const lcem_energy_ops ops_d2 = OPS("d2", LCEM_IN_GRAD | LCEM_IN_D2X, k_d2);
 
 static lcem_scene *make(double l1, double l2, int nx, int ny, int deg, int threads)
 {
@@ -235,6 +325,17 @@ static void test_reproduction(void)
     double e = energy_of(s);
     CHECK_ABS(e, 0.0, 1e-24); /* squares of errors: 1e-12 per component */
     lcem_scene_destroy(&s);
+    /* x_ab, alone and next to the first-derivative term */
+    for (int both = 0; both < 2; both++) {
+        s = make(1.0, 0.8, 6, 5, 6, 2);
+        if (both) CHECK(lcem_scene_add_term(s, "repro", &ops_repro, NULL, NULL, NULL, &err) >= 0);
+        CHECK(lcem_scene_add_term(s, "repro2", &ops_repro2, NULL, NULL, NULL, &err) >= 0);
+        CHECK(lcem_scene_set_configuration(s, map_cubic, NULL, &err) == 0);
+        e = energy_of(s);
+        fprintf(stderr, "cubic reproduction of x_ab%s: energy %.3e\n", both ? " (with repro)" : "", e);
+        CHECK_ABS(e, 0.0, 1e-24);
+        lcem_scene_destroy(&s);
+    }
 }
 
 static int map_quad(void *ud, const double X[2], double out[3], lcem_error *err)
@@ -410,13 +511,15 @@ static void test_taylor(void)
     lcem_scene_add_term(s, "mem", &ops_mem, NULL, NULL, NULL, &err);
     lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
     lcem_scene_add_term(s, "pos", &ops_pos, NULL, NULL, NULL, &err);
+    lcem_scene_add_term(s, "d2", &ops_d2, NULL, NULL, NULL, &err);
     lcem_scene_set_configuration(s, map_wavy, NULL, &err);
     lcem_check_result r;
     int rc = lcem_scene_check_ex(s, 7u, 0.05, &r, &err);
     for (int t = 0; t < r.nterms; t++)
         fprintf(stderr, "check %-4s slopes %.3f %.3f%s\n", r.label[t], r.slope1[t], r.slope2[t], r.pass[t] ? "" : " FAILED");
     CHECK(rc == 0);
-    for (int t = 0; t < 3; t++) CHECK(r.pass[t]);
+    CHECK(r.nterms == 4);
+    for (int t = 0; t < 4; t++) CHECK(r.pass[t]);
     lcem_scene_destroy(&s);
 }
 
@@ -429,6 +532,7 @@ static void test_threads_identical(void)
         lcem_error err;
         lcem_scene_add_term(s, "mem", &ops_mem, NULL, NULL, NULL, &err);
         lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
+        lcem_scene_add_term(s, "d2", &ops_d2, NULL, NULL, NULL, &err);
         lcem_scene_set_configuration(s, map_wavy, NULL, &err);
         lcem_prob *pr;
         lcem_scene_problem(s, &pr, &err);
@@ -442,7 +546,7 @@ static void test_threads_identical(void)
         lcem_asm_out out = {.energy = et, .grad = g[k], .hval = h[k], .hflags = 0, .elem_energy = NULL,
                             .admissible = 1, .bad_element = -1};
         CHECK(lcem_assemble(&a, lcem_scene_x(s), &out, &err) == 0);
-        e[k] = et[0] + et[1];
+        e[k] = et[0] + et[1] + et[2];
         if (k == 1) CHECK(memcmp(g[0], g[1], sizeof(double) * nf) == 0);
         lcem_scene_destroy(&s);
     }
@@ -501,6 +605,7 @@ static void test_curved_reference(void)
         CHECK(lcem_scene_set_reference(s, map_cyl, NULL, &err) == 0);
         lcem_scene_add_term(s, "iso", &ops_iso, NULL, NULL, NULL, &err);
         lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err);
+        lcem_scene_add_term(s, "trace", &ops_trace, NULL, NULL, NULL, &err);
         CHECK(lcem_scene_set_configuration(s, map_cyl, NULL, &err) == 0);
         lcem_eval_result r;
         CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
@@ -510,6 +615,9 @@ static void test_curved_reference(void)
         if (k) fprintf(stderr, ", order %.2f", log(prev / er) / log(2.0));
         fprintf(stderr, "\n");
         CHECK(r.term[0] < 1e-12);
+        fprintf(stderr, "curved reference %dx%d: int |lap x - x_11 - x_22|^2 = %.3e (int |lap x|^2 = %.3e)\n",
+                cells[k][0], cells[k][1], r.term[2], r.term[1]);
+        CHECK(r.term[2] <= 1e-24 * r.term[1]);
         if (k) CHECK(log(prev / er) / log(2.0) > 1.8);
         prev = er;
         lcem_scene_destroy(&s);
