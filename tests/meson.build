@@ -149,6 +149,9 @@ test('scenarios/homogeneous', lcem_exe, args: ['run', files('scenarios/homogeneo
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua')],
   depends: all_plugins, suite: 'scenarios')
+# bending and secondgrad on a cylinder and a sphere patch (docs/bending.md)
+test('scenarios/bending', lcem_exe, args: ['run', files('scenarios/bending.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 300)
 # fields back in Lua (scene:sample, reactions) and field-valued parameters
 test('scenarios/sample_fields', lcem_exe, args: ['run', files('scenarios/sample_fields.lua'), '--quiet'],
   depends: all_plugins, suite: 'scenarios')
