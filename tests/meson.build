@@ -172,6 +172,10 @@ test('scenarios/levels', lcem_exe, args: ['run', files('scenarios/levels.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 300)
 test('scenarios/backends_convex', lcem_exe, args: ['run', files('scenarios/backends_convex.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 600)
+# the same problem with the Koiter-type bending term instead of the Laplacian
+test('scenarios/backends_bending', lcem_exe,
+  args: ['run', files('scenarios/backends_convex.lua'), '--set', 'regulariser=bending'],
+  depends: all_plugins, suite: 'scenarios', timeout: 600)
 test('scenarios/relaxed', lcem_exe, args: ['run', files('scenarios/relaxed.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 300)
 

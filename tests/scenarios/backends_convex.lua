@@ -25,6 +25,11 @@ exact, unshifted Hessian.  Every run also gets the checks of
 backends_agree.lua (status, finite energies, history CSV).
 
     build/core/lcem run tests/scenarios/backends_convex.lua [--set cells=40x16]
+
+With `--set regulariser=bending` the Laplacian term is replaced by the
+Koiter-type `bending` term (thickness t, its second derivatives x_ab through
+LCEM_IN_D2X): the same problem with a real bending stiffness, on which every
+backend must agree likewise (`scenarios/backends_bending`).
 ]]
 
 local lcem = require "lcem"
@@ -38,6 +43,9 @@ local A = lcem.parameters {
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of every backend" },
   rtol = { default = 1e-8, min = 0, doc = "required relative agreement of the final energies" },
   rtol_mg = { default = 1e-10, min = 0, doc = "required relative agreement of the multigrid backends with newton" },
+  regulariser = { default = "laplacian", choices = { "laplacian", "bending" },
+                  doc = "the second-derivative term: laplacian (21) or the Koiter-type bending term" },
+  thickness = { default = 0.1e-3, min = 0, doc = "sheet thickness of the bending term (m)" },
   max_time = { default = 600.0, min = 0, doc = "time limit per backend solve (s; a debug sanitizer build is 10-30x slower than the release build)" },
 }
 
@@ -47,7 +55,8 @@ local function build()
     size = { l1, l2 }, cells = A.cells,
     terms = {
       lcem.term("frozen", { mu_t = mu_t, a = 2.0, beta = 0.0, n0 = { 0, 1 }, reference = "nematic" }, "membrane"),
-      lcem.term("laplacian", { mu_t = mu_t, ell = 0.2806e-3 }, "laplacian"),
+      A.regulariser == "bending" and lcem.term("bending", { mu_t = mu_t, t = A.thickness }, "bending")
+        or lcem.term("laplacian", { mu_t = mu_t, ell = 0.2806e-3 }, "laplacian"),
       lcem.term("pressure", { p = A.pressure, mode = "dead" }, "pressure"),
     },
     boundary = {
@@ -58,11 +67,12 @@ local function build()
     },
   }
 end
-local labels = { "membrane", "laplacian", "pressure" }
+local labels = { "membrane", A.regulariser, "pressure" }
 local base = os.tmpname()
 
-print(("backends_convex: flat sheet, %s cells, equibiaxial stretch %g, dead pressure %g Pa")
-  :format(A.cells, A.stretch, A.pressure))
+print(("backends_convex: flat sheet, %s cells, equibiaxial stretch %g, dead pressure %g Pa, %s")
+  :format(A.cells, A.stretch, A.pressure,
+          A.regulariser == "bending" and ("bending, t = %g m"):format(A.thickness) or "laplacian"))
 local results, order, missing = {}, {}, {}
 local t_all = os.clock()
 for _, b in ipairs(bc.ALL) do
@@ -99,6 +109,13 @@ for _, b in ipairs({ "fire", "dynrelax" }) do
   if not results[b] then bc.fail("the '%s' backend has no external dependency and must be built", b) end
 end
 local worst = bc.check_agree(results, order, A.rtol)
+-- the regulariser takes part: its share of the first backend's energy
+do
+  local e = results[order[1]].energy.terms
+  print(("backends_convex: %s's minimum: membrane %.6e J, %s %.6e J, pressure %.6e J")
+    :format(order[1], e.membrane, A.regulariser, e[A.regulariser], e.pressure))
+  if not (e[A.regulariser] > 0) then bc.fail("the %s term is %g J at the minimum: it takes no part", A.regulariser, e[A.regulariser]) end
+end
 -- the multigrid-preconditioned backends (issue 21) agree with newton to 1e-10
 local mg_worst = 0
 for _, b in ipairs({ "plbfgs:precond=mg", "newtonkrylov" }) do
