@@ -28,7 +28,7 @@ local M = {}
 
 -- the paper's data (4.1)
 M.l1, M.l2 = 10e-3, 4e-3
-M.mu_t, M.a, M.beta, M.ell = 7.937, 2.0, 0.05, 0.2806e-3
+M.mu_t, M.a, M.beta, M.ell, M.t = 7.937, 2.0, 0.05, 0.2806e-3, 0.1e-3
 M.angle = math.rad(80)
 -- the paper's reported energies (1e-6 N m), fig. 10 and fig. 13
 M.reported = {
@@ -60,6 +60,12 @@ function M.declare(case)
                              .. "or in every stage (a loaded equilibrium)" },
     smoothing = { default = 1e-8, min = 0, max = 1e-2, doc = "unconstrained, relaxed: smoothing of lambda_max at C = I" },
     ell = { default = M.ell, min = 0, doc = "nematic penetration depth sqrt(c/mu) (m)" },
+    regulariser = { default = "laplacian", choices = { "laplacian", "secondgrad", "bending" },
+                    doc = "the second-derivative term, labelled by its name: laplacian (the paper's (21), "
+                          .. "mu_t ell^2 |Delta x|^2), secondgrad (the full mu_t ell^2 |grad grad x|^2 of (19)) or "
+                          .. "bending (Koiter-type, (mu_t t^2/12)[|b|^2 + (tr b)^2] with t = thickness, nu = 1/2; "
+                          .. "docs/bending.md)" },
+    thickness = { default = M.t, min = 0, doc = "sheet thickness of the bending regulariser (m)" },
     backend = { default = "newton", doc = "minimisation backend (lcem plugins)" },
     gtol = { default = 1e-8, min = 0, doc = "stopping rule: relative gradient norm (docs/backends.md)" },
     max_iter = { default = 0, min = 0, doc = "iteration limit per stage (0 = none)" },
@@ -91,7 +97,10 @@ function M.build(case, P)
     mu_t = M.mu_t, a = M.a, beta = M.beta, n0 = { 0, 1 }, reference = P.reference,
     smoothing = (model == "unconstrained" or model == "relaxed") and P.smoothing or nil,
   }, "membrane")
-  local terms = { membrane, lcem.term("laplacian", { mu_t = M.mu_t, ell = P.ell }, "laplacian") }
+  local reg = P.regulariser or "laplacian"
+  local regulariser = reg == "bending" and lcem.term("bending", { mu_t = M.mu_t, t = P.thickness or M.t, nu = 0.5 }, reg)
+    or lcem.term(reg, { mu_t = M.mu_t, ell = P.ell }, reg)
+  local terms = { membrane, regulariser }
   if P.pressure ~= 0 then
     terms[#terms + 1] = lcem.term("pressure", { p = P.pressure, mode = P.pressure_mode }, "pressure")
   end
@@ -130,12 +139,13 @@ function M.outputs(scene, case, P, tag, stages)
   local csv = tag .. "_points.csv"
   fig.shape { csv = csv, png = tag .. "_shape.png", title = "deformed shape (fig. 8): " .. title }
   fig.isolines { csv = csv, png = tag .. "_isolines.png", title = "out-of-plane displacement (figs. 9, 12): " .. title }
-  fig.history { csv = stages, png = tag .. "_history.png", terms = { "membrane", "laplacian" },
+  local reg = P.regulariser or "laplacian"
+  fig.history { csv = stages, png = tag .. "_history.png", terms = { "membrane", reg },
                 title = "energy history (figs. 10, 13): " .. title }
   fig.density { csv = csv, field = "energy_density.membrane", png = tag .. "_membrane_density.png",
                 title = "membrane energy density (figs. 11, 14): " .. title }
-  fig.density { csv = csv, field = "energy_density.laplacian", png = tag .. "_laplacian_density.png",
-                title = "Laplacian energy density (figs. 11, 14): " .. title }
+  fig.density { csv = csv, field = "energy_density." .. reg, png = tag .. "_" .. reg .. "_density.png",
+                title = reg .. " energy density (figs. 11, 14): " .. title }
   if P.model == "unconstrained" or P.model == "relaxed" then
     fig.director { csv = csv, field = "membrane.director_ref", png = tag .. "_director.png",
                    title = "director (fig. 15): " .. title }
@@ -150,7 +160,7 @@ function M.run(case)
   local P = M.declare(case)
   lcem.mkdir(P.out)
   local scene = M.build(case, P)
-  local tag = ("%s/%s_%s"):format(P.out, case, P.model)
+  local tag = ("%s/%s_%s%s"):format(P.out, case, P.model, P.regulariser == "laplacian" and "" or "_" .. P.regulariser)
   local info = scene:info()
   print(("lcem: %s, %s model, %s reference, %s edges, top/bottom %s; mesh %s cells, %d control points, %d unknowns, %d free")
     :format(case, P.model, P.reference, P.prescribed, P.top_bottom, P.cells, info.control_points, info.dofs, info.free))
@@ -161,9 +171,9 @@ function M.run(case)
       backend = P.backend, gtol = gtol, max_iter = P.max_iter, max_time = P.max_time, levels = P.levels,
       coarse_gtol = P.coarse_gtol > 0 and P.coarse_gtol or nil, history = tag .. "_" .. name .. ".csv", name = name,
     }
-    print(("lcem: stage %-12s %-24s %5d iterations %7.1f s  membrane %.6f  laplacian %.6f  (1e-6 N m)  gnorm %.2e")
-      :format(name, r.status, r.iterations, r.wall_time, e6(r.energy.terms.membrane),
-              e6(r.energy.terms.laplacian), r.gnorm))
+    print(("lcem: stage %-12s %-24s %5d iterations %7.1f s  membrane %.6f  %s %.6f  (1e-6 N m)  gnorm %.2e")
+      :format(name, r.status, r.iterations, r.wall_time, e6(r.energy.terms.membrane), P.regulariser,
+              e6(r.energy.terms[P.regulariser]), r.gnorm))
     return r
   end
   local result
@@ -183,7 +193,7 @@ function M.run(case)
     end
   end
   local ref = M.reported[P.model .. "_" .. case]
-  if ref then
+  if ref and P.regulariser == "laplacian" then
     print(("lcem: paper reports membrane %.2f, laplacian %.2f (1e-6 N m)"):format(ref.membrane, ref.laplacian))
   end
   if P.figures then M.outputs(scene, case, P, tag, stages) end
