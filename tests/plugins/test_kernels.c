@@ -924,7 +924,7 @@ static double closed_form_d2(const term *t, const point *p)
     const double *x[2][2] = {{D, D + 3}, {D + 3, D + 6}};
     if (!strcmp(t->ops->name, "secondgrad")) {
         const double cb = param_r(t, "cbar_t", 0.0);
-        const double c = cb > 0.0 ? cb : param_r(t, "mu_t", 0) * pow(param_r(t, "ell", 0), 2);
+        const double c = cb > 0.0 ? cb : param_at(t, p, "mu_t", 0) * pow(param_at(t, p, "ell", 0), 2);
         double s = 0.0;
         for (int a = 0; a < 2; a++)
             for (int b = 0; b < 2; b++) s += lcem_vec_dot(x[a][b], x[a][b], 3);
