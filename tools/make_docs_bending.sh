@@ -124,6 +124,29 @@ three finest meshes, or says that the energies do not converge there.
 
 EOF
 "$lcem" run scripts/study/bending_study.lua --set cells="$cells"
+cat <<'EOF'
+
+### Reading the tables (issue 20, points 3 and 4)
+
+- **The shape.** With `laplacian` the Gaussian curvature on the centre line is nowhere
+  positive: the Up-Up minimum is a shallow saddle, which |Δx|² does not penalise (a
+  harmonic map costs nothing). `secondgrad` and `bending` both penalise it; their minima
+  differ from it in the curvature on the centre line and in the height of the centre.
+- **The free edges with `laplacian`.** Its density at the middle of a free edge, relative
+  to the centre's, falls by a large factor at every halving of h, and the energy's observed
+  order stays near 1: the minimiser makes x ever more nearly harmonic in a band at the
+  free edge whose width follows the mesh. That is the continuum problem having no smooth
+  minimiser there (|Δx|² does not control the second derivatives up to a free edge), not a
+  discretisation error that refinement removes; its energies are not a converged result.
+- **With `bending` in its place.** The density at the free edge stays a fixed fraction of
+  the centre's and the share of the energy in the free-edge strips changes by little as h
+  halves: no layer that follows the mesh. The orders and Richardson values above say how
+  far each energy has converged on these meshes.
+- **`secondgrad`** controls every second derivative (it is coercive in H² up to free
+  edges), so it removes the degeneracy as well, at the price of a much larger energy: it
+  also penalises the in-plane second derivatives of the map, which `bending` (normal
+  curvature only) does not see.
+EOF
 echo
 echo "(docs/bending.md regenerated in $(( $(date -u +%s) - start )) s on $(nproc) CPUs, load average $(cut -d' ' -f1-3 /proc/loadavg); lcem at git $(git rev-parse --short HEAD))"
 } > "$tmp"

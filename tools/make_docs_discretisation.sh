@@ -181,6 +181,14 @@ f₁ × f₂/|f₁ × f₂|. A block no term reads is not computed:
 a membrane-only scene never touches the Δx weights, and its Hessian works on the 6 columns of
 (f₁, f₂) instead of the 9 of (f₁, f₂, Δx), which is what the throughput table below measures.
 
+**Second derivatives.** A term that declares `LCEM_IN_D2X` (`secondgrad`, `bending`) also gets
+x₁₁, x₁₂, x₂₂ from a second table W2[q][k][r] kept apart from W, so that W keeps its layout
+and a scene without such a term never reads it: the covariant Hessian
+x,αβ − Γ^γ_αβ x,γ of (B.2) turned into the frame T_a, whose trace is the Δx weight above
+(checked to rounding on a curved reference in `unit/assembly`). Its validation on a cylinder
+and a sphere patch, and what it does to the free edges of the Up-Up case, are in
+[bending.md](bending.md).
+
 **Curved references.** The tables accept reference control points of a curved surface
 (`lcem_tables_build` with Xref); a scene gets one from `lcem_scene_set_reference` (Lua:
 `scene:set_reference(function(X1, X2) return x, y, z end)`, the quasi-interpolant of the map;

@@ -13,7 +13,8 @@ the centre, the Gaussian curvature on the centre line relative to the arcs'
 1/R^2), and what happens at the free edges X2 = 0, l2: the share of the
 term's energy within a strip of width `strip` along them (a layer whose
 width scales with h shows as a share that changes as h halves while the
-strip stays fixed), and the term's density at (l1/2, 0) against the
+strip stays fixed; the same share along the prescribed arcs X1 = 0, l1
+for comparison), and the term's density at (l1/2, 0) against the
 centre's.
 ]]
 
@@ -39,6 +40,34 @@ local l1, l2 = paper.l1, paper.l2
 local R = l2 / paper.angle
 local function e6(x) return x * 1e6 end
 
+-- The energy of term reg within the two strips of width S.strip along the
+-- free edges (X2 = 0, l2) or the arcs (X1 = 0, l1): the trapezoid rule on a
+-- grid of sample points finer than every mesh of the study.
+local function strip_share(scene, reg, which)
+  local along, across = which == "free" and l1 or l2, S.strip
+  local na, nb, pts = 81, 41, {}
+  for side = 0, 1 do
+    for a = 0, na - 1 do
+      for b = 0, nb - 1 do
+        local u, v = along * a / (na - 1), across * b / (nb - 1)
+        if side == 1 then v = (which == "free" and l2 or l1) - v end
+        pts[#pts + 1] = which == "free" and { u, v } or { v, u }
+      end
+    end
+  end
+  local w = scene:sample { points = pts, fields = { reg .. ".energy_density" } }.terms[reg].energy_density
+  local sum, k = 0, 0
+  for _ = 0, 1 do
+    for a = 0, na - 1 do
+      for b = 0, nb - 1 do
+        k = k + 1
+        sum = sum + ((a == 0 or a == na - 1) and 0.5 or 1) * ((b == 0 or b == nb - 1) and 0.5 or 1) * w[k]
+      end
+    end
+  end
+  return sum * (along / (na - 1)) * (across / (nb - 1))
+end
+
 local function solve(reg, cells)
   local P = {
     model = "frozen", cells = cells, quadrature = 4, prescribed = "positioned", top_bottom = "free",
@@ -50,33 +79,14 @@ local function solve(reg, cells)
   local nx = tonumber(cells:match("^(%d+)x"))
   local row = { cells = cells, h = l1 / nx, status = r.status, gnorm = r.gnorm, it = r.iterations,
                 membrane = r.energy.terms.membrane, reg = r.energy.terms[reg], total = r.energy.total }
-  -- the free edges: the term's energy within a strip of width S.strip along
-  -- X2 = 0 and X2 = l2 (trapezoid rule on a grid finer than every mesh),
-  -- as a fraction of the term's energy; and the density on X1 = l1/2 at the
-  -- edge against the centre's
-  local nxs, nys, pts = 81, 41, {}
-  for side = 0, 1 do
-    for a = 0, nxs - 1 do
-      for b = 0, nys - 1 do
-        local y = S.strip * b / (nys - 1)
-        pts[#pts + 1] = { l1 * a / (nxs - 1), side == 0 and y or l2 - y }
-      end
-    end
-  end
-  local sm = scene:sample { points = pts, fields = { reg .. ".energy_density" } }
-  local w, strip, k = sm.terms[reg].energy_density, 0, 0
-  for _ = 0, 1 do
-    for a = 0, nxs - 1 do
-      for b = 0, nys - 1 do
-        k = k + 1
-        local wt = ((a == 0 or a == nxs - 1) and 0.5 or 1) * ((b == 0 or b == nys - 1) and 0.5 or 1)
-        strip = strip + wt * w[k]
-      end
-    end
-  end
-  strip = strip * (l1 / (nxs - 1)) * (S.strip / (nys - 1))
+  -- the term's energy within strips of width S.strip along the free edges
+  -- (X2 = 0, l2) and along the prescribed arcs (X1 = 0, l1), as fractions
+  -- of the term's energy; and its density at the middle of a free edge
+  -- against the centre's
+  row.strip = strip_share(scene, reg, "free") / row.reg
+  row.strip_arcs = strip_share(scene, reg, "arcs") / row.reg
   local ln = scene:sample { points = { { l1 / 2, 0 }, { l1 / 2, l2 / 2 } }, fields = { reg .. ".energy_density" } }
-  row.strip, row.w0, row.wc = strip / row.reg, ln.terms[reg].energy_density[1], ln.terms[reg].energy_density[2]
+  row.w0, row.wc = ln.terms[reg].energy_density[1], ln.terms[reg].energy_density[2]
   -- the shape on the centre line X2 = l2/2
   local cl = scene:sample { line = { from = { 0, l2 / 2 }, to = { l1, l2 / 2 }, n = 101 },
                             fields = { "x", "gaussian_curvature" } }
@@ -102,15 +112,15 @@ for _, reg in ipairs(regs) do
   print(("### %s\n"):format(reg))
   print("| mesh | h mm | status | membrane | " .. reg .. " | total | centre z (mm) | K R^2 on the centre line | "
         .. "density at (l1/2, 0) / at (l1/2, l2/2) | share of the term's energy within " .. S.strip * 1e3
-        .. " mm of the free edges |")
-  print("|---|---|---|---:|---:|---:|---:|---|---:|---:|")
+        .. " mm of the free edges | of the arcs |")
+  print("|---|---|---|---:|---:|---:|---:|---|---:|---:|---:|")
   local rows = {}
   for _, c in ipairs(meshes) do
     local row = solve(reg, c)
     rows[#rows + 1] = row
-    print(("| %s | %.4g | %s (gnorm %.0e) | %.6f | %.6f | %.6f | %.4f | %.3f .. %.3f | %.3g | %.4f |")
+    print(("| %s | %.4g | %s (gnorm %.0e) | %.6f | %.6f | %.6f | %.4f | %.3f .. %.3f | %.3g | %.4f | %.4f |")
       :format(row.cells, row.h * 1e3, row.status, row.gnorm, e6(row.membrane), e6(row.reg), e6(row.total),
-              row.zc * 1e3, row.kmin, row.kmax, row.w0 / row.wc, row.strip))
+              row.zc * 1e3, row.kmin, row.kmax, row.w0 / row.wc, row.strip, row.strip_arcs))
   end
   if #rows >= 3 then
     local a, b, c = rows[#rows - 2], rows[#rows - 1], rows[#rows]
@@ -121,7 +131,17 @@ for _, reg in ipairs(regs) do
         math.abs(e6(rich - c[k]))) or ("%s: DOES NOT CONVERGE monotonically on these meshes (differences %.3g, %.3g)")
         :format(k == "reg" and reg or k, e6(b[k] - a[k]), e6(c[k] - b[k]))
     end
-    print("\nEnergies in 1e-6 N m. From the three finest meshes: " .. table.concat(out, "; ") .. ".\n")
+    print("\nEnergies in 1e-6 N m. From the three finest meshes: " .. table.concat(out, "; ") .. ".")
   end
+  if #rows >= 2 then
+    local f, sh = {}, {}
+    for i = 2, #rows do
+      f[#f + 1] = ("%.3g"):format((rows[i].w0 / rows[i].wc) / (rows[i - 1].w0 / rows[i - 1].wc))
+      sh[#sh + 1] = ("%+.1f %%"):format(100 * (rows[i].strip / rows[i - 1].strip - 1))
+    end
+    print(("At each halving of h the density ratio at the free edge changes by the factor %s, and the share of "
+      .. "the free-edge strips by %s."):format(table.concat(f, ", "), table.concat(sh, ", ")))
+  end
+  print("")
 end
 print(("(the study took %d s wall time)"):format(os.time() - t0))
