@@ -133,15 +133,20 @@ cat <<'EOF'
   harmonic map costs nothing). `secondgrad` and `bending` both penalise it; their minima
   differ from it in the curvature on the centre line and in the height of the centre.
 - **The free edges with `laplacian`.** Its density at the middle of a free edge, relative
-  to the centre's, falls by a large factor at every halving of h, and the energy's observed
-  order stays near 1: the minimiser makes x ever more nearly harmonic in a band at the
-  free edge whose width follows the mesh. That is the continuum problem having no smooth
-  minimiser there (|Δx|² does not control the second derivatives up to a free edge), not a
-  discretisation error that refinement removes; its energies are not a converged result.
+  to the centre's, falls by a large factor at every halving of h while the interior
+  density does not, the share of the free-edge strips moves both ways, and the energy's
+  observed order stays near 1: the minimiser becomes ever more nearly harmonic at the free
+  edge, in a band these meshes do not resolve. |Δx|² does not control the second
+  derivatives up to a free edge (it vanishes on every harmonic map), so this points to the
+  continuum problem (no smooth minimiser, a layer set by the mesh) rather than to a
+  discretisation error that refinement removes; either way these energies are not a
+  converged result.
 - **With `bending` in its place.** The density at the free edge stays a fixed fraction of
   the centre's and the share of the energy in the free-edge strips changes by little as h
-  halves: no layer that follows the mesh. The orders and Richardson values above say how
-  far each energy has converged on these meshes.
+  halves: the bending term regularises the free edges, as `secondgrad` does. What still
+  changes from mesh to mesh, for both, is the share along the prescribed arcs, which are
+  positioned (their slope is free): that is where their remaining discretisation error
+  sits (the orders and Richardson values above say how large it is).
 - **`secondgrad`** controls every second derivative (it is coercive in H² up to free
   edges), so it removes the degeneracy as well, at the price of a much larger energy: it
   also penalises the in-plane second derivatives of the map, which `bending` (normal
