@@ -8,7 +8,7 @@ The sheet is the paper's 10 mm x 4 mm; the control points come from the
 map through the quasi-interpolant (scene:set_configuration), nothing is
 prescribed and nothing is solved: the energies are of the given surfaces.
 
-Cylinder (the Up-Up arc of MODEL.md, R = l2 / 80 deg, generators along X1):
+Cylinder (the Up-Up arc of docs/model.md, R = l2 / 80 deg, generators along X1):
     x = (X1, l2/2 + R sin phi, R (cos phi - cos 40 deg)),  phi = (X2 - l2/2)/R,
 isometric (Cbar = I), b = diag(0, -1/R) for the normal f1 x f2 (which points
 away from the axis), |x_22| = 1/R, x_11 = x_12 = 0.  Per unit area
