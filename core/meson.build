@@ -6,7 +6,8 @@ core_src = files(
   'problem/problem.c',
   'scene/scene.c', 'scene/scene_opts.c',
   'solve/continuation.c', 'solve/driver.c', 'solve/services.c', 'solve/monitor.c', 'solve/checkpoint.c',
-  'solve/solve_opts.c', 'solve/check.c', 'solve/stability.c',
+  'solve/solve_opts.c', 'solve/check.c', 'solve/stability.c', 'solve/secondorder.c', 'solve/lobpcg.c',
+  'solve/refop.c', 'solve/floor.c', 'solve/escape.c',
   'io/outfile.c', 'io/vtu.c', 'io/csvout.c', 'io/json.c', 'io/record.c',
   'param/schema.c', 'plugin/plugin_loader.c')
 

@@ -139,6 +139,12 @@ void lcem_record_solve_result(lcem_rec_solve *rs, const lcem_scene *s, int statu
     rs->have_reaction = res->have_reaction;
     snprintf(rs->message, sizeof rs->message, "%s", res->solver.message[0] ? res->solver.message : msg ? msg : "");
     lcem_record_energy(&rs->energy, s, &res->energy);
+    rs->second_order = res->second_order;
+    rs->n_escapes = res->n_escapes;
+    memcpy(rs->escape, res->escape, sizeof rs->escape);
+    rs->backend_runs = res->backend_runs;
+    rs->gnorm_floor = res->gnorm_floor;
+    rs->fnoise = res->fnoise;
 }
 
 void lcem_record_solve_failed(lcem_rec_solve *rs, int code, const char *status, const char *msg)
@@ -309,6 +315,57 @@ static void json_solve_tail(lcem_json *j, const lcem_rec_solve *s, const lcem_re
     if (strcmp(s->status, "checked") == 0) lcem_json_int(j, "check_failures", s->check_bad);
 }
 
+/* The second-order check at the final point, the escapes, the rounding floor. */
+static void json_second_order(lcem_json *j, const lcem_rec_solve *s)
+{
+    const lcem_second_order *so = &s->second_order;
+    lcem_json_begin_object(j, "second_order");
+    lcem_json_bool(j, "checked", so->checked);
+    lcem_json_string(j, "method", so->checked ? so->method_name : NULL);
+    lcem_json_string(j, "note", so->note[0] ? so->note : NULL);
+    lcem_json_begin_array(j, "eigenvalues_N_per_m3");
+    for (int k = 0; so->checked && k < so->k; k++) lcem_json_number(j, NULL, so->lam[k]);
+    lcem_json_end_array(j);
+    if (so->checked) {
+        lcem_json_number(j, "lambda_min", so->lam[0]);
+        lcem_json_number(j, "tolerance_N_per_m3", so->tol);
+        lcem_json_int(j, "index", so->index);
+    } else {
+        lcem_json_null(j, "lambda_min");
+        lcem_json_null(j, "tolerance_N_per_m3");
+        lcem_json_null(j, "index");
+    }
+    lcem_json_bool(j, "minimum", so->minimum);
+    lcem_json_bool(j, "certain", so->certain);
+    lcem_json_bool(j, "rigid_modes_deflated", so->deflated);
+    lcem_json_number(j, "time", so->time);
+    lcem_json_end_object(j);
+    lcem_json_begin_array(j, "escapes");
+    for (int k = 0; k < s->n_escapes && k < LCEM_ESCAPE_MAX; k++) {
+        const lcem_escape_event *e = &s->escape[k];
+        lcem_json_begin_object(j, NULL);
+        lcem_json_int(j, "iteration", e->iteration);
+        lcem_json_number(j, "lambda_N_per_m3", e->lambda);
+        lcem_json_int(j, "mode", e->mode);
+        lcem_json_int(j, "sign", e->sign);
+        lcem_json_number(j, "step_m", e->step);
+        lcem_json_number(j, "energy_before", e->f_before);
+        lcem_json_number(j, "energy_after", e->f_after);
+        lcem_json_int(j, "evaluations", e->evaluations);
+        lcem_json_end_object(j);
+    }
+    lcem_json_end_array(j);
+    lcem_json_int(j, "backend_runs", s->backend_runs);
+    if (s->gnorm_floor > 0) {
+        lcem_json_begin_object(j, "rounding_floor");
+        lcem_json_number(j, "gnorm", s->gnorm_floor);
+        lcem_json_number(j, "energy_noise_J", s->fnoise);
+        lcem_json_end_object(j);
+    } else {
+        lcem_json_null(j, "rounding_floor");
+    }
+}
+
 static void json_solve(lcem_json *j, const lcem_rec_solve *s, const lcem_run_record *r)
 {
     lcem_json_begin_object(j, NULL);
@@ -341,6 +398,7 @@ static void json_solve(lcem_json *j, const lcem_rec_solve *s, const lcem_run_rec
     json_energy(j, &s->energy);
     const lcem_rec_scene *sc = s->scene >= 0 && (size_t)s->scene < r->n_scenes ? &r->scenes[s->scene] : NULL;
     json_solve_tail(j, s, sc);
+    if (strcmp(s->status, "checked") != 0 && strcmp(s->status, "running") != 0) json_second_order(j, s);
     lcem_json_end_object(j);
 }
 

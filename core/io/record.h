@@ -87,6 +87,12 @@ typedef struct lcem_rec_solve {
     double stability[20];    /* smallest eigenvalues of the constrained Hessian (N/m^3) */
     int stability_definite;  /* 1 if the Hessian factored: a strict local minimum */
     char message[LCEM_ERROR_MSG_MAX];
+    lcem_second_order second_order; /* the check at the final point (solve.h) */
+    int n_escapes;           /* saddle escapes of the final level */
+    lcem_escape_event escape[LCEM_ESCAPE_MAX];
+    int backend_runs;
+    double gnorm_floor;      /* measured rounding floor of the gradient norm (0: not measured) */
+    double fnoise;           /* the energy's measured rounding noise (J; 0: not measured) */
 } lcem_rec_solve;
 
 typedef struct lcem_run_record {

@@ -54,6 +54,72 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* result.second_order = { checked, method, note, eigenvalues = {...},
+ * lambda_min, tolerance, index, minimum, certain, deflated, time } and
+ * result.escapes = { { iteration, lambda, mode, sign, step, energy_before,
+ * energy_after, evaluations }, ... } */
+static void push_second_order(lua_State *L, const lcem_rec_solve *r)
+{
+    const lcem_second_order *so = &r->second_order;
+    lua_createtable(L, 0, 11);
+    lua_pushboolean(L, so->checked);
+    lua_setfield(L, -2, "checked");
+    lua_pushstring(L, so->method_name);
+    lua_setfield(L, -2, "method");
+    lua_pushstring(L, so->note);
+    lua_setfield(L, -2, "note");
+    lua_createtable(L, so->k, 0);
+    for (int k = 0; so->checked && k < so->k; k++) {
+        lua_pushnumber(L, so->lam[k]);
+        lua_rawseti(L, -2, k + 1);
+    }
+    lua_setfield(L, -2, "eigenvalues");
+    if (so->checked) {
+        lua_pushnumber(L, so->lam[0]);
+        lua_setfield(L, -2, "lambda_min");
+        lua_pushnumber(L, so->tol);
+        lua_setfield(L, -2, "tolerance");
+        lua_pushinteger(L, so->index);
+        lua_setfield(L, -2, "index");
+    }
+    lua_pushboolean(L, so->minimum);
+    lua_setfield(L, -2, "minimum");
+    lua_pushboolean(L, so->certain);
+    lua_setfield(L, -2, "certain");
+    lua_pushboolean(L, so->deflated);
+    lua_setfield(L, -2, "deflated");
+    lua_pushnumber(L, so->time);
+    lua_setfield(L, -2, "time");
+    lua_setfield(L, -2, "second_order");
+    lua_createtable(L, r->n_escapes, 0);
+    for (int k = 0; k < r->n_escapes; k++) {
+        const lcem_escape_event *e = &r->escape[k];
+        lua_createtable(L, 0, 8);
+        lua_pushinteger(L, e->iteration);
+        lua_setfield(L, -2, "iteration");
+        lua_pushnumber(L, e->lambda);
+        lua_setfield(L, -2, "lambda");
+        lua_pushinteger(L, e->mode);
+        lua_setfield(L, -2, "mode");
+        lua_pushinteger(L, e->sign);
+        lua_setfield(L, -2, "sign");
+        lua_pushnumber(L, e->step);
+        lua_setfield(L, -2, "step");
+        lua_pushnumber(L, e->f_before);
+        lua_setfield(L, -2, "energy_before");
+        lua_pushnumber(L, e->f_after);
+        lua_setfield(L, -2, "energy_after");
+        lua_pushinteger(L, e->evaluations);
+        lua_setfield(L, -2, "evaluations");
+        lua_rawseti(L, -2, k + 1);
+    }
+    lua_setfield(L, -2, "escapes");
+    lua_pushinteger(L, r->backend_runs);
+    lua_setfield(L, -2, "backend_runs");
+    lua_pushnumber(L, r->gnorm_floor);
+    lua_setfield(L, -2, "gnorm_floor");
+}
+
 static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
 {
     lua_createtable(L, 0, 12);
@@ -118,6 +184,7 @@ static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
         lua_rawseti(L, -2, k + 1);
     }
     lua_setfield(L, -2, "levels");
+    push_second_order(L, r);
 }
 
 /* A line for the host (a warning, or info under progress). */
@@ -261,7 +328,7 @@ int lcem_lua_scene_solve(lua_State *L)
         interrupted_level(&res, lv, sizeof lv);
         return RAISE_AT(L, at, "%s during '%s'%s", LCEM_LUA_INTERRUPTED_MSG, stage, lv);
     }
-    if (status < 0)
+    if (status < 0 || status == LCEM_STOP_SADDLE)
         say(host, stage, 1, "%s: stage '%s' (%s) ended %s%s%s", at, stage, so.backend->name, r->status,
             r->message[0] ? ": " : "", r->message);
     return 1;

@@ -1,15 +1,28 @@
 /*
- * core/solve/driver.c - one backend run on one scene (see run.h): check
- * that the backend can solve this problem, set up its view, minimise, and
- * turn what it returns into the result.
+ * core/solve/driver.c - the backend runs on one scene (see run.h): check
+ * that the backend can solve this problem, set up its view, minimise, turn
+ * what it returns into the result, and review the stop: a stall at the
+ * gradient's measured rounding floor is converged-rounding, the
+ * second-order check decides whether a converged point is a minimum or a
+ * saddle, and from a saddle the escape steps along the unstable mode and
+ * runs the same backend again (secondorder.h, escape.h).
+ *
+ * The runs of one level share one history (numbered on, with an "escape"
+ * event row between runs), one time budget and the iteration and
+ * evaluation limits; the counts of the result are their sums.
  */
 #include "solve/run.h"
 
+#include "solve/escape.h"
+#include "solve/secondorder.h"
 #include "util/lcem_status.h"
+#include "util/lcem_vec.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#define ROUNDING_FACTOR 10.0 /* a stall with gnorm within this factor of the measured floor is converged */
 
 /* What this backend needs of the problem, as a clear error. */
 static int check_backend(lcem_scene *s, lcem_prob *p, const lcem_solver_ops *b, lcem_error *err)
@@ -30,29 +43,45 @@ static int check_backend(lcem_scene *s, lcem_prob *p, const lcem_solver_ops *b, 
     return LCEM_OK;
 }
 
-static void run_free(lcem_run *r)
+/* The work of the runs of one level. */
+typedef struct level {
+    lcem_run r;
+    const lcem_solver_ops *b;
+    double *z, *mult, *modes;
+    int64_t n;
+    long iters, evals, hess; /* sums over the finished runs */
+    int no_start;            /* the last backend could not be created */
+} level;
+
+static void level_free(level *L)
 {
-    free(r->zc);
-    free(r->gz);
-    free(r->mon.xs);
+    free(L->r.zc);
+    free(L->r.gz);
+    free(L->r.mon.xs);
+    free(L->z);
+    free(L->mult);
+    free(L->modes);
 }
 
-static int run_init(lcem_run *r, lcem_scene *s, lcem_prob *p, const lcem_solve_opts *o, lcem_error *err)
+static int level_init(level *L, lcem_scene *s, lcem_prob *p, const lcem_solve_opts *o, lcem_error *err)
 {
+    lcem_run *r = &L->r;
     memset(r, 0, sizeof *r);
     r->s = s;
     r->p = p;
     r->o = o;
     r->mon = (lcem_monitor){.o = o, .s = s, .p = p};
     const lcem_dofmap *map = lcem_prob_dofmap(p);
+    L->n = map->n_free;
     size_t n = (size_t)(map->n_free ? map->n_free : 1);
     r->zc = malloc(sizeof(double) * n);
     r->gz = malloc(sizeof(double) * n);
     r->mon.xs = malloc(sizeof(double) * (size_t)map->n_full);
-    if (!r->zc || !r->gz || !r->mon.xs) {
-        run_free(r);
+    L->z = malloc(sizeof(double) * n);
+    L->mult = map->m ? malloc(sizeof(double) * (size_t)map->m) : NULL;
+    L->modes = o->second_order != LCEM_SO_OFF ? malloc(sizeof(double) * n * LCEM_SO_K) : NULL;
+    if (!r->zc || !r->gz || !r->mon.xs || !L->z || (map->m && !L->mult) || (o->second_order != LCEM_SO_OFF && !L->modes))
         return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the solve");
-    }
     return LCEM_OK;
 }
 
@@ -68,35 +97,198 @@ static void reactions(lcem_scene *s, lcem_prob *p, const double *mult, lcem_solv
     res->have_reaction = 1;
 }
 
-/* After minimize: the backend's best point becomes the configuration (also
- * on failure), the energies there, the history kept, the counts. */
-static int finish(lcem_run *r, double *z, int st, lcem_solve_result *res, lcem_error *err)
+/* One backend run from L->z with what is left of the limits.  Returns the
+ * backend's status; a negative lcem error (-1 .. -8) with err filled when
+ * the backend could not even start. */
+static int backend_run(level *L, lcem_solve_result *res, lcem_error *err)
 {
-    lcem_scene *s = r->s;
-    const lcem_dofmap *map = lcem_prob_dofmap(r->p);
+    lcem_run *r = &L->r;
+    const lcem_solve_opts *o = r->o;
+    double elapsed = lcem_clock_now() - r->mon.t0;
+    r->abi.max_iter = o->max_iter > 0 ? o->max_iter - r->mon.iter_off : 0;
+    r->abi.max_evals = o->max_evals > 0 ? o->max_evals - r->mon.eval_off : 0;
+    r->abi.max_time = o->max_time > 0 ? fmax(o->max_time - elapsed, 1e-3) : 0;
+    r->mon.have_fprev = 0;
+    long evals0 = r->evals, hess0 = r->hessians;
+    void *state = NULL;
+    int rc = L->b->create(&state, o->backend_values, err);
+    if (rc < 0) {
+        lcem_error_prefix(err, "backend '%s': ", L->b->name);
+        L->no_start = 1;
+        return rc;
+    }
+    res->solver.multipliers = L->mult;
+    int st = L->b->minimize(state, &r->abi, L->z, &res->solver, err);
+    L->b->destroy(state);
+    if (o->progress) lcem_solve_emit(o, &(lcem_event){.kind = LCEM_EVENT_SOLVE_END, .stage = o->stage_name});
     res->solver.status = st;
-    res->solver.evaluations = res->solver.evaluations ? res->solver.evaluations : r->evals;
-    res->solver.hessians = res->solver.hessians ? res->solver.hessians : r->hessians;
-    int finite = 1;
-    for (int64_t k = 0; k < map->n_free; k++)
-        if (!isfinite(z[k])) finite = 0;
-    if (finite) lcem_prob_expand(r->p, z, lcem_scene_x(s));
+    L->iters += res->solver.iterations;
+    L->evals += res->solver.evaluations ? res->solver.evaluations : r->evals - evals0;
+    L->hess += res->solver.hessians ? res->solver.hessians : r->hessians - hess0;
+    res->backend_runs++;
+    return st;
+}
+
+/* The run's best point becomes the configuration (also on failure), and
+ * the energies there. */
+static int take_point(level *L, int st, lcem_solve_result *res, lcem_error *err)
+{
+    lcem_scene *s = L->r.s;
+    if (lcem_vec_finite(L->z, L->n)) lcem_prob_expand(L->r.p, L->z, lcem_scene_x(s));
     lcem_error e2;
     int rc2 = lcem_scene_evaluate(s, &res->energy, NULL, &e2);
     if (rc2 && st >= 0) {
         if (err) *err = e2;
-        st = rc2;
+        return rc2;
     }
     res->solver.f = res->energy.total;
-    res->history_rows = r->mon.rows;
-    res->inadmissible = r->inadmissible;
-    if (!res->solver.message[0]) snprintf(res->solver.message, sizeof res->solver.message, "%s", lcem_solver_status_name(st));
-    int rc3 = lcem_monitor_close(&r->mon, 1, st < 0 && !err ? NULL : &e2);
-    if (rc3 && st >= 0) {
-        if (err) *err = e2;
-        st = rc3;
-    }
+    if (!res->solver.message[0])
+        snprintf(res->solver.message, sizeof res->solver.message, "%s", lcem_solver_status_name(st));
     return st;
+}
+
+/* A stall is checked against the gradient's measured rounding floor at the
+ * point: within ROUNDING_FACTOR of it, the point is converged as far as
+ * floating point allows. */
+static int review_stall(level *L, int st, lcem_solve_result *res, lcem_error *err)
+{
+    if (st != LCEM_FAIL_STALLED || !(res->energy.total < INFINITY)) return st;
+    lcem_run *r = &L->r;
+    double floor, fnoise;
+    lcem_error e2;
+    int rc = lcem_gradient_floor(r->p, L->z, res->energy.total, &floor, &fnoise, &r->evals, &e2);
+    if (rc == LCEM_ERR_NOMEM) {
+        if (err) *err = e2;
+        return rc;
+    }
+    if (rc) return st;
+    res->gnorm_floor = floor;
+    res->fnoise = fnoise;
+    double gn = res->energy.gnorm;
+    if (!(floor > 0) || !(gn <= ROUNDING_FACTOR * floor)) return st;
+    char was[256];
+    snprintf(was, sizeof was, "%s", res->solver.message);
+    snprintf(res->solver.message, sizeof res->solver.message,
+             "converged to the gradient's rounding floor: gnorm %.3e, measured floor %.3e (gtol %.1e below it; "
+             "energy noise %.1e J); backend: %.90s",
+             gn, floor, r->o->gtol, fnoise, was);
+    if (err) lcem_error_clear(err);
+    return LCEM_CONVERGED_ROUNDING;
+}
+
+static int claims_convergence(int st)
+{
+    return st == LCEM_CONVERGED_GRAD || st == LCEM_CONVERGED_ENERGY || st == LCEM_CONVERGED_ROUNDING;
+}
+
+/* The second-order check where the stop allows one (not after an
+ * interrupt, a spent time budget, a failure other than a stall), and the
+ * saddle status for a converged claim with negative curvature. */
+static int review_curvature(level *L, int st, lcem_solve_result *res, lcem_error *err)
+{
+    lcem_second_order *so = &res->second_order;
+    memset(so, 0, sizeof *so);
+    if (!(claims_convergence(st) || st == LCEM_FAIL_STALLED || st == LCEM_STOP_MAXITER || st == LCEM_STOP_MAXEVAL) ||
+        !(res->energy.total < INFINITY) || L->r.o->second_order == LCEM_SO_OFF)
+        return st;
+    int rc = lcem_second_order_check(L->r.s, L->r.o, so, L->modes, err);
+    if (rc < 0) return rc;
+    if (!so->checked) {
+        lcem_monitor_log(&L->r.mon, 1, so->note);
+        return st;
+    }
+    if (so->index == 0 || !claims_convergence(st)) return st;
+    char was[256];
+    snprintf(was, sizeof was, "%s", res->solver.message);
+    snprintf(res->solver.message, sizeof res->solver.message,
+             "saddle: lambda_min = %.4e N/m^3 < -%.1e (index %d%s of %d, %.60s); backend: %.90s", so->lam[0],
+             so->tol, so->index, so->index == so->k ? "+" : "", so->k, so->method_name, was);
+    return LCEM_STOP_SADDLE;
+}
+
+/* Whether to escape: a saddle or a stall with negative curvature, escapes
+ * and limits left. */
+static int want_escape(const level *L, int st, const lcem_solve_result *res)
+{
+    const lcem_solve_opts *o = L->r.o;
+    int max = o->max_escapes > 0 ? o->max_escapes : LCEM_ESCAPE_DEFAULT;
+    if (o->no_escape || res->n_escapes >= max || !res->second_order.checked || res->second_order.index == 0) return 0;
+    if (st != LCEM_STOP_SADDLE && st != LCEM_FAIL_STALLED) return 0;
+    if (lcem_scene_interrupted(L->r.s) || (o->stop && *o->stop)) return 0;
+    if (o->max_iter > 0 && L->iters + res->n_escapes >= o->max_iter) return 0;
+    if (o->max_evals > 0 && L->evals >= o->max_evals) return 0;
+    if (o->max_time > 0 && lcem_clock_now() - L->r.mon.t0 >= o->max_time) return 0;
+    return 1;
+}
+
+/* Step along the unstable modes, lowest first, until one lowers the
+ * energy.  Returns 1 (escaped: z moved, event row written), 0 (none did),
+ * or an error. */
+static int escape(level *L, lcem_solve_result *res, lcem_error *err)
+{
+    lcem_run *r = &L->r;
+    const lcem_second_order *so = &res->second_order;
+    const lcem_scene_opts *sopt = lcem_scene_options(r->s);
+    double size = fmax(sopt->size[0], sopt->size[1]);
+    double fnoise = res->fnoise > 0 ? res->fnoise : 16 * 2.220446049250313e-16 * fabs(res->energy.total);
+    for (int i = 0; i < so->index; i++) {
+        lcem_escape_event ev = {.iteration = L->iters, .mode = i};
+        int rc = lcem_escape_step(r->p, L->z, res->energy.total, L->modes + (size_t)i * (size_t)L->n, so->lam[i], fnoise,
+                                  size, &ev, err);
+        r->evals += ev.evaluations;
+        L->evals += ev.evaluations;
+        if (rc < 0) return rc;
+        if (rc == 0) continue;
+        res->escape[res->n_escapes++] = ev;
+        /* the event row: the escaped point, numbered after the runs so far */
+        lcem_prob_eval e = {.want = LCEM_WANT_GRAD, .grad = r->gz};
+        if ((rc = lcem_prob_eval_free(r->p, L->z, &e, err))) return rc;
+        r->mon.iter_off = L->iters + res->n_escapes;
+        r->mon.eval_off = L->evals;
+        lcem_monitor_event(&r->mon, "escape", e.total, e.term, lcem_prob_gnorm(r->p, r->gz), ev.step);
+        char text[320];
+        snprintf(text, sizeof text,
+                 "saddle after %ld iterations: lambda_min = %.4e N/m^3 (index %d, %s); escape %d along mode %d, sign %+d, "
+                 "step %.3e m: energy %.12e -> %.12e J",
+                 ev.iteration, so->lam[0], so->index, so->method_name, res->n_escapes, i, ev.sign, ev.step, ev.f_before,
+                 ev.f_after);
+        lcem_monitor_log(&r->mon, 0, text);
+        return 1;
+    }
+    char text[200];
+    snprintf(text, sizeof text, "saddle: no energy decrease along +-%d unstable mode%s (lambda_min = %.4e N/m^3); the stop stands",
+             so->index, so->index == 1 ? "" : "s", so->lam[0]);
+    lcem_monitor_log(&r->mon, 1, text);
+    return 0;
+}
+
+/* Runs, reviews and escapes until the stop stands.  Returns the status. */
+static int runs(level *L, lcem_solve_result *res, lcem_error *err)
+{
+    for (;;) {
+        res->solver.message[0] = '\0';
+        int st = backend_run(L, res, err);
+        if (L->no_start) return st;
+        st = take_point(L, st, res, err);
+        if (st < 0 && st >= LCEM_ERR_INTERNAL) return st;
+        st = review_stall(L, st, res, err);
+        if (st < 0 && st >= LCEM_ERR_INTERNAL) return st;
+        st = review_curvature(L, st, res, err);
+        if (st < 0 && st >= LCEM_ERR_INTERNAL) return st;
+        if (!want_escape(L, st, res)) return st;
+        int rc = escape(L, res, err);
+        if (rc <= 0) return rc < 0 ? rc : st;
+    }
+}
+
+/* The final saddle's mode, if asked for: a failure to write it is a
+ * warning, the solve stands. */
+static void write_mode(level *L, int st, const lcem_solve_result *res)
+{
+    const char *path = L->r.o->mode_file;
+    if (st != LCEM_STOP_SADDLE || !path || !*path || !res->second_order.checked) return;
+    lcem_error e2;
+    if (lcem_second_order_write_mode(L->r.s, L->modes, path, &e2)) lcem_monitor_log(&L->r.mon, 1, e2.msg);
 }
 
 int lcem_solve_run(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *res, lcem_error *err)
@@ -104,42 +296,44 @@ int lcem_solve_run(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r
     memset(res, 0, sizeof *res);
     const lcem_solver_ops *b = o->backend;
     lcem_prob *p;
+    level L = {.b = b};
     int rc = lcem_solve_opts_check(o, err);
     if (!rc) rc = lcem_scene_problem(s, &p, err);
     if (!rc) rc = check_backend(s, p, b, err);
-    lcem_run r;
-    if (!rc) rc = run_init(&r, s, p, o, err);
-    if (rc) return rc;
-    rc = lcem_run_services(&r, b, err);
-    lcem_prob_apply(p, lcem_scene_x(s));
-    const lcem_dofmap *map = lcem_prob_dofmap(p);
-    double *z = malloc(sizeof(double) * (size_t)(map->n_free ? map->n_free : 1));
-    double *mult = map->m ? malloc(sizeof(double) * (size_t)map->m) : NULL;
-    if (!rc && (!z || (map->m && !mult))) rc = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the solve");
+    if (!rc) rc = level_init(&L, s, p, o, err);
+    if (!rc) rc = lcem_run_services(&L.r, b, err);
+    if (!rc) lcem_prob_apply(p, lcem_scene_x(s));
     lcem_scene_clear_interrupt(s);
-    if (!rc) rc = lcem_monitor_open(&r.mon, err);
-    void *state = NULL;
-    if (!rc && (rc = b->create(&state, o->backend_values, err)) < 0) lcem_error_prefix(err, "backend '%s': ", b->name);
-    if (rc < 0) {
-        lcem_monitor_close(&r.mon, 0, NULL);
-        free(z);
-        free(mult);
-        run_free(&r);
+    if (!rc) rc = lcem_monitor_open(&L.r.mon, err);
+    if (rc) {
+        level_free(&L);
         return rc;
     }
-    lcem_prob_restrict(p, lcem_scene_configuration(s), z);
-    r.mon.t0 = lcem_clock_now();
-    res->solver.multipliers = mult;
-    int st = b->minimize(state, &r.abi, z, &res->solver, err);
-    res->wall_time = lcem_clock_now() - r.mon.t0;
-    b->destroy(state);
-    if (o->progress) lcem_solve_emit(o, &(lcem_event){.kind = LCEM_EVENT_SOLVE_END, .stage = o->stage_name});
-    st = finish(&r, z, st, res, err);
-    reactions(s, p, mult, res);
-    free(mult);
+    lcem_prob_restrict(p, lcem_scene_configuration(s), L.z);
+    L.r.mon.t0 = lcem_clock_now();
+    int st = runs(&L, res, err);
+    res->wall_time = lcem_clock_now() - L.r.mon.t0;
+    if (L.no_start && !res->backend_runs) {
+        lcem_monitor_close(&L.r.mon, 0, NULL);
+        level_free(&L);
+        return st;
+    }
+    res->solver.status = st;
+    res->solver.iterations = L.iters;
+    res->solver.evaluations = L.evals;
+    res->solver.hessians = L.hess;
+    res->history_rows = L.r.mon.rows;
+    res->inadmissible = L.r.inadmissible;
+    write_mode(&L, st, res);
+    lcem_error e2;
+    int rc3 = lcem_monitor_close(&L.r.mon, 1, st < 0 && !err ? NULL : &e2);
+    if (rc3 && st >= 0) {
+        if (err) *err = e2;
+        st = rc3;
+    }
+    reactions(s, p, L.mult, res);
     res->solver.multipliers = NULL;
-    free(z);
-    run_free(&r);
+    level_free(&L);
     if (st < 0 && err && !err->msg[0])
         lcem_error_set(err, st, "backend '%s' failed: %s", b->name, res->solver.message);
     return st;

@@ -33,7 +33,7 @@ int lcem_monitor_open(lcem_monitor *m, lcem_error *err)
     m->hist = m->hout.f;
     fprintf(m->hist, "stage,iteration,evaluations,wall_s,energy_J");
     for (int t = 0; t < lcem_scene_term_count(m->s); t++) fprintf(m->hist, ",%s_J", lcem_scene_term_label(m->s, t));
-    fprintf(m->hist, ",gnorm,step_m\n");
+    fprintf(m->hist, ",gnorm,step_m,event\n");
     return LCEM_OK;
 }
 
@@ -48,13 +48,21 @@ int lcem_monitor_close(lcem_monitor *m, int keep, lcem_error *err)
     return lcem_outfile_commit(&m->hout, err);
 }
 
-static void history_row(lcem_monitor *m, const lcem_iterate *it, double wall, double gn, const double *terms)
+static void history_row(lcem_monitor *m, const lcem_iterate *it, double wall, double gn, const double *terms,
+                        const char *event)
 {
     const char *stage = m->o->stage_name ? m->o->stage_name : "";
     fprintf(m->hist, "%s,%ld,%ld,%.6f,%.17g", stage, it->iter, it->nevals, wall, it->f);
     for (int t = 0; t < lcem_scene_term_count(m->s); t++) fprintf(m->hist, ",%.17g", terms[t]);
-    fprintf(m->hist, ",%.6e,%.6e\n", gn, it->step);
+    fprintf(m->hist, ",%.6e,%.6e,%s\n", gn, it->step, event);
     m->rows++;
+}
+
+void lcem_monitor_event(lcem_monitor *m, const char *event, double f, const double *terms, double gnorm, double step)
+{
+    if (!m->hist) return;
+    lcem_iterate it = {.iter = m->iter_off, .nevals = m->eval_off, .f = f, .step = step};
+    history_row(m, &it, lcem_clock_now() - m->t0, gnorm, terms, event);
 }
 
 /* Every checkpoint_every seconds: the configuration of z, atomically.  A
@@ -87,11 +95,15 @@ static int stop_reason(lcem_monitor *m, const lcem_iterate *it, double gn, doubl
     return 0;
 }
 
-int lcem_monitor_report(lcem_monitor *m, const lcem_iterate *it, double gn, const double *terms, const double *z)
+int lcem_monitor_report(lcem_monitor *m, const lcem_iterate *it_b, double gn, const double *terms, const double *z)
 {
     m->reports++;
     double wall = lcem_clock_now() - m->t0;
-    if (m->hist) history_row(m, it, wall, gn, terms);
+    /* numbered on across the backend runs of the level (saddle escapes) */
+    lcem_iterate itv = *it_b, *it = &itv;
+    itv.iter += m->iter_off;
+    itv.nevals += m->eval_off;
+    if (m->hist) history_row(m, it, wall, gn, terms, "");
     if (m->o->progress) {
         lcem_event ev = {.kind = LCEM_EVENT_ITERATE, .stage = m->o->stage_name, .report = m->reports,
                          .iter = it->iter, .nevals = it->nevals, .f = it->f, .gnorm = gn, .step = it->step,

@@ -32,6 +32,8 @@ typedef struct lcem_monitor {
     double last_ckpt;
     int ckpt_failed;
     double *xs;             /* a full configuration, for checkpoints */
+    long iter_off, eval_off; /* counts of the earlier backend runs of this level (and
+                                their escapes): reports are numbered on from them */
 } lcem_monitor;
 
 /* The context behind the lcem_problem table (its ctx). */
@@ -59,6 +61,9 @@ int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err);
 int lcem_monitor_open(lcem_monitor *m, lcem_error *err);
 int lcem_monitor_report(lcem_monitor *m, const lcem_iterate *it, double gnorm, const double *terms, const double *z);
 void lcem_monitor_log(const lcem_monitor *m, int level, const char *msg);
+/* A history row for an event between backend runs (event: "escape"): the
+ * point's energy, terms, gradient norm, and the step that led there. */
+void lcem_monitor_event(lcem_monitor *m, const char *event, double f, const double *terms, double gnorm, double step);
 int lcem_monitor_close(lcem_monitor *m, int keep, lcem_error *err);
 
 /* Emit an event (no-op without a callback). */

@@ -78,7 +78,36 @@ typedef struct lcem_solve_opts {
                                           solve at its next report or level; may be NULL */
     const char *origin;  /* where the stage was asked for ("scenario.lua:12"), for
                             messages; may be NULL */
+    /* The second-order check and the saddle escape (secondorder.c,
+     * escape.c; docs/backends.md "Second-order stops").  Zero-initialised
+     * options give: check on (auto), escape on, LCEM_ESCAPE_DEFAULT
+     * escapes, saddle_tol LCEM_SADDLE_TOL_DEFAULT, no mode file. */
+    int second_order;    /* lcem_second_order_method; 0 = auto */
+    int no_escape;       /* 1: a saddle stop is reported, not escaped */
+    int max_escapes;     /* escapes per level; 0 = LCEM_ESCAPE_DEFAULT */
+    double saddle_tol;   /* eigenvalues below -saddle_tol sigma / A are negative
+                            (relative to the stress scale sigma over the sheet's
+                            area A, N/m^3); 0 = LCEM_SADDLE_TOL_DEFAULT */
+    const char *mode_file; /* a final saddle's unstable mode is written here
+                              (.vtu: the sampled surface with a "saddle_mode"
+                              point field; otherwise CSV); NULL = none */
 } lcem_solve_opts;
+
+/* Which eigen-solver the second-order check uses (the order of the
+ * `second_order` choices "auto|shift-invert|lobpcg|off"). */
+typedef enum lcem_second_order_method {
+    LCEM_SO_AUTO = 0,         /* shift-invert up to LCEM_SO_SHIFT_INVERT_MAX_N free
+                                 variables, LOBPCG above; LOBPCG with gradient
+                                 differences when a term has no Hessian */
+    LCEM_SO_SHIFT_INVERT = 1, /* Lanczos on CHOLMOD factors of H - sigma M (stability.h) */
+    LCEM_SO_LOBPCG = 2,       /* LOBPCG preconditioned by the reference operator's factor */
+    LCEM_SO_OFF = 3           /* no check: a stop is reported as the backend made it */
+} lcem_second_order_method;
+
+#define LCEM_ESCAPE_DEFAULT 10
+#define LCEM_ESCAPE_MAX 32
+#define LCEM_SADDLE_TOL_DEFAULT 1e-6
+#define LCEM_SO_K 4 /* eigenvalues of the check */
 
 /* The schema of a solve description: every key a front end accepts, in
  * this order.  BACKEND is the backend's name (the front end looks it up),
@@ -97,13 +126,19 @@ enum lcem_solve_key {
     LCEM_SOLVE_PROGRESS,
     LCEM_SOLVE_LEVELS,
     LCEM_SOLVE_COARSE_GTOL,
+    LCEM_SOLVE_SECOND_ORDER,
+    LCEM_SOLVE_ESCAPE,
+    LCEM_SOLVE_MAX_ESCAPES,
+    LCEM_SOLVE_SADDLE_TOL,
+    LCEM_SOLVE_MODE,
     LCEM_SOLVE_NKEYS
 };
 extern const lcem_param_spec lcem_solve_schema[LCEM_SOLVE_NKEYS];
 
 /* Copy the numeric keys of validated values (schema order) into o
- * (gtol, ftol, max_iter, max_evals, max_time, levels, coarse_gtol);
- * levels and coarse_gtol only where given[k] (else 0: the defaults). */
+ * (gtol, ftol, max_iter, max_evals, max_time, levels, coarse_gtol,
+ * second_order, escape, max_escapes, saddle_tol, mode); levels and
+ * coarse_gtol only where given[k] (else 0: the defaults). */
 void lcem_solve_opts_set(lcem_solve_opts *o, const lcem_param_value v[LCEM_SOLVE_NKEYS],
                          const unsigned char given[LCEM_SOLVE_NKEYS]);
 
@@ -112,6 +147,39 @@ void lcem_solve_opts_set(lcem_solve_opts *o, const lcem_param_value v[LCEM_SOLVE
 int lcem_solve_opts_check(const lcem_solve_opts *o, lcem_error *err);
 
 /* ---- results -------------------------------------------------------------------- */
+
+/* The second-order check at a stop (secondorder.c): the smallest
+ * eigenvalues of the constrained Hessian, H v = lam M v in the lumped-mass
+ * metric (stability.h), and what they say. */
+typedef struct lcem_second_order {
+    int checked;            /* 1: the check ran at this point */
+    int method;             /* lcem_second_order_method used (SHIFT_INVERT or LOBPCG) */
+    char method_name[96];   /* e.g. "shift-invert Lanczos (CHOLMOD)", "LOBPCG, reference-operator
+                               factor", "LOBPCG, gradient differences (term 'x' has no Hessian)" */
+    char note[200];         /* why this method, or why no check ran */
+    int k;                  /* eigenvalues computed (<= LCEM_SO_K) */
+    double lam[LCEM_SO_K];  /* N/m^3, ascending */
+    double tol;             /* N/m^3: lam < -tol is negative: max(saddle_tol sigma / A,
+                               the Hessian's rounding 1e-12 G) */
+    int index;              /* negative eigenvalues among the k (k: at least k) */
+    int certain;            /* 1: converged eigenvalues, or a negative Rayleigh quotient
+                               (which proves negative curvature); 0: a bound only */
+    int minimum;            /* 1: no negative eigenvalue and certain */
+    int deflated;           /* the six rigid-body motions were taken out (no support) */
+    int positive_definite;  /* H factored at sigma = 0 (shift-invert only) */
+    double time;            /* s */
+} lcem_second_order;
+
+/* One saddle escape (escape.c): a step along an unstable mode. */
+typedef struct lcem_escape_event {
+    long iteration;         /* iterations of the level before the escape */
+    double lambda;          /* N/m^3, the eigenvalue of the mode followed */
+    int mode;               /* its position among the check's eigenvalues (0 = lowest) */
+    int sign;               /* +1 or -1: the direction taken */
+    double step;            /* m: the largest control-point displacement of the step */
+    double f_before, f_after; /* J */
+    long evaluations;       /* energy evaluations of its line search */
+} lcem_escape_event;
 
 /* One mesh level of a solve (coarsest first; one entry without continuation). */
 struct lcem_level_result {
@@ -141,6 +209,14 @@ typedef struct lcem_solve_result {
     long total_iterations, total_evaluations, total_hessians; /* over all levels */
     int restarted;             /* 1: the stage started from opts.restart */
     long restart_iteration;    /* the checkpoint's iteration */
+    /* of the final level: */
+    lcem_second_order second_order; /* the check at the final point */
+    int n_escapes;             /* saddle escapes made */
+    lcem_escape_event escape[LCEM_ESCAPE_MAX];
+    int backend_runs;          /* backend runs (1 + escapes that led to a run) */
+    double gnorm_floor;        /* the measured rounding floor of the gradient norm
+                                  where the stop was checked (0: not measured) */
+    double fnoise;             /* the energy's measured rounding noise there (J; 0: not measured) */
 } lcem_solve_result;
 
 /* Solve one stage: restart if opts.restart names this stage, then the

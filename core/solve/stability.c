@@ -30,17 +30,49 @@ static int check_args(lcem_scene *s, int k, const double *lam, lcem_prob **p, lc
     return LCEM_OK;
 }
 
+int lcem_stability_gershgorin(int64_t n, const int *colptr, const int *rowind, const double *h, const double *ml,
+                              double *G, double *glo, lcem_error *err)
+{
+    double *rad = calloc((size_t)(n > 0 ? n : 1), sizeof(double));
+    if (!rad) return lcem_error_set(err, LCEM_ERR_NOMEM, "stability: out of memory (n = %lld)", (long long)n);
+    for (int64_t j = 0; j < n; j++)
+        for (int q = colptr[j]; q < colptr[j + 1]; q++) {
+            int i = rowind[q];
+            if (i == j) continue;
+            double c = fabs(h[q]) / (sqrt(ml[i]) * sqrt(ml[j]));
+            rad[i] += c;
+            rad[j] += c;
+        }
+    *G = 0;
+    *glo = INFINITY;
+    for (int64_t j = 0; j < n; j++) {
+        int last = colptr[j + 1] - 1; /* sorted rows: the diagonal is last */
+        double d = last >= colptr[j] && rowind[last] == j ? h[last] / ml[j] : 0;
+        *G = fmax(*G, fabs(d) + rad[j]);
+        *glo = fmin(*glo, d - rad[j]);
+    }
+    free(rad);
+    return LCEM_OK;
+}
+
 #ifndef LCEM_HAVE_CHOLMOD
 
-int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info, lcem_error *err)
+int lcem_scene_stability_req(lcem_scene *s, const lcem_stability_req *q, double *lam, lcem_stability_info *info,
+                             lcem_error *err)
 {
     if (info) memset(info, 0, sizeof *info);
     lcem_prob *p;
-    int rc = check_args(s, k, lam, &p, err);
+    int rc = check_args(s, q->k, lam, &p, err);
     if (rc) return rc;
     return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
                           "stability: this lcem was built without CHOLMOD (sparse Cholesky, package "
                           "libsuitesparse-dev): install it and rebuild to get the eigenvalues of the Hessian");
+}
+
+int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info, lcem_error *err)
+{
+    lcem_stability_req q = {.k = k};
+    return lcem_scene_stability_req(s, &q, lam, info, err);
 }
 
 #else
@@ -77,6 +109,10 @@ typedef struct ws {
     cholmod_dense *X, *Yw, *E;
     uint64_t rng;
     int plain; /* expand with C = M^-1/2 H M^-1/2 itself instead */
+    int quick; /* keep the first negative shift that factors (no back-off towards zero) */
+    int max_restarts;
+    double *D; /* nd x n: the deflated directions, M^1/2-scaled and orthonormal */
+    int nd;
 } ws;
 
 static void ws_free(ws *w)
@@ -104,6 +140,7 @@ static void ws_free(ws *w)
     free(w->tmp);
     free(w->w);
     free(w->idx);
+    free(w->D);
 }
 
 /* y = H x over the reduced pattern */
@@ -154,13 +191,19 @@ static void orthogonalise(const ws *w, int j, double *v, double *h)
 {
     int64_t n = w->n;
     for (int i = 0; i < j; i++) h[i] = 0;
-    for (int pass = 0; pass < 2; pass++)
+    for (int pass = 0; pass < 2; pass++) {
+        for (int i = 0; i < w->nd; i++) { /* the deflated directions first: never part of the space */
+            const double *di = w->D + (size_t)i * n;
+            double c = lcem_vec_dot(di, v, n);
+            for (int64_t r = 0; r < n; r++) v[r] -= c * di[r];
+        }
         for (int i = 0; i < j; i++) {
             double c = lcem_vec_dot(w->V + (size_t)i * n, v, n);
             h[i] += c;
             const double *vi = w->V + (size_t)i * n;
             for (int64_t r = 0; r < n; r++) v[r] -= c * vi[r];
         }
+    }
 }
 
 static double uniform(uint64_t *st)
@@ -331,26 +374,8 @@ static int masses(ws *w, lcem_prob *p, lcem_error *err)
 /* Gershgorin bounds of C = M^-1/2 H M^-1/2: G >= ||C||, glo <= lam_min. */
 static int gershgorin(ws *w, double *G, double *glo, lcem_stability_info *info, lcem_error *err)
 {
-    double *rad;
-    int rc = alloc(&rad, sizeof(double), (size_t)w->n, w, err);
+    int rc = lcem_stability_gershgorin(w->n, w->colptr, w->rowind, w->h, w->ml, G, glo, err);
     if (rc) return rc;
-    memset(rad, 0, sizeof(double) * (size_t)w->n);
-    for (int64_t j = 0; j < w->n; j++)
-        for (int q = w->colptr[j]; q < w->colptr[j + 1]; q++) {
-            int i = w->rowind[q];
-            if (i == j) continue;
-            double c = fabs(w->h[q]) / (w->sq[i] * w->sq[j]);
-            rad[i] += c;
-            rad[j] += c;
-        }
-    *G = 0;
-    *glo = INFINITY;
-    for (int64_t j = 0; j < w->n; j++) {
-        double d = w->h[w->diag[j]] / w->ml[j];
-        *G = fmax(*G, fabs(d) + rad[j]);
-        *glo = fmin(*glo, d - rad[j]);
-    }
-    free(rad);
     info->gershgorin = *G;
     info->zero_tol = ZERO_REL * *G;
     if (!(*G > 0)) return lcem_error_set(err, LCEM_ERR_NUMERIC, "stability: the constrained Hessian is zero");
@@ -414,7 +439,7 @@ static int negative_shift(ws *w, double G, double glo, double *sigma, lcem_stabi
     double mag = from_ritz ? -2 * info->ritz_bound : SHIFT_START_REL * G;
     const double cap = 4 * fmax(G, -glo);
     if ((status = factor(w, -mag, &pd, info, err))) return status;
-    if (pd && !from_ritz) {
+    if (pd && !from_ritz && !w->quick) {
         /* the start may be far below lam_1: come back up while it factors */
         int back = 0;
         while (mag / 2 >= info->zero_tol) {
@@ -468,7 +493,7 @@ static int lanczos(ws *w, int k, int *nconv_out, lcem_stability_info *info, lcem
             double th = w->theta[w->idx[i]], r = fabs(beta * w->Y[(m - 1) * m + w->idx[i]]);
             if (r <= fmax(LANCZOS_TOL * fabs(th), 64 * DBL_EPSILON * fabs(tmax))) nconv++;
         }
-        if (info->restarts >= MAX_RESTARTS) break;
+        if (info->restarts >= w->max_restarts) break;
         if (nconv == k) {
             int same = verifying;
             for (int i = 0; i < k && same; i++) same = fabs(w->theta[w->idx[i]] - prev[i]) <= 1e-8 * fabs(prev[i]);
@@ -501,7 +526,8 @@ static int lanczos(ws *w, int k, int *nconv_out, lcem_stability_info *info, lcem
 }
 
 /* The eigenvalues from the Ritz values, and residuals with H itself. */
-static int eigenvalues(ws *w, int k, double sigma, double *lam, lcem_stability_info *info, lcem_error *err)
+static int eigenvalues(ws *w, int k, double sigma, double *lam, double *modes, lcem_stability_info *info,
+                       lcem_error *err)
 {
     const int64_t n = w->n;
     rotate(w, k);
@@ -522,6 +548,7 @@ static int eigenvalues(ws *w, int k, double sigma, double *lam, lcem_stability_i
             mm += mv * mv;
         }
         info->residual[i] = sqrt(rr) / (fmax(fabs(lam[i]), info->zero_tol) * sqrt(mm));
+        if (modes) memcpy(modes + (size_t)i * n, u, sizeof(double) * (size_t)n); /* v^T M v = u^T u = 1 */
         if (lam[i] < -info->zero_tol)
             info->negative++;
         else if (lam[i] <= info->zero_tol)
@@ -530,12 +557,38 @@ static int eigenvalues(ws *w, int k, double sigma, double *lam, lcem_stability_i
     return LCEM_OK;
 }
 
-/* Everything after the checks, on the work space. */
-static int analysis(ws *w, lcem_scene *s, lcem_prob *p, int k, int nnz, double *lam, lcem_stability_info *info,
-                    lcem_error *err)
+/* The deflated directions d_i (free variables) into D: u_i = M^1/2 d_i,
+ * orthonormalised (twice, classical Gram-Schmidt); a direction dependent
+ * on the earlier ones is an error. */
+static int deflation(ws *w, const lcem_stability_req *q, lcem_error *err)
 {
+    const int64_t n = w->n;
+    if (q->n_deflate <= 0) return LCEM_OK;
+    int rc = alloc(&w->D, sizeof(double), (size_t)q->n_deflate * (size_t)n, w, err);
+    if (rc) return rc;
+    for (int i = 0; i < q->n_deflate; i++) {
+        double *u = w->D + (size_t)i * n;
+        for (int64_t r = 0; r < n; r++) u[r] = w->sq[r] * q->deflate[(size_t)i * n + r];
+        double n0 = sqrt(lcem_vec_dot(u, u, n));
+        w->nd = i; /* orthogonalise against the first i */
+        orthogonalise(w, 0, u, NULL);
+        double nu = sqrt(lcem_vec_dot(u, u, n));
+        if (!(nu > 1e-8 * n0))
+            return lcem_error_set(err, LCEM_ERR_INVALID, "stability: deflated direction %d depends on the others", i);
+        for (int64_t r = 0; r < n; r++) u[r] /= nu;
+    }
+    w->nd = q->n_deflate;
+    return LCEM_OK;
+}
+
+/* Everything after the checks, on the work space. */
+static int analysis(ws *w, lcem_scene *s, lcem_prob *p, const lcem_stability_req *q, int nnz, double *lam,
+                    lcem_stability_info *info, lcem_error *err)
+{
+    const int k = q->k;
     int status = hessian(w, s, p, nnz, info, err);
     if (!status) status = masses(w, p, err);
+    if (!status) status = deflation(w, q, err);
     double G = 0, glo = 0;
     if (!status) status = gershgorin(w, &G, &glo, info, err);
     if (status) return status;
@@ -543,7 +596,9 @@ static int analysis(ws *w, lcem_scene *s, lcem_prob *p, int k, int nnz, double *
     if ((status = analyse(w, nnz, err))) return status;
     int pd = 0;
     double sigma = 0;
-    if ((status = factor(w, 0.0, &pd, info, err))) return status;
+    /* with deflated null directions H itself is singular: only shifts below
+     * the spectrum of the complement are factored */
+    if (!w->nd && (status = factor(w, 0.0, &pd, info, err))) return status;
     info->positive_definite = pd;
     if (!pd && (status = negative_shift(w, G, glo, &sigma, info, err))) return status;
     info->shift = sigma;
@@ -553,15 +608,17 @@ static int analysis(ws *w, lcem_scene *s, lcem_prob *p, int k, int nnz, double *
     int nconv = 0;
     if ((status = lanczos(w, k, &nconv, info, err))) return status;
     info->converged = nconv;
-    if ((status = eigenvalues(w, k, sigma, lam, info, err))) return status;
+    if ((status = eigenvalues(w, k, sigma, lam, q->modes, info, err))) return status;
     info->time_lanczos = lcem_clock_now() - t0;
     return nconv == k ? LCEM_OK : LCEM_STOP_MAXITER;
 }
 
-int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info_out, lcem_error *err)
+int lcem_scene_stability_req(lcem_scene *s, const lcem_stability_req *q, double *lam, lcem_stability_info *info_out,
+                             lcem_error *err)
 {
     lcem_stability_info info_local, *info = info_out ? info_out : &info_local;
     memset(info, 0, sizeof *info);
+    const int k = q->k;
     lcem_prob *p;
     int rc = check_args(s, k, lam, &p, err);
     lcem_csc red;
@@ -569,9 +626,9 @@ int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info 
     if (rc) return rc;
     const int64_t n = red.ncol;
     info->n = n;
-    if (k > n)
+    if (k + q->n_deflate > n)
         return lcem_error_set(err, LCEM_ERR_INVALID, "stability: k = %d eigenvalues asked, but only %lld free variables",
-                              k, (long long)n);
+                              k, (long long)(n - q->n_deflate));
     info->k = k;
     ws w;
     memset(&w, 0, sizeof w);
@@ -579,10 +636,18 @@ int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info 
     w.colptr = red.colptr;
     w.rowind = red.rowind;
     w.rng = 0x9e3779b97f4a7c15ull;
-    w.m = 3 * k + 20 > n ? (int)n : 3 * k + 20;
-    int status = analysis(&w, s, p, k, red.colptr[n], lam, info, err);
+    w.quick = q->quick;
+    w.max_restarts = q->max_restarts > 0 ? q->max_restarts : MAX_RESTARTS;
+    w.m = 3 * k + 20 > n - q->n_deflate ? (int)(n - q->n_deflate) : 3 * k + 20;
+    int status = analysis(&w, s, p, q, red.colptr[n], lam, info, err);
     ws_free(&w);
     return status;
+}
+
+int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info, lcem_error *err)
+{
+    lcem_stability_req q = {.k = k};
+    return lcem_scene_stability_req(s, &q, lam, info, err);
 }
 
 #endif

@@ -113,4 +113,39 @@ typedef struct lcem_stability_info {
  * LCEM_ERR_NOMEM. */
 int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info *info, lcem_error *err);
 
+/* What the second-order check of a solve (secondorder.h) asks beyond
+ * lcem_scene_stability: the eigenvectors, null directions taken out of the
+ * problem, a cheaper shift, a shorter iteration.  Zero-initialised fields
+ * give lcem_scene_stability's behaviour. */
+typedef struct lcem_stability_req {
+    int k;                 /* eigenvalues, [1, LCEM_STABILITY_MAX_K] */
+    double *modes;         /* NULL, or k x n (caller's): the eigenvectors v_i
+                              over the free variables, v_i^T M v_i = 1 */
+    const double *deflate; /* NULL, or n_deflate x n: directions whose
+                              M-span is removed from the problem (the
+                              eigenproblem lives on its M-orthogonal
+                              complement), e.g. the rigid-body motions of
+                              a sheet without support, which are exact
+                              (translations) or gradient-sized (rotations)
+                              null modes and no saddle; H itself is then
+                              singular, so no factorisation at sigma = 0 is
+                              tried and positive_definite stays 0 */
+    int n_deflate;
+    int quick;             /* 1: keep the first negative shift that factors
+                              instead of halving it back towards zero (saves
+                              about ten factorisations when H - sigma0 M
+                              factors at once; convergence is then slower,
+                              never wrong) */
+    int max_restarts;      /* 0: 300 */
+} lcem_stability_req;
+
+int lcem_scene_stability_req(lcem_scene *s, const lcem_stability_req *q, double *lam, lcem_stability_info *info,
+                             lcem_error *err);
+
+/* Gershgorin bounds of M^-1/2 H M^-1/2 for H in upper CSC (sorted rows)
+ * and the diagonal M = diag(ml): G >= its norm, glo <= its smallest
+ * eigenvalue (N/m^3).  0 or LCEM_ERR_NOMEM. */
+int lcem_stability_gershgorin(int64_t n, const int *colptr, const int *rowind, const double *h, const double *ml,
+                              double *G, double *glo, lcem_error *err);
+
 #endif

@@ -38,6 +38,8 @@ static inline const lcem_solver_status_info *lcem_solver_status_table(size_t *co
         {.status = LCEM_STOP_MAXEVAL, .key = "max-evaluations", .name = "evaluation limit"},
         {.status = LCEM_STOP_TIME, .key = "max-time", .name = "time limit"},
         {.status = LCEM_STOP_INTERRUPTED, .key = "interrupted", .name = "interrupted"},
+        {.status = LCEM_STOP_SADDLE, .key = "saddle", .name = "saddle point (negative curvature)"},
+        {.status = LCEM_CONVERGED_ROUNDING, .key = "converged-rounding", .name = "converged (gradient's rounding floor)"},
         {.status = LCEM_FAIL_STALLED, .key = "failed-stalled", .name = "stalled"},
         {.status = LCEM_FAIL_NONFINITE, .key = "failed-nonfinite", .name = "non-finite energy"},
         {.status = LCEM_FAIL_LINALG, .key = "failed-linalg", .name = "linear algebra failure"},

@@ -6,18 +6,21 @@ membrane reduction is outside its validity (MODEL.md).
 A flat 10 mm x 4 mm sheet, left edge held, right edge pushed in along X1 by
 `squeeze` (default 30 %), top/bottom free, frozen director (26) with n0 along
 X2, nematic reference, 20 x 8 cells.  A flat start is a symmetric state:
-nothing pushes the sheet out of plane, so the in-plane compressed state is
-the solution the backends must find (a stationary point, not buckled).
+nothing pushes the sheet out of plane, and every backend first converges to
+the in-plane compressed state (6.3358e-5 J, (24) failing on 93.5 % of the
+sheet) -- a saddle: the second-order check finds a negative eigenvalue
+(Euler buckling), and the saddle escape buckles the sheet out of plane.
 
 Reported: the fraction of the sheet where (24) fails at the final state (the
 `membrane.wrinkle` field of scene:write{csv=}, 2 samples per cell edge),
 in the note column of every row.  Asserted: newton, lbfgs, fire and dynrelax
-converge to the same energy (rtol 1e-8) and report the same wrinkle fraction
-(93.5 % at 20 x 8); ipopt does not converge here (measured: 1756 iterations in
-60 s, energy still 2 % high), so it runs with max_iter = 40 and must end
-max-iterations, above the reference; the
-fraction is above 0.5 (the squeeze violates (24) over most of the sheet) and
-zero at the start of a 1 % stretch (a control: (24) holds there).
+escape once and converge to the same buckled minimum (1.7236e-5 J, rtol
+1e-8) with the same wrinkle fraction (62.8 % at 20 x 8); plbfgs to another,
+lower buckled minimum (1.6698e-5 J); ipopt does not converge here (measured:
+1756 iterations in 60 s, energy still 2 % high), so it runs with max_iter =
+40 and must end max-iterations, above the reference; the fraction is above
+0.5 (the squeeze violates (24) over most of the sheet) and zero at the start
+of a 1 % stretch (a control: (24) holds there).
 
     build/core/lcem run scripts/hard/compression.lua [--set squeeze=0.5]
 ]]
@@ -69,7 +72,12 @@ local R = hard.sweep {
     return ("(24) fails on %.1f %% of the sheet"):format(100 * f)
   end,
 }
-hard.expect(R, { ref = "newton", rtol = 1e-8, status = { ipopt = "max-iterations" } })
+hard.expect(R, { ref = "newton", rtol = 1e-8, status = { ipopt = "max-iterations" }, distinct = { plbfgs = true } })
+for _, b in ipairs(R.order) do
+  if hard.converged(R[b]) and #R[b].escapes < 1 then
+    hard.fail("compression/%s: converged without escaping the flat saddle (update the comment)", b)
+  end
+end
 local f0 = fractions[R.order[1]]
 for _, b in ipairs(R.order) do
   if hard.converged(R[b]) and math.abs(fractions[b] - f0) > 0.02 then

@@ -18,9 +18,11 @@ Expected (measured, 10 x 4):
     flat sheet prestressed and (25) non-convex: the backends land in distinct
     minima 1e-4 apart (4.63805e-4, 4.63851e-4, 4.63854e-4 J), so the energies
     are compared with newton's to rtol 3e-4.
-  * flat-downup: newton, lbfgs, fire, dynrelax converge to the same energy
-    (rtol 1e-8); ipopt stops with failed-stalled (Ipopt's restoration phase
-    fails from the kink at C = I with smoothing 0), its best point kept.
+  * flat-downup: newton, plbfgs, lbfgs, fire, dynrelax converge to the same
+    energy (rtol 1e-8); Ipopt's restoration phase fails from the kink at
+    C = I with smoothing 0 (failed-stalled at 4.88e-4 J), where the
+    second-order check finds negative curvature: the saddle escape moves it
+    on, and it converges to another, lower local minimum (4.63925e-4 J).
   fire converges here only since it re-estimates lambda_max along the run
   (`refresh`): fixed at the start's kinked Hessian, its dt_max was 1e3-1e4x
   too small and it stalled (20000 steps, energy 1 % high).
@@ -85,9 +87,9 @@ end
 for _, c in ipairs {
   { case = "flat-stretch/s=0", build = stretch_scene(0), gtol = 1e-7, rtol = 3e-4 },
   { case = "flat-stretch/s=1e-8", build = stretch_scene(1e-8), gtol = 1e-8, rtol = 3e-4 },
-  { case = "flat-downup/s=0", build = downup_scene, gtol = 1e-7, rtol = 1e-8, status = { ipopt = "failed-stalled" } },
+  { case = "flat-downup/s=0", build = downup_scene, gtol = 1e-7, rtol = 1e-8, distinct = { ipopt = true } },
 } do
   local R = hard.sweep { case = c.case, build = c.build,
     solve = { gtol = c.gtol, max_time = A.max_time }, limits = limits }
-  hard.expect(R, { ref = "newton", rtol = c.rtol, status = c.status })
+  hard.expect(R, { ref = "newton", rtol = c.rtol, distinct = c.distinct })
 end

@@ -22,7 +22,9 @@ Every run, whatever its status, must satisfy (hard.sane):
   * the energy is finite unless the status is failed-nonfinite (the start was
     inadmissible), and the history is not involved.
 Each run prints one machine-readable line
-    HARD|case|backend|status|iterations|evaluations|energy_J|wall_s|note
+    HARD|case|backend|status|iterations|evaluations|energy_J|wall_s|lambda_min|index|escapes|note
+(lambda_min in N/m^3 and index from the second-order check at the final
+point, "-" where it did not run; escapes: saddle escapes made)
 which tools/make_docs_robustness.sh turns into the table of docs/robustness.md.
 A backend that is not built prints status "not-built" and is not checked;
 fire and dynrelax have no external dependency and must always be built.
@@ -36,6 +38,7 @@ local STATUSES = {
   ["converged-gradient"] = true, ["converged-energy"] = true, ["max-iterations"] = true,
   ["max-evaluations"] = true, ["max-time"] = true, ["failed-stalled"] = true,
   ["failed-nonfinite"] = true, ["failed-linalg"] = true, ["failed-backend"] = true,
+  ["saddle"] = true, ["converged-rounding"] = true,
 }
 
 local function fail(fmt, ...) error(("hard: " .. fmt):format(...), 0) end
@@ -45,7 +48,9 @@ local function isnan(x) return x ~= x end
 local function finite(x) return type(x) == "number" and x == x and x > -math.huge and x < math.huge end
 M.finite = finite
 
-function M.converged(r) return r.status == "converged-gradient" or r.status == "converged-energy" end
+function M.converged(r)
+  return r.status == "converged-gradient" or r.status == "converged-energy" or r.status == "converged-rounding"
+end
 
 -- scene:solve under pcall; nil if the backend is not built
 function M.try_solve(scene, t)
@@ -73,11 +78,14 @@ local function fmt_e(e) return finite(e) and ("%.12e"):format(e) or tostring(e) 
 
 function M.line(case, b, r, note)
   if not r then
-    print(("HARD|%s|%s|not-built|||||"):format(case, b))
+    print(("HARD|%s|%s|not-built||||||||"):format(case, b))
     return
   end
-  print(("HARD|%s|%s|%s|%d|%d|%s|%.3f|%s"):format(case, b, r.status, r.iterations, r.evaluations,
-    fmt_e(r.energy.total), r.wall_time, note or ""))
+  local so = r.second_order or {}
+  local lam = so.checked and ("%.4e"):format(so.lambda_min) or "-"
+  local index = so.checked and tostring(so.index) .. (so.index == #so.eigenvalues and so.index > 0 and "+" or "") or "-"
+  print(("HARD|%s|%s|%s|%d|%d|%s|%.3f|%s|%s|%d|%s"):format(case, b, r.status, r.iterations, r.evaluations,
+    fmt_e(r.energy.total), r.wall_time, lam, index, #(r.escapes or {}), note or ""))
 end
 
 -- Run one case on every backend; returns { case, order = {...}, [b] = r }.
@@ -136,8 +144,13 @@ function M.combine(results)
     last = r
     if not M.converged(r) then break end
   end
-  for _, k in ipairs { "status", "code", "gnorm", "admissible", "energy", "message", "stage", "backend", "inadmissible" } do
+  for _, k in ipairs { "status", "code", "gnorm", "admissible", "energy", "message", "stage", "backend", "inadmissible",
+                       "second_order" } do
     out[k] = last[k]
+  end
+  out.escapes = {}
+  for _, r in ipairs(results) do
+    for _, e in ipairs(r.escapes or {}) do out.escapes[#out.escapes + 1] = e end
   end
   return out
 end

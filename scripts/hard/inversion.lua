@@ -12,20 +12,23 @@ the hard case has two faces, both run on every backend:
                        descent and Newton steps point through det C = 0.
                        Expected: every backend converges to the unfolded
                        minimiser (newton's energy, rtol 1e-8) with no folded
-                       element at the end -- except plbfgs, whose first
+                       element at the end -- plbfgs, whose first
                        preconditioned step jumps into a folded stationary
-                       point (3.8 % folded; see below).
+                       point (3.8 % folded), only through a saddle escape
+                       (see below).
   fold-start/amp=1.3   the same with amp = 1.3: a band of elements starts
                        folded (det F < 0 in the plane, det C > 0, energy
                        finite).  Measured and expected: no backend unfolds
-                       it (> 20 % stays folded): 1/det C is even in det F,
+                       it (> 5 % stays folded): 1/det C is even in det F,
                        so the barrier det C = 0 separates the folded states
                        from the unfolded minimiser and the energy cannot
-                       see a fold.  fire and dynrelax converge to a folded
-                       minimum (the reference), newton and plbfgs to other
-                       folded stationary points (newton may also stall on
-                       the way); ipopt (100) and lbfgs (2000) end
-                       max-iterations (lbfgs measured: 20000 iterations
+                       see a fold.  Every backend that converges first stops
+                       at a folded saddle, escapes (one saddle escape each,
+                       measured), and ends in a folded local minimum
+                       (certified by the second-order check) -- a different
+                       one per backend (fire's is the reference); newton may
+                       also stall on the way; ipopt (100) and lbfgs (2000)
+                       end max-iterations (lbfgs measured: 20000 iterations
                        without converging, ipopt 3000 in 60 s).
 
 Measured on every backend: no evaluation ever came back +inf (inadmissible
@@ -125,29 +128,30 @@ local R = hard.sweep { case = "fold-near/amp=0.99", build = build(0.99),
 -- plbfgs's first step, -P^-1 g with P the coordinate-averaged Hessian of the
 -- start (LCEM_HESS_SCALAR), is too long in the compressed in-plane
 -- direction (the average spreads the 1/det C stiffness over the three
--- coordinates) and jumps over det C = 0 into a folded stationary point,
--- which the energy cannot tell from an unfolded one (measured: 3.8 % folded,
--- 5.6e-5 J against -3.8e-7 J).  Asserted as measured, so that a change shows.
-local folds_here = { plbfgs = true }
-hard.expect(R, { ref = "newton", rtol = 1e-8, distinct = folds_here })
+-- coordinates) and jumps over det C = 0 into a folded stationary point
+-- (measured: 3.8 % folded, 9.3e-5 J against -3.8e-7 J).  That point is a
+-- saddle: the second-order check finds its negative eigenvalue, and the
+-- saddle escape unfolds the sheet.  Asserted: every backend ends unfolded at
+-- newton's energy, plbfgs after at least one escape.
+hard.expect(R, { ref = "newton", rtol = 1e-8 })
 for _, b in ipairs(R.order) do
-  if folds_here[b] then
-    if not (folded[b] > 0) then hard.fail("fold-near/%s: unfolded now (update the expectation)", b) end
-  elseif folded[b] ~= 0 then
-    hard.fail("fold-near/%s: %.3f of the sheet folded at the end", b, folded[b])
-  end
+  if folded[b] ~= 0 then hard.fail("fold-near/%s: %.3f of the sheet folded at the end", b, folded[b]) end
 end
+if R.plbfgs and #R.plbfgs.escapes < 1 then hard.fail("fold-near/plbfgs: unfolded without a saddle escape (update the comment)") end
 
 local R2
 local lim2 = { newton = { max_iter = 2000 }, plbfgs = { max_iter = 2000 }, ipopt = { max_iter = 100 }, lbfgs = { max_iter = 2000 },
   fire = { max_iter = A.max_iter }, dynrelax = { max_iter = A.max_iter } }
 R2 = hard.sweep { case = "fold-start/amp=1.3", build = build(1.3),
   solve = { gtol = 1e-8, max_time = A.max_time }, limits = lim2, note = note }
--- newton: another folded stationary point, or stalled on the way there
--- (which of the two depends on the last bits of the edge fit: both seen)
-hard.expect(R2, { ref = "fire", rtol = 1e-8, distinct = { newton = true, plbfgs = true },
+-- the backends stop at folded saddles first, escape, and land in different
+-- folded minima (a landscape of many; which one depends on the path)
+hard.expect(R2, { ref = "fire", rtol = 1e-8, distinct = { newton = true, plbfgs = true, dynrelax = true },
   allow = { newton = { "failed-stalled" } },
   status = { ipopt = "max-iterations", lbfgs = "max-iterations" } })
 for _, b in ipairs(R2.order) do
-  if not (folded[b] > 0.2) then hard.fail("fold-start/%s: only %.3f of the sheet left folded; the energy cannot see folds", b, folded[b]) end
+  if not (folded[b] > 0.05) then hard.fail("fold-start/%s: only %.3f of the sheet left folded; the energy cannot see folds", b, folded[b]) end
+  if hard.converged(R2[b]) and not R2[b].second_order.minimum then
+    hard.fail("fold-start/%s: converged, but not to a certified minimum (lambda_min %s)", b, tostring(R2[b].second_order.lambda_min))
+  end
 end

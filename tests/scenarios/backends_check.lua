@@ -47,6 +47,7 @@ function M.check_history(path, backend, labels, result)
   for _, l in ipairs(labels) do want[#want + 1] = l .. "_J" end
   want[#want + 1] = "gnorm"
   want[#want + 1] = "step_m"
+  want[#want + 1] = "event"
   if #header ~= #want then
     fail("%s: history '%s' has %d columns (%s), expected %d (%s)", backend, path, #header,
          table.concat(header, ","), #want, table.concat(want, ","))
@@ -71,8 +72,9 @@ function M.check_history(path, backend, labels, result)
     if math.abs(sum - total) > 1e-12 * abs + 1e-300 then
       fail("%s: history row %d: the terms add up to %.17g J, the total is %.17g J", backend, rows, sum, total)
     end
-    local gn = tonumber(f[#f - 1])
-    if not finite(gn) then fail("%s: history row %d: gnorm '%s' is not finite", backend, rows, f[#f - 1]) end
+    local gn = tonumber(f[#f - 2])
+    if not finite(gn) then fail("%s: history row %d: gnorm '%s' is not finite", backend, rows, f[#f - 2]) end
+    if f[#f] ~= "" and f[#f] ~= "escape" then fail("%s: history row %d: event '%s'", backend, rows, f[#f]) end
     last = total
   end
   fh:close()

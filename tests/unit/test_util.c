@@ -168,11 +168,12 @@ static void test_status(void)
 {
     size_t n;
     const lcem_solver_status_info *t = lcem_solver_status_table(&n);
-    CHECK(n == 11);
+    CHECK(n == 13);
     /* every value of the enum has a row, keys and names are unique */
     const int all[] = {LCEM_RUNNING,        LCEM_CONVERGED_GRAD, LCEM_CONVERGED_ENERGY, LCEM_STOP_MAXITER,
-                       LCEM_STOP_MAXEVAL,   LCEM_STOP_TIME,      LCEM_STOP_INTERRUPTED, LCEM_FAIL_STALLED,
-                       LCEM_FAIL_NONFINITE, LCEM_FAIL_LINALG,    LCEM_FAIL_BACKEND};
+                       LCEM_STOP_MAXEVAL,   LCEM_STOP_TIME,      LCEM_STOP_INTERRUPTED, LCEM_STOP_SADDLE,
+                       LCEM_CONVERGED_ROUNDING, LCEM_FAIL_STALLED, LCEM_FAIL_NONFINITE, LCEM_FAIL_LINALG,
+                       LCEM_FAIL_BACKEND};
     for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) CHECK(lcem_solver_status_find(all[k]) != NULL);
     for (size_t i = 0; i < n; i++)
         for (size_t j = i + 1; j < n; j++) {
@@ -184,6 +185,8 @@ static void test_status(void)
     CHECK(strcmp(lcem_solver_status_key(LCEM_CONVERGED_GRAD), "converged-gradient") == 0);
     CHECK(strcmp(lcem_solver_status_key(LCEM_STOP_TIME), "max-time") == 0);
     CHECK(strcmp(lcem_solver_status_key(LCEM_FAIL_STALLED), "failed-stalled") == 0);
+    CHECK(strcmp(lcem_solver_status_key(LCEM_STOP_SADDLE), "saddle") == 0);
+    CHECK(strcmp(lcem_solver_status_key(LCEM_CONVERGED_ROUNDING), "converged-rounding") == 0);
     CHECK(strcmp(lcem_solver_status_name(LCEM_CONVERGED_GRAD), "converged (gradient)") == 0);
     CHECK(strcmp(lcem_solver_status_name(LCEM_FAIL_BACKEND), "backend library failure") == 0);
     /* outside the table: errors fail, unknown positive codes are stops */

@@ -49,6 +49,15 @@ typedef enum lcem_solver_status {
     LCEM_STOP_MAXEVAL = 4,      /* evaluation limit */
     LCEM_STOP_TIME = 5,         /* wall-time limit */
     LCEM_STOP_INTERRUPTED = 6,  /* SIGINT or a user request */
+    LCEM_STOP_SADDLE = 7,       /* the host's second-order check found a
+                                   negative eigenvalue of the constrained
+                                   Hessian where the backend stopped: a
+                                   saddle, not a minimum (set by the host,
+                                   never returned by a backend) */
+    LCEM_CONVERGED_ROUNDING = 8, /* the gradient norm cannot be reduced
+                                   further: it is at the rounding floor of
+                                   the gradient, measured at the point by
+                                   the host (gtol lies below that floor) */
     LCEM_FAIL_STALLED = -20,    /* no progress possible (line search failed,
                                    NLopt's generic failure): best point kept */
     LCEM_FAIL_NONFINITE = -21,  /* energy or gradient non-finite at the start
