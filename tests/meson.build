@@ -126,6 +126,11 @@ test('scenarios/levels', lcem_exe, args: ['run', files('scenarios/levels.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 300)
 test('scenarios/backends_convex', lcem_exe, args: ['run', files('scenarios/backends_convex.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 600)
+# ---- second-order check and saddle escape on real scenes; the Hessian-free term
+# testnohess comes from the test plugins' directory
+test('scenarios/saddle', lcem_exe, args: ['run', files('scenarios/saddle.lua')],
+  env: {'LCEM_PLUGIN_PATH': meson.current_build_dir() / 'inputs' / 'plugins'},
+  depends: all_plugins + test_plugin_modules, suite: 'scenarios', timeout: 600)
 test('scenarios/relaxed', lcem_exe, args: ['run', files('scenarios/relaxed.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 300)
 

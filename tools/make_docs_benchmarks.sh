@@ -138,8 +138,8 @@ cat <<'EOF'
 
 - *Reference.* The reference backend (`ref_backend`, with `ref_levels`) is stopped at a
   relative gradient norm that grows like h^-4 with the mesh (the gradient's rounding floor
-  does). If it stops at that floor first (status `failed-stalled`, "rounding floor" in its
-  message) its energy is converged to rounding, which is what the error needs; the table
+  does). If it stops at that floor first (status `converged-rounding`: the host measured the
+  gradient's floor there) its energy is converged to rounding, which is what the error needs; the table
   gives its gnorm. A backend that ends on a *different* local minimum shows a final error
   that levels off instead of falling.
 - *Time.* The solve's own clock: the first Newton iteration includes CHOLMOD's symbolic

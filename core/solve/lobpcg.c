@@ -17,7 +17,8 @@ typedef struct lws {
     int64_t n;
     int k;
     double *X, *AX, *P, *AP, *W, *AW; /* k x n each (blocks of vectors) */
-    double *Xn, *AXn, *Pn, *APn;      /* the next X and P */
+    double *Xn, *AXn, *Pn, *APn;      /* the next X and P (swapped with X, P by Rayleigh-Ritz) */
+    double *base;                     /* the one allocation behind the ten blocks */
     int np, nw;                       /* vectors in P and W */
     double *D;                        /* n_deflate x n, M-orthonormal */
     int nd;
@@ -199,7 +200,7 @@ static int residuals(lws *w, const double *lam, double tol, double scale, lcem_l
 
 static void lws_free(lws *w)
 {
-    free(w->X);
+    free(w->base);
     free(w->D);
 }
 
@@ -229,9 +230,8 @@ int lcem_lobpcg(const lcem_lobpcg_ops *ops, int k, int max_iter, double tol, dou
                               k, (long long)(n - ops->n_deflate));
     lws w = {.ops = ops, .n = n, .k = k, .rng = 0x2545f4914f6cdd1dull};
     size_t blk = (size_t)k * (size_t)n;
-    w.X = malloc(sizeof(double) * 10 * blk);
+    double *base = w.base = w.X = malloc(sizeof(double) * 10 * blk);
     if (!w.X) return lcem_error_set(err, LCEM_ERR_NOMEM, "LOBPCG: out of memory (n = %lld, k = %d)", (long long)n, k);
-    double *base = w.X;
     w.AX = base + blk, w.P = base + 2 * blk, w.AP = base + 3 * blk, w.W = base + 4 * blk, w.AW = base + 5 * blk;
     w.Xn = base + 6 * blk, w.AXn = base + 7 * blk, w.Pn = base + 8 * blk, w.APn = base + 9 * blk;
     int rc = deflation(&w, err);

@@ -30,7 +30,7 @@
 -- gradient norm ref_gtol * max(nx / 100, 1)^ref_gtol_power: the gradient's rounding
 -- floor grows like h^-4 on this fourth-order problem, so a fixed tolerance would
 -- be below it on the fine meshes.  A reference that stops at that floor (status
--- failed-stalled, message "rounding floor") is converged to rounding and used.
+-- converged-rounding: the host measured the floor) is converged to rounding and used.
 --
 -- The error of a run at time t is |E(t) - E_ref| / |E_ref| (total energy, same
 -- mesh), read off the history CSV.  Every solve runs in a child process
@@ -219,9 +219,8 @@ local function history(file)
   return rows
 end
 
-local function at_floor(r) return r.status == "failed-stalled" and r.message:match("rounding floor") ~= nil end
-local function usable(r) return r.status:match("^converged") ~= nil or at_floor(r) end
-local function status_of(r) return at_floor(r) and "converged to rounding (stalled at the floor)" or r.status end
+local function usable(r) return r.status:match("^converged") ~= nil end
+local function status_of(r) return r.status end
 
 -- ---- references (memoised: a mesh's reference serves every section) ----------
 local refs, ref_order = {}, {}

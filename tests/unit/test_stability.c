@@ -15,6 +15,7 @@
 #include "scene/scene.h"
 #include "scene/scene.h"
 #include "problem/problem.h"
+#include "solve/secondorder.h"
 #include "solve/stability.h"
 #include "test_util.h"
 
@@ -539,6 +540,80 @@ static void test_errors(void)
     lcem_scene_destroy(&s);
 }
 
+/* ---- the second-order check of a solve (core/solve/secondorder.c) ------------------ */
+
+/* The check by `method` at s against the dense eigenvalues ev: the k smallest to rtol,
+ * the modes mass-normalised, the verdict.  Returns the check. */
+static lcem_second_order check_by(lcem_scene *s, int method, int want_method, const double *ev, double rtol,
+                                  int want_index, const char *what)
+{
+    const int64_t n = red_of(s)->n;
+    double *modes = malloc(sizeof(double) * (size_t)n * LCEM_SO_K);
+    lcem_solve_opts o = {.second_order = method};
+    lcem_second_order so;
+    lcem_error err;
+    lcem_error_clear(&err);
+    CHECK(lcem_second_order_check(s, &o, &so, modes, &err) == 0);
+    fprintf(stderr, "%s: %s, k = %d, lam_1 = %.12e, tol = %.3e, index %d, minimum %d, certain %d (%s)\n", what,
+            so.method_name, so.k, so.lam[0], so.tol, so.index, so.minimum, so.certain, so.note);
+    CHECK(so.checked);
+    CHECK(so.method == want_method);
+    CHECK(so.certain);
+    CHECK(so.k == LCEM_SO_K);
+    if (want_index >= 0) CHECK(so.index == want_index);
+    CHECK(so.minimum == (so.index == 0));
+    CHECK(!so.deflated); /* both edges held: no rigid-body motion */
+    const double *ml = lcem_prob_mass_free(prob_of(s));
+    for (int i = 0; i < so.k; i++) {
+        CHECK_RELATIVE(so.lam[i], ev[i], rtol);
+        double vmv = 0;
+        for (int64_t q = 0; q < n; q++) vmv += ml[q] * modes[(size_t)i * n + q] * modes[(size_t)i * n + q];
+        CHECK_RELATIVE(vmv, 1.0, 1e-9);
+    }
+    free(modes);
+    return so;
+}
+
+static void test_second_order(void)
+{
+    /* a saddle: the compressed membrane (shift-invert, LOBPCG on the reference factor) */
+    const lcem_energy_ops *list[2] = {&ops_svk, &ops_bend};
+    lcem_scene *s = make(4, 3, list, 2, &right_compressed, map_compressed, &factor_compressed);
+    int n = red_of(s)->n, dneg = 0;
+    double *ev = malloc(sizeof(double) * (size_t)n);
+    dense_hessian_eigs(s, ev);
+    lcem_second_order si = check_by(s, LCEM_SO_SHIFT_INVERT, LCEM_SO_SHIFT_INVERT, ev, 1e-9, -1,
+                                    "second order, saddle (shift-invert)");
+    for (int i = 0; i < LCEM_SO_K; i++) dneg += ev[i] < -si.tol;
+    CHECK(dneg >= 1 && si.index == dneg);
+    (void)check_by(s, LCEM_SO_LOBPCG, LCEM_SO_LOBPCG, ev, 1e-7, dneg, "second order, saddle (LOBPCG)");
+    lcem_scene_destroy(&s);
+    /* the same energy with a bending term that has no Hessian: LOBPCG on gradient
+     * differences, which says so */
+    const lcem_energy_ops *fd[2] = {&ops_svk, &ops_nohess};
+    s = make(4, 3, fd, 2, &right_compressed, map_compressed, &factor_compressed);
+    lcem_second_order so = check_by(s, LCEM_SO_AUTO, LCEM_SO_LOBPCG, ev, 1e-5, dneg, "second order, no Hessian");
+    CHECK(strstr(so.method_name, "gradient differences") != NULL);
+    CHECK(strstr(so.note, "shift-invert needs Hessians") != NULL);
+    lcem_scene_destroy(&s);
+    /* a minimum: a convex quadratic */
+    const lcem_energy_ops *cv[1] = {&ops_aniso};
+    s = make(8, 6, cv, 1, &right_x, map_wavy, NULL);
+    free(ev);
+    n = red_of(s)->n;
+    ev = malloc(sizeof(double) * (size_t)n);
+    dense_hessian_eigs(s, ev);
+    (void)check_by(s, LCEM_SO_SHIFT_INVERT, LCEM_SO_SHIFT_INVERT, ev, 1e-9, 0, "second order, minimum (shift-invert)");
+    (void)check_by(s, LCEM_SO_LOBPCG, LCEM_SO_LOBPCG, ev, 1e-7, 0, "second order, minimum (LOBPCG)");
+    /* off: no check, and it says so */
+    lcem_solve_opts off = {.second_order = LCEM_SO_OFF};
+    lcem_error err;
+    CHECK(lcem_second_order_check(s, &off, &so, NULL, &err) == 0);
+    CHECK(!so.checked && strstr(so.note, "off") != NULL);
+    free(ev);
+    lcem_scene_destroy(&s);
+}
+
 int main(void)
 {
     /* built without CHOLMOD: the call must say which package is missing */
@@ -565,5 +640,6 @@ int main(void)
     test_weakly_compressed();
     test_tiny_negative();
     test_errors();
+    test_second_order();
     return test_summary("test_stability");
 }

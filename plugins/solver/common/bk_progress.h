@@ -1,6 +1,6 @@
 /*
- * plugins/solver/common/bk_progress.h - the rounding-floor stall test of
- * the line-search backends (newton, plbfgs).
+ * plugins/solver/common/bk_progress.h - the stall test of the line-search
+ * and trust-region backends (newton, plbfgs).
  *
  * On fine meshes the host's gradient norm cannot fall below a level set by
  * the rounding of the assembled gradient (8e-9 at 400 x 160 for the Down-Up
@@ -48,15 +48,17 @@ static inline int bk_progress_idle(bk_progress *pr, double gn, double f, double 
     return pr->idle;
 }
 
-/* End the run as stalled at the rounding floor: the message (res and err)
- * names the backend, the idle count, the current and best gradient norms,
- * gtol and fnoise.  Returns LCEM_FAIL_STALLED. */
+/* End the run as stalled: the message (res and err) names the backend, the
+ * idle count, the current and best gradient norms, gtol and fnoise.  The
+ * backend does not claim a rounding floor: the host measures the
+ * gradient's floor at the returned point and reports a stall within it as
+ * converged-rounding (core/solve/floor.c).  Returns LCEM_FAIL_STALLED. */
 static inline int bk_progress_stall(const bk_progress *pr, lcem_solver_result *res, const char *backend,
                                     double gn, double gtol, double fnoise, lcem_error *err)
 {
-    bk_message(res, "%s: stalled at the gradient's rounding floor: no progress in %d iterations "
-                    "(gnorm %.3e, best %.3e, gtol %.1e; energy change below its rounding %.1e J), "
-                    "best point kept", backend, pr->idle, gn, pr->gn_best, gtol, fnoise);
+    bk_message(res, "%s: stalled: no progress in %d iterations (gnorm %.3e, best %.3e, gtol %.1e; "
+                    "energy change below its rounding %.1e J), best point kept", backend, pr->idle, gn,
+               pr->gn_best, gtol, fnoise);
     return lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
 }
 

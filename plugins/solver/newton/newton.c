@@ -59,8 +59,9 @@
 #include "bk_problem.h"
 #include "bk_progress.h"
 #include "bk_result.h"
+#include "bk_trcg.h"
 
-enum { P_HESSIAN, P_ORDERING, P_SUPERNODAL, P_SHIFT_MIN, P_ARMIJO, P_COUNT };
+enum { P_HESSIAN, P_ORDERING, P_SUPERNODAL, P_SHIFT_MIN, P_ARMIJO, P_METHOD, P_CG_ITER, P_COUNT };
 
 static const lcem_param_spec nt_params[P_COUNT] = {
     [P_HESSIAN] = {.key = "hessian", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 2,
@@ -84,12 +85,21 @@ static const lcem_param_spec nt_params[P_COUNT] = {
     [P_ARMIJO] = {.key = "armijo", .type = LCEM_PARAM_REAL, .unit = "1", .def = 1e-4,
                   .min = 0.0, .max = 0.5, .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN,
                   .doc = "sufficient-decrease constant c1 of the backtracking line search"},
+    [P_METHOD] = {.key = "method", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 1,
+                  .choices = "trust-region|line-search",
+                  .doc = "globalisation: trust-region (Steihaug-Toint CG on the exact Hessian, "
+                         "preconditioned by the Cholesky factor of the exact Hessian where it is "
+                         "positive definite, else of the PSD model; follows negative curvature) or "
+                         "line-search (the Newton step of the definite model, backtracking Armijo)"},
+    [P_CG_ITER] = {.key = "cg_iter", .type = LCEM_PARAM_INT, .unit = "1", .def = 50, .min = 1, .max = 100000,
+                   .doc = "conjugate-gradient iterations per trust-region step (method = trust-region)"},
 };
 
 enum { HM_PSD = 0, HM_EXACT = 1, HM_AUTO = 2 };
+enum { M_TRUST_REGION = 0, M_LINE_SEARCH = 1 };
 
 typedef struct nt_opts {
-    int hmode, ordering, supernodal;
+    int hmode, ordering, supernodal, method, cg_iter;
     double shift_min, armijo;
 } nt_opts;
 
@@ -103,6 +113,8 @@ static int nt_create(void **state, const lcem_param_value *v, lcem_error *err)
     o->supernodal = (int)v[P_SUPERNODAL].i != 0;
     o->shift_min = v[P_SHIFT_MIN].r;
     o->armijo = v[P_ARMIJO].r;
+    o->method = (int)v[P_METHOD].i;
+    o->cg_iter = (int)v[P_CG_ITER].i;
     *state = o;
     return 0;
 }
@@ -158,6 +170,14 @@ typedef struct nt_run {
      * the exact one is tried again after 1, 2, 4, 8 iterations */
     int skip_exact, backoff;
     bk_progress prog;
+    /* method = trust-region: the exact Hessian's values (the CG products),
+     * its CHOLMOD view, the CG work space, the radius (P-norm) and counts */
+    double *hexact, *trw;
+    cholmod_sparse Ax;
+    double radius;
+    int pre_exact;        /* this iteration's preconditioner is the exact Hessian's factor */
+    long ncg, nneg, nreject, npsd;
+    double gn_start;      /* the start's gradient norm, for the CG forcing term */
 } nt_run;
 
 /* One iteration's search: the shift t of the model, the step found. */
@@ -218,6 +238,11 @@ static int nt_setup(nt_run *r, const double *z, lcem_error *err)
              1e-6 * r->chol.c.fl);
     bk_log(p, 0, msg);
 
+    if (r->o->method == M_TRUST_REGION) {
+        if (!(r->hexact = bk_alloc(r->nnz)) || !(r->trw = bk_alloc(4 * n)))
+            return lcem_error_set(err, LCEM_ERR_NOMEM, "newton: out of memory (n = %lld)", (long long)n);
+        r->Ax = bk_chol_view((size_t)n, r->colptr, r->rowind, r->hexact);
+    }
     r->ls = (bk_ls_opts){.c1 = r->o->armijo, .fnoise = 0.0, .max_trials = 60};
     r->B = bk_chol_dense_view((size_t)n, r->w[W_RHS]);
     /* the rounding level of the energy, for the line search's acceptance of
@@ -365,8 +390,162 @@ static int nt_iterate(nt_run *r, lcem_solver_result *res, lcem_error *err)
     return 0;
 }
 
+/* ---- method = trust-region ------------------------------------------------------ */
+
+/* The CG operators: products with the Hessian of the model (the exact one
+ * unless hessian = psd), solves with this iteration's factor. */
+static int tr_hmul(void *ud, const double *v, double *hv, lcem_error *err)
+{
+    (void)err;
+    const nt_run *r = ud;
+    lcem_csc_symv(r->p->hess_pattern, r->o->hmode == HM_PSD ? r->hval : r->hexact, v, hv);
+    return 0;
+}
+
+static int tr_psolve(void *ud, const double *rv, double *z, lcem_error *err)
+{
+    nt_run *r = ud;
+    lcem_vec_copy(r->w[W_RHS], rv, r->n);
+    return bk_chol_solve(&r->chol, &r->B, z, "newton", err);
+}
+
+/* Factorise the matrix of view A + t dscale I, t = 0, shift_min, x10, until
+ * positive definite. */
+static int tr_factor_shifted(nt_run *r, cholmod_sparse *A, const double *val, lcem_solver_result *res, lcem_error *err)
+{
+    double dscale = nt_dscale(val, r->colptr, r->rowind, (int)r->n);
+    for (double t = 0.0;; t = t > 0.0 ? 10.0 * t : r->o->shift_min) {
+        if (t > 1e12) {
+            bk_message(res, "newton: no positive definite shift of the preconditioner up to tau = 1e12 "
+                            "(iteration %ld)", r->iter + 1);
+            return lcem_error_set(err, LCEM_FAIL_LINALG, "%s", res->message);
+        }
+        int posdef, status = bk_chol_factor(&r->chol, A, t * dscale, &posdef, "newton", err);
+        if (status) return status;
+        if (posdef) {
+            if (t > 0.0) r->shifted++;
+            return 0;
+        }
+    }
+}
+
+/* The model of this iteration: the exact Hessian for the products and, as
+ * the preconditioner, its own factor where it is positive definite
+ * (hessian = auto: then the first CG step is the Newton step), else the
+ * PSD model's; hessian = exact: the exact Hessian shifted until definite;
+ * hessian = psd: the PSD model for both. */
+static int tr_model(nt_run *r, lcem_solver_result *res, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    const double *x = r->w[W_X];
+    int status, posdef = 0;
+    r->pre_exact = 0;
+    if (r->o->hmode != HM_PSD && (status = nt_assemble(p, x, r->hexact, r->nnz, 0u, &r->nh, err)) != 0) return status;
+    if (r->o->hmode == HM_EXACT) {
+        r->pre_exact = 1;
+        return tr_factor_shifted(r, &r->Ax, r->hexact, res, err);
+    }
+    int try_exact = r->o->hmode == HM_AUTO && r->skip_exact == 0;
+    if (r->o->hmode == HM_AUTO && r->skip_exact > 0) r->skip_exact--;
+    if (try_exact) {
+        if ((status = bk_chol_factor(&r->chol, &r->Ax, 0.0, &posdef, "newton", err)) != 0) return status;
+        if (posdef) {
+            r->pre_exact = 1;
+            r->backoff = 1;
+            return 0;
+        }
+        r->skip_exact = r->backoff; /* as in the line search: retry after 1, 2, 4, 8 iterations */
+        r->backoff = r->backoff < 8 ? 2 * r->backoff : 8;
+        r->nexact_fail++;
+    }
+    if ((status = nt_assemble(p, x, r->hval, r->nnz, LCEM_HESS_PSD, &r->nh, err)) != 0) return status;
+    r->npsd++;
+    return tr_factor_shifted(r, &r->A, r->hval, res, err);
+}
+
+/* Trial steps from the subproblem until one is accepted (shrinking the
+ * radius on rejection; the factor is kept).  *ok = 0: no step found. */
+static int tr_step(nt_run *r, double *ft, bk_trcg_result *cg, int *ok, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    int64_t n = r->n;
+    double *x = r->w[W_X], *g = r->w[W_G], *sv = r->w[W_D], *xt = r->w[W_XT], *gt = r->w[W_GT];
+    bk_trcg_ops ops = {.ud = r, .hmul = tr_hmul, .psolve = tr_psolve};
+    double gn = bk_gnorm(p, g);
+    if (!(r->radius > 0.0)) { /* the first radius: the model's own step length ||P^-1 g||_P */
+        int status = tr_psolve(r, g, r->trw, err);
+        if (status) return status;
+        r->radius = sqrt(fmax(lcem_vec_dot(g, r->trw, n), 0.0));
+    }
+    /* forcing term: inexact far from the solution, tighter as it converges */
+    double rtol = fmin(0.1, fmax(1e-10, sqrt(gn / fmax(r->gn_start, DBL_MIN))));
+    double fnoise = fmax(16.0 * DBL_EPSILON * fabs(r->f), 4.0 * r->fnoise);
+    *ok = 0;
+    for (int tries = 0; tries < 60; tries++) {
+        bk_trcg_opts o = {.radius = r->radius, .rtol = rtol, .max_iter = r->o->cg_iter};
+        int status = bk_trcg(&ops, n, g, &o, sv, r->trw, cg, err);
+        if (status) return status;
+        r->ncg += cg->iterations;
+        lcem_vec_waxpy(xt, x, 1.0, sv, n);
+        if ((status = bk_eval(p, xt, ft, gt, &r->nev, err)) < 0) return status;
+        double pred = -cg->model, ared = r->f - *ft;
+        int good = *ft < INFINITY && pred > 0.0 && ared >= 1e-4 * pred;
+        /* the rounding regime: a decrease the energy cannot resolve, seen by the gradient */
+        int noise = *ft < INFINITY && *ft <= r->f + fnoise && bk_gnorm(p, gt) < gn;
+        double rho = *ft < INFINITY && pred > 0.0 ? ared / pred : -INFINITY;
+        if (!(rho >= 0.25) && !noise) {
+            /* shrink to the minimiser of the parabola through f, its slope
+             * g.s and f_t along s, kept in [1/16, 1/2] of the step (1/4 at +inf) */
+            double gs = lcem_vec_dot(g, sv, n), den = 2.0 * (*ft - r->f - gs);
+            double frac = *ft < INFINITY && den > 0.0 ? -gs / den : 0.25;
+            r->radius = fmin(fmax(frac, 0.0625), 0.5) * cg->snorm;
+        } else if (rho > 0.75 && cg->status != BK_TRCG_CONVERGED) {
+            r->radius = fmax(r->radius, 2.0 * cg->snorm);
+        }
+        if (good || noise) {
+            *ok = 1;
+            r->nneg += cg->status == BK_TRCG_NEGATIVE;
+            return 0;
+        }
+        r->nreject++;
+        if (!(r->radius > 1e-300)) break;
+    }
+    return 0;
+}
+
+/* One trust-region iteration: model, step, accept, report, stall test. */
+static int tr_iterate(nt_run *r, lcem_solver_result *res, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    int64_t n = r->n;
+    double *x = r->w[W_X], *g = r->w[W_G];
+    int status = tr_model(r, res, err), ok = 0;
+    if (status) return status;
+    double ft = INFINITY;
+    bk_trcg_result cg;
+    if ((status = tr_step(r, &ft, &cg, &ok, err)) != 0) return status;
+    if (!ok) {
+        bk_message(res, "newton: stalled: no decrease in the trust region down to radius %.1e (iteration %ld, "
+                        "gnorm %.3e), best point kept", r->radius, r->iter + 1, bk_gnorm(p, g));
+        return lcem_error_set(err, LCEM_FAIL_STALLED, "%s", res->message);
+    }
+    r->nexact += r->pre_exact;
+    double step = lcem_vec_norm(r->w[W_D], n);
+    lcem_vec_copy(x, r->w[W_XT], n);
+    lcem_vec_copy(g, r->w[W_GT], n);
+    r->f = ft;
+    r->iter++;
+    if ((status = bk_report(p, r->iter, r->nev, r->f, g, step, x)) != 0) return status;
+    double gn = bk_gnorm(p, g);
+    if (bk_progress_idle(&r->prog, gn, r->f, r->fnoise) >= 5)
+        return bk_progress_stall(&r->prog, res, "newton", gn, p->gtol, r->fnoise, err);
+    return 0;
+}
+
 static void nt_free(nt_run *r)
 {
+    free(r->hexact);
+    free(r->trw);
     bk_chol_free(&r->chol);
     free(r->colptr);
     free(r->rowind);
@@ -381,11 +560,18 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     if (status) return status;
     nt_run r = {.p = p, .o = state, .n = p->n, .f = INFINITY};
     status = nt_setup(&r, z, err);
-    while (status == 0) status = nt_iterate(&r, res, err);
+    r.gn_start = r.prog.gn_best;
+    while (status == 0) status = r.o->method == M_TRUST_REGION ? tr_iterate(&r, res, err) : nt_iterate(&r, res, err);
     /* Newton is monotone: the current point is the best one */
     if (r.w[W_X] && r.f < INFINITY) lcem_vec_copy(z, r.w[W_X], r.n);
     bk_result_set(res, status, r.iter, r.nev, r.nh, r.f);
-    if (status > 0)
+    if (status > 0 && r.o->method == M_TRUST_REGION)
+        bk_message(res, "newton: %s after %ld trust-region iterations (%s ordering; %ld exact-factor "
+                        "preconditioned, %ld PSD-preconditioned, %ld shifted; %ld CG steps, %ld along negative "
+                        "curvature, %ld rejected)",
+                   lcem_solver_status_name(status), r.iter, r.chol.L ? bk_chol_ordering_name(r.chol.L->ordering) : "no",
+                   r.nexact, r.npsd, r.shifted, r.ncg, r.nneg, r.nreject);
+    else if (status > 0)
         bk_message(res, "newton: %s after %ld iterations (%s ordering; %ld exact, %ld shifted, %ld "
                         "steepest-descent steps, last tau %.1e)",
                    lcem_solver_status_name(status), r.iter, r.chol.L ? bk_chol_ordering_name(r.chol.L->ordering) : "no",

@@ -147,10 +147,12 @@ typedef struct precond {
     bk_chol chol;
     double shift;          /* diagonal shift that made P factor (absolute) */
     double t_factor;       /* s, last factorisation */
+    int reference;         /* REF_SCALAR or REF_PSD: the operator P is */
 } precond;
 
 static void pc_free(precond *pc)
 {
+    int reference = pc->reference;
     bk_chol_free(&pc->chol);
     free(pc->hfull);
     free(pc->keep);
@@ -158,13 +160,13 @@ static void pc_free(precond *pc)
     free(pc->rowind);
     free(pc->val);
     memset(pc, 0, sizeof *pc);
+    pc->reference = reference;
 }
 
 /* Assemble the reference operator at z into pc->val (compact). */
-static int pc_values(precond *pc, const lcem_problem *p, const pl_opts *o, const double *z, long *nh,
-                     lcem_error *err)
+static int pc_values(precond *pc, const lcem_problem *p, const double *z, long *nh, lcem_error *err)
 {
-    unsigned flags = o->reference == REF_SCALAR ? LCEM_HESS_SCALAR : LCEM_HESS_PSD;
+    unsigned flags = pc->reference == REF_SCALAR ? LCEM_HESS_SCALAR : LCEM_HESS_PSD;
     int rc = p->hessian(p->ctx, z, pc->hfull, flags, err);
     (*nh)++;
     if (rc < 0) return rc;
@@ -176,8 +178,7 @@ static int pc_values(precond *pc, const lcem_problem *p, const pl_opts *o, const
 }
 
 /* First assembly: values on the host pattern, then the compact pattern. */
-static int pc_build(precond *pc, const lcem_problem *p, const pl_opts *o, const double *z, long *nh,
-                    lcem_error *err)
+static int pc_build(precond *pc, const lcem_problem *p, const double *z, long *nh, lcem_error *err)
 {
     const lcem_csc *H = p->hess_pattern;
     int64_t n = p->n;
@@ -191,7 +192,7 @@ static int pc_build(precond *pc, const lcem_problem *p, const pl_opts *o, const 
     for (int q = 0; q < pc->nnz_full; q++) pc->keep[q] = q; /* all, for the first values */
     pc->val = bk_alloc(pc->nnz_full);
     if (!pc->val) return lcem_error_set(err, LCEM_ERR_NOMEM, "plbfgs: out of memory for the reference operator");
-    int rc = pc_values(pc, p, o, z, nh, err);
+    int rc = pc_values(pc, p, z, nh, err);
     if (rc < 0) return rc;
     int nk = 0;
     pc->colptr[0] = 0;
@@ -323,6 +324,9 @@ typedef struct pl_run {
     long nev, nh, iter, resets, skipped, refactors;
     long it_mark;      /* iteration of the last factorisation or tenfold drop of gnorm */
     double gn_mark;
+    int slow;          /* refactorisations in a row without a tenfold drop */
+    int restarted;     /* a stall restart was made since the last progress */
+    long upgrades;     /* switches from the scalar to the PSD operator */
     bk_progress prog;
 } pl_run;
 
@@ -334,7 +338,7 @@ static int pl_precondition(pl_run *r, lcem_error *err)
     const pl_opts *o = r->o;
     precond *pc = &r->pc;
     double t0 = lcem_clock_now();
-    int status = pc_build(pc, p, o, r->w[W_X], &r->nh, err);
+    int status = pc_build(pc, p, r->w[W_X], &r->nh, err);
     if (status) return status;
     if ((status = bk_chol_analyze(&pc->chol, &pc->A, o->ordering, o->supernodal, "plbfgs", err)) != 0)
         return status;
@@ -344,7 +348,7 @@ static int pl_precondition(pl_run *r, lcem_error *err)
     snprintf(msg, sizeof msg,
              "plbfgs: %s reference operator: nnz(P) = %d of the Hessian's %d, %s ordering, "
              "nnz(L) = %.0f, %.3g Mflop, set-up %.2f s (factorisation %.2f s)",
-             o->reference == REF_SCALAR ? "scalar" : "PSD", pc->colptr[r->n], pc->nnz_full,
+             pc->reference == REF_SCALAR ? "scalar" : "PSD", pc->colptr[r->n], pc->nnz_full,
              bk_chol_ordering_name(pc->chol.L->ordering), lnz, 1e-6 * fl, lcem_clock_now() - t0, pc->t_factor);
     bk_log(p, 0, msg);
     return 0;
@@ -453,6 +457,31 @@ static int pl_accept(pl_run *r, double ft, lcem_error *err)
     return 0;
 }
 
+/* A new P at the current point: the same operator refactorised, or - after
+ * two slow stretches in a row with the scalar operator, or before a stall
+ * is called - the PSD-projected Hessian (a new pattern and analysis).
+ * The memory is cleared: the pairs were scaled for the old P. */
+static int pl_new_reference(pl_run *r, int upgrade, lcem_error *err)
+{
+    const lcem_problem *p = r->p;
+    int status;
+    if (upgrade && r->pc.reference == REF_SCALAR) {
+        pc_free(&r->pc);
+        r->pc.reference = REF_PSD;
+        if ((status = pl_precondition(r, err)) != 0) return status;
+        r->upgrades++;
+    } else {
+        if ((status = pc_values(&r->pc, p, r->w[W_X], &r->nh, err)) != 0) return status;
+        if ((status = pc_factor(&r->pc, p, err)) != 0) return status;
+    }
+    r->mem.len = 0;
+    r->refactors++;
+    r->it_mark = r->iter;
+    r->gn_mark = bk_gnorm(p, r->w[W_G]);
+    r->prog.idle = 0;
+    return 0;
+}
+
 /* One iteration: refactorisation on slow progress, search, accept, report,
  * stall test.  Returns 0 to go on, or the run's status. */
 static int pl_iterate(pl_run *r, lcem_solver_result *res, lcem_error *err)
@@ -462,14 +491,10 @@ static int pl_iterate(pl_run *r, lcem_solver_result *res, lcem_error *err)
     double *x = r->w[W_X], *g = r->w[W_G];
     int status;
     if (o->refactor > 0 && r->iter - r->it_mark >= o->refactor) {
-        /* slow progress: the operator at the current point is the better model */
-        if ((status = pc_values(&r->pc, p, o, x, &r->nh, err)) != 0) return status;
-        if ((status = pc_factor(&r->pc, p, err)) != 0) return status;
-        r->mem.len = 0; /* the pairs were scaled for the old P */
-        r->refactors++;
-        r->it_mark = r->iter;
-        r->gn_mark = bk_gnorm(p, g);
-        r->prog.idle = 0;
+        /* slow progress: the operator at the current point is the better model;
+         * if that did not help either, the scalar operator is the wrong model
+         * here (a strongly curved sheet couples the coordinates) */
+        if ((status = pl_new_reference(r, ++r->slow >= 2, err)) != 0) return status;
     }
     double a = 0.0, ft = INFINITY;
     if ((status = pl_search(r, &a, &ft, res, err)) != 0) return status;
@@ -481,9 +506,21 @@ static int pl_iterate(pl_run *r, lcem_solver_result *res, lcem_error *err)
     if (gn < 0.1 * r->gn_mark) {
         r->gn_mark = gn;
         r->it_mark = r->iter;
+        r->slow = 0;
     }
-    if (bk_progress_idle(&r->prog, gn, r->f, r->fnoise) >= o->stall)
-        return bk_progress_stall(&r->prog, res, "plbfgs", gn, p->gtol, r->fnoise, err);
+    int idle = bk_progress_idle(&r->prog, gn, r->f, r->fnoise);
+    if (idle == 0) r->restarted = 0;
+    if (idle >= o->stall) {
+        if (r->restarted) return bk_progress_stall(&r->prog, res, "plbfgs", gn, p->gtol, r->fnoise, err);
+        /* checked before it is claimed: restart the recursion from the PSD
+         * reference at this point, and only a second idle stretch is a stall */
+        char msg[200];
+        snprintf(msg, sizeof msg, "plbfgs: no progress in %d iterations (gnorm %.3e): restarting from the PSD "
+                 "reference at iteration %ld before calling it a stall", idle, gn, r->iter);
+        bk_log(p, 0, msg);
+        r->restarted = 1;
+        return pl_new_reference(r, 1, err);
+    }
     return 0;
 }
 
@@ -492,7 +529,7 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     int status = bk_begin(p, res, "plbfgs", err);
     if (status) return status;
     const pl_opts *o = state;
-    pl_run r = {.p = p, .o = o, .n = p->n, .f = INFINITY};
+    pl_run r = {.p = p, .o = o, .n = p->n, .f = INFINITY, .pc = {.reference = o->reference}};
     bk_blas_threads_limit(&r.blas, o->blas_threads);
     status = pl_setup(&r, z, err);
     while (status == 0) status = pl_iterate(&r, res, err);
@@ -500,10 +537,10 @@ static int pl_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     if (r.w[W_X] && r.f < INFINITY) lcem_vec_copy(z, r.w[W_X], r.n);
     bk_result_set(res, status, r.iter, r.nev, r.nh, r.f);
     if (status > 0)
-        bk_message(res, "plbfgs: %s after %ld iterations (%s reference, %ld memory resets, %ld pairs "
+        bk_message(res, "plbfgs: %s after %ld iterations (%s reference%s, %ld memory resets, %ld pairs "
                         "skipped, %ld refactorisations)",
                    lcem_solver_status_name(status), r.iter, o->reference == REF_SCALAR ? "scalar" : "PSD",
-                   r.resets, r.skipped, r.refactors);
+                   r.upgrades ? ", then PSD" : "", r.resets, r.skipped, r.refactors);
     bk_finish_message(res, "plbfgs", status, r.iter, err);
     pc_free(&r.pc);
     bk_blas_threads_restore(&r.blas);

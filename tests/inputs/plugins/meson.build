@@ -2,6 +2,7 @@
 # one directory.
 test_plugin_modules = []
 foreach pair : [['test_energy', 'lcem_energy_testterm'], ['test_solver', 'lcem_solver_testdescent'],
+                ['test_nohess', 'lcem_energy_testnohess'],
                 ['wrong_abi', 'lcem_energy_wrongabi'], ['no_entry', 'lcem_energy_noentry'],
                 ['wrong_kind', 'lcem_energy_wrongkind'], ['dup_a', 'lcem_energy_dupa'],
                 ['dup_b', 'lcem_energy_dupb'], ['bad_schema', 'lcem_energy_badschema'],
