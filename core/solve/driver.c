@@ -55,6 +55,7 @@ typedef struct level {
 
 static void level_free(level *L)
 {
+    lcem_run_services_free(&L->r);
     free(L->r.zc);
     free(L->r.gz);
     free(L->r.mon.xs);

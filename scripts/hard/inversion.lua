@@ -13,13 +13,13 @@ the hard case has two faces, both run on every backend:
                        Expected: every backend converges to the unfolded
                        minimiser (newton's energy, rtol 1e-8) with no folded
                        element at the end -- plbfgs, whose first
-                       preconditioned step jumps into a folded stationary
-                       point (3.8 % folded), only through a saddle escape
+                       preconditioned step leaves the reference basin for
+                       a saddle (1.2e-5 J), only through a saddle escape
                        (see below).
   fold-start/amp=1.3   the same with amp = 1.3: a band of elements starts
                        folded (det F < 0 in the plane, det C > 0, energy
                        finite).  Measured and expected: no backend unfolds
-                       it (> 5 % stays folded): 1/det C is even in det F,
+                       it (> 2 % stays folded): 1/det C is even in det F,
                        so the barrier det C = 0 separates the folded states
                        from the unfolded minimiser and the energy cannot
                        see a fold.  Every backend that converges first stops
@@ -128,16 +128,29 @@ local R = hard.sweep { case = "fold-near/amp=0.99", build = build(0.99),
 -- plbfgs's first step, -P^-1 g with P the coordinate-averaged Hessian of the
 -- start (LCEM_HESS_SCALAR), is too long in the compressed in-plane
 -- direction (the average spreads the 1/det C stiffness over the three
--- coordinates) and jumps over det C = 0 into a folded stationary point
--- (measured: 3.8 % folded, 9.3e-5 J against -3.8e-7 J).  That point is a
--- saddle: the second-order check finds its negative eigenvalue, and the
--- saddle escape unfolds the sheet.  Asserted: every backend ends unfolded at
--- newton's energy, plbfgs after at least one escape.
+-- coordinates) and leaves the basin of the reference minimum.  With P^-1
+-- applied to the gradient once per iteration and reused by the two-loop
+-- recursion (issue 21) plbfgs stops, unfolded, at 1.2e-5 J against newton's
+-- -3.8e-7 J.  That point is no minimum: the second-order check measures
+-- lambda_min = -2.2e8 N/m^3 (index 2) there, so it is a saddle, and the
+-- saddle escape (energy 1.2e-5 -> 7.9e-6 J along the mode) leads plbfgs to
+-- newton's minimum (measured, escape = false shows the saddle).  Asserted:
+-- every backend ends unfolded at newton's energy, plbfgs after at least one
+-- escape.
 hard.expect(R, { ref = "newton", rtol = 1e-8 })
 for _, b in ipairs(R.order) do
   if folded[b] ~= 0 then hard.fail("fold-near/%s: %.3f of the sheet folded at the end", b, folded[b]) end
 end
 if R.plbfgs and #R.plbfgs.escapes < 1 then hard.fail("fold-near/plbfgs: unfolded without a saddle escape (update the comment)") end
+if R.plbfgs then
+  local s = build(0.99)()
+  local r = s:solve { backend = "plbfgs", gtol = 1e-8, max_time = A.max_time, escape = false, progress = false }
+  s:close()
+  if r.status ~= "saddle" or not (r.energy.total > R.newton.energy.total) then
+    hard.fail("fold-near/plbfgs without the escape: %s at %.6e J, expected a saddle above newton's minimum (update the comment)",
+      r.status, r.energy.total)
+  end
+end
 
 local R2
 local lim2 = { newton = { max_iter = 2000 }, plbfgs = { max_iter = 2000 }, ipopt = { max_iter = 100 }, lbfgs = { max_iter = 2000 },

@@ -9,7 +9,7 @@ on real scenes (core/solve/secondorder.c, escape.c):
      converged status -- with a negative lambda_min below -tolerance, by
      shift-invert and by LOBPCG (same lambda_min to 1e-6), and the mode file
      (VTU and CSV) must be written;
-  2. with the escape (the default) newton and plbfgs end at a certified
+  2. with the escape (the default) newton, newtonkrylov and plbfgs end at a certified
      minimum below the saddle's energy, after at least one escape;
   3. the escape is deterministic: the same run at 1 and 2 assembly threads
      gives the same bits (energy, iterations, escape records, history rows
@@ -30,7 +30,7 @@ local paper = require "lcem.paper"
 
 local function fail(fmt, ...) error(("saddle: " .. fmt):format(...), 0) end
 
-local BACKENDS = { "newton", "plbfgs", "ipopt", "lbfgs", "fire", "dynrelax" }
+local BACKENDS = { "newton", "newtonkrylov", "plbfgs", "ipopt", "lbfgs", "fire", "dynrelax", "petsc" }
 local function try_solve(scene, t)
   local ok, r = pcall(scene.solve, scene, t)
   if ok then return r end
@@ -104,7 +104,7 @@ local function history_rows(path)
   for line in io.lines(path) do rows[#rows + 1] = line:gsub("^([^,]*,[^,]*,[^,]*,)[^,]*,", "%1") end
   return rows
 end
-for _, b in ipairs { "newton", "plbfgs" } do
+for _, b in ipairs { "newton", "newtonkrylov", "plbfgs" } do
   local res, hist = {}, {}
   for _, threads in ipairs { 1, 2 } do
     local s = strip(threads)

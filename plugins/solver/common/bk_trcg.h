@@ -66,7 +66,7 @@ typedef struct bk_trcg_result {
 static inline double bk_trcg_to_boundary(double ss, double sp, double pp, double radius)
 {
     double disc = sp * sp + pp * (radius * radius - ss);
-    return (-sp + sqrt(disc > 0.0 ? disc : 0.0)) / pp;
+    return pp > 0.0 ? (-sp + sqrt(disc > 0.0 ? disc : 0.0)) / pp : 0.0;
 }
 
 /* Solve the subproblem for s (n).  work: 4 n doubles.  Returns 0 (res
