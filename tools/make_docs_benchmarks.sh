@@ -157,6 +157,12 @@ cat <<'EOF'
   (dynrelax, fire, lbfgs) need of order (L/h)^2 iterations, so expect their exponents
   near 2 against about 1 for the backends that use the Hessian.
 EOF
+# the section "Non-convex energies" belongs to tools/make_docs_nonconvex.sh:
+# kept as it is
+if [ -f "$out" ] && grep -q '<!-- nonconvex:begin -->' "$out"; then
+  printf '\n'
+  sed -n '/<!-- nonconvex:begin -->/,/<!-- nonconvex:end -->/p' "$out"
+fi
 } > "$tmp"
 mv "$tmp" "$out"
 echo "make_docs_benchmarks: wrote $out"

@@ -108,13 +108,7 @@ int lcem_gradient_floor(lcem_prob *p, const double *z, double f0, double *floor,
     double *work = malloc(sizeof(double) * ((size_t)(NPT + 3) * (size_t)n + 1));
     if (!work) return lcem_error_set(err, LCEM_ERR_NOMEM, "gradient floor: out of memory (n = %lld)", (long long)n);
     double *s = work + (NPT + 2) * (size_t)n;
-    uint64_t seed = 0x2545f4914f6cdd1dull;
-    for (int64_t i = 0; i < n; i++) {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        s[i] = (seed >> 63) ? 1.0 : -1.0;
-    }
+    lcem_vec_random_signs(s, n, 0x2545f4914f6cdd1dull);
     double mm = 0;
     const double *ml = lcem_prob_mass_free(p);
     for (int64_t i = 0; i < n; i++) mm += ml[i] / (double)n;

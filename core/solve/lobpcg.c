@@ -74,16 +74,6 @@ static int orthonormalise(const lws *w, double *V, double *AV, int cnt, const do
     return kept;
 }
 
-static double uniform(uint64_t *st)
-{
-    uint64_t x = *st;
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    *st = x;
-    return (double)(x >> 11) * 0x1.0p-53 - 0.5;
-}
-
 static int apply_block(lws *w, const double *V, double *AV, int cnt, lcem_lobpcg_info *info, lcem_error *err)
 {
     for (int j = 0; j < cnt; j++) {
@@ -211,7 +201,7 @@ static int start(lws *w, double *lam, lcem_lobpcg_info *info, lcem_error *err)
         if (attempt == 8)
             return lcem_error_set(err, LCEM_ERR_NUMERIC, "LOBPCG: no %d independent start vectors (n = %lld)", w->k,
                                   (long long)n);
-        for (int64_t r = 0; r < (int64_t)(w->k - kept) * n; r++) w->X[(size_t)kept * n + r] = uniform(&w->rng);
+        for (int64_t r = 0; r < (int64_t)(w->k - kept) * n; r++) w->X[(size_t)kept * n + r] = lcem_rng_uniform(&w->rng);
         kept += orthonormalise(w, w->X + (size_t)kept * n, NULL, w->k - kept, w->X, NULL, kept);
     }
     int rc = apply_block(w, w->X, w->AX, w->k, info, err);

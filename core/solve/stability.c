@@ -206,23 +206,13 @@ static void orthogonalise(const ws *w, int j, double *v, double *h)
     }
 }
 
-static double uniform(uint64_t *st)
-{
-    uint64_t x = *st;
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    *st = x;
-    return (double)(x >> 11) * 0x1.0p-53 - 0.5;
-}
-
 /* A random unit vector orthogonal to V_j, into V_j. */
 static int random_vector(ws *w, int j, lcem_error *err)
 {
     int64_t n = w->n;
     double *v = w->V + (size_t)j * n;
     for (int attempt = 0; attempt < 8; attempt++) {
-        for (int64_t r = 0; r < n; r++) v[r] = uniform(&w->rng);
+        for (int64_t r = 0; r < n; r++) v[r] = lcem_rng_uniform(&w->rng);
         double n0 = sqrt(lcem_vec_dot(v, v, n));
         orthogonalise(w, j, v, w->hc);
         double nv = sqrt(lcem_vec_dot(v, v, n));

@@ -72,4 +72,26 @@ static inline int lcem_vec_finite(const double *a, int64_t n)
     return 1;
 }
 
+/* The xorshift64 step (Marsaglia 2003) behind the deterministic "random"
+ * vectors of the eigensolvers and noise probes: the same sequence on every
+ * build and thread count. */
+static inline uint64_t lcem_rng_next(uint64_t *st)
+{
+    uint64_t x = *st;
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    *st = x;
+    return x;
+}
+
+/* Uniform in [-1/2, 1/2) from the top 53 bits of the next state. */
+static inline double lcem_rng_uniform(uint64_t *st) { return (double)(lcem_rng_next(st) >> 11) * 0x1.0p-53 - 0.5; }
+
+/* s_i = +-1 by the sign bit of successive states from seed. */
+static inline void lcem_vec_random_signs(double *s, int64_t n, uint64_t seed)
+{
+    for (int64_t i = 0; i < n; i++) s[i] = (lcem_rng_next(&seed) >> 63) ? 1.0 : -1.0;
+}
+
 #endif

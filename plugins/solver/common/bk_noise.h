@@ -41,13 +41,7 @@ static inline int bk_fnoise(const lcem_problem *p, const double *z, double f0, l
     *noise = 8.0 * DBL_EPSILON * fabs(f0);
     double *work = bk_alloc(2 * n), *s = work, *zt = work + n;
     if (!work) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the noise probe (n = %lld)", (long long)n);
-    uint64_t seed = 0x2545f4914f6cdd1dull;
-    for (int64_t i = 0; i < n; i++) {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        s[i] = (seed >> 63) ? 1.0 : -1.0;
-    }
+    lcem_vec_random_signs(s, n, 0x2545f4914f6cdd1dull);
     double L = bk_length_scale(p, z), h = 1e-9 * L;
     int rc = 0;
     for (int attempt = 0; attempt < 4; attempt++) {
