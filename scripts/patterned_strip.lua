@@ -60,9 +60,15 @@ local scene <close> = lcem.scene {
     lcem.term("laplacian", { mu_t = mu_t, ell = P.ell }, "laplacian"),
   },
 }
-local r = scene:solve { backend = P.backend, gtol = 1e-10, name = "activate" }
-if r.status ~= "converged-gradient" and r.status ~= "converged-energy" then
-  error(("patterned_strip: the solve ended %s (%s)"):format(r.status, r.message))
+-- The in-plane bent strip is a stationary point, but not a minimum: the
+-- second-order check finds negative curvature out of plane there (measured:
+-- lambda_min = -2.24e7 N/m^3, index 4 at 64x16; the prestressed strip would
+-- rather buckle), so it is reported as a saddle.  The comparison with the
+-- exact in-plane bending is of that state: the escape is off, and the status
+-- must be "saddle" (a converged claim would mean the check missed it).
+local r = scene:solve { backend = P.backend, gtol = 1e-10, name = "activate", escape = false }
+if r.status ~= "saddle" or not (r.second_order.lambda_min < 0) then
+  error(("patterned_strip: the solve ended %s (%s), expected the in-plane saddle"):format(r.status, r.message))
 end
 
 -- the turn of f1 = dx/dX1 between X1 = l1/2 -+ w/2, per unit reference length
