@@ -191,6 +191,11 @@ test('scenarios/backends_convex', lcem_exe, args: ['run', files('scenarios/backe
 test('scenarios/backends_bending', lcem_exe,
   args: ['run', files('scenarios/backends_convex.lua'), '--set', 'regulariser=bending'],
   depends: all_plugins, suite: 'scenarios', timeout: 600)
+# ---- second-order check and saddle escape on real scenes; the Hessian-free term
+# testnohess comes from the test plugins' directory
+test('scenarios/saddle', lcem_exe, args: ['run', files('scenarios/saddle.lua')],
+  env: {'LCEM_PLUGIN_PATH': meson.current_build_dir() / 'inputs' / 'plugins'},
+  depends: all_plugins + test_plugin_modules, suite: 'scenarios', timeout: 600)
 test('scenarios/relaxed', lcem_exe, args: ['run', files('scenarios/relaxed.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 300)
 
@@ -199,6 +204,9 @@ foreach name : ['flat_start', 'downup_ell', 'compression', 'boundary_motion', 'i
   test('hard/' + name, lcem_exe, args: ['run', meson.project_source_root() / 'scripts' / 'hard' / name + '.lua', '--quiet'],
     depends: all_plugins, suite: 'hard', timeout: 300)
 endforeach
+# flat starts at saddles: five cases x every backend, each through an escape
+test('hard/defects', lcem_exe, args: ['run', meson.project_source_root() / 'scripts' / 'hard' / 'defects.lua', '--quiet'],
+  depends: all_plugins, suite: 'hard', timeout: 900)
 
 # ---- checkpoint/restart: interrupt a run that writes checkpoints, restart it
 test('inputs/restart', find_program('restart/run.sh'), args: [lcem_exe.full_path()],

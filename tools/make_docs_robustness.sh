@@ -20,7 +20,7 @@ lcem=$build/core/lcem
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-scenarios=(flat_start downup_ell compression boundary_motion inversion cone params)
+scenarios=(defects flat_start downup_ell compression boundary_motion inversion cone params)
 printf '%s\n' "${scenarios[@]}" | xargs -P 2 -I{} sh -c \
   "'$lcem' run scripts/hard/{}.lua --quiet > '$work/{}.out' 2> '$work/{}.err'; echo \$? > '$work/{}.rc'"
 for s in "${scenarios[@]}"; do
@@ -44,7 +44,13 @@ print("backend asserted in the scenario; its header comment says what is expecte
 print("A row is one run: its status (a named outcome, never NaN or a crash), iterations,")
 print("evaluations, final energy and wall time. *Note* holds what the case measures besides")
 print("(the (24) wrinkle fraction, folds, inadmissible trial points, the cone's height) and")
-print("where a backend lands in another local minimum of a non-convex energy.\n")
+print("where a backend lands in another local minimum of a non-convex energy. λ_min and index come")
+print("from the second-order check at the final point (the smallest eigenvalue of the constrained")
+print("Hessian and how many were found below its tolerance, \"-\" where no check ran, \"+\" where all")
+print("four computed were negative); escapes counts the saddle escapes of the run (docs/backends.md,")
+print("\"Non-convex energies\"). `scripts/hard/defects.lua` is the hard-case table of flat starts at")
+print("saddles: free sheets with a +1, a -1 and an azimuthal defect, Up-Up and Down-Up from the flat")
+print("sheet; the compressed strip (Euler buckling) is `scripts/hard/compression.lua`.\n")
 cpu = ""
 try:
     for line in open("/proc/cpuinfo"):
@@ -56,11 +62,11 @@ print(f"Machine: {cpu or platform.machine()}, {os.cpu_count()} cores; two scenar
 for s in scenarios:
     rows = [l.rstrip("\n").split("|") for l in open(os.path.join(work, s + ".out")) if l.startswith("HARD|")]
     print(f"## `scripts/hard/{s}.lua`\n")
-    print("| case | backend | outcome | iterations | evaluations | final energy (J) | time (s) | note |")
-    print("|---|---|---|---:|---:|---:|---:|---|")
+    print("| case | backend | outcome | iterations | evaluations | final energy (J) | time (s) | λ_min (N/m³) | index | escapes | note |")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|")
     for r in rows:
-        _, case, b, status, it, ev, e, t, note = (r + [""] * 9)[:9]
-        print(f"| {case} | {b} | {status} | {it} | {ev} | {e} | {t} | {note} |")
+        _, case, b, status, it, ev, e, t, lam, idx, esc, note = (r + [""] * 12)[:12]
+        print(f"| {case} | {b} | {status} | {it} | {ev} | {e} | {t} | {lam} | {idx} | {esc} | {note} |")
     print()
 PY
 mv "$tmp" "$out"
