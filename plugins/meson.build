@@ -19,22 +19,13 @@ solver_plugins = {}
 solver_deps = {
   'dynrelax': [m_dep], 'fire': [m_dep],
   'lbfgs': [m_dep, nlopt_dep], 'ipopt': [m_dep, ipopt_dep], 'newton': [m_dep, cholmod_dep],
-<<<<<<< HEAD
-  'plbfgs': [m_dep, cholmod_dep, dl_dep],
+  'plbfgs': [m_dep, cholmod_dep, dl_dep], 'newtonkrylov': [m_dep],
   'petsc': [m_dep, petsc_dep, petsc_mpi_dep],
 }
 solver_found = {'dynrelax': true, 'fire': true, 'lbfgs': nlopt_dep.found(),
   'ipopt': ipopt_dep.found(), 'newton': cholmod_dep.found(),
-  'plbfgs': cholmod_dep.found(), 'petsc': petsc_found}
-foreach name : ['dynrelax', 'fire', 'lbfgs', 'ipopt', 'newton', 'plbfgs', 'petsc']
-=======
-  'plbfgs': [m_dep, cholmod_dep, dl_dep], 'newtonkrylov': [m_dep],
-}
-solver_found = {'dynrelax': true, 'fire': true, 'lbfgs': nlopt_dep.found(),
-  'ipopt': ipopt_dep.found(), 'newton': cholmod_dep.found(),
-  'plbfgs': cholmod_dep.found(), 'newtonkrylov': true}
-foreach name : ['dynrelax', 'fire', 'lbfgs', 'ipopt', 'newton', 'plbfgs', 'newtonkrylov']
->>>>>>> mg
+  'plbfgs': cholmod_dep.found(), 'newtonkrylov': true, 'petsc': petsc_found}
+foreach name : ['dynrelax', 'fire', 'lbfgs', 'ipopt', 'newton', 'plbfgs', 'newtonkrylov', 'petsc']
   if solver_found[name] and import('fs').exists('solver' / name / name + '.c')
     solver_plugins += {name: shared_module('lcem_solver_' + name, 'solver' / name / name + '.c',
       name_prefix: '',

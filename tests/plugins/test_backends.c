@@ -428,7 +428,6 @@ static const variant variants[] = {
     {"newton", "ordering=amd", {"ordering=amd", NULL}},
     {"newton", "ordering=metis", {"ordering=metis", NULL}},
     {"newton", "supernodal=false", {"supernodal=false", NULL}},
-<<<<<<< HEAD
     {"petsc", "method=bnls", {"method=bnls", NULL}},
     {"petsc", "method=bqnls", {"method=bqnls", NULL}},
     {"petsc", "bqnls pc=gamg", {"method=bqnls", "pc=gamg", NULL}},
@@ -444,13 +443,11 @@ static const variant variants[] = {
     {"petsc", "pc=none", {"pc=none", NULL}},
     {"petsc", "pc_operator=exact", {"pc_operator=exact", NULL}},
     {"petsc", "bnls pc_operator=exact", {"method=bnls", "pc_operator=exact", NULL}},
-=======
     {"plbfgs", "precond=mg", {"precond=mg", NULL}},
     {"plbfgs", "precond=mg reference=psd", {"precond=mg", "reference=psd", NULL}},
     {"newtonkrylov", "hessian=psd", {"hessian=psd", NULL}},
     {"newtonkrylov", "precond=jacobi", {"precond=jacobi", NULL}},
     {"newtonkrylov", "precond_model=scalar", {"precond_model=scalar", "precond_every=3", NULL}},
->>>>>>> mg
 };
 
 int main(int argc, char **argv)
