@@ -1,4 +1,4 @@
-/* core/constraints.c - edges, pinning and their elimination (see
+/* core/bc/constraints.c - edges, pinning and their elimination (see
  * constraints.h). */
 #include "bc/constraints.h"
 
@@ -6,74 +6,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fem/boxspline.h"
-#include "fem/dense.h"
-
-static const char *owner_name[LCEM_NOWNER] = {"left edge", "right edge", "bottom edge",
-                                               "top edge", "pinning", "unused ghost corner"};
-
-/* ---- edge geometry -------------------------------------------------------- */
-
-static int edge_n(const lcem_mesh *m, int edge) { return edge < 2 ? m->ny : m->nx; }
-static double edge_h(const lcem_mesh *m, int edge) { return edge < 2 ? m->h2 : m->h1; }
-/* ghost k pairs with interior k + shift (see constraints.h) */
-static int edge_shift(int edge) { return (edge == LCEM_OWNER_LEFT || edge == LCEM_OWNER_BOTTOM) ? 1 : -1; }
-
-/* lattice node of (line, k): line -1 ghost, 0 on the edge, 1 inside */
-static void edge_node(const lcem_mesh *m, int edge, int line, int k, int *i, int *j)
-{
-    switch (edge) {
-    case LCEM_OWNER_LEFT: *i = line; *j = k; break;
-    case LCEM_OWNER_RIGHT: *i = m->nx - line; *j = k; break;
-    case LCEM_OWNER_BOTTOM: *i = k; *j = line; break;
-    default: *i = k; *j = m->ny - line; break;
-    }
-}
-
-static void node_line(const lcem_mesh *m, int edge, int i, int j, int *line, int *k)
-{
-    switch (edge) {
-    case LCEM_OWNER_LEFT: *line = i; *k = j; break;
-    case LCEM_OWNER_RIGHT: *line = m->nx - i; *k = j; break;
-    case LCEM_OWNER_BOTTOM: *line = j; *k = i; break;
-    default: *line = m->ny - j; *k = i; break;
-    }
-}
-
-/* Basis functions that are nonzero at arc length s of an edge: their lattice
- * nodes, values and inward normal derivatives. */
-static void edge_basis(const lcem_mesh *m, int edge, double s, int ni[12], int nj[12], double B[12],
-                       double Bn[12])
-{
-    int n = edge_n(m, edge);
-    double y = s / edge_h(m, edge);
-    int c = (int)floor(y);
-    if (c < 0) c = 0;
-    if (c > n - 1) c = n - 1;
-    double t = y - c, ls, lt, sign, hn;
-    int si, sj, orient, dir;
-    switch (edge) {
-    case LCEM_OWNER_LEFT: si = 0; sj = c; orient = 1; ls = 0; lt = t; dir = 0; sign = 1; hn = m->h1; break;
-    case LCEM_OWNER_RIGHT: si = m->nx - 1; sj = c; orient = 0; ls = 1; lt = t; dir = 0; sign = -1; hn = m->h1; break;
-    case LCEM_OWNER_BOTTOM: si = c; sj = 0; orient = 0; ls = t; lt = 0; dir = 1; sign = 1; hn = m->h2; break;
-    default: si = c; sj = m->ny - 1; orient = 1; ls = t; lt = 1; dir = 1; sign = -1; hn = m->h2; break;
-    }
-    int di[12], dj[12];
-    double dN[12][2];
-    lcem_boxspline_offsets(orient, di, dj);
-    lcem_boxspline_eval(orient, ls, lt, B, dN, NULL);
-    for (int k = 0; k < 12; k++) {
-        ni[k] = si + di[k];
-        nj[k] = sj + dj[k];
-        Bn[k] = sign * dN[k][dir] / hn;
-    }
-}
+#include "bc/edgefit.h"
+#include "bc/weakbc.h"
 
 void lcem_edge_trace(const lcem_mesh *m, int edge, const double *x, double s, double p[3], double dn[3])
 {
     int ni[12], nj[12];
     double B[12], Bn[12];
-    edge_basis(m, edge, s, ni, nj, B, Bn);
+    lcem_edge_basis(m, edge, s, ni, nj, B, Bn);
     for (int c = 0; c < 3; c++) p[c] = dn[c] = 0;
     for (int k = 0; k < 12; k++) {
         int64_t nd = lcem_mesh_node(m, ni[k], nj[k]);
@@ -170,269 +110,278 @@ static int relate(builder *b, int64_t u, double au, int64_t v, double av, double
     return LCEM_OK;
 }
 
-/* ---- fitting an edge -------------------------------------------------------- */
+/* ---- the edges: symbolic relations over the strip nodes -------------------- */
 
-static const double gl5x[5] = {0.046910077030668004, 0.23076534494715845, 0.5, 0.76923465505284155,
-                               0.95308992296933200};
-static const double gl5w[5] = {0.11846344252434135, 0.23931433524968324, 0.28444444444444444,
-                               0.23931433524968324, 0.11846344252434135};
+/* A combination sum w[k] b[id[k]] of relation values. */
+typedef struct combo {
+    int n;
+    int id[LCEM_COMBO_MAX];
+    double w[LCEM_COMBO_MAX];
+} combo;
 
-static int call_curve(lcem_curve_cb f, void *ud, double s, double out[3], const char *what, int edge,
+/* y += a x; -1 when the result would exceed LCEM_COMBO_MAX entries. */
+static int combo_axpy(combo *y, double a, const combo *x)
+{
+    for (int k = 0; k < x->n; k++) {
+        int q = 0;
+        while (q < y->n && y->id[q] != x->id[k]) q++;
+        if (q == y->n) {
+            if (y->n == LCEM_COMBO_MAX) return -1;
+            y->id[q] = x->id[k];
+            y->w[y->n++] = 0;
+        }
+        y->w[q] += a * x->w[k];
+    }
+    int m = 0; /* drop exact cancellations (a corner chain b - (b - b')) */
+    for (int q = 0; q < y->n; q++)
+        if (y->w[q] != 0) {
+            y->id[m] = y->id[q];
+            y->w[m++] = y->w[q];
+        }
+    y->n = m;
+    return 0;
+}
+
+static void combo_get(const lcem_strip_node *p, combo *c)
+{
+    c->n = p->n;
+    memcpy(c->id, p->id, sizeof(int) * (size_t)p->n);
+    memcpy(c->w, p->w, sizeof(double) * (size_t)p->n);
+}
+
+static void combo_put(lcem_strip_node *p, const combo *c)
+{
+    p->n = c->n;
+    memcpy(p->id, c->id, sizeof(int) * (size_t)c->n);
+    memcpy(p->w, c->w, sizeof(double) * (size_t)c->n);
+}
+
+/* x_node = c + s x_root (root -1: x_node = c), with path compression. */
+static int sym_rep(lcem_strips *st, int64_t node, combo *c, double *s, int64_t *root)
+{
+    lcem_strip_node *p = &st->node[st->index[node]];
+    if (p->kind == LCEM_DOF_FREE) {
+        c->n = 0;
+        *s = 1;
+        *root = node;
+        return 0;
+    }
+    combo_get(p, c);
+    if (p->kind == LCEM_DOF_FIXED) {
+        *s = 0;
+        *root = -1;
+        return 0;
+    }
+    combo c2;
+    double s2;
+    int64_t r2;
+    if (sym_rep(st, p->master, &c2, &s2, &r2) || combo_axpy(c, p->s, &c2)) return -1;
+    combo_put(p, c);
+    p->s *= s2;
+    p->master = r2;
+    if (r2 < 0) {
+        p->kind = LCEM_DOF_FIXED;
+        p->s = 0;
+    }
+    *s = p->s;
+    *root = p->master;
+    return 0;
+}
+
+/* New relation au x_u + av x_v = b_id (v = -1: a single point).  The first
+ * unknown left (u's root before v's) becomes its pivot; a relation that
+ * finds both sides already determined is implied by earlier ones (where two
+ * prescribed edges meet) and dropped: its value is not an unknown of the
+ * fit, which then fits both edges' traces with the kept ones. */
+static int sym_relate(lcem_strips *st, long *dropped, int64_t u, double au, int64_t v, double av, int owner,
                       lcem_error *err)
 {
-    int rc = f(ud, s, out, err);
-    if (rc < 0) {
-        lcem_error_prefix(err, "%s of the %s at s = %g m: ", what, owner_name[edge], s);
-        return rc;
+    const int id = st->nid++;
+    st->rel_node[2 * id] = u;
+    st->rel_node[2 * id + 1] = v;
+    st->rel_a[2 * id] = au;
+    st->rel_a[2 * id + 1] = av;
+    st->rel_owner[id] = (int8_t)owner;
+    combo cu, cv = {0}, R = {1, {id}, {1}};
+    double su, sv = 0;
+    int64_t ru, rv = -1;
+    int bad = sym_rep(st, u, &cu, &su, &ru) || (v >= 0 && sym_rep(st, v, &cv, &sv, &rv));
+    bad = bad || combo_axpy(&R, -au, &cu) || combo_axpy(&R, -av, &cv);
+    if (bad)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "the %s: a constrained control point depends on more than %d relations",
+                              lcem_owner_name(owner), LCEM_COMBO_MAX);
+    double Au = au * su, Av = av * sv;
+    if (ru >= 0 && ru == rv) {
+        Au += Av;
+        Av = 0;
+        rv = -1;
     }
-    for (int c = 0; c < 3; c++)
-        if (!isfinite(out[c]))
-            return lcem_error_set(err, LCEM_ERR_INVALID, "%s of the %s at s = %g m: component %d is %g",
-                                  what, owner_name[edge], s, c + 1, out[c]);
+    if (ru >= 0 && Au == 0) ru = -1;
+    if (rv >= 0 && Av == 0) rv = -1;
+    if (ru < 0 && rv >= 0) {
+        ru = rv;
+        Au = Av;
+        rv = -1;
+    }
+    if (ru < 0) {
+        (*dropped)++;
+        return LCEM_OK;
+    }
+    lcem_strip_node *p = &st->node[st->index[ru]];
+    for (int k = 0; k < R.n; k++) R.w[k] /= Au;
+    combo_put(p, &R);
+    p->kind = rv < 0 ? LCEM_DOF_FIXED : LCEM_DOF_DEPENDENT;
+    p->s = rv < 0 ? 0 : -Av / Au;
+    p->master = rv;
+    p->owner = (int8_t)owner;
     return LCEM_OK;
 }
 
-/* gamma at s, extended linearly beyond the edge's ends (ghost positions) */
-static int guess_point(const lcem_edge_spec *sp, int edge, double s, const lcem_mesh *m, double out[3],
-                       lcem_error *err)
+/* The relations of one edge.  positioned: the edge line fixed, each ghost
+ * tied to its mirror partner inside (x_g + x_m = 2 d: on the three-direction
+ * box spline the partner's trace on the edge equals the ghost's); clamped:
+ * the ghost, edge and first interior lines fixed. */
+static int edge_relations(lcem_strips *st, long *dropped, int edge, int clamped, lcem_error *err)
 {
-    const double L = edge_n(m, edge) * edge_h(m, edge), h = edge_h(m, edge);
-    if (s >= 0 && s <= L) return call_curve(sp->gamma, sp->gamma_ud, s, out, "curve", edge, err);
-    double a[3], b[3], s0 = s < 0 ? 0 : L, s1 = s < 0 ? h : L - h;
-    int rc = call_curve(sp->gamma, sp->gamma_ud, s0, a, "curve", edge, err);
-    if (!rc) rc = call_curve(sp->gamma, sp->gamma_ud, s1, b, "curve", edge, err);
-    for (int c = 0; c < 3 && !rc; c++) out[c] = a[c] + (s - s0) * (b[c] - a[c]) / (s1 - s0);
+    const lcem_mesh *m = st->m;
+    const int n = lcem_edge_cells(m, edge), shift = (edge == LCEM_OWNER_LEFT || edge == LCEM_OWNER_BOTTOM) ? 1 : -1;
+    int rc = LCEM_OK;
+    for (int k = -1; k <= n + 1 && !rc; k++)
+        for (int line = -1; line <= 1 && !rc; line++) {
+            int i, j, pi, pj;
+            lcem_edge_node(m, edge, line, k, &i, &j);
+            if (!lcem_mesh_node_used(m, i, j)) continue;
+            int64_t nd = lcem_mesh_node(m, i, j);
+            if (clamped || line == 0) {
+                rc = sym_relate(st, dropped, nd, 1, -1, 0, edge, err);
+            } else if (line == -1) {
+                lcem_edge_node(m, edge, 1, k + shift, &pi, &pj);
+                if (lcem_mesh_node_used(m, pi, pj))
+                    rc = sym_relate(st, dropped, nd, 1, lcem_mesh_node(m, pi, pj), 1, edge, err);
+            }
+        }
     return rc;
 }
 
-static int fit_edge(builder *b, int edge, const lcem_edge_spec *sp, lcem_error *err)
+static void strips_free(lcem_strips *st)
 {
-    const lcem_mesh *m = b->m;
-    const int n = edge_n(m, edge), shift = edge_shift(edge), clamped = sp->kind == 2;
-    const double h = edge_h(m, edge);
-    /* unknowns: per along-index k = -1 .. n+1 a group of `per` values */
-    const int per = clamped ? 3 : 2, nk = n + 3, nu = per * nk, bw = per * 5;
-    double *G = calloc((size_t)nu * (bw + 1), sizeof(double));
-    double *r = calloc((size_t)nu * 3, sizeof(double));
-    if (!G || !r) {
-        free(G);
-        free(r);
-        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory fitting the %s", owner_name[edge]);
+    free(st->index);
+    free(st->node);
+    free(st->rel_node);
+    free(st->rel_a);
+    free(st->rel_owner);
+    memset(st, 0, sizeof *st);
+}
+
+/* Index the ghost, edge and first interior lines of every prescribed edge. */
+static int strips_create(lcem_strips *st, const lcem_mesh *m, const lcem_edge_spec e[4], lcem_error *err)
+{
+    memset(st, 0, sizeof *st);
+    st->m = m;
+    st->index = malloc(sizeof(int64_t) * (size_t)m->nnodes);
+    if (!st->index) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the edge constraints");
+    for (int64_t k = 0; k < m->nnodes; k++) st->index[k] = -1;
+    int64_t nrel = 0;
+    for (int ed = 0; ed < 4; ed++) {
+        if (!e[ed].kind) continue;
+        const int n = lcem_edge_cells(m, ed);
+        nrel += 3 * (int64_t)(n + 3);
+        for (int k = -1; k <= n + 1; k++)
+            for (int line = -1; line <= 1; line++) {
+                int i, j;
+                lcem_edge_node(m, ed, line, k, &i, &j);
+                if (!lcem_mesh_node_used(m, i, j)) continue;
+                int64_t nd = lcem_mesh_node(m, i, j);
+                if (st->index[nd] < 0) st->index[nd] = st->count++;
+            }
     }
-    int rc = LCEM_OK;
-    double ref_slope[3] = {0, 0, 0};
-    ref_slope[edge < 2 ? 0 : 1] = (edge == LCEM_OWNER_LEFT || edge == LCEM_OWNER_BOTTOM) ? 1 : -1;
-    for (int cell = 0; cell < n && !rc; cell++)
-        for (int g = 0; g < 5 && !rc; g++) {
-            double s = (cell + gl5x[g]) * h, w = gl5w[g] * h;
-            double gam[3], slope[3];
-            if ((rc = call_curve(sp->gamma, sp->gamma_ud, s, gam, "curve", edge, err))) break;
-            if (clamped) {
-                if (sp->slope) {
-                    if ((rc = call_curve(sp->slope, sp->slope_ud, s, slope, "slope", edge, err))) break;
-                } else {
-                    memcpy(slope, ref_slope, sizeof slope);
-                }
-            }
-            int ni[12], nj[12], idx[12];
-            double B[12], Bn[12], f[12];
-            edge_basis(m, edge, s, ni, nj, B, Bn);
-            int cnt = 0;
-            double fn[12];
-            for (int q = 0; q < 12; q++) {
-                int line, k;
-                node_line(m, edge, ni[q], nj[q], &line, &k);
-                if (line < -1 || line > 1 || k < -1 || k > n + 1) continue;
-                if (clamped) {
-                    idx[cnt] = per * (k + 1) + (line + 1);
-                    f[cnt] = B[q];
-                    fn[cnt] = Bn[q];
-                    cnt++;
-                } else if (line == 0) {
-                    idx[cnt] = per * (k + 1);
-                    f[cnt++] = B[q];
-                } else if (line == -1) { /* x_g = 2 d - x_m: the ghost carries 2 B */
-                    idx[cnt] = per * (k + 1) + 1;
-                    f[cnt++] = 2 * B[q];
-                }
-                /* line 1 of a positioned edge cancels against its ghost */
-            }
-            for (int p = 0; p < cnt; p++) {
-                for (int q2 = 0; q2 < cnt; q2++) {
-                    int i = idx[p], j = idx[q2];
-                    if (j > i || i - j > bw) continue;
-                    double v = f[p] * f[q2];
-                    if (clamped) v += h * h * fn[p] * fn[q2];
-                    G[(size_t)i * (bw + 1) + (i - j)] += w * v;
-                }
-                for (int c = 0; c < 3; c++) {
-                    double v = f[p] * gam[c];
-                    if (clamped) v += h * h * fn[p] * slope[c];
-                    r[(size_t)idx[p] * 3 + c] += w * v;
-                }
-            }
-        }
-    double *Gr = NULL, *u = NULL, *res = NULL, *G0 = NULL;
-    if (!rc) {
-        /* The traces of the unknowns are not independent (for a positioned
-         * edge 2n+5 functions span the 2n+3-dimensional space of C2 quartic
-         * traces), so the normal equations are singular.  The Cholesky
-         * factorisation pins every unknown whose pivot vanishes (it depends
-         * on earlier ones) at the obvious guess g -- each control point at
-         * gamma of its own reference position, off the edge along the slope
-         * -- and solves for the rest; a few steps of iterative refinement
-         * u <- u + L^-T L^-1 (r - G u) on the unpinned unknowns then give the
-         * exact least-squares fit to round-off. */
-        Gr = malloc(sizeof(double) * (size_t)nu * (bw + 1));
-        G0 = malloc(sizeof(double) * (size_t)nu * (bw + 1));
-        u = malloc(sizeof(double) * (size_t)nu * 3);
-        res = malloc(sizeof(double) * (size_t)nu * 3);
-        if (!Gr || !u || !res || !G0) rc = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory fitting the %s", owner_name[edge]);
+    st->node = calloc((size_t)(st->count ? st->count : 1), sizeof(lcem_strip_node));
+    st->rel_node = malloc(sizeof(int64_t) * 2 * (size_t)(nrel ? nrel : 1));
+    st->rel_a = malloc(sizeof(double) * 2 * (size_t)(nrel ? nrel : 1));
+    st->rel_owner = malloc((size_t)(nrel ? nrel : 1));
+    if (!st->node || !st->rel_node || !st->rel_a || !st->rel_owner) {
+        strips_free(st);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the edge constraints");
     }
-    if (!rc) {
-        const double hp = edge < 2 ? m->h1 : m->h2;
-        memcpy(Gr, G, sizeof(double) * (size_t)nu * (bw + 1));
-        memcpy(G0, G, sizeof(double) * (size_t)nu * (bw + 1));
-        for (int k = -1; k <= n + 1 && !rc; k++)
-            for (int slot = 0; slot < per && !rc; slot++) {
-                int i = per * (k + 1) + slot, line = clamped ? slot - 1 : (slot ? -1 : 0);
-                double sk = (!clamped && slot) ? (k + 0.5 * shift) * h : k * h, sl[3];
-                rc = guess_point(sp, edge, sk, m, u + (size_t)i * 3, err);
-                if (!rc && clamped && line) {
-                    double sc = fmin(fmax(sk, 0.0), n * h);
-                    if (sp->slope)
-                        rc = call_curve(sp->slope, sp->slope_ud, sc, sl, "slope", edge, err);
-                    else
-                        memcpy(sl, ref_slope, sizeof sl);
-                    for (int c = 0; c < 3; c++) u[(size_t)i * 3 + c] += line * hp * sl[c];
-                }
-            }
-        int *dep = rc ? NULL : calloc((size_t)nu, sizeof(int));
-        /* positioned: the two end pairs d_{-1}, d_n (first and last existing
-         * ghosts) carry the two dependent directions; hold them at the guess */
-        if (!clamped && dep)
-            for (int e2 = 0; e2 < 2; e2++) {
-                int kend = shift > 0 ? (e2 ? n : -1) : (e2 ? n + 1 : 0);
-                int i = per * (kend + 1) + 1;
-                for (int k = 0; k <= bw; k++) {
-                    if (k <= i) Gr[(size_t)i * (bw + 1) + k] = k ? 0 : 1;
-                    if (i + k < nu && k) Gr[(size_t)(i + k) * (bw + 1) + k] = 0;
-                }
-            }
-        if (!rc && !dep) rc = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory fitting the %s", owner_name[edge]);
-        /* A small Tikhonov shift keeps the factor regular, and the
-         * refinement below removes its bias (iterated Tikhonov) in every
-         * direction that the fitted curve can see, stopping once the normal
-         * equations hold to round-off.  clamped: no exact null space is
-         * known, 1e-4 of the largest diagonal.  positioned: the two exact
-         * null directions are pinned above, but the rest is ill-conditioned
-         * too: near-null ghost/edge oscillations, invisible in the trace,
-         * grow with n; without a shift (1e-8) the right edge's middle ghost
-         * left its guess by 2.4e-7 m at n = 160 and 3.1e-6 m at n = 320,
-         * which raised the Laplacian energy of the Up-Up start by 0.3 % at
-         * 400 x 160 and 6x at 800 x 320; with it the start's energy agrees
-         * between the two meshes to 3e-4. */
-        if (!rc) {
-            double gmax = 0, delta = clamped ? 1e-4 : 1e-8;
-            for (int i = 0; i < nu; i++) gmax = fmax(gmax, G[(size_t)i * (bw + 1)]);
-            for (int i = 0; i < nu; i++) Gr[(size_t)i * (bw + 1)] += delta * gmax;
-        }
-        int bad = rc ? 0 : lcem_dense_band_cholesky_pinned(nu, bw, Gr, 0.0, dep);
-        if (!clamped && dep)
-            for (int e2 = 0; e2 < 2; e2++) dep[per * ((shift > 0 ? (e2 ? n : -1) : (e2 ? n + 1 : 0)) + 1) + 1] = 1;
-        if (bad)
-            rc = lcem_error_set(err, LCEM_ERR_NUMERIC, "fitting the %s: singular normal equations (pivot %d)",
-                                owner_name[edge], bad);
-        int converged = 0;
-        double rprev = INFINITY, ufin = 0;
-        const int maxit = clamped ? 20000 : 1000;
-        for (int it = 0; it < maxit && !rc && !converged; it++) {
-            /* res = r - G u with G symmetric banded (lower storage) */
-            double rn = 0, un = 0;
-            for (int i = 0; i < nu; i++)
-                for (int c = 0; c < 3; c++) res[(size_t)i * 3 + c] = r[(size_t)i * 3 + c];
-            for (int i = 0; i < nu; i++)
-                for (int k = 0; k <= bw && k <= i; k++) {
-                    double gv = G0[(size_t)i * (bw + 1) + k];
-                    if (gv == 0) continue;
-                    int j = i - k;
-                    for (int c = 0; c < 3; c++) {
-                        res[(size_t)i * 3 + c] -= gv * u[(size_t)j * 3 + c];
-                        if (k) res[(size_t)j * 3 + c] -= gv * u[(size_t)i * 3 + c];
-                    }
-                }
-            for (int i = 0; i < nu; i++)
-                if (dep[i])
-                    for (int c = 0; c < 3; c++) res[(size_t)i * 3 + c] = 0;
-            /* converged when the normal equations hold to round-off: the
-             * corrections computed after that only move u along the
-             * (near-)null directions of G, which leave the fitted curve
-             * unchanged; on fine meshes (800 x 320) that noise is 3e-6 of
-             * |u| and would defeat the correction-size tests below */
-            double nres = 0, rmax = 0;
-            for (int i = 0; i < 3 * nu; i++) {
-                nres = fmax(nres, fabs(res[i]));
-                rmax = fmax(rmax, fabs(r[i]));
-            }
-            if (it > 0 && nres <= 1e-13 * rmax) {
-                converged = 1;
-                break;
-            }
-            lcem_dense_band_solve(nu, bw, Gr, 3, res);
-            for (int i = 0; i < 3 * nu; i++) {
-                rn = fmax(rn, fabs(res[i]));
-                un = fmax(un, fabs(u[i]));
-            }
-            /* stop when the corrections stop shrinking (round-off reached):
-             * that last correction is noise and is not applied */
-            if (it > 0 && rn > (clamped ? 0.9999 : 0.5) * rprev && rprev <= 1e-9 * un) {
-                converged = 1;
-                break;
-            }
-            for (int i = 0; i < 3 * nu; i++) u[i] += res[i];
-            rprev = rn;
-            ufin = un;
-            if (rn <= 1e-15 * un) converged = 1;
-        }
-        /* round-off noise in the last corrections of an ill-conditioned fit
-         * is accepted below 1e-6 of the control points' size; beyond that
-         * the fit failed */
-        if (!converged && rprev <= 1e-6 * ufin) converged = 1;
-        if (!rc && !converged)
-            rc = lcem_error_set(err, LCEM_ERR_NUMERIC,
-                                "fitting the %s: the least-squares refinement did not converge in %d steps "
-                                "(a degenerate curve or mesh?)",
-                                owner_name[edge], maxit);
-        if (!rc) memcpy(r, u, sizeof(double) * (size_t)nu * 3);
-        free(dep);
+    for (int64_t p = 0; p < st->count; p++) {
+        st->node[p].master = -1;
+        st->node[p].owner = -1;
     }
-    free(Gr);
-    free(G0);
-    free(u);
-    free(res);
-    for (int k = -1; k <= n + 1 && !rc; k++)
-        for (int line = -1; line <= 1 && !rc; line++) {
-            int i, j;
-            edge_node(m, edge, line, k, &i, &j);
-            if (!lcem_mesh_node_used(m, i, j)) continue;
-            int64_t nd = lcem_mesh_node(m, i, j);
-            for (int c = 0; c < 3 && !rc; c++) {
-                if (clamped) {
-                    rc = relate(b, 3 * nd + c, 1, -1, 0, r[(size_t)(per * (k + 1) + line + 1) * 3 + c], edge, err);
-                } else if (line == 0) {
-                    rc = relate(b, 3 * nd + c, 1, -1, 0, r[(size_t)(per * (k + 1)) * 3 + c], edge, err);
-                } else if (line == -1) {
-                    int pi, pj;
-                    edge_node(m, edge, 1, k + shift, &pi, &pj);
-                    if (!lcem_mesh_node_used(m, pi, pj)) continue;
-                    int64_t pn = lcem_mesh_node(m, pi, pj);
-                    rc = relate(b, 3 * nd + c, 1, 3 * pn + c, 1, 2 * r[(size_t)(per * (k + 1) + 1) * 3 + c], edge,
-                                err);
-                }
+    return LCEM_OK;
+}
+
+/* The fitted strips as numbers: strong edges become rows of d; weak edges
+ * keep them as the projection of lcem_weak_project. */
+static int emit_strips(lcem_dofmap *d, const lcem_strips *st, const double *b, lcem_weak *weak, lcem_error *err)
+{
+    const lcem_mesh *m = st->m;
+    int64_t n = 0;
+    for (int64_t p = 0; p < st->count; p++) n += st->node[p].kind != LCEM_DOF_FREE ? 3 : 0;
+    if (weak) {
+        weak->pdof = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
+        weak->pmaster = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
+        weak->pc = malloc(sizeof(double) * (size_t)(n ? n : 1));
+        weak->ps = malloc(sizeof(double) * (size_t)(n ? n : 1));
+        if (!weak->pdof || !weak->pmaster || !weak->pc || !weak->ps)
+            return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the weak edges");
+    }
+    for (int64_t nd = 0; nd < m->nnodes; nd++) {
+        if (st->index[nd] < 0) continue;
+        const lcem_strip_node *p = &st->node[st->index[nd]];
+        if (p->kind == LCEM_DOF_FREE) continue;
+        for (int c = 0; c < 3; c++) {
+            int64_t k = 3 * nd + c, master = p->kind == LCEM_DOF_DEPENDENT ? 3 * p->master + c : -1;
+            double v = 0;
+            for (int q = 0; q < p->n; q++) v += p->w[q] * b[(size_t)p->id[q] * 3 + c];
+            if (weak) {
+                weak->pdof[weak->nproj] = k;
+                weak->pmaster[weak->nproj] = master;
+                weak->pc[weak->nproj] = v;
+                weak->ps[weak->nproj++] = p->s;
+                continue;
             }
+            d->kind[k] = p->kind;
+            d->owner[k] = p->owner;
+            d->c[k] = v;
+            d->s[k] = p->s;
+            d->master[k] = master;
         }
-    free(G);
-    free(r);
+    }
+    return LCEM_OK;
+}
+
+/* All prescribed edges: relations, one joint fit of their values, and
+ * either the numeric rows of the dof map (strong) or the penalty and the
+ * fitted start (weak). */
+static int build_edges(lcem_dofmap *d, const lcem_mesh *m, const lcem_edge_spec e[4], int weak, lcem_error *err)
+{
+    lcem_strips st;
+    int rc = strips_create(&st, m, e, err);
+    if (rc) return rc;
+    long dropped = 0;
+    for (int ed = 0; ed < 4 && !rc; ed++)
+        if (e[ed].kind) rc = edge_relations(&st, &dropped, ed, e[ed].kind == 2, err);
+    /* resolve every chain so that masters are free and combinations final */
+    for (int64_t nd = 0; nd < m->nnodes && !rc; nd++) {
+        combo c;
+        double s;
+        int64_t r;
+        if (st.index[nd] >= 0 && sym_rep(&st, nd, &c, &s, &r))
+            rc = lcem_error_set(err, LCEM_ERR_INTERNAL, "a constrained control point depends on more than %d relations",
+                                LCEM_COMBO_MAX);
+    }
+    double *b = rc ? NULL : malloc(sizeof(double) * 3 * (size_t)(st.nid ? st.nid : 1));
+    if (!rc && !b) rc = lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the edge constraints");
+    if (!rc) rc = lcem_edgefit_solve(&st, e, b, &d->mismatch, err);
+    if (!rc && weak) {
+        d->weak = calloc(1, sizeof *d->weak);
+        rc = d->weak ? lcem_weak_build(d->weak, m, e, err)
+                     : lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the weak edges");
+    }
+    if (!rc) rc = emit_strips(d, &st, b, d->weak, err);
+    if (!weak) d->dropped += 3 * dropped;
+    free(b);
+    strips_free(&st);
     return rc;
 }
 
@@ -450,8 +399,8 @@ static int check_corners(const lcem_mesh *m, const lcem_edge_spec e[4], lcem_err
         const lcem_edge_spec *A = &e[ca[k]], *B = &e[cb[k]];
         if (!A->kind || !B->kind) continue;
         double pa[3], pb[3];
-        int rc = call_curve(A->gamma, A->gamma_ud, sa[k], pa, "curve", ca[k], err);
-        if (!rc) rc = call_curve(B->gamma, B->gamma_ud, sb[k], pb, "curve", cb[k], err);
+        int rc = lcem_edge_curve(A, ca[k], sa[k], pa, err);
+        if (!rc) rc = lcem_edge_curve(B, cb[k], sb[k], pb, err);
         if (rc) return rc;
         double dist = sqrt((pa[0] - pb[0]) * (pa[0] - pb[0]) + (pa[1] - pb[1]) * (pa[1] - pb[1]) +
                            (pa[2] - pb[2]) * (pa[2] - pb[2]));
@@ -459,7 +408,7 @@ static int check_corners(const lcem_mesh *m, const lcem_edge_spec e[4], lcem_err
             return lcem_error_set(err, LCEM_ERR_INVALID,
                                   "contradictory constraints: the %s ends at (%g, %g, %g) but the %s at (%g, %g, %g), "
                                   "%g m apart at their shared corner",
-                                  owner_name[ca[k]], pa[0], pa[1], pa[2], owner_name[cb[k]], pb[0], pb[1], pb[2], dist);
+                                  lcem_owner_name(ca[k]), pa[0], pa[1], pa[2], lcem_owner_name(cb[k]), pb[0], pb[1], pb[2], dist);
     }
     return LCEM_OK;
 }
@@ -478,11 +427,12 @@ void lcem_dofmap_free(lcem_dofmap *d)
     free(d->val);
     free(d->b);
     free(d->row_dof);
+    if (d->weak) lcem_weak_free(d->weak);
+    free(d->weak);
     memset(d, 0, sizeof *d);
 }
 
-int lcem_dofmap_build(lcem_dofmap *d, const lcem_mesh *m, const lcem_edge_spec edges[4], int pin,
-                      const double *xref, lcem_error *err)
+static int map_alloc(lcem_dofmap *d, const lcem_mesh *m, lcem_error *err)
 {
     memset(d, 0, sizeof *d);
     int64_t nf = 3 * m->nnodes;
@@ -501,49 +451,102 @@ int lcem_dofmap_build(lcem_dofmap *d, const lcem_mesh *m, const lcem_edge_spec e
         d->master[k] = -1;
         d->owner[k] = -1;
     }
-    builder b = {d, m};
-    int rc = LCEM_OK, any = 0;
-    rc = check_corners(m, edges, err);
-    if (rc) {
-        lcem_dofmap_free(d);
-        return rc;
+    return LCEM_OK;
+}
+
+/* *weak: 1 if the prescribed edges are imposed weakly, 0 strongly, -1 if
+ * none is prescribed; one scene does not mix the two. */
+static int edges_imposition(const lcem_edge_spec edges[4], int *weak, lcem_error *err)
+{
+    *weak = -1;
+    for (int e = 0; e < 4; e++) {
+        if (!edges[e].kind) continue;
+        int w = edges[e].impose == LCEM_IMPOSE_WEAK;
+        if (*weak >= 0 && w != *weak)
+            return lcem_error_set(err, LCEM_ERR_INVALID,
+                                  "the %s is imposed %s but another prescribed edge %s: mixing weak and strong "
+                                  "edges in one scene is not supported",
+                                  lcem_owner_name(e), w ? "weakly" : "strongly", w ? "strongly" : "weakly");
+        *weak = w;
     }
-    /* the two ghost corners that no patch uses stay at the reference */
-    for (int j = -1; j <= m->ny + 1 && !rc; j++)
-        for (int i = -1; i <= m->nx + 1 && !rc; i++)
-            if (!lcem_mesh_node_used(m, i, j)) {
-                int64_t nd = lcem_mesh_node(m, i, j);
-                for (int c = 0; c < 3 && !rc; c++)
-                    rc = relate(&b, 3 * nd + c, 1, -1, 0, xref[3 * nd + c], LCEM_OWNER_UNUSED, err);
+    return LCEM_OK;
+}
+
+/* Pin the six rigid-body motions at three reference points of a sheet
+ * without prescribed edges. */
+static int pin_rigid(builder *b, const lcem_mesh *m, const double *xref, lcem_error *err)
+{
+    int ia = m->nx / 2, ja = m->ny / 2;
+    int ib = ia + (m->nx / 4 > 0 ? m->nx / 4 : 1), jc = ja + (m->ny / 4 > 0 ? m->ny / 4 : 1);
+    if (ib > m->nx) ib = m->nx;
+    if (jc > m->ny) jc = m->ny;
+    if (ib == ia || jc == ja) return lcem_error_set(err, LCEM_ERR_INVALID, "mesh %d x %d is too small to pin", m->nx, m->ny);
+    int64_t A = lcem_mesh_node(m, ia, ja), B = lcem_mesh_node(m, ib, ja), C = lcem_mesh_node(m, ia, jc);
+    int rc = LCEM_OK;
+    for (int c = 0; c < 3 && !rc; c++) rc = relate(b, 3 * A + c, 1, -1, 0, xref[3 * A + c], LCEM_OWNER_PIN, err);
+    for (int c = 1; c < 3 && !rc; c++) rc = relate(b, 3 * B + c, 1, -1, 0, xref[3 * B + c], LCEM_OWNER_PIN, err);
+    if (!rc) rc = relate(b, 3 * C + 2, 1, -1, 0, xref[3 * C + 2], LCEM_OWNER_PIN, err);
+    return rc;
+}
+
+/* An edge that shares no corner with another prescribed edge: its own fit
+ * (lcem_edgefit_single), as rows.  positioned: the edge line fixed and each
+ * ghost tied to its mirror partner inside (x_g + x_m = 2 d); clamped: the
+ * ghost, edge and first interior lines fixed. */
+static int fit_edge(builder *b, int edge, const lcem_edge_spec *sp, lcem_error *err)
+{
+    const lcem_mesh *m = b->m;
+    const int n = lcem_edge_cells(m, edge), shift = (edge == LCEM_OWNER_LEFT || edge == LCEM_OWNER_BOTTOM) ? 1 : -1;
+    const int clamped = sp->kind == 2;
+    double *r;
+    int per, rc = lcem_edgefit_single(m, edge, sp, &r, &per, err);
+    for (int k = -1; k <= n + 1 && !rc; k++)
+        for (int line = -1; line <= 1 && !rc; line++) {
+            int i, j;
+            lcem_edge_node(m, edge, line, k, &i, &j);
+            if (!lcem_mesh_node_used(m, i, j)) continue;
+            int64_t nd = lcem_mesh_node(m, i, j);
+            for (int c = 0; c < 3 && !rc; c++) {
+                if (clamped) {
+                    rc = relate(b, 3 * nd + c, 1, -1, 0, r[(size_t)(per * (k + 1) + line + 1) * 3 + c], edge, err);
+                } else if (line == 0) {
+                    rc = relate(b, 3 * nd + c, 1, -1, 0, r[(size_t)(per * (k + 1)) * 3 + c], edge, err);
+                } else if (line == -1) {
+                    int pi, pj;
+                    lcem_edge_node(m, edge, 1, k + shift, &pi, &pj);
+                    if (!lcem_mesh_node_used(m, pi, pj)) continue;
+                    int64_t pn = lcem_mesh_node(m, pi, pj);
+                    rc = relate(b, 3 * nd + c, 1, 3 * pn + c, 1, 2 * r[(size_t)(per * (k + 1) + 1) * 3 + c], edge, err);
+                }
             }
-    for (int e = 0; e < 4 && !rc; e++)
-        if (edges[e].kind) {
-            any = 1;
-            rc = fit_edge(&b, e, &edges[e], err);
         }
-    if (!rc && pin) {
-        if (any) {
-            rc = lcem_error_set(err, LCEM_ERR_INVALID,
-                                "pin = true with a prescribed edge: the edges already fix the rigid-body "
-                                "motions; pin only a sheet with all edges free");
-        } else {
-            int ia = m->nx / 2, ja = m->ny / 2;
-            int ib = ia + (m->nx / 4 > 0 ? m->nx / 4 : 1), jc = ja + (m->ny / 4 > 0 ? m->ny / 4 : 1);
-            if (ib > m->nx) ib = m->nx;
-            if (jc > m->ny) jc = m->ny;
-            if (ib == ia || jc == ja)
-                rc = lcem_error_set(err, LCEM_ERR_INVALID, "mesh %d x %d is too small to pin", m->nx, m->ny);
-            int64_t A = lcem_mesh_node(m, ia, ja), B = lcem_mesh_node(m, ib, ja), C = lcem_mesh_node(m, ia, jc);
-            for (int c = 0; c < 3 && !rc; c++) rc = relate(&b, 3 * A + c, 1, -1, 0, xref[3 * A + c], LCEM_OWNER_PIN, err);
-            for (int c = 1; c < 3 && !rc; c++) rc = relate(&b, 3 * B + c, 1, -1, 0, xref[3 * B + c], LCEM_OWNER_PIN, err);
-            if (!rc) rc = relate(&b, 3 * C + 2, 1, -1, 0, xref[3 * C + 2], LCEM_OWNER_PIN, err);
-        }
-    }
-    if (rc) {
-        lcem_dofmap_free(d);
-        return rc;
-    }
-    /* resolve, number the free coordinates, write A x = b */
+    free(r);
+    return rc;
+}
+
+/* 1 if two prescribed edges meet at a corner. */
+static int shared_corner(const lcem_edge_spec e[4])
+{
+    return (e[LCEM_OWNER_LEFT].kind || e[LCEM_OWNER_RIGHT].kind) && (e[LCEM_OWNER_BOTTOM].kind || e[LCEM_OWNER_TOP].kind);
+}
+
+/* Every prescribed edge.  Where two meet, or imposed weakly, one joint fit of
+ * all of them (build_edges): fitted one after the other, the later edge's
+ * rows at a shared corner were dropped and its trace there was off by the
+ * corner mismatch.  Edges that meet no other keep their own fit. */
+static int fit_edges(builder *b, const lcem_edge_spec e[4], int weak, lcem_error *err)
+{
+    if (weak || shared_corner(e)) return build_edges(b->d, b->m, e, weak, err);
+    int rc = LCEM_OK;
+    for (int ed = 0; ed < 4 && !rc; ed++)
+        if (e[ed].kind) rc = fit_edge(b, ed, &e[ed], err);
+    return rc;
+}
+
+/* Resolve every chain, number the free coordinates and write A x = b. */
+static int map_rows(lcem_dofmap *d, lcem_error *err)
+{
+    const int64_t nf = d->n_full;
     int64_t nfree = 0, m_rows = 0, nnz = 0;
     for (int64_t k = 0; k < nf; k++) {
         double c, s;
@@ -565,10 +568,8 @@ int lcem_dofmap_build(lcem_dofmap *d, const lcem_mesh *m, const lcem_edge_spec e
     d->val = malloc(sizeof(double) * (size_t)(nnz ? nnz : 1));
     d->b = malloc(sizeof(double) * (size_t)(m_rows ? m_rows : 1));
     d->row_dof = malloc(sizeof(int64_t) * (size_t)(m_rows ? m_rows : 1));
-    if (!d->free_dof || !d->rowptr || !d->colind || !d->val || !d->b || !d->row_dof) {
-        lcem_dofmap_free(d);
+    if (!d->free_dof || !d->rowptr || !d->colind || !d->val || !d->b || !d->row_dof)
         return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the constraint map");
-    }
     int64_t row = 0, q = 0;
     for (int64_t k = 0; k < nf; k++) {
         if (d->kind[k] == LCEM_DOF_FREE) {
@@ -593,6 +594,34 @@ int lcem_dofmap_build(lcem_dofmap *d, const lcem_mesh *m, const lcem_edge_spec e
     }
     d->rowptr[row] = (int)q;
     return LCEM_OK;
+}
+
+int lcem_dofmap_build(lcem_dofmap *d, const lcem_mesh *m, const lcem_edge_spec edges[4], int pin,
+                      const double *xref, lcem_error *err)
+{
+    int rc = map_alloc(d, m, err);
+    if (rc) return rc;
+    builder b = {d, m};
+    int weak;
+    rc = check_corners(m, edges, err);
+    if (!rc) rc = edges_imposition(edges, &weak, err);
+    /* the two ghost corners that no patch uses stay at the reference */
+    for (int j = -1; j <= m->ny + 1 && !rc; j++)
+        for (int i = -1; i <= m->nx + 1 && !rc; i++)
+            if (!lcem_mesh_node_used(m, i, j)) {
+                int64_t nd = lcem_mesh_node(m, i, j);
+                for (int c = 0; c < 3 && !rc; c++)
+                    rc = relate(&b, 3 * nd + c, 1, -1, 0, xref[3 * nd + c], LCEM_OWNER_UNUSED, err);
+            }
+    if (!rc && weak >= 0) rc = fit_edges(&b, edges, weak, err);
+    if (!rc && pin)
+        rc = weak >= 0 ? lcem_error_set(err, LCEM_ERR_INVALID,
+                                        "pin = true with a prescribed edge: the edges already fix the rigid-body "
+                                        "motions; pin only a sheet with all edges free")
+                       : pin_rigid(&b, m, xref, err);
+    if (!rc) rc = map_rows(d, err);
+    if (rc) lcem_dofmap_free(d);
+    return rc;
 }
 
 void lcem_dofmap_expand(const lcem_dofmap *d, const double *z, double *x)
@@ -626,6 +655,12 @@ void lcem_dofmap_apply(const lcem_dofmap *d, double *x)
         else if (d->kind[k] == LCEM_DOF_DEPENDENT)
             x[k] = d->c[k] + d->s[k] * x[d->master[k]];
     }
+}
+
+void lcem_dofmap_project(const lcem_dofmap *d, double *x)
+{
+    lcem_dofmap_apply(d, x);
+    if (d->weak) lcem_weak_project(d->weak, x);
 }
 
 double lcem_dofmap_residual(const lcem_dofmap *d, const double *x)

@@ -47,18 +47,30 @@ typedef struct lcem_dofmap {
     int *rowptr, *colind;
     double *val, *b;
     int64_t *row_dof;  /* m: pivot dof of each row */
-    double mismatch;   /* largest disagreement dropped at corners (m) */
-    long dropped;      /* relations dropped as already determined */
+    double mismatch;   /* largest distance between a fitted trace and its curve within
+                          two cells of a corner shared by two prescribed edges (m) */
+    long dropped;      /* relations implied by others where strong edges meet */
+    struct lcem_weak *weak; /* weakly imposed edges (weakbc.h), or NULL; owned */
 } lcem_dofmap;
 
 /* Per-edge prescription handed over by the scene. */
 typedef int (*lcem_curve_cb)(void *ud, double s, double out[3], lcem_error *err);
+/* How a prescribed edge is imposed: constraint rows (strong, the default) or
+ * a penalty on its trace and slope (weak, bc/weakbc.h).  The strong rows of
+ * the three-direction box spline fix more than the trace: the normal
+ * curvature at the edge and the twist at a corner, which a term reading
+ * second derivatives (LCEM_IN_LAPX) needs free for its natural boundary
+ * condition; the weak penalty leaves them to the energy
+ * (docs/discretisation.md measures both). */
+enum { LCEM_IMPOSE_STRONG = 0, LCEM_IMPOSE_WEAK = 1 };
 typedef struct lcem_edge_spec {
     int kind;               /* 0 free, 1 positioned, 2 clamped */
     lcem_curve_cb gamma;    /* point at arc length s */
     void *gamma_ud;
     lcem_curve_cb slope;    /* clamped: dx/dn inward; NULL = reference */
     void *slope_ud;
+    int impose;             /* LCEM_IMPOSE_* (0: strong); all prescribed edges
+                               of a scene must agree */
 } lcem_edge_spec;
 
 /* Build the map for the four edges (left, right, bottom, top) and optional
@@ -76,6 +88,9 @@ void lcem_dofmap_restrict(const lcem_dofmap *d, const double *x, double *z);
 void lcem_dofmap_reduce(const lcem_dofmap *d, const double *gx, double *gz);
 /* Reset the non-free coordinates of x so that A x = b. */
 void lcem_dofmap_apply(const lcem_dofmap *d, double *x);
+/* lcem_dofmap_apply, and put the strips of weak edges onto their fitted
+ * curves (the start a new boundary or configuration gets). */
+void lcem_dofmap_project(const lcem_dofmap *d, double *x);
 /* max |A x - b| */
 double lcem_dofmap_residual(const lcem_dofmap *d, const double *x);
 

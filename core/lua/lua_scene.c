@@ -406,12 +406,14 @@ static int scene_apply_constraints(lua_State *L)
     return 0;
 }
 
-/* Push { total, terms = {label = J}, gnorm, admissible } and fill rec. */
+/* Push { total, terms = {label = J}, penalty, gnorm, admissible } and fill rec. */
 void lcem_lua_push_energy(lua_State *L, lcem_lua_scene *sc, const lcem_eval_result *res, lcem_rec_energy *rec)
 {
-    lua_createtable(L, 0, 4);
+    lua_createtable(L, 0, 5);
     lua_pushnumber(L, res->total);
     lua_setfield(L, -2, "total");
+    lua_pushnumber(L, res->penalty);
+    lua_setfield(L, -2, "penalty");
     lua_createtable(L, 0, sc->nterms);
     for (int k = 0; k < sc->nterms; k++) {
         lua_pushnumber(L, res->term[k]);
@@ -641,6 +643,8 @@ void lcem_lua_check_levels(lua_State *L, int levels, const int cells[2], int cur
 static const lcem_lua_result_doc evaluate_result[] = {
     {"total", "number", "J", "the total energy (sum of the enabled terms)"},
     {"terms.<label>", "number", "J", "each term's energy, by its label (disabled terms: 0)"},
+    {"penalty", "number", "J",
+     "the penalty of weakly imposed edges (impose = \"weak\"), minimised with the terms, not in total; 0 otherwise"},
     {"gnorm", "number", "1",
      "the gradient norm of the stopping rule, relative to the stress scale sigma (inf if inadmissible)"},
     {"admissible", "boolean", "", "false if some element is inverted (an energy is +inf)"},
@@ -673,7 +677,7 @@ static const lcem_lua_result_doc info_result[] = {
     {"quad_points", "integer", "1", "quadrature points per evaluation"},
     {"quad_degree", "integer", "1", "the exactness degree of the quadrature rule in use"},
     {"constraint_residual", "number", "m", "max |A x - b| at the current configuration"},
-    {"corner_mismatch", "number", "m", "the largest disagreement of two edge curves dropped at a corner"},
+    {"corner_mismatch", "number", "m", "the largest distance of a fitted edge trace from its curve within two cells of a corner of two prescribed edges"},
 };
 
 static const lcem_lua_fn_doc scene_fn[] = {

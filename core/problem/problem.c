@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bc/weakbc.h"
 #include "fem/mass.h"
 
 struct lcem_prob {
@@ -26,6 +27,7 @@ struct lcem_prob {
     double *gx;       /* a full gradient */
     double *hfull;    /* full Hessian values (with the pattern) */
     lcem_pool *pool;  /* the assembly's persistent thread team (threads > 1) */
+    double *xref;     /* with weak edges: the reference the penalty is scaled at */
 };
 
 static int nomem(lcem_error *err, const char *what)
@@ -63,7 +65,8 @@ void lcem_prob_drop_constraints(lcem_prob *p)
     if (p->have_map) lcem_dofmap_free(&p->map);
     free(p->ml);
     free(p->mass_red);
-    p->ml = p->mass_red = NULL;
+    free(p->xref);
+    p->ml = p->mass_red = p->xref = NULL;
     p->have_red = p->have_map = 0;
 }
 
@@ -96,7 +99,12 @@ int lcem_prob_set_constraints(lcem_prob *p, const lcem_edge_spec edges[4], int p
     p->have_map = 1;
     int64_t n = p->map.n_free;
     p->ml = malloc(sizeof(double) * (size_t)(n ? n : 1));
-    if (!p->ml) {
+    if (p->map.weak) {
+        /* the penalty is scaled on first use, when the terms are final */
+        p->xref = malloc(sizeof(double) * 3 * (size_t)p->d.mesh->nnodes);
+        if (p->xref) memcpy(p->xref, xref, sizeof(double) * 3 * (size_t)p->d.mesh->nnodes);
+    }
+    if (!p->ml || (p->map.weak && !p->xref)) {
         lcem_prob_drop_constraints(p);
         return nomem(err, "the lumped mass");
     }
@@ -198,6 +206,35 @@ void lcem_prob_assembler(const lcem_prob *p, lcem_assembler *a)
 
 /* ---- evaluation ---------------------------------------------------------------- */
 
+/* The penalty of weakly imposed edges (bc/weakbc.h), scaled once per map
+ * by the diagonal of the enabled terms' Hessian at the reference. */
+static int weak_scale(lcem_prob *p, lcem_error *err)
+{
+    int rc = need_pattern(p, err);
+    if (rc) return rc;
+    const int64_t nn = p->d.mesh->nnodes;
+    double e[LCEM_MAX_TERMS], *h = malloc(sizeof(double) * (size_t)p->pat.nnz),
+                              *diag = malloc(sizeof(double) * 6 * (size_t)nn);
+    if (!h || !diag) {
+        free(h);
+        free(diag);
+        return nomem(err, "scaling the weak edges");
+    }
+    lcem_assembler a;
+    lcem_prob_assembler(p, &a);
+    /* the Hessian comes with a gradient (one pass computes both) */
+    lcem_asm_out out = {.energy = e, .grad = diag + 3 * nn, .hval = h, .hflags = LCEM_HESS_PSD,
+                        .admissible = 1, .bad_element = -1};
+    rc = lcem_assemble(&a, p->xref, &out, err);
+    const int o = lcem_pattern_offset(&p->pat, 0, 0);
+    for (int64_t nd = 0; nd < nn && !rc; nd++)
+        for (int c = 0; c < 3; c++) diag[3 * nd + c] = h[lcem_pattern_pos(&p->pat, nd, c, o, c)];
+    if (!rc) rc = lcem_weak_scale(p->map.weak, p->d.mesh, diag, err);
+    free(h);
+    free(diag);
+    return rc;
+}
+
 int lcem_prob_eval_full(lcem_prob *p, const double *x, lcem_prob_eval *e, lcem_error *err)
 {
     const int want_h = (e->want & LCEM_WANT_HESS) != 0, want_g = want_h || (e->want & LCEM_WANT_GRAD);
@@ -219,7 +256,14 @@ int lcem_prob_eval_full(lcem_prob *p, const double *x, lcem_prob_eval *e, lcem_e
     };
     rc = lcem_assemble(&a, x, &out, err);
     if (rc) return rc;
-    double tot = 0;
+    e->penalty = 0;
+    if (out.admissible && p->have_map && p->map.weak) {
+        rc = p->map.weak->scaled ? LCEM_OK : weak_scale(p, err);
+        if (!rc) rc = lcem_weak_eval(p->map.weak, x, out.grad, out.hval, &p->pat, err);
+        if (rc) return rc;
+        e->penalty = p->map.weak->energy;
+    }
+    double tot = e->penalty;
     for (int t = 0; t < p->nterms; t++) {
         e->term[t] = en[t];
         tot += en[t];
@@ -244,6 +288,7 @@ int lcem_prob_eval_free(lcem_prob *p, const double *z, lcem_prob_eval *e, lcem_e
     if (rc) return rc;
     memcpy(e->term, full.term, sizeof e->term);
     e->total = full.total;
+    e->penalty = full.penalty;
     e->admissible = full.admissible;
     e->bad_element = full.bad_element;
     if (want_g && gz) {
@@ -264,6 +309,8 @@ void lcem_prob_expand(const lcem_prob *p, const double *z, double *x) { lcem_dof
 void lcem_prob_restrict(const lcem_prob *p, const double *x, double *z) { lcem_dofmap_restrict(&p->map, x, z); }
 void lcem_prob_reduce(const lcem_prob *p, const double *gx, double *gz) { lcem_dofmap_reduce(&p->map, gx, gz); }
 void lcem_prob_apply(const lcem_prob *p, double *x) { lcem_dofmap_apply(&p->map, x); }
+void lcem_prob_project(const lcem_prob *p, double *x) { lcem_dofmap_project(&p->map, x); }
+int lcem_prob_weak(const lcem_prob *p) { return p->have_map && p->map.weak != NULL; }
 
 /* ---- scales ----------------------------------------------------------------------- */
 
@@ -326,10 +373,12 @@ int lcem_prob_reactions(lcem_prob *p, const double *x, double total[4][3], lcem_
         double w = d->kind[k] == LCEM_DOF_DEPENDENT ? 1 - d->s[k] : 1;
         total[ow][k % 3] += e.grad[k] * w;
     }
+    if (d->weak) lcem_weak_reactions(d->weak, x, total); /* a penalty: no rows */
     return LCEM_OK;
 }
 
-void lcem_prob_reactions_from_multipliers(const lcem_prob *p, const double *mult, double total[4][3])
+void lcem_prob_reactions_from_multipliers(const lcem_prob *p, const double *x, const double *mult,
+                                          double total[4][3])
 {
     /* the force the edges exert is -A^T lambda, row by row onto its owner */
     memset(total, 0, sizeof(double) * 12);
@@ -342,4 +391,5 @@ void lcem_prob_reactions_from_multipliers(const lcem_prob *p, const double *mult
         for (int q = d->rowptr[r]; q < d->rowptr[r + 1]; q++) w += d->val[q];
         total[ow][k % 3] -= mult[r] * w;
     }
+    if (d->weak) lcem_weak_reactions(d->weak, x, total);
 }

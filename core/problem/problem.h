@@ -87,7 +87,9 @@ typedef struct lcem_prob_eval {
     unsigned hflags;      /* in: LCEM_HESS_PSD / LCEM_HESS_SCALAR (lcem/solver.h) */
     double *grad;         /* in: destination or NULL (the problem's scratch); out: where it is */
     double *hess;         /* in: destination or NULL (scratch); out: where it is */
-    double total;         /* out: J, +INFINITY if inadmissible */
+    double total;         /* out: J, +INFINITY if inadmissible; includes the penalty */
+    double penalty;       /* out: J, the penalty of weakly imposed edges (bc/weakbc.h):
+                             minimised with the terms, in total, in no term */
     double term[LCEM_MAX_TERMS]; /* out: J per term (0 for disabled terms) */
     int admissible;       /* out: 0 if some element is inverted */
     int64_t bad_element;  /* out: the first inadmissible element, or -1 */
@@ -123,6 +125,11 @@ void lcem_prob_expand(const lcem_prob *p, const double *z, double *x);   /* x = 
 void lcem_prob_restrict(const lcem_prob *p, const double *x, double *z); /* z = free part of x */
 void lcem_prob_reduce(const lcem_prob *p, const double *gx, double *gz); /* gz = Z^T gx */
 void lcem_prob_apply(const lcem_prob *p, double *x);                     /* make A x = b */
+/* lcem_prob_apply, and the strips of weakly imposed edges onto their
+ * fitted curves (the start a new boundary or configuration gets). */
+void lcem_prob_project(const lcem_prob *p, double *x);
+/* 1 if the map imposes its prescribed edges weakly (bc/weakbc.h). */
+int lcem_prob_weak(const lcem_prob *p);
 
 /* ---- scales -------------------------------------------------------------- */
 
@@ -144,8 +151,10 @@ double lcem_prob_gnorm(const lcem_prob *p, const double *gz);
  * inadmissible. */
 int lcem_prob_reactions(lcem_prob *p, const double *x, double total[4][3], lcem_error *err);
 /* The same from a full-space backend's constraint multipliers (Ipopt's
- * convention grad Pi + A^T lambda = 0). */
-void lcem_prob_reactions_from_multipliers(const lcem_prob *p, const double *mult, double total[4][3]);
+ * convention grad Pi + A^T lambda = 0), plus the force of weakly imposed
+ * edges at x (they have no rows, hence no multipliers). */
+void lcem_prob_reactions_from_multipliers(const lcem_prob *p, const double *x, const double *mult,
+                                          double total[4][3]);
 
 /* ---- for tests and benchmarks -------------------------------------------- */
 

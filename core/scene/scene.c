@@ -456,10 +456,16 @@ int lcem_scene_has_support(const lcem_scene *s)
 
 int lcem_scene_build_constraints(lcem_scene *s, lcem_error *err)
 {
-    int rc = lcem_prob_set_constraints(s->prob, s->edges, s->pin, s->xref, err);
+    /* every prescribed edge is imposed the scene's way (bc/constraints.h) */
+    lcem_edge_spec edges[4];
+    for (int e = 0; e < 4; e++) {
+        edges[e] = s->edges[e];
+        edges[e].impose = s->opts.impose;
+    }
+    int rc = lcem_prob_set_constraints(s->prob, edges, s->pin, s->xref, err);
     if (rc) return rc;
     /* the configuration follows the (new) boundary data at once */
-    lcem_prob_apply(s->prob, s->x);
+    lcem_prob_project(s->prob, s->x);
     return LCEM_OK;
 }
 
@@ -568,12 +574,15 @@ static int interpolate(lcem_scene *s, lcem_map_fn f, void *ud, double *dst, cons
 
 int lcem_scene_set_configuration(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error *err)
 {
-    if (!f) {
+    int rc = LCEM_OK;
+    if (!f)
         memcpy(s->x, s->xref, sizeof(double) * 3 * (size_t)s->mesh.nnodes);
-        return lcem_scene_apply_constraints(s, err);
-    }
-    int rc = interpolate(s, f, ud, s->x, s->xref, "configuration", err);
-    return rc ? rc : lcem_scene_apply_constraints(s, err);
+    else
+        rc = interpolate(s, f, ud, s->x, s->xref, "configuration", err);
+    if (!rc) rc = need_constraints(s, err);
+    /* a new configuration starts on the boundary data, weak edges included */
+    if (!rc) lcem_prob_project(s->prob, s->x);
+    return rc;
 }
 
 int lcem_scene_set_reference(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error *err)
@@ -614,7 +623,10 @@ int lcem_scene_evaluate(lcem_scene *s, lcem_eval_result *res, double *grad, lcem
     rc = lcem_prob_eval_full(s->prob, s->x, &e, err);
     if (rc) return rc;
     memcpy(res->term, e.term, sizeof res->term);
-    res->total = e.total;
+    /* the reported energy is the physical one, the terms' sum; the penalty
+     * of weak edges is said apart */
+    res->total = e.admissible ? e.total - e.penalty : e.total;
+    res->penalty = e.penalty;
     res->admissible = e.admissible;
     res->gnorm = INFINITY;
     if (res->admissible) {

@@ -38,11 +38,13 @@ typedef struct lcem_scene_opts {
     int levels;          /* coarse-to-fine levels of a solve that does not say
                             (lcem_solve_opts.levels = 0); 1 = none */
     int pin;             /* 1: pin the six rigid-body motions (lcem_scene_set_pinning) */
+    int impose;          /* how prescribed edges are imposed: LCEM_IMPOSE_STRONG
+                            (constraint rows) or _WEAK (a penalty; bc/constraints.h) */
 } lcem_scene_opts;
 
 #define LCEM_SCENE_OPTS_DEFAULT                                                                     \
     {.size = {10e-3, 4e-3}, .cells = {400, 160}, .quad_degree = 4, .threads = 0, .stress_scale = 0.0, \
-     .levels = 1, .pin = 0}
+     .levels = 1, .pin = 0, .impose = LCEM_IMPOSE_STRONG}
 
 /* The schema of a scene description: every key a front end accepts, in
  * this order.  SIZE, CELLS, TERMS and BOUNDARY are structured (kind
@@ -57,6 +59,7 @@ enum lcem_scene_key {
     LCEM_SCENE_STRESS_SCALE,
     LCEM_SCENE_PIN,
     LCEM_SCENE_LEVELS,
+    LCEM_SCENE_IMPOSE,
     LCEM_SCENE_TERMS,
     LCEM_SCENE_BOUNDARY,
     LCEM_SCENE_NKEYS
@@ -217,6 +220,9 @@ typedef struct lcem_eval_result {
     double term[LCEM_MAX_TERMS];       /* J, per term in order of addition */
     double gnorm;                      /* stopping-rule gradient norm, if asked */
     int admissible;                    /* 0 if some element is inverted */
+    double penalty;                    /* J: the penalty of weakly imposed edges
+                                          (bc/weakbc.h): minimised with the
+                                          terms, but in neither term nor total */
 } lcem_eval_result;
 
 /* Evaluate the energies at the current configuration; grad (n_full, or

@@ -24,6 +24,11 @@ const lcem_param_spec lcem_scene_schema[LCEM_SCENE_NKEYS] = {
                         .doc = "pin the six rigid-body motions of a sheet without prescribed edges"},
     [LCEM_SCENE_LEVELS] = {.key = "levels", .type = LCEM_PARAM_INT, .unit = "1", .def = 1, .min = 1, .max = 8,
                            .doc = "coarse-to-fine levels of a solve that does not say"},
+    [LCEM_SCENE_IMPOSE] = {.key = "impose", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 0,
+                           .choices = "strong|weak",
+                           .doc = "prescribed edges as constraint rows (strong) or as a penalty on their trace "
+                                  "and slope (weak: keeps the order of terms that read second derivatives, "
+                                  "docs/discretisation.md)"},
     [LCEM_SCENE_TERMS] = {.key = "terms", .type = LCEM_PARAM_ANY, .unit = "1",
                           .doc = "the energy terms, a list of term descriptors"},
     [LCEM_SCENE_BOUNDARY] = {.key = "boundary", .type = LCEM_PARAM_ANY, .unit = "1",
@@ -37,6 +42,7 @@ void lcem_scene_opts_set(lcem_scene_opts *o, const lcem_param_value v[LCEM_SCENE
     o->stress_scale = v[LCEM_SCENE_STRESS_SCALE].r;
     o->pin = (int)v[LCEM_SCENE_PIN].i;
     o->levels = (int)v[LCEM_SCENE_LEVELS].i;
+    o->impose = (int)v[LCEM_SCENE_IMPOSE].i;
 }
 
 int lcem_levels_check(int levels, const int cells[2], int flat, lcem_error *err)
@@ -64,6 +70,7 @@ int lcem_scene_opts_check(const lcem_scene_opts *o, lcem_error *err)
         [LCEM_SCENE_STRESS_SCALE] = {.r = o->stress_scale},
         [LCEM_SCENE_PIN] = {.i = o->pin},
         [LCEM_SCENE_LEVELS] = {.i = o->levels},
+        [LCEM_SCENE_IMPOSE] = {.i = o->impose},
     };
     int rc = lcem_params_check(lcem_scene_schema, LCEM_SCENE_NKEYS, v, "scene", err);
     if (rc) return rc;

@@ -63,7 +63,7 @@ static int run_init(lcem_run *r, lcem_scene *s, lcem_prob *p, const lcem_solve_o
 static void reactions(lcem_scene *s, lcem_prob *p, const double *mult, lcem_solve_result *res)
 {
     if (res->solver.have_multipliers && mult)
-        lcem_prob_reactions_from_multipliers(p, mult, res->reaction);
+        lcem_prob_reactions_from_multipliers(p, lcem_scene_configuration(s), mult, res->reaction);
     else
         lcem_scene_reactions(s, res->reaction, NULL);
     res->have_reaction = 1;

@@ -51,7 +51,14 @@ int lcem_monitor_close(lcem_monitor *m, int keep, lcem_error *err)
 static void history_row(lcem_monitor *m, const lcem_iterate *it, double wall, double gn, const double *terms)
 {
     const char *stage = m->o->stage_name ? m->o->stage_name : "";
-    fprintf(m->hist, "%s,%ld,%ld,%.6f,%.17g", stage, it->iter, it->nevals, wall, it->f);
+    /* the physical energy, the terms' sum: with weakly imposed edges the
+     * backend's objective it->f also holds their penalty (bc/weakbc.h) */
+    double e = it->f;
+    if (lcem_prob_weak(m->p) && isfinite(it->f)) {
+        e = 0;
+        for (int t = 0; t < lcem_scene_term_count(m->s); t++) e += terms[t];
+    }
+    fprintf(m->hist, "%s,%ld,%ld,%.6f,%.17g", stage, it->iter, it->nevals, wall, e);
     for (int t = 0; t < lcem_scene_term_count(m->s); t++) fprintf(m->hist, ",%.17g", terms[t]);
     fprintf(m->hist, ",%.6e,%.6e\n", gn, it->step);
     m->rows++;

@@ -48,6 +48,9 @@ function M.declare(case)
                    doc = "left/right edges: surface through the arc, or also the slope across it" },
     top_bottom = { default = "free", choices = { "free", "straight" },
                    doc = "top/bottom edges: free, or held straight between the arcs' end points" },
+    impose = { default = "strong", choices = { "strong", "weak" },
+               doc = "prescribed edges as constraint rows (strong) or as a penalty on trace and slope (weak: "
+                     .. "keeps the order where edges meet, docs/discretisation.md)" },
     reference = { default = "nematic", choices = { "isotropic", "nematic" },
                   doc = "reference state of W2D (MODEL.md): nematic (flat sheet stress-free up to beta; the default: "
                         .. "the isotropic reading, as written in 2.2.1, prestresses the flat sheet and reports "
@@ -104,7 +107,7 @@ function M.build(case, P)
   end
   local scene = lcem.scene {
     size = { M.l1, M.l2 }, cells = P.cells, quadrature = P.quadrature, threads = P.threads,
-    terms = terms, boundary = boundary,
+    impose = P.impose, terms = terms, boundary = boundary,
   }
   -- initial guess: the two arcs blended linearly in X1
   local left, right = boundary.left.curve, boundary.right.curve

@@ -1,15 +1,19 @@
 /* tests/unit/test_constraints.c - boundary conditions: accuracy of
  * positioned and clamped edges under refinement, elimination versus
  * equality constraints (KKT) on a convex problem, reaction forces of a
- * homogeneous stretch, pinning, and clear errors. */
+ * homogeneous stretch, pinning, and clear errors (strong rows); consistent
+ * corners of the joint fit; the weak penalty: its derivatives, the patch
+ * test of a harmonic cubic and the convergence order with four prescribed
+ * edges (Laplacian energy, where the strong rows lose the order), and its
+ * reactions. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "bc/constraints.h"
-#include "scene/scene.h"
-#include "scene/scene.h"
+#include "bc/weakbc.h"
 #include "problem/problem.h"
+#include "scene/scene.h"
 #include "test_util.h"
 
 static lcem_prob *prob_of(lcem_scene *s)
@@ -48,13 +52,19 @@ static int arc_fn(void *ud, double s, double out[3], lcem_error *err)
     return 0;
 }
 
-static lcem_scene *make(int nx, int ny)
+/* A scene whose prescribed edges become constraint rows (impose = strong);
+ * weak edges are tested with make_weak. */
+static lcem_scene *make_impose(int nx, int ny, int impose);
+static lcem_scene *make(int nx, int ny) { return make_impose(nx, ny, LCEM_IMPOSE_STRONG); }
+
+static lcem_scene *make_impose(int nx, int ny, int impose)
 {
     lcem_scene_opts o = LCEM_SCENE_OPTS_DEFAULT;
     o.cells[0] = nx;
     o.cells[1] = ny;
     o.quad_degree = 4;
     o.threads = 1;
+    o.impose = impose;
     lcem_scene *s;
     lcem_error err;
     if (lcem_scene_create(&s, &o, &err)) {
@@ -392,6 +402,218 @@ static void test_errors_and_pinning(void)
     lcem_scene_destroy(&s);
 }
 
+
+/* ---- corners and the weak penalty ---------------------------------------------- */
+
+/* z = A (a^3 - 3 a b^2), a = X1/L1, b = X2/L1: a harmonic cubic, exactly in
+ * the spline space (|lap x|^2 integrates to 0); EXPK != 0: the harmonic
+ * A exp(k (X1 - L1)) cos(k X2) instead (smooth, not a spline) */
+static double EXPK = 0;
+static void harmonic(const double X[2], double out[3])
+{
+    const double A = 1e-3;
+    double a = X[0] / L1, b = X[1] / L1;
+    out[0] = X[0];
+    out[1] = X[1];
+    out[2] = EXPK ? A * exp(EXPK * (X[0] - L1)) * cos(EXPK * X[1]) : A * (a * a * a - 3 * a * b * b);
+}
+static int harmonic_map(void *ud, const double X[2], double out[3], lcem_error *err)
+{
+    (void)ud;
+    (void)err;
+    harmonic(X, out);
+    return 0;
+}
+static int harmonic_edge(void *ud, double s, double out[3], lcem_error *err)
+{
+    (void)err;
+    int e = *(const int *)ud;
+    double X[2] = {e == 0 ? 0 : e == 1 ? L1 : s, e == 2 ? 0 : e == 3 ? L2 : s};
+    harmonic(X, out);
+    return 0;
+}
+/* w = |lap x|^2 (1 J per m^2 of (1/m)^2): declares LCEM_IN_LAPX */
+static int k_lap(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+{
+    (void)st;
+    (void)err;
+    for (size_t q = 0; q < in->n; q++) {
+        const double *u = in->u + 3 * q;
+        out->w[q] = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+        if (out->dw)
+            for (int c = 0; c < 3; c++) out->dw[3 * q + c] = 2 * u[c];
+        if (out->d2w) {
+            memset(out->d2w + 9 * q, 0, 9 * sizeof(double));
+            for (int c = 0; c < 3; c++) out->d2w[9 * q + 4 * c] = 2;
+        }
+    }
+    return 0;
+}
+static const lcem_energy_ops ops_lap = {LCEM_ENERGY_ABI_VERSION, sizeof(lcem_energy_ops), "lap", "test", NULL, 0,
+                                        LCEM_IN_LAPX, LCEM_ENERGY_HESSIAN, k_create, k_destroy, k_lap, NULL, 0, NULL};
+
+static void trace_error(lcem_scene *s, double *emax)
+{
+    static int ids[4] = {0, 1, 2, 3};
+    lcem_error err;
+    *emax = 0;
+    for (int e = 0; e < 4; e++) {
+        double L = e < 2 ? L2 : L1;
+        for (int i = 0; i <= 400; i++) {
+            double sa = L * i / 400.0, p[3], dn[3], g[3];
+            lcem_edge_trace(lcem_scene_mesh(s), e, lcem_scene_x(s), sa, p, dn);
+            harmonic_edge(&ids[e], sa, g, &err);
+            for (int c = 0; c < 3; c++) *emax = fmax(*emax, fabs(p[c] - g[c]));
+        }
+    }
+}
+
+/* Strong rows, four positioned edges: the joint fit reproduces a cubic's
+ * traces, corners included, to the refinement's stopping precision (1e-7 of
+ * the amplitude; fitted one edge after the other, the later edge's rows at
+ * a corner were dropped and its trace there was off by 4.6e-6 m, 5e-3 of
+ * the amplitude, on 10 x 4 cells); every dropped relation is implied, none
+ * disagrees. */
+static void test_corner_fit(void)
+{
+    static int ids[4] = {0, 1, 2, 3};
+    EXPK = 0;
+    for (int k = 0; k < 3; k++) {
+        lcem_scene *s = make(10 << k, 4 << k);
+        lcem_error err;
+        for (int e = 0; e < 4; e++)
+            CHECK(lcem_scene_set_edge(s, (lcem_edge)e, LCEM_BC_POSITIONED, harmonic_edge, &ids[e], NULL, NULL, &err) ==
+                  0);
+        CHECK(lcem_scene_set_configuration(s, NULL, NULL, &err) == 0);
+        double emax;
+        trace_error(s, &emax);
+        fprintf(stderr, "strong corners %dx%d: max |trace - cubic| = %.3e m, corner mismatch %.3e m, %ld implied rows\n",
+                10 << k, 4 << k, emax, map_of(s)->mismatch, map_of(s)->dropped);
+        CHECK(emax < 1e-10); /* the cubic's amplitude is 1e-3 m */
+        CHECK(map_of(s)->mismatch < 1e-10);
+        CHECK(map_of(s)->dropped == 36); /* 3 per corner and coordinate */
+        lcem_scene_destroy(&s);
+    }
+}
+
+/* The penalty's gradient and Hessian against central differences of its
+ * energy (the problem adds them to every evaluation of a scene with weak edges). */
+static void test_weak_derivatives(void)
+{
+    static int ids[4] = {0, 1, 2, 3};
+    lcem_scene *s = make_impose(5, 3, LCEM_IMPOSE_WEAK);
+    lcem_error err;
+    EXPK = 300;
+    CHECK(lcem_scene_set_edge(s, LCEM_EDGE_LEFT, LCEM_BC_CLAMPED, harmonic_edge, &ids[0], NULL, NULL, &err) == 0);
+    CHECK(lcem_scene_set_edge(s, LCEM_EDGE_RIGHT, LCEM_BC_POSITIONED, harmonic_edge, &ids[1], NULL, NULL, &err) == 0);
+    CHECK(lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err) >= 0);
+    CHECK(lcem_scene_set_configuration(s, harmonic_map, NULL, &err) == 0);
+    const lcem_pattern *pat = lcem_prob_pattern(prob_of(s), &err);
+    CHECK(pat != NULL);
+    lcem_weak *w = pat ? map_of(s)->weak : NULL;
+    CHECK(w != NULL);
+    if (!w) {
+        lcem_scene_destroy(&s);
+        return;
+    }
+    /* scale it by a unit diagonal, then perturb x off the curves */
+    const lcem_mesh *mesh = lcem_scene_mesh(s);
+    const int64_t N = 3 * mesh->nnodes;
+    double *ones = malloc(sizeof(double) * N), *x = malloc(sizeof(double) * N), *g = calloc(N, sizeof(double));
+    double *h = calloc((size_t)pat->nnz, sizeof(double)), *gp = calloc(N, sizeof(double)),
+           *gm = calloc(N, sizeof(double));
+    for (int64_t k = 0; k < N; k++) ones[k] = 1;
+    CHECK(lcem_weak_scale(w, mesh, ones, &err) == 0);
+    for (int64_t k = 0; k < N; k++) x[k] = lcem_scene_x(s)[k] + 1e-5 * sin(1.7 * k);
+    CHECK(lcem_weak_eval(w, x, g, h, pat, &err) == 0);
+    double gmax = 0, gerr = 0, hmax = 0, herr = 0;
+    for (int64_t k = 0; k < N; k += 7) {
+        double d = 1e-7, xk = x[k], ep, em;
+        x[k] = xk + d;
+        memset(gp, 0, sizeof(double) * N);
+        lcem_weak_eval(w, x, gp, NULL, NULL, &err);
+        ep = w->energy;
+        x[k] = xk - d;
+        memset(gm, 0, sizeof(double) * N);
+        lcem_weak_eval(w, x, gm, NULL, NULL, &err);
+        em = w->energy;
+        x[k] = xk;
+        gmax = fmax(gmax, fabs(g[k]));
+        gerr = fmax(gerr, fabs((ep - em) / (2 * d) - g[k]));
+        /* column k of the Hessian: upper-triangle entries (j <= k) of column k */
+        for (int q = pat->colptr[k]; q < pat->colptr[k + 1]; q++) {
+            int j = pat->rowind[q];
+            double fd = (gp[j] - gm[j]) / (2 * d);
+            hmax = fmax(hmax, fabs(h[q]));
+            herr = fmax(herr, fabs(fd - h[q]));
+        }
+    }
+    fprintf(stderr, "weak penalty: gradient vs differences %.2e of %.2e, Hessian %.2e of %.2e\n", gerr, gmax, herr, hmax);
+    CHECK(gerr <= 1e-6 * gmax);
+    CHECK(herr <= 1e-6 * hmax);
+    free(ones);
+    free(x);
+    free(g);
+    free(h);
+    free(gp);
+    free(gm);
+    lcem_scene_destroy(&s);
+}
+
+/* Minimise |lap x|^2 over the free control points with four edges from the
+ * harmonic map: one Newton step (the energy is quadratic), dense. */
+static double solve_harmonic(int nx, int ny, int impose)
+{
+    static int ids[4] = {0, 1, 2, 3};
+    lcem_scene *s = make_impose(nx, ny, impose);
+    lcem_error err;
+    for (int e = 0; e < 4; e++)
+        CHECK(lcem_scene_set_edge(s, (lcem_edge)e, LCEM_BC_POSITIONED, harmonic_edge, &ids[e], NULL, NULL, &err) == 0);
+    CHECK(lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err) >= 0);
+    CHECK(lcem_scene_set_configuration(s, NULL, NULL, &err) == 0);
+    const lcem_reduced *red = lcem_prob_reduced(prob_of(s), &err);
+    CHECK(red != NULL);
+    const lcem_dofmap *d = map_of(s);
+    int n = (int)d->n_free;
+    double *gz = malloc(sizeof(double) * n), *z = malloc(sizeof(double) * n);
+    double *Hr = malloc(sizeof(double) * red->nnz), *D = malloc(sizeof(double) * (size_t)n * n);
+    /* through the problem: the weak penalty is part of every evaluation */
+    lcem_dofmap_restrict(d, lcem_scene_x(s), z);
+    lcem_prob_eval ev = {.want = LCEM_WANT_HESS, .grad = gz, .hess = Hr};
+    CHECK(lcem_prob_eval_free(prob_of(s), z, &ev, &err) == 0);
+    dense_from_upper(n, red->colptr, red->rowind, Hr, D);
+    CHECK(dense_solve(n, D, gz) == 0);
+    for (int k = 0; k < n; k++) z[k] -= gz[k];
+    lcem_dofmap_expand(d, z, lcem_scene_x(s));
+    lcem_eval_result r;
+    CHECK(lcem_scene_evaluate(s, &r, NULL, &err) == 0);
+    free(gz);
+    free(z);
+    free(Hr);
+    free(D);
+    lcem_scene_destroy(&s);
+    return r.term[0];
+}
+
+/* The weak edges keep the order of the basis where strong rows lose it:
+ * the harmonic cubic is reproduced (energy 0: the patch test; strong rows
+ * pin its trace-invisible strip modes and leave 1e-2 of the energy scale
+ * 0.14 J), and the smooth harmonic converges at order 4. */
+static void test_weak_order(void)
+{
+    EXPK = 0;
+    double ec = solve_harmonic(10, 4, LCEM_IMPOSE_WEAK), es = solve_harmonic(10, 4, LCEM_IMPOSE_STRONG);
+    fprintf(stderr, "harmonic cubic, 10x4, four positioned edges: |lap x|^2 energy weak %.3e J, strong %.3e J\n", ec, es);
+    CHECK(ec < 1e-20);
+    CHECK(es > 1e-4); /* the defect the penalty removes (not a requirement, a witness) */
+    EXPK = 300;
+    double e1 = solve_harmonic(10, 4, LCEM_IMPOSE_WEAK), e2 = solve_harmonic(20, 8, LCEM_IMPOSE_WEAK);
+    double p = log(e1 / e2) / log(2.0);
+    fprintf(stderr, "harmonic exp, four positioned edges, weak: %.4e J (10x4), %.4e J (20x8), order %.2f\n", e1, e2, p);
+    CHECK(p > 3.5);
+    EXPK = 0;
+}
+
 int main(void)
 {
     test_edge_accuracy(0);
@@ -399,5 +621,8 @@ int main(void)
     test_elimination_vs_kkt();
     test_reactions();
     test_errors_and_pinning();
+    test_corner_fit();
+    test_weak_derivatives();
+    test_weak_order();
     return test_summary("test_constraints");
 }

@@ -92,7 +92,8 @@ static void test_reduce(void)
     lcem_mesh_init(&m, 1, 1, 4, 3, &err);
     lcem_pattern p;
     lcem_pattern_build(&p, &m, &err);
-    lcem_edge_spec edges[4] = {{1, fixed_curve, NULL, NULL, NULL}, {0}, {0}, {0}};
+    /* strong rows: this tests the scatter of Z (weak edges have no rows) */
+    lcem_edge_spec edges[4] = {{.kind = 1, .gamma = fixed_curve, .impose = LCEM_IMPOSE_STRONG}, {0}, {0}, {0}};
     double *xref = calloc(3 * (size_t)m.nnodes, sizeof(double));
     for (int j = -1; j <= m.ny + 1; j++)
         for (int i = -1; i <= m.nx + 1; i++) {

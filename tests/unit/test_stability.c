@@ -259,6 +259,9 @@ static lcem_scene *make(int nx, int ny, const lcem_energy_ops *const *ops, int n
     o.cells[1] = ny;
     o.quad_degree = 4;
     o.threads = 2;
+    /* constraint rows (impose = strong): the dense references below
+     * eliminate them; weak edges would add their penalty to the Hessian */
+    o.impose = LCEM_IMPOSE_STRONG;
     lcem_scene *s = NULL;
     lcem_error err;
     if (lcem_scene_create(&s, &o, &err)) {

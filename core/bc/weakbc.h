@@ -1,0 +1,91 @@
+/*
+ * core/bc/weakbc.h - weakly imposed edges: a penalty energy on the edge trace
+ * (and, clamped, on the slope across the edge) instead of constraint rows.
+ *
+ *   Pi_w(x) = sum_e mu_e/2 int_e |x(s) - gamma_e(s)|^2 ds
+ *           + sum_e [clamped] mun_e/2 int_e |dx/dn(s) - slope_e(s)|^2 ds
+ *
+ * Why (measured in docs/discretisation.md): on the C2 box spline the three
+ * control lines at an edge carry more than the trace: the diagonal second
+ * derivative across it, and at a corner the twist.  Constraint rows that
+ * fix those lines (core/bc/constraints.c, impose = strong) fix that extra
+ * information at values the curves alone cannot know, which costs energy
+ * at order ~1 near prescribed edges and corners.  The penalty fixes only
+ * what the trace sees; the energy decides the rest.
+ *
+ * Scaling.  mu_e is set so that the penalty adds LCEM_WEAK_BETA times the
+ * energy's own stiffness to the diagonal of the Hessian at the edge:
+ *     mu_e int B_k^2 ds = beta Hbar_e,
+ * Hbar_e the mean Hessian diagonal of the enabled terms over the edge line
+ * at the reference configuration (and likewise mun_e with dB_k/dn).  With
+ * the Laplacian term Hbar ~ cbar_t / h^2, so mu ~ beta cbar_t / h^3 and the
+ * penalty shifts the energy by -1/2 int |f|^2 / mu = O(h^3 / beta) (f the
+ * edge traction); the condition number grows by the factor beta.
+ *
+ * Ownership: everything here is owned by the lcem_weak object (its arrays
+ * are freed by lcem_weak_free); curves are called while building only.
+ */
+#ifndef LCEM_WEAKBC_H
+#define LCEM_WEAKBC_H
+
+#include "bc/constraints.h"
+#include "lcem/common.h"
+#include "fem/mesh.h"
+#include "fem/pattern.h"
+
+/* Penalty stiffnesses relative to the energy's Hessian diagonal at the edge
+ * (measured choices, docs/discretisation.md).  Trace: 10 keeps the penalty's
+ * energy shift below 3e-4 of the Up-Up energy from 50 x 20 cells on while
+ * explicit backends (dynrelax, fire) need ~3x the steps of constraint rows
+ * (the penalty raises the largest stiffness ~beta-fold); 100 costs 10x.
+ * Slope (clamped): its shift falls only like h / beta (the dual of the slope
+ * is the bending moment, O(1) at the edge), so it is stiffer. */
+#define LCEM_WEAK_BETA 10.0
+#define LCEM_WEAK_BETA_SLOPE 1000.0
+
+typedef struct lcem_weak {
+    int64_t nq;          /* edge quadrature points (5-point Gauss per cell) */
+    int NX;              /* control points per mesh row (to decode node indices) */
+    int8_t *edge;        /* nq: the edge of each point */
+    int64_t *node;       /* nq x 12: control points nonzero at the point */
+    double *B, *Bn;      /* nq x 12: their values and inward normal derivatives */
+    double *gam, *slope; /* nq x 3: gamma and (clamped) the prescribed slope */
+    double *w;           /* nq: Gauss weight times cell length (m) */
+    int kind[4];         /* edge kinds (0 free / not weak, 1 positioned, 2 clamped) */
+    double mu[4], mun[4]; /* J/m^3 and J/m; set by lcem_weak_scale */
+    int scaled;
+    double energy;        /* Pi_w at the last lcem_weak_eval (J) */
+    /* the fitted strips (the values strong rows would impose): the start
+     * that lcem_weak_project gives the configuration */
+    int64_t nproj;
+    int64_t *pdof, *pmaster; /* master -1: fixed */
+    double *pc, *ps;
+    /* the constant Hessian of Pi_w on one pattern: positions and values */
+    const lcem_pattern *hpat;
+    int64_t nh;
+    int *hpos;
+    double *hval;
+} lcem_weak;
+
+/* Quadrature points, curves and slopes of every weak edge (e[k].kind != 0). */
+int lcem_weak_build(lcem_weak *w, const lcem_mesh *m, const lcem_edge_spec e[4], lcem_error *err);
+void lcem_weak_free(lcem_weak *w);
+
+/* Set mu_e, mun_e from hdiag (3 nnodes): the diagonal of the energy's
+ * Hessian at the reference configuration.  Fails (naming the edge) when the
+ * diagonal there is not positive: the terms give no stiffness to scale by. */
+int lcem_weak_scale(lcem_weak *w, const lcem_mesh *m, const double *hdiag, lcem_error *err);
+
+/* w->energy (J) = Pi_w(x); g (3 nnodes, or NULL) += dPi_w/dx; hval
+ * (pat->nnz, or NULL) += the constant Hessian of Pi_w in pattern pat.
+ * Requires scaled. */
+int lcem_weak_eval(lcem_weak *w, const double *x, double *g, double *hval, const lcem_pattern *pat, lcem_error *err);
+
+/* total[e] += the force (N) weak edge e exerts on the sheet at x:
+ * mu_e int (gamma - x) ds (the slope term exerts a moment, no force). */
+void lcem_weak_reactions(const lcem_weak *w, const double *x, double total[4][3]);
+
+/* Put the strips onto the fitted curves (x_k = c_k + s_k x_master). */
+void lcem_weak_project(const lcem_weak *w, double *x);
+
+#endif
