@@ -62,6 +62,25 @@ static void rep(lcem_dofmap *d, int64_t k, double *c, double *s, int64_t *r)
     *r = d->master[k];
 }
 
+/* Of Au x_ru + Av x_rv (roots, -1 when determined), the unknown that
+ * becomes the pivot: ru on return (-1: both sides are determined), rv the
+ * remaining master or -1. */
+static void pick_pivot(int64_t *ru, double *Au, int64_t *rv, double *Av)
+{
+    if (*ru >= 0 && *ru == *rv) {
+        *Au += *Av;
+        *Av = 0;
+        *rv = -1;
+    }
+    if (*ru >= 0 && *Au == 0) *ru = -1;
+    if (*rv >= 0 && *Av == 0) *rv = -1;
+    if (*ru < 0 && *rv >= 0) { /* swap so that ru is an unknown */
+        *ru = *rv;
+        *Au = *Av;
+        *rv = -1;
+    }
+}
+
 /* au x_u + av x_v = r (v = -1 for a single coordinate). `slave` prefers u's
  * root as the dependent coordinate. */
 static int relate(builder *b, int64_t u, double au, int64_t v, double av, double r, int owner, lcem_error *err)
@@ -73,24 +92,11 @@ static int relate(builder *b, int64_t u, double au, int64_t v, double av, double
     rep(d, u, &cu, &su, &ru);
     if (v >= 0) rep(d, v, &cv, &sv, &rv);
     double R = r - au * cu - av * cv, Au = au * su, Av = av * sv;
-    if (ru >= 0 && ru == rv) {
-        Au += Av;
-        Av = 0;
-        rv = -1;
-    }
-    if (ru >= 0 && Au == 0) ru = -1;
-    if (rv >= 0 && Av == 0) rv = -1;
-    if (ru < 0 && rv >= 0) { /* swap so that ru is an unknown */
-        ru = rv;
-        Au = Av;
-        rv = -1;
-    }
+    pick_pivot(&ru, &Au, &rv, &Av);
     if (ru < 0) {
-        /* Nothing left to choose.  Near a corner where two prescribed edges
-         * meet, their fits over-determine a few control points; the first
-         * edge wins and the disagreement is recorded (reported as
-         * corner_mismatch).  Genuine contradictions (the two curves miss
-         * each other at the corner) are caught before fitting. */
+        /* Nothing left to choose: the relation is implied by earlier ones
+         * (edges that meet go through the joint fit, build_edges, so only
+         * an edge's own rows can land here); a disagreement is recorded. */
         if (fabs(R) > d->mismatch) d->mismatch = fabs(R);
         d->dropped++;
         return LCEM_OK;
@@ -211,18 +217,7 @@ static int sym_relate(lcem_strips *st, long *dropped, int64_t u, double au, int6
         return lcem_error_set(err, LCEM_ERR_INTERNAL, "the %s: a constrained control point depends on more than %d relations",
                               lcem_owner_name(owner), LCEM_COMBO_MAX);
     double Au = au * su, Av = av * sv;
-    if (ru >= 0 && ru == rv) {
-        Au += Av;
-        Av = 0;
-        rv = -1;
-    }
-    if (ru >= 0 && Au == 0) ru = -1;
-    if (rv >= 0 && Av == 0) rv = -1;
-    if (ru < 0 && rv >= 0) {
-        ru = rv;
-        Au = Av;
-        rv = -1;
-    }
+    pick_pivot(&ru, &Au, &rv, &Av);
     if (ru < 0) {
         (*dropped)++;
         return LCEM_OK;

@@ -51,6 +51,7 @@ int lcem_record_add_scene(lcem_run_record *r, const lcem_scene *s, const char *c
     o->quad_degree = so->quad_degree;
     o->threads = so->threads;
     o->stress_scale = so->stress_scale;
+    o->impose = so->impose;
     o->nodes = (long long)(so->cells[0] + 1) * (so->cells[1] + 1);
     o->dofs = 3 * (long long)lcem_scene_ncontrol(s);
     o->elements = 2LL * so->cells[0] * so->cells[1];
@@ -252,6 +253,7 @@ static void json_scene(lcem_json *j, const lcem_rec_scene *s, size_t index)
     for (int e = 0; e < 4; e++) lcem_json_string(j, lcem_edge_names[e], s->boundary[e]);
     lcem_json_end_object(j);
     lcem_json_bool(j, "pin", s->pin);
+    lcem_json_string(j, "impose", s->impose == LCEM_IMPOSE_WEAK ? "weak" : "strong");
     lcem_json_end_object(j);
 }
 

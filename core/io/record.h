@@ -49,6 +49,7 @@ typedef struct lcem_rec_scene {
     char boundary[4][400]; /* "free", "positioned 'arc' (scenario.lua:7)", ... */
     int bc_kind[4];        /* lcem_bc_kind, lcem_edge order */
     int pin;
+    int impose;              /* LCEM_IMPOSE_*: how prescribed edges are imposed */
 } lcem_rec_scene;
 
 /* One mesh level of a coarse-to-fine solve (scene:solve{levels = N}). */

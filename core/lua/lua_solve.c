@@ -287,6 +287,7 @@ static const lcem_lua_result_doc solve_result[] = {
     {"admissible", "boolean", "", "false if the final point has an inverted element"},
     {"energy.total", "number", "J", "the total energy at the final point"},
     {"energy.terms.<label>", "number", "J", "each term's energy at the final point"},
+    {"energy.penalty", "number", "J", "the penalty of weakly imposed edges at the final point (0 with strong edges)"},
     {"energy.gnorm", "number", "1", "as gnorm"},
     {"energy.admissible", "boolean", "", "as admissible"},
     {"reactions.<edge>", "{Fx, Fy, Fz}", "N",

@@ -27,14 +27,13 @@ local function list(s)
   return t
 end
 local meshes, cases, readings, imposes = list(S.resolutions), list(S.cases), list(S.prescribed), list(S.impose)
-lcem.mkdir("out/corners")
 
 local function solve(case, cells, prescribed, impose)
   local P = {
     model = "frozen", cells = cells, quadrature = 4, prescribed = prescribed, top_bottom = "straight",
     impose = impose, reference = "nematic", pressure = 0.0, pressure_mode = "dead", pressure_stage = "first",
     smoothing = 1e-8, ell = paper.ell, threads = 0, backend = S.backend, gtol = S.gtol, max_iter = 0,
-    max_time = S.max_time, levels = 1, coarse_gtol = 0.0, out = "out/corners", figures = false,
+    max_time = S.max_time, levels = 1, coarse_gtol = 0.0, out = "out", figures = false,
   }
   local scene = paper.build(case, P)
   local r = scene:solve { backend = S.backend, gtol = S.gtol, max_time = S.max_time, progress = false }
