@@ -103,13 +103,14 @@ test('plugins/relaxed', test_relaxed, args: [energy_plugins['relaxed'].full_path
   energy_plugins['unconstrained'].full_path()], depends: [energy_plugins['relaxed'],
   energy_plugins['unconstrained']], suite: 'plugins', timeout: 300)
 
+# petsc: what MPI_Init keeps until exit is not a leak of ours (the file says
+# why); every test that may load the petsc backend runs with these options
+lsan_mpi = 'fast_unwind_on_malloc=0:suppressions=' + meson.current_source_dir() / 'plugins' / 'lsan_mpi_init.supp'
 if import('fs').exists('plugins/test_backends.c')
   test_backends = executable('test_backends', files('plugins/test_backends.c'),
     include_directories: [test_inc, public_inc, util_inc], dependencies: [m_dep, dl_dep])
   foreach name, mod : solver_plugins
-    # petsc: what MPI_Init keeps until exit is not a leak of ours (the file says why)
-    lsan = name == 'petsc' ? {'LSAN_OPTIONS': 'fast_unwind_on_malloc=0:suppressions='
-      + meson.current_source_dir() / 'plugins' / 'lsan_mpi_init.supp'} : {}
+    lsan = name == 'petsc' ? {'LSAN_OPTIONS': lsan_mpi} : {}
     test('plugins/backend-' + name, test_backends, args: [mod.full_path()], depends: mod,
       env: lsan, suite: 'plugins', timeout: 300)
   endforeach
@@ -190,11 +191,11 @@ test('scenarios/backends_convex', lcem_exe, args: ['run', files('scenarios/backe
 # the same problem with the Koiter-type bending term instead of the Laplacian
 test('scenarios/backends_bending', lcem_exe,
   args: ['run', files('scenarios/backends_convex.lua'), '--set', 'regulariser=bending'],
-  depends: all_plugins, suite: 'scenarios', timeout: 600)
+  env: {'LSAN_OPTIONS': lsan_mpi}, depends: all_plugins, suite: 'scenarios', timeout: 600)
 # ---- second-order check and saddle escape on real scenes; the Hessian-free term
 # testnohess comes from the test plugins' directory
 test('scenarios/saddle', lcem_exe, args: ['run', files('scenarios/saddle.lua')],
-  env: {'LCEM_PLUGIN_PATH': meson.current_build_dir() / 'inputs' / 'plugins'},
+  env: {'LCEM_PLUGIN_PATH': meson.current_build_dir() / 'inputs' / 'plugins', 'LSAN_OPTIONS': lsan_mpi},
   depends: all_plugins + test_plugin_modules, suite: 'scenarios', timeout: 600)
 test('scenarios/relaxed', lcem_exe, args: ['run', files('scenarios/relaxed.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 300)

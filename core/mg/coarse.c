@@ -33,7 +33,7 @@ void lcem_mg_direct_free(lcem_mg_direct **d) { *d = NULL; }
 
 #else
 
-#include "lcem_cholmod.h"
+#include "util/lcem_cholmod.h"
 
 struct lcem_mg_direct {
     cholmod_common c;

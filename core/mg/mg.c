@@ -8,8 +8,8 @@
 #include <string.h>
 
 #include "fem/sample.h"
-#include "lcem_clock.h"
-#include "lcem_vec.h"
+#include "util/lcem_clock.h"
+#include "util/lcem_vec.h"
 #include "mg/coarse.h"
 #include "mg/csr.h"
 #include "mg/smooth.h"

@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "fem/dense.h"
-#include "lcem_vec.h"
+#include "util/lcem_vec.h"
 
 #define LANCZOS_STEPS 12
 #define LMAX_SAFETY 1.1

@@ -11,8 +11,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "lcem_csc.h"
-#include "lcem_vec.h"
+#include "util/lcem_csc.h"
+#include "util/lcem_vec.h"
 
 static void svc_expand(void *ctx, const double *z, double *x) { lcem_prob_expand(((lcem_run *)ctx)->p, z, x); }
 static void svc_restrict(void *ctx, const double *x, double *z) { lcem_prob_restrict(((lcem_run *)ctx)->p, x, z); }
