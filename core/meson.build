@@ -4,10 +4,10 @@ core_src = files(
   'fem/pattern.c', 'fem/quadrature.c', 'fem/refine.c', 'fem/sample.c', 'fem/tables.c',
   'bc/constraints.c', 'bc/reduce.c',
   'problem/problem.c',
-  'scene/scene.c', 'scene/scene_opts.c',
+  'scene/scene.c', 'scene/scene_opts.c', 'scene/scene_edges.c',
   'solve/continuation.c', 'solve/driver.c', 'solve/services.c', 'solve/monitor.c', 'solve/checkpoint.c',
   'solve/solve_opts.c', 'solve/check.c', 'solve/stability.c',
-  'io/outfile.c', 'io/vtu.c', 'io/csvout.c', 'io/json.c', 'io/record.c',
+  'io/outfile.c', 'io/spawn.c', 'io/vtu.c', 'io/csvout.c', 'io/json.c', 'io/record.c',
   'param/schema.c', 'plugin/plugin_loader.c')
 
 core_args = [
@@ -38,8 +38,8 @@ install_headers(
   subdir: 'lcem')
 
 lua_src = files('lua/lua_module.c', 'lua/lua_term.c', 'lua/lua_scene.c', 'lua/lua_boundary.c', 'lua/lua_solve.c',
-  'lua/lua_scenario_params.c', 'lua/lua_params.c', 'lua/lua_output.c',
-  'cli/main.c', 'cli/run.c', 'cli/terminal.c', 'cli/plugins.c')
+  'lua/lua_scenario_params.c', 'lua/lua_params.c', 'lua/lua_output.c', 'lua/lua_process.c',
+  'cli/main.c', 'cli/run.c', 'cli/guard.c', 'cli/terminal.c', 'cli/plugins.c')
 lcem_exe = executable('lcem', lua_src,
   c_args: core_args,
   dependencies: [lcem_core_dep, lua_dep],

@@ -178,11 +178,7 @@ int lcem_json_finish(lcem_json *j, lcem_error *err)
  * other result file. */
 int lcem_json_check_writable(const char *path, lcem_error *err)
 {
-    lcem_outfile o;
-    int rc = lcem_outfile_open(&o, path, "JSON summary", err);
-    if (rc) return rc;
-    lcem_outfile_abort(&o);
-    return 0;
+    return lcem_outfile_check(path, "JSON summary", err);
 }
 
 int lcem_json_write_atomic(const char *path, lcem_json_fill_fn fill, void *ud, lcem_error *err)

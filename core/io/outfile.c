@@ -8,6 +8,7 @@
 
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <signal.h>
 #include <stdlib.h>
@@ -57,24 +58,33 @@ int lcem_mkdirs(const char *dir, const char *what, lcem_error *err)
     return LCEM_OK;
 }
 
-/* Remove ".<base>.tmp.<pid>.*" in dir whose pid is not a live process. */
-static void remove_stale(const char *dir, const char *base)
+/* The pid of a temporary ".<name>.tmp.<pid>.XXXXXX" (mkstemp's six
+ * characters), or 0 if fname is not one. */
+static long temp_pid(const char *fname)
+{
+    if (fname[0] != '.') return 0;
+    const char *t = NULL;
+    for (const char *q = strstr(fname, ".tmp."); q; q = strstr(q + 1, ".tmp.")) t = q;
+    if (!t || t == fname) return 0;
+    char *end = NULL;
+    long pid = strtol(t + 5, &end, 10);
+    if (pid <= 0 || end == t + 5 || *end != '.' || strlen(end + 1) != 6) return 0;
+    for (const char *c = end + 1; *c; c++)
+        if (!((*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9'))) return 0;
+    return pid;
+}
+
+/* Remove the temporaries in dir (every target's, not only this one's) of
+ * processes that no longer exist: a SIGKILLed run leaves them, and the next
+ * run into the same directory clears them whatever it writes. */
+static void remove_stale(const char *dir)
 {
     DIR *d = opendir(*dir ? dir : ".");
     if (!d) return;
-    char prefix[512];
-    int pl = snprintf(prefix, sizeof prefix, ".%s.tmp.", base);
-    if (pl < 0 || (size_t)pl >= sizeof prefix) {
-        closedir(d);
-        return;
-    }
     struct dirent *de;
     while ((de = readdir(d)) != NULL) {
-        if (strncmp(de->d_name, prefix, (size_t)pl) != 0) continue;
-        char *end = NULL;
-        long pid = strtol(de->d_name + pl, &end, 10);
-        if (pid <= 0 || end == de->d_name + pl || *end != '.') continue;
-        if (pid == (long)getpid()) continue;
+        long pid = temp_pid(de->d_name);
+        if (pid <= 0 || pid == (long)getpid()) continue;
         if (kill((pid_t)pid, 0) == 0 || errno != ESRCH) continue; /* alive, or not ours to judge */
         char full[4096 + 256];
         snprintf(full, sizeof full, "%s%s", dir, de->d_name);
@@ -83,7 +93,17 @@ static void remove_stale(const char *dir, const char *base)
     closedir(d);
 }
 
-int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_error *err)
+void lcem_outfile_clean_dir(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - path) + 1 : 0, path);
+    remove_stale(dir);
+}
+
+/* The path rules of outfile.h: parents created, an existing target a
+ * regular file (a symlink resolved: o->path is what commit replaces). */
+static int resolve_target(lcem_outfile *o, const char *path, const char *what, lcem_error *err)
 {
     memset(o, 0, sizeof *o);
     o->what = what;
@@ -101,9 +121,6 @@ int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_
         int rc = lcem_mkdirs(dir, what, err);
         if (rc) return rc;
     }
-
-    /* The file commit will replace: the user's path, or what its link
-     * resolves to. */
     const char *target = path;
     char resolved[PATH_MAX];
     struct stat st;
@@ -124,33 +141,67 @@ int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_
     } else if (errno != ENOENT) {
         return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
     }
-
-    const char *tslash = strrchr(target, '/');
-    const char *tbase = tslash ? tslash + 1 : target;
-    size_t dlen = tslash ? (size_t)(tslash - target) + 1 : 0;
     int n1 = snprintf(o->path, sizeof o->path, "%s", target);
-    int n2 = snprintf(o->tmp, sizeof o->tmp, "%.*s.%s.tmp.%ld.XXXXXX", (int)dlen, target, tbase, (long)getpid());
-    if (n1 < 0 || (size_t)n1 >= sizeof o->path || n2 < 0 || (size_t)n2 >= sizeof o->tmp)
+    if (n1 < 0 || (size_t)n1 >= sizeof o->path)
         return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%.200s...': path too long", what, path);
-    {
-        char dir[4096];
-        snprintf(dir, sizeof dir, "%.*s", (int)dlen, target);
-        remove_stale(dir, tbase);
-    }
-    int fd = mkstemp(o->tmp);
-    if (fd < 0) return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
-    /* mkstemp creates 0600; give the file the mode fopen would. */
+    lcem_outfile_clean_dir(o->path);
+    return LCEM_OK;
+}
+
+/* The mode an ordinary fopen would give a new file. */
+static void fopen_mode(int fd)
+{
     mode_t mask = umask(0);
     umask(mask);
     (void)fchmod(fd, 0666 & ~mask);
+}
+
+int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_error *err)
+{
+    int rc = resolve_target(o, path, what, err);
+    if (rc) return rc;
+    const char *tslash = strrchr(o->path, '/');
+    const char *tbase = tslash ? tslash + 1 : o->path;
+    size_t dlen = tslash ? (size_t)(tslash - o->path) + 1 : 0;
+    int n2 = snprintf(o->tmp, sizeof o->tmp, "%.*s.%s.tmp.%ld.XXXXXX", (int)dlen, o->path, tbase, (long)getpid());
+    if (n2 < 0 || (size_t)n2 >= sizeof o->tmp)
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%.200s...': path too long", what, path);
+    int fd = mkstemp(o->tmp);
+    if (fd < 0) return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
+    fopen_mode(fd); /* mkstemp creates 0600 */
     o->f = fdopen(fd, "wb");
     if (!o->f) {
         int e = errno;
         close(fd);
         unlink(o->tmp);
+        o->tmp[0] = '\0';
         return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(e));
     }
     return LCEM_OK;
+}
+
+int lcem_outfile_open_live(lcem_outfile *o, const char *path, const char *what, lcem_error *err)
+{
+    int rc = resolve_target(o, path, what, err);
+    if (rc) return rc;
+    o->live = 1;
+    o->f = fopen(o->path, "wb");
+    if (!o->f) return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
+    /* one write(2) per line: a reader (or a kill) never sees half a row */
+    setvbuf(o->f, NULL, _IOLBF, 1 << 16);
+    return LCEM_OK;
+}
+
+int lcem_outfile_release(lcem_outfile *o, lcem_error *err)
+{
+    if (!o->f) return LCEM_OK;
+    int e = o->errnum;
+    if (fclose(o->f) != 0 && !e) e = errno ? errno : EIO;
+    o->f = NULL;
+    o->released = 1;
+    if (!e) return LCEM_OK;
+    unlink(o->tmp);
+    return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", o->what, o->shown, strerror(e));
 }
 
 int lcem_outfile_write(lcem_outfile *o, const void *data, size_t n)
@@ -170,22 +221,46 @@ void lcem_outfile_abort(lcem_outfile *o)
     if (o->f) {
         fclose(o->f);
         o->f = NULL;
+        unlink(o->live ? o->path : o->tmp);
+    } else if (o->released) {
         unlink(o->tmp);
     }
+    o->released = 0;
+}
+
+/* A file another writer filled (lcem_outfile_release): fsync it by name. */
+static int sync_released(const char *tmp)
+{
+    int fd = open(tmp, O_RDONLY);
+    if (fd < 0) return errno;
+    int e = fsync(fd) != 0 ? errno : 0;
+    close(fd);
+    return e;
 }
 
 int lcem_outfile_commit(lcem_outfile *o, lcem_error *err)
 {
     const char *step = "";
     int e = o->errnum;
-    if (!e && (fflush(o->f) != 0 || ferror(o->f))) e = errno ? errno : EIO;
-    if (!e && fsync(fileno(o->f)) != 0) {
-        e = errno;
-        step = "fsync: ";
+    if (o->f) {
+        if (!e && (fflush(o->f) != 0 || ferror(o->f))) e = errno ? errno : EIO;
+        if (!e && fsync(fileno(o->f)) != 0) {
+            e = errno;
+            step = "fsync: ";
+        }
+        int rc = fclose(o->f);
+        o->f = NULL;
+        if (!e && rc != 0) e = errno ? errno : EIO;
+    } else if (o->released) {
+        o->released = 0;
+        if (!e && (e = sync_released(o->tmp))) step = "fsync: ";
+    } else {
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "cannot write %s '%s': committed twice", o->what, o->shown);
     }
-    int rc = fclose(o->f);
-    o->f = NULL;
-    if (!e && rc != 0) e = errno ? errno : EIO;
+    if (o->live) { /* written in place: nothing to rename */
+        if (e) return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s%s", o->what, o->shown, step, strerror(e));
+        return LCEM_OK;
+    }
     if (!e && rename(o->tmp, o->path) != 0) {
         e = errno;
         step = "rename: ";

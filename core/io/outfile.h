@@ -15,8 +15,14 @@
  *     file the link resolves to and renamed over that file, so the link
  *     stays a link.  A dangling link is refused.
  *   - Temporaries are named ".<base>.tmp.<pid>.XXXXXX".  Opening a file
- *     removes the temporaries of the same target left by processes that no
- *     longer exist (a SIGKILLed run), so they never accumulate.
+ *     removes every such temporary in its directory whose process no
+ *     longer exists (a SIGKILLed run), so they never accumulate: the next
+ *     run into the same directory clears them, whatever files it writes.
+ *
+ * A *live* file (lcem_outfile_open_live: the history of a running solve)
+ * follows the same path rules but is written in place under its final
+ * name, one line per write(2), so that it can be watched while the run goes
+ * and a killed run leaves every complete line (docs/outputs.md).
  */
 #ifndef LCEM_OUTFILE_H
 #define LCEM_OUTFILE_H
@@ -34,6 +40,8 @@ typedef struct lcem_outfile {
     FILE *f;
     const char *what;
     int errnum;        /* errno of the first failed write, 0 if none */
+    int live;          /* written in place (lcem_outfile_open_live) */
+    int released;      /* f closed for another writer (lcem_outfile_release) */
     char path[4096];
     char shown[4096];
     char tmp[4096];
@@ -42,6 +50,17 @@ typedef struct lcem_outfile {
 /* Check the path under the rules above, create its parent directories and
  * the temporary, with the umask-governed mode an ordinary fopen would give. */
 int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_error *err);
+/* The same path rules, but the file is opened in place (truncated) and
+ * line-buffered: commit flushes, fsyncs and closes it; abort closes and
+ * removes it. */
+int lcem_outfile_open_live(lcem_outfile *o, const char *path, const char *what, lcem_error *err);
+/* Close f but keep the temporary o->tmp for another writer (a child process
+ * such as gnuplot writes it by name); commit then fsyncs and renames it,
+ * abort removes it. */
+int lcem_outfile_release(lcem_outfile *o, lcem_error *err);
+/* Remove the stale temporaries (dead processes') in the directory of path. */
+void lcem_outfile_clean_dir(const char *path);
+
 /* Write n bytes; returns 0, or -1 after remembering errno (the first
  * failure is reported by commit, so writers may go on and check once). */
 int lcem_outfile_write(lcem_outfile *o, const void *data, size_t n);

@@ -148,6 +148,20 @@ void lcem_record_solve_failed(lcem_rec_solve *rs, int code, const char *status, 
     snprintf(rs->message, sizeof rs->message, "%s", msg ? msg : "");
 }
 
+void lcem_record_finish(lcem_run_record *r, const char *status, int code, const char *msg)
+{
+    for (size_t i = 0; i < r->n_solves; i++) {
+        lcem_rec_solve *rs = &r->solves[i];
+        if (strcmp(rs->status, "running") != 0) continue;
+        lcem_record_solve_failed(rs, code, status, msg);
+        if (rs->n_levels > 0 || rs->scene < 0 || (size_t)rs->scene >= r->n_scenes) continue;
+        rs->n_levels = 1;
+        rs->level[0] = (lcem_rec_level){.cells = {r->scenes[rs->scene].cells[0], r->scenes[rs->scene].cells[1]},
+                                        .gtol = rs->gtol, .energy = NAN};
+        snprintf(rs->level[0].status, sizeof rs->level[0].status, "%s", status);
+    }
+}
+
 void lcem_record_stability(lcem_run_record *r, int scene, const double *lam, int k, int definite)
 {
     for (size_t i = r->n_solves; i-- > 0;)

@@ -126,6 +126,12 @@ void lcem_record_solve_result(lcem_rec_solve *rs, const lcem_scene *s, int statu
 /* A solve that failed in lcem itself (status "failed" or "interrupted"). */
 void lcem_record_solve_failed(lcem_rec_solve *rs, int code, const char *status, const char *msg);
 
+/* The run ended (an error, a signal, an exit) while some solves were
+ * still "running": each gets status, code and msg, and a level on its
+ * scene's mesh if it recorded none, so that the summary says what happened
+ * to every stage. */
+void lcem_record_finish(lcem_run_record *r, const char *status, int code, const char *msg);
+
 /* The stability analysis of scene `scene`, kept with its latest solve. */
 void lcem_record_stability(lcem_run_record *r, int scene, const double *lam, int k, int definite);
 

@@ -11,6 +11,7 @@
  *   lua_scenario_params.c  lcem.parameters (the scenario's --set keys)
  *   lua_params.c           the one validator: Lua tables against schemas
  *   lua_output.c           scene:write, scene:write_pvd
+ *   lua_process.c          lcem.spawn, lcem.output, lcem.interrupted (no shell)
  *
  * Binding-layer rules (STYLE habit 4): errors are raised with
  * lcem_lua_raise ("file:line: ..."), and only while no C resource is live
@@ -151,5 +152,8 @@ int lcem_lua_parameters(lua_State *L);  /* lcem.parameters{...} (lua_scenario_pa
 /* ---- module (lua_module.c) ---------------------------------------------- */
 
 lcem_lua_host *lcem_lua_get_host(lua_State *L);
+
+/* Add spawn, output and interrupted to the module table on top (lua_process.c). */
+void lcem_lua_process_register(lua_State *L);
 
 #endif

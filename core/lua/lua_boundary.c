@@ -94,7 +94,7 @@ static void read_where(lua_State *L, int idx, char *where, size_t size, const ch
 {
     char val[64];
     if (lua_getfield(L, idx, "where") == LUA_TSTRING)
-        snprintf(where, size, "%s", lua_tostring(L, -1));
+        snprintf(where, size, "%s", lcem_lua_cstring(L, -1, 0, scene_at, "boundary: 'where'"));
     else if (!lua_isnil(L, -1))
         RAISE_AT(L, scene_at, "%s: 'where' must be a string \"file:line\", got %s", owner,
                  lcem_lua_describe(L, -1, val, sizeof val));
@@ -109,7 +109,7 @@ void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], 
     snprintf(b->where, sizeof b->where, "%s", scene_at);
     snprintf(owner, sizeof owner, "boundary '%s'", lcem_edge_names[e]);
     int t = lua_type(L, idx);
-    if (t == LUA_TNIL || (t == LUA_TSTRING && strcmp(lua_tostring(L, idx), "free") == 0)) {
+    if (t == LUA_TNIL || (t == LUA_TSTRING && strcmp(lcem_lua_cstring(L, idx, 0, scene_at, owner), "free") == 0)) {
         b->kind = LCEM_BC_FREE;
         return;
     }

@@ -13,6 +13,8 @@
  *   lcem.scene{ size, cells, quadrature, threads, stress_scale, terms,
  *               boundary = {left, right, bottom, top}, pin, levels } -> scene
  *   lcem.parameters{ key = {default, doc, choices, min, max}, ... } -> values
+ *   lcem.mkdir(dir)  lcem.spawn{argv = {...}, ...}  lcem.output(path)
+ *   lcem.interrupted()
  *   scene:set_configuration(fn|nil)  scene:apply_constraints()
  *   scene:evaluate()  scene:solve{...}  scene:set_term(t, {params})
  *   scene:enable_term(t, on)  scene:set_boundary{...}  scene:info()
@@ -56,11 +58,24 @@ typedef struct lcem_lua_host {
     const char *restart;       /* --restart FILE: the stage it names starts from it */
     int restarted;             /* set once the restart file has been used */
     int n_check_bad;           /* check mode: sum over all checks */
-    /* Signal interplay (main.c's SIGINT handler): the scene inside
-     * lcem_scene_solve, and whether SIGINT arrived. */
+    /* Signal interplay (the CLI's handler of SIGINT, SIGTERM, SIGHUP): the
+     * scene inside a long call (a solve, a stability analysis), the pid of a
+     * running lcem.spawn child, whether a signal arrived and which. */
     lcem_scene *volatile running;
+    volatile sig_atomic_t child;
     volatile sig_atomic_t interrupted;
+    volatile sig_atomic_t signal_number;
 } lcem_lua_host;
+
+/* "interrupted by SIGTERM" (the signal that arrived; SIGINT if none). */
+const char *lcem_lua_interrupt_text(const lcem_lua_host *h);
+
+/* After an interruption nothing long starts again: a solve, a stability
+ * analysis, a check or a child process raises the interruption at `at`
+ * ("file:line"), even if the scenario caught the first one in a pcall; the
+ * run ends as interrupted whatever the scenario does (writes are allowed:
+ * they save what there is). */
+void lcem_lua_check_interrupt(lua_State *L, const lcem_lua_host *h, const char *what, const char *at);
 
 /* Register `lcem` in package.preload and prepend the share directories to
  * package.path so that `require "lcem.geometry"` finds share/lcem/: the
@@ -69,7 +84,5 @@ typedef struct lcem_lua_host {
  * Requires the standard libraries to be open. */
 void lcem_lua_open(lua_State *L, lcem_lua_host *host);
 
-/* The message used for the Lua error raised after an interrupted solve. */
-#define LCEM_LUA_INTERRUPTED_MSG "interrupted by SIGINT"
 
 #endif

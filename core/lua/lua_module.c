@@ -10,6 +10,7 @@
  *                         lua_solve.c, lua_output.c)
  *   lcem.parameters{...}  lua_scenario_params.c
  *   lcem.mkdir(dir)       create dir and its missing parents (no shell)
+ *   lcem.spawn{...}, lcem.output(path), lcem.interrupted()   lua_process.c
  */
 #ifndef _GNU_SOURCE
 #define _GNU_SOURCE
@@ -21,6 +22,7 @@
 
 #include <lauxlib.h>
 #include <lualib.h>
+#include <signal.h>
 #include <string.h>
 
 #define HOST_KEY "lcem.host"
@@ -32,6 +34,22 @@ lcem_lua_host *lcem_lua_get_host(lua_State *L)
     lua_pop(L, 1);
     if (!h) luaL_error(L, "lcem: the module was not opened by the lcem host");
     return h;
+}
+
+const char *lcem_lua_interrupt_text(const lcem_lua_host *h)
+{
+    switch (h->signal_number) {
+    case SIGTERM: return "interrupted by SIGTERM";
+    case SIGHUP: return "interrupted by SIGHUP";
+    default: return "interrupted by SIGINT";
+    }
+}
+
+void lcem_lua_check_interrupt(lua_State *L, const lcem_lua_host *h, const char *what, const char *at)
+{
+    if (h->interrupted)
+        RAISE_AT(L, at, "%s: not started: %s earlier in this run (the run ends as interrupted)", what,
+                 lcem_lua_interrupt_text(h));
 }
 
 /* lcem.mkdir(dir): create dir and its missing parents (no shell: a path
@@ -65,6 +83,7 @@ static int open_lcem(lua_State *L)
     lua_pop(L, 1);
     luaL_newlib(L, module_fns);
     lcem_lua_scene_register(L); /* the scene metatable; sets lcem.scene in the table on top */
+    lcem_lua_process_register(L);
     lua_pushliteral(L, LCEM_VERSION_STRING);
     lua_setfield(L, -2, "version");
     return 1;

@@ -245,7 +245,7 @@ static int scene_write_pvd(lua_State *L)
         return RAISE_AT(L, at, "scene:write_pvd: cannot write PVD file '%s': directory '%s': %s", file, pdir, strerror(errno));
     for (lua_Integer k = 1; k <= n; k++) {
         lua_rawgeti(L, 3, k);
-        const char *ds = lua_tostring(L, -1);
+        const char *ds = lcem_lua_cstring(L, -1, 0, at, "scene:write_pvd: a dataset name");
         struct stat st;
         if (stat(ds, &st) != 0)
             return RAISE_AT(L, at, "scene:write_pvd: datasets[%lld] '%s': %s", (long long)k, ds, strerror(errno));

@@ -57,6 +57,20 @@ int lcem_lua_raise(lua_State *L, int level, const char *where, const char *fmt, 
     return lua_error(L);
 }
 
+const char *lcem_lua_cstring(lua_State *L, int idx, int level, const char *where, const char *what)
+{
+    size_t len;
+    const char *str = lua_tolstring(L, idx, &len);
+    size_t at = strlen(str);
+    if (at == len) return str;
+    char head[48];
+    snprintf(head, sizeof head, "%.40s", str);
+    lcem_lua_raise(L, level, where, "%s contains a NUL byte after '%s' (%zu more bytes follow it): C would see only "
+                   "the part before it",
+                   what, head, len - at - 1);
+    return NULL;
+}
+
 static const char *type_noun(const lcem_param_spec *p)
 {
     switch ((int)p->type) {
@@ -228,7 +242,9 @@ static void check_enum(lua_State *L, const lcem_lua_params *p, const lcem_param_
     char name[64], list[256] = "", val[64];
     int nc = lcem_enum_count(s->choices);
     if (lua_type(L, vidx) == LUA_TSTRING) {
-        const char *str = lua_tostring(L, vidx);
+        char what[LCEM_LUA_OWNER_MAX + 80];
+        snprintf(what, sizeof what, "%s: '%s'", p->owner, s->key);
+        const char *str = lcem_lua_cstring(L, vidx, at.level, at.where, what);
         for (int c = 0; c < nc; c++) {
             lcem_enum_name(s->choices, c, name, sizeof name);
             if (strcmp(name, str) == 0) {
@@ -291,10 +307,9 @@ static void check_string(lua_State *L, const lcem_lua_params *p, const lcem_para
                          site at)
 {
     if (lua_type(L, vidx) != LUA_TSTRING) wrong_type(L, p, s, vidx, at);
-    size_t len;
-    const char *str = lua_tolstring(L, vidx, &len);
-    if (strlen(str) != len)
-        lcem_lua_raise(L, at.level, at.where, "%s: '%s' contains a NUL character", p->owner, s->key);
+    char what[LCEM_LUA_OWNER_MAX + 80];
+    snprintf(what, sizeof what, "%s: '%s'", p->owner, s->key);
+    const char *str = lcem_lua_cstring(L, vidx, at.level, at.where, what);
     out->v.s = str;
     out->keep_ref = 1;
     check_rule(L, p, s, &out->v, at);
@@ -338,7 +353,9 @@ static void read_pending(lua_State *L, const lcem_lua_params *p, int idx, pendin
                            p->owner, lcem_lua_describe(L, -2, key, sizeof key),
                            lcem_lua_describe(L, -1, val, sizeof val));
         }
-        const char *key = lua_tostring(L, -2);
+        char what[LCEM_LUA_OWNER_MAX + 16];
+        snprintf(what, sizeof what, "%s: a key", p->owner);
+        const char *key = lcem_lua_cstring(L, -2, at.level, at.where, what);
         int k = find_key(p, key);
         if (k < 0) unknown_key(L, p, key, lua_gettop(L), at);
         check_value(L, p, (size_t)k, lua_gettop(L), &pend[k], at);

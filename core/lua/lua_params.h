@@ -116,6 +116,13 @@ int lcem_lua_pcall_numbers(lua_State *L, int nargs, double *out, int nout, const
  * "nil", "a table", "a function" (into buf, returns buf). */
 const char *lcem_lua_describe(lua_State *L, int idx, char *buf, size_t size);
 
+/* The string at idx (which must be a string) as C sees it, or raise at
+ * `where` (NULL: luaL_where(L, level)) if it holds a NUL byte: C would see
+ * only the part before it ("frozen\0junk" would load 'frozen'), so a name,
+ * a label, a choice, a key or a path with one is refused.  `what` names the
+ * value in the message ("lcem.term: the name"). */
+const char *lcem_lua_cstring(lua_State *L, int idx, int level, const char *where, const char *what);
+
 /* Raise a Lua error "file:line: message": the position is `where`
  * ("file:line", no trailing colon) or, when NULL, luaL_where(L, level).  The message is formatted with vsnprintf (all printf formats). */
 LCEM_PRINTF(4, 5) int lcem_lua_raise(lua_State *L, int level, const char *where, const char *fmt, ...);

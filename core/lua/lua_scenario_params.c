@@ -12,6 +12,8 @@
 #include "lua/lua_binding.h"
 
 #include <errno.h>
+#include <float.h>
+#include <stdarg.h>
 #include <lauxlib.h>
 #include <math.h>
 #include <stdlib.h>
@@ -83,21 +85,60 @@ static const char *type_word(char t)
     return t == 'i' ? "an integer" : t == 'n' ? "a number" : t == 'b' ? "a boolean (true or false)" : "a string";
 }
 
-/* Parse an --set text to type t; push the value or return 0. */
-static int parse_set(lua_State *L, const char *text, char t)
+/* An error about the user's --set key=value: the command line is where it
+ * was written, so the message leads with it (not with the scenario's line,
+ * which may be a library's); the declaration is named as context. */
+static LCEM_PRINTF(5, 6) int set_error(lua_State *L, const char *key, const char *value, const char *at,
+                                      const char *fmt, ...)
+{
+    char msg[LCEM_ERROR_MSG_MAX];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    lua_pushfstring(L, "--set %s=%s: %s (the parameter is declared by lcem.parameters at %s)", key, value, msg, at);
+    return lua_error(L);
+}
+
+/* What is wrong with a number as typed, or NULL: C's parsers skip leading
+ * blanks and read hex, inf and nan, and strtod rounds 1e-400 to 0; none of
+ * that is what a user means. */
+static const char *number_text_problem(const char *text)
+{
+    if (!*text) return "the value is empty";
+    for (const char *c = text; *c; c++)
+        if (*c == ' ' || *c == '\t' || *c == '\n' || *c == '\r' || *c == '\v' || *c == '\f')
+            return "the value contains white space";
+    if (strpbrk(text, "xXnNiI")) return "write a decimal number (no hex, inf or nan)";
+    return NULL;
+}
+
+/* Parse an --set text to type t; push the value or return 0 (*why: a
+ * reason beyond the type, or NULL). */
+static int parse_set(lua_State *L, const char *text, char t, const char **why)
 {
     char *end;
+    *why = NULL;
     errno = 0;
     switch (t) {
     case 'i': {
+        if ((*why = number_text_problem(text))) return 0;
         long long v = strtoll(text, &end, 10);
-        if (end == text || *end || errno) return 0;
+        if (end == text || *end) return 0;
+        if (errno == ERANGE) *why = "the integer does not fit in 64 bits";
+        if (*why) return 0;
         lua_pushinteger(L, (lua_Integer)v);
         return 1;
     }
     case 'n': {
+        if ((*why = number_text_problem(text))) return 0;
         double v = strtod(text, &end);
-        if (end == text || *end || !isfinite(v)) return 0;
+        if (end == text || *end) return 0;
+        if (!isfinite(v) || (errno == ERANGE && fabs(v) > 1))
+            *why = "the number overflows double precision (the largest is 1.8e308)";
+        else if (errno == ERANGE || (v != 0 && fabs(v) < DBL_MIN))
+            *why = "the number underflows to 0 in double precision (the smallest normal one is 2.2e-308)";
+        if (*why) return 0;
         lua_pushnumber(L, v);
         return 1;
     }
@@ -121,6 +162,7 @@ static int sorted_keys(lua_State *L, const char *at)
     while (lua_next(L, 1)) {
         if (lua_type(L, -2) != LUA_TSTRING)
             RAISE_AT(L, at, "lcem.parameters: keys must be names, got the key %s", lcem_lua_describe(L, -2, val, sizeof val));
+        lcem_lua_cstring(L, -2, 0, at, "lcem.parameters: a key");
         lua_pop(L, 1);
         lua_pushvalue(L, -1);
         lua_rawseti(L, 2, ++nkeys);
@@ -200,8 +242,8 @@ static void check_set_keys(lua_State *L, const lcem_lua_host *host, int nkeys, c
             snprintf(list + used, sizeof list - used, "%s%s", i > 1 ? ", " : "", lua_tostring(L, -1));
             lua_pop(L, 1);
         }
-        RAISE_AT(L, at, "--set %s=%s: unknown key '%s'; this scenario declares: %s", k, host->set_values[s], k,
-                 nkeys ? list : "no parameters");
+        set_error(L, k, host->set_values[s], at, "unknown key '%s'; this scenario declares: %s", k,
+                  nkeys ? list : "no parameters");
     }
 }
 
@@ -216,13 +258,13 @@ static void resolve(lua_State *L, lcem_lua_host *host, const char *key, char t, 
     for (size_t s = 0; s < host->n_set; s++) {
         if (strcmp(host->set_keys[s], key) != 0) continue;
         lua_pop(L, 1);
-        if (!parse_set(L, host->set_values[s], t)) {
+        const char *why;
+        if (!parse_set(L, host->set_values[s], t, &why)) {
             lua_getfield(L, decl, "default");
-            RAISE_AT(L, at, "--set %s=%s: '%s' must be %s (its default is %s)", key, host->set_values[s], key,
-                     type_word(t), lcem_lua_describe(L, -1, val, sizeof val));
+            set_error(L, key, host->set_values[s], at, "'%s' must be %s (its default is %s)%s%s", key, type_word(t),
+                      lcem_lua_describe(L, -1, val, sizeof val), why ? "; " : "", why ? why : "");
         }
-        if (check_decl(L, decl, lua_gettop(L), t, msg, sizeof msg))
-            RAISE_AT(L, at, "--set %s=%s: %s", key, host->set_values[s], msg);
+        if (check_decl(L, decl, lua_gettop(L), t, msg, sizeof msg)) set_error(L, key, host->set_values[s], at, "%s", msg);
         overridden = 1;
     }
     int v = lua_gettop(L);

@@ -127,7 +127,7 @@ static void read_cells(lua_State *L, int t, int cells[2], const char *at)
     }
     long long c[2] = {0, 0};
     if (ty == LUA_TSTRING) {
-        const char *s = lua_tostring(L, -1);
+        const char *s = lcem_lua_cstring(L, -1, 0, at, "lcem.scene: 'cells'");
         char *end;
         errno = 0;
         c[0] = strtoll(s, &end, 10);
@@ -480,7 +480,13 @@ static int scene_stability(lua_State *L)
     lcem_error err;
     lcem_error_clear(&err);
     memset(&info, 0, sizeof info);
+    lcem_lua_check_interrupt(L, sc->host, "scene:stability", at);
+    lcem_scene_clear_interrupt(sc->s);
+    sc->host->running = sc->s; /* a signal stops it at its next factorisation or iteration */
     int rc = lcem_scene_stability(sc->s, (int)k, lam, &info, &err);
+    sc->host->running = NULL;
+    if (sc->host->interrupted)
+        return RAISE_AT(L, at, "scene:stability: %s", lcem_lua_interrupt_text(sc->host));
     if (rc < 0) return RAISE_AT(L, at, "scene:stability: %s", err.msg);
     /* record it with this scene's latest solve, for the JSON summary */
     lcem_record_stability(&sc->host->record, sc->record, lam, info.k, info.positive_definite);
@@ -530,7 +536,9 @@ static int find_term(lua_State *L, lcem_lua_scene *sc, int idx, const char *meth
     if (lua_type(L, idx) != LUA_TSTRING)
         return lcem_lua_raise(L, 1, NULL, "scene:%s: expects a term label or index, got %s", method,
                               lcem_lua_describe(L, idx, val, sizeof val));
-    const char *label = lua_tostring(L, idx);
+    char what[64];
+    snprintf(what, sizeof what, "scene:%s: the term label", method);
+    const char *label = lcem_lua_cstring(L, idx, 1, NULL, what);
     char list[512] = "";
     for (int k = 0; k < sc->nterms; k++) {
         const char *l = lcem_scene_term_label(sc->s, k);

@@ -228,6 +228,7 @@ int lcem_lua_scene_solve(lua_State *L)
         return RAISE_AT(L, at, "scene:solve: expects a table { backend = \"...\", gtol = ..., ... }, got %s",
                         lcem_lua_describe(L, 2, val, sizeof val));
     lua_settop(L, 2);
+    lcem_lua_check_interrupt(L, host, "scene:solve", at);
     lcem_solve_opts so;
     read_options(L, sc, &so, stage, at);
     so.origin = at;
@@ -248,7 +249,7 @@ int lcem_lua_scene_solve(lua_State *L)
     lcem_rec_solve *r = &host->record.solves[ri];
     if (rc < 0 && rc >= LCEM_ERR_INTERNAL) { /* an lcem error, not a backend status */
         lcem_record_solve_failed(r, rc, host->interrupted ? "interrupted" : "failed", err.msg);
-        if (host->interrupted) return RAISE_AT(L, at, "%s during '%s'", LCEM_LUA_INTERRUPTED_MSG, stage);
+        if (host->interrupted) return RAISE_AT(L, at, "%s during '%s'", lcem_lua_interrupt_text(host), stage);
         return RAISE_AT(L, at, "scene:solve '%s' (%s): %s", stage, so.backend->name, err.msg);
     }
     int status = host->interrupted ? LCEM_STOP_INTERRUPTED : rc;
@@ -259,7 +260,7 @@ int lcem_lua_scene_solve(lua_State *L)
     if (host->interrupted) {
         char lv[64];
         interrupted_level(&res, lv, sizeof lv);
-        return RAISE_AT(L, at, "%s during '%s'%s", LCEM_LUA_INTERRUPTED_MSG, stage, lv);
+        return RAISE_AT(L, at, "%s during '%s'%s", lcem_lua_interrupt_text(host), stage, lv);
     }
     if (status < 0)
         say(host, stage, 1, "%s: stage '%s' (%s) ended %s%s%s", at, stage, so.backend->name, r->status,

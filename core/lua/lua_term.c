@@ -27,11 +27,11 @@ int lcem_lua_term_new(lua_State *L)
     if (lua_type(L, 1) != LUA_TSTRING)
         return lcem_lua_raise(L, 1, NULL, "lcem.term: the first argument must be the term's name (a string), got %s",
                               lcem_lua_describe(L, 1, val, sizeof val));
-    const char *name = lua_tostring(L, 1);
+    const char *name = lcem_lua_cstring(L, 1, 1, NULL, "lcem.term: the term's name");
     if (!lua_isnoneornil(L, 3) && lua_type(L, 3) != LUA_TSTRING)
         return lcem_lua_raise(L, 1, NULL, "lcem.term '%s': the label (3rd argument) must be a string, got %s", name,
                               lcem_lua_describe(L, 3, val, sizeof val));
-    const char *label = lua_isnoneornil(L, 3) ? name : lua_tostring(L, 3);
+    const char *label = lua_isnoneornil(L, 3) ? name : lcem_lua_cstring(L, 3, 1, NULL, "lcem.term: the label");
     if (!*label || strlen(label) >= 64)
         return lcem_lua_raise(L, 1, NULL, "lcem.term '%s': label '%s' must have 1 to 63 characters", name, label);
     const lcem_energy_ops *ops;

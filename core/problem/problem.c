@@ -293,9 +293,22 @@ double lcem_prob_stress_scale(const lcem_prob *p)
 
 double lcem_prob_gnorm(const lcem_prob *p, const double *gz)
 {
+    const double sig = lcem_prob_stress_scale(p);
     double sum = 0;
-    for (int64_t k = 0; k < p->map.n_free; k++) sum += gz[k] * gz[k] / p->ml[k];
-    return sqrt(sum) / lcem_prob_stress_scale(p);
+    for (int64_t k = 0; k < p->map.n_free; k++) {
+        double q = gz[k] / sig;
+        sum += q * q / p->ml[k];
+    }
+    return sqrt(sum);
+}
+
+/* The power of two nearest to v > 0 (in the log). */
+static double pow2_near(double v) { return ldexp(1.0, (int)lround(log2(v))); }
+
+void lcem_prob_units(const lcem_prob *p, double *length, double *stress)
+{
+    *length = pow2_near(sqrt(p->d.mesh->l1 * p->d.mesh->l2));
+    *stress = pow2_near(lcem_prob_stress_scale(p));
 }
 
 /* ---- reactions ---------------------------------------------------------------------- */

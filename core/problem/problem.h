@@ -129,8 +129,19 @@ int lcem_prob_mass_consistent(lcem_prob *p, const double **val, lcem_error *err)
 /* sigma (N/m): lcem_prob_desc.stress_scale, else the largest stress scale
  * the terms declare (LCEM_PARAM_STRESS), else 1. */
 double lcem_prob_stress_scale(const lcem_prob *p);
-/* The stopping rule's gradient norm of a reduced gradient gz (lcem_problem.gnorm). */
+/* The stopping rule's gradient norm of a reduced gradient gz (lcem_problem.gnorm):
+ * sqrt(sum (gz_k / sigma)^2 / m_k), divided by sigma before squaring so that
+ * it neither underflows nor overflows for any sigma the schemas accept. */
 double lcem_prob_gnorm(const lcem_prob *p, const double *gz);
+
+/* The units a backend works in (solve/services.c nondimensionalises the
+ * problem by them): a length L (m), the power of two nearest to
+ * sqrt(l1 l2) of the reference rectangle, and a stress S (N/m), the power
+ * of two nearest to sigma.  Energies are then in S L^2 (J), gradients in
+ * S L (N), Hessians in S (N/m).  Powers of two, so that scaling by them is
+ * exact (no rounding) and a problem in SI units maps to O(1) numbers
+ * whatever its units. */
+void lcem_prob_units(const lcem_prob *p, double *length, double *stress);
 
 /* ---- reactions ----------------------------------------------------------- */
 

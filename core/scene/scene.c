@@ -371,9 +371,12 @@ int lcem_scene_has_support(const lcem_scene *s)
     return any;
 }
 
+const lcem_edge_spec *lcem_scene_edge(const lcem_scene *s, lcem_edge e) { return &s->edges[e]; }
+
 int lcem_scene_build_constraints(lcem_scene *s, lcem_error *err)
 {
-    int rc = lcem_prob_set_constraints(s->prob, s->edges, s->pin, s->xref, err);
+    int rc = lcem_scene_check_edges(s, err);
+    if (!rc) rc = lcem_prob_set_constraints(s->prob, s->edges, s->pin, s->xref, err);
     if (rc) return rc;
     /* the configuration follows the (new) boundary data at once */
     lcem_prob_apply(s->prob, s->x);

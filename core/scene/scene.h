@@ -24,6 +24,13 @@
 
 typedef struct lcem_scene lcem_scene;
 
+/* The ranges lcem accepts (docs/robustness.md): a side of the sheet from
+ * 1 nm to 1 km, and a stress scale within the range of a membrane's mu t. */
+#define LCEM_SCENE_SIZE_MIN 1e-9
+#define LCEM_SCENE_SIZE_MAX 1e3
+#define LCEM_SCENE_STRESS_MIN 1e-6
+#define LCEM_SCENE_STRESS_MAX 1e9
+
 /* Scene settings.  Defaults (LCEM_SCENE_OPTS_DEFAULT): the paper's sheet
  * 10 mm x 4 mm on 400 x 160 cells, degree-4 quadrature, all cores.  The
  * schema of these settings (keys, ranges, docs) is lcem_scene_schema. */
@@ -148,6 +155,16 @@ int lcem_scene_replace_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_
 
 /* Pin the six rigid-body motions of a sheet with no prescribed edge. */
 int lcem_scene_set_pinning(lcem_scene *s, int on, lcem_error *err);
+
+/* What edge e prescribes (its kind, curve and slope callbacks). */
+const lcem_edge_spec *lcem_scene_edge(const lcem_scene *s, lcem_edge e);
+
+/* Check that the prescribed edges describe a surface (scene_edges.c): each
+ * curve moves with s, each clamped slope is non-zero and not along its
+ * curve, and a clamped slope at a corner with another prescribed edge is
+ * that edge's tangent there.  Calls the callbacks; LCEM_ERR_INVALID names
+ * the edge, s and the vectors.  lcem_scene_build_constraints runs it. */
+int lcem_scene_check_edges(const lcem_scene *s, lcem_error *err);
 
 /* Build A x = b and the elimination from the edges set so far (calls the
  * curve callbacks).  Called implicitly by evaluate/solve if needed; call it

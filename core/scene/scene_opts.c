@@ -9,8 +9,10 @@
 #include "param/schema.h"
 
 const lcem_param_spec lcem_scene_schema[LCEM_SCENE_NKEYS] = {
-    [LCEM_SCENE_SIZE] = {.key = "size", .type = LCEM_PARAM_ANY, .unit = "m",
-                         .doc = "the reference rectangle {l1, l2} (m), default {10e-3, 4e-3}"},
+    [LCEM_SCENE_SIZE] = {.key = "size", .type = LCEM_PARAM_ANY, .unit = "m", .min = LCEM_SCENE_SIZE_MIN,
+                         .max = LCEM_SCENE_SIZE_MAX,
+                         .doc = "the reference rectangle {l1, l2} (m), default {10e-3, 4e-3}; each side from "
+                                "1 nm to 1 km"},
     [LCEM_SCENE_CELLS] = {.key = "cells", .type = LCEM_PARAM_ANY, .unit = "1",
                           .doc = "squares {nx, ny} or \"NXxNY\", each split into two triangles; default 400x160"},
     [LCEM_SCENE_QUADRATURE] = {.key = "quadrature", .type = LCEM_PARAM_INT, .unit = "1", .def = 4, .min = 1,
@@ -18,8 +20,9 @@ const lcem_param_spec lcem_scene_schema[LCEM_SCENE_NKEYS] = {
     [LCEM_SCENE_THREADS] = {.key = "threads", .type = LCEM_PARAM_INT, .unit = "1", .def = 0, .min = 0, .max = 64,
                             .doc = "assembly threads; 0 = one per core"},
     [LCEM_SCENE_STRESS_SCALE] = {.key = "stress_scale", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 0,
-                                 .min = 0, .max = INFINITY,
-                                 .doc = "sigma of the stopping rule; 0 = the largest the terms declare"},
+                                 .min = 0, .max = LCEM_SCENE_STRESS_MAX,
+                                 .doc = "sigma of the stopping rule; 0 = the largest the terms declare, "
+                                        "else from 1e-6 to 1e9 N/m (the range of a membrane's mu_t)"},
     [LCEM_SCENE_PIN] = {.key = "pin", .type = LCEM_PARAM_BOOL, .unit = "1", .def = 0,
                         .doc = "pin the six rigid-body motions of a sheet without prescribed edges"},
     [LCEM_SCENE_LEVELS] = {.key = "levels", .type = LCEM_PARAM_INT, .unit = "1", .def = 1, .min = 1, .max = 8,
@@ -67,10 +70,20 @@ int lcem_scene_opts_check(const lcem_scene_opts *o, lcem_error *err)
     };
     int rc = lcem_params_check(lcem_scene_schema, LCEM_SCENE_NKEYS, v, "scene", err);
     if (rc) return rc;
+    if (o->stress_scale != 0 && !(o->stress_scale >= LCEM_SCENE_STRESS_MIN))
+        return lcem_error_set(err, LCEM_ERR_INVALID,
+                              "scene: 'stress_scale' = %g N/m is out of range: 0 (from the terms) or [%g, %g] N/m",
+                              o->stress_scale, LCEM_SCENE_STRESS_MIN, LCEM_SCENE_STRESS_MAX);
     for (int k = 0; k < 2; k++) {
         if (!(o->size[k] > 0) || !isfinite(o->size[k]))
             return lcem_error_set(err, LCEM_ERR_INVALID, "scene: size[%d] = %g m must be a positive finite length", k + 1,
                                   o->size[k]);
+        if (!(o->size[k] >= LCEM_SCENE_SIZE_MIN && o->size[k] <= LCEM_SCENE_SIZE_MAX))
+            return lcem_error_set(err, LCEM_ERR_INVALID,
+                                  "scene: size[%d] = %g m is out of range [%g, %g] m: lcem models sheets from a "
+                                  "nanometre to a kilometre (beyond, the powers of the length in the kernels leave "
+                                  "double precision)",
+                                  k + 1, o->size[k], LCEM_SCENE_SIZE_MIN, LCEM_SCENE_SIZE_MAX);
         if (o->cells[k] < 1 || o->cells[k] > 100000)
             return lcem_error_set(err, LCEM_ERR_INVALID, "scene: 'cells' = %dx%d: each count must be in [1, 100000]",
                                   o->cells[0], o->cells[1]);

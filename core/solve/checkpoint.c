@@ -45,27 +45,48 @@ static int read_body(FILE *f, const char *path, size_t n, double *x, lcem_error 
     return LCEM_OK;
 }
 
+/* The header of the checkpoint in f: magic, mesh, iteration, stage. */
+static int read_head(FILE *f, const char *path, int64_t head[4], char name[STAGE_BYTES], lcem_error *err)
+{
+    char magic[8];
+    if (fread(magic, 1, 8, f) != 8 || memcmp(magic, MAGIC, 8) != 0 || fread(head, sizeof(int64_t) * 4, 1, f) != 1 ||
+        fread(name, STAGE_BYTES, 1, f) != 1)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' is not an lcem checkpoint (or truncated)", path);
+    name[STAGE_BYTES - 1] = '\0';
+    return LCEM_OK;
+}
+
+int lcem_checkpoint_peek(const char *path, char *stage, size_t stage_size, long *iteration, int cells[2],
+                         lcem_error *err)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return lcem_error_set(err, LCEM_ERR_IO, "cannot read checkpoint '%s': %s", path, strerror(errno));
+    int64_t head[4];
+    char name[STAGE_BYTES];
+    int rc = read_head(f, path, head, name, err);
+    fclose(f);
+    if (rc) return rc;
+    snprintf(stage, stage_size, "%s", name);
+    if (iteration) *iteration = (long)head[3];
+    if (cells) cells[0] = (int)head[0], cells[1] = (int)head[1];
+    return LCEM_OK;
+}
+
 int lcem_checkpoint_read(const lcem_scene *s, const char *path, char *stage, size_t stage_size, long *iteration,
                          double *x, lcem_error *err)
 {
     const lcem_mesh *m = lcem_scene_mesh(s);
     FILE *f = fopen(path, "rb");
     if (!f) return lcem_error_set(err, LCEM_ERR_IO, "cannot read checkpoint '%s': %s", path, strerror(errno));
-    char magic[8];
     int64_t head[4];
     char name[STAGE_BYTES];
-    int rc;
-    if (fread(magic, 1, 8, f) != 8 || memcmp(magic, MAGIC, 8) != 0 || fread(head, sizeof head, 1, f) != 1 ||
-        fread(name, sizeof name, 1, f) != 1)
-        rc = lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' is not an lcem checkpoint (or truncated)", path);
-    else if (head[0] != m->nx || head[1] != m->ny || head[2] != m->nnodes)
+    int rc = read_head(f, path, head, name, err);
+    if (!rc && (head[0] != m->nx || head[1] != m->ny || head[2] != m->nnodes))
         rc = lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' is of a %lldx%lld mesh, this scene has %dx%d cells",
                             path, (long long)head[0], (long long)head[1], m->nx, m->ny);
-    else
-        rc = read_body(f, path, 3 * (size_t)m->nnodes, x, err);
+    if (!rc) rc = read_body(f, path, 3 * (size_t)m->nnodes, x, err);
     fclose(f);
     if (rc) return rc;
-    name[sizeof name - 1] = '\0';
     if (stage) snprintf(stage, stage_size, "%s", name);
     if (iteration) *iteration = (long)head[3];
     return LCEM_OK;

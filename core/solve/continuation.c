@@ -210,6 +210,9 @@ int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result 
     memset(r, 0, sizeof *r);
     stage st = {.s = s, .o = o, .t0 = lcem_clock_now()};
     int rc = lcem_solve_opts_check(o, err);
+    /* the history is written by the final level: its path is checked (and
+     * its directories made) before any level runs, not after them */
+    if (!rc && o->history_csv) rc = lcem_outfile_check(o->history_csv, "history", err);
     if (!rc) rc = prepare(&st, err);
     if (!rc && st.nlev > 1) rc = coarse_levels(&st, err);
     if (rc) {

@@ -35,6 +35,7 @@ static void run_free(lcem_run *r)
     free(r->zc);
     free(r->gz);
     free(r->mon.xs);
+    lcem_run_services_free(r);
 }
 
 static int run_init(lcem_run *r, lcem_scene *s, lcem_prob *p, const lcem_solve_opts *o, lcem_error *err)
@@ -59,13 +60,46 @@ static int run_init(lcem_run *r, lcem_scene *s, lcem_prob *p, const lcem_solve_o
 /* Reactions: a full-space backend's constraint multipliers, otherwise the
  * gradient at the constrained coordinates; the two agree at convergence
  * (unit/constraints checks the KKT case). */
-static void reactions(lcem_scene *s, lcem_prob *p, const double *mult, lcem_solve_result *res)
+static void reactions(lcem_scene *s, lcem_prob *p, const lcem_units *u, double *mult, lcem_solve_result *res)
 {
-    if (res->solver.have_multipliers && mult)
+    if (res->solver.have_multipliers && mult) {
+        /* grad f_b + A^T lambda_b = 0 in backend units: lambda = lambda_b E / L */
+        const lcem_dofmap *map = lcem_prob_dofmap(p);
+        for (int64_t k = 0; k < map->m; k++) mult[k] *= u->E / u->L;
         lcem_prob_reactions_from_multipliers(p, mult, res->reaction);
-    else
+    } else
         lcem_scene_reactions(s, res->reaction, NULL);
     res->have_reaction = 1;
+}
+
+/* Before minimize: a start the backend could not use, said precisely.  An
+ * inverted element is an inadmissible start; an admissible start whose
+ * energy or gradient is not finite is an overflow (the scene's numbers are
+ * beyond double precision), which a backend would only call
+ * "inadmissible".  Returns 0 or LCEM_FAIL_NONFINITE (res->message). */
+static int start_check(lcem_run *r, const double *z, lcem_solver_result *res)
+{
+    lcem_units_to_si(&r->u, z, r->zsi, r->abi.n);
+    lcem_prob_eval e = {.want = LCEM_WANT_GRAD, .grad = r->gz};
+    lcem_error err;
+    if (lcem_prob_eval_free(r->p, r->zsi, &e, &err)) return 0; /* the backend's first evaluation says it */
+    if (!e.admissible) {
+        snprintf(res->message, sizeof res->message,
+                 "%s: the start point is inadmissible: element %lld is inverted (det F <= 0)", r->o->backend->name,
+                 (long long)e.bad_element);
+        return LCEM_FAIL_NONFINITE;
+    }
+    double gn = lcem_prob_gnorm(r->p, r->gz);
+    if (isfinite(e.total) && isfinite(gn)) return 0;
+    int t = 0;
+    for (int k = 0; k < lcem_scene_term_count(r->s); k++)
+        if (!isfinite(e.term[k])) t = k;
+    snprintf(res->message, sizeof res->message,
+             "%s: the %s at the (admissible) start overflows: energy %.6g J (term '%s' %.6g J), gradient norm %.6g; "
+             "the scene's numbers leave double precision",
+             r->o->backend->name, isfinite(e.total) ? "gradient" : "energy", e.total, lcem_scene_term_label(r->s, t),
+             e.term[t], gn);
+    return LCEM_FAIL_NONFINITE;
 }
 
 /* After minimize: the backend's best point becomes the configuration (also
@@ -74,10 +108,15 @@ static int finish(lcem_run *r, double *z, int st, lcem_solve_result *res, lcem_e
 {
     lcem_scene *s = r->s;
     const lcem_dofmap *map = lcem_prob_dofmap(r->p);
+    if (r->mon.fail) { /* the monitor stopped the backend for a failure of its own */
+        st = r->mon.fail;
+        snprintf(res->solver.message, sizeof res->solver.message, "%.40s: %.200s", r->o->backend->name, r->mon.fail_msg);
+    }
     res->solver.status = st;
     res->solver.evaluations = res->solver.evaluations ? res->solver.evaluations : r->evals;
     res->solver.hessians = res->solver.hessians ? res->solver.hessians : r->hessians;
     int finite = 1;
+    lcem_units_to_si(&r->u, z, z, map->n_free);
     for (int64_t k = 0; k < map->n_free; k++)
         if (!isfinite(z[k])) finite = 0;
     if (finite) lcem_prob_expand(r->p, z, lcem_scene_x(s));
@@ -128,14 +167,17 @@ int lcem_solve_run(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r
         return rc;
     }
     lcem_prob_restrict(p, lcem_scene_configuration(s), z);
+    lcem_units_from_si(&r.u, z, z, map->n_free);
+    lcem_monitor_start(&r.mon);
     r.mon.t0 = lcem_clock_now();
     res->solver.multipliers = mult;
-    int st = b->minimize(state, &r.abi, z, &res->solver, err);
+    int st = start_check(&r, z, &res->solver);
+    if (!st) st = b->minimize(state, &r.abi, z, &res->solver, err);
     res->wall_time = lcem_clock_now() - r.mon.t0;
     b->destroy(state);
     if (o->progress) lcem_solve_emit(o, &(lcem_event){.kind = LCEM_EVENT_SOLVE_END, .stage = o->stage_name});
     st = finish(&r, z, st, res, err);
-    reactions(s, p, mult, res);
+    reactions(s, p, &r.u, mult, res);
     free(mult);
     res->solver.multipliers = NULL;
     free(z);

@@ -22,13 +22,14 @@ void lcem_monitor_log(const lcem_monitor *m, int level, const char *msg)
     lcem_solve_emit(m->o, &ev);
 }
 
-/* The history is written through the shared atomic writer: a temporary
- * next to the file, renamed only when the stage ends (never a partial CSV). */
+/* The history is a live file (io/outfile.h): written in place, one row per
+ * write, so that it can be watched while the run goes and a killed run
+ * leaves every complete row (docs/outputs.md). */
 int lcem_monitor_open(lcem_monitor *m, lcem_error *err)
 {
     const char *path = m->o->history_csv;
     if (!path || !*path) return LCEM_OK;
-    int rc = lcem_outfile_open(&m->hout, path, "history", err);
+    int rc = lcem_outfile_open_live(&m->hout, path, "history", err);
     if (rc) return rc;
     m->hist = m->hout.f;
     fprintf(m->hist, "stage,iteration,evaluations,wall_s,energy_J");
@@ -73,6 +74,55 @@ static void checkpoint(lcem_monitor *m, const lcem_iterate *it, double wall, con
     }
 }
 
+/* No elastic membrane stretches ten-thousandfold: a control net grown to
+ * this many times its reference size means the energy is falling without
+ * bound (a load the membrane cannot hold), not that a minimum is far. */
+#define UNBOUNDED_GROWTH 1e4
+
+/* The diagonal of the bounding box of n control points x (m). */
+static double net_size(const double *x, int64_t n)
+{
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int64_t k = 0; k < n; k++)
+        for (int c = 0; c < 3; c++) {
+            lo[c] = fmin(lo[c], x[3 * k + c]);
+            hi[c] = fmax(hi[c], x[3 * k + c]);
+        }
+    return n ? sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                    (hi[2] - lo[2]) * (hi[2] - lo[2]))
+             : 0;
+}
+
+void lcem_monitor_start(lcem_monitor *m)
+{
+    m->ref_size = net_size(lcem_scene_reference(m->s), lcem_scene_ncontrol(m->s));
+    m->fail = 0;
+    m->fail_msg[0] = '\0';
+}
+
+/* Failures the host sees and a backend may not: a non-finite energy or
+ * gradient norm (an overflow), and unbounded descent.  Returns the failure
+ * (m->fail_msg filled) or 0. */
+static int failure(lcem_monitor *m, const lcem_iterate *it, double gn, const double *z)
+{
+    if (!isfinite(it->f) || !isfinite(gn)) {
+        snprintf(m->fail_msg, sizeof m->fail_msg,
+                 "the %s is not finite at iteration %ld (energy %.6g J, gradient norm %.6g): an overflow",
+                 isfinite(it->f) ? "gradient" : "energy", it->iter, it->f, gn);
+        return LCEM_FAIL_NONFINITE;
+    }
+    lcem_prob_expand(m->p, z, m->xs);
+    double size = net_size(m->xs, lcem_scene_ncontrol(m->s));
+    if (m->ref_size > 0 && !(size <= UNBOUNDED_GROWTH * m->ref_size)) {
+        snprintf(m->fail_msg, sizeof m->fail_msg,
+                 "unbounded descent: at iteration %ld the sheet spans %.3g m, %.3g times its reference size, at "
+                 "E = %.6g J; this energy has no minimum along the way (a load larger than the membrane can hold?)",
+                 it->iter, size, size / m->ref_size, it->f);
+        return LCEM_FAIL_UNBOUNDED;
+    }
+    return 0;
+}
+
 /* The shared stopping rule: the same quantities for every backend. */
 static int stop_reason(lcem_monitor *m, const lcem_iterate *it, double gn, double wall)
 {
@@ -98,6 +148,8 @@ int lcem_monitor_report(lcem_monitor *m, const lcem_iterate *it, double gn, cons
                          .wall = wall};
         lcem_solve_emit(m->o, &ev);
     }
+    if (!m->fail) m->fail = failure(m, it, gn, z);
+    if (m->fail) return LCEM_STOP_INTERRUPTED; /* the backend stops; the run records m->fail */
     checkpoint(m, it, wall, z);
     int st = stop_reason(m, it, gn, wall);
     if (isfinite(it->f)) {

@@ -32,7 +32,19 @@ typedef struct lcem_monitor {
     double last_ckpt;
     int ckpt_failed;
     double *xs;             /* a full configuration, for checkpoints */
+    double ref_size;        /* diagonal of the reference control net's box (m) */
+    int fail;               /* a failure the monitor saw (LCEM_FAIL_NONFINITE,
+                               LCEM_FAIL_UNBOUNDED), 0 if none: the run's status */
+    char fail_msg[256];
 } lcem_monitor;
+
+/* The nondimensionalisation of one run (lcem/solver.h, "Units"): the
+ * backend's z is z_SI / L, its energies E_SI / (S L^2). */
+typedef struct lcem_units {
+    double L, S;            /* m, N/m: powers of two (lcem_prob_units) */
+    double E;               /* S L^2 (J) */
+    double gfac;            /* S / sigma: the backend's gradient norm times this is the rule's */
+} lcem_units;
 
 /* The context behind the lcem_problem table (its ctx). */
 typedef struct lcem_run {
@@ -44,19 +56,31 @@ typedef struct lcem_run {
     lcem_monitor mon;
     long evals, hessians;
     long inadmissible;      /* evaluations that came back +inf */
-    double *zc;             /* z of the cached per-term energies */
+    double *zc;             /* z (backend units) of the cached per-term energies */
     double cache[LCEM_MAX_TERMS];
     int cache_ok;
     double *gz;             /* scratch reduced gradient */
+    lcem_units u;
+    double *zsi;            /* n_free: a z in m */
+    double *xsi;            /* n_full: an x in m */
+    double *ml, *mass, *b;  /* lumped mass, consistent mass, A x = b right side, in backend units */
 } lcem_run;
 
-/* Fill r->abi for the backend b (patterns and mass as it requires). */
+/* Fill r->abi for the backend b (patterns and mass as it requires), in
+ * the units r->u; lcem_run_services_free releases what it allocated. */
 int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err);
+void lcem_run_services_free(lcem_run *r);
+
+/* z in backend units <-> z in m (n values; exact: the units are powers of two). */
+void lcem_units_to_si(const lcem_units *u, const double *zb, double *zsi, int64_t n);
+void lcem_units_from_si(const lcem_units *u, const double *zsi, double *zb, int64_t n);
 
 /* The monitor: open the history (header with the term labels), report one
- * iteration (returns 0 or a positive stop status), emit a log line, close
- * the history (keep = 0: discard it). */
+ * iteration in SI units (returns 0 or a positive stop status; after a
+ * failure it saw, m->fail is set and the stop is LCEM_STOP_INTERRUPTED),
+ * emit a log line, close the history (keep = 0: discard it). */
 int lcem_monitor_open(lcem_monitor *m, lcem_error *err);
+void lcem_monitor_start(lcem_monitor *m); /* at the start of minimize */
 int lcem_monitor_report(lcem_monitor *m, const lcem_iterate *it, double gnorm, const double *terms, const double *z);
 void lcem_monitor_log(const lcem_monitor *m, int level, const char *msg);
 int lcem_monitor_close(lcem_monitor *m, int keep, lcem_error *err);

@@ -4,6 +4,13 @@
  * translation: the energy, the patterns and the constraints are the
  * problem's; counting, caching for the history and the report are the
  * run's (see run.h).
+ *
+ * The translation includes the units (lcem/solver.h, "Units"): a backend
+ * works on z / L with energies in S L^2, so that its floors, trust radii,
+ * first steps and tolerances see O(1) numbers on a 1 nm sheet as on a 1 km
+ * one, and a stress scale of 1e-6 N/m gives gradients that neither
+ * underflow nor vanish against the rule.  L and S are powers of two: the
+ * scaled numbers are the SI ones with another exponent, bit for bit.
  */
 #include "solve/run.h"
 
@@ -11,17 +18,45 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void svc_expand(void *ctx, const double *z, double *x) { lcem_prob_expand(((lcem_run *)ctx)->p, z, x); }
+void lcem_units_to_si(const lcem_units *u, const double *zb, double *zsi, int64_t n)
+{
+    for (int64_t k = 0; k < n; k++) zsi[k] = zb[k] * u->L;
+}
+
+void lcem_units_from_si(const lcem_units *u, const double *zsi, double *zb, int64_t n)
+{
+    const double inv = 1.0 / u->L; /* exact: a power of two */
+    for (int64_t k = 0; k < n; k++) zb[k] = zsi[k] * inv;
+}
+
+/* A gradient (n entries, N) into backend units, in place. */
+static void grad_from_si(const lcem_units *u, double *g, int64_t n)
+{
+    const double f = u->L / u->E;
+    for (int64_t k = 0; k < n; k++) g[k] *= f;
+}
+
+static void svc_expand(void *ctx, const double *z, double *x)
+{
+    lcem_run *r = ctx;
+    lcem_units_to_si(&r->u, z, r->zsi, r->abi.n);
+    lcem_prob_expand(r->p, r->zsi, x);
+    lcem_units_from_si(&r->u, x, x, r->abi.n_full);
+}
+
+/* Restriction picks coordinates: it commutes with the scaling. */
 static void svc_restrict(void *ctx, const double *x, double *z) { lcem_prob_restrict(((lcem_run *)ctx)->p, x, z); }
 
 static int svc_eval(void *ctx, const double *z, double *f, double *g, lcem_error *err)
 {
     lcem_run *r = ctx;
+    lcem_units_to_si(&r->u, z, r->zsi, r->abi.n);
     lcem_prob_eval e = {.want = g ? LCEM_WANT_GRAD : 0u, .grad = g};
-    int rc = lcem_prob_eval_free(r->p, z, &e, err);
+    int rc = lcem_prob_eval_free(r->p, r->zsi, &e, err);
     r->evals++;
     if (rc) return rc;
-    *f = e.total;
+    *f = e.total / r->u.E;
+    if (g) grad_from_si(&r->u, g, r->abi.n);
     if (!e.admissible) r->inadmissible++;
     /* the per-term energies of this z, for the history row of its report */
     memcpy(r->zc, z, sizeof(double) * (size_t)r->abi.n);
@@ -33,24 +68,38 @@ static int svc_eval(void *ctx, const double *z, double *f, double *g, lcem_error
 static int svc_eval_full(void *ctx, const double *x, double *f, double *g, lcem_error *err)
 {
     lcem_run *r = ctx;
+    lcem_units_to_si(&r->u, x, r->xsi, r->abi.n_full);
     lcem_prob_eval e = {.want = g ? LCEM_WANT_GRAD : 0u, .grad = g};
     r->evals++;
-    int rc = lcem_prob_eval_full(r->p, x, &e, err);
+    int rc = lcem_prob_eval_full(r->p, r->xsi, &e, err);
     if (rc) return rc;
-    *f = e.total;
+    *f = e.total / r->u.E;
+    if (g) grad_from_si(&r->u, g, r->abi.n_full);
     if (!e.admissible) r->inadmissible++;
     return LCEM_OK;
 }
 
-/* The Hessian at x (full) or z (free variables) into val. */
+/* The Hessian at x (full) or z (free variables) into val, in units of S.
+ * At an inadmissible configuration there is none: that is the backend's
+ * failure (a status it returns, LCEM_FAIL_NONFINITE), not an error of
+ * lcem's, since only the backend chose the point. */
 static int hessian(lcem_run *r, int full, const double *v, double *val, unsigned flags, lcem_error *err)
 {
+    const lcem_csc *pat = full ? &r->hf : &r->hr;
+    double *si = full ? r->xsi : r->zsi;
+    lcem_units_to_si(&r->u, v, si, full ? r->abi.n_full : r->abi.n);
     lcem_prob_eval e = {.want = LCEM_WANT_HESS, .hflags = flags, .hess = val};
     r->hessians++;
-    int rc = full ? lcem_prob_eval_full(r->p, v, &e, err) : lcem_prob_eval_free(r->p, v, &e, err);
-    if (rc || e.admissible) return rc;
-    return lcem_error_set(err, LCEM_ERR_NUMERIC, "Hessian requested at an inadmissible configuration (element %lld inverted)",
-                          (long long)e.bad_element);
+    int rc = full ? lcem_prob_eval_full(r->p, si, &e, err) : lcem_prob_eval_free(r->p, si, &e, err);
+    if (rc) return rc;
+    if (!e.admissible)
+        return lcem_error_set(err, LCEM_FAIL_NONFINITE,
+                              "the Hessian was asked for at an inadmissible configuration (element %lld inverted): "
+                              "the backend's step left the admissible set",
+                              (long long)e.bad_element);
+    const double inv = 1.0 / r->u.S;
+    for (int q = 0; q < pat->colptr[pat->ncol]; q++) val[q] *= inv;
+    return LCEM_OK;
 }
 
 static int svc_hessian_full(void *ctx, const double *x, double *val, unsigned flags, lcem_error *err)
@@ -63,7 +112,14 @@ static int svc_hessian(void *ctx, const double *z, double *val, unsigned flags, 
     return hessian(ctx, 0, z, val, flags, err);
 }
 
-static double svc_gnorm(void *ctx, const double *g) { return lcem_prob_gnorm(((lcem_run *)ctx)->p, g); }
+/* sqrt(sum g^2 / m) in backend units is the SI rule's norm times sigma / S. */
+static double svc_gnorm(void *ctx, const double *g)
+{
+    const lcem_run *r = ctx;
+    double sum = 0;
+    for (int64_t k = 0; k < r->abi.n; k++) sum += g[k] * g[k] / r->ml[k];
+    return sqrt(sum) * r->u.gfac;
+}
 
 static void svc_log(void *ctx, int level, const char *msg) { lcem_monitor_log(&((lcem_run *)ctx)->mon, level, msg); }
 
@@ -83,7 +139,39 @@ static int svc_report(void *ctx, const lcem_iterate *it, const double *z)
         double f;
         svc_eval(r, z, &f, NULL, &err);
     }
-    return lcem_monitor_report(&r->mon, it, gn, r->cache, z);
+    lcem_iterate si = {.iter = it->iter, .nevals = it->nevals, .f = it->f * r->u.E, .step = it->step * r->u.L};
+    lcem_units_to_si(&r->u, z, r->zsi, r->abi.n);
+    return lcem_monitor_report(&r->mon, &si, gn, r->cache, r->zsi);
+}
+
+void lcem_run_services_free(lcem_run *r)
+{
+    free(r->zsi);
+    free(r->xsi);
+    free(r->ml);
+    free(r->mass);
+    free(r->b);
+    r->zsi = r->xsi = r->ml = r->mass = r->b = NULL;
+}
+
+/* The masses and the right side of A x = b in backend units. */
+static int scaled_data(lcem_run *r, const double *mass, lcem_error *err)
+{
+    const lcem_dofmap *map = lcem_prob_dofmap(r->p);
+    const double *ml = lcem_prob_mass_free(r->p);
+    const double inv_l = 1.0 / r->u.L, inv_l2 = inv_l * inv_l;
+    int64_t nm = mass ? r->hr.colptr[r->hr.ncol] : 0;
+    r->zsi = malloc(sizeof(double) * (size_t)(map->n_free ? map->n_free : 1));
+    r->xsi = malloc(sizeof(double) * (size_t)map->n_full);
+    r->ml = malloc(sizeof(double) * (size_t)(map->n_free ? map->n_free : 1));
+    r->b = malloc(sizeof(double) * (size_t)(map->m ? map->m : 1));
+    r->mass = nm ? malloc(sizeof(double) * (size_t)nm) : NULL;
+    if (!r->zsi || !r->xsi || !r->ml || !r->b || (nm && !r->mass))
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the solve");
+    for (int64_t k = 0; k < map->n_free; k++) r->ml[k] = ml[k] * inv_l2;
+    for (int64_t k = 0; k < map->m; k++) r->b[k] = map->b[k] * inv_l;
+    for (int64_t k = 0; k < nm; k++) r->mass[k] = mass[k] * inv_l2;
+    return LCEM_OK;
 }
 
 int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err)
@@ -99,6 +187,10 @@ int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err)
     if (!rc && lcem_prob_hessian_built(p, 0)) rc = lcem_prob_hessian_pattern(p, 0, &r->hf, err);
     const double *mass = NULL;
     if (!rc && (b->requires & LCEM_SOLVER_USES_MASS)) rc = lcem_prob_mass_consistent(p, &mass, err);
+    lcem_prob_units(p, &r->u.L, &r->u.S);
+    r->u.E = r->u.S * r->u.L * r->u.L;
+    r->u.gfac = r->u.S / lcem_prob_stress_scale(p);
+    if (!rc) rc = scaled_data(r, mass, err);
     if (rc) return rc;
     const int want_hess = lcem_prob_has_hessian(p);
     r->abi = (lcem_problem){
@@ -116,12 +208,12 @@ int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err)
         .A_rowptr = map->rowptr,
         .A_colind = map->colind,
         .A_val = map->val,
-        .b = map->b,
+        .b = r->b,
         .expand = svc_expand,
         .restrict_to = svc_restrict,
-        .mass_lumped = lcem_prob_mass_free(p),
+        .mass_lumped = r->ml,
         .mass_pattern = mass ? &r->hr : NULL,
-        .mass_val = mass,
+        .mass_val = r->mass,
         .gnorm = svc_gnorm,
         .report = svc_report,
         .log = svc_log,
@@ -130,6 +222,8 @@ int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err)
         .max_time = r->o->max_time,
         .max_iter = r->o->max_iter,
         .max_evals = r->o->max_evals,
+        .length_scale = r->u.L,
+        .energy_scale = r->u.E,
     };
     return LCEM_OK;
 }

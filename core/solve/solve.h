@@ -169,6 +169,12 @@ int lcem_checkpoint_write(const lcem_scene *s, const char *path, const char *sta
 int lcem_checkpoint_read(const lcem_scene *s, const char *path, char *stage, size_t stage_size, long *iteration,
                          double *x, lcem_error *err);
 
+/* The checkpoint's header alone (no scene needed): its stage name (into
+ * stage, >= 128 bytes), iteration and mesh cells (either may be NULL);
+ * LCEM_ERR_IO / LCEM_ERR_INVALID if it is missing or not a checkpoint. */
+int lcem_checkpoint_peek(const char *path, char *stage, size_t stage_size, long *iteration, int cells[2],
+                         lcem_error *err);
+
 /* If the checkpoint at path was taken in `stage`, set s's configuration to
  * it (constraints applied) and *resumed = 1; otherwise leave s as it is and
  * *resumed = 0.  An unreadable or foreign checkpoint is an error. */

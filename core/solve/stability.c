@@ -58,6 +58,7 @@ int lcem_scene_stability(lcem_scene *s, int k, double *lam, lcem_stability_info 
 #define ROW_BLOCK 256
 
 typedef struct ws {
+    const lcem_scene *s;   /* for its interrupt flag: a signal stops the analysis between steps */
     int64_t n;
     int m;                 /* Krylov dimension */
     const int *colptr, *rowind;
@@ -113,8 +114,17 @@ static void symv(const ws *w, const double *val, const double *x, double *y)
 }
 
 /* Factorise H - sigma M; *pd = 1 if positive definite. */
+/* A signal (lcem_scene_interrupt) ends the analysis at its next step. */
+static int interrupted(const ws *w, lcem_error *err)
+{
+    if (!lcem_scene_interrupted(w->s)) return LCEM_OK;
+    return lcem_error_set(err, LCEM_ERR_CALLBACK, "stability: interrupted");
+}
+
 static int factor(ws *w, double sigma, int *pd, lcem_stability_info *info, lcem_error *err)
 {
+    int irc = interrupted(w, err);
+    if (irc) return irc;
     memcpy(w->a, w->h, sizeof(double) * (size_t)w->colptr[w->n]);
     for (int64_t j = 0; j < w->n; j++) w->a[w->diag[j]] -= sigma * w->ml[j];
     info->factorizations++;
@@ -200,7 +210,8 @@ static int expand(ws *w, int j0, double *beta, lcem_stability_info *info, lcem_e
     const int m = w->m;
     for (int j = j0; j < m; j++) {
         double *v = w->V + (size_t)j * n, *next = w->V + (size_t)(j + 1) * n;
-        int rc = LCEM_OK;
+        int rc = interrupted(w, err);
+        if (rc) return rc;
         if (w->plain) {
             apply_c(w, v, next);
         } else {
@@ -534,6 +545,7 @@ static int eigenvalues(ws *w, int k, double sigma, double *lam, lcem_stability_i
 static int analysis(ws *w, lcem_scene *s, lcem_prob *p, int k, int nnz, double *lam, lcem_stability_info *info,
                     lcem_error *err)
 {
+    w->s = s;
     int status = hessian(w, s, p, nnz, info, err);
     if (!status) status = masses(w, p, err);
     double G = 0, glo = 0;

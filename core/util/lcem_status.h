@@ -42,6 +42,7 @@ static inline const lcem_solver_status_info *lcem_solver_status_table(size_t *co
         {.status = LCEM_FAIL_NONFINITE, .key = "failed-nonfinite", .name = "non-finite energy"},
         {.status = LCEM_FAIL_LINALG, .key = "failed-linalg", .name = "linear algebra failure"},
         {.status = LCEM_FAIL_BACKEND, .key = "failed-backend", .name = "backend library failure"},
+        {.status = LCEM_FAIL_UNBOUNDED, .key = "failed-unbounded", .name = "unbounded descent"},
     };
     *count = sizeof table / sizeof table[0];
     return table;

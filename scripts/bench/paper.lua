@@ -148,11 +148,10 @@ do -- the parameters of this run, for tools/make_docs_benchmarks.sh
   local keys = {}
   for k in pairs(S) do keys[#keys + 1] = k end
   table.sort(keys)
-  local f = assert(io.open(S.out .. "/settings.txt", "w"))
+  local f = lcem.output(S.out .. "/settings.txt")
   for _, k in ipairs(keys) do f:write(k, " = ", tostring(S[k]), "\n") end
   f:close()
 end
-local function shq(s) return "'" .. tostring(s):gsub("'", "'\\''") .. "'" end
 local function log(fmt, ...) io.stderr:write("bench: ", fmt:format(...), "\n") end
 
 -- ---- one solve in a child process ---------------------------------------------
@@ -161,15 +160,19 @@ local function child(case, cells, sp, gtol, max_time, tag)
   local hist, summ, errf = ("%s/%s.csv"):format(S.out, tag), ("%s/%s.txt"):format(S.out, tag),
                            ("%s/%s.err"):format(S.out, tag)
   os.remove(summ)
-  local cmd = table.concat({
-    shq(S.lcem), "run", "scripts/bench/paper_run.lua", "--quiet",
-    "--set", shq("case=" .. case), "--set", shq("cells=" .. cells), "--set", shq("backend=" .. sp.backend),
+  -- an argument vector, no shell (lcem.spawn): no value is ever interpreted
+  local argv = {
+    S.lcem, "run", "scripts/bench/paper_run.lua", "--quiet",
+    "--set", "case=" .. case, "--set", "cells=" .. cells, "--set", "backend=" .. sp.backend,
     "--set", ("levels=%d"):format(sp.levels), "--set", ("coarse_gtol=%.17g"):format(S.coarse_gtol),
-    "--set", shq("reference=" .. S.reference), "--set", ("gtol=%.17g"):format(gtol),
+    "--set", "reference=" .. S.reference, "--set", ("gtol=%.17g"):format(gtol),
     "--set", ("max_time=%.17g"):format(max_time), "--set", ("threads=%d"):format(S.threads),
-    "--set", shq("history=" .. hist), "--set", shq("summary=" .. summ), "2>" .. shq(errf),
-  }, " ")
-  local ok, how, code = os.execute(cmd)
+    "--set", "history=" .. hist, "--set", "summary=" .. summ,
+  }
+  local cmd = table.concat(argv, " ")
+  local run, why = lcem.spawn { argv = argv, stderr = errf }
+  if not run then error("bench: " .. why, 0) end
+  local ok, how, code = run.ok, run.signal and "signal" or "exit", run.code or run.signal
   local f = io.open(summ)
   if not f then
     -- the child's error: its first "lcem: " line, without the script location
@@ -243,7 +246,7 @@ end
 
 -- ---- backend runs ---------------------------------------------------------------
 local runs = {}
-local runs_csv = assert(io.open(S.out .. "/runs.csv", "w"))
+local runs_csv = lcem.output(S.out .. "/runs.csv", { live = true }) -- watched while the benchmark runs
 runs_csv:write("section,case,cells,run,backend,levels,free,status,iterations,evaluations,wall_s,levels_offset_s,",
                "final_rel_error,t_1e-3_s,evals_1e-3,t_1e-6_s,evals_1e-6,vmhwm_kb\n")
 local function run(section, case, cells, sp, max_time)
@@ -262,7 +265,7 @@ local function run(section, case, cells, sp, max_time)
     local off = r.levels_offset
     if off > 0 and #rows > 0 and rows[#rows].wall + off > r.wall_time * 1.02 + 0.5 then off = 0 end
     r.offset = off
-    local dat = assert(io.open(("%s/err_%s_%s.dat"):format(S.out, section, tag), "w"))
+    local dat = lcem.output(("%s/err_%s_%s.dat"):format(S.out, section, tag))
     dat:write(("# %s: wall_s (incl. %.3f s of coarse levels) evaluations rel_error (error 0 written as 1e-17)\n")
       :format(sp.name, off))
     for _, row in ipairs(rows) do
@@ -320,7 +323,7 @@ end
 runs_csv:close()
 
 do
-  local f = assert(io.open(S.out .. "/refs.csv", "w"))
+  local f = lcem.output(S.out .. "/refs.csv")
   f:write("case,cells,run,gtol,status,usable,iterations,wall_s,levels_offset_s,energy_J,membrane_J,laplacian_J,gnorm,free,vmhwm_kb\n")
   for _, r in ipairs(ref_order) do
     f:write(("%s,%s,%s,%.3e,%s,%s,%d,%.6g,%.6g,%.15e,%.15e,%.15e,%.3e,%d,%d\n"):format(r.case, r.cells, ref_spec(r.cells).name, r.gtol,
@@ -386,7 +389,7 @@ do -- every spec that ran on a case in B or A, B's first (the same colours in ev
     end
   end
 end
-local gcsv = assert(io.open(S.out .. "/growth.csv", "w"))
+local gcsv = lcem.output(S.out .. "/growth.csv")
 gcsv:write("case,run,meshes,points_1e-3,points_1e-6,exp_time_1e-3,exp_time_1e-6,exp_evals_1e-6,exp_vmhwm,",
            "bound_time_1e-3,bound_time_1e-6\n")
 if sec.B then for _, case in ipairs(cases) do growth[case] = {} end end
@@ -395,7 +398,7 @@ for case, g in pairs(growth) do
   for _, sp in ipairs(growth_specs[case] or {}) do
     local s = series(case, sp.name)
     local n3, t3, n6, t6, e6, mn, mm = {}, {}, {}, {}, {}, {}, {}
-    local dat = assert(io.open(("%s/growth_%s_%s.dat"):format(S.out, case, sp.tag), "w"))
+    local dat = lcem.output(("%s/growth_%s_%s.dat"):format(S.out, case, sp.tag))
     dat:write("# free_unknowns t_1e-6_s evals_1e-6 vmhwm_kb (runs that reached 1e-6)\n")
     for _, r in ipairs(s) do
       mn[#mn + 1], mm[#mm + 1] = r.free, r.vmhwm_kb
@@ -425,7 +428,7 @@ gcsv:close()
 local QUANT = { "membrane", "laplacian", "energy" }
 local disc = {}
 if sec.C then
-  local dcsv = assert(io.open(S.out .. "/disc.csv", "w"))
+  local dcsv = lcem.output(S.out .. "/disc.csv")
   dcsv:write("case,cells,h_mm,reference_status,membrane_J,laplacian_J,total_J\n")
   for _, case in ipairs(cases) do
     local d = { rows = {}, rich = {}, est = {} }
@@ -456,7 +459,7 @@ if sec.C then
           d.rich[q], d.est[q] = R, math.abs(R - d.last.r[q])
         end
       end
-      local dat = assert(io.open(("%s/disc_%s.dat"):format(S.out, case), "w"))
+      local dat = lcem.output(("%s/disc_%s.dat"):format(S.out, case))
       dat:write("# h_mm |E_h - E_rich| / |E_rich| for membrane laplacian total (Richardson from the finest triple)\n")
       for _, row in ipairs(d.rows) do
         local function e(q) return d.rich[q] and math.max(math.abs(row.r[q] - d.rich[q]) / math.abs(d.rich[q]), 1e-17) or 0 / 0 end
@@ -734,10 +737,9 @@ end
 
 local function write(name, lines)
   local file = S.out .. "/" .. name
-  local f = assert(io.open(file .. ".tmp", "w"))
+  local f = lcem.output(file)
   f:write(table.concat(lines, "\n"), #lines > 0 and "\n" or "")
   f:close()
-  assert(os.rename(file .. ".tmp", file))
 end
 write("report.md", L)
 write("plots.txt", P)

@@ -77,8 +77,7 @@ do
 end
 assert(hwm, "paper_run: no VmHWM line in /proc/self/status")
 
-local tmp = S.summary .. ".tmp"
-local f = assert(io.open(tmp, "w"))
+local f = lcem.output(S.summary)
 local function kv(k, v) f:write(k, " = ", tostring(v), "\n") end
 kv("status", r.status)
 kv("message", (tostring(r.message or "")):gsub("[\r\n]+", " "))
@@ -96,5 +95,4 @@ kv("dofs", info.dofs)
 kv("free", info.free)
 kv("vmhwm_kb", hwm)
 f:close()
-assert(os.rename(tmp, S.summary))
 scene:close()

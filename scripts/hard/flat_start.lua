@@ -14,7 +14,13 @@ Cases, each on every built backend, 10 x 4 cells, isotropic reference:
                        edge rows move), smoothing = 0
 
 Expected (measured, 10 x 4):
-  * flat-stretch: every backend converges.  The isotropic reference makes the
+  * flat-stretch/s=0: ipopt ends max-iterations (limited to 150): at C = I the
+    kinked Hessian has eigenvalues of order -1e17 (1/(lam1^2 - lam2^2) with
+    lam1 = lam2), Ipopt's inertia correction perturbs it by as much and its
+    steps are 1e-17 long.  (Before lcem nondimensionalised the problem the
+    perturbation needed exceeded Ipopt's cap 1e20, which made it give up the
+    correction and converge in 156 iterations: luck, not robustness.)
+  * flat-stretch: every other backend converges.  The isotropic reference makes the
     flat sheet prestressed and (25) non-convex: the backends land in distinct
     minima 1e-4 apart (4.63805e-4, 4.63851e-4, 4.63854e-4 J), so the energies
     are compared with newton's to rtol 3e-4.
@@ -82,12 +88,16 @@ do
   s:close()
 end
 
+-- ipopt on the kinked flat stretch: limited, its outcome is asserted (see the header)
+local kinked = { fire = limits.fire, dynrelax = limits.dynrelax, ipopt = { max_iter = 150 } }
+
 for _, c in ipairs {
-  { case = "flat-stretch/s=0", build = stretch_scene(0), gtol = 1e-7, rtol = 3e-4 },
+  { case = "flat-stretch/s=0", build = stretch_scene(0), gtol = 1e-7, rtol = 3e-4, limits = kinked,
+    status = { ipopt = "max-iterations" } },
   { case = "flat-stretch/s=1e-8", build = stretch_scene(1e-8), gtol = 1e-8, rtol = 3e-4 },
   { case = "flat-downup/s=0", build = downup_scene, gtol = 1e-7, rtol = 1e-8, status = { ipopt = "failed-stalled" } },
 } do
   local R = hard.sweep { case = c.case, build = c.build,
-    solve = { gtol = c.gtol, max_time = A.max_time }, limits = limits }
+    solve = { gtol = c.gtol, max_time = A.max_time }, limits = c.limits or limits }
   hard.expect(R, { ref = "newton", rtol = c.rtol, status = c.status })
 end

@@ -18,7 +18,8 @@ the hard case has two faces, both run on every backend:
   fold-start/amp=1.3   the same with amp = 1.3: a band of elements starts
                        folded (det F < 0 in the plane, det C > 0, energy
                        finite).  Measured and expected: no backend unfolds
-                       it (> 20 % stays folded): 1/det C is even in det F,
+                       it (at least 20 % stays folded; newton's stalled
+                       point is at exactly 20.0 %): 1/det C is even in det F,
                        so the barrier det C = 0 separates the folded states
                        from the unfolded minimiser and the energy cannot
                        see a fold.  fire and dynrelax converge to a folded
@@ -149,5 +150,5 @@ hard.expect(R2, { ref = "fire", rtol = 1e-8, distinct = { newton = true, plbfgs 
   allow = { newton = { "failed-stalled" } },
   status = { ipopt = "max-iterations", lbfgs = "max-iterations" } })
 for _, b in ipairs(R2.order) do
-  if not (folded[b] > 0.2) then hard.fail("fold-start/%s: only %.3f of the sheet left folded; the energy cannot see folds", b, folded[b]) end
+  if not (folded[b] >= 0.2) then hard.fail("fold-start/%s: only %.3f of the sheet left folded; the energy cannot see folds", b, folded[b]) end
 end

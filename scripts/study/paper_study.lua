@@ -358,9 +358,7 @@ out("")
 
 -- ---- write atomically ------------------------------------------------------------
 local path = S.docs .. "/paper.md"
-local tmp = path .. ".tmp"
-local f = assert(io.open(tmp, "w"))
+local f = lcem.output(path)
 f:write(table.concat(lines, "\n"), "\n")
-assert(f:close())
-assert(os.rename(tmp, path))
+f:close()
 print("study: wrote " .. path)

@@ -18,7 +18,8 @@ in X1 (it satisfies the boundary conditions exactly once they are imposed).
 
 Outputs go to <out>/<case>_<model>.* : the history CSV of every stage, the
 JSON summary if `lcem run --json` asks for it, and (if the writers are
-available) VTU files and the PNG figures.
+available) VTU files and the PNG figures.  A run stopped by SIGINT, SIGTERM
+or SIGHUP still writes the VTU files of its best point (figures = true).
 ]]
 
 local lcem = require "lcem"
@@ -167,11 +168,22 @@ function M.run(case)
     return r
   end
   local result
-  if P.pressure ~= 0 then
-    solve("imperfection", math.max(P.gtol, 1e-6))
-    if P.pressure_stage == "first" then scene:enable_term("pressure", false) end
+  local ok, err = pcall(function()
+    if P.pressure ~= 0 then
+      solve("imperfection", math.max(P.gtol, 1e-6))
+      if P.pressure_stage == "first" then scene:enable_term("pressure", false) end
+    end
+    result = solve("relaxed", P.gtol)
+  end)
+  if not ok then
+    -- stopped by a signal (SIGINT, SIGTERM, SIGHUP): the scene holds the best
+    -- point so far and its history is on disk; write its VTU files too
+    if lcem.interrupted() and P.figures then
+      scene:write { vtu = tag .. ".vtu", net = tag .. "_net.vtu" }
+      io.stderr:write(("lcem: %s: the best point so far is in %s.vtu\n"):format(lcem.interrupted(), tag))
+    end
+    error(err, 0)
   end
-  result = solve("relaxed", P.gtol)
   if scene.stability then
     local ok, st = pcall(scene.stability, scene, { k = 4 })
     if ok then

@@ -9,12 +9,16 @@
 #
 # Each scenario states what must happen in comment lines:
 #   -- expect: FRAGMENT   stderr must contain FRAGMENT (every such line)
-#   -- args: ARGS         extra command-line arguments (word-split)
+#   -- args: ARGS         extra command-line arguments (shell words: quotes work)
+#   -- env: KEY=VALUE     an environment variable for the run (repeatable;
+#                         @HERE@ in VALUE is this directory)
 #   -- command: check     run `lcem check` instead of `lcem run`
 #   -- exit: N            the exit code must be N (default: any non-zero,
 #                         but never a crash: 1 or 2)
 #   -- json: FRAGMENT     the --json file (ARGS must give it) must contain FRAGMENT
 #   -- sigint: SECONDS    send SIGINT to lcem after SECONDS (a clean stop is expected)
+#   -- signal: NAME       the signal sigint sends instead (TERM, HUP, ...)
+#   -- nofile: GLOB       no file matching GLOB may be left in the work directory
 # Scenarios run with the scenario's directory as working directory and by
 # base name, so messages read "name.lua:LINE: ...".
 set -u
@@ -35,28 +39,29 @@ for f in "$@"; do
     args=$(sed -n 's/^-- args: *//p' "$f" | head -1)
     want_exit=$(sed -n 's/^-- exit: *//p' "$f" | head -1)
     sigint=$(sed -n 's/^-- sigint: *//p' "$f" | head -1)
+    signal=$(sed -n 's/^-- signal: *//p' "$f" | head -1)
+    envs=()
+    while IFS= read -r e; do envs+=("${e//@HERE@/$here}"); done < <(sed -n 's/^-- env: *//p' "$f")
     json=""
-    # shellcheck disable=SC2086
-    set -- $args
+    eval "argv=($args)"
+    set -- "${argv[@]}"
     while [ $# -gt 0 ]; do
         if [ "$1" = "--json" ]; then json=$2; fi
         shift
     done
     if [ -n "$sigint" ]; then
-        # shellcheck disable=SC2086
-        (cd "$work" && LCEM_PLUGIN_PATH="$plugdir${LCEM_PLUGIN_PATH:+:$LCEM_PLUGIN_PATH}" \
-            exec "$lcem" "${cmd:-run}" "$name" $args) >"$work/out" 2>"$work/err" &
+        (cd "$work" && exec env "${envs[@]}" LCEM_PLUGIN_PATH="$plugdir${LCEM_PLUGIN_PATH:+:$LCEM_PLUGIN_PATH}" \
+            "$lcem" "${cmd:-run}" "$name" "${argv[@]}") >"$work/out" 2>"$work/err" &
         pid=$!
         sleep "$sigint"
-        kill -INT "$pid" 2>/dev/null
+        kill -"${signal:-INT}" "$pid" 2>/dev/null
         for _ in $(seq 600); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
         kill -KILL "$pid" 2>/dev/null
         wait "$pid"
         code=$?
     else
-        # shellcheck disable=SC2086
-        (cd "$work" && LCEM_PLUGIN_PATH="$plugdir${LCEM_PLUGIN_PATH:+:$LCEM_PLUGIN_PATH}" \
-            timeout 120 "$lcem" "${cmd:-run}" "$name" $args) >"$work/out" 2>"$work/err"
+        (cd "$work" && env "${envs[@]}" LCEM_PLUGIN_PATH="$plugdir${LCEM_PLUGIN_PATH:+:$LCEM_PLUGIN_PATH}" \
+            timeout 120 "$lcem" "${cmd:-run}" "$name" "${argv[@]}") >"$work/out" 2>"$work/err"
         code=$?
     fi
     ok=1
@@ -70,6 +75,11 @@ for f in "$@"; do
     while IFS= read -r frag; do
         grep -qF -- "$frag" "$work/err" || { ok=0; why="$why${why:+; }stderr lacks: $frag"; }
     done < <(sed -n 's/^-- expect: *//p' "$f")
+    while IFS= read -r glob; do
+        # shellcheck disable=SC2086
+        left=$(cd "$work" && ls -d $glob 2>/dev/null | head -3 | tr '\n' ' ')
+        [ -z "$left" ] || { ok=0; why="$why${why:+; }left behind: $left"; }
+    done < <(sed -n 's/^-- nofile: *//p' "$f")
     while IFS= read -r frag; do
         if [ -z "$json" ] || [ ! -f "$work/$json" ]; then
             ok=0; why="$why${why:+; }no JSON file '$json'"

@@ -1,5 +1,5 @@
 -- args: --set cels=10
--- expect: unknown_set.lua:4: --set cels=10: unknown key 'cels'; this scenario declares: angle, cells
+-- expect: lcem: --set cels=10: unknown key 'cels'; this scenario declares: angle, cells (the parameter is declared by lcem.parameters at unknown_set.lua:4)
 local lcem = require "lcem"
 local P = lcem.parameters {
   cells = { default = "8x4", doc = "mesh" },

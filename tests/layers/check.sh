@@ -43,7 +43,8 @@ for dir in "${!allow[@]}"; do
     case $dir in
       cli) ;;
       *) # the library prints nothing: no terminal streams outside the CLI
-         grep -n '\(\bstderr\b\|\bstdout\b\|\bprintf *(\|\bputs *(\|\bperror *(\)' "$f" |
+         # (string literals do not count: "stdout" is a key of lcem.spawn, not a stream)
+         sed 's/"\([^"\\]\|\\.\)*"/""/g' "$f" | grep -n '\(\bstderr\b\|\bstdout\b\|\bprintf *(\|\bputs *(\|\bperror *(\)' |
            grep -v '^\([0-9]*\):\s*\(\*\|/\*\|//\)' | while IFS=: read -r line _; do
            echo "core/$f:$line: writes to the terminal: only cli/ does (report through an event or an error)"; done |
            grep . && bad=1 ;;

@@ -168,11 +168,11 @@ static void test_status(void)
 {
     size_t n;
     const lcem_solver_status_info *t = lcem_solver_status_table(&n);
-    CHECK(n == 11);
+    CHECK(n == 12);
     /* every value of the enum has a row, keys and names are unique */
     const int all[] = {LCEM_RUNNING,        LCEM_CONVERGED_GRAD, LCEM_CONVERGED_ENERGY, LCEM_STOP_MAXITER,
                        LCEM_STOP_MAXEVAL,   LCEM_STOP_TIME,      LCEM_STOP_INTERRUPTED, LCEM_FAIL_STALLED,
-                       LCEM_FAIL_NONFINITE, LCEM_FAIL_LINALG,    LCEM_FAIL_BACKEND};
+                       LCEM_FAIL_NONFINITE, LCEM_FAIL_LINALG,    LCEM_FAIL_BACKEND,     LCEM_FAIL_UNBOUNDED};
     for (size_t k = 0; k < sizeof all / sizeof all[0]; k++) CHECK(lcem_solver_status_find(all[k]) != NULL);
     for (size_t i = 0; i < n; i++)
         for (size_t j = i + 1; j < n; j++) {

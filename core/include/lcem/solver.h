@@ -21,7 +21,18 @@
  * A backend calls report() once per iteration (or, if it has no iterations
  * of its own, once per accepted evaluation); a positive return value is a
  * stop reason that the backend must honour by returning it as its status.
- * Energies are in J (N m); gradients in N; z and x in m.
+ * The host also stops a run this way when it sees a failure the backend
+ * cannot (a non-finite gradient, unbounded descent): report() then returns
+ * LCEM_STOP_INTERRUPTED and the host records the failure itself.
+ *
+ * Units: the host nondimensionalises the problem.  z and x are in units of
+ * a length L (about the sheet's size), energies in S L^2 and gradients in
+ * S L (S: about the scene's stress scale), Hessians in S, masses in L^2, so
+ * that a backend sees O(1) numbers whatever the scene's SI units and its
+ * floors and tolerances mean the same on a 1 nm and on a 1 km sheet.  L and
+ * S are powers of two (the scaling is exact); their SI values are
+ * length_scale (m) and energy_scale = S L^2 (J), appended to lcem_problem
+ * for backends that print physical numbers.
  */
 #ifndef LCEM_SOLVER_H
 #define LCEM_SOLVER_H
@@ -54,7 +65,11 @@ typedef enum lcem_solver_status {
     LCEM_FAIL_NONFINITE = -21,  /* energy or gradient non-finite at the start
                                    or everywhere the backend tried */
     LCEM_FAIL_LINALG = -22,     /* factorisation failed beyond repair */
-    LCEM_FAIL_BACKEND = -23     /* the library behind the backend failed */
+    LCEM_FAIL_BACKEND = -23,    /* the library behind the backend failed */
+    LCEM_FAIL_UNBOUNDED = -24   /* unbounded descent: the energy has no minimum
+                                   along the path taken (the sheet grew without
+                                   bound, e.g. a pressure larger than the
+                                   membrane can hold); set by the host */
 } lcem_solver_status;
 
 #define LCEM_STOP_RANGE_MIN 1
@@ -98,9 +113,9 @@ enum lcem_hess_flags {
 typedef struct lcem_iterate {
     long iter;       /* iterations so far (backend's own count) */
     long nevals;     /* energy/gradient evaluations so far */
-    double f;        /* energy at z (J) */
-    const double *g; /* reduced gradient at z (N), or NULL (host computes it) */
-    double step;     /* step length |dz| of the last step (m), or 0 */
+    double f;        /* energy at z (problem units, see Units) */
+    const double *g; /* reduced gradient at z, or NULL (host computes it) */
+    double step;     /* step length |dz| of the last step, or 0 */
 } lcem_iterate;
 
 typedef struct lcem_problem {
@@ -134,7 +149,7 @@ typedef struct lcem_problem {
     void (*restrict_to)(void *ctx, const double *x, double *z); /* free part of x */
 
     /* Scales.  mass_lumped[k] = integral of the basis function of the
-     * control point behind z_k over the reference sheet (m^2): the row-sum
+     * control point behind z_k over the reference sheet (L^2): the row-sum
      * lumped mass matrix with unit areal density.  mass (upper, reduced) is
      * the consistent mass matrix int B_i B_j dA, or NULL. */
     const double *mass_lumped;
@@ -142,7 +157,7 @@ typedef struct lcem_problem {
     const double *mass_val;
 
     /* The gradient norm used by the shared stopping rule (dimensionless):
-     *   sqrt(sum_k g_k^2 / mass_lumped[k]) / sigma,
+     *   sqrt(sum_k g_k^2 / mass_lumped[k]) / sigma   (in SI units),
      * i.e. the L2 norm over the sheet of the force density g_k/m_k (N/m^2)
      * divided by sigma/sqrt(A): the RMS force density of the free control
      * points relative to the scene's stress scale sigma (N/m) over the
@@ -163,6 +178,11 @@ typedef struct lcem_problem {
      * max_time (s, 0 = none). */
     double gtol, ftol, max_time;
     long max_iter, max_evals;
+
+    /* Appended in lcem 0.1 (read only if struct_size covers them): the SI
+     * value of one unit of length (m) and of energy (J) of this problem
+     * (see "Units" above). */
+    double length_scale, energy_scale;
 } lcem_problem;
 
 /* What minimize reports back. */
@@ -171,7 +191,7 @@ typedef struct lcem_solver_result {
     long iterations;
     long evaluations;     /* energy or gradient evaluations */
     long hessians;        /* Hessian evaluations */
-    double f;             /* energy at the returned z (J) */
+    double f;             /* energy at the returned z (problem units) */
     char message[256];    /* human-readable reason, e.g. "NLopt: roundoff" */
     double *multipliers;  /* m, allocated by the host or NULL: a full-space
                              backend stores its constraint multipliers here */

@@ -42,15 +42,26 @@ enum {
     MEMBRANE_P_COUNT = 5
 };
 
+/* Physically meaningful ranges (docs/robustness.md): a stress resultant
+ * mu t between a nanometre film of a 1 kPa gel and a centimetre of steel;
+ * a step-length anisotropy up to 100 (main-chain nematic elastomers reach
+ * about 60).  Outside them the numbers say nothing about a membrane and
+ * only approach the limits of double precision. */
+#define MEMBRANE_MU_T_MIN 1e-6
+#define MEMBRANE_MU_T_MAX 1e9
+#define MEMBRANE_A_MAX 100.0
+
 /* The parameters both membrane terms share, in MEMBRANE_P_* order (one
  * schema, so the two terms cannot drift apart). */
 #define MEMBRANE_PARAM_SPECS \
     [MEMBRANE_P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 7.937, \
-                         .min = 0.0, .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_STRESS, \
-                         .doc = "Shear modulus times thickness, mu t."}, \
+                         .min = MEMBRANE_MU_T_MIN, .max = MEMBRANE_MU_T_MAX, .flags = LCEM_PARAM_STRESS, \
+                         .doc = "Shear modulus times thickness, mu t; from 1e-6 N/m (a nanometre film " \
+                                "of a soft gel) to 1e9 N/m (a steel plate)."}, \
     [MEMBRANE_P_A] = {.key = "a", .type = LCEM_PARAM_REAL, .unit = "1", .def = 2.0, .min = 1.0, \
-                      .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN, \
-                      .doc = "Anisotropy of the step-length tensor g (10); alpha = 1 - 1/a."}, \
+                      .max = MEMBRANE_A_MAX, .flags = LCEM_PARAM_MIN_OPEN, \
+                      .doc = "Anisotropy of the step-length tensor g (10); alpha = 1 - 1/a; at most " \
+                             "100 (nematic elastomers reach about 60)."}, \
     [MEMBRANE_P_BETA] = {.key = "beta", .type = LCEM_PARAM_REAL, .unit = "1", .def = 0.05, \
                          .min = 0.0, .max = 1.0, .flags = LCEM_PARAM_MAX_OPEN, \
                          .doc = "Non-ideality (13), a preference for stretch along n0; must also " \
@@ -284,10 +295,11 @@ static inline int membrane_create(void **state, const lcem_param_value *v, doubl
     const double mu_t = v[MEMBRANE_P_MU_T].r, a = v[MEMBRANE_P_A].r, beta = v[MEMBRANE_P_BETA].r;
     const double *n0 = v[MEMBRANE_P_N0].v;
     const long long ref = v[MEMBRANE_P_REFERENCE].i;
-    if (!(mu_t > 0.0) || !isfinite(mu_t))
-        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: mu_t = %g must be > 0", term, mu_t);
-    if (!(a > 1.0) || !isfinite(a))
-        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: a = %g must be > 1", term, a);
+    if (!(mu_t >= MEMBRANE_MU_T_MIN && mu_t <= MEMBRANE_MU_T_MAX))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: mu_t = %g must be in [%g, %g] N/m", term, mu_t,
+                              MEMBRANE_MU_T_MIN, MEMBRANE_MU_T_MAX);
+    if (!(a > 1.0 && a <= MEMBRANE_A_MAX))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: a = %g must be in (1, %g]", term, a, MEMBRANE_A_MAX);
     if (!(beta >= 0.0 && beta < 1.0))
         return lcem_error_set(err, LCEM_ERR_INVALID, "%s: beta = %g must be in [0, 1)", term, beta);
     /* Along n0, W grows like k (1 - alpha - beta) C_nn = k (1/a - beta) C_nn:

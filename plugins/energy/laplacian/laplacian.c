@@ -18,6 +18,12 @@ enum { P_MU_T, P_ELL, P_CBAR_T };
 
 static const char term[] = "laplacian";
 
+/* The ranges of the schema below (docs/robustness.md), also checked by create. */
+#define MU_T_MIN 1e-6
+#define MU_T_MAX 1e9
+#define ELL_MAX 1e3
+#define CBAR_T_MAX 1e15
+
 typedef struct laplacian_state {
     double cbar_t; /* N m */
 } laplacian_state;
@@ -26,12 +32,15 @@ static int laplacian_create(void **state, const lcem_param_value *v, lcem_error 
 {
     const double mu_t = v[P_MU_T].r, ell = v[P_ELL].r, cbar = v[P_CBAR_T].r;
     *state = NULL;
-    if (!(mu_t > 0.0) || !isfinite(mu_t))
-        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: mu_t = %g must be > 0", term, mu_t);
-    if (!(ell >= 0.0) || !isfinite(ell))
-        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: ell = %g must be >= 0", term, ell);
-    if (!(cbar >= 0.0) || !isfinite(cbar))
-        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: cbar_t = %g must be >= 0", term, cbar);
+    /* the schema's ranges, for C callers that bypass the host's check */
+    if (!(mu_t >= MU_T_MIN && mu_t <= MU_T_MAX))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: mu_t = %g must be in [%g, %g] N/m", term, mu_t,
+                              MU_T_MIN, MU_T_MAX);
+    if (!(ell >= 0.0 && ell <= ELL_MAX))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: ell = %g must be in [0, %g] m", term, ell, ELL_MAX);
+    if (!(cbar >= 0.0 && cbar <= CBAR_T_MAX))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: cbar_t = %g must be in [0, %g] N m", term, cbar,
+                              CBAR_T_MAX);
     laplacian_state *s = malloc(sizeof *s);
     if (!s) return lcem_error_set(err, LCEM_ERR_NOMEM, "%s: out of memory for the state", term);
     s->cbar_t = cbar > 0.0 ? cbar : mu_t * ell * ell;
@@ -73,16 +82,18 @@ static int laplacian_eval(const void *state, const lcem_qp_data *in, lcem_qp_out
 }
 
 static const lcem_param_spec params[] = {
-    [P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 7.937, .min = 0.0,
-                .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_STRESS,
-                .doc = "Shear modulus times thickness, mu t; cbar_t = mu_t ell^2."},
+    [P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 7.937, .min = MU_T_MIN,
+                .max = MU_T_MAX, .flags = LCEM_PARAM_STRESS,
+                .doc = "Shear modulus times thickness, mu t; cbar_t = mu_t ell^2; from 1e-6 N/m (a "
+                       "nanometre film of a soft gel) to 1e9 N/m (a steel plate)."},
     [P_ELL] = {.key = "ell", .type = LCEM_PARAM_REAL, .unit = "m", .def = 0.2806e-3, .min = 0.0,
-               .max = INFINITY,
-               .doc = "Nematic penetration depth sqrt(c/mu); sets cbar_t = mu_t ell^2."},
+               .max = ELL_MAX,
+               .doc = "Nematic penetration depth sqrt(c/mu); sets cbar_t = mu_t ell^2; at most 1 km, "
+                      "the largest sheet lcem takes."},
     [P_CBAR_T] = {.key = "cbar_t", .type = LCEM_PARAM_REAL, .unit = "N m", .def = 0.0, .min = 0.0,
-                  .max = INFINITY,
+                  .max = CBAR_T_MAX,
                   .doc = "The coefficient of |Delta x|^2 itself; 0 = use mu_t ell^2, > 0 "
-                         "overrides mu_t and ell."},
+                         "overrides mu_t and ell; at most 1e15 N m (= 1e9 N/m x (1 km)^2)."},
 };
 
 static const lcem_energy_ops ops = {

@@ -42,6 +42,16 @@ static inline int bk_problem_check(const lcem_problem *p, const char *backend, l
     return 0;
 }
 
+/* The SI value of the problem's unit of length (m): length_scale where the
+ * host's struct has it (lcem/solver.h, "Units"), else 1 (an older host
+ * passed SI numbers).  For messages that name metres. */
+static inline double bk_si_length(const lcem_problem *p)
+{
+    return p->struct_size >= offsetof(lcem_problem, length_scale) + sizeof(double) && p->length_scale > 0
+               ? p->length_scale
+               : 1.0;
+}
+
 /* Allocate n doubles (at least one, so that n = 0 is not a failure). */
 static inline double *bk_alloc(int64_t n)
 {

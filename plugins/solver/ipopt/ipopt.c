@@ -555,7 +555,7 @@ static int ip_solve(ip_ctx *c, ip_arrays *a, const ip_opts *o, const double *z, 
     status = ip_status_of(st, fmin(gnf, c->gnb) <= p->gtol, c->stop, &why);
     ip_choose(c, a, status, final_ok, ff, gnf, res);
     bk_message(res, "ipopt: %s after %ld iterations (Ipopt: %s%s; final |Ax - b|_inf = %.1e m)",
-               lcem_solver_status_name(status), c->iter, ip_status_name(st), why, ip_violation(p, a->x, nf));
+               lcem_solver_status_name(status), c->iter, ip_status_name(st), why, ip_violation(p, a->x, nf) * bk_si_length(p));
     if (status < 0) lcem_error_set(err, status, "%s", res->message);
     return status;
 }

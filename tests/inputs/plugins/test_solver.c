@@ -17,8 +17,8 @@ typedef struct state {
 } state;
 
 static const lcem_param_spec params[] = {
-    {.key = "step0", .type = LCEM_PARAM_REAL, .unit = "m/N", .def = 1.0, .min = 0.0, .max = INFINITY,
-     .flags = LCEM_PARAM_MIN_OPEN, .doc = "initial trial step per unit gradient"},
+    {.key = "step0", .type = LCEM_PARAM_REAL, .unit = "1", .def = 1.0, .min = 0.0, .max = INFINITY,
+     .flags = LCEM_PARAM_MIN_OPEN, .doc = "initial trial step per unit gradient (the problem's units)"},
     {.key = "max_backtracks", .type = LCEM_PARAM_INT, .unit = "1", .def = 60, .min = 1, .max = 200,
      .doc = "halvings of the step before giving up"},
 };

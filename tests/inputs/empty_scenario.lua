@@ -1,0 +1,6 @@
+-- Class 2: an empty scenario (nothing but comments, like this file) ran and
+-- said ok; now it is refused, saying what a scenario must do, and the
+-- summary records the refusal.
+-- args: --json empty_scenario.out.json
+-- expect: empty_scenario.lua: the scenario is empty (only blanks and comments): nothing to run; a scenario builds a scene with lcem.scene{...} and solves it with scene:solve{...}
+-- json: "status": "failed"
