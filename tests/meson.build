@@ -18,6 +18,34 @@ foreach name, src : unit_tests
   test('unit/' + name, exe, suite: 'unit', timeout: 300)
 endforeach
 
+# the multigrid preconditioner (core/mg) on real scenes: needs the energy plugins
+test('unit/mg', executable('test_mg', files('unit/test_mg.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep]), depends: all_plugins, suite: 'unit', timeout: 300)
+
+# ---- Loop subdivision elements on unstructured meshes (core/fem/loop)
+loop_unit_tests = {
+  'loop_trimesh': files('unit/test_loop_trimesh.c'),
+  'loop_eval': files('unit/test_loop_eval.c'),
+  'loop_meshgen': files('unit/test_loop_meshgen.c'),
+  'loop_refine': files('unit/test_loop_refine.c'),
+  'loop_msh': files('unit/test_loop_msh.c'),
+  'loop_tables': files('unit/test_loop_tables.c'),
+  'loop_bc': files('unit/test_loop_bc.c'),
+  'loop_convergence': files('unit/test_loop_convergence.c'),
+}
+foreach name, src : loop_unit_tests
+  test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,
+    dependencies: [lcem_core_dep]), suite: 'unit', timeout: 300)
+endforeach
+# the measurements of docs/loop.md (tools/make_docs_loop.sh)
+bench_loop = executable('bench_loop', files('bench/bench_loop.c'), dependencies: [lcem_core_dep])
+# meshes from the installed gmsh, if any (the test exits 77 = skipped without it)
+gmsh_prog = find_program('gmsh', required: false)
+test('unit/loop_gmsh', executable('test_loop_gmsh', files('unit/test_loop_gmsh.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep]),
+  args: [gmsh_prog.found() ? gmsh_prog.full_path() : '', meson.current_source_dir() / 'inputs' / 'msh'],
+  suite: 'unit', timeout: 300)
+
 test('unit/json', executable('test_json', files('unit/test_json.c'), include_directories: test_inc,
   dependencies: [lcem_core_dep]), suite: 'unit')
 
@@ -30,6 +58,11 @@ test_plugin_loader = executable('test_plugin_loader', files('unit/test_plugin_lo
   include_directories: test_inc, dependencies: [lcem_core_dep])
 test('unit/plugin_loader', test_plugin_loader, args: [meson.current_build_dir() / 'inputs' / 'plugins'],
   depends: test_plugin_modules, suite: 'unit')
+
+# ---- a stage from C: stress flag, clone, levels, events, restart, stop (the fire plugin)
+test('unit/solve', executable('test_solve', files('unit/test_solve.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep]), args: [build_plugin_dir, meson.current_build_dir()],
+  depends: solver_plugins['fire'], suite: 'unit', timeout: 120)
 
 # ---- the core's layers (docs/architecture.md): includes point down, Lua only in
 # the binding and the CLI, the terminal only in the CLI
@@ -74,8 +107,11 @@ if import('fs').exists('plugins/test_backends.c')
   test_backends = executable('test_backends', files('plugins/test_backends.c'),
     include_directories: [test_inc, public_inc, util_inc], dependencies: [m_dep, dl_dep])
   foreach name, mod : solver_plugins
+    # petsc: what MPI_Init keeps until exit is not a leak of ours (the file says why)
+    lsan = name == 'petsc' ? {'LSAN_OPTIONS': 'fast_unwind_on_malloc=0:suppressions='
+      + meson.current_source_dir() / 'plugins' / 'lsan_mpi_init.supp'} : {}
     test('plugins/backend-' + name, test_backends, args: [mod.full_path()], depends: mod,
-      suite: 'plugins', timeout: 300)
+      env: lsan, suite: 'plugins', timeout: 300)
   endforeach
 endif
 
@@ -95,6 +131,10 @@ test('outoftree/plugin', find_program('outoftree/run.sh'),
 bench_assembly = executable('bench_assembly', files('bench/bench_assembly.c'),
   dependencies: [lcem_core_dep])
 benchmark('assembly', bench_assembly, args: ['400', '160', '3'], depends: all_plugins, timeout: 1800)
+# the multigrid preconditioner on the Down-Up sheet (docs/multigrid.md, tools/make_docs_multigrid.sh)
+bench_mg = executable('bench_mg', files('bench/bench_mg.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep])
+benchmark('multigrid', bench_mg, args: ['cells=100x40,200x80'], depends: all_plugins, timeout: 1800)
 # docs/benchmarks.md, the whole speed-against-error report (issues 8, 9; about 70 min):
 #   ninja -C build bench-report     (options: BENCH_SET="--set sections=B ..." in the environment)
 run_target('bench-report', command: [find_program('sh'), meson.project_source_root() / 'tools' / 'make_docs_benchmarks.sh',
@@ -108,6 +148,9 @@ test('scenarios/boundary_data', lcem_exe, args: ['run', files('scenarios/boundar
 test('scenarios/homogeneous', lcem_exe, args: ['run', files('scenarios/homogeneous.lua')],
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua')],
+  depends: all_plugins, suite: 'scenarios')
+# fields back in Lua (scene:sample, reactions) and field-valued parameters
+test('scenarios/sample_fields', lcem_exe, args: ['run', files('scenarios/sample_fields.lua'), '--quiet'],
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/check_paper', lcem_exe,
   args: ['check', files('scenarios/check_paper.lua'),

@@ -11,6 +11,7 @@
 #include "lua/lua_output.h"
 
 #include "io/csvout.h"
+#include "lua/lua_api.h"
 #include "lua/lua_params.h"
 #include "fem/sample.h"
 #include "scene/scene.h"
@@ -82,13 +83,10 @@ static const lcem_param_spec pvd_schema[P_NKEYS] = {
 static int scene_write(lua_State *L)
 {
     static const char *const owner = "scene:write";
-    char at[LCEM_LUA_WHERE_MAX], val[64];
+    char at[LCEM_LUA_WHERE_MAX];
     lcem_lua_where(L, 1, at, sizeof at);
     lcem_scene *s = self_scene(L, "write", at);
-    if (lua_type(L, 2) != LUA_TTABLE)
-        return RAISE_AT(L, at, "scene:write: expects a table { vtu = \"out/x.vtu\", net = ..., csv = ..., sub = %d }, got %s",
-                        SUB_DEFAULT, lcem_lua_describe(L, 2, val, sizeof val));
-    lua_settop(L, 2);
+    lcem_lua_expect_table(L, 2, owner, "{ vtu = \"out/x.vtu\", net = ..., csv = ..., sub = 2 }", at);
     lcem_lua_params *p = lcem_lua_params_new(L, write_schema, W_NKEYS, owner);
     lcem_lua_params_read(L, p, 2, NULL, 0, at);
     const char *path[3] = {p->values[W_VTU].s, p->values[W_NET].s, p->values[W_CSV].s};
@@ -175,12 +173,7 @@ static int scene_write_pvd(lua_State *L)
     char at[LCEM_LUA_WHERE_MAX], val[64];
     lcem_lua_where(L, 1, at, sizeof at);
     (void)self_scene(L, "write_pvd", at);
-    if (lua_type(L, 2) != LUA_TTABLE)
-        return RAISE_AT(L, at,
-                        "scene:write_pvd: expects a table { file = \"out/run.pvd\", datasets = { \"out/a.vtu\", ... }, "
-                        "times = { ... } }, got %s",
-                        lcem_lua_describe(L, 2, val, sizeof val));
-    lua_settop(L, 2);
+    lcem_lua_expect_table(L, 2, owner, "{ file = \"out/run.pvd\", datasets = { \"out/a.vtu\", ... }, times = { ... } }", at);
     lcem_lua_params *p = lcem_lua_params_new(L, pvd_schema, P_NKEYS, owner);
     lcem_lua_params_read(L, p, 2, NULL, 0, at);
     const char *file = p->values[P_FILE].s;
@@ -272,23 +265,29 @@ static int scene_write_pvd(lua_State *L)
     return 1;
 }
 
-/* ---- registration ----------------------------------------------------------------- */
+/* ---- documentation ----------------------------------------------------------------- */
 
-int lcem_lua_output_register(lua_State *L, int scene_mt_index)
-{
-    static const luaL_Reg methods[] = {
-        {"write", scene_write},
-        {"write_pvd", scene_write_pvd},
-        {NULL, NULL},
-    };
-    scene_mt_index = lua_absindex(L, scene_mt_index);
-    if (lua_getfield(L, scene_mt_index, "__index") != LUA_TTABLE)
-        return luaL_error(L, "lcem: the scene metatable has no __index table to add output methods to");
-    for (const luaL_Reg *m = methods; m->name; m++) {
-        lua_pushvalue(L, scene_mt_index); /* upvalue 1: the metatable, to recognise scenes */
-        lua_pushcclosure(L, m->func, 1);
-        lua_setfield(L, -2, m->name);
-    }
-    lua_pop(L, 1);
-    return 0;
-}
+static const lcem_lua_result_doc write_result[] = {
+    {"vtu", "string", "", "the VTU file written (if asked)"},
+    {"net", "string", "", "the control-net VTU written (if asked)"},
+    {"csv", "string", "", "the CSV grid written (if asked)"},
+    {"sub", "integer", "1", "the sample points per cell edge used"},
+    {"points", "integer", "1", "sample points (with vtu or csv)"},
+    {"cells", "integer", "1", "sample triangles (with vtu or csv)"},
+};
+
+static const lcem_lua_fn_doc fns[] = {
+    {.name = "write", .fn = scene_write,
+     .call = "scene:write{ vtu = \"out/x.vtu\", net = \"out/x_net.vtu\", csv = \"out/x.csv\", sub = 2 } -> written",
+     .doc = "Write the current configuration: the sampled limit surface with every field (VTU for ParaView, "
+            "CSV for gnuplot; one sampling for both) and the control net.  At least one file; the paths must "
+            "differ; each file is written atomically (no partial file on failure).",
+     .keys = write_schema, .nkeys = W_NKEYS, .result = write_result, .nresult = LCEM_LUA_COUNT(write_result)},
+    {.name = "write_pvd", .fn = scene_write_pvd,
+     .call = "scene:write_pvd{ file = \"out/run.pvd\", datasets = { \"out/a.vtu\", ... }, times = { ... } } -> file",
+     .doc = "A ParaView collection of VTU files that exist (e.g. one per stage), referenced relative to the "
+            "PVD's directory so the folder can be moved as a whole.",
+     .keys = pvd_schema, .nkeys = P_NKEYS},
+};
+
+const lcem_lua_fn_list lcem_lua_output_fns = {fns, LCEM_LUA_COUNT(fns)};

@@ -156,11 +156,9 @@ static void push_spawn_result(lua_State *L, const lcem_spawn_result *r)
 static int l_spawn(lua_State *L)
 {
     lcem_lua_host *host = lcem_lua_get_host(L);
-    char at[LCEM_LUA_WHERE_MAX], val[64];
+    char at[LCEM_LUA_WHERE_MAX];
     lcem_lua_where(L, 1, at, sizeof at);
-    if (lua_type(L, 1) != LUA_TTABLE)
-        return RAISE_AT(L, at, "lcem.spawn: expects a table { argv = {...}, ... }, got %s",
-                        lcem_lua_describe(L, 1, val, sizeof val));
+    lcem_lua_expect_table(L, 1, "lcem.spawn", "{ argv = {...}, ... }", at);
     lua_settop(L, 1);
     lcem_lua_check_interrupt(L, host, "lcem.spawn", at);
     lcem_lua_params *p = lcem_lua_params_new(L, spawn_schema, S_NKEYS, "lcem.spawn"); /* 2 */
@@ -309,6 +307,42 @@ static int l_interrupted(lua_State *L)
     return 1;
 }
 
+/* ---- registration ---------------------------------------------------------------- */
+
+static const lcem_lua_result_doc spawn_result[] = {
+    {.key = "ok", .type = "boolean", .unit = "", .doc = "the child exited with code 0"},
+    {.key = "code", .type = "integer", .unit = "1", .doc = "its exit code (absent if a signal ended it)"},
+    {.key = "signal", .type = "string", .unit = "", .doc = "the signal that ended it, e.g. \"SIGKILL\", or absent"},
+    {.key = "timed_out", .type = "boolean", .unit = "", .doc = "stopped after `timeout`"},
+    {.key = "wall_time", .type = "number", .unit = "s", .doc = "how long it ran"},
+    {.key = "stdout", .type = "string", .unit = "", .doc = "its captured standard output (stdout = true), up to 64 KiB"},
+    {.key = "stderr", .type = "string", .unit = "", .doc = "its captured standard error (stderr = true), up to 64 KiB"},
+};
+
+static const lcem_lua_fn_doc fns[] = {
+    {.name = "spawn", .fn = l_spawn,
+     .call = "lcem.spawn{ argv = {\"gnuplot\", \"plot.gp\"}, stdout = \"out/log\" | true, ... } -> result | nil, message",
+     .doc = "Run argv[1] (searched in PATH) with the rest of argv as its arguments; no string passes through a "
+            "shell.  The child runs in its own process group and dies with lcem; a signal to lcem is forwarded "
+            "to it (then SIGKILL after 5 s) and, once it has ended, raises the interruption.  Output files "
+            "follow the rules of every output (parents created, written through symlinks, only regular files).  "
+            "Returns nil and a message when the program cannot be started.",
+     .keys = spawn_schema, .nkeys = S_NKEYS, .result = spawn_result, .nresult = LCEM_LUA_COUNT(spawn_result)},
+    {.name = "output", .fn = l_output, .call = "lcem.output(path [, what | { what = \"...\", live = false }]) -> file",
+     .doc = "An output file written atomically: it appears complete under its name at file:close() and never "
+            "half-written (file:abort(), an error or garbage collection remove the temporary).  Methods: "
+            "write(...) as io's file:write, flush(), temporary() (the temporary's name, for a child such as "
+            "gnuplot to write; the object's own stream is closed), close() (commit; returns the path), abort().  "
+            "live = true writes in place, one line per write, for a log watched while it grows.  `what` names "
+            "the file in error messages."},
+    {.name = "interrupted", .fn = l_interrupted, .call = "lcem.interrupted() -> \"interrupted by SIGTERM\" | nil",
+     .doc = "Whether a SIGINT, SIGTERM or SIGHUP arrived (a scenario's own loop may stop early on it; the run "
+            "ends as interrupted in any case)."},
+};
+
+const lcem_lua_fn_list lcem_lua_process_fns = {fns, LCEM_LUA_COUNT(fns)};
+
+/* The metatable of lcem.output's objects. */
 void lcem_lua_process_register(lua_State *L)
 {
     static const luaL_Reg methods[] = {
@@ -328,11 +362,4 @@ void lcem_lua_process_register(lua_State *L)
         lua_setfield(L, -2, "__close");
     }
     lua_pop(L, 1);
-    static const luaL_Reg fns[] = {
-        {"spawn", l_spawn},
-        {"output", l_output},
-        {"interrupted", l_interrupted},
-        {NULL, NULL},
-    };
-    luaL_setfuncs(L, fns, 0); /* into the module table on top */
 }

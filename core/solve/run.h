@@ -13,6 +13,7 @@
 #include <stdio.h>
 
 #include "io/outfile.h"
+#include "mg/mg.h"
 #include "problem/problem.h"
 #include "solve/solve.h"
 #include "util/lcem_clock.h"
@@ -64,10 +65,19 @@ typedef struct lcem_run {
     double *zsi;            /* n_free: a z in m */
     double *xsi;            /* n_full: an x in m */
     double *ml, *mass, *b;  /* lumped mass, consistent mass, A x = b right side, in backend units */
+    /* the operator services (hess_setup / hess_apply, precond_*), built on
+     * a backend's first request and freed with the run */
+    double *hv;             /* reduced Hessian values of the last hess_setup (SI: N/m) */
+    double *hv_z;           /* its point (backend units) */
+    unsigned hv_flags;
+    int hv_ok;              /* hv holds the model hv_flags at hv_z */
+    lcem_mg *mg;            /* the multigrid preconditioner (SI units) */
+    lcem_mg_opts mg_opts;   /* the settings it was made with */
 } lcem_run;
 
 /* Fill r->abi for the backend b (patterns and mass as it requires), in
- * the units r->u; lcem_run_services_free releases what it allocated. */
+ * the units r->u; lcem_run_services_free releases what it and the
+ * operator services allocated. */
 int lcem_run_services(lcem_run *r, const lcem_solver_ops *b, lcem_error *err);
 void lcem_run_services_free(lcem_run *r);
 

@@ -24,8 +24,9 @@ the hard case has two faces, both run on every backend:
                        from the unfolded minimiser and the energy cannot
                        see a fold.  fire and dynrelax converge to a folded
                        minimum (the reference), newton and plbfgs to other
-                       folded stationary points (newton may also stall on
-                       the way); ipopt (100) and lbfgs (2000) end
+                       folded stationary points (either may also stall on
+                       the way: plbfgs does since the problem is
+                       nondimensionalised, 49 % folded); ipopt (100) and lbfgs (2000) end
                        max-iterations (lbfgs measured: 20000 iterations
                        without converging, ipopt 3000 in 60 s).
 
@@ -126,15 +127,23 @@ local R = hard.sweep { case = "fold-near/amp=0.99", build = build(0.99),
 -- plbfgs's first step, -P^-1 g with P the coordinate-averaged Hessian of the
 -- start (LCEM_HESS_SCALAR), is too long in the compressed in-plane
 -- direction (the average spreads the 1/det C stiffness over the three
--- coordinates) and jumps over det C = 0 into a folded stationary point,
--- which the energy cannot tell from an unfolded one (measured: 3.8 % folded,
--- 5.6e-5 J against -3.8e-7 J).  Asserted as measured, so that a change shows.
-local folds_here = { plbfgs = true }
-hard.expect(R, { ref = "newton", rtol = 1e-8, distinct = folds_here })
+-- coordinates) and leaves the basin of the reference minimum.  Where it
+-- lands depends on rounding: with P^-1 applied to the gradient once per
+-- iteration and reused by the two-loop recursion (issue 21) it ends in an
+-- unfolded local minimum (measured: 1.2e-5 J against -3.8e-7 J); before,
+-- in a folded stationary point (3.8 % folded, 5.6e-5 J); with the problem
+-- nondimensionalised (backends see z / L and energies / (S L^2): other
+-- roundings again) in a folded stationary point (3.8 % folded, 9.5e-5 J).
+-- Asserted as measured, so that a change shows: a distinct minimum, plbfgs
+-- folded on less than 5 % of the sheet, every other backend not at all.
+local distinct_here = { plbfgs = true }
+local fold_allowed = { plbfgs = 0.05 }
+hard.expect(R, { ref = "newton", rtol = 1e-8, distinct = distinct_here })
 for _, b in ipairs(R.order) do
-  if folds_here[b] then
-    if not (folded[b] > 0) then hard.fail("fold-near/%s: unfolded now (update the expectation)", b) end
-  elseif folded[b] ~= 0 then
+  if distinct_here[b] and math.abs(R[b].energy.total - R.newton.energy.total) <= 1e-8 * math.abs(R.newton.energy.total) then
+    hard.fail("fold-near/%s: reaches the reference minimum now (update the expectation)", b)
+  end
+  if not (folded[b] <= (fold_allowed[b] or 0)) then
     hard.fail("fold-near/%s: %.3f of the sheet folded at the end", b, folded[b])
   end
 end
@@ -144,10 +153,11 @@ local lim2 = { newton = { max_iter = 2000 }, plbfgs = { max_iter = 2000 }, ipopt
   fire = { max_iter = A.max_iter }, dynrelax = { max_iter = A.max_iter } }
 R2 = hard.sweep { case = "fold-start/amp=1.3", build = build(1.3),
   solve = { gtol = 1e-8, max_time = A.max_time }, limits = lim2, note = note }
--- newton: another folded stationary point, or stalled on the way there
--- (which of the two depends on the last bits of the edge fit: both seen)
+-- newton, plbfgs: another folded stationary point, or stalled on the way
+-- there (which of the two depends on the last bits of the edge fit and of
+-- the units: both seen for each)
 hard.expect(R2, { ref = "fire", rtol = 1e-8, distinct = { newton = true, plbfgs = true },
-  allow = { newton = { "failed-stalled" } },
+  allow = { newton = { "failed-stalled" }, plbfgs = { "failed-stalled" } },
   status = { ipopt = "max-iterations", lbfgs = "max-iterations" } })
 for _, b in ipairs(R2.order) do
   if not (folded[b] >= 0.2) then hard.fail("fold-start/%s: only %.3f of the sheet left folded; the energy cannot see folds", b, folded[b]) end

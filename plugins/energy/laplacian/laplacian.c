@@ -6,6 +6,8 @@
  *
  * with lapx the surface Laplacian of the mid-surface map (B.1)-(B.2), in
  * 1/m, so w is in J/m^2.  ell = sqrt(c/mu) is the nematic penetration depth.
+ * mu_t and ell are FIELD1 parameters (columns 0 and 1 of in->field): either
+ * may vary over the sheet; a given cbar_t overrides both everywhere.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -15,24 +17,26 @@
 #include "lcem/plugin.h"
 
 enum { P_MU_T, P_ELL, P_CBAR_T };
+enum { COL_MU_T = 0, COL_ELL = 1, NCOL = 2 }; /* columns of in->field */
 
 static const char term[] = "laplacian";
 
-/* The ranges of the schema below (docs/robustness.md), also checked by create. */
+/* The ranges of the schema below (docs/robustness.md), also checked by
+ * coefficient() for per-point values and for C callers that bypass the
+ * host's check. */
 #define MU_T_MIN 1e-6
 #define MU_T_MAX 1e9
 #define ELL_MAX 1e3
 #define CBAR_T_MAX 1e15
 
 typedef struct laplacian_state {
-    double cbar_t; /* N m */
+    double mu_t, ell, cbar; /* as given */
+    double cbar_t;          /* the coefficient in use (N m) */
 } laplacian_state;
 
-static int laplacian_create(void **state, const lcem_param_value *v, lcem_error *err)
+/* The coefficient of (mu_t, ell, cbar_t) after the checks of create(). */
+static int coefficient(double mu_t, double ell, double cbar, double *c, lcem_error *err)
 {
-    const double mu_t = v[P_MU_T].r, ell = v[P_ELL].r, cbar = v[P_CBAR_T].r;
-    *state = NULL;
-    /* the schema's ranges, for C callers that bypass the host's check */
     if (!(mu_t >= MU_T_MIN && mu_t <= MU_T_MAX))
         return lcem_error_set(err, LCEM_ERR_INVALID, "%s: mu_t = %g must be in [%g, %g] N/m", term, mu_t,
                               MU_T_MIN, MU_T_MAX);
@@ -41,16 +45,38 @@ static int laplacian_create(void **state, const lcem_param_value *v, lcem_error 
     if (!(cbar >= 0.0 && cbar <= CBAR_T_MAX))
         return lcem_error_set(err, LCEM_ERR_INVALID, "%s: cbar_t = %g must be in [0, %g] N m", term, cbar,
                               CBAR_T_MAX);
-    laplacian_state *s = malloc(sizeof *s);
-    if (!s) return lcem_error_set(err, LCEM_ERR_NOMEM, "%s: out of memory for the state", term);
-    s->cbar_t = cbar > 0.0 ? cbar : mu_t * ell * ell;
-    if (!isfinite(s->cbar_t)) {
-        free(s);
+    *c = cbar > 0.0 ? cbar : mu_t * ell * ell;
+    if (!isfinite(*c))
         return lcem_error_set(err, LCEM_ERR_INVALID, "%s: cbar_t = mu_t ell^2 = %g overflows", term,
                               mu_t * ell * ell);
-    }
+    return 0;
+}
+
+static int laplacian_create(void **state, const lcem_param_value *v, lcem_error *err)
+{
+    const double mu_t = v[P_MU_T].r, ell = v[P_ELL].r, cbar = v[P_CBAR_T].r;
+    double c = 0.0;
+    *state = NULL;
+    int rc = coefficient(mu_t, ell, cbar, &c, err);
+    if (rc) return rc;
+    laplacian_state *s = malloc(sizeof *s);
+    if (!s) return lcem_error_set(err, LCEM_ERR_NOMEM, "%s: out of memory for the state", term);
+    *s = (laplacian_state){.mu_t = mu_t, .ell = ell, .cbar = cbar, .cbar_t = c};
     *state = s;
     return 0;
+}
+
+/* The coefficient at point q: the state's unless the per-point mu_t, ell
+ * differ from its constants. */
+static int coefficient_at(const laplacian_state *s, const lcem_qp_data *in, size_t q, double *c, lcem_error *err)
+{
+    *c = s->cbar_t;
+    if (!in->field) return 0;
+    const double *f = in->field + q * (size_t)in->nfield;
+    if (f[COL_MU_T] == s->mu_t && f[COL_ELL] == s->ell) return 0;
+    int rc = coefficient(f[COL_MU_T], f[COL_ELL], s->cbar, c, err);
+    if (rc) lcem_error_prefix(err, "point %zu: ", q);
+    return rc;
 }
 
 static void laplacian_destroy(void *state) { free(state); }
@@ -61,11 +87,17 @@ static int laplacian_eval(const void *state, const lcem_qp_data *in, lcem_qp_out
     const laplacian_state *s = state;
     if (in->nin != 3)
         return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nin = %d, expected 3 (LAPX)", term, in->nin);
+    if (in->field && in->nfield < NCOL)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "%s: nfield = %d, expected %d (mu_t, ell)", term,
+                              in->nfield, NCOL);
     for (size_t q = 0; q < in->n; q++) {
         const double *L = in->u + 3 * q;
         double *dw = out->dw ? out->dw + 3 * q : NULL;
         double *d2w = out->d2w ? out->d2w + 9 * q : NULL;
-        const double w = s->cbar_t * (L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+        double c;
+        int rc = coefficient_at(s, in, q, &c, err);
+        if (rc) return rc;
+        const double w = c * (L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
         if (!isfinite(w)) {
             out->w[q] = INFINITY;
             if (dw) memset(dw, 0, 3 * sizeof *dw);
@@ -74,22 +106,23 @@ static int laplacian_eval(const void *state, const lcem_qp_data *in, lcem_qp_out
         }
         out->w[q] = w;
         if (dw)
-            for (int i = 0; i < 3; i++) dw[i] = 2.0 * s->cbar_t * L[i];
+            for (int i = 0; i < 3; i++) dw[i] = 2.0 * c * L[i];
         if (d2w)
-            for (int i = 0; i < 9; i++) d2w[i] = (i % 4 == 0) ? 2.0 * s->cbar_t : 0.0;
+            for (int i = 0; i < 9; i++) d2w[i] = (i % 4 == 0) ? 2.0 * c : 0.0;
     }
     return 0;
 }
 
 static const lcem_param_spec params[] = {
-    [P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_REAL, .unit = "N/m", .def = 7.937, .min = MU_T_MIN,
+    [P_MU_T] = {.key = "mu_t", .type = LCEM_PARAM_FIELD1, .unit = "N/m", .def = 7.937, .min = MU_T_MIN,
                 .max = MU_T_MAX, .flags = LCEM_PARAM_STRESS,
                 .doc = "Shear modulus times thickness, mu t; cbar_t = mu_t ell^2; from 1e-6 N/m (a "
-                       "nanometre film of a soft gel) to 1e9 N/m (a steel plate)."},
-    [P_ELL] = {.key = "ell", .type = LCEM_PARAM_REAL, .unit = "m", .def = 0.2806e-3, .min = 0.0,
+                       "nanometre film of a soft gel) to 1e9 N/m (a steel plate); a constant or a "
+                       "function of (X1, X2)."},
+    [P_ELL] = {.key = "ell", .type = LCEM_PARAM_FIELD1, .unit = "m", .def = 0.2806e-3, .min = 0.0,
                .max = ELL_MAX,
                .doc = "Nematic penetration depth sqrt(c/mu); sets cbar_t = mu_t ell^2; at most 1 km, "
-                      "the largest sheet lcem takes."},
+                      "the largest sheet lcem takes; a constant or a function of (X1, X2)."},
     [P_CBAR_T] = {.key = "cbar_t", .type = LCEM_PARAM_REAL, .unit = "N m", .def = 0.0, .min = 0.0,
                   .max = CBAR_T_MAX,
                   .doc = "The coefficient of |Delta x|^2 itself; 0 = use mu_t ell^2, > 0 "

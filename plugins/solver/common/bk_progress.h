@@ -19,6 +19,7 @@
 #include <math.h>
 
 #include "lcem/solver.h"
+#include "bk_problem.h"
 #include "bk_result.h"
 
 typedef struct bk_progress {
@@ -50,10 +51,12 @@ static inline int bk_progress_idle(bk_progress *pr, double gn, double f, double 
 
 /* End the run as stalled at the rounding floor: the message (res and err)
  * names the backend, the idle count, the current and best gradient norms,
- * gtol and fnoise.  Returns LCEM_FAIL_STALLED. */
-static inline int bk_progress_stall(const bk_progress *pr, lcem_solver_result *res, const char *backend,
-                                    double gn, double gtol, double fnoise, lcem_error *err)
+ * gtol and fnoise (in J: times p's energy unit).  Returns LCEM_FAIL_STALLED. */
+static inline int bk_progress_stall(const bk_progress *pr, const lcem_problem *p, lcem_solver_result *res,
+                                    const char *backend, double gn, double fnoise, lcem_error *err)
 {
+    const double gtol = p->gtol;
+    fnoise *= bk_si_energy(p);
     bk_message(res, "%s: stalled at the gradient's rounding floor: no progress in %d iterations "
                     "(gnorm %.3e, best %.3e, gtol %.1e; energy change below its rounding %.1e J), "
                     "best point kept", backend, pr->idle, gn, pr->gn_best, gtol, fnoise);
