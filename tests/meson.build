@@ -181,3 +181,7 @@ endforeach
 # ---- checkpoint/restart: interrupt a run that writes checkpoints, restart it
 test('inputs/restart', find_program('restart/run.sh'), args: [lcem_exe.full_path()],
   depends: [lcem_exe] + all_plugins, suite: 'inputs', timeout: 600)
+# ---- fault injection (issue 17): runs killed at random moments (SIGINT, SIGTERM,
+# SIGKILL; fixed seed) leave only complete files or none, and the next run no temporary
+test('inputs/faults', find_program('faults/run.sh'), args: [lcem_exe.full_path(), '8'],
+  depends: [lcem_exe] + all_plugins, suite: 'inputs', timeout: 600)

@@ -36,8 +36,15 @@ for p in sorted(glob.glob("out/*") + glob.glob("out/.*")):
             if d["status"] not in ("ok", "interrupted", "failed"): bad.append(f"{b}: status {d['status']}")
             for s in d["solves"]:
                 if s["status"] == "running": bad.append(f"{b}: stage '{s['stage']}' left 'running'")
-        elif b.endswith(".vtu") or b.endswith(".pvd"):
+        elif b.endswith(".pvd"):
             ET.parse(p)
+        elif b.endswith(".vtu"):
+            # raw appended data is not XML: parse the header, check the end
+            raw = open(p, "rb").read()
+            cut = raw.find(b"<AppendedData")
+            head = raw[:cut] + b"</VTKFile>" if cut >= 0 else raw
+            ET.fromstring(head)
+            if not raw.rstrip().endswith(b"</VTKFile>"): bad.append(f"{b}: does not end with </VTKFile>")
         elif b.endswith(".csv"):
             lines = open(p).read().split("\n")
             if lines[-1] != "": bad.append(f"{b}: the last line is incomplete")
@@ -60,7 +67,8 @@ for p in sorted(glob.glob("out/*") + glob.glob("out/.*")):
 if what in ("INT", "TERM") and code in (130, 143):
     d = json.load(open("out/run.json"))
     if d["status"] != "interrupted": bad.append(f"run.json: status {d['status']} after SIG{what}")
-    if not os.path.exists("out/fault.vtu"): bad.append("no VTU of the best point after SIG" + what)
+    # a solve had begun: the scenario's handler wrote the best point
+    if d["solves"] and not os.path.exists("out/fault.vtu"): bad.append("no VTU of the best point after SIG" + what)
 for b in bad: print("   ", b)
 sys.exit(1 if bad else 0)
 PY
@@ -69,7 +77,7 @@ PY
 for k in $(seq 1 "$kills"); do
   sigs=(INT TERM KILL)
   sig=${sigs[$((RANDOM % 3))]}
-  delay=$(printf '0.%03d' $((100 + RANDOM % 900)))
+  delay=$(printf '%d.%03d' $((RANDOM % 3)) $((100 + RANDOM % 900)))
   "$lcem" "${args[@]}" > log.txt 2>&1 &
   pid=$!
   sleep "$delay"

@@ -18,7 +18,14 @@
 #   -- json: FRAGMENT     the --json file (ARGS must give it) must contain FRAGMENT
 #   -- sigint: SECONDS    send SIGINT to lcem after SECONDS (a clean stop is expected)
 #   -- signal: NAME       the signal sigint sends instead (TERM, HUP, ...)
+#   -- after: FILE        count sigint's SECONDS from when FILE has a row beyond
+#                         its header (a history: the solve is running), so
+#                         that a loaded machine does not signal too early
 #   -- nofile: GLOB       no file matching GLOB may be left in the work directory
+#   -- csv: FILE          FILE must exist and be complete: a header, then rows of
+#                         as many fields, the last line ended (a killed writer
+#                         leaves no half row)
+#   -- exists: FILE       FILE must exist and not be empty
 # Scenarios run with the scenario's directory as working directory and by
 # base name, so messages read "name.lua:LINE: ...".
 set -u
@@ -40,6 +47,7 @@ for f in "$@"; do
     want_exit=$(sed -n 's/^-- exit: *//p' "$f" | head -1)
     sigint=$(sed -n 's/^-- sigint: *//p' "$f" | head -1)
     signal=$(sed -n 's/^-- signal: *//p' "$f" | head -1)
+    after=$(sed -n 's/^-- after: *//p' "$f" | head -1)
     envs=()
     while IFS= read -r e; do envs+=("${e//@HERE@/$here}"); done < <(sed -n 's/^-- env: *//p' "$f")
     json=""
@@ -53,6 +61,13 @@ for f in "$@"; do
         (cd "$work" && exec env "${envs[@]}" LCEM_PLUGIN_PATH="$plugdir${LCEM_PLUGIN_PATH:+:$LCEM_PLUGIN_PATH}" \
             "$lcem" "${cmd:-run}" "$name" "${argv[@]}") >"$work/out" 2>"$work/err" &
         pid=$!
+        if [ -n "$after" ]; then
+            for _ in $(seq 1200); do
+                [ "$( { wc -l < "$work/$after"; } 2>/dev/null || echo 0)" -ge 2 ] && break
+                kill -0 "$pid" 2>/dev/null || break
+                sleep 0.05
+            done
+        fi
         sleep "$sigint"
         kill -"${signal:-INT}" "$pid" 2>/dev/null
         for _ in $(seq 600); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
@@ -80,6 +95,15 @@ for f in "$@"; do
         left=$(cd "$work" && ls -d $glob 2>/dev/null | head -3 | tr '\n' ' ')
         [ -z "$left" ] || { ok=0; why="$why${why:+; }left behind: $left"; }
     done < <(sed -n 's/^-- nofile: *//p' "$f")
+    while IFS= read -r csv; do
+        bad=$(awk -F, 'NR == 1 { n = NF } NF != n { print "line " NR " has " NF " fields, the header " n; exit }
+                       END { if (NR < 2) print "no rows" }' "$work/$csv" 2>&1) || bad="cannot read it"
+        [ -z "$bad" ] && [ -n "$(tail -c1 "$work/$csv")" ] && bad="the last line is not ended"
+        [ -z "$bad" ] || { ok=0; why="$why${why:+; }$csv: $bad"; }
+    done < <(sed -n 's/^-- csv: *//p' "$f")
+    while IFS= read -r file; do
+        [ -s "$work/$file" ] || { ok=0; why="$why${why:+; }no file $file"; }
+    done < <(sed -n 's/^-- exists: *//p' "$f")
     while IFS= read -r frag; do
         if [ -z "$json" ] || [ ! -f "$work/$json" ]; then
             ok=0; why="$why${why:+; }no JSON file '$json'"
