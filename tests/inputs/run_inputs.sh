@@ -37,6 +37,7 @@ if [ $# -eq 0 ]; then set -- "$here"/*.lua; fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 cp "$here"/*.lua "$work"/
+cp -r "$here"/lib "$work"/  # helpers the cases load (lib/*.lua: not cases)
 pass=0
 fail=0
 for f in "$@"; do

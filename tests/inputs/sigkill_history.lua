@@ -7,15 +7,6 @@
 -- signal: KILL
 -- exit: 137
 -- csv: sigkill_history.out/history.csv
-local lcem = require "lcem"
-local geo = require "lcem.geometry"
-local scene = lcem.scene {
-  size = {10e-3, 4e-3}, cells = {60, 24},
-  terms = { lcem.term("testterm", { mu_t = 1, p = 0.4 }) },
-  boundary = {
-    left = geo.arc { length = 4e-3, angle = math.rad(80), bulge = "down" },
-    right = geo.arc { length = 4e-3, angle = math.rad(80), bulge = "up" },
-  },
-}
+local scene = dofile("lib/long_scene.lua")
 scene:solve { backend = "testdescent", gtol = 1e-300, name = "long", max_time = 100,
   history = "sigkill_history.out/history.csv" }

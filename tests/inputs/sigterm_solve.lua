@@ -15,15 +15,7 @@
 -- exists: sigterm_solve.out/best.vtu
 -- nofile: sigterm_solve.out/.*.tmp.*
 local lcem = require "lcem"
-local geo = require "lcem.geometry"
-local scene = lcem.scene {
-  size = {10e-3, 4e-3}, cells = {60, 24},
-  terms = { lcem.term("testterm", { mu_t = 1, p = 0.4 }) },
-  boundary = {
-    left = geo.arc { length = 4e-3, angle = math.rad(80), bulge = "down" },
-    right = geo.arc { length = 4e-3, angle = math.rad(80), bulge = "up" },
-  },
-}
+local scene = dofile("lib/long_scene.lua")
 local ok, err = pcall(scene.solve, scene, { backend = "testdescent", gtol = 1e-300, name = "long", max_time = 100,
   history = "sigterm_solve.out/history.csv" })
 if not ok and lcem.interrupted() then scene:write { vtu = "sigterm_solve.out/best.vtu" } end
