@@ -135,6 +135,10 @@ benchmark('assembly', bench_assembly, args: ['400', '160', '3'], depends: all_pl
 bench_mg = executable('bench_mg', files('bench/bench_mg.c'), include_directories: test_inc,
   dependencies: [lcem_core_dep])
 benchmark('multigrid', bench_mg, args: ['cells=100x40,200x80'], depends: all_plugins, timeout: 1800)
+# assembled against matrix-free Hessian products (docs/multigrid.md, issue 21 point 3)
+bench_hessfree = executable('bench_hessfree', files('bench/bench_hessfree.c'), include_directories: test_inc,
+  dependencies: [lcem_core_dep])
+benchmark('hessfree', bench_hessfree, args: ['cells=100x40,200x80'], depends: all_plugins, timeout: 1800)
 # docs/benchmarks.md, the whole speed-against-error report (issues 8, 9; about 70 min):
 #   ninja -C build bench-report     (options: BENCH_SET="--set sections=B ..." in the environment)
 run_target('bench-report', command: [find_program('sh'), meson.project_source_root() / 'tools' / 'make_docs_benchmarks.sh',
@@ -152,6 +156,17 @@ test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua
 # fields back in Lua (scene:sample, reactions) and field-valued parameters
 test('scenarios/sample_fields', lcem_exe, args: ['run', files('scenarios/sample_fields.lua'), '--quiet'],
   depends: all_plugins, suite: 'scenarios')
+# the Lua reference's checks, the methods' real results against it, field parameters' validation
+test('scenarios/api_doc', lcem_exe, args: ['run', files('scenarios/api_doc.lua'), '--quiet'],
+  depends: all_plugins, suite: 'scenarios')
+# the two examples of docs/lua.md: a cone on a square, a shape programmed by patterned a
+test('scenarios/cone_square', lcem_exe, args: ['run', meson.project_source_root() / 'scripts' / 'cone_square.lua',
+  '--quiet'], depends: all_plugins, suite: 'scenarios', timeout: 300)
+test('scenarios/patterned_strip', lcem_exe, args: ['run', meson.project_source_root() / 'scripts' / 'patterned_strip.lua',
+  '--quiet'], depends: all_plugins, suite: 'scenarios', timeout: 600)
+# docs/lua.md is current (`lcem doc lua`), and `lcem run SCENE.lua --help`
+test('docs/lua', find_program('docs/lua_md.sh'), args: [lcem_exe.full_path(), meson.project_source_root()],
+  depends: [lcem_exe] + all_plugins, suite: 'docs', timeout: 300)
 test('scenarios/check_paper', lcem_exe,
   args: ['check', files('scenarios/check_paper.lua'),
          '--set', 'cells=20x8', '--set', 'pressure=50'],

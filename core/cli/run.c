@@ -31,6 +31,7 @@ typedef struct run_args {
     const char *command; /* "run" or "check" */
     const char *script, *json;
     int quiet;
+    int help; /* --help: list the scenario's parameters, run nothing */
     double ckpt_every;
     const char *ckpt_path, *restart;
     int ckpt_given;            /* --checkpoint was given */
@@ -122,6 +123,10 @@ static int parse_one(run_args *a, int argc, char **argv, int *i)
         fprintf(stderr, "lcem: --json expects a file name\n");
         return 2;
     }
+    if (strcmp(s, "--help") == 0 || strcmp(s, "-h") == 0) {
+        a->help = 1;
+        return 0;
+    }
     if (strcmp(s, "--quiet") == 0 || strcmp(s, "-q") == 0) {
         a->quiet = 1;
         return 0;
@@ -156,6 +161,7 @@ static int parse_args(run_args *a, const char *command, int argc, char **argv)
         int rc = parse_one(a, argc, argv, &i);
         if (rc) return rc;
     }
+    if (!a->script && a->help) return 0;
     if (!a->script) {
         fprintf(stderr, "lcem: %s: no scenario file given\n", command);
         return 2;
@@ -304,7 +310,11 @@ static void run_script(lua_State *L, const run_args *a, lcem_cli_ctx *c, outcome
     char m[LCEM_ERROR_MSG_MAX * 2];
     int st = luaL_loadfilex(L, a->script, "t");
     if (st == LUA_OK) st = lua_pcall(L, 0, 0, base);
-    if (st != LUA_OK) {
+    if (st != LUA_OK && host->help_done == 1) {
+        /* --help: lcem.parameters listed them and stopped the script */
+    } else if (a->help && (st == LUA_OK || host->help_done == 2)) {
+        printf("%s declares no parameters (it calls no lcem.parameters{} before its first scene)\n", a->script);
+    } else if (st != LUA_OK) {
         error_text(L, st, c, m, sizeof m);
         /* a signal is what ended the run, whatever the error says */
         fail(out, host->interrupted ? "interrupted" : "failed", host->interrupted ? 128 + host->signal_number : 1,
@@ -323,7 +333,7 @@ static void run_script(lua_State *L, const run_args *a, lcem_cli_ctx *c, outcome
              "--restart %s: the checkpoint is of stage '%s', which no scene:solve of this run named; the run "
              "started over",
              a->restart, c->restart_stage);
-    } else if (host->check_mode) {
+    } else if (host->check_mode && !a->help) {
         check_summary(host, out);
     }
     lua_settop(L, 0);
@@ -381,6 +391,8 @@ static int run_with(const run_args *a, lcem_registry *reg, lcem_cli_ctx *c)
     host->events = lcem_terminal_event;
     host->events_ud = &term;
     host->check_report = lcem_terminal_check;
+    host->help = a->help;
+    host->param_help = lcem_terminal_param_help;
     host->set_keys = a->keys;
     host->set_values = a->vals;
     host->n_set = a->nset;
@@ -410,6 +422,11 @@ int lcem_cli_run(const char *command, int argc, char **argv)
 {
     run_args a;
     int rc = parse_args(&a, command, argc, argv);
+    if (!rc && a.help && !a.script) {
+        lcem_cli_usage(stdout);
+        args_free(&a);
+        return 0;
+    }
     if (rc == 2) {
         fputc('\n', stderr);
         lcem_cli_usage(stderr);
@@ -419,14 +436,14 @@ int lcem_cli_run(const char *command, int argc, char **argv)
     static lcem_lua_host host;
     static lcem_cli_ctx c;
     host = (lcem_lua_host){.check_mode = 0};
-    c = (lcem_cli_ctx){.command = command, .script = a.script, .json = a.json, .host = &host,
+    c = (lcem_cli_ctx){.command = command, .script = a.script, .json = a.help ? NULL : a.json, .host = &host,
                        .t0 = lcem_clock_now()};
     lcem_error err;
     lcem_error_clear(&err);
     lcem_registry *reg = NULL;
     char msg[LCEM_ERROR_MSG_MAX] = "";
-    /* fail before a long run, not after it */
-    if (!rc) rc = check_files(&a, c.restart_stage, sizeof c.restart_stage);
+    /* fail before a long run, not after it (--help runs nothing: no files) */
+    if (!rc && !a.help) rc = check_files(&a, c.restart_stage, sizeof c.restart_stage);
     if (!rc && lcem_cli_guard_install(&c)) {
         fprintf(stderr, "lcem: cannot start the signal watchdog (out of threads or memory)\n");
         rc = 1;

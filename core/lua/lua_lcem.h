@@ -5,20 +5,15 @@
  * The CLI owns an lcem_lua_host (registry, --set overrides, mode flags, the
  * run record) and registers the module in a lua_State with lcem_lua_open;
  * scripts then `local lcem = require "lcem"`.  The host must outlive the
- * lua_State.  The Lua API is documented at the top of each binding file
- * (lua_binding.h lists them); in short:
+ * lua_State.  The Lua API is registered from documented entries
+ * (lua_api.h) and listed in full in docs/lua.md (`lcem doc lua`); in short:
  *
- *   lcem.version                        "0.1.0"
- *   lcem.term(name, {params} [, label]) -> term descriptor (validated now)
- *   lcem.scene{ size, cells, quadrature, threads, stress_scale, terms,
- *               boundary = {left, right, bottom, top}, pin, levels } -> scene
- *   lcem.parameters{ key = {default, doc, choices, min, max}, ... } -> values
- *   lcem.mkdir(dir)  lcem.spawn{argv = {...}, ...}  lcem.output(path)
- *   lcem.interrupted()
- *   scene:set_configuration(fn|nil)  scene:apply_constraints()
- *   scene:evaluate()  scene:solve{...}  scene:set_term(t, {params})
- *   scene:enable_term(t, on)  scene:set_boundary{...}  scene:info()
- *   scene:close()
+ *   lcem.version  lcem.term(name, {params} [, label])  lcem.scene{...}
+ *   lcem.parameters{...}  lcem.mkdir(dir)  lcem.api([name])
+ *   lcem.spawn{argv = {...}, ...}  lcem.output(path)  lcem.interrupted()
+ *   scene:set_configuration  set_reference  apply_constraints  evaluate
+ *   stability  set_term  enable_term  info  close  set_boundary  solve
+ *   sample  reactions  write  write_pvd
  *
  * Errors in user input are Lua errors "file:line: what, key, value".  No C
  * resource is live when one is raised: every C object (a scene, validated
@@ -40,6 +35,21 @@
 
 /* ---- the host ------------------------------------------------------------ */
 
+/* One declared parameter as `lcem run SCENE.lua --help` shows it (texts
+ * borrowed for the call). */
+typedef struct lcem_lua_param_help {
+    int index;           /* 0, 1, ... in the order of the keys (sorted) */
+    const char *key;
+    const char *type;    /* "integer", "number", "boolean", "string" */
+    const char *def;     /* the default, as Lua writes it */
+    const char *value;   /* the value after --set, or NULL if not overridden */
+    const char *allowed; /* "one of ...", "in [min, max]" or "" */
+    const char *doc;
+} lcem_lua_param_help;
+
+/* Help mode ends the script by raising this (with help_done set). */
+#define LCEM_LUA_HELP_MSG "lcem: --help: the parameters are listed; the scene is not run"
+
 typedef struct lcem_lua_host {
     lcem_registry *registry;   /* borrowed; plugins are looked up here */
     int check_mode;            /* 1: scene:solve runs lcem_scene_check instead */
@@ -58,6 +68,14 @@ typedef struct lcem_lua_host {
     const char *restart;       /* --restart FILE: the stage it names starts from it */
     int restarted;             /* set once the restart file has been used */
     int n_check_bad;           /* check mode: sum over all checks */
+    /* `lcem run SCENE.lua --help`: lcem.parameters validates the
+     * declarations, reports each to param_help (ud: events_ud) and stops
+     * the script; lcem.scene stops it too (nothing is ever solved).
+     * help_done: 1 stopped at lcem.parameters, 2 at lcem.scene (no
+     * parameters declared before the first scene). */
+    int help;
+    void (*param_help)(void *ud, const lcem_lua_param_help *p);
+    int help_done;
     /* Signal interplay (the CLI's handler of SIGINT, SIGTERM, SIGHUP): the
      * scene inside a long call (a solve, a stability analysis), the pid of a
      * running lcem.spawn child, whether a signal arrived and which. */
