@@ -33,6 +33,7 @@ loop_unit_tests = {
   'loop_tables': files('unit/test_loop_tables.c'),
   'loop_bc': files('unit/test_loop_bc.c'),
   'loop_convergence': files('unit/test_loop_convergence.c'),
+  'loop_assembly': files('unit/test_loop_assembly.c'),
 }
 foreach name, src : loop_unit_tests
   test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,

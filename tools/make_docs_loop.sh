@@ -17,6 +17,8 @@ ninja -C "$build" >/dev/null
 
 bench=$build/tests/bench_loop
 [ -x "$bench" ] || { echo "make_docs_loop: $bench was not built" >&2; exit 1; }
+asm_test=$build/tests/test_loop_assembly
+[ -x "$asm_test" ] || { echo "make_docs_loop: $asm_test was not built" >&2; exit 1; }
 
 out=docs/loop.md
 tmp=$(mktemp "docs/.loop.md.XXXXXX")
@@ -34,9 +36,10 @@ The second discretisation of lcem (issue 22): Loop subdivision surfaces on an un
 triangle control mesh, of which the quartic box spline of `docs/discretisation.md` is the
 regular case. This page documents the foundations in `core/fem/loop/` — the control mesh and
 its ghost layer, exact evaluation at extraordinary vertices, quadrature, boundaries, exact
-refinement, meshes — and measures each of them. It will be merged into
-`docs/discretisation.md` when the scene and the problem object use it; the design note at the
-top of `core/fem/loop/loop.h` says how.
+refinement, meshes — and measures each of them, and the assembly and the problem object on a
+Loop net (section "Assembly"). The scene and the Lua API do not use it yet; this page will be
+merged into `docs/discretisation.md` when they do (the design note at the top of
+`core/fem/loop/loop.h` says how).
 
 ## The control mesh and its ghost layer
 
@@ -183,6 +186,50 @@ only, the slope stays free but the curve moves with the free points and does not
 when they are not where the fit assumed. Smooth outlines are best meshed with the generators'
 regular boundaries; gmsh meshes have irregular boundaries like the polygon's.
 
+## Assembly
+
+`core/fem/assembly.c` assembles on a Loop net through the same code as on the box spline —
+gather, kinematic blocks, the energy plugins' kernels (their ABI unchanged), the chain rule,
+scatter — with two differences, both read from `core/fem/loop/loop_patches.h`: an element has
+its own number of control points (12, or n + 6 next to a vertex of valence n) and of
+quadrature points (the composite rule next to an extraordinary vertex has more points than one
+kernel batch; they go in batches, in order), and the Hessian's pattern comes from the patches
+(two control points couple when some patch holds both; the same upper CSC layout, with the
+position of every pair of an element's control points tabulated). Threads stay bit-identical:
+the elements are grouped into clusters (bands of the reference X2 twice as wide as the largest
+patch), the clusters coloured greedily so that no two of a colour share a control point, and
+the colours run one after another (the structured mesh's even and odd strips are the two-colour
+case); every entry of the gradient and Hessian then receives its contributions in an order that
+does not depend on the number of threads, and energies are summed cluster by cluster in a fixed
+order. Terms reading the second derivatives x_ab (`LCEM_IN_D2X`) are refused on a Loop net
+(its tables do not carry them), and the isotropic reference operator (`LCEM_HESS_SCALAR`) goes
+through the 3 × 3 blocks instead of the structured mesh's nodal pattern.
+
+The problem object (`core/problem/problem.h`) takes the net's patches instead of the
+structured mesh (`lcem_prob_desc.patches`): its full pattern is theirs, the lumped and
+consistent masses come from the tables, the length unit from the reference area, and the dof
+map from `lcem_dofmap_build_rows` — the fixed and dependent control points of
+`core/fem/loop/loop_bc.h` for positioned and clamped edges, and the 3-2-1 pins of a free sheet
+— so that every backend, which sees only the problem, can run on it (no scene builds such a
+problem yet). `build/tests/test_loop_assembly` (the unit test `unit/loop_assembly`, which
+asserts these properties) prints:
+
+```
+EOF
+"$asm_test" 2>&1 | grep -v '^test_loop_assembly:'
+cat <<'EOF'
+```
+
+The first line is the regular three-direction mesh of a rectangle (7 × 5 squares): the Loop
+path reproduces the structured box spline's energy, gradient and Hessian (every entry of its
+pattern, and no structured entry outside it: the Frobenius norms agree) to round-off, with a
+nonlinear membrane-like term on C̄, a Laplacian term and a load-like term on x and F. Then the
+disc: the cluster schedule (no control point shared within a colour), and central differences
+of the energy and of the gradient along a fixed direction against the assembled gradient and
+Hessian (1 and 2 threads are also compared bit for bit), for the bare net and through the
+problem object with the 3-2-1 pins and with a positioned boundary (the reduced gradient and
+Hessian over the free variables).
+
 ## Tests that assert these properties
 
 - `tests/unit/test_loop_trimesh.c`: adjacency, fans, loops, and every kind of bad mesh;
@@ -196,7 +243,8 @@ regular boundaries; gmsh meshes have irregular boundaries like the polygon's.
 - `tests/unit/test_loop_bc.c`: affine maps reproduced on the edges, no leakage and orders 4 / 3
   on the disc and the annulus, the corner rules, bad specifications;
 - `tests/unit/test_loop_convergence.c`: area order > 3.5 at valences 3, 5, 8 and the default
-  rule within 10^-5 of a fine one.
+  rule within 10^-5 of a fine one;
+- `tests/unit/test_loop_assembly.c`: the assembly and the problem object (section "Assembly").
 EOF
 } > "$tmp"
 mv "$tmp" "$out"

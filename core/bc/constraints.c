@@ -427,10 +427,10 @@ void lcem_dofmap_free(lcem_dofmap *d)
     memset(d, 0, sizeof *d);
 }
 
-static int map_alloc(lcem_dofmap *d, const lcem_mesh *m, lcem_error *err)
+static int map_alloc(lcem_dofmap *d, int64_t nnodes, lcem_error *err)
 {
     memset(d, 0, sizeof *d);
-    int64_t nf = 3 * m->nnodes;
+    int64_t nf = 3 * nnodes;
     d->n_full = nf;
     d->kind = calloc((size_t)nf, 1);
     d->owner = malloc((size_t)nf);
@@ -594,7 +594,7 @@ static int map_rows(lcem_dofmap *d, lcem_error *err)
 int lcem_dofmap_build(lcem_dofmap *d, const lcem_mesh *m, const lcem_edge_spec edges[4], int pin,
                       const double *xref, lcem_error *err)
 {
-    int rc = map_alloc(d, m, err);
+    int rc = map_alloc(d, m->nnodes, err);
     if (rc) return rc;
     builder b = {d, m};
     int weak;
@@ -614,6 +614,34 @@ int lcem_dofmap_build(lcem_dofmap *d, const lcem_mesh *m, const lcem_edge_spec e
                                         "pin = true with a prescribed edge: the edges already fix the rigid-body "
                                         "motions; pin only a sheet with all edges free")
                        : pin_rigid(&b, m, xref, err);
+    if (!rc) rc = map_rows(d, err);
+    if (rc) lcem_dofmap_free(d);
+    return rc;
+}
+
+int lcem_dofmap_build_rows(lcem_dofmap *d, int64_t nnodes, const lcem_dofrows *r, lcem_error *err)
+{
+    int rc = map_alloc(d, nnodes, err);
+    if (rc) return rc;
+    builder b = {d, NULL};
+    for (int64_t v = 0; v < nnodes && !rc; v++) {
+        if (r->kind[v] == LCEM_DOF_FREE) continue;
+        const int64_t mv = r->kind[v] == LCEM_DOF_DEPENDENT ? r->master[v] : -1;
+        if (r->kind[v] == LCEM_DOF_DEPENDENT && (mv < 0 || mv >= nnodes || mv == v)) {
+            rc = lcem_error_set(err, LCEM_ERR_INTERNAL, "control point %lld depends on control point %lld",
+                                (long long)v, (long long)mv);
+            break;
+        }
+        for (int c = 0; c < 3 && !rc; c++)
+            rc = relate(&b, 3 * v + c, 1, mv < 0 ? -1 : 3 * mv + c, mv < 0 ? 0 : -r->s[v], r->c[3 * v + c],
+                        r->owner, err);
+    }
+    if (!rc && r->pins) { /* 3-2-1: A in x, y, z; B in y, z; C in z */
+        const int64_t *P = r->pins;
+        for (int c = 0; c < 3 && !rc; c++) rc = relate(&b, 3 * P[0] + c, 1, -1, 0, r->xref[3 * P[0] + c], LCEM_OWNER_PIN, err);
+        for (int c = 1; c < 3 && !rc; c++) rc = relate(&b, 3 * P[1] + c, 1, -1, 0, r->xref[3 * P[1] + c], LCEM_OWNER_PIN, err);
+        if (!rc) rc = relate(&b, 3 * P[2] + 2, 1, -1, 0, r->xref[3 * P[2] + 2], LCEM_OWNER_PIN, err);
+    }
     if (!rc) rc = map_rows(d, err);
     if (rc) lcem_dofmap_free(d);
     return rc;

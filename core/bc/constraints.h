@@ -80,6 +80,22 @@ int lcem_dofmap_build(lcem_dofmap *d, const lcem_mesh *m, const lcem_edge_spec e
                       const double *xref, lcem_error *err);
 void lcem_dofmap_free(lcem_dofmap *d);
 
+/* The rows of a discretisation that states them itself (the Loop mesh,
+ * fem/loop/loop_bc.h): per control point v, all three coordinates alike,
+ * kind[v] (LCEM_DOF_*), x_v = c_v + s_v x_master[v] (dependent; fixed:
+ * x_v = c_v), every such row owned by `owner`; plus, if pins is not NULL,
+ * the 3-2-1 pinning of control points pins[0] (x, y, z), pins[1] (y, z)
+ * and pins[2] (z) at xref (the gauge of a sheet without prescribed edges). */
+typedef struct lcem_dofrows {
+    const signed char *kind;
+    const int *master;
+    const double *s, *c; /* s: 1 per point; c: 3 per point */
+    int owner;           /* LCEM_OWNER_* of the rows */
+    const int64_t *pins; /* 3 control points, or NULL */
+    const double *xref;  /* 3 per point (for the pins) */
+} lcem_dofrows;
+int lcem_dofmap_build_rows(lcem_dofmap *d, int64_t nnodes, const lcem_dofrows *r, lcem_error *err);
+
 /* x = x_p + Z z */
 void lcem_dofmap_expand(const lcem_dofmap *d, const double *z, double *x);
 /* z = free part of x */

@@ -13,7 +13,8 @@
 #include "lcem/solver.h"
 #include "lcem/tensor2.h"
 
-#define MAXQ 64
+#define MAXQ 64 /* points per batch: an element with more is done in batches */
+#define MAXK LCEM_LOOP_MAXCTRL /* control points of an element: 12 on the box spline */
 #define MAXIN 24 /* every differentiated input at once */
 #define NBLK (LCEM_NBLOCK + LCEM_NBLOCK2)
 #define NP LCEM_NPRIMAL /* primal scalars per point, at most */
@@ -24,7 +25,7 @@ enum { B_POS = 0, B_F1 = 1, B_F2 = 2, B_LAP = 3, B_X11 = 4, B_X12 = 5, B_X22 = 6
 #define D2X_BLOCKS ((1 << B_X11) | (1 << B_X12) | (1 << B_X22))
 
 typedef struct work {
-    double xe[36];
+    double xe[3 * MAXK];
     double P[MAXQ][NP];
     double dP[MAXQ][NP];
     double dPP[MAXQ][NP * NP]; /* row stride job.np */
@@ -32,7 +33,9 @@ typedef struct work {
     double u[MAXQ * MAXIN], dw[MAXQ * MAXIN], d2w[MAXQ * MAXIN * MAXIN], w[MAXQ];
     double X[MAXQ * 2], eig[MAXQ * 4], F[MAXQ * 6], nrm[MAXQ * 3];
     double G[MAXIN * NP], T[MAXIN * NP];
-    double ge[36], He[36 * 36];
+    double ge[3 * MAXK], He[9 * MAXK * MAXK]; /* He: row stride 3 K */
+    double Tq[MAXK][NP][3];
+    int8_t up[MAXK * MAXK];
     double S[MAXQ][NBLK * NBLK], Ke[144]; /* scalar reference: per point, per element */
     double psd[3 * NP * NP + NP], sub[NP * NP];
     lcem_error err;
@@ -42,7 +45,7 @@ typedef struct job {
     const lcem_assembler *a;
     const double *x;
     lcem_asm_out *out;
-    int nstrips, phase;
+    int nstrips, phase;   /* strips, or the clusters of an unstructured mesh */
     atomic_int next;
     atomic_int failed;
     atomic_int inadmissible;
@@ -65,7 +68,10 @@ unsigned lcem_assembly_inputs(const lcem_assembler *a)
     return in;
 }
 
-int64_t lcem_assembly_points(const lcem_assembler *a) { return a->mesh->nelem * a->tab->nq; }
+int64_t lcem_assembly_points(const lcem_assembler *a)
+{
+    return a->patches ? a->patches->tab->npoints : a->mesh->nelem * a->tab->nq;
+}
 
 static inline double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -187,12 +193,17 @@ static void chain(work *wk, int q, unsigned inputs, int nin, const double *dw, c
 /* One element during assembly: where it is and what its tables are. */
 typedef struct elem {
     int64_t e;
-    int64_t nodes[12];
+    int K;                     /* control points: 12 on the structured mesh */
+    int64_t nodes[MAXK];
     int ci, cj, o;
     const double *W, *dA, *Xr; /* its class's weights, area elements, points */
     const double *Wb;          /* the block weights read below: W, or wk->Wc with D2X */
     int ws;                    /* their stride per control point: 4, or 7 with D2X */
     int act[NP], na;           /* the active primal components */
+    int nq;                    /* its points */
+    int64_t fq;                /* global index of its first point (fields, tables) */
+    int q0, nb;                /* the batch of points in the work arrays: q0 .. q0 + nb - 1 */
+    const int8_t *up;          /* up[K k + l]: 1 if control point k's index < l's */
 } elem;
 
 /* With D2X, W (4 blocks) and W2 (3 blocks) of the element's points side by
@@ -212,35 +223,62 @@ static void combine_weights(const lcem_tables *tab, int64_t cls, work *wk, elem 
     el->ws = NBLK;
 }
 
-/* Gather the 12 control points and evaluate the active primal blocks, the
- * reference points, F and the normal at every quadrature point. */
-static void gather(const job *jb, work *wk, elem *el)
+/* Where element e is: its control points (gathered), weights, points. */
+static void locate(const job *jb, work *wk, elem *el)
 {
     const lcem_assembler *a = jb->a;
-    const lcem_mesh *m = a->mesh;
-    const lcem_tables *tab = a->tab;
-    const int nq = tab->nq;
-    const int blocks = jb->blocks;
-    lcem_mesh_element(m, el->e, &el->ci, &el->cj, &el->o);
-    lcem_mesh_patch(m, el->e, el->nodes);
-    for (int k = 0; k < 12; k++)
-        for (int c = 0; c < 3; c++) wk->xe[3 * k + c] = jb->x[3 * el->nodes[k] + c];
-    const int64_t cls = lcem_tables_class(tab, el->e);
-    el->W = tab->W + (size_t)cls * nq * 12 * LCEM_NBLOCK;
-    el->dA = tab->dA + (size_t)cls * nq;
-    el->Xr = tab->X + (size_t)cls * nq * 2;
+    const lcem_loop_patches *pt = a->patches;
+    if (pt) {
+        const lcem_loop_tables *t = pt->tab;
+        const int *ctrl = t->ctrl + t->coff[el->e];
+        el->K = (int)(t->coff[el->e + 1] - t->coff[el->e]);
+        el->nq = (int)(t->qoff[el->e + 1] - t->qoff[el->e]);
+        el->fq = t->qoff[el->e];
+        for (int k = 0; k < el->K; k++) el->nodes[k] = ctrl[k];
+        el->W = t->W + t->woff[el->e];
+        el->dA = t->dA + el->fq;
+        el->Xr = t->X + 2 * el->fq;
+        for (int k = 0; k < el->K; k++)
+            for (int l = 0; l < el->K; l++) wk->up[el->K * k + l] = ctrl[k] < ctrl[l];
+        el->up = wk->up;
+    } else {
+        const lcem_mesh *m = a->mesh;
+        const lcem_tables *tab = a->tab;
+        const int nq = tab->nq;
+        lcem_mesh_element(m, el->e, &el->ci, &el->cj, &el->o);
+        lcem_mesh_patch(m, el->e, el->nodes);
+        el->K = 12;
+        el->nq = nq;
+        el->fq = el->e * nq;
+        const int64_t cls = lcem_tables_class(tab, el->e);
+        el->W = tab->W + (size_t)cls * nq * 12 * LCEM_NBLOCK;
+        el->dA = tab->dA + (size_t)cls * nq;
+        el->Xr = tab->X + (size_t)cls * nq * 2;
+        el->up = a->pat ? &a->pat->lower[el->o][0][0] : NULL;
+    }
     el->Wb = el->W;
     el->ws = LCEM_NBLOCK;
-    if (blocks & D2X_BLOCKS) combine_weights(tab, cls, wk, el);
+    if (jb->blocks & D2X_BLOCKS) combine_weights(a->tab, lcem_tables_class(a->tab, el->e), wk, el);
+    for (int k = 0; k < el->K; k++)
+        for (int c = 0; c < 3; c++) wk->xe[3 * k + c] = jb->x[3 * el->nodes[k] + c];
+}
+
+/* Evaluate the active primal blocks, the reference points, F and the
+ * normal at the batch's points. */
+static void gather(const job *jb, work *wk, const elem *el)
+{
+    const lcem_mesh *m = jb->a->mesh;
+    const int blocks = jb->blocks, K = el->K;
     const int ws = el->ws;
-    for (int q = 0; q < nq; q++) {
-        const double *Wq = el->Wb + (size_t)q * 12 * ws;
-        double *P = wk->P[q];
+    for (int i = 0; i < el->nb; i++) {
+        const int q = el->q0 + i;
+        const double *Wq = el->Wb + (size_t)q * K * ws;
+        double *P = wk->P[i];
         memset(P, 0, sizeof(double) * NP);
         for (int b = 0; b < NBLK; b++) {
             if (!(blocks >> b & 1)) continue;
             double v0 = 0, v1 = 0, v2 = 0;
-            for (int k = 0; k < 12; k++) {
+            for (int k = 0; k < K; k++) {
                 double wkb = Wq[ws * k + b];
                 v0 += wkb * wk->xe[3 * k];
                 v1 += wkb * wk->xe[3 * k + 1];
@@ -250,11 +288,16 @@ static void gather(const job *jb, work *wk, elem *el)
             P[3 * b + 1] = v1;
             P[3 * b + 2] = v2;
         }
-        wk->X[2 * q] = el->ci * m->h1 + el->Xr[2 * q];
-        wk->X[2 * q + 1] = el->cj * m->h2 + el->Xr[2 * q + 1];
+        if (jb->a->patches) {
+            wk->X[2 * i] = el->Xr[2 * q];
+            wk->X[2 * i + 1] = el->Xr[2 * q + 1];
+        } else {
+            wk->X[2 * i] = el->ci * m->h1 + el->Xr[2 * q];
+            wk->X[2 * i + 1] = el->cj * m->h2 + el->Xr[2 * q + 1];
+        }
         if (blocks & (1 << B_F1)) {
-            memcpy(wk->F + 6 * q, P + 3, 6 * sizeof(double));
-            double *n = wk->nrm + 3 * q;
+            memcpy(wk->F + 6 * i, P + 3, 6 * sizeof(double));
+            double *n = wk->nrm + 3 * i;
             n[0] = P[4] * P[8] - P[5] * P[7];
             n[1] = P[5] * P[6] - P[3] * P[8];
             n[2] = P[3] * P[7] - P[4] * P[6];
@@ -262,23 +305,22 @@ static void gather(const job *jb, work *wk, elem *el)
             if (l > 0)
                 for (int c = 0; c < 3; c++) n[c] /= l;
         }
-        if (jb->out->grad) memset(wk->dP[q], 0, sizeof(double) * NP);
-        if (jb->out->hval || jb->out->kval) memset(wk->dPP[q], 0, sizeof(double) * (size_t)(jb->np * jb->np));
+        if (jb->out->grad) memset(wk->dP[i], 0, sizeof(double) * NP);
+        if (jb->out->hval || jb->out->kval) memset(wk->dPP[i], 0, sizeof(double) * (size_t)(jb->np * jb->np));
     }
 }
 
-/* Every enabled term's kernel on the element's points: energies into
+/* Every enabled term's kernel on the batch's points: energies added to
  * eterm, derivatives chained into dP / dPP.  0, 1 if inadmissible, or a
  * negative error. */
 static int eval_terms(const job *jb, work *wk, const elem *el, double *eterm)
 {
     const lcem_assembler *a = jb->a;
-    const int nq = a->tab->nq;
+    const int nq = el->nb;
     const int blocks = jb->blocks;
     const int want_grad = jb->out->grad != NULL, want_hess = jb->out->hval || jb->out->kval;
     for (int t = 0; t < a->nterms; t++) {
         const lcem_term *term = a->terms[t];
-        eterm[t] = 0;
         if (!term->enabled) continue;
         const unsigned in = term->ops->inputs;
         const int nin = term->nin;
@@ -289,7 +331,7 @@ static int eval_terms(const job *jb, work *wk, const elem *el, double *eterm)
             .u = wk->u,
             .X = wk->X,
             .nfield = term->nfield,
-            .field = term->field ? term->field + (size_t)el->e * nq * term->nfield : NULL,
+            .field = term->field ? term->field + (size_t)(el->fq + el->q0) * term->nfield : NULL,
             .eig = (in & LCEM_IN_EIG) ? wk->eig : NULL,
             .F = (blocks & (1 << B_F1)) ? wk->F : NULL,
             .normal = (blocks & (1 << B_F1)) ? wk->nrm : NULL,
@@ -307,12 +349,12 @@ static int eval_terms(const job *jb, work *wk, const elem *el, double *eterm)
                 eterm[t] = INFINITY;
                 return 1;
             }
-            et += el->dA[q] * wq;
+            et += el->dA[el->q0 + q] * wq;
         }
-        eterm[t] = et;
+        eterm[t] += et;
         if (want_grad)
             for (int q = 0; q < nq; q++)
-                chain(wk, q, in, nin, wk->dw + (size_t)q * nin, wk->d2w + (size_t)q * nin * nin, el->dA[q],
+                chain(wk, q, in, nin, wk->dw + (size_t)q * nin, wk->d2w + (size_t)q * nin * nin, el->dA[el->q0 + q],
                       want_hess, jb->np);
     }
     return 0;
@@ -321,9 +363,9 @@ static int eval_terms(const job *jb, work *wk, const elem *el, double *eterm)
 /* LCEM_HESS_SCALAR: at every point the coordinate average of each pair of
  * active primal blocks, symmetrised and PSD-projected, into wk->S (nb x nb,
  * bl: the active blocks). */
-static int scalar_blocks(const job *jb, work *wk, int bl[NBLK])
+static int scalar_blocks(const job *jb, work *wk, const elem *el, int bl[NBLK])
 {
-    const int nq = jb->a->tab->nq, np = jb->np;
+    const int nq = el->nb, np = jb->np;
     int nb = 0;
     for (int b = 0; b < NBLK; b++)
         if (jb->blocks >> b & 1) bl[nb++] = b;
@@ -348,11 +390,11 @@ static int scalar_blocks(const job *jb, work *wk, int bl[NBLK])
 
 /* The scalar reference times I3 as the point Hessians of the 3 x 3 path: a
  * reference operator without coupling between coordinates. */
-static void scalar_reference(const job *jb, work *wk)
+static void scalar_reference(const job *jb, work *wk, const elem *el)
 {
-    int bl[NBLK], nb = scalar_blocks(jb, wk, bl);
+    int bl[NBLK], nb = scalar_blocks(jb, wk, el, bl);
     const int np = jb->np;
-    for (int q = 0; q < jb->a->tab->nq; q++) {
+    for (int q = 0; q < el->nb; q++) {
         double *D = wk->dPP[q];
         memset(D, 0, sizeof(double) * (size_t)(np * np));
         for (int i = 0; i < nb; i++)
@@ -370,12 +412,11 @@ static void scalar_reference(const job *jb, work *wk)
  * that reason. */
 static void scalar_element(const job *jb, work *wk, const elem *el)
 {
-    int bl[NBLK], nb = scalar_blocks(jb, wk, bl);
+    int bl[NBLK], nb = scalar_blocks(jb, wk, el, bl);
     const int ws = el->ws;
     double *Ke = wk->Ke;
-    memset(Ke, 0, sizeof wk->Ke);
-    for (int q = 0; q < jb->a->tab->nq; q++) {
-        const double *Wq = el->Wb + (size_t)q * 12 * ws, *S = wk->S[q];
+    for (int q = 0; q < el->nb; q++) {
+        const double *Wq = el->Wb + (size_t)(el->q0 + q) * 12 * ws, *S = wk->S[q];
         double T[12][NBLK]; /* T[l][i] = sum_j S_ij W[l][bl_j] */
         for (int l = 0; l < 12; l++)
             for (int i = 0; i < nb; i++) {
@@ -390,6 +431,11 @@ static void scalar_element(const job *jb, work *wk, const elem *el)
                 Ke[12 * k + l] += v;
             }
     }
+}
+
+static void scatter_scalar(const job *jb, const work *wk, const elem *el)
+{
+    const double *Ke = wk->Ke;
     const lcem_pattern *np = jb->a->npat;
     double *kv = jb->out->kval;
     for (int k = 0; k < 12; k++)
@@ -400,8 +446,8 @@ static void scalar_element(const job *jb, work *wk, const elem *el)
 /* LCEM_HESS_PSD: each point's kernel Hessian onto its PSD part. */
 static void psd_project(const job *jb, work *wk, const elem *el)
 {
-    const int nq = jb->a->tab->nq, na = el->na, np = jb->np;
-    for (int q = 0; q < nq; q++) {
+    const int na = el->na, np = jb->np;
+    for (int q = 0; q < el->nb; q++) {
         double *D = wk->dPP[q];
         for (int i = 0; i < na; i++)
             for (int j = 0; j < na; j++) wk->sub[i * na + j] = D[el->act[i] * np + el->act[j]];
@@ -411,16 +457,15 @@ static void psd_project(const job *jb, work *wk, const elem *el)
     }
 }
 
-/* Element gradient g_k = sum_q sum_b W[q][k][b] dP_b, scattered. */
-static void scatter_gradient(const job *jb, work *wk, const elem *el)
+/* Element gradient g_k = sum_q sum_b W[q][k][b] dP_b over the batch. */
+static void element_gradient(const job *jb, work *wk, const elem *el)
 {
-    const int nq = jb->a->tab->nq, ws = el->ws;
+    const int ws = el->ws, K = el->K;
     double *ge = wk->ge;
-    memset(ge, 0, sizeof wk->ge);
-    for (int q = 0; q < nq; q++) {
-        const double *Wq = el->Wb + (size_t)q * 12 * ws;
+    for (int q = 0; q < el->nb; q++) {
+        const double *Wq = el->Wb + (size_t)(el->q0 + q) * K * ws;
         const double *dP = wk->dP[q];
-        for (int k = 0; k < 12; k++)
+        for (int k = 0; k < K; k++)
             for (int b = 0; b < NBLK; b++) {
                 if (!(jb->blocks >> b & 1)) continue;
                 double wkb = Wq[ws * k + b];
@@ -429,23 +474,27 @@ static void scatter_gradient(const job *jb, work *wk, const elem *el)
                 ge[3 * k + 2] += wkb * dP[3 * b + 2];
             }
     }
+}
+
+static void scatter_gradient(const job *jb, const work *wk, const elem *el)
+{
+    const double *ge = wk->ge;
     double *g = jb->out->grad;
-    for (int k = 0; k < 12; k++)
+    for (int k = 0; k < el->K; k++)
         for (int c = 0; c < 3; c++) g[3 * el->nodes[k] + c] += ge[3 * k + c];
 }
 
-/* Element Hessian H_kl = sum_q W_q[k]^T dPP_q W_q[l] (3 x 3 blocks), only
- * the blocks the upper-triangle scatter reads. */
+/* Element Hessian H_kl = sum_q W_q[k]^T dPP_q W_q[l] (3 x 3 blocks) over
+ * the batch, only the blocks the upper-triangle scatter reads. */
 static void element_hessian(const job *jb, work *wk, const elem *el)
 {
-    const int nq = jb->a->tab->nq, blocks = jb->blocks, np = jb->np, ws = el->ws;
+    const int blocks = jb->blocks, np = jb->np, ws = el->ws, K = el->K, hs = 3 * K;
     double *He = wk->He;
-    memset(He, 0, sizeof wk->He);
-    for (int q = 0; q < nq; q++) {
-        const double *Wq = el->Wb + (size_t)q * 12 * ws;
+    double(*Tq)[NP][3] = wk->Tq; /* Tq[l][p][d] = sum_b' D[p][3b'+d] W[l][b'] */
+    for (int q = 0; q < el->nb; q++) {
+        const double *Wq = el->Wb + (size_t)(el->q0 + q) * K * ws;
         const double *D = wk->dPP[q];
-        double Tq[12][NP][3]; /* Tq[l][p][d] = sum_b' D[p][3b'+d] W[l][b'] */
-        for (int l = 0; l < 12; l++)
+        for (int l = 0; l < K; l++)
             for (int i = 0; i < el->na; i++) {
                 int p = el->act[i];
                 double t0 = 0, t1 = 0, t2 = 0;
@@ -460,9 +509,9 @@ static void element_hessian(const job *jb, work *wk, const elem *el)
                 Tq[l][p][1] = t1;
                 Tq[l][p][2] = t2;
             }
-        for (int k = 0; k < 12; k++)
-            for (int l = 0; l < 12; l++) {
-                if (l != k && !jb->a->pat->lower[el->o][k][l]) continue;
+        for (int k = 0; k < K; k++)
+            for (int l = 0; l < K; l++) {
+                if (l != k && !el->up[K * k + l]) continue;
                 double blk[3][3] = {{0}};
                 for (int b = 0; b < NBLK; b++) {
                     if (!(blocks >> b & 1)) continue;
@@ -471,16 +520,29 @@ static void element_hessian(const job *jb, work *wk, const elem *el)
                         for (int d = 0; d < 3; d++) blk[c][d] += wkb * Tq[l][3 * b + c][d];
                 }
                 for (int c = 0; c < 3; c++)
-                    for (int d = 0; d < 3; d++) He[(3 * k + c) * 36 + 3 * l + d] += blk[c][d];
+                    for (int d = 0; d < 3; d++) He[(3 * k + c) * hs + 3 * l + d] += blk[c][d];
             }
     }
 }
 
 static void scatter_hessian(const job *jb, const work *wk, const elem *el)
 {
-    const lcem_pattern *pat = jb->a->pat;
     const double *He = wk->He;
     double *hv = jb->out->hval;
+    const int K = el->K, hs = 3 * K;
+    const lcem_loop_patches *pt = jb->a->patches;
+    if (pt) {
+        const int *ctrl = pt->tab->ctrl + pt->tab->coff[el->e];
+        for (int kb = 0; kb < K; kb++)
+            for (int ka = 0; ka < K; ka++) {
+                if (ka != kb && !el->up[K * ka + kb]) continue;
+                for (int d = 0; d < 3; d++)
+                    for (int c = 0; c < (ka == kb ? d + 1 : 3); c++)
+                        hv[lcem_loop_patches_pos(pt, el->e, K, ctrl, ka, c, kb, d)] += He[(3 * ka + c) * hs + 3 * kb + d];
+            }
+        return;
+    }
+    const lcem_pattern *pat = jb->a->pat;
     const int o = el->o;
     for (int kb = 0; kb < 12; kb++)
         for (int ka = 0; ka < 12; ka++) {
@@ -497,111 +559,175 @@ static void scatter_hessian(const job *jb, const work *wk, const elem *el)
         }
 }
 
-/* Returns 0, 1 if inadmissible, or a negative error. */
+/* One batch of the element's points: kernels, projections, the element
+ * gradient and Hessian accumulated.  0, 1 if inadmissible, or a negative
+ * error. */
+static int batch(job *jb, work *wk, elem *el, double *eterm)
+{
+    gather(jb, wk, el);
+    int rc = eval_terms(jb, wk, el, eterm);
+    if (rc || !jb->out->grad) return rc;
+    const int want_hess = jb->out->hval != NULL;
+    if (jb->out->kval) scalar_element(jb, wk, el);
+    if (want_hess && (jb->out->hflags & LCEM_HESS_SCALAR))
+        scalar_reference(jb, wk, el);
+    else if (want_hess && (jb->out->hflags & LCEM_HESS_PSD))
+        psd_project(jb, wk, el);
+    element_gradient(jb, wk, el);
+    if (want_hess) element_hessian(jb, wk, el);
+    return 0;
+}
+
+/* Returns 0, 1 if inadmissible, or a negative error.  The points go in
+ * batches of MAXQ, in order (one batch on the structured mesh). */
 static int element(job *jb, work *wk, int64_t e, double *eterm)
 {
     elem el = {.e = e};
     for (int t = 0; t < jb->a->nterms; t++) eterm[t] = 0;
-    gather(jb, wk, &el);
-    int rc = eval_terms(jb, wk, &el, eterm);
-    if (rc || !jb->out->grad) return rc;
-    for (int b = 0; b < NBLK; b++)
-        if (jb->blocks >> b & 1)
-            for (int c = 0; c < 3; c++) el.act[el.na++] = 3 * b + c;
-    const int want_hess = jb->out->hval != NULL;
-    if (jb->out->kval) scalar_element(jb, wk, &el);
-    if (want_hess && (jb->out->hflags & LCEM_HESS_SCALAR))
-        scalar_reference(jb, wk);
-    else if (want_hess && (jb->out->hflags & LCEM_HESS_PSD))
-        psd_project(jb, wk, &el);
+    locate(jb, wk, &el);
+    const int K = el.K;
+    if (jb->out->grad) {
+        for (int b = 0; b < NBLK; b++)
+            if (jb->blocks >> b & 1)
+                for (int c = 0; c < 3; c++) el.act[el.na++] = 3 * b + c;
+        memset(wk->ge, 0, sizeof(double) * 3 * (size_t)K);
+        if (jb->out->hval) memset(wk->He, 0, sizeof(double) * 9 * (size_t)K * K);
+        if (jb->out->kval) memset(wk->Ke, 0, sizeof wk->Ke);
+    }
+    for (el.q0 = 0; el.q0 < el.nq; el.q0 += MAXQ) {
+        el.nb = el.nq - el.q0 < MAXQ ? el.nq - el.q0 : MAXQ;
+        int rc = batch(jb, wk, &el, eterm);
+        if (rc) return rc;
+    }
+    if (!jb->out->grad) return 0;
+    if (jb->out->kval) scatter_scalar(jb, wk, &el);
     scatter_gradient(jb, wk, &el);
-    if (!want_hess) return 0;
-    element_hessian(jb, wk, &el);
-    scatter_hessian(jb, wk, &el);
+    if (jb->out->hval) scatter_hessian(jb, wk, &el);
     return 0;
 }
 
+/* Element e into strip or cluster energies se: 0, or 1 to stop the strip. */
+static int run_element(job *jb, work *wk, int64_t e, double *se)
+{
+    const lcem_assembler *a = jb->a;
+    double eterm[LCEM_MAX_TERMS];
+    if (atomic_load(&jb->failed)) return 1;
+    int rc = element(jb, wk, e, eterm);
+    if (rc < 0) {
+        pthread_mutex_lock(&jb->lock);
+        if (!jb->rc) {
+            jb->rc = rc;
+            jb->err = wk->err;
+        }
+        pthread_mutex_unlock(&jb->lock);
+        atomic_store(&jb->failed, 1);
+        return 1;
+    }
+    if (rc == 1) {
+        pthread_mutex_lock(&jb->lock);
+        if (jb->bad_element < 0 || e < jb->bad_element) jb->bad_element = e;
+        pthread_mutex_unlock(&jb->lock);
+        atomic_store(&jb->inadmissible, 1);
+        for (int t = 0; t < a->nterms; t++)
+            if (eterm[t] == INFINITY) se[t] = INFINITY;
+        if (jb->out->grad || jb->out->hval || jb->out->kval) {
+            /* derivatives are meaningless now: stop early */
+            atomic_store(&jb->failed, 1);
+            return 1;
+        }
+        return 0;
+    }
+    for (int t = 0; t < a->nterms; t++) se[t] += eterm[t];
+    if (jb->out->elem_energy)
+        for (int t = 0; t < a->nterms; t++) jb->out->elem_energy[e * a->nterms + t] = eterm[t];
+    return 0;
+}
+
+/* Strip s of the structured mesh, or cluster s of an unstructured one. */
 static void run_strip(job *jb, work *wk, int s)
 {
     const lcem_assembler *a = jb->a;
-    const lcem_mesh *m = a->mesh;
-    double eterm[LCEM_MAX_TERMS];
     double *se = jb->strip_energy + (size_t)s * a->nterms;
-    int j0 = s * LCEM_STRIP, j1 = j0 + LCEM_STRIP < m->ny ? j0 + LCEM_STRIP : m->ny;
     for (int t = 0; t < a->nterms; t++) se[t] = 0;
+    const lcem_loop_patches *pt = a->patches;
+    if (pt) {
+        for (int64_t k = pt->estart[s]; k < pt->estart[s + 1]; k++)
+            if (run_element(jb, wk, pt->elem[k], se)) return;
+        return;
+    }
+    const lcem_mesh *m = a->mesh;
+    int j0 = s * LCEM_STRIP, j1 = j0 + LCEM_STRIP < m->ny ? j0 + LCEM_STRIP : m->ny;
     for (int j = j0; j < j1; j++)
         for (int i = 0; i < m->nx; i++)
-            for (int o = 0; o < 2; o++) {
-                int64_t e = 2 * ((int64_t)j * m->nx + i) + o;
-                if (atomic_load(&jb->failed)) return;
-                int rc = element(jb, wk, e, eterm);
-                if (rc < 0) {
-                    pthread_mutex_lock(&jb->lock);
-                    if (!jb->rc) {
-                        jb->rc = rc;
-                        jb->err = wk->err;
-                    }
-                    pthread_mutex_unlock(&jb->lock);
-                    atomic_store(&jb->failed, 1);
-                    return;
-                }
-                if (rc == 1) {
-                    pthread_mutex_lock(&jb->lock);
-                    if (jb->bad_element < 0 || e < jb->bad_element) jb->bad_element = e;
-                    pthread_mutex_unlock(&jb->lock);
-                    atomic_store(&jb->inadmissible, 1);
-                    for (int t = 0; t < a->nterms; t++)
-                        if (eterm[t] == INFINITY) se[t] = INFINITY;
-                    if (jb->out->grad || jb->out->hval || jb->out->kval) {
-                        /* derivatives are meaningless now: stop early */
-                        atomic_store(&jb->failed, 1);
-                        return;
-                    }
-                    continue;
-                }
-                for (int t = 0; t < a->nterms; t++) se[t] += eterm[t];
-                if (jb->out->elem_energy)
-                    for (int t = 0; t < a->nterms; t++) jb->out->elem_energy[e * a->nterms + t] = eterm[t];
-            }
+            for (int o = 0; o < 2; o++)
+                if (run_element(jb, wk, 2 * ((int64_t)j * m->nx + i) + o, se)) return;
 }
 
-/* One member of the team: strips of the current phase until none is left
- * (which member runs which strip does not matter: see assembly.h). */
+/* One member of the team: strips (clusters) of the current phase (colour)
+ * until none is left (which member runs which does not matter: see
+ * assembly.h). */
 static void worker(void *ud, int t)
 {
     job *jb = ud;
+    const lcem_loop_patches *pt = jb->a->patches;
     for (;;) {
-        int k = atomic_fetch_add(&jb->next, 1);
-        int s = 2 * k + jb->phase;
-        if (s >= jb->nstrips) break;
+        int k = atomic_fetch_add(&jb->next, 1), s;
+        if (pt) {
+            if (k >= pt->cstart[jb->phase + 1] - pt->cstart[jb->phase]) break;
+            s = pt->cluster[pt->cstart[jb->phase] + k];
+        } else {
+            s = 2 * k + jb->phase;
+            if (s >= jb->nstrips) break;
+        }
         run_strip(jb, &jb->wk[t], s);
     }
 }
 
-int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, lcem_error *err)
+/* What an assembly is asked for, checked against what it can do. */
+static int check_request(const lcem_assembler *a, const lcem_asm_out *out, lcem_error *err)
 {
-    const lcem_mesh *m = a->mesh;
-    if (a->tab->nq > MAXQ)
+    const lcem_loop_patches *pt = a->patches;
+    if (!pt && a->tab->nq > MAXQ)
         return lcem_error_set(err, LCEM_ERR_INVALID, "quadrature rule has %d points, assembly supports %d",
                               a->tab->nq, MAXQ);
     if (a->nterms > LCEM_MAX_TERMS)
         return lcem_error_set(err, LCEM_ERR_INVALID, "%d energy terms, at most %d", a->nterms,
                               LCEM_MAX_TERMS);
-    for (int t = 0; t < a->nterms; t++)
+    for (int t = 0; t < a->nterms; t++) {
         if (a->terms[t]->nin > MAXIN)
             return lcem_error_set(err, LCEM_ERR_INTERNAL, "term '%s' has %d inputs", a->terms[t]->label,
                                   a->terms[t]->nin);
-    if (out->hval && !a->pat)
+        if (pt && a->terms[t]->enabled && (a->terms[t]->ops->inputs & LCEM_IN_D2X))
+            return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                                  "energy term '%s' reads the second derivatives x_ab (D2X), which the unstructured "
+                                  "(Loop) mesh does not tabulate",
+                                  a->terms[t]->label);
+    }
+    if (pt && pt->maxk > MAXK)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "an element has %d control points, assembly supports %d",
+                              pt->maxk, MAXK);
+    if (pt && out->kval)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "the nodal scalar operator exists on the structured mesh only");
+    if (out->hval && !a->pat && !pt)
         return lcem_error_set(err, LCEM_ERR_INTERNAL, "Hessian requested without a pattern");
     if (out->kval && (!a->npat || !a->npat->nodal || !out->grad))
         return lcem_error_set(err, LCEM_ERR_INTERNAL, "scalar reference operator requested without a nodal pattern or a gradient");
+    return 0;
+}
+
+int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, lcem_error *err)
+{
+    const lcem_loop_patches *pt = a->patches;
+    int rc = check_request(a, out, err);
+    if (rc) return rc;
+    const int64_t nnodes = pt ? pt->nnodes : a->mesh->nnodes, nelem = pt ? pt->tab->nelem : a->mesh->nelem;
 
     job jb;
     memset(&jb, 0, sizeof jb);
     jb.a = a;
     jb.x = x;
     jb.out = out;
-    jb.nstrips = (m->ny + LCEM_STRIP - 1) / LCEM_STRIP;
+    jb.nstrips = pt ? pt->ncluster : (a->mesh->ny + LCEM_STRIP - 1) / LCEM_STRIP;
     jb.bad_element = -1;
     jb.inputs = lcem_assembly_inputs(a);
     unsigned in = jb.inputs;
@@ -611,7 +737,10 @@ int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, l
     jb.np = (in & LCEM_IN_D2X) ? NP : 3 * LCEM_NBLOCK;
     int nth = a->threads < 1 ? 1 : a->threads;
     if (a->pool && nth > lcem_pool_threads(a->pool)) nth = lcem_pool_threads(a->pool);
-    if (nth > (jb.nstrips + 1) / 2) nth = (jb.nstrips + 1) / 2;
+    int width = (jb.nstrips + 1) / 2; /* the most strips (clusters) of one phase */
+    for (int c = 0; pt && c < pt->ncolour; c++)
+        width = c == 0 || pt->cstart[c + 1] - pt->cstart[c] > width ? pt->cstart[c + 1] - pt->cstart[c] : width;
+    if (nth > width) nth = width;
     if (nth < 1) nth = 1;
     jb.strip_energy = calloc((size_t)jb.nstrips * (a->nterms ? a->nterms : 1), sizeof(double));
     jb.wk = malloc(sizeof(work) * (size_t)nth);
@@ -621,15 +750,16 @@ int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, l
         return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for assembly work space");
     }
     pthread_mutex_init(&jb.lock, NULL);
-    if (out->grad) memset(out->grad, 0, sizeof(double) * 3 * (size_t)m->nnodes);
-    if (out->hval) memset(out->hval, 0, sizeof(double) * (size_t)a->pat->nnz);
+    if (out->grad) memset(out->grad, 0, sizeof(double) * 3 * (size_t)nnodes);
+    if (out->hval) memset(out->hval, 0, sizeof(double) * (size_t)(pt ? pt->pat.nnz : a->pat->nnz));
     if (out->kval) memset(out->kval, 0, sizeof(double) * (size_t)a->npat->nnz);
-    if (out->elem_energy) memset(out->elem_energy, 0, sizeof(double) * (size_t)(m->nelem * a->nterms));
+    if (out->elem_energy) memset(out->elem_energy, 0, sizeof(double) * (size_t)(nelem * a->nterms));
 
     /* the problem's persistent team, or one for this call */
     lcem_pool *pool = a->pool, *own = NULL;
     if (!pool && nth > 1 && lcem_pool_create(&own, nth, err) == LCEM_OK) pool = own;
-    for (int phase = 0; phase < 2 && !atomic_load(&jb.failed); phase++) {
+    const int nphase = pt ? pt->ncolour : 2;
+    for (int phase = 0; phase < nphase && !atomic_load(&jb.failed); phase++) {
         jb.phase = phase;
         atomic_store(&jb.next, 0);
         lcem_pool_run(pool, nth, worker, &jb);
@@ -637,7 +767,7 @@ int lcem_assemble(const lcem_assembler *a, const double *x, lcem_asm_out *out, l
     lcem_pool_destroy(&own);
     pthread_mutex_destroy(&jb.lock);
 
-    int rc = jb.rc;
+    rc = jb.rc;
     if (rc < 0) {
         if (err) *err = jb.err;
     } else {

@@ -8,7 +8,9 @@
  * Threads: elements are processed in strips of LCEM_STRIP square rows; even
  * strips first, then odd ones, so concurrently processed strips never touch
  * the same control point, and every global entry receives its contributions
- * in an order that does not depend on the number of threads.  1 and N
+ * in an order that does not depend on the number of threads.  On an
+ * unstructured mesh the strips are the coloured clusters of
+ * fem/loop/loop_patches.h, the colours one after another.  1 and N
  * threads give identical bits.  The threads are a persistent team
  * (fem/pool.h) owned by the caller (the problem object); without one, a
  * team is made for the call.
@@ -17,6 +19,7 @@
 #define LCEM_ASSEMBLY_H
 
 #include "lcem/common.h"
+#include "fem/loop/loop_patches.h"
 #include "fem/mesh.h"
 #include "fem/pattern.h"
 #include "fem/pool.h"
@@ -34,6 +37,11 @@ typedef struct lcem_assembler {
     int nterms;
     int threads; /* >= 1 */
     lcem_pool *pool; /* the team to run on (borrowed), or NULL */
+    const lcem_loop_patches *patches; /* an unstructured (Loop) mesh: its tables,
+                                         pattern and cluster schedule (borrowed);
+                                         mesh, tab and pat are then unused, and
+                                         grad / hval are over its nnodes vertices
+                                         and its pattern (kval, D2X: unsupported) */
 } lcem_assembler;
 
 typedef struct lcem_asm_out {

@@ -39,13 +39,16 @@ static int nomem(lcem_error *err, const char *what)
     return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for %s", what);
 }
 
+/* control points of either discretisation */
+static int64_t nnodes(const lcem_prob *p) { return p->d.patches ? p->d.patches->nnodes : p->d.mesh->nnodes; }
+
 int lcem_prob_create(lcem_prob **out, const lcem_prob_desc *d, lcem_error *err)
 {
     *out = NULL;
     lcem_prob *p = calloc(1, sizeof *p);
     if (!p) return nomem(err, "the problem");
     p->d = *d;
-    size_t nf = 3 * (size_t)d->mesh->nnodes;
+    size_t nf = 3 * (size_t)nnodes(p);
     p->xs = malloc(sizeof(double) * nf);
     p->gx = malloc(sizeof(double) * nf);
     if (!p->xs || !p->gx) {
@@ -79,7 +82,7 @@ void lcem_prob_destroy(lcem_prob **pp)
     lcem_prob *p = pp ? *pp : NULL;
     if (!p) return;
     lcem_prob_drop_constraints(p);
-    if (p->have_pat) lcem_pattern_free(&p->pat);
+    if (p->have_pat == 1) lcem_pattern_free(&p->pat);
     if (p->have_npat) lcem_pattern_free(&p->npat);
     free(p->kval);
     free(p->kpos);
@@ -101,6 +104,8 @@ int lcem_prob_set_constraints(lcem_prob *p, const lcem_edge_spec edges[4], int p
                               lcem_error *err)
 {
     lcem_prob_drop_constraints(p);
+    if (p->d.patches)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "an unstructured mesh's constraints come from lcem_prob_set_dofmap");
     int rc = lcem_dofmap_build(&p->map, p->d.mesh, edges, pin, xref, err);
     if (rc) return rc;
     p->have_map = 1;
@@ -117,6 +122,34 @@ int lcem_prob_set_constraints(lcem_prob *p, const lcem_edge_spec edges[4], int p
     }
     for (int64_t k = 0; k < n; k++) p->ml[k] = p->d.lumped[p->map.free_dof[k] / 3];
     return LCEM_OK;
+}
+
+/* the lumped mass per free variable of a new map */
+static int map_mass(lcem_prob *p, lcem_error *err)
+{
+    int64_t n = p->map.n_free;
+    p->ml = malloc(sizeof(double) * (size_t)(n ? n : 1));
+    if (!p->ml) {
+        lcem_prob_drop_constraints(p);
+        return nomem(err, "the lumped mass");
+    }
+    for (int64_t k = 0; k < n; k++) p->ml[k] = p->d.lumped[p->map.free_dof[k] / 3];
+    return LCEM_OK;
+}
+
+int lcem_prob_set_dofmap(lcem_prob *p, lcem_dofmap *d, lcem_error *err)
+{
+    lcem_prob_drop_constraints(p);
+    if (d->n_full != 3 * nnodes(p) || d->weak) {
+        int64_t n = d->n_full;
+        lcem_dofmap_free(d);
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "a dof map of %lld coordinates%s for a problem of %lld",
+                              (long long)n, d->weak ? " with weak edges" : "", (long long)(3 * nnodes(p)));
+    }
+    p->map = *d;
+    memset(d, 0, sizeof *d);
+    p->have_map = 1;
+    return map_mass(p, err);
 }
 
 int lcem_prob_has_constraints(const lcem_prob *p) { return p->have_map; }
@@ -137,6 +170,13 @@ const lcem_dofmap *lcem_prob_dofmap(const lcem_prob *p) { return p->have_map ? &
 static int need_pattern(lcem_prob *p, lcem_error *err)
 {
     if (p->have_pat) return LCEM_OK;
+    if (p->d.patches) { /* its pattern, borrowed: a copy of the view (never freed here) */
+        p->pat = p->d.patches->pat;
+        p->hfull = malloc(sizeof(double) * (size_t)(p->pat.nnz ? p->pat.nnz : 1));
+        if (!p->hfull) return nomem(err, "the Hessian");
+        p->have_pat = 2;
+        return LCEM_OK;
+    }
     int rc = lcem_pattern_build(&p->pat, p->d.mesh, err);
     if (rc) return rc;
     p->have_pat = 1;
@@ -242,6 +282,7 @@ void lcem_prob_assembler(const lcem_prob *p, lcem_assembler *a)
         .nterms = p->nterms,
         .threads = p->d.threads,
         .pool = p->pool,
+        .patches = p->d.patches,
     };
 }
 
@@ -281,7 +322,7 @@ int lcem_prob_eval_full(lcem_prob *p, const double *x, lcem_prob_eval *e, lcem_e
     const int want_h = (e->want & LCEM_WANT_HESS) != 0, want_g = want_h || (e->want & LCEM_WANT_GRAD);
     /* LCEM_HESS_SCALAR through 12 x 12 element matrices of K, not the
      * 36 x 36 ones of K (x) I3 (the same operator: fem/assembly.h) */
-    const int nodal = want_h && (e->hflags & LCEM_HESS_SCALAR);
+    const int nodal = want_h && (e->hflags & LCEM_HESS_SCALAR) && !p->d.patches;
     int rc = nodal ? need_nodal(p, err) : want_h ? need_pattern(p, err) : LCEM_OK;
     if (rc) return rc;
     if (want_g && !e->grad) e->grad = p->gx;
@@ -320,7 +361,7 @@ int lcem_prob_eval_full(lcem_prob *p, const double *x, lcem_prob_eval *e, lcem_e
     e->total = out.admissible ? tot : INFINITY;
     e->admissible = out.admissible;
     e->bad_element = out.bad_element;
-    if (want_g && !out.admissible) memset(e->grad, 0, sizeof(double) * 3 * (size_t)p->d.mesh->nnodes);
+    if (want_g && !out.admissible) memset(e->grad, 0, sizeof(double) * 3 * (size_t)nnodes(p));
     return LCEM_OK;
 }
 
@@ -383,7 +424,10 @@ int lcem_prob_mass_consistent(lcem_prob *p, const double **val, lcem_error *err)
             p->mass_red = NULL;
             return nomem(err, "the consistent mass");
         }
-        lcem_mass_consistent(p->d.mesh, p->d.tab, &p->pat, mf);
+        if (p->d.patches)
+            lcem_loop_patches_mass(p->d.patches, mf);
+        else
+            lcem_mass_consistent(p->d.mesh, p->d.tab, &p->pat, mf);
         lcem_reduced_apply(&p->red, mf, p->mass_red);
         free(mf);
     }
@@ -418,7 +462,8 @@ static double pow2_near(double v) { return ldexp(1.0, (int)lround(log2(v))); }
 
 void lcem_prob_units(const lcem_prob *p, double *length, double *stress)
 {
-    *length = pow2_near(sqrt(p->d.mesh->l1 * p->d.mesh->l2));
+    const double area = p->d.patches ? p->d.patches->tab->area : p->d.mesh->l1 * p->d.mesh->l2;
+    *length = pow2_near(sqrt(area));
     *stress = pow2_near(lcem_prob_stress_scale(p));
 }
 

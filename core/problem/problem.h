@@ -47,6 +47,12 @@ typedef struct lcem_prob_desc {
     const double *lumped;     /* nnodes: int B_node dA (m^2) */
     int threads;              /* assembly threads, >= 1 */
     double stress_scale;      /* sigma of the stopping rule (N/m); 0 = from the terms */
+    const lcem_loop_patches *patches; /* an unstructured (Loop) mesh instead of mesh and
+                                         tab (NULL: the structured one): its pattern is
+                                         the full Hessian's; constraints come from
+                                         lcem_prob_set_dofmap; no weak edges, no nodal
+                                         pattern (LCEM_HESS_SCALAR goes through the
+                                         3 x 3 blocks) */
 } lcem_prob_desc;
 
 int lcem_prob_create(lcem_prob **out, const lcem_prob_desc *d, lcem_error *err);
@@ -60,6 +66,9 @@ void lcem_prob_set_terms(lcem_prob *p, lcem_term *const *terms, int nterms);
  * pattern and reduced mass follow on demand. */
 int lcem_prob_set_constraints(lcem_prob *p, const lcem_edge_spec edges[4], int pin, const double *xref,
                               lcem_error *err);
+/* The dof map of an unstructured mesh (lcem_dofmap_build_rows), moved
+ * into the problem (*d is cleared); replaces the previous map. */
+int lcem_prob_set_dofmap(lcem_prob *p, lcem_dofmap *d, lcem_error *err);
 /* Forget the map (the edges changed); lcem_prob_has_constraints is then 0. */
 void lcem_prob_drop_constraints(lcem_prob *p);
 int lcem_prob_has_constraints(const lcem_prob *p);

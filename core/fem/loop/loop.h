@@ -3,7 +3,11 @@
  * triangle mesh plus one layer of ghost vertices, the discretisation of
  * lcem's second mesh type (issue 22).  Main header of core/fem/loop/.
  *
- * Design note: how the scene will use this (the wiring is a later step).
+ * Design note: how the scene will use this.  Wired so far: the assembly
+ * and the problem object (loop_patches.h: fem/assembly.h's patches,
+ * problem.h's lcem_prob_desc.patches, bc/constraints.h's
+ * lcem_dofmap_build_rows for the rows of loop_bc.h); the scene and the
+ * Lua API are the later step.
  *   mesh      lcem_trimesh_create (validated arrays: lcem.scene{mesh = ...}
  *             from msh.h's gmsh reader or meshgen.h's generators) ->
  *             lcem_loop_net_create, which adds the ghost layer.  The scene's

@@ -11,4 +11,5 @@ core_src += files(
   'loop_quad.c',
   'loop_tables.c',
   'loop_bc.c',
+  'loop_patches.c',
 )
