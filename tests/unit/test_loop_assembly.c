@@ -21,6 +21,8 @@
 static const lcem_energy_ops ops_lap = OPS("lap", LCEM_IN_LAPX, k_lap);
 static const lcem_energy_ops ops_mem = OPS("mem", LCEM_IN_CBAR, k_mem);
 static const lcem_energy_ops ops_pos = OPS("pos", LCEM_IN_POS | LCEM_IN_GRAD, k_pos);
+/* a term reading x_ab, which the Loop tables do not carry (its kernel is never called) */
+static const lcem_energy_ops ops_d2x = OPS("d2x", LCEM_IN_D2X, k_lap);
 
 static void wavy(const double X[2], double out[3])
 {
@@ -63,6 +65,18 @@ static void disc_make(disc *d, lcem_meshgen_out *g)
     if (rc) fprintf(stderr, "loop discretisation: %s\n", err.msg);
     CHECK(rc == 0);
     d->ok = rc == 0;
+}
+
+/* The Loop discretisation of the unit disc meshed at h: 1 if made. */
+static int unit_disc(disc *d, lcem_meshgen_out *g, double h)
+{
+    lcem_error err;
+    memset(d, 0, sizeof *d);
+    memset(g, 0, sizeof *g);
+    int rc = lcem_meshgen_disc(1.0, h, g, &err);
+    CHECK(rc == 0);
+    if (!rc) disc_make(d, g);
+    return d->ok;
 }
 
 static void disc_free(disc *d)
@@ -223,11 +237,8 @@ static void test_rectangle(void)
 static void test_disc(void)
 {
     lcem_meshgen_out g;
-    lcem_error err;
-    CHECK(lcem_meshgen_disc(1.0, 0.07, &g, &err) == 0);
     disc d;
-    disc_make(&d, &g);
-    if (!d.ok) return;
+    if (!unit_disc(&d, &g, 0.07)) return;
     const int nv = d.net->nphys + d.net->nghost;
     CHECK(d.net->nev > 0 && d.pt.maxq > 64); /* batches at the extraordinary vertices */
     /* no two clusters of a colour touch the same control point */
@@ -293,6 +304,17 @@ static void test_disc(void)
             dmax / hdmax);
     CHECK_REL(fd, gd, 1e-7);
     CHECK_ABS(dmax / hdmax, 0, 1e-6);
+    /* refused, naming the term: a D2X term, the structured mesh's nodal operator */
+    lcem_term td = {.label = "d2x", .ops = &ops_d2x, .nin = 9, .enabled = 1, .stress_index = -1};
+    lcem_term *const dterms[1] = {&td};
+    lcem_assembler a = {.patches = &d.pt, .terms = dterms, .nterms = 1, .threads = 1};
+    double et[1], kv[1];
+    lcem_asm_out out = {.energy = et, .admissible = 1, .bad_element = -1};
+    lcem_error err;
+    CHECK(lcem_assemble(&a, x, &out, &err) == LCEM_ERR_UNSUPPORTED && strstr(err.msg, "'d2x'"));
+    a.terms = terms, a.nterms = 3;
+    lcem_asm_out outk = {.energy = et, .grad = g0, .kval = kv, .admissible = 1, .bad_element = -1};
+    CHECK(lcem_assemble(&a, x, &outk, &err) == LCEM_ERR_INTERNAL && strstr(err.msg, "structured mesh only"));
     free(x), free(dx), free(g0), free(g1), free(gp), free(gm), free(h0), free(h1), free(xp), free(xm), free(Hd);
     disc_free(&d);
     lcem_meshgen_free(&g);
@@ -315,10 +337,8 @@ static void test_problem(int positioned)
 {
     lcem_meshgen_out g;
     lcem_error err;
-    CHECK(lcem_meshgen_disc(1.0, 0.15, &g, &err) == 0);
     disc d;
-    disc_make(&d, &g);
-    if (!d.ok) return;
+    if (!unit_disc(&d, &g, 0.15)) return;
     const int nv = d.net->nphys + d.net->nghost;
     const double *Xref = d.net->mesh->xyz;
     double *lumped = malloc(sizeof(double) * (size_t)nv), *x = malloc(sizeof(double) * 3 * (size_t)nv);

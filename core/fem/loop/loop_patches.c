@@ -148,7 +148,7 @@ static int build_pattern(lcem_loop_patches *p, lcem_error *err)
 }
 
 /* Bands of X2 as clusters (see the header): band of each element. */
-static int bands(const lcem_loop_tables *t, const double *Xref, int *band, int *nband)
+static void bands(const lcem_loop_tables *t, const double *Xref, int *band, int *nband)
 {
     double ymin = INFINITY, ymax = -INFINITY, R = 0;
     for (int64_t e = 0; e < t->nelem; e++) {
@@ -169,7 +169,6 @@ static int bands(const lcem_loop_tables *t, const double *Xref, int *band, int *
         band[e] = b < 0 ? 0 : b >= nb ? nb - 1 : b;
     }
     *nband = nb;
-    return 0;
 }
 
 /* Greedy colouring of the bands by shared control points. */
