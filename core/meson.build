@@ -43,7 +43,7 @@ install_headers(
 
 lua_src = files('lua/lua_module.c', 'lua/lua_term.c', 'lua/lua_scene.c', 'lua/lua_boundary.c', 'lua/lua_solve.c',
   'lua/lua_scenario_params.c', 'lua/lua_params.c', 'lua/lua_output.c', 'lua/lua_sample.c', 'lua/lua_api.c',
-  'lua/lua_process.c', 'lua/lua_explore.c', 'lua/lua_continuation.c',
+  'lua/lua_process.c', 'lua/lua_explore.c', 'lua/lua_continuation.c', 'lua/lua_mesh.c',
   'cli/main.c', 'cli/run.c', 'cli/guard.c', 'cli/terminal.c', 'cli/plugins.c', 'cli/doc.c')
 lcem_exe = executable('lcem', lua_src,
   c_args: core_args,

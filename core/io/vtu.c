@@ -515,6 +515,8 @@ static void net_body(vtu_writer *w, const void *ctx)
 int lcem_write_net_vtu(const char *path, const lcem_scene *s, const lcem_vtu_opts *opts, lcem_error *err)
 {
     if (!s) return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write VTU file '%s': no scene", path ? path : "");
+    int rc0 = lcem_scene_refuse_loop(s, "the control net's VTU file", err);
+    if (rc0) return rc0;
     const lcem_mesh *m = lcem_scene_mesh(s);
     const double *x = lcem_scene_configuration(s), *xref = lcem_scene_reference(s);
     const int64_t np = m->nnodes;

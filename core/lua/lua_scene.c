@@ -37,6 +37,7 @@
 
 #include "lua/lua_output.h"
 #include "solve/stability.h"
+#include "fem/loop/loop.h"
 
 #include <errno.h>
 #include <lauxlib.h>
@@ -80,6 +81,8 @@ lcem_lua_scene *lcem_lua_scene_push(lua_State *L, lcem_lua_host *host, const lce
     sc->L = L;
     sc->opts = *opts;
     sc->record = -1;
+    sc->centre[0] = 0.5 * opts->size[0];
+    sc->centre[1] = 0.5 * opts->size[1];
     snprintf(sc->where, sizeof sc->where, "%s", where);
     for (int e = 0; e < 4; e++) sc->edge[e].gamma_ref = sc->edge[e].slope_ref = LUA_NOREF;
     luaL_setmetatable(L, LCEM_LUA_SCENE_MT);
@@ -97,8 +100,12 @@ static int scene_tostring(lua_State *L)
     }
     luaL_Buffer b;
     luaL_buffinit(L, &b);
-    lua_pushfstring(L, "lcem.scene %dx%d cells, %d term%s (", sc->opts.cells[0], sc->opts.cells[1], sc->nterms,
-                    sc->nterms == 1 ? "" : "s");
+    if (sc->loop)
+        lua_pushfstring(L, "lcem.scene on a mesh of %d triangles, %d term%s (", lcem_scene_loop_net(sc->s)->nelem,
+                        sc->nterms, sc->nterms == 1 ? "" : "s");
+    else
+        lua_pushfstring(L, "lcem.scene %dx%d cells, %d term%s (", sc->opts.cells[0], sc->opts.cells[1], sc->nterms,
+                        sc->nterms == 1 ? "" : "s");
     luaL_addvalue(&b);
     for (int k = 0; k < sc->nterms; k++) {
         if (k) luaL_addstring(&b, ", ");
@@ -195,8 +202,8 @@ static int raise_err(lua_State *L, const char *what, const lcem_error *err)
 
 static void centre_of(const lcem_lua_scene *sc, double c[2])
 {
-    c[0] = 0.5 * sc->opts.size[0];
-    c[1] = 0.5 * sc->opts.size[1];
+    c[0] = sc->centre[0];
+    c[1] = sc->centre[1];
 }
 
 int lcem_lua_scene_bind_params(lua_State *L, lcem_lua_scene *sc, lcem_lua_params *p, lcem_field_fn *fns, void **uds,
@@ -305,6 +312,38 @@ static void add_terms(lua_State *L, lcem_lua_scene *sc, int sc_idx, int idx, int
     lua_pop(L, 1);
 }
 
+/* The C scene of lcem.scene{mesh = ...} (the mesh value on top of the
+ * stack, the description at idx) into sc. */
+static void create_loop(lua_State *L, lcem_lua_scene *sc, int idx, const char *at)
+{
+    static const char *const rect_only[] = {"size", "cells", "boundary"};
+    for (int k = 0; k < 3; k++) {
+        int ty = lua_getfield(L, idx, rect_only[k]);
+        lua_pop(L, 1);
+        if (ty != LUA_TNIL)
+            RAISE_AT(L, at, "lcem.scene: '%s' is of the rectangle; a scene with 'mesh' has its own outline%s", rect_only[k],
+                     k == 2 ? " and free edges (prescribed edges on an unstructured mesh are not available yet)" : "");
+    }
+    lcem_trimesh *mesh;
+    int *btag;
+    lcem_lua_mesh_read(L, -1, at, &mesh, &btag);
+    lcem_error err;
+    lcem_error_clear(&err);
+    int rc = lcem_scene_create_loop(&sc->s, &sc->opts, mesh, btag, &err);
+    lcem_trimesh_destroy(&mesh);
+    free(btag);
+    if (rc) RAISE_AT(L, at, "lcem.scene: %s", err.msg);
+    const lcem_scene_opts *o = lcem_scene_options(sc->s);
+    sc->opts = *o;
+    sc->loop = 1;
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    const double *X = lcem_scene_reference(sc->s);
+    const int nphys = lcem_scene_loop_net(sc->s)->nphys;
+    for (int v = 0; v < nphys; v++)
+        for (int c = 0; c < 2; c++) lo[c] = fmin(lo[c], X[3 * v + c]), hi[c] = fmax(hi[c], X[3 * v + c]);
+    for (int c = 0; c < 2; c++) sc->centre[c] = 0.5 * (lo[c] + hi[c]);
+}
+
 static int l_scene(lua_State *L)
 {
     lcem_lua_host *host = lcem_lua_get_host(L);
@@ -336,7 +375,11 @@ static int l_scene(lua_State *L)
     /* 2. The userdata, empty, then the C scene. */
     lcem_lua_scene *sc = lcem_lua_scene_push(L, host, &opts, at);
     int sc_idx = lua_gettop(L);
-    if (lcem_scene_create(&sc->s, &opts, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
+    if (lua_getfield(L, 1, "mesh") != LUA_TNIL) {
+        create_loop(L, sc, 1, at);
+    } else if (lcem_scene_create(&sc->s, &opts, &err))
+        return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
+    lua_pop(L, 1);
     add_terms(L, sc, sc_idx, 3, nterms, at);
     lcem_lua_boundary_install(L, sc, bc);
     if (lcem_scene_build_constraints(sc->s, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
@@ -599,11 +642,12 @@ static int scene_info(lua_State *L)
     lua_createtable(L, 0, 8);
     lua_pushinteger(L, (lua_Integer)lcem_scene_ncontrol(sc->s));
     lua_setfield(L, -2, "control_points");
-    lua_pushinteger(L, (lua_Integer)(sc->opts.cells[0] + 1) * (sc->opts.cells[1] + 1));
+    const struct lcem_loop_net *net = lcem_scene_loop_net(sc->s);
+    lua_pushinteger(L, net ? (lua_Integer)net->nphys : (lua_Integer)(sc->opts.cells[0] + 1) * (sc->opts.cells[1] + 1));
     lua_setfield(L, -2, "nodes");
     lua_pushinteger(L, 3 * (lua_Integer)lcem_scene_ncontrol(sc->s));
     lua_setfield(L, -2, "dofs");
-    lua_pushinteger(L, 2 * (lua_Integer)sc->opts.cells[0] * sc->opts.cells[1]);
+    lua_pushinteger(L, net ? (lua_Integer)net->nelem : 2 * (lua_Integer)sc->opts.cells[0] * sc->opts.cells[1]);
     lua_setfield(L, -2, "elements");
     lua_createtable(L, 2, 0);
     lua_pushinteger(L, sc->opts.cells[0]);

@@ -168,6 +168,7 @@ int lcem_mg_create(lcem_mg **out, lcem_scene *s, const lcem_mg_opts *o, lcem_err
 {
     *out = NULL;
     int rc = check_opts(o, err);
+    if (!rc) rc = lcem_scene_refuse_loop(s, "multigrid (its levels are copies on coarser rectangles)", err);
     if (rc) return rc;
     if (!lcem_scene_is_flat(s))
         return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "multigrid: needs a flat reference (the levels are clones)");

@@ -11,6 +11,8 @@
 #include "bc/gauge.h"
 #include "fem/mass.h"
 #include "fem/quadrature.h"
+#include "fem/loop/loop.h"
+#include "fem/loop/loop_patches.h"
 #include "param/schema.h"
 
 /* The callbacks of a term's field parameters (FIELD2, FIELD1), kept for
@@ -36,6 +38,10 @@ struct lcem_scene {
     double *lumped;        /* int B_node dA per node */
     int threads;
     lcem_prob *prob;       /* the problem object: dof map, patterns, scratch */
+    int64_t nnodes;        /* control points (mesh.nnodes, or the Loop net's vertices) */
+    lcem_loop_net *net;    /* a Loop scene (lcem_scene_create_loop), else NULL */
+    lcem_loop_tables ltab; /* its tables and patches */
+    lcem_loop_patches lpt;
     volatile sig_atomic_t interrupt;
 };
 
@@ -63,6 +69,29 @@ static void flat_reference(const lcem_mesh *m, double *xref)
         }
 }
 
+/* The configuration, reference and lumped masses of n control points. */
+static int alloc_points(lcem_scene *s, int64_t n, lcem_error *err)
+{
+    s->nnodes = n;
+    s->x = malloc(sizeof(double) * 3 * (size_t)n);
+    s->xref = malloc(sizeof(double) * 3 * (size_t)n);
+    s->lumped = malloc(sizeof(double) * (size_t)n);
+    return s->x && s->xref && s->lumped ? LCEM_OK : alloc_fail(err, "the control points");
+}
+
+/* The problem object of the new scene s (destroyed on failure). */
+static int finish_create(lcem_scene *s, const lcem_prob_desc *pd, lcem_scene **out, lcem_error *err)
+{
+    int rc = lcem_prob_create(&s->prob, pd, err);
+    if (rc) {
+        lcem_scene_destroy(&s);
+        return rc;
+    }
+    lcem_prob_set_terms(s->prob, s->terms, 0);
+    *out = s;
+    return LCEM_OK;
+}
+
 int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error *err)
 {
     *out = NULL;
@@ -80,12 +109,9 @@ int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error 
     s->threads = resolve_threads(opts->threads);
     const lcem_mesh *m = &s->mesh;
     size_t nf = 3 * (size_t)m->nnodes;
-    s->x = malloc(sizeof(double) * nf);
-    s->xref = malloc(sizeof(double) * nf);
-    s->lumped = malloc(sizeof(double) * (size_t)m->nnodes);
-    if (!s->x || !s->xref || !s->lumped) {
+    if ((rc = alloc_points(s, m->nnodes, err))) {
         lcem_scene_destroy(&s);
-        return alloc_fail(err, "the control points");
+        return rc;
     }
     flat_reference(m, s->xref);
     memcpy(s->x, s->xref, sizeof(double) * nf);
@@ -97,14 +123,78 @@ int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error 
     lcem_mass_lumped(m, &s->tab, s->lumped);
     lcem_prob_desc pd = {
         .mesh = &s->mesh, .tab = &s->tab, .lumped = s->lumped, .threads = s->threads, .stress_scale = opts->stress_scale};
-    rc = lcem_prob_create(&s->prob, &pd, err);
+    return finish_create(s, &pd, out, err);
+}
+
+/* The net, tables and patches of a Loop scene; size = the bounding box. */
+static int loop_discretise(lcem_scene *s, const lcem_trimesh *phys, const int *btag, lcem_error *err)
+{
+    int rc = lcem_loop_net_create(phys, btag, &s->net, err);
+    if (rc) return rc;
+    const int64_t nn = s->net->nphys + s->net->nghost;
+    if ((rc = alloc_points(s, nn, err))) return rc;
+    memcpy(s->xref, s->net->mesh->xyz, sizeof(double) * 3 * (size_t)nn);
+    memcpy(s->x, s->xref, sizeof(double) * 3 * (size_t)nn);
+    lcem_loop_quad_opts qo = LCEM_LOOP_QUAD_DEFAULTS;
+    qo.degree = s->opts.quad_degree;
+    rc = lcem_loop_tables_build(&s->ltab, s->net, s->xref, &qo, 0, err);
+    if (!rc) rc = lcem_loop_patches_build(&s->lpt, &s->ltab, nn, s->xref, err);
+    if (rc) return rc;
+    lcem_loop_patches_lumped(&s->lpt, s->lumped);
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (int v = 0; v < phys->nv; v++)
+        for (int c = 0; c < 2; c++) {
+            lo[c] = fmin(lo[c], phys->xyz[3 * v + c]);
+            hi[c] = fmax(hi[c], phys->xyz[3 * v + c]);
+        }
+    for (int c = 0; c < 2; c++) s->opts.size[c] = hi[c] - lo[c];
+    s->opts.cells[0] = s->opts.cells[1] = 0;
+    s->opts.levels = 1;
+    return LCEM_OK;
+}
+
+int lcem_scene_create_loop(lcem_scene **out, const lcem_scene_opts *opts, const lcem_trimesh *phys, const int *btag,
+                           lcem_error *err)
+{
+    *out = NULL;
+    for (int v = 0; v < phys->nv; v++)
+        if (phys->xyz[3 * v + 2] != 0)
+            return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                                  "vertex %d of the mesh has z = %g: a mesh that is not planar (z = 0) is not available "
+                                  "as a reference on an unstructured mesh yet",
+                                  v, phys->xyz[3 * v + 2]);
+    if (opts->levels > 1) return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "levels = %d (coarse-to-fine continuation) is "
+                                                "not available on an unstructured mesh yet", opts->levels);
+    lcem_scene *s = calloc(1, sizeof *s);
+    if (!s) return alloc_fail(err, "a scene");
+    s->opts = *opts;
+    s->pin = opts->pin != 0 || opts->gauge == LCEM_GAUGE_PINS;
+    s->threads = resolve_threads(opts->threads);
+    int rc = lcem_scene_opts_check(opts, err);
+    if (!rc) rc = loop_discretise(s, phys, btag, err);
     if (rc) {
         lcem_scene_destroy(&s);
         return rc;
     }
-    lcem_prob_set_terms(s->prob, s->terms, 0);
-    *out = s;
-    return LCEM_OK;
+    lcem_prob_desc pd = {
+        .lumped = s->lumped, .threads = s->threads, .stress_scale = opts->stress_scale, .patches = &s->lpt};
+    return finish_create(s, &pd, out, err);
+}
+
+int lcem_scene_is_loop(const lcem_scene *s) { return s->net != NULL; }
+const lcem_loop_net *lcem_scene_loop_net(const lcem_scene *s) { return s->net; }
+
+int lcem_scene_refuse_loop(const lcem_scene *s, const char *feature, lcem_error *err)
+{
+    if (!s->net) return LCEM_OK;
+    return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "%s is not available on an unstructured mesh yet", feature);
+}
+
+double lcem_scene_spacing(const lcem_scene *s)
+{
+    if (!s->net) return fmin(s->mesh.h1, s->mesh.h2);
+    /* the equilateral triangle of area a has edge sqrt(4 a / sqrt 3) */
+    return sqrt(4.0 * s->ltab.area / (sqrt(3.0) * s->net->nelem));
 }
 
 static void fields_free(term_fields *f)
@@ -134,6 +224,9 @@ void lcem_scene_destroy(lcem_scene **ps)
         fields_free(&s->fields[t]);
     }
     lcem_tables_free(&s->tab);
+    lcem_loop_patches_free(&s->lpt);
+    lcem_loop_tables_free(&s->ltab);
+    lcem_loop_net_destroy(&s->net);
     free(s->x);
     free(s->xref);
     free(s->lumped);
@@ -241,6 +334,19 @@ static void stress_of(lcem_term *t, int64_t npoints)
     for (int64_t q = 0; q < npoints; q++) t->stress = fmax(t->stress, t->field[(size_t)q * t->nfield + col]);
 }
 
+/* One point's row of t->field at X; with a probe buffer v, the plugin's
+ * checks at every row that differs from the last probed one (*last). */
+static int field_row(const lcem_term *t, const term_fields *cb, const double X[2], double *row, lcem_param_value *v,
+                     const double **last, lcem_error *err)
+{
+    int rc = field_point(t, cb, X, row, err);
+    if (!rc && v && (!*last || memcmp(*last, row, sizeof(double) * (size_t)t->nfield) != 0)) {
+        rc = probe_point(t, v, row, X, err);
+        *last = row;
+    }
+    return rc;
+}
+
 /* Fill t->field from the field callbacks (NULL entries: constants): always
  * per quadrature point, constants replicated - one contract for kernels. */
 static int eval_fields(lcem_scene *s, lcem_term *t, const term_fields *cb, lcem_error *err)
@@ -253,11 +359,12 @@ static int eval_fields(lcem_scene *s, lcem_term *t, const term_fields *cb, lcem_
     t->field = NULL;
     const lcem_mesh *m = &s->mesh;
     const int nq = s->tab.nq;
+    const int64_t npoints = s->net ? s->ltab.npoints : m->nelem * nq;
     if (!nfield) {
         stress_of(t, 0);
         return LCEM_OK;
     }
-    t->field = malloc(sizeof(double) * (size_t)m->nelem * nq * nfield);
+    t->field = malloc(sizeof(double) * (size_t)npoints * nfield);
     lcem_param_value *v = probe ? malloc(sizeof *v * ops->n_params) : NULL;
     if (!t->field || (probe && !v)) {
         free(v);
@@ -266,22 +373,20 @@ static int eval_fields(lcem_scene *s, lcem_term *t, const term_fields *cb, lcem_
     if (v) memcpy(v, t->values, sizeof *v * ops->n_params);
     const double *last = NULL;
     int rc = LCEM_OK;
-    for (int64_t e = 0; e < m->nelem && !rc; e++) {
+    /* the Loop tables carry every point's reference X, in element order */
+    for (int64_t q = 0; s->net && q < npoints && !rc; q++)
+        rc = field_row(t, cb, s->ltab.X + 2 * q, t->field + (size_t)q * nfield, v, &last, err);
+    for (int64_t e = 0; !s->net && e < m->nelem && !rc; e++) {
         int ci, cj, o;
         lcem_mesh_element(m, e, &ci, &cj, &o);
         const double *Xr = s->tab.X + (size_t)lcem_tables_class(&s->tab, e) * nq * 2;
         for (int q = 0; q < nq && !rc; q++) {
             double X[2] = {ci * m->h1 + Xr[2 * q], cj * m->h2 + Xr[2 * q + 1]};
-            double *row = t->field + ((size_t)e * nq + q) * nfield;
-            rc = field_point(t, cb, X, row, err);
-            if (!rc && probe && (!last || memcmp(last, row, sizeof(double) * nfield) != 0)) {
-                rc = probe_point(t, v, row, X, err);
-                last = row;
-            }
+            rc = field_row(t, cb, X, t->field + ((size_t)e * nq + q) * nfield, v, &last, err);
         }
     }
     free(v);
-    if (!rc) stress_of(t, m->nelem * nq);
+    if (!rc) stress_of(t, npoints);
     return rc;
 }
 
@@ -422,6 +527,11 @@ int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curv
                               lcem_edge_names[e]);
     if (kind != LCEM_BC_FREE && !gamma)
         return lcem_error_set(err, LCEM_ERR_INVALID, "the %s edge is prescribed without a curve", lcem_edge_names[e]);
+    if (kind != LCEM_BC_FREE && s->net)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
+                              "the %s edge is an edge of the rectangle; prescribed edges are not available on an "
+                              "unstructured mesh yet (its edges are free)",
+                              lcem_edge_names[e]);
     s->edges[e] = (lcem_edge_spec){
         .kind = (int)kind, .gamma = gamma, .gamma_ud = gamma_ud, .slope = slope, .slope_ud = slope_ud};
     lcem_prob_drop_constraints(s->prob);
@@ -468,9 +578,59 @@ int lcem_scene_has_support(const lcem_scene *s) { return s->pin || any_edge(s) |
 
 const lcem_edge_spec *lcem_scene_edge(const lcem_scene *s, lcem_edge e) { return &s->edges[e]; }
 
+/* The 3-2-1 pins of a Loop scene at three physical vertices of the
+ * reference: the one nearest the centroid (x, y, z), the one farthest from
+ * it in X1 (y, z: so that its pinned y stops the rotation about z), the
+ * one farthest from the line through those two (z). */
+static void loop_pins(const lcem_scene *s, int64_t pins[3])
+{
+    const int n = s->net->nphys;
+    const double *X = s->xref;
+    double c[2] = {0, 0}, best = INFINITY;
+    for (int v = 0; v < n; v++) c[0] += X[3 * v] / n, c[1] += X[3 * v + 1] / n;
+    pins[0] = pins[1] = pins[2] = 0;
+    for (int v = 0; v < n; v++) {
+        double d = hypot(X[3 * v] - c[0], X[3 * v + 1] - c[1]);
+        if (d < best) best = d, pins[0] = v;
+    }
+    const double *p = X + 3 * pins[0];
+    best = -1;
+    for (int v = 0; v < n; v++)
+        if (fabs(X[3 * v] - p[0]) > best) best = fabs(X[3 * v] - p[0]), pins[1] = v;
+    const double *q = X + 3 * pins[1];
+    double u[2] = {q[0] - p[0], q[1] - p[1]}, l = hypot(u[0], u[1]);
+    best = -1;
+    for (int v = 0; v < n; v++) {
+        double d = fabs(u[0] * (X[3 * v + 1] - p[1]) - u[1] * (X[3 * v] - p[0])) / l;
+        if (d > best) best = d, pins[2] = v;
+    }
+}
+
+/* The dof map of a Loop scene: every control point free, with the pins of
+ * the mean or pinned gauge. */
+static int loop_constraints(lcem_scene *s, int pinned, lcem_error *err)
+{
+    signed char *kind = calloc((size_t)s->nnodes, 1);
+    if (!kind) return alloc_fail(err, "the dof map");
+    int64_t pins[3];
+    if (pinned) loop_pins(s, pins);
+    lcem_dofrows rows = {.kind = kind, .pins = pinned ? pins : NULL, .xref = s->xref, .owner = LCEM_OWNER_PIN};
+    lcem_dofmap map;
+    int rc = lcem_dofmap_build_rows(&map, s->nnodes, &rows, err);
+    free(kind);
+    return rc ? rc : lcem_prob_set_dofmap(s->prob, &map, err);
+}
+
 int lcem_scene_build_constraints(lcem_scene *s, lcem_error *err)
 {
     const int floats = lcem_scene_gauge_floats(s);
+    if (s->net) {
+        int rc = loop_constraints(s, s->pin || floats, err);
+        if (rc) return rc;
+        if (floats) lcem_prob_hold_pins(s->prob, s->x);
+        lcem_prob_project(s->prob, s->x);
+        return LCEM_OK;
+    }
     /* what the edges prescribe must describe a surface (scene_edges.c) */
     int rc = lcem_scene_check_edges(s, err);
     if (rc) return rc;
@@ -509,7 +669,7 @@ int lcem_scene_gauge_begin(lcem_scene *s, lcem_error *err)
 void lcem_scene_gauge_place(lcem_scene *s)
 {
     if (!lcem_scene_gauge_floats(s)) return;
-    lcem_gauge_mean(s->mesh.nnodes, s->lumped, s->xref, s->x, NULL);
+    lcem_gauge_mean(s->nnodes, s->lumped, s->xref, s->x, NULL);
     lcem_prob_hold_pins(s->prob, s->x);
     /* the two unused ghost corners return to the reference (no patch reads them) */
     lcem_prob_apply(s->prob, s->x);
@@ -535,12 +695,12 @@ int lcem_scene_counts_get(lcem_scene *s, lcem_scene_counts *c, lcem_error *err)
     int rc = need_constraints(s, err);
     if (rc) return rc;
     const lcem_dofmap *map = lcem_prob_dofmap(s->prob);
-    c->control_points = s->mesh.nnodes;
+    c->control_points = s->nnodes;
     c->unknowns = map->n_full;
     c->free = map->n_free;
     c->constraints = map->m;
-    c->quad_points = s->mesh.nelem * s->tab.nq;
-    c->quad_degree = s->rule.degree;
+    c->quad_points = s->net ? s->ltab.npoints : s->mesh.nelem * s->tab.nq;
+    c->quad_degree = s->net ? s->opts.quad_degree : s->rule.degree;
     c->residual = lcem_dofmap_residual(map, s->x);
     c->corner_mismatch = map->mismatch;
     return LCEM_OK;
@@ -548,7 +708,7 @@ int lcem_scene_counts_get(lcem_scene *s, lcem_scene_counts *c, lcem_error *err)
 
 /* ---- configuration ------------------------------------------------------------- */
 
-int64_t lcem_scene_ncontrol(const lcem_scene *s) { return s->mesh.nnodes; }
+int64_t lcem_scene_ncontrol(const lcem_scene *s) { return s->nnodes; }
 double *lcem_scene_x(lcem_scene *s) { return s->x; }
 const double *lcem_scene_configuration(const lcem_scene *s) { return s->x; }
 const double *lcem_scene_reference(const lcem_scene *s) { return s->xref; }
@@ -619,11 +779,35 @@ static int interpolate(lcem_scene *s, lcem_map_fn f, void *ud, double *dst, cons
     return LCEM_OK;
 }
 
+/* The map of lcem_scene_set_configuration for the Loop net's reference
+ * points (3 coordinates, planar), its values checked as map_lattice does. */
+typedef struct loop_map {
+    lcem_map_fn f;
+    void *ud;
+} loop_map;
+
+static int loop_map_call(void *ud, const double X[3], double out[3], lcem_error *err)
+{
+    const loop_map *m = ud;
+    int rc = m->f(m->ud, X, out, err);
+    if (rc < 0) {
+        lcem_error_prefix(err, "configuration at X = (%g, %g): ", X[0], X[1]);
+        return rc;
+    }
+    for (int c = 0; c < 3; c++)
+        if (!isfinite(out[c]))
+            return lcem_error_set(err, LCEM_ERR_INVALID, "configuration at X = (%g, %g): component %d is %g", X[0], X[1],
+                                  c + 1, out[c]);
+    return LCEM_OK;
+}
+
 int lcem_scene_set_configuration(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error *err)
 {
     int rc = LCEM_OK;
     if (!f)
-        memcpy(s->x, s->xref, sizeof(double) * 3 * (size_t)s->mesh.nnodes);
+        memcpy(s->x, s->xref, sizeof(double) * 3 * (size_t)s->nnodes);
+    else if (s->net) /* the limit surface interpolates f at the physical vertices */
+        rc = lcem_loop_net_interpolate(s->net, s->xref, loop_map_call, &(loop_map){f, ud}, s->x, NULL, err);
     else
         rc = interpolate(s, f, ud, s->x, s->xref, "configuration", err);
     if (!rc) rc = need_constraints(s, err);
@@ -636,6 +820,7 @@ int lcem_scene_set_configuration(lcem_scene *s, lcem_map_fn f, void *ud, lcem_er
 
 int lcem_scene_set_reference(lcem_scene *s, lcem_map_fn f, void *ud, lcem_error *err)
 {
+    if (s->net) return lcem_scene_refuse_loop(s, "a curved reference (set_reference)", err);
     const lcem_mesh *m = &s->mesh;
     size_t nf = 3 * (size_t)m->nnodes;
     double *xr = malloc(sizeof(double) * nf);
@@ -701,8 +886,58 @@ int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err)
     return lcem_scene_sample_lattice(s, sub, LCEM_SAMPLE_TERMS, out, err);
 }
 
+/* The Loop scene's "nodes": the limit surface at its physical vertices -
+ * X the reference limit point, x, the unit normal and the displacement.
+ * The normal is the tangent plane's, which is continuous at extraordinary
+ * vertices although the element derivatives are not defined there: it is
+ * taken 2^-20 of the element towards its centroid. */
+static int loop_sample(lcem_scene *s, int sub, unsigned what, lcem_sample *out, lcem_error *err)
+{
+    memset(out, 0, sizeof *out);
+    if (sub != 1 || what)
+        return lcem_scene_refuse_loop(s, sub != 1 ? "sampling with sub > 1" : "sampling kinematic and term fields", err);
+    const lcem_loop_net *net = s->net;
+    const int n = net->nphys;
+    out->nu = n, out->nv = 1, out->npoints = n, out->nfields = 1;
+    out->X = malloc(sizeof(double) * 2 * (size_t)n);
+    out->x = malloc(sizeof(double) * 3 * (size_t)n);
+    out->normal = malloc(sizeof(double) * 3 * (size_t)n);
+    out->data[0] = malloc(sizeof(double) * 3 * (size_t)n);
+    snprintf(out->names[0], sizeof out->names[0], "displacement");
+    snprintf(out->units[0], sizeof out->units[0], "m");
+    out->ncomp[0] = 3;
+    unsigned char *done = calloc((size_t)n, 1);
+    int rc = out->X && out->x && out->normal && out->data[0] && done ? LCEM_OK : alloc_fail(err, "the sample");
+    const double t = 0x1p-20, corner[3][2] = {{0, 0}, {1, 0}, {0, 1}};
+    for (int e = 0; e < net->nelem && !rc; e++)
+        for (int i = 0; i < 3 && !rc; i++) {
+            const int v = net->mesh->tri[3 * e + i];
+            if (done[v]) continue; /* each vertex once, from its first element */
+            done[v] = 1;
+            double P[3], p[3], d1[2][3];
+            const double xi1 = corner[i][0] + t * (1.0 / 3 - corner[i][0]), xi2 = corner[i][1] + t * (1.0 / 3 - corner[i][1]);
+            rc = lcem_loop_net_eval(net, s->xref, e, corner[i][0], corner[i][1], P, NULL, NULL, err);
+            if (!rc) rc = lcem_loop_net_eval(net, s->x, e, corner[i][0], corner[i][1], p, NULL, NULL, err);
+            if (!rc) rc = lcem_loop_net_eval(net, s->x, e, xi1, xi2, NULL, d1, NULL, err);
+            if (rc) break;
+            double nv[3] = {d1[0][1] * d1[1][2] - d1[0][2] * d1[1][1], d1[0][2] * d1[1][0] - d1[0][0] * d1[1][2],
+                            d1[0][0] * d1[1][1] - d1[0][1] * d1[1][0]};
+            double l = sqrt(nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]);
+            for (int c = 0; c < 3; c++) {
+                out->x[3 * v + c] = p[c];
+                out->normal[3 * v + c] = l > 0 ? nv[c] / l : 0.0;
+                out->data[0][3 * v + c] = p[c] - P[c];
+            }
+            out->X[2 * v] = P[0], out->X[2 * v + 1] = P[1];
+        }
+    free(done);
+    if (rc) lcem_sample_free(out);
+    return rc;
+}
+
 int lcem_scene_sample_lattice(lcem_scene *s, int sub, unsigned what, lcem_sample *out, lcem_error *err)
 {
+    if (s->net) return loop_sample(s, sub, what, out, err);
     lcem_assembler a;
     lcem_prob_assembler(s->prob, &a);
     return lcem_sample_lattice(&a, s->x, sub, what, out, err);
@@ -711,6 +946,7 @@ int lcem_scene_sample_lattice(lcem_scene *s, int sub, unsigned what, lcem_sample
 int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned what, lcem_sample *out,
                              lcem_error *err)
 {
+    if (s->net) return lcem_scene_refuse_loop(s, "sampling at reference points", err);
     lcem_assembler a;
     lcem_prob_assembler(s->prob, &a);
     return lcem_sample_points(&a, s->x, X, n, what, out, err);
@@ -721,6 +957,7 @@ int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned
 int lcem_scene_clone(lcem_scene **out, const lcem_scene *s, const int cells[2], lcem_error *err)
 {
     *out = NULL;
+    if (s->net) return lcem_scene_refuse_loop(s, "a copy on another mesh (coarse-to-fine levels, multigrid)", err);
     if (s->curved)
         return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "a scene with a curved reference cannot be cloned on %dx%d cells",
                               cells[0], cells[1]);

@@ -21,6 +21,7 @@
 #include "lcem/param.h"
 #include "lcem/solver.h"
 #include "problem/problem.h"
+#include "fem/loop/trimesh.h"
 
 typedef struct lcem_scene lcem_scene;
 
@@ -79,6 +80,7 @@ enum lcem_scene_key {
     LCEM_SCENE_IMPOSE,
     LCEM_SCENE_TERMS,
     LCEM_SCENE_BOUNDARY,
+    LCEM_SCENE_MESH,
     LCEM_SCENE_NKEYS
 };
 extern const lcem_param_spec lcem_scene_schema[LCEM_SCENE_NKEYS];
@@ -104,6 +106,33 @@ typedef int (*lcem_map_fn)(void *ud, const double X[2], double out[3], lcem_erro
 
 int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error *err);
 void lcem_scene_destroy(lcem_scene **s);
+
+/* A scene on an unstructured planar triangle mesh (validated, z = 0):
+ * Loop subdivision elements (fem/loop/loop.h, docs/loop.md).  Its control
+ * points are the net's vertices (physical, then the ghost layer), its
+ * quadrature the composite rule of fem/loop/loop_quad.h with
+ * opts->quad_degree on regular elements.  btag: fem/loop/loop.h's boundary
+ * tags, or NULL.  opts->size and cells are ignored: size becomes the
+ * mesh's bounding box (read by what needs a length scale).  Edges are free
+ * (the four rectangle edges do not exist; lcem_scene_set_edge refuses),
+ * the gauge as on the rectangle (mean, pins: 3-2-1 pins at three physical
+ * vertices, none).  What is not available on such a scene yet refuses with
+ * LCEM_ERR_UNSUPPORTED naming the feature (lcem_scene_refuse_loop):
+ * curved references, clones (coarse-to-fine levels, multigrid), lattice
+ * sampling, checkpoints. */
+int lcem_scene_create_loop(lcem_scene **out, const lcem_scene_opts *opts, const lcem_trimesh *phys, const int *btag,
+                           lcem_error *err);
+/* 1 if s is a scene on an unstructured mesh (lcem_scene_create_loop). */
+int lcem_scene_is_loop(const lcem_scene *s);
+/* LCEM_ERR_UNSUPPORTED "<feature> is not available on an unstructured mesh
+ * yet" if s is a Loop scene, else LCEM_OK. */
+int lcem_scene_refuse_loop(const lcem_scene *s, const char *feature, lcem_error *err);
+/* A length of the discretisation (m): min(h1, h2) on the rectangle; on a
+ * Loop scene the edge of the equilateral triangle of the mean element area. */
+double lcem_scene_spacing(const lcem_scene *s);
+/* The Loop net of a Loop scene (NULL otherwise; owned by the scene). */
+struct lcem_loop_net;
+const struct lcem_loop_net *lcem_scene_loop_net(const lcem_scene *s);
 
 /* ---- energy terms ------------------------------------------------------ */
 

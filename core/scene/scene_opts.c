@@ -42,6 +42,11 @@ const lcem_param_spec lcem_scene_schema[LCEM_SCENE_NKEYS] = {
                           .doc = "the energy terms, a list of term descriptors"},
     [LCEM_SCENE_BOUNDARY] = {.key = "boundary", .type = LCEM_PARAM_ANY, .unit = "1",
                              .doc = "the edges' conditions { left = ..., right = ..., bottom = ..., top = ... }"},
+    [LCEM_SCENE_MESH] = {.key = "mesh", .type = LCEM_PARAM_ANY, .unit = "1",
+                         .doc = "an unstructured triangle mesh instead of the rectangle (Loop subdivision elements, "
+                                "docs/loop.md): a gmsh file name (MSH 4.1) or a generated mesh {disc = {radius, h}}, "
+                                "{annulus = {r1, r2, h}} or {polygon = {outer = {{x, y}, ...}, holes = {...}, h}}; "
+                                "size and cells are then not given"},
 };
 
 void lcem_scene_opts_set(lcem_scene_opts *o, const lcem_param_value v[LCEM_SCENE_NKEYS])

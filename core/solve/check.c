@@ -135,8 +135,7 @@ int lcem_scene_check_ex(lcem_scene *s, unsigned seed, double perturb, lcem_check
     const int nterms = lcem_scene_term_count(s);
     int enabled[LCEM_MAX_TERMS];
     if (!rc) {
-        const lcem_mesh *m = lcem_scene_mesh(s);
-        double h = fmin(m->h1, m->h2);
+        double h = lcem_scene_spacing(s);
         lcem_prob_restrict(p, lcem_scene_configuration(s), w.z);
         unsigned st = seed ? seed : 12345u;
         for (int64_t k = 0; k < w.n; k++) w.z[k] += perturb * h * urand(&st);

@@ -22,7 +22,8 @@ int lcem_checkpoint_write(const lcem_scene *s, const char *path, const char *sta
 {
     const lcem_mesh *m = lcem_scene_mesh(s);
     lcem_outfile o;
-    int rc = lcem_outfile_open(&o, path, "checkpoint", err);
+    int rc = lcem_scene_refuse_loop(s, "a checkpoint", err);
+    if (!rc) rc = lcem_outfile_open(&o, path, "checkpoint", err);
     if (rc) return rc;
     int64_t head[4] = {m->nx, m->ny, m->nnodes, iteration};
     char name[STAGE_BYTES] = {0};
@@ -76,6 +77,8 @@ int lcem_checkpoint_read(const lcem_scene *s, const char *path, char *stage, siz
                          double *x, lcem_error *err)
 {
     const lcem_mesh *m = lcem_scene_mesh(s);
+    int rc0 = lcem_scene_refuse_loop(s, "a restart from a checkpoint", err);
+    if (rc0) return rc0;
     FILE *f = fopen(path, "rb");
     if (!f) return lcem_error_set(err, LCEM_ERR_IO, "cannot read checkpoint '%s': %s", path, strerror(errno));
     int64_t head[4];

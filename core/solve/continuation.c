@@ -190,7 +190,8 @@ static int prepare(stage *st, lcem_error *err)
     const lcem_scene_opts *so = lcem_scene_options(st->s);
     st->nlev = o->levels > 0 ? o->levels : so->levels;
     st->gtol_coarse = o->coarse_gtol > 0 ? o->coarse_gtol : o->gtol;
-    int rc = lcem_levels_check(st->nlev, so->cells, lcem_scene_is_flat(st->s), err);
+    int rc = st->nlev > 1 ? lcem_scene_refuse_loop(st->s, "levels > 1 (coarse-to-fine continuation)", err) : LCEM_OK;
+    if (!rc) rc = lcem_levels_check(st->nlev, so->cells, lcem_scene_is_flat(st->s), err);
     if (!rc && o->restart) {
         rc = lcem_scene_restart(st->s, o->restart, o->stage_name, &st->restarted, &st->restart_iteration, err);
         if (!rc && st->restarted) {
