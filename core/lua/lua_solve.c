@@ -309,6 +309,9 @@ static int scene_solve(lua_State *L)
     lcem_lua_solve_options(L, sc, 2, &so, stage, at);
     so.origin = at;
     int nlev = so.levels > 0 ? so.levels : sc->opts.levels;
+    if (sc->loop && nlev > 1)
+        RAISE_AT(L, at, "scene:solve: levels = %d (coarse-to-fine continuation) is not available on an unstructured mesh "
+                 "yet", nlev);
     if (!host->check_mode) lcem_lua_check_levels(L, nlev, sc->opts.cells, sc->curved, "scene:solve", at);
     lcem_error err;
     lcem_error_clear(&err);
