@@ -37,9 +37,10 @@ triangle control mesh, of which the quartic box spline of `docs/discretisation.m
 regular case. This page documents the foundations in `core/fem/loop/` — the control mesh and
 its ghost layer, exact evaluation at extraordinary vertices, quadrature, boundaries, exact
 refinement, meshes — and measures each of them, and the assembly and the problem object on a
-Loop net (section "Assembly"). The scene and the Lua API do not use it yet; this page will be
-merged into `docs/discretisation.md` when they do (the design note at the top of
-`core/fem/loop/loop.h` says how).
+Loop net (section "Assembly"), and the scene on an unstructured mesh with its first physical
+check (section "The scene: a cone from a +1 defect"). This page will be merged into
+`docs/discretisation.md` once the scene has every feature of the rectangle's (the design note
+at the top of `core/fem/loop/loop.h` says how).
 
 ## The control mesh and its ghost layer
 
@@ -210,8 +211,8 @@ structured mesh (`lcem_prob_desc.patches`): its full pattern is theirs, the lump
 consistent masses come from the tables, the length unit from the reference area, and the dof
 map from `lcem_dofmap_build_rows` — the fixed and dependent control points of
 `core/fem/loop/loop_bc.h` for positioned and clamped edges, and the 3-2-1 pins of a free sheet
-— so that every backend, which sees only the problem, can run on it (no scene builds such a
-problem yet). `build/tests/test_loop_assembly` (the unit test `unit/loop_assembly`, which
+— so that every backend, which sees only the problem, can run on it (the scene of
+`lcem.scene{mesh = ...}` builds it, next section). `build/tests/test_loop_assembly` (the unit test `unit/loop_assembly`, which
 asserts these properties) prints:
 
 ```
@@ -230,6 +231,46 @@ Hessian (1 and 2 threads are also compared bit for bit), for the bare net and th
 problem object with the 3-2-1 pins and with a positioned boundary (the reduced gradient and
 Hessian over the free variables).
 
+## The scene: a cone from a +1 defect
+
+`lcem.scene{ mesh = ... }` (`core/lua/lua_mesh.c`, `lcem_scene_create_loop` in
+`core/scene/scene.h`) builds a scene on a gmsh file (`mesh = "sheet.msh"`) or on one of the
+generators above (`mesh = { disc = { radius = R, h = h } }`, `{ annulus = { r1, r2, h } }`,
+`{ polygon = { outer = {...}, holes = {...}, h } }`), every value checked with the script's
+file and line. The scene is the rectangle's with the Loop net in place of the structured mesh:
+the energy terms and their field parameters (functions of X1, X2 tabulated at the composite
+rule's points by the same code as on the rectangle), the configuration from a map
+(`lcem_loop_net_interpolate`), evaluation, every backend but newtonkrylov (its multigrid
+preconditioner needs copies on coarser meshes, and is refused), the finite-difference check and
+the second-order check (its lumped mass and Hessian come from the problem object). The edges are
+free, with the rectangle's gauges: the mean gauge by default, `gauge = "pins"` for 3-2-1 pins at
+three physical vertices. `scene:sample{ fields = { "x", "normal", "displacement" } }` gives the
+limit surface at the physical vertices. Not available yet, and refused by name ("... is not
+available on an unstructured mesh yet"): prescribed edges, curved references, coarse-to-fine
+levels and multigrid (they need clones on other meshes), checkpoints, samples with more points
+than the vertices (`sub` > 1) or with kinematic and term fields, the control net's VTU file and
+the saddle modes' files. `scene:write{ vtu = ..., csv = ... }` writes the limit surface at the
+vertices with the mesh's triangles as cells (x, the normal and the displacement).
+
+`tests/scenarios/loop_cone.lua` solves a disc with a radial director n0 = X / |X| and the
+frozen model (26) from a small bump. With beta = 0, (26) is stress-free at the stretches
+lambda_par = c^(1/3) along n0 and lambda_perp = c^(-1/6) across it, c = 1 / (1/a - beta); a
+radial n0 then makes a cone of semi-angle phi with sin phi = lambda_perp / lambda_par. The
+angle is the least-squares slope of the height against the distance from the tip's axis at the
+physical vertices between 0.3 R and 0.7 R (away from the tip, which the Laplacian term rounds,
+and from the free edge). The test asserts it within 1 degree at the mesh of the second row of
+each block below, for both ell; the study (`lcem run tests/scenarios/loop_cone.lua --set
+study=true`) prints:
+
+EOF
+"$build/core/lcem" run tests/scenarios/loop_cone.lua --set study=true --quiet 2>&1
+cat <<'EOF'
+
+The angle is converged in h on these meshes (its changes under refinement are small against
+its distance from the ideal cone); what remains is the finite ell of the Laplacian term, which
+changes the surface's shape near the tip and the edge, and the difference changes sign
+between the two ell. Every solve ended with the second-order check certifying a minimum.
+
 ## Tests that assert these properties
 
 - `tests/unit/test_loop_trimesh.c`: adjacency, fans, loops, and every kind of bad mesh;
@@ -244,7 +285,9 @@ Hessian over the free variables).
   on the disc and the annulus, the corner rules, bad specifications;
 - `tests/unit/test_loop_convergence.c`: area order > 3.5 at valences 3, 5, 8 and the default
   rule within 10^-5 of a fine one;
-- `tests/unit/test_loop_assembly.c`: the assembly and the problem object (section "Assembly").
+- `tests/unit/test_loop_assembly.c`: the assembly and the problem object (section "Assembly");
+- `tests/scenarios/loop_cone.lua`: the cone's semi-angle, bad mesh values, the refusals (section
+  "The scene").
 EOF
 } > "$tmp"
 mv "$tmp" "$out"

@@ -15,6 +15,7 @@ void lcem_sample_free(lcem_sample *p)
     free(p->x);
     free(p->normal);
     for (int f = 0; f < p->nfields; f++) free(p->data[f]);
+    free(p->tri);
     memset(p, 0, sizeof *p);
 }
 

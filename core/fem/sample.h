@@ -50,6 +50,9 @@ typedef struct lcem_sample {
     char units[LCEM_SAMPLE_MAX_FIELDS][16];
     int ncomp[LCEM_SAMPLE_MAX_FIELDS];
     double *data[LCEM_SAMPLE_MAX_FIELDS]; /* npoints x ncomp */
+    int64_t ntri;        /* triangles of points that are not a lattice (a Loop scene's
+                            vertices, scene.h): 3 point indices each, counter-clockwise */
+    int64_t *tri;        /* ntri x 3, or NULL: the lattice's cells */
 } lcem_sample;
 
 /* The limit surface of the control points ctrl (3 per node of m) at the

@@ -392,7 +392,7 @@ static const lcem_vtu_opts default_opts = LCEM_VTU_OPTS_DEFAULT;
 static void surface_body(vtu_writer *w, const void *ctx)
 {
     const lcem_sample *smp = ctx;
-    const int64_t ncell = 2 * (int64_t)(smp->nu - 1) * (smp->nv - 1);
+    const int64_t ncell = smp->tri ? smp->ntri : 2 * (int64_t)(smp->nu - 1) * (smp->nv - 1);
     emit_f64(w, smp->X, 2);
     emit_f64(w, smp->normal, 3);
     for (int f = 0; f < smp->nfields; f++) emit_f64(w, smp->data[f], smp->ncomp[f]);
@@ -400,7 +400,8 @@ static void surface_body(vtu_writer *w, const void *ctx)
     /* each lattice square split along (1,1), counter-clockwise in X */
     const int64_t nu = smp->nu;
     begin_array(w);
-    for (int j = 0; j + 1 < smp->nv && !w->misuse; j++)
+    for (int64_t k = 0; smp->tri && k < 3 * smp->ntri && !w->misuse; k++) put_i64(w, smp->tri[k]);
+    for (int j = 0; !smp->tri && j + 1 < smp->nv && !w->misuse; j++)
         for (int i = 0; i + 1 < smp->nu; i++) {
             int64_t p = (int64_t)j * nu + i;
             put_i64(w, p);
@@ -421,9 +422,13 @@ static void surface_body(vtu_writer *w, const void *ctx)
 
 int lcem_write_vtu(const char *path, const lcem_sample *smp, const lcem_vtu_opts *opts, lcem_error *err)
 {
-    if (!smp || smp->nu < 2 || smp->nv < 2 || smp->npoints != (int64_t)smp->nu * smp->nv || !smp->X || !smp->x ||
-        !smp->normal || smp->nfields < 0 || smp->nfields > LCEM_SAMPLE_MAX_FIELDS)
+    if (!smp || smp->nu < 2 || (smp->nv < 2 && !smp->tri) || smp->npoints != (int64_t)smp->nu * smp->nv || !smp->X ||
+        !smp->x || !smp->normal || smp->nfields < 0 || smp->nfields > LCEM_SAMPLE_MAX_FIELDS)
         return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write VTU file '%s': not a valid sample", path ? path : "");
+    for (int64_t k = 0; smp->tri && k < 3 * smp->ntri; k++)
+        if (smp->tri[k] < 0 || smp->tri[k] >= smp->npoints)
+            return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write VTU file '%s': triangle %lld names point %lld of %lld",
+                                  path ? path : "", (long long)(k / 3), (long long)smp->tri[k], (long long)smp->npoints);
     for (int f = 0; f < smp->nfields; f++)
         if (!smp->data[f] || smp->ncomp[f] < 1 || smp->ncomp[f] > 9)
             return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write VTU file '%s': sample field '%s' has %d components",
@@ -436,7 +441,7 @@ int lcem_write_vtu(const char *path, const lcem_sample *smp, const lcem_vtu_opts
         writer_free(w);
         return rc;
     }
-    const int64_t np = smp->npoints, ncell = 2 * (int64_t)(smp->nu - 1) * (smp->nv - 1);
+    const int64_t np = smp->npoints, ncell = smp->tri ? smp->ntri : 2 * (int64_t)(smp->nu - 1) * (smp->nv - 1);
     declare(w, SEC_POINTDATA, "X_ref", "Float64", 8, 3, np, "m");
     declare(w, SEC_POINTDATA, "normal", "Float64", 8, 3, np, "1");
     for (int f = 0; f < smp->nfields; f++)

@@ -67,7 +67,8 @@ static const lcem_param_spec write_schema[W_NKEYS] = {
     [W_CSV] = {.key = "csv", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_FILE,
                .doc = "the sampled surface and its fields as a gnuplot grid"},
     [W_SUB] = {.key = "sub", .type = LCEM_PARAM_INT, .unit = "1", .def = SUB_DEFAULT, .min = 1, .max = SUB_MAX,
-               .doc = "sample points per cell edge"},
+               .doc = "sample points per cell edge (on an unstructured mesh: 1, the vertices; the files then carry x, "
+                      "the normal and the displacement, the term fields not being available there yet)"},
     [W_COMPRESS] = {.key = "compress", .type = LCEM_PARAM_BOOL, .unit = "1", .def = 1,
                     .doc = "deflate the VTU arrays with zlib (false: raw binary)"},
 };
@@ -113,11 +114,13 @@ static int scene_write(lua_State *L)
     int sampled = 0;
     long long npoints = 0, ncells = 0;
     if (path[0] || path[2]) {
-        rc = lcem_scene_sample(s, sub, &smp, &err);
+        /* a Loop scene has its vertices' surface without the term fields yet (lcem_scene_sample_lattice) */
+        if (lcem_scene_is_loop(s) && !p->given[W_SUB]) sub = 1;
+        rc = lcem_scene_is_loop(s) ? lcem_scene_sample_lattice(s, sub, 0, &smp, &err) : lcem_scene_sample(s, sub, &smp, &err);
         if (!rc) {
             sampled = 1;
             npoints = (long long)smp.npoints;
-            ncells = 2LL * (smp.nu - 1) * (smp.nv - 1);
+            ncells = smp.tri ? (long long)smp.ntri : 2LL * (smp.nu - 1) * (smp.nv - 1);
         } else {
             lcem_error_prefix(&err, "sampling the surface: ");
         }

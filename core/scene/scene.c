@@ -907,7 +907,11 @@ static int loop_sample(lcem_scene *s, int sub, unsigned what, lcem_sample *out, 
     snprintf(out->units[0], sizeof out->units[0], "m");
     out->ncomp[0] = 3;
     unsigned char *done = calloc((size_t)n, 1);
-    int rc = out->X && out->x && out->normal && out->data[0] && done ? LCEM_OK : alloc_fail(err, "the sample");
+    out->ntri = net->nelem;
+    out->tri = malloc(sizeof(int64_t) * 3 * (size_t)net->nelem);
+    int rc = out->X && out->x && out->normal && out->data[0] && done && out->tri ? LCEM_OK : alloc_fail(err, "the sample");
+    /* the points are the physical vertices, in their order: the elements are the triangles */
+    for (int64_t k = 0; !rc && k < 3 * (int64_t)net->nelem; k++) out->tri[k] = net->mesh->tri[k];
     const double t = 0x1p-20, corner[3][2] = {{0, 0}, {1, 0}, {0, 1}};
     for (int e = 0; e < net->nelem && !rc; e++)
         for (int i = 0; i < 3 && !rc; i++) {

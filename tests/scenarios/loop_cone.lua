@@ -90,6 +90,8 @@ local function cone(h, ell)
 end
 
 if P.study then
+  print(("Disc of radius R = %g mm (lcem's generator), a = %g, beta = %g, mu_t = %g N/m; Newton to gtol 1e-8; fit over 0.3 R <= r <= 0.7 R.\n")
+    :format(R * 1e3, a, beta, mu_t))
   print("| h (mm) | triangles | control points | ell (mm) | fitted vertices | phi (deg) | phi - asin(lambda_perp / lambda_par) (deg) | Newton iterations | lambda_min (N/m^3) |")
   print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
   for _, ell in ipairs { 0.1e-3, 0.05e-3 } do
@@ -152,7 +154,21 @@ local function refused(fn, feature)
     fail("%s: expected a refusal, got %s", feature, ok and "success" or msg)
   end
 end
+-- the VTU of the limit surface: the vertices and the triangles
+local vtu = os.tmpname()
+local w = s:write { vtu = vtu }
+local fh = assert(io.open(vtu, "rb"))
+local head = fh:read(4096)
+fh:close()
+os.remove(vtu)
+local np, nc = head:match('NumberOfPoints="(%d+)" NumberOfCells="(%d+)"')
+if not (w.points == info.nodes and w.cells == info.elements and tonumber(np) == info.nodes and tonumber(nc) == info.elements) then
+  fail("write: %s points, %s cells (header %s, %s) for %d vertices, %d triangles", w.points, w.cells, np, nc, info.nodes,
+    info.elements)
+end
 refused(function() s:sample { sub = 2, fields = { "x" } } end, "sample sub = 2")
+refused(function() s:write { vtu = vtu, sub = 2 } end, "write sub = 2")
+refused(function() s:write { net = vtu } end, "write net")
 refused(function() s:sample { fields = { "laplacian.energy_density" } } end, "sample a term field")
 refused(function() s:set_reference(function(X1, X2) return X1, X2, 0 end) end, "set_reference")
 refused(function() s:solve { backend = "newton", levels = 2, progress = false } end, "levels = 2")
