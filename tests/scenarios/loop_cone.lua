@@ -166,6 +166,14 @@ if not (w.points == info.nodes and w.cells == info.elements and tonumber(np) == 
   fail("write: %s points, %s cells (header %s, %s) for %d vertices, %d triangles", w.points, w.cells, np, nc, info.nodes,
     info.elements)
 end
+-- the gauges: the mean gauge and pins hold 6 coordinates (3-2-1), none holds nothing
+for gauge, m in pairs { mean = 6, pins = 6, none = 0 } do
+  local g <close> = lcem.scene { mesh = { disc = { radius = 1e-3, h = 0.3e-3 } }, gauge = gauge, terms = terms }
+  local gi = g:info()
+  if gi.constraints ~= m or gi.free ~= gi.dofs - m then
+    fail("gauge = %s: %d constraints, %d free of %d", gauge, gi.constraints, gi.free, gi.dofs)
+  end
+end
 refused(function() s:sample { sub = 2, fields = { "x" } } end, "sample sub = 2")
 refused(function() s:write { vtu = vtu, sub = 2 } end, "write sub = 2")
 refused(function() s:write { net = vtu } end, "write net")
