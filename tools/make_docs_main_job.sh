@@ -7,10 +7,10 @@
 #
 # It runs `BUILD_DIR/core/lcem run scripts/bench/main_job.lua` (the main job's
 # problem once per candidate backend, each with its second-order check) and
-# adds the machine and its load.  At the default 400x160 the check is LOBPCG
-# on 195111 free variables and dominates: one plbfgs precond=mg run of the
-# README's command took 429 s to converge and 1324 s in the check at load
-# average 11-16, so plan well over an hour for the four default candidates.  Options
+# adds the machine and its load.  The four default candidates at 400x160 took
+# 1356 s in all at load average 9-14 (each second-order check, one CHOLMOD
+# factorisation and block Lanczos, 40-95 s of it); on an idle machine plan
+# about half that.  Options
 # go to the bench with MAIN_JOB_SET, e.g. a quick check on a coarse mesh:
 #
 #   MAIN_JOB_SET="--set cells=40x16" bash tools/make_docs_main_job.sh

@@ -43,10 +43,10 @@ M.reported = {
 -- second-order check, on the same minimum as the others on the main job
 -- itself (unconstrained Down-Up at 400x160, this gtol): scripts/bench/main_job.lua
 -- measures that and tools/make_docs_main_job.sh writes docs/main_job.md, which
--- tests/docs/main_job.sh then holds this default to.  Until that page exists
--- the default is newton: plbfgs precond=mg reaches the same converged-gradient
--- point, but its second-order check there is not certified (LOBPCG at 195111
--- free variables stops uncertain after 300 iterations).
+-- tests/docs/main_job.sh then holds this default to.  The page's verdict is
+-- newton (9 iterations; plbfgs comes within 1e-6 sooner but needs about 200
+-- iterations to meet this gtol); its wall times come from a shared machine
+-- and the page gives the load beside them.
 M.defaults = { backend = "newton", backend_options = "", gtol = 1e-8, model = "unconstrained", cells = "400x160",
                reference = "nematic" }
 
