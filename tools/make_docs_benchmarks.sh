@@ -100,6 +100,9 @@ without coarse-to-fine continuation, and every backend's peak memory); section B
 backend on the three cases on coarser meshes, with the growth of the cost with the number
 of unknowns; section C the energies on meshes halving h, their observed order and a
 Richardson-extrapolated continuum value.
+Which backend the main job (the README's first command) uses by default is measured
+on the main job itself, each candidate with its second-order check, in `docs/main_job.md`
+(`bash tools/make_docs_main_job.sh`).
 
 EOF
 printf '## Machine\n\n'
