@@ -46,14 +46,14 @@ int lcem_write_branch_csv(const char *path, const lcem_arclength_result *r, cons
     if (rc) return rc;
     put(&o, "k,kind,%s,s,d%s_ds,energy_total", parameter, parameter);
     for (int t = 0; t < nterms; t++) put(&o, ",energy_%s", labels[t]);
-    put(&o, ",gnorm,index,lam_min,norm,mean_z,corrector_iterations\n");
+    put(&o, ",gnorm,index,lam_min,norm,mean_z,corrector_iterations,branch\n");
     for (int i = 0; i < r->n; i++) {
         const lcem_branch_point *q = &r->pt[i];
         put(&o, "%d,%s,%.12g,%.12g,%.12g,%.12g", i + 1, kind_names[q->kind], q->lambda, q->s, q->dlambda_ds,
             q->energy.total);
         for (int t = 0; t < nterms; t++) put(&o, ",%.12g", q->energy.term[t]);
-        put(&o, ",%.12g,%d,%.12g,%.12g,%.12g,%d\n", q->energy.gnorm, q->index, q->lam_min, q->norm, q->mean_z,
-            q->corrector_iterations);
+        put(&o, ",%.12g,%d,%.12g,%.12g,%.12g,%d,%d\n", q->energy.gnorm, q->index, q->lam_min, q->norm, q->mean_z,
+            q->corrector_iterations, q->branch + 1);
     }
     return lcem_outfile_commit(&o, err);
 }

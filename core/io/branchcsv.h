@@ -1,6 +1,7 @@
 /*
  * core/io/branchcsv.h - a continuation branch (solve/arclength.h) as a CSV
- * table: a header line, then one row per point in order along the branch.
+ * table: a header line, then one row per point in order along
+ * each branch, the branches one after the other.
  * Columns:
  *   k                  the point's number (1-based)
  *   kind               start, regular, fold, branch-point
@@ -13,6 +14,7 @@
  *   lam_min            N/m^3 (nan when not computed)
  *   norm, mean_z       m: RMS displacement from the reference, mean x3 - X3
  *   corrector_iterations
+ *   branch             1 the first branch, then the switched ones in order
  * Numbers with 12 significant digits ("%.12g").  The parameter's name and
  * the labels must not contain a comma, a quote, whitespace or a control
  * character (LCEM_ERR_INVALID naming it).  Written atomically (outfile.h).

@@ -34,7 +34,8 @@
 
 enum {
     C_PARAM, C_SET, C_FROM, C_TO, C_STEP, C_MIN_STEP, C_MAX_STEP, C_SCALE, C_MAX_POINTS, C_GTOL, C_MAX_CORR,
-    C_EIG, C_LOCATE, C_FD, C_START, C_CSV, C_NKEYS
+    C_EIG, C_LOCATE, C_FD, C_START, C_CSV, C_MAX_ANGLE, C_MAX_CORRECTION, C_SWITCH, C_MAX_BRANCHES, C_PNG,
+    C_DIAGRAM, C_SWITCH_STEP, C_NKEYS
 };
 
 static const lcem_param_spec schema[C_NKEYS] = {
@@ -79,12 +80,32 @@ static const lcem_param_spec schema[C_NKEYS] = {
                         "current configuration"},
     [C_CSV] = {.key = "csv", .type = LCEM_PARAM_STRING, .unit = "1",
                .doc = "a CSV file for the branch (every point found, also when it stops early)"},
+    [C_MAX_ANGLE] = {.key = "max_angle", .type = LCEM_PARAM_REAL, .unit = "rad", .def = 0.1, .min = 0, .max = M_PI,
+                     .flags = LCEM_PARAM_MIN_OPEN,
+                     .doc = "a step is retried at half its length when the tangent turned by more than this"},
+    [C_MAX_CORRECTION] = {.key = "max_correction", .type = LCEM_PARAM_REAL, .unit = "1", .def = 0.1, .min = 0,
+                          .max = INFINITY, .flags = LCEM_PARAM_MIN_OPEN | LCEM_PARAM_MAX_OPEN,
+                          .doc = "a step is retried at half its length when the corrector moved the point by more "
+                                 "than this times the step from the predictor (as when it lands on another branch)"},
+    [C_SWITCH] = {.key = "switch_branches", .type = LCEM_PARAM_BOOL, .unit = "1", .def = 0,
+                  .doc = "follow the branches through each located branch point, both sides of its null vector"},
+    [C_MAX_BRANCHES] = {.key = "max_branches", .type = LCEM_PARAM_INT, .unit = "1", .def = 8, .min = 1,
+                        .max = LCEM_ARCLENGTH_MAX_BRANCHES, .doc = "branches in all, the first included"},
+    [C_PNG] = {.key = "png", .type = LCEM_PARAM_STRING, .unit = "1",
+               .doc = "a bifurcation diagram (PNG, by lcem.figures.branch from the CSV; needs csv and gnuplot): "
+                      "diagram against the parameter, stable (index 0) solid, unstable dashed"},
+    [C_DIAGRAM] = {.key = "diagram", .type = LCEM_PARAM_ENUM, .unit = "1", .choices = "energy|mean_z|norm", .def = 0,
+                   .doc = "the diagram's ordinate: the total energy (J), the mean out-of-plane displacement or the "
+                          "RMS displacement (m)"},
+    [C_SWITCH_STEP] = {.key = "switch_step", .type = LCEM_PARAM_REAL, .unit = "1", .def = 0, .min = 0, .max = INFINITY,
+                       .flags = LCEM_PARAM_MAX_OPEN,
+                       .doc = "with switch_branches: the first arclength step off a branch point; 0: step / 10"},
 };
 
 static const char *const status_names[] = {
     [LCEM_ARCLENGTH_END] = "end", [LCEM_ARCLENGTH_BACK] = "turned-back", [LCEM_ARCLENGTH_MAX_POINTS] = "max-points",
     [LCEM_ARCLENGTH_MIN_STEP] = "min-step", [LCEM_ARCLENGTH_START] = "start-not-converged",
-    [LCEM_ARCLENGTH_SINGULAR] = "singular",
+    [LCEM_ARCLENGTH_SINGULAR] = "singular", [LCEM_ARCLENGTH_SWITCH_FAILED] = "switch-failed",
 };
 
 static const char *const kind_names[] = {
@@ -175,6 +196,11 @@ static void read_opts(lua_State *L, lcem_lua_scene *sc, const lcem_lua_params *p
     o->eigenvalues = (int)p->values[C_EIG].i;
     o->locate_tol = p->values[C_LOCATE].r;
     o->fd_step = p->values[C_FD].r;
+    o->max_angle = p->values[C_MAX_ANGLE].r;
+    o->max_correction = p->values[C_MAX_CORRECTION].r;
+    o->switch_branches = (int)p->values[C_SWITCH].i;
+    o->max_branches = (int)p->values[C_MAX_BRANCHES].i;
+    o->switch_step = p->values[C_SWITCH_STEP].r;
     *st = (setter){.L = L, .scene = 1, .name = p->values[C_PARAM].s};
     lua_getfield(L, 2, "set");
     if (lua_isnil(L, -1)) {
@@ -223,6 +249,33 @@ static void push_point(lua_State *L, lcem_lua_scene *sc, const lcem_branch_point
     lua_setfield(L, -2, "mean_z");
     lua_pushinteger(L, q->corrector_iterations);
     lua_setfield(L, -2, "corrector_iterations");
+    lua_pushinteger(L, q->branch + 1);
+    lua_setfield(L, -2, "branch");
+}
+
+/* r.branches: how each branch ended and where it came from (1-based). */
+static void push_branches(lua_State *L, const lcem_arclength_result *r)
+{
+    lua_createtable(L, r->nbranches, 0);
+    for (int b = 0; b < r->nbranches; b++) {
+        const lcem_arclength_branch *q = &r->branch[b];
+        lua_createtable(L, 0, 5);
+        lua_pushstring(L, status_names[q->status]);
+        lua_setfield(L, -2, "status");
+        lua_pushinteger(L, q->points);
+        lua_setfield(L, -2, "points");
+        if (q->parent >= 0) {
+            lua_pushinteger(L, q->parent + 1);
+            lua_setfield(L, -2, "parent");
+            lua_pushinteger(L, q->from_point + 1);
+            lua_setfield(L, -2, "from_point");
+            lua_pushnumber(L, r->pt[q->from_point].lambda);
+            lua_setfield(L, -2, "from_parameter");
+            lua_pushinteger(L, q->sign);
+            lua_setfield(L, -2, "sign");
+        }
+        lua_rawseti(L, -2, b + 1);
+    }
 }
 
 static void push_result(lua_State *L, lcem_lua_scene *sc, const lcem_arclength_result *r, const char *csv)
@@ -244,6 +297,8 @@ static void push_result(lua_State *L, lcem_lua_scene *sc, const lcem_arclength_r
     lua_setfield(L, -2, "folds");
     lua_pushstring(L, status_names[r->status]);
     lua_setfield(L, -2, "status");
+    push_branches(L, r);
+    lua_setfield(L, -2, "branches");
     lua_pushinteger(L, r->newton_iterations);
     lua_setfield(L, -2, "newton_iterations");
     lua_pushinteger(L, r->evaluations);
@@ -289,6 +344,34 @@ static int write_csv(lcem_lua_scene *sc, const lcem_arclength_result *r, const c
     return lcem_write_branch_csv(csv, r, name, labels, nt, err);
 }
 
+/* The bifurcation diagram from the CSV by lcem.figures.branch (gnuplot,
+ * run without a shell); raises at the script's line on failure. */
+static void draw_png(lua_State *L, const char *csv, const char *png, const char *diagram, const char *at)
+{
+    int top = lua_gettop(L);
+    lua_getglobal(L, "require");
+    lua_pushstring(L, "lcem.figures");
+    int rc = lua_pcall(L, 1, 1, 0);
+    if (rc == LUA_OK) {
+        lua_getfield(L, -1, "branch");
+        lua_createtable(L, 0, 3);
+        lua_pushstring(L, csv);
+        lua_setfield(L, -2, "csv");
+        lua_pushstring(L, png);
+        lua_setfield(L, -2, "png");
+        lua_pushstring(L, diagram);
+        lua_setfield(L, -2, "y");
+        rc = lua_pcall(L, 1, 0, 0);
+    }
+    if (rc != LUA_OK) {
+        const char *msg = lua_tostring(L, -1);
+        msg = msg ? msg : "(an error object)";
+        const char *tail = strstr(msg, "figures.branch: "); /* its own "file:line" is this C function's */
+        RAISE_AT(L, at, "scene:continuation: png = '%s': %s", png, tail ? tail : msg);
+    }
+    lua_settop(L, top);
+}
+
 static int scene_continuation(lua_State *L)
 {
     lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
@@ -306,6 +389,11 @@ static int scene_continuation(lua_State *L)
     if (lcem_arclength_opts_check(&o, &err)) return RAISE_AT(L, at, "scene:%s", err.msg);
     const char *csv = p->values[C_CSV].s;
     if (csv && lcem_outfile_check(csv, "CSV file", &err)) return RAISE_AT(L, at, "scene:continuation: %s", err.msg);
+    const char *png = p->values[C_PNG].s;
+    if (png && !csv)
+        return RAISE_AT(L, at, "scene:continuation: png = '%s' needs csv = \"...\" (the diagram is drawn from the "
+                        "branch's CSV)", png);
+    if (png && lcem_outfile_check(png, "PNG figure", &err)) return RAISE_AT(L, at, "scene:continuation: %s", err.msg);
     apply_start(L, at);
 
     lcem_arclength_result *r = lua_newuserdatauv(L, sizeof *r, 0);
@@ -329,7 +417,12 @@ static int scene_continuation(lua_State *L)
         lcem_arclength_result_free(r);
         return RAISE_AT(L, at, "scene:continuation: %s", cerr.msg);
     }
+    if (png) draw_png(L, csv, png, p->values[C_DIAGRAM].s, at);
     push_result(L, sc, r, csv);
+    if (png) {
+        lua_pushstring(L, png);
+        lua_setfield(L, -2, "png");
+    }
     lua_remove(L, res); /* r is freed by its __gc */
     return 1;
 }
@@ -354,13 +447,18 @@ static const lcem_lua_result_doc result[] = {
     {"[k].corrector_iterations", "integer", "1", "Newton iterations of the corrector that found it"},
     {"status", "string", "",
      "how the branch ended: end (passed to), turned-back (left the range at from), max-points, min-step (the "
-     "corrector failed at min_step), start-not-converged"},
+     "corrector failed at min_step), start-not-converged; a switched branch also switch-failed"},
     {"folds", "list", "1", "the parameter at each located fold"},
     {"branch_points", "list", "1", "the parameter at each located branch point"},
     {"newton_iterations", "integer", "1", "corrector iterations of the whole branch"},
     {"evaluations", "integer", "1", "gradient evaluations (the finite differences in the parameter included)"},
     {"wall_time", "number", "s", "the whole call"},
     {"csv", "string", "", "with csv: the file written"},
+    {"png", "string", "", "with png: the bifurcation diagram written"},
+    {"[k].branch", "integer", "1", "the branch the point is on: 1 the first, then in the order switched to"},
+    {"branches", "list", "",
+     "per branch: status, points, and for a switched one parent (its branch), from_point (the branch point's k), "
+     "from_parameter, sign (the side of the null vector)"},
 };
 
 static const lcem_lua_fn_doc fns[] = {
@@ -371,7 +469,8 @@ static const lcem_lua_fn_doc fns[] = {
             "predictor along the tangent, Newton corrector on the stationarity equations with the exact "
             "constrained Hessian (saddle branches too), bordered by the arclength condition and solved with one "
             "LDL^T factor and two solves; step-size control; folds (dparameter/ds changes sign) and branch points "
-            "(the Hessian's inertia changes) located by regula falsi.  No branch switching.  The parameter is a "
+            "(the Hessian's inertia changes) located by regula falsi; with switch_branches the branches through each "
+            "branch point, along its null vector, both sides.  The parameter is a "
             "term's real parameter \"label.key\" or any quantity a set function gives the scene.  Needs Hessians "
             "from every term and CHOLMOD.  The scene's configuration and the parameter (at from) are restored.",
      .keys = schema, .nkeys = C_NKEYS, .result = result, .nresult = LCEM_LUA_COUNT(result)},

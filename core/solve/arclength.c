@@ -12,12 +12,14 @@
 #include "util/lcem_vec.h"
 
 #define MAX_LOCATE 30 /* regula falsi iterations for a fold or a branch point */
+#define STATE_PART 1e-6 /* a tangent's state part shorter than this has no direction that counts */
 
 lcem_arclength_opts lcem_arclength_defaults(void)
 {
     return (lcem_arclength_opts){.scale = 0, .step = 0.02, .min_step = 1e-6, .max_step = 0.1, .max_points = 500,
                                  .gtol = 1e-8, .max_corrector = 10, .eigenvalues = 2, .locate_tol = 1e-6,
-                                 .fd_step = 1e-6};
+                                 .fd_step = 1e-6, .max_angle = 0.1, .max_correction = 0.1, .switch_branches = 0,
+                                 .max_branches = 8};
 }
 
 int lcem_arclength_opts_check(const lcem_arclength_opts *o, lcem_error *err)
@@ -47,6 +49,17 @@ int lcem_arclength_opts_check(const lcem_arclength_opts *o, lcem_error *err)
     if (!(o->locate_tol > 0) || !(o->fd_step > 0) || !isfinite(o->locate_tol) || !isfinite(o->fd_step))
         return lcem_error_set(err, LCEM_ERR_INVALID, "continuation: 'locate_tol' = %g and 'fd_step' = %g must be > 0",
                               o->locate_tol, o->fd_step);
+    if (!(o->max_angle > 0) || !(o->max_angle <= M_PI))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "continuation: 'max_angle' = %g must be in (0, pi]", o->max_angle);
+    if (!(o->max_correction > 0) || !isfinite(o->max_correction))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "continuation: 'max_correction' = %g must be > 0",
+                              o->max_correction);
+    if (!(o->switch_step >= 0) || !isfinite(o->switch_step))
+        return lcem_error_set(err, LCEM_ERR_INVALID, "continuation: 'switch_step' = %g must be >= 0 (0: step / 10)",
+                              o->switch_step);
+    if (o->max_branches < 1 || o->max_branches > LCEM_ARCLENGTH_MAX_BRANCHES)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "continuation: 'max_branches' = %d must be in [1, %d]",
+                              o->max_branches, LCEM_ARCLENGTH_MAX_BRANCHES);
     if (!o->set) return lcem_error_set(err, LCEM_ERR_INVALID, "continuation: no function sets the parameter");
     return LCEM_OK;
 }
@@ -82,6 +95,12 @@ typedef struct arc {
     double *g, *gl, *a, *b, *zt, *xs;
     node trial;      /* the corrector's iterate */
     lcem_arclength_result *r;
+    int cur;         /* the branch being followed */
+    /* the located branch points to switch at (switch_branches) */
+    int nbp;
+    node bp[LCEM_ARCLENGTH_MAX_BRANCHES];
+    int bp_point[LCEM_ARCLENGTH_MAX_BRANCHES]; /* its index in r->pt */
+    int bp_branch[LCEM_ARCLENGTH_MAX_BRANCHES];
 } arc;
 
 /* The parameter to scale * l, the problem checked (a boundary motion
@@ -218,7 +237,8 @@ static int record(arc *A, const node *y, int kind, int iters, lcem_error *err)
     r->pt = grown;
     lcem_branch_point *q = &r->pt[r->n];
     *q = (lcem_branch_point){.kind = kind, .lambda = A->scale * y->l, .s = y->s, .dlambda_ds = A->scale * y->tl,
-                             .index = y->index, .lam_min = NAN, .corrector_iterations = iters};
+                             .index = y->index, .lam_min = NAN, .corrector_iterations = iters,
+                             .branch = A->cur};
     double lam[LCEM_STABILITY_MAX_K];
     int rc = LCEM_OK;
     if (A->o->eigenvalues > 0) {
@@ -234,6 +254,7 @@ static int record(arc *A, const node *y, int kind, int iters, lcem_error *err)
     if ((rc = lcem_scene_evaluate(A->s, &q->energy, NULL, err))) return rc;
     shape(A->s, A->xs, &q->norm, &q->mean_z);
     r->n++;
+    r->branch[A->cur].points++;
     return LCEM_OK;
 }
 
@@ -242,6 +263,24 @@ static void copy_node(const arc *A, node *dst, const node *src)
     memcpy(dst->z, src->z, sizeof(double) * (size_t)A->n);
     memcpy(dst->tz, src->tz, sizeof(double) * (size_t)A->n);
     dst->l = src->l, dst->tl = src->tl, dst->index = src->index, dst->s = src->s;
+}
+
+/* A located branch point, kept to switch at later (switch_branches):
+ * only as many as branches may still be started. */
+static int keep_branch_point(arc *A, const node *y, lcem_error *err)
+{
+    if (!A->o->switch_branches || A->nbp >= A->o->max_branches) return LCEM_OK;
+    node *b = &A->bp[A->nbp];
+    const size_t vn = sizeof(double) * (size_t)A->n;
+    b->z = malloc(vn);
+    b->tz = malloc(vn);
+    A->bp_point[A->nbp] = A->r->n - 1;
+    A->bp_branch[A->nbp] = A->cur;
+    A->nbp++; /* freed with the arc either way */
+    if (!b->z || !b->tz)
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "continuation: out of memory (branch point %d)", A->nbp);
+    copy_node(A, b, y);
+    return LCEM_OK;
 }
 
 /* The located point's quantity at the corrector's trial point: its dl/ds
@@ -277,7 +316,8 @@ static int locate(arc *A, const node *y0, double q0, double ds, double q1, int k
         if (fabs(A->scale * (A->trial.l - lprev)) <= tol || q == 0 || it == MAX_LOCATE - 1) {
             if (kind == LCEM_BRANCH_FOLD) A->r->folds++;
             else A->r->bifurcations++;
-            return record(A, &A->trial, kind, iters, err);
+            if ((rc = record(A, &A->trial, kind, iters, err))) return rc;
+            return kind == LCEM_BRANCH_BIFURCATION ? keep_branch_point(A, &A->trial, err) : LCEM_OK;
         }
         lprev = A->trial.l;
         if ((q > 0) == (qa > 0)) {
@@ -349,24 +389,40 @@ static int left_range(const arc *A, const node *y)
     return 0;
 }
 
-static int branch(arc *A, node *y0, node *y1, lcem_error *err)
+/* Accept the corrector's point (ds from y0) or not (arclength.h): the
+ * angle between the tangents, and between their state parts, at most
+ * max_angle; the corrector's move from the predictor at most
+ * max_correction ds.  *angle the larger angle. */
+static int step_ok(arc *A, const node *y0, double ds, double *angle)
 {
-    lcem_arclength_result *r = A->r;
-    int ok, rc = start(A, y0, &ok, err);
-    if (rc) return rc;
-    if (!ok) {
-        r->status = LCEM_ARCLENGTH_START;
-        return LCEM_OK;
-    }
-    if ((rc = record(A, y0, LCEM_BRANCH_START, 0, err))) return rc;
-    double ds = A->o->step;
-    while (r->n < A->o->max_points) {
-        int iters;
-        if ((rc = corrector(A, y0, ds, &iters, &ok, err))) return rc;
+    const node *y = &A->trial;
+    double zz = dot_w(A, y0->tz, y->tz), n0 = dot_w(A, y0->tz, y0->tz), n1 = dot_w(A, y->tz, y->tz);
+    *angle = acos(fmax(-1, fmin(1, zz + y0->tl * y->tl)));
+    /* the state parts: where the parameter dominates the arclength, a
+     * corrector that lands on a neighbouring branch turns the full tangent
+     * little but the direction the state moves in a lot */
+    if (n0 > STATE_PART * STATE_PART && n1 > STATE_PART * STATE_PART)
+        *angle = fmax(*angle, acos(fmax(-1, fmin(1, zz / sqrt(n0 * n1)))));
+    for (int64_t k = 0; k < A->n; k++) A->zt[k] = y->z[k] - y0->z[k] - ds * y0->tz[k];
+    double ml = y->l - y0->l - ds * y0->tl;
+    double mv = sqrt(dot_w(A, A->zt, A->zt) + ml * ml);
+    return *angle <= A->o->max_angle && mv <= A->o->max_correction * ds;
+}
+
+/* Follow the branch from y0 (recorded, its tangent set) with first step
+ * ds until it ends; the branch's status into r->branch[A->cur]. */
+static int follow(arc *A, node *y0, node *y1, double ds, lcem_error *err)
+{
+    lcem_arclength_branch *b = &A->r->branch[A->cur];
+    while (b->points < A->o->max_points) {
+        int iters, ok, rc = corrector(A, y0, ds, &iters, &ok, err);
+        if (rc) return rc;
+        double angle = 0;
+        if (ok && ds > A->o->min_step) ok = step_ok(A, y0, ds, &angle);
         if (!ok) {
             ds *= 0.5;
             if (ds < A->o->min_step) {
-                r->status = LCEM_ARCLENGTH_MIN_STEP;
+                b->status = LCEM_ARCLENGTH_MIN_STEP;
                 return LCEM_OK;
             }
             continue;
@@ -377,15 +433,126 @@ static int branch(arc *A, node *y0, node *y1, lcem_error *err)
         if ((rc = record(A, y1, LCEM_BRANCH_REGULAR, iters, err))) return rc;
         int out = left_range(A, y1);
         if (out) {
-            r->status = out - 1;
+            b->status = out - 1;
             return LCEM_OK;
         }
+        const double taken = ds;
         if (iters <= 2) ds = fmin(1.5 * ds, A->o->max_step);
         else if (iters > 4) ds = fmax(0.7 * ds, A->o->min_step);
+        if (angle > 0) ds = fmax(fmin(ds, taken * A->o->max_angle / angle), A->o->min_step);
         copy_node(A, y0, y1);
     }
-    r->status = LCEM_ARCLENGTH_MAX_POINTS;
+    b->status = LCEM_ARCLENGTH_MAX_POINTS;
     return LCEM_OK;
+}
+
+/* The unit direction of the new branch at branch point bp into d (state
+ * part; its parameter part *dl): the eigenvector of the eigenvalue
+ * nearest zero, minus its component along the branch's tangent. */
+static int switch_direction(arc *A, const node *bp, double *d, double *dl, lcem_error *err)
+{
+    int k = (int)(bp->index + 2 < A->n ? bp->index + 2 : A->n);
+    if (k > LCEM_STABILITY_MAX_K) k = LCEM_STABILITY_MAX_K;
+    double lam[LCEM_STABILITY_MAX_K];
+    double *modes = malloc(sizeof(double) * (size_t)k * (size_t)A->n);
+    if (!modes) return lcem_error_set(err, LCEM_ERR_NOMEM, "continuation: out of memory (%d modes)", k);
+    int rc = set_param(A, bp->l, err);
+    if (!rc) {
+        lcem_prob_expand(A->p, bp->z, A->xs);
+        memcpy(lcem_scene_x(A->s), A->xs, sizeof(double) * A->nfull);
+        lcem_stability_req req = {.k = k, .modes = modes};
+        rc = lcem_scene_stability_req(A->s, &req, lam, NULL, err);
+    }
+    if (rc < 0) {
+        free(modes);
+        return rc;
+    }
+    int j = 0;
+    for (int i = 1; i < k; i++)
+        if (fabs(lam[i]) < fabs(lam[j])) j = i;
+    const double *v = modes + (size_t)j * (size_t)A->n;
+    double c = dot_w(A, v, bp->tz);
+    for (int64_t q = 0; q < A->n; q++) d[q] = v[q] - c * bp->tz[q];
+    *dl = -c * bp->tl;
+    double norm = sqrt(dot_w(A, d, d) + *dl * *dl);
+    free(modes);
+    if (!(norm > 0) || !isfinite(norm))
+        return lcem_error_set(err, LCEM_ERR_NUMERIC, "continuation: the null vector at the branch point %g is the "
+                              "branch's tangent", A->scale * bp->l);
+    for (int64_t q = 0; q < A->n; q++) d[q] /= norm;
+    *dl /= norm;
+    return LCEM_OK;
+}
+
+/* Branch number A->cur from branch point ib along sign * d: the branch
+ * point copied as its first point, the first corrector off it, then on. */
+static int switched(arc *A, int ib, int sign, const double *d, double dl, node *y0, node *y1, lcem_error *err)
+{
+    const node *bp = &A->bp[ib];
+    lcem_arclength_branch *b = &A->r->branch[A->cur];
+    *b = (lcem_arclength_branch){.parent = A->bp_branch[ib], .from_point = A->bp_point[ib], .sign = sign};
+    int rc = record(A, bp, LCEM_BRANCH_START, 0, err); /* located already: a start here, not a second one */
+    if (rc) return rc;
+    A->r->pt[A->r->n - 1].s = 0;
+    copy_node(A, y0, bp);
+    for (int64_t q = 0; q < A->n; q++) y0->tz[q] = sign * d[q];
+    y0->tl = sign * dl;
+    y0->s = 0;
+    const double first = A->o->switch_step > 0 ? A->o->switch_step : 0.1 * A->o->step;
+    for (double ds = first; ds >= A->o->min_step; ds *= 0.5) {
+        int iters, ok;
+        if ((rc = corrector(A, y0, ds, &iters, &ok, err))) return rc;
+        if (!ok) continue;
+        copy_node(A, y1, &A->trial);
+        y1->s = ds;
+        if ((rc = record(A, y1, LCEM_BRANCH_REGULAR, iters, err))) return rc;
+        int out = left_range(A, y1);
+        if (out) {
+            b->status = out - 1;
+            return LCEM_OK;
+        }
+        copy_node(A, y0, y1);
+        return follow(A, y0, y1, ds, err);
+    }
+    b->status = LCEM_ARCLENGTH_SWITCH_FAILED;
+    return LCEM_OK;
+}
+
+/* Both sides of every kept branch point, in the order located (those on
+ * switched branches too), while branches may be added. */
+static int switch_all(arc *A, node *y0, node *y1, lcem_error *err)
+{
+    double *d = malloc(sizeof(double) * (size_t)A->n);
+    if (!d) return lcem_error_set(err, LCEM_ERR_NOMEM, "continuation: out of memory");
+    int rc = LCEM_OK;
+    for (int ib = 0; ib < A->nbp && !rc; ib++) {
+        double dl = 0;
+        if ((rc = switch_direction(A, &A->bp[ib], d, &dl, err))) break;
+        for (int sign = 1; sign >= -1 && !rc && A->r->nbranches < A->o->max_branches; sign -= 2) {
+            A->cur = A->r->nbranches++;
+            rc = switched(A, ib, sign, d, dl, y0, y1, err);
+        }
+    }
+    free(d);
+    return rc;
+}
+
+static int branch(arc *A, node *y0, node *y1, lcem_error *err)
+{
+    lcem_arclength_result *r = A->r;
+    r->nbranches = 1;
+    r->branch[0] = (lcem_arclength_branch){.parent = -1, .from_point = -1};
+    int ok, rc = start(A, y0, &ok, err);
+    if (rc) return rc;
+    if (!ok) {
+        r->status = r->branch[0].status = LCEM_ARCLENGTH_START;
+        return LCEM_OK;
+    }
+    if ((rc = record(A, y0, LCEM_BRANCH_START, 0, err))) return rc;
+    rc = follow(A, y0, y1, A->o->step, err);
+    r->status = r->branch[0].status;
+    if (!rc && A->o->switch_branches) rc = switch_all(A, y0, y1, err);
+    return rc;
 }
 
 /* Vectors: 6 of the work space, 2 per node (y0, y1, trial), the configuration. */
@@ -408,6 +575,7 @@ static void arc_free(arc *A, node *y0, node *y1)
 {
     double *v[] = {A->g, A->gl, A->a, A->b, A->zt, y0->z, y0->tz, y1->z, y1->tz, A->trial.z, A->trial.tz, A->xs};
     for (size_t i = 0; i < sizeof v / sizeof v[0]; i++) free(v[i]);
+    for (int i = 0; i < A->nbp; i++) free(A->bp[i].z), free(A->bp[i].tz);
     lcem_hfactor_destroy(&A->f);
 }
 

@@ -35,7 +35,15 @@
  * max_step), one that needs more than 4 shortens it by 0.7, one that
  * fails (max_corrector, a zero pivot, a non-finite value) is retried at
  * half the step, down to min_step (then the branch stops, status
- * min-step).
+ * min-step).  A converged corrector is also rejected (and retried at half
+ * the step) when the branch turned by more than max_angle between the two
+ * tangents, or when the corrector moved the point by more than
+ * max_correction ds from the predictor: on a smooth branch of curvature
+ * kappa the correction is about kappa ds^2 / 2, the angle kappa ds, so
+ * both bound the step by the curvature; and a corrector that lands on
+ * another branch (past a narrow fold, onto the branch through its
+ * pitchfork) moves far with a small angle, which the second test sees.
+ * The next step is at most ds max_angle / angle.
  *
  * Detection: the inertia of H (negative pivots of its LDL^T factor, by
  * Sylvester's law the number of negative eigenvalues) at each point.  A
@@ -46,7 +54,24 @@
  * on dl/ds for a fold, on the crossing eigenvalue (scene:stability's
  * lam_j, j the lower of the two indices) for a branch point, until two
  * successive parameter values differ by less than locate_tol |to - from|.
- * No branch switching.
+ *
+ * Branch switching (switch_branches): at each located branch point y_b
+ * (in the order found, on every branch, up to max_branches branches in
+ * all) the eigenvector v of the eigenvalue closest to zero there
+ * (scene:stability's, H v = lam M v) is the null vector of H; its part
+ * orthogonal to the branch's tangent t_b, d = (v, 0) - <(v, 0), t_b> t_b
+ * normalised, is the new branch's direction at y_b (at a simple branch
+ * point the two branches' tangents span the null space of the bordered
+ * Jacobian, and d is the one other than t_b).  For each sign, the
+ * predictor y_b +- ds d and the corrector on the hyperplane orthogonal to
+ * d at distance ds (the same bordered Newton) give the first point of the
+ * new branch, ds = switch_step (default step / 10: off a pitchfork the
+ * parameter moves like ds^2 times the branch's curvature, which is large
+ * when the parameter dominates the arclength) halved on failure down to
+ * min_step (then that side's status is switch-failed); it is then
+ * continued like the first branch, oriented away from y_b.  Each branch starts with a copy of y_b.
+ * The branch through a pitchfork's symmetric side appears once per sign
+ * (e.g. the buckled states up and down).
  *
  * Thread-safety: no global state; one scene must not be continued by two
  * threads at once.
@@ -77,7 +102,16 @@ typedef struct lcem_arclength_opts {
     double fd_step;        /* h of the central difference in l; default 1e-6 */
     lcem_arclength_set_fn set;
     void *set_ud;
+    double max_angle;      /* radians, (0, pi]: the largest angle between successive
+                              tangents; default 0.1 */
+    double max_correction; /* > 0: the largest corrector move per unit step; default 0.1 */
+    int switch_branches;   /* 1: follow the branches through each branch point */
+    int max_branches;      /* branches in all (the first included), [1, LCEM_ARCLENGTH_MAX_BRANCHES];
+                              default 8 */
+    double switch_step;    /* the first step off a branch point; 0 (default): step / 10 */
 } lcem_arclength_opts;
+
+#define LCEM_ARCLENGTH_MAX_BRANCHES 32
 
 lcem_arclength_opts lcem_arclength_defaults(void);
 /* LCEM_ERR_INVALID naming the key and its value. */
@@ -102,6 +136,7 @@ typedef struct lcem_branch_point {
     double norm;           /* RMS displacement from the reference configuration (m) */
     double mean_z;         /* mass-weighted mean of x3 - X3 (m) */
     int corrector_iterations;
+    int branch;            /* the branch it is on: 0 the first, then in the order switched to */
 } lcem_branch_point;
 
 typedef enum lcem_arclength_status {
@@ -110,14 +145,26 @@ typedef enum lcem_arclength_status {
     LCEM_ARCLENGTH_MAX_POINTS = 2,
     LCEM_ARCLENGTH_MIN_STEP = 3,   /* the corrector failed at min_step */
     LCEM_ARCLENGTH_START = 4,      /* the start did not converge at from */
-    LCEM_ARCLENGTH_SINGULAR = 5    /* H singular at a point: no tangent */
+    LCEM_ARCLENGTH_SINGULAR = 5,   /* H singular at a point: no tangent */
+    LCEM_ARCLENGTH_SWITCH_FAILED = 6 /* a switched branch: no corrector converged off the branch point */
 } lcem_arclength_status;
+
+/* One branch of the result: its points are those with .branch its number. */
+typedef struct lcem_arclength_branch {
+    int status;            /* lcem_arclength_status: how it ended */
+    int parent;            /* the branch it was switched from; -1 for the first */
+    int from_point;        /* index in pt of the branch point it leaves (on the parent); -1 */
+    int sign;              /* +1 / -1: the side of the null vector; 0 for the first */
+    int points;
+} lcem_arclength_branch;
 
 typedef struct lcem_arclength_result {
     int n;                 /* points, in order along the branch (located ones included) */
     lcem_branch_point *pt; /* owned */
-    int status;            /* lcem_arclength_status */
+    int status;            /* lcem_arclength_status of the first branch */
     int folds, bifurcations;
+    int nbranches;         /* 1, more with switch_branches */
+    lcem_arclength_branch branch[LCEM_ARCLENGTH_MAX_BRANCHES];
     long newton_iterations;
     long evaluations;      /* gradient evaluations (the finite differences included) */
     double wall_time;      /* s */

@@ -12,12 +12,14 @@ figures 8-15).
                    png = "out/du_membrane.png" }                                        -- figs. 11, 14
     fig.director { csv = "out/du.csv", field = "unconstrained.director_ref",
                    png = "out/du_director.png", every = 8 }                             -- fig. 15
+    fig.branch   { csv = "out/branch.csv", png = "out/branch.png", y = "energy" }      -- bifurcation diagram
 
 Inputs: the grid CSV written by scene:write{csv = ...} (X1,X2,x,y,z,<fields>, each
 with its unit in brackets in the header, e.g. z[m]; columns are named without it; a
 blank line after each lattice row; see docs/outputs.md), or for `history` the
 CSV written by scene:solve{history = ...} (stage,iteration,evaluations,wall_s,
-energy_J,<label>_J...,gnorm,step_m).  Lengths are plotted in mm, energies in
+energy_J,<label>_J...,gnorm,step_m), or for `branch` the CSV written by
+scene:continuation{csv = ...} (k,kind,<parameter>,...,index,...,branch).  Lengths are plotted in mm, energies in
 1e-6 N m, densities in the field's own units.
 
 Each function checks every key of its table (unknown keys, wrong types and
@@ -640,6 +642,84 @@ function M.director(t)
   pre[#pre + 1] = ("ev = %d; seg = %s"):format(ev, gp_number(len))
   pre[#pre + 1] = "field_label = " .. gp_string(t.field)
   return run(at, "director", "director", t.png, t.size or { 1100, 560 }, pre)
+end
+
+-- ---- bifurcation diagrams ------------------------------------------------------------------
+
+local BRANCH_Y = {
+  energy = { col = "energy_total", factor = 1e6, label = "energy (10^{-6} J)" },
+  mean_z = { col = "mean_z", factor = 1e3, label = "mean out-of-plane displacement (mm)" },
+  norm = { col = "norm", factor = 1e3, label = "RMS displacement (mm)" },
+}
+
+--- figures.branch{ csv, png, title, size = {1000, 620}, y = "energy" | "mean_z" | "norm" }
+--- The branches of scene:continuation's CSV against its parameter: stable stretches (index 0)
+--- solid, unstable ones dashed, one colour per branch, folds and branch points marked.
+--- A segment between two points is stable when the points that bound it are minima; a
+--- located fold or branch point (its index is ambiguous: an eigenvalue is zero there) takes
+--- the stability of the segment's other end.
+function M.branch(t)
+  local at = caller()
+  t = check_args(at, "branch", t, schema { y = { "string" } })
+  local yk = t.y or "energy"
+  local ys = BRANCH_Y[yk]
+  if not ys then fail(at, "branch", "'y' = %s must be \"energy\", \"mean_z\" or \"norm\"", describe(t.y)) end
+  local f, msg = io.open(t.csv, "r")
+  if not f then fail(at, "branch", "cannot read CSV '%s': %s", t.csv, reason(msg, t.csv)) end
+  local header = f:read("l")
+  local names = header and split(header) or {}
+  local col = {}
+  for i, n in ipairs(names) do col[n] = i end
+  if names[1] ~= "k" or names[2] ~= "kind" or not col.index or not col[ys.col] then
+    f:close()
+    fail(at, "branch", "'%s' is not a branch CSV of scene:continuation{csv = ...} (header k,kind,<parameter>,...)",
+         t.csv)
+  end
+  local pts, line_no = {}, 1
+  for line in f:lines() do
+    line_no = line_no + 1
+    local v = split(line)
+    if #v ~= #names then
+      f:close()
+      fail(at, "branch", "'%s' line %d has %d columns, the header %d", t.csv, line_no, #v, #names)
+    end
+    pts[#pts + 1] = { x = tonumber(v[3]), y = tonumber(v[col[ys.col]]), index = tonumber(v[col.index]),
+                      kind = v[2], branch = col.branch and tonumber(v[col.branch]) or 1 }
+  end
+  f:close()
+  if #pts == 0 then fail(at, "branch", "'%s' has no points", t.csv) end
+  local dok, out = pcall(lcem.output, t.png .. ".data", "plot data")
+  if not dok then fail(at, "branch", "%s", tostring(out):gsub("^[^:]*:%d+: ", "")) end
+  local function row(p) return ("%s,%s,%d\n"):format(gp_number(p.x), gp_number(p.y * ys.factor), p.branch) end
+  local located = { fold = true, ["branch-point"] = true }
+  -- three data sets (gnuplot's index 0, 1, 2): stable segments, unstable ones, the located points
+  local sets = { {}, {}, {} }
+  for i = 2, #pts do
+    local a, b = pts[i - 1], pts[i]
+    if a.branch == b.branch and b.kind ~= "start" then
+      -- a switched branch starts at a copy of its branch point
+      local ia = (located[a.kind] or (a.kind == "start" and a.branch > 1)) and b.index or a.index
+      local ib = located[b.kind] and a.index or b.index
+      local s = sets[(ia == 0 and ib == 0) and 1 or 2]
+      s[#s + 1] = row(a) .. row(b)
+    end
+  end
+  for _, p in ipairs(pts) do
+    if located[p.kind] then sets[3][#sets[3] + 1] = row(p) end
+  end
+  for i, s in ipairs(sets) do
+    if #s == 0 then s[1] = "NaN,NaN,1\n" end -- an empty set would end gnuplot's index
+    out:write(table.concat(s, i < 3 and "\n" or ""), "\n\n")
+  end
+  local data = out:temporary()
+  local pre = title_lines(t.title)
+  pre[#pre + 1] = "datafile = " .. gp_string(data)
+  pre[#pre + 1] = "xlabel_text = " .. gp_string(names[3])
+  pre[#pre + 1] = "ylabel_text = " .. gp_string(ys.label)
+  local ok, res = pcall(run, at, "branch", "branch", t.png, t.size or { 1000, 620 }, pre)
+  out:abort()
+  if not ok then error(res, 0) end
+  return res
 end
 
 return M
