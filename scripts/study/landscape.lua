@@ -11,7 +11,10 @@ the compressed clamped sheet of scripts/study/buckled_sheet.lua,
      start (mirror = true, modes = 0): every equilibrium and every run,
   3. the same strategies across the index-1 window of the straight state,
   4. the straight branch by scene:continuation in the compression, with its
-     located branch points.
+     located branch points and the branches switched to there (and the
+     bifurcation diagram with --set figure=<png>),
+  5. the buckled branch downwards from the up minimum with the default step
+     control, without its angle control, and with scale = 1.
 
     build/core/lcem run scripts/study/landscape.lua [--set compression=0.035]
 
@@ -31,6 +34,7 @@ local P = lcem.parameters {
   window = { default = "0.03,0.0325,0.035,0.0375,0.04", doc = "the compressions of section 3 (comma-separated)" },
   cells = { default = 10, min = 2, max = 64, doc = "cells per side" },
   branch = { default = "0.02,0.045", doc = "section 4: the compressions the branch runs between (from,to)" },
+  figure = { default = "", doc = "section 4: the bifurcation diagram's PNG (none if empty; its CSV next to it)" },
 }
 
 local function numbers(text)
@@ -128,43 +132,73 @@ for _, c in ipairs(numbers(P.window)) do
   end
 end
 
--- 4. the straight branch by pseudo-arclength continuation in the compression
+-- 4. the straight branch by pseudo-arclength continuation in the compression,
+-- and the branches switched to at its branch points
 print("\n### The straight branch by scene:continuation\n")
 do
   local a, b = numbers(P.branch)[1], numbers(P.branch)[2]
   local scene <close> = sheet.scene { compression = a, cells = P.cells }
   scene:set_configuration(sheet.flat(a))
+  local csv = P.figure ~= "" and (P.figure:gsub("%.png$", "") .. ".csv") or nil
   local r = scene:continuation { parameter = "compression", from = a, to = b, step = 0.05, gtol = 1e-9,
-    set = function(sc, c) sc:set_boundary(sheet.boundary(c)) end }
-  print(("From compression %.4f to %.4f: %d points, status %s, %d corrector iterations, %d gradient evaluations.\n")
-    :format(a, b, #r, r.status, r.newton_iterations, r.evaluations))
+    set = function(sc, c) sc:set_boundary(sheet.boundary(c)) end, switch_branches = true,
+    csv = csv, png = csv and P.figure or nil, diagram = "mean_z" }
+  print(("From compression %.4f to %.4f with switch_branches = true: %d branches, %d points, %d corrector "
+    .. "iterations, %d gradient evaluations.  The first branch:\n")
+    :format(a, b, #r.branches, #r, r.newton_iterations, r.evaluations))
   print("| k | kind | compression | s | energy (J) | index | lam_min (N/m^3) | corrector iterations |")
   print("|---:|---|---:|---:|---:|---:|---:|---:|")
   for k, q in ipairs(r) do
-    print(("| %d | %s | %.9f | %.4f | %.10e | %d | %.4e | %d |"):format(k, q.kind, q.parameter, q.s, q.energy.total,
-      q.index, q.lam_min, q.corrector_iterations))
+    if q.branch == 1 then
+      print(("| %d | %s | %.9f | %.4f | %.10e | %d | %.4e | %d |"):format(k, q.kind, q.parameter, q.s,
+        q.energy.total, q.index, q.lam_min, q.corrector_iterations))
+    end
+  end
+  print("\nEvery branch (the switched ones start at a copy of their branch point; `index` over the points after it):\n")
+  print("| branch | from | side | status | points | compression last | energy last (J) | index | mean_z last (m) |")
+  print("|---:|---|---:|---|---:|---:|---:|---|---:|")
+  for bi, br in ipairs(r.branches) do
+    local last, idx = nil, {}
+    for k, q in ipairs(r) do
+      if q.branch == bi then
+        if k > 1 and not (q.kind == "start" and bi > 1) then idx[q.index] = true end
+        last = q
+      end
+    end
+    local il = {}
+    for i in pairs(idx) do il[#il + 1] = i end
+    table.sort(il)
+    for i, v in ipairs(il) do il[i] = tostring(v) end
+    local from = br.parent and ("branch %d at %.9f"):format(br.parent, br.from_parameter) or "the start"
+    print(("| %d | %s | %s | %s | %d | %.9f | %.10e | %s | %.4e |"):format(bi, from, br.sign and (br.sign > 0 and "+" or "-") or "",
+      br.status, br.points, last.parameter, last.energy.total, table.concat(il, ", "), last.mean_z))
   end
 end
 
--- 5. the buckled branch downwards from the up minimum, with two scales
+-- 5. the buckled branch downwards from the up minimum, with and without the angle control and with two scales
 print("\n### The buckled branch by scene:continuation\n")
 do
   local c = P.compression
-  print("| scale | step | points | status | folds at | branch points at | mean_z first (m) | mean_z last (m) | corrector iterations |")
-  print("|---:|---:|---:|---|---|---|---:|---:|---:|")
-  for _, t in ipairs { { scale = 0, step = 0.02, max_step = 0.1 }, { scale = 1, step = 5e-4, max_step = 2e-3 } } do
+  print("| scale | step | max_angle | points | status | folds at | branch points at | mean_z first (m) | mean_z last (m) | corrector iterations |")
+  print("|---:|---:|---:|---:|---|---|---|---:|---:|---:|")
+  for _, t in ipairs {
+    { scale = 0, step = 0.02, max_step = 0.1, max_angle = 0.1, max_correction = 0.1 },
+    { scale = 0, step = 0.02, max_step = 0.1, max_angle = math.pi, max_correction = 1e300 },
+    { scale = 1, step = 5e-4, max_step = 2e-3, max_angle = 0.1, max_correction = 0.1 },
+  } do
     local scene <close> = sheet.scene { compression = c, cells = P.cells }
     scene:set_configuration(sheet.bump(c))
     scene:solve { backend = "newton", gtol = 1e-10, progress = false }
     local r = scene:continuation { parameter = "compression", from = c, to = numbers(P.branch)[1], gtol = 1e-9,
-      scale = t.scale, step = t.step, max_step = t.max_step, min_step = 1e-8,
-      set = function(sc, v) sc:set_boundary(sheet.boundary(v)) end }
+      scale = t.scale, step = t.step, max_step = t.max_step, min_step = 1e-8, max_angle = t.max_angle,
+      max_correction = t.max_correction, set = function(sc, v) sc:set_boundary(sheet.boundary(v)) end }
     local function list(v)
       local f = {}
       for _, x in ipairs(v) do f[#f + 1] = ("%.9f"):format(x) end
       return #f > 0 and table.concat(f, ", ") or "-"
     end
-    print(("| %s | %g | %d | %s | %s | %s | %.4e | %.4e | %d |"):format(t.scale == 0 and "\\|to - from\\|" or t.scale,
-      t.step, #r, r.status, list(r.folds), list(r.branch_points), r[1].mean_z, r[#r].mean_z, r.newton_iterations))
+    print(("| %s | %g | %s | %d | %s | %s | %s | %.4e | %.4e | %d |"):format(t.scale == 0 and "\\|to - from\\|" or t.scale,
+      t.step, t.max_angle == math.pi and "pi (none)" or ("%g"):format(t.max_angle), #r, r.status, list(r.folds),
+      list(r.branch_points), r[1].mean_z, r[#r].mean_z, r.newton_iterations))
   end
 end
