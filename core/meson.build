@@ -8,7 +8,7 @@ core_src = files(
   'mg/csr.c', 'mg/transfer.c', 'mg/smooth.c', 'mg/coarse.c', 'mg/mg.c',
   'solve/continuation.c', 'solve/driver.c', 'solve/services.c', 'solve/monitor.c', 'solve/checkpoint.c',
   'solve/solve_opts.c', 'solve/check.c', 'solve/stability.c', 'solve/secondorder.c', 'solve/lobpcg.c', 'solve/blocklanczos.c',
-  'solve/refop.c', 'solve/floor.c', 'solve/escape.c', 'solve/hfactor.c', 'solve/deflation.c', 'solve/arclength.c',
+  'solve/refop.c', 'solve/floor.c', 'solve/escape.c', 'solve/hfactor.c', 'solve/deflation.c', 'solve/arclength.c', 'solve/perturb.c',
   'io/outfile.c', 'io/spawn.c', 'io/vtu.c', 'io/fielddata.c', 'io/csvout.c', 'io/json.c', 'io/record.c',
   'io/branchcsv.c',
   'param/schema.c', 'plugin/plugin_loader.c')

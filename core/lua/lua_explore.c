@@ -17,6 +17,10 @@
  * scene:set_configuration; without starts the current configuration is the
  * one start.  The scene's configuration is the same after the call.
  *
+ * scene:perturb{ seed = k, size = 1e-3 }: a reproducible random
+ * perturbation of the configuration (core/solve/perturb.h), for many
+ * perturbed starts of one case.
+ *
  * Everything is validated and every start built before the core runs; the
  * core's result lives in a userdata with __gc while the Lua tables are
  * built (STYLE habit 4).
@@ -26,6 +30,7 @@
 #include "fem/sample.h"
 #include "io/vtu.h"
 #include "solve/deflation.h"
+#include "solve/perturb.h"
 #include "solve/stability.h"
 
 #include <lauxlib.h>
@@ -377,7 +382,42 @@ static const lcem_lua_table_doc explore_tables[] = {
      .keys = deflation_schema, .nkeys = D_NKEYS},
 };
 
+/* ---- scene:perturb ----------------------------------------------------------- */
+
+enum { P_SEED, P_SIZE, P_NKEYS };
+
+static const lcem_param_spec perturb_schema[P_NKEYS] = {
+    [P_SEED] = {.key = "seed", .type = LCEM_PARAM_INT, .unit = "1", .min = 0, .max = 9007199254740992.0,
+                .flags = LCEM_PARAM_REQUIRED, .doc = "the random sequence (the same seed, the same perturbation)"},
+    [P_SIZE] = {.key = "size", .type = LCEM_PARAM_REAL, .unit = "1", .def = 1e-3, .min = 0, .max = 1,
+                .flags = LCEM_PARAM_MIN_OPEN,
+                .doc = "the perturbation's length in scene:explore's distance (the RMS displacement over the sheet "
+                       "divided by the square root of its area)"},
+};
+
+static int scene_perturb(lua_State *L)
+{
+    lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
+    char at[LCEM_LUA_WHERE_MAX];
+    lcem_lua_where(L, 1, at, sizeof at);
+    lcem_lua_expect_table(L, 2, "scene:perturb", "{ seed = k, size = 1e-3 }", at);
+    lua_settop(L, 2);
+    lcem_lua_params *p = lcem_lua_params_new(L, perturb_schema, P_NKEYS, "scene:perturb");
+    lcem_lua_params_read(L, p, 2, NULL, 0, at);
+    lcem_error err;
+    lcem_error_clear(&err);
+    lcem_lua_scene_set_thread(L, sc, 1);
+    if (lcem_scene_perturb(sc->s, (uint64_t)p->values[P_SEED].i, p->values[P_SIZE].r, &err))
+        return RAISE_AT(L, at, "scene:%s", err.msg);
+    return 0;
+}
+
 static const lcem_lua_fn_doc fns[] = {
+    {.name = "perturb", .fn = scene_perturb, .call = "scene:perturb{ seed = k, size = 1e-3 }",
+     .doc = "Perturb the configuration by a reproducible random vector over the free variables (the constraints "
+            "kept), at the distance size from it in scene:explore's distance (docs/landscape.md): the perturbed "
+            "starts of a basin study.  The same seed gives the same perturbation on every build and thread count.",
+     .keys = perturb_schema, .nkeys = P_NKEYS},
     {.name = "explore", .fn = scene_explore,
      .call = "scene:explore{ max_solutions = 8, starts = { fn, ... }, deflation = { power = 2, shift = 1 }, ... } "
              "-> equilibria",

@@ -222,4 +222,39 @@ for k, q in ipairs(found[2].res) do
   fh:close()
   if not text:find("<VTKFile", 1, true) then fail("'%s' is not a VTU file", q.vtu) end
 end
+-- scene:perturb: the same seed gives the same start (on 1 and 2 threads), another seed another
+-- one; newton from the straight saddle perturbed ends in one of the two buckled minima
+do
+  local s1 <close> = make_scene(1)
+  local s2 <close> = make_scene(2)
+  local function perturbed(sc, seed)
+    sc:set_configuration(sheet.flat(eps))
+    sc:perturb { seed = seed, size = 1e-3 }
+    return sc:evaluate().total
+  end
+  local flat = (function()
+    s1:set_configuration(sheet.flat(eps))
+    return s1:evaluate().total
+  end)()
+  local e1, e1b, e1t2, e2 = perturbed(s1, 1), perturbed(s1, 1), perturbed(s2, 1), perturbed(s1, 2)
+  if e1 ~= e1b or e1 ~= e1t2 then fail("perturb seed 1: energies %.17g, %.17g, %.17g (2 threads) J", e1, e1b, e1t2) end
+  if e1 == e2 or e1 == flat then fail("perturb: seeds 1 and 2 give %.17g and %.17g J (flat %.17g J)", e1, e2, flat) end
+  local minima = {}
+  for _, q in ipairs(found[2].res) do
+    if q.index == 0 then minima[#minima + 1] = q end
+  end
+  for seed = 1, 3 do
+    perturbed(s1, seed)
+    local r = s1:solve { backend = "newton", gtol = 1e-9, progress = false }
+    local hit = false
+    for _, q in ipairs(minima) do
+      hit = hit or math.abs(r.energy.total - q.energy.total) <= 1e-9 * q.energy.total
+    end
+    print(("perturb seed %d: newton ends at E = %.12e J (%s)"):format(seed, r.energy.total, r.status))
+    if r.status ~= "converged-gradient" or not hit then
+      fail("perturb seed %d: newton from the perturbed saddle ends %s at %.12e J, not a buckled minimum", seed,
+        r.status, r.energy.total)
+    end
+  end
+end
 print("explore_buckled: ok")
