@@ -159,7 +159,8 @@ typedef struct lcem_arclength_branch {
 } lcem_arclength_branch;
 
 typedef struct lcem_arclength_result {
-    int n;                 /* points, in order along the branch (located ones included) */
+    int n;                 /* points, in order along each branch (located ones included), the
+                              branches one after the other (lcem_branch_point.branch) */
     lcem_branch_point *pt; /* owned */
     int status;            /* lcem_arclength_status of the first branch */
     int folds, bifurcations;
@@ -174,7 +175,7 @@ typedef struct lcem_arclength_result {
  * corrected at from) towards to.  The parameter is set back to from and
  * the configuration restored at the end.  Needs constraints, Hessians
  * from every enabled term and CHOLMOD.  Returns 0 (r->status says how the
- * branch ended) or a negative error; r holds every point found so far
+ * first branch ended, r->branch[] each one) or a negative error; r holds every point found so far
  * either way (free it). */
 int lcem_scene_arclength(lcem_scene *s, const lcem_arclength_opts *o, lcem_arclength_result *r, lcem_error *err);
 void lcem_arclength_result_free(lcem_arclength_result *r);
