@@ -15,7 +15,9 @@ on real scenes (core/solve/secondorder.c, escape.c):
      gives the same bits (energy, iterations, escape records, history rows
      without the wall-time column);
   4. the flat-start +1 defect (a free sheet with a radial director, pinned,
-     exactly flat: a saddle) ends at a minimum for every backend;
+     exactly flat: a saddle) ends at a minimum for every backend, and
+     newton's trust-region method reaches the line search's minimum in at
+     most 30 iterations (measured 15, the line search 73);
   5. the same defect with gauge = "none" for the gradient backends: the six
      rigid-body motions are deflated, not reported as zero or negative
      eigenvalues; with the default mean gauge (pins held where the sheet is
@@ -172,6 +174,30 @@ for _, b in ipairs(BACKENDS) do
     end
   end
   s:close()
+end
+-- 4b. newton's trust-region method on the same flat start: it follows the
+-- negative curvature and reaches the line search's minimum (same energy) in
+-- far fewer iterations (measured: 15 against 73, escape included)
+do
+  local e, it = {}, {}
+  for _, m in ipairs { "line-search", "trust-region" } do
+    local s = defect(true)
+    local r = s:solve { backend = "newton", options = { method = m }, gtol = 1e-8, progress = false }
+    s:close()
+    print(("4b. newton %-12s %-18s E = %.12e J  lambda_min = %.4e, %d iterations, %d escapes"):format(m, r.status,
+      r.energy.total, r.second_order.lambda_min or 0, r.iterations, #r.escapes))
+    if not (converged(r) and r.second_order.minimum) then
+      fail("defect/newton %s: ended %s (%s), not at a certified minimum", m, r.status, r.message)
+    end
+    e[m], it[m] = r.energy.total, r.iterations
+  end
+  if math.abs(e["trust-region"] - e["line-search"]) > 1e-9 * math.abs(e["line-search"]) then
+    fail("defect/newton: trust-region minimum %.15e J, line search's %.15e J", e["trust-region"], e["line-search"])
+  end
+  if it["trust-region"] > 30 then
+    fail("defect/newton: trust-region took %d iterations from the flat start (measured 15; line search %d)",
+      it["trust-region"], it["line-search"])
+  end
 end
 for _, b in ipairs { "lbfgs", "fire" } do
   local energy = {}

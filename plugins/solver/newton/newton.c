@@ -172,12 +172,18 @@ typedef struct nt_run {
     bk_progress prog;
     /* method = trust-region: the exact Hessian's values (the CG products),
      * its CHOLMOD view, the CG work space, the radius (P-norm) and counts */
-    double *hexact, *trw;
+    double *hexact, *trw; /* trw: the CG work (4 n), tr_correct's (3 n) */
     cholmod_sparse Ax;
     double radius;
     int pre_exact;        /* this iteration's preconditioner is the exact Hessian's factor */
-    long ncg, nneg, nreject, npsd;
+    long ncg, nneg, nreject, npsd, ncorr;
     double gn_start;      /* the start's gradient norm, for the CG forcing term */
+    /* P of this iteration: its values and CHOLMOD's scalar shift (for ||s||_P) */
+    const double *pval;
+    double pbeta;
+    /* the radius carried to the next iteration as a multiple of the last
+     * accepted step, measured in the next iteration's P-norm (0: none yet) */
+    double rscale;
 } nt_run;
 
 /* One iteration's search: the shift t of the model, the step found. */
@@ -239,7 +245,7 @@ static int nt_setup(nt_run *r, const double *z, lcem_error *err)
     bk_log(p, 0, msg);
 
     if (r->o->method == M_TRUST_REGION) {
-        if (!(r->hexact = bk_alloc(r->nnz)) || !(r->trw = bk_alloc(4 * n)))
+        if (!(r->hexact = bk_alloc(r->nnz)) || !(r->trw = bk_alloc(7 * n)))
             return lcem_error_set(err, LCEM_ERR_NOMEM, "newton: out of memory (n = %lld)", (long long)n);
         r->Ax = bk_chol_view((size_t)n, r->colptr, r->rowind, r->hexact);
     }
@@ -424,6 +430,8 @@ static int tr_factor_shifted(nt_run *r, cholmod_sparse *A, const double *val, lc
         if (status) return status;
         if (posdef) {
             if (t > 0.0) r->shifted++;
+            r->pval = val;
+            r->pbeta = t * dscale;
             return 0;
         }
     }
@@ -433,34 +441,92 @@ static int tr_factor_shifted(nt_run *r, cholmod_sparse *A, const double *val, lc
  * the preconditioner, its own factor where it is positive definite
  * (hessian = auto: then the first CG step is the Newton step), else the
  * PSD model's; hessian = exact: the exact Hessian shifted until definite;
- * hessian = psd: the PSD model for both. */
+ * hessian = psd: the PSD model for both.  Unlike the line search, auto
+ * tries the exact factor at every iteration: the PSD factor stretches of
+ * 2, 4, 8 iterations after a failure kept the cone's convex tail on the
+ * PSD preconditioner (20 of 68 iterations exact at 80 x 80). */
 static int tr_model(nt_run *r, lcem_solver_result *res, lcem_error *err)
 {
     const lcem_problem *p = r->p;
     const double *x = r->w[W_X];
-    int status, posdef = 0;
+    int status;
     r->pre_exact = 0;
     if (r->o->hmode != HM_PSD && (status = nt_assemble(p, x, r->hexact, r->nnz, 0u, &r->nh, err)) != 0) return status;
     if (r->o->hmode == HM_EXACT) {
         r->pre_exact = 1;
         return tr_factor_shifted(r, &r->Ax, r->hexact, res, err);
     }
-    int try_exact = r->o->hmode == HM_AUTO && r->skip_exact == 0;
-    if (r->o->hmode == HM_AUTO && r->skip_exact > 0) r->skip_exact--;
-    if (try_exact) {
+    if (r->o->hmode == HM_AUTO) {
+        int posdef;
         if ((status = bk_chol_factor(&r->chol, &r->Ax, 0.0, &posdef, "newton", err)) != 0) return status;
         if (posdef) {
             r->pre_exact = 1;
-            r->backoff = 1;
+            r->pval = r->hexact;
+            r->pbeta = 0.0;
             return 0;
         }
-        r->skip_exact = r->backoff; /* as in the line search: retry after 1, 2, 4, 8 iterations */
-        r->backoff = r->backoff < 8 ? 2 * r->backoff : 8;
         r->nexact_fail++;
     }
     if ((status = nt_assemble(p, x, r->hval, r->nnz, LCEM_HESS_PSD, &r->nh, err)) != 0) return status;
     r->npsd++;
     return tr_factor_shifted(r, &r->A, r->hval, res, err);
+}
+
+/* ||s||_P of this iteration's P (values pval plus pbeta I). */
+static double tr_pnorm(nt_run *r, const double *s)
+{
+    lcem_csc_symv(r->p->hess_pattern, r->pval, s, r->trw);
+    double ss = lcem_vec_dot(s, r->trw, r->n) + r->pbeta * lcem_vec_dot(s, s, r->n);
+    return sqrt(fmax(ss, 0.0));
+}
+
+/* This iteration's radius: the first one the model's own step length
+ * ||P^-1 g||_P; later ones the last accepted step (still in W_D) measured in
+ * this iteration's P-norm times the factor the radius update left it
+ * (rscale), since P changes from one iteration to the next (the exact
+ * factor, a shifted one, the PSD model's) and a radius kept in the old
+ * norm would mean a different length in the new one. */
+static int tr_radius(nt_run *r, lcem_error *err)
+{
+    if (r->rscale > 0.0) {
+        double pn = tr_pnorm(r, r->w[W_D]);
+        if (pn > 0.0 && isfinite(pn)) r->radius = r->rscale * pn;
+    }
+    if (r->radius > 0.0) return 0;
+    int status = tr_psolve(r, r->w[W_G], r->trw, err);
+    if (status) return status;
+    r->radius = sqrt(fmax(lcem_vec_dot(r->w[W_G], r->trw, r->n), 0.0));
+    return 0;
+}
+
+/* The correction of a trial point xt with this iteration's factor, where
+ * it is the exact Hessian's: xc = xt - H^-1 g(xt), a chord (Shamanskii)
+ * Newton step from the trial.  On the cone the iterates creep along a
+ * curved valley (near-isometric bendings: the straight step along its
+ * tangent stretches the sheet at second order, so the quadratic model
+ * holds only for steps of order 1e-5 m and 30 of 45 iterations at 80 x 80
+ * went to steps of that size); the correction brings the trial back to the
+ * valley floor with one solve and one evaluation, so the radius can follow
+ * the valley's tangent.  The corrected point replaces the trial (W_D, W_XT,
+ * W_GT, *ft) if its energy is lower and ||xc - xt||_H <= ||s||_H (a second-
+ * order correction no longer than the step).  Work: the second half of trw. */
+static int tr_correct(nt_run *r, const bk_trcg_result *cg, double *ft, lcem_error *err)
+{
+    int64_t n = r->n;
+    double *c = r->trw + 4 * n, *xc = r->trw + 5 * n, *gc = r->trw + 6 * n, fc = INFINITY;
+    int status = tr_psolve(r, r->w[W_GT], c, err);
+    if (status) return status;
+    double cc = lcem_vec_dot(c, r->w[W_GT], n); /* ||c||_H^2 = g(xt).H^-1 g(xt) */
+    if (!(cc >= 0.0 && sqrt(cc) <= cg->snorm)) return 0;
+    lcem_vec_waxpy(xc, r->w[W_XT], -1.0, c, n);
+    if ((status = bk_eval(r->p, xc, &fc, gc, &r->nev, err)) < 0) return status;
+    if (!(fc < *ft)) return 0;
+    lcem_vec_axpy(r->w[W_D], -1.0, c, n);
+    lcem_vec_copy(r->w[W_XT], xc, n);
+    lcem_vec_copy(r->w[W_GT], gc, n);
+    *ft = fc;
+    r->ncorr++;
+    return 0;
 }
 
 /* Trial steps from the subproblem until one is accepted (shrinking the
@@ -472,23 +538,22 @@ static int tr_step(nt_run *r, double *ft, bk_trcg_result *cg, int *ok, lcem_erro
     double *x = r->w[W_X], *g = r->w[W_G], *sv = r->w[W_D], *xt = r->w[W_XT], *gt = r->w[W_GT];
     bk_trcg_ops ops = {.ud = r, .hmul = tr_hmul, .psolve = tr_psolve};
     double gn = bk_gnorm(p, g);
-    if (!(r->radius > 0.0)) { /* the first radius: the model's own step length ||P^-1 g||_P */
-        int status = tr_psolve(r, g, r->trw, err);
-        if (status) return status;
-        r->radius = sqrt(fmax(lcem_vec_dot(g, r->trw, n), 0.0));
-    }
+    int status = tr_radius(r, err);
+    if (status) return status;
     /* forcing term: inexact far from the solution, tighter as it converges */
     double rtol = fmin(0.1, fmax(1e-10, sqrt(gn / fmax(r->gn_start, DBL_MIN))));
     double fnoise = fmax(16.0 * DBL_EPSILON * fabs(r->f), 4.0 * r->fnoise);
     *ok = 0;
     for (int tries = 0; tries < 60; tries++) {
         bk_trcg_opts o = {.radius = r->radius, .rtol = rtol, .max_iter = r->o->cg_iter};
-        int status = bk_trcg(&ops, n, g, &o, sv, r->trw, cg, err);
-        if (status) return status;
+        if ((status = bk_trcg(&ops, n, g, &o, sv, r->trw, cg, err)) != 0) return status;
         r->ncg += cg->iterations;
         lcem_vec_waxpy(xt, x, 1.0, sv, n);
         if ((status = bk_eval(p, xt, ft, gt, &r->nev, err)) < 0) return status;
-        double pred = -cg->model, ared = r->f - *ft;
+        double pred = -cg->model;
+        /* above the rounding level only: there the trial is what it is */
+        if (r->pre_exact && *ft < INFINITY && pred > fnoise && (status = tr_correct(r, cg, ft, err)) != 0) return status;
+        double ared = r->f - *ft;
         int good = *ft < INFINITY && pred > 0.0 && ared >= 1e-4 * pred;
         /* the rounding regime: a decrease the energy cannot resolve, seen by the gradient */
         int noise = *ft < INFINITY && *ft <= r->f + fnoise && bk_gnorm(p, gt) < gn;
@@ -500,11 +565,15 @@ static int tr_step(nt_run *r, double *ft, bk_trcg_result *cg, int *ok, lcem_erro
             double frac = *ft < INFINITY && den > 0.0 ? -gs / den : 0.25;
             r->radius = fmin(fmax(frac, 0.0625), 0.5) * cg->snorm;
         } else if (rho > 0.75 && cg->status != BK_TRCG_CONVERGED) {
-            r->radius = fmax(r->radius, 2.0 * cg->snorm);
+            /* the model held on the boundary: x4 where it was very good
+             * (rho >= 0.9), else x2 */
+            r->radius = fmax(r->radius, (rho >= 0.9 ? 4.0 : 2.0) * cg->snorm);
         }
         if (good || noise) {
             *ok = 1;
             r->nneg += cg->status == BK_TRCG_NEGATIVE;
+            double pn = tr_pnorm(r, sv); /* the step taken, correction included */
+            r->rscale = pn > 0.0 ? r->radius / pn : 0.0;
             return 0;
         }
         r->nreject++;
@@ -568,9 +637,9 @@ static int nt_minimize(void *state, const lcem_problem *p, double *z, lcem_solve
     if (status > 0 && r.o->method == M_TRUST_REGION)
         bk_message(res, "newton: %s after %ld trust-region iterations (%s ordering; %ld exact-factor "
                         "preconditioned, %ld PSD-preconditioned, %ld shifted; %ld CG steps, %ld along negative "
-                        "curvature, %ld rejected)",
+                        "curvature, %ld rejected, %ld chord-corrected)",
                    lcem_solver_status_name(status), r.iter, r.chol.L ? bk_chol_ordering_name(r.chol.L->ordering) : "no",
-                   r.nexact, r.npsd, r.shifted, r.ncg, r.nneg, r.nreject);
+                   r.nexact, r.npsd, r.shifted, r.ncg, r.nneg, r.nreject, r.ncorr);
     else if (status > 0)
         bk_message(res, "newton: %s after %ld iterations (%s ordering; %ld exact, %ld shifted, %ld "
                         "steepest-descent steps, last tau %.1e)",
