@@ -17,7 +17,7 @@ on real scenes (core/solve/secondorder.c, escape.c):
   4. the flat-start +1 defect (a free sheet with a radial director, pinned,
      exactly flat: a saddle) ends at a minimum for every backend, and
      newton's trust-region method reaches the line search's minimum in at
-     most 30 iterations (measured 15, the line search 73);
+     most 30 iterations (measured 14, the line search 73);
   5. the same defect with gauge = "none" for the gradient backends: the six
      rigid-body motions are deflated, not reported as zero or negative
      eigenvalues; with the default mean gauge (pins held where the sheet is
@@ -177,7 +177,7 @@ for _, b in ipairs(BACKENDS) do
 end
 -- 4b. newton's trust-region method on the same flat start: it follows the
 -- negative curvature and reaches the line search's minimum (same energy) in
--- far fewer iterations (measured: 15 against 73, escape included)
+-- far fewer iterations (measured: 14 against 73, escape included)
 do
   local e, it = {}, {}
   for _, m in ipairs { "line-search", "trust-region" } do
@@ -195,7 +195,7 @@ do
     fail("defect/newton: trust-region minimum %.15e J, line search's %.15e J", e["trust-region"], e["line-search"])
   end
   if it["trust-region"] > 30 then
-    fail("defect/newton: trust-region took %d iterations from the flat start (measured 15; line search %d)",
+    fail("defect/newton: trust-region took %d iterations from the flat start (measured 14; line search %d)",
       it["trust-region"], it["line-search"])
   end
 end

@@ -559,11 +559,16 @@ static int tr_step(nt_run *r, double *ft, bk_trcg_result *cg, int *ok, lcem_erro
         int noise = *ft < INFINITY && *ft <= r->f + fnoise && bk_gnorm(p, gt) < gn;
         double rho = *ft < INFINITY && pred > 0.0 ? ared / pred : -INFINITY;
         if (!(rho >= 0.25) && !noise) {
-            /* shrink to the minimiser of the parabola through f, its slope
-             * g.s and f_t along s, kept in [1/16, 1/2] of the step (1/4 at +inf) */
-            double gs = lcem_vec_dot(g, sv, n), den = 2.0 * (*ft - r->f - gs);
-            double frac = *ft < INFINITY && den > 0.0 ? -gs / den : 0.25;
-            r->radius = fmin(fmax(frac, 0.0625), 0.5) * cg->snorm;
+            /* halve the step.  The minimiser of the parabola through f, g.s
+             * and f_t (kept in [1/16, 1/2]) cut far more: on the cone the
+             * failed trials see the energy's mesh-scale features (rho = -300
+             * for Newton steps of about one cell), the parabola says 1/16,
+             * and the next iteration starts from that short step (45
+             * iterations at 80 x 80, 38 with halving).  A trial costs one
+             * evaluation and CG on the kept factor, an iteration a Hessian
+             * and a factorisation: halving keeps the accepted step within a
+             * factor 2 of the longest acceptable one. */
+            r->radius = 0.5 * cg->snorm;
         } else if (rho > 0.75 && cg->status != BK_TRCG_CONVERGED) {
             /* the model held on the boundary: x4 where it was very good
              * (rho >= 0.9), else x2 */
