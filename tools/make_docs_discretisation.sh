@@ -25,7 +25,7 @@ ninja -C "$build" >/dev/null
 bench=$build/tests/bench_discretisation
 asm=$build/tests/bench_assembly
 lcem=$build/core/lcem
-corner_meshes=${CORNER_MESHES:-25x10,50x20,100x40}
+corner_meshes=${CORNER_MESHES:-25x10,50x20,100x40,200x80}
 for exe in "$bench" "$asm" "$lcem"; do
   [ -x "$exe" ] || { echo "make_docs_discretisation: $exe was not built" >&2; exit 1; }
 done
@@ -43,7 +43,15 @@ ncpu=$(nproc)
 load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 throughput=$("$asm" "$nx_paper" "$ny_paper" 3)
 load_after=$(cut -d' ' -f1-3 /proc/loadavg)
-corners=$("$lcem" run scripts/study/corners.lua --set "resolutions=$corner_meshes")
+# the two cases at once (the machine's two cores), printed one after the other
+cuu=$(mktemp) cdu=$(mktemp)
+"$lcem" run scripts/study/corners.lua --set "resolutions=$corner_meshes" --set cases=up_up >"$cuu" &
+pid_uu=$!
+"$lcem" run scripts/study/corners.lua --set "resolutions=$corner_meshes" --set cases=down_up --set header=false >"$cdu" &
+pid_du=$!
+wait "$pid_uu" && wait "$pid_du" || { echo "make_docs_discretisation: corners.lua failed" >&2; rm -f "$cuu" "$cdu"; exit 1; }
+corners=$(cat "$cuu" "$cdu")
+rm -f "$cuu" "$cdu"
 
 {
 cat <<'EOF'
@@ -316,7 +324,7 @@ within two cells of a shared corner: it sits at the refinement's precision. Edge
 no other prescribed edge keep their own fit (`core/bc/edgefit_single.c`), unchanged.
 
 **Strong rows fix more than the trace.** Even with consistent corners, constraint rows
-(`impose = "strong"`, the default) pin the ghost line through the mirror relation
+(`impose = "strong"`, the scene's default) pin the ghost line through the mirror relation
 x_g + x_m = 2d, which fixes the second derivative across a positioned edge, and the fitted
 clamped strip fixes it too; at a corner the two strips also fix the twist. The curve data
 say nothing about these, and a term that reads second derivatives (the Laplacian, whose
@@ -332,19 +340,39 @@ rows by a penalty on the trace and, for clamped edges, on the slope across the e
   Π_w(x) = Σ_e μ_e/2 ∫_e |x(s) − γ_e(s)|² ds + Σ_clamped μn_e/2 ∫_e |∂x/∂n − slope_e|² ds,
 
 integrated by 5-point Gauss per cell. μ_e is scaled so that the penalty adds a fixed
-multiple (`LCEM_WEAK_BETA`; `LCEM_WEAK_BETA_SLOPE` for the slope) of the terms' own Hessian
-diagonal on the edge, at the reference configuration; with the Laplacian that makes
-μ ∝ c̄t/h³ and the energy shift of the penalty O(h³). The penalty enters every evaluation
+multiple (`LCEM_WEAK_BETA`) of the terms' own Hessian diagonal on the edge, at the reference
+configuration; with the Laplacian that makes μ ∝ c̄t/h³ and the energy shift of the penalty,
+−½ ∫ |f|²/μ with f the edge traction, O(h³). The slope's dual is the bending moment
+(2 c̄t Δx for the Laplacian), which does not vanish at a clamped edge: scaled the same way
+(μn ∝ c̄t/h) the slope penalty shifts the energy by O(h), and that capped the clamped
+readings at order 1.9–2.5 (the weak clamped runs also ended `failed-stalled` then: a stop
+at the gradient's rounding floor, which the host now reports as `converged-rounding`, not a
+real stall). μn_e therefore carries a further (L_e/h)², L_e the edge's length
+(`LCEM_WEAK_BETA_SLOPE` × n_e² times the Hessian diagonal, n_e the edge's cells), so
+μn ∝ c̄t L_e²/h³ and its shift is O(h³) like the trace's; `unit/constraints` measures the
+two scalings on a biharmonic cubic with four clamped edges (in the spline space, so the
+error is the penalty's alone): order 2.28 between 10×4 and 20×8 with the former, 3.05 with
+this one. The penalty enters every evaluation
 (energy, gradient, Hessian; `core/problem/`), so every backend minimises it with the terms;
 the energies reported are the terms' (the penalty is reported apart as `penalty`), and the
 edge reactions are the penalty's force. The start is the configuration put onto the
 jointly fitted strips. `unit/constraints` checks the penalty's derivatives against
-differences, the harmonic cubic (energy zero to round-off) and order > 3.5 on a smooth
-harmonic map.
+differences, the harmonic cubic (energy zero to round-off), order > 3.5 on a smooth
+harmonic map and order > 2.5 on the clamped biharmonic cubic.
+
+`paper.lua` imposes the edges weakly where all four are prescribed (`impose = "auto"`,
+its default: weak with `top_bottom = straight`, where the tables below measure the order
+restored, and constraint rows otherwise, where the penalty was not measured to help).
 
 The convergence of the energy (Up-Up and Down-Up, frozen director, nematic reference,
 positioned and clamped arcs, straight top and bottom), strong rows against the weak
-penalty, printed by `scripts/study/corners.lua`:
+penalty, printed by `scripts/study/corners.lua` (Up-Up and Down-Up in two processes at
+once). The backend is `plbfgs`: `newton`, used before, took several times as long at
+100×40 and on the Down-Up sheet stopped at its time limit (`max-time`) near a saddle of the
+frozen model: at 50×20 it reaches |g| ≈ 1e-6 there in 13 iterations and then steps along the
+unstable mode, which its PSD-projected model does not see as one, only as fast as the
+gradient grows along it, for the rest of the time; `plbfgs` follows the mode down to the
+minimum that both backends find on 25×10:
 
 EOF
 printf '%s\n' "$corners"

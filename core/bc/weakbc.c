@@ -101,7 +101,8 @@ int lcem_weak_scale(lcem_weak *w, const lcem_mesh *m, const double *hdiag, lcem_
                                 "scale its penalty by (mean Hessian diagonal %g at the reference configuration)",
                                 lcem_owner_name(ed), H);
         w->mu[ed] = LCEM_WEAK_BETA * H / s0;
-        w->mun[ed] = w->kind[ed] == 2 ? LCEM_WEAK_BETA_SLOPE * H / s1 : 0;
+        /* n^2 = (L_e / h)^2: a slope shift O(h^3), not O(h) (weakbc.h) */
+        w->mun[ed] = w->kind[ed] == 2 ? LCEM_WEAK_BETA_SLOPE * (double)n * (double)n * H / s1 : 0;
     }
     free(S);
     w->scaled = !rc;

@@ -17,10 +17,17 @@
  * energy's own stiffness to the diagonal of the Hessian at the edge:
  *     mu_e int B_k^2 ds = beta Hbar_e,
  * Hbar_e the mean Hessian diagonal of the enabled terms over the edge line
- * at the reference configuration (and likewise mun_e with dB_k/dn).  With
- * the Laplacian term Hbar ~ cbar_t / h^2, so mu ~ beta cbar_t / h^3 and the
- * penalty shifts the energy by -1/2 int |f|^2 / mu = O(h^3 / beta) (f the
- * edge traction); the condition number grows by the factor beta.
+ * at the reference configuration.  With the Laplacian term
+ * Hbar ~ cbar_t / h^2, so mu ~ beta cbar_t / h^3 and the penalty shifts the
+ * energy by -1/2 int |f|^2 / mu = O(h^3 / beta) (f the edge traction); the
+ * condition number grows by the factor beta.  The slope's dual is the
+ * bending moment m (2 cbar_t lap x for the Laplacian), O(1) at a clamped
+ * edge: scaled the same way (mun_e int (dB_k/dn)^2 ds = beta_s Hbar_e,
+ * mun ~ cbar_t / h) its shift -1/2 int |m|^2 / mun is O(h), which capped the
+ * clamped readings at order ~2 (docs/discretisation.md).  So mun_e carries
+ * (L_e / h_e)^2 more, L_e the edge's length (n_e cells):
+ *     mun_e int (dB_k/dn)^2 ds = beta_s n_e^2 Hbar_e,
+ * mun ~ cbar_t L_e^2 / h^3 and a shift O(h^3), the order of the trace's.
  *
  * Ownership: everything here is owned by the lcem_weak object (its arrays
  * are freed by lcem_weak_free); curves are called while building only.
@@ -38,10 +45,11 @@
  * energy shift below 3e-4 of the Up-Up energy from 50 x 20 cells on while
  * explicit backends (dynrelax, fire) need ~3x the steps of constraint rows
  * (the penalty raises the largest stiffness ~beta-fold); 100 costs 10x.
- * Slope (clamped): its shift falls only like h / beta (the dual of the slope
- * is the bending moment, O(1) at the edge), so it is stiffer. */
+ * Slope (clamped), times n_e^2 (above): 100 gives the clamped Up-Up reading
+ * order 3.2 on 25 x 10 ... 100 x 40 (10: 2.35; the former h-blind 1000:
+ * 1.9), at 1e4 the terms' stiffness on 10-cell edges. */
 #define LCEM_WEAK_BETA 10.0
-#define LCEM_WEAK_BETA_SLOPE 1000.0
+#define LCEM_WEAK_BETA_SLOPE 100.0
 
 typedef struct lcem_weak {
     int64_t nq;          /* edge quadrature points (5-point Gauss per cell) */

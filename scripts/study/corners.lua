@@ -4,7 +4,15 @@
 -- nematic reference; Up-Up and Down-Up, positioned and clamped arcs, the
 -- edges imposed as constraint rows (strong) and as a penalty (weak).
 --
---   build/core/lcem run scripts/study/corners.lua [--set resolutions=50x20,100x40,200x80]
+--   build/core/lcem run scripts/study/corners.lua [--set resolutions=25x10,50x20,100x40,200x80]
+--
+-- The default backend is plbfgs: at 200 x 80 it takes ~100 s a solve here
+-- where newton takes several times that, and on the Down-Up sheet newton
+-- reaches a saddle of the frozen model (|g| ~ 1e-6 at 50 x 20), whose
+-- unstable mode its PSD-projected model steps along only as fast as the
+-- gradient grows there: it crawls out for the whole time limit (max-time),
+-- while plbfgs's line search follows the mode down to the minimum that
+-- both backends find on 25 x 10.
 --
 -- Prints markdown (tables and the lines that say what they show) for
 -- tools/make_docs_discretisation.sh; every number is computed here.
@@ -12,13 +20,14 @@ local lcem = require "lcem"
 local paper = require "lcem.paper"
 
 local S = lcem.parameters {
-  resolutions = { default = "50x20,100x40,200x80", doc = "comma-separated meshes, each twice the previous" },
-  backend = { default = "newton", doc = "minimisation backend" },
+  resolutions = { default = "25x10,50x20,100x40,200x80", doc = "comma-separated meshes, each twice the previous" },
+  backend = { default = "plbfgs", doc = "minimisation backend" },
   gtol = { default = 1e-10, min = 0, doc = "stopping rule of every solve" },
   max_time = { default = 300.0, min = 0, doc = "wall-time limit per solve (s)" },
   cases = { default = "up_up,down_up", doc = "paper cases" },
   prescribed = { default = "positioned,clamped", doc = "readings of the arcs" },
   impose = { default = "strong,weak", doc = "impositions to compare" },
+  header = { default = true, doc = "print the line that explains the tables (false: only the tables)" },
 }
 
 local function list(s)
@@ -56,10 +65,11 @@ end
 local function e6(x) return ("%.6f"):format(x * 1e6) end
 local names = { up_up = "Up-Up", down_up = "Down-Up" }
 
-print("Backend `" .. S.backend .. "`, gtol " .. S.gtol .. "; energies in 1e-6 J (= 1e-6 N·m); order p from three "
+if S.header then print("Backend `" .. S.backend .. "`, gtol " .. S.gtol .. "; energies in 1e-6 J (= 1e-6 N·m); order p from three "
   .. "successive meshes, p = log2((E(h) − E(h/2)) / (E(h/2) − E(h/4))), limit E∞ = E(h/4) − (E(h/2) − E(h/4)) / (2^p − 1); "
-  .. "'dev.' is E − E∞ relative to E∞ (at the finest mesh the limit is the one of the last three).")
-print("")
+  .. "'dev.' is E − E∞ relative to E∞, E∞ the limit of the finest three meshes whose two differences have one sign "
+  .. "(the line under each table names them); 'change' is E − E(2h) relative to E.")
+print("") end
 for _, case in ipairs(cases) do
   for _, pr in ipairs(readings) do
     local R = {}
@@ -71,17 +81,20 @@ for _, case in ipairs(cases) do
     print("")
     local head, sep = "| cells |", "|---|"
     for _, im in ipairs(imposes) do
-      head = head .. (" %s: total | membrane | Laplacian | status | p | dev. |"):format(im)
-      sep = sep .. "---:|---:|---:|---|---:|---:|"
+      head = head .. (" %s: total | membrane | Laplacian | status | p | change | dev. |"):format(im)
+      sep = sep .. "---:|---:|---:|---|---:|---:|---:|"
     end
     print(head)
     print(sep)
-    local lim = {}
+    -- the limit of the finest triple whose differences have one sign
+    local lim, limk, limp = {}, {}, {}
     for _, im in ipairs(imposes) do
-      local n = #meshes
-      if n >= 3 then
-        local _, l = richardson(R[im][n - 2].total, R[im][n - 1].total, R[im][n].total)
-        lim[im] = l
+      for k = #meshes, 3, -1 do
+        local p, l = richardson(R[im][k - 2].total, R[im][k - 1].total, R[im][k].total)
+        if l then
+          lim[im], limk[im], limp[im] = l, k, p
+          break
+        end
       end
     end
     for k, cells in ipairs(meshes) do
@@ -90,16 +103,25 @@ for _, case in ipairs(cases) do
         local x = R[im][k]
         local p = k >= 3 and richardson(R[im][k - 2].total, R[im][k - 1].total, x.total) or nil
         local dev = lim[im] and ("%.2e"):format((x.total - lim[im]) / lim[im]) or "–"
-        row = row .. (" %s | %s | %s | %s | %s | %s |"):format(e6(x.total), e6(x.membrane), e6(x.laplacian), x.status,
-          p and ("%.2f"):format(p) or "–", dev)
+        local change = k >= 2 and ("%.2e"):format((x.total - R[im][k - 1].total) / x.total) or "–"
+        row = row .. (" %s | %s | %s | %s | %s | %s | %s |"):format(e6(x.total), e6(x.membrane), e6(x.laplacian),
+          x.status, p and ("%.2f"):format(p) or "–", change, dev)
       end
       print(row)
     end
     local lims = {}
     for _, im in ipairs(imposes) do
       local x = R[im][#meshes]
-      lims[#lims + 1] = ("%s: E∞ = %s, corner mismatch of the fit %.1e m, penalty %.2e J, %.1f s at %s"):format(im,
-        lim[im] and e6(lim[im]) or "–", x.mismatch, x.penalty, x.time, meshes[#meshes])
+      local from = lim[im] and (" (order %.2f, from %s, %s, %s)"):format(limp[im], meshes[limk[im] - 2],
+        meshes[limk[im] - 1], meshes[limk[im]]) or ""
+      local target = ""
+      if lim[im] then
+        local d = math.abs(x.total - lim[im]) / lim[im]
+        target = (", %s %.1e of E∞: the target (order ≥ 3, within 1e-3) %s"):format(meshes[#meshes], d,
+          (limp[im] >= 3 and d <= 1e-3) and "is met" or "is NOT met")
+      end
+      lims[#lims + 1] = ("%s: E∞ = %s%s%s; corner mismatch of the fit %.1e m, penalty %.2e J, %.1f s at %s"):format(im,
+        lim[im] and e6(lim[im]) or "–", from, target, x.mismatch, x.penalty, x.time, meshes[#meshes])
     end
     print("")
     print(table.concat(lims, "; ") .. ".")

@@ -75,9 +75,10 @@ function M.declare(case, extra)
                    doc = "left/right edges: surface through the arc, or also the slope across it" },
     top_bottom = { default = "free", choices = { "free", "straight" },
                    doc = "top/bottom edges: free, or held straight between the arcs' end points" },
-    impose = { default = "strong", choices = { "strong", "weak" },
+    impose = { default = "auto", choices = { "auto", "strong", "weak" },
                doc = "prescribed edges as constraint rows (strong) or as a penalty on trace and slope (weak: "
-                     .. "keeps the order where edges meet, docs/discretisation.md)" },
+                     .. "keeps the order where edges meet, docs/discretisation.md); auto: weak with four prescribed "
+                     .. "edges (top_bottom = straight, where it is measured to restore the order), else strong" },
     reference = { default = M.defaults.reference, choices = { "isotropic", "nematic" },
                   doc = "reference state of W2D (docs/model.md): nematic (flat sheet stress-free up to beta; the default: "
                         .. "the isotropic reading, as written in 2.2.1, prestresses the flat sheet and reports "
@@ -126,6 +127,16 @@ local function straight(y)
   return geo.line { from = { 0, y, 0 }, to = { M.l1, y, 0 } }
 end
 
+-- How the prescribed edges are imposed: P.impose, or for "auto" (and a
+-- caller's table without it) the weak penalty where all four edges are
+-- prescribed -- there the constraint rows cost the order of the basis and
+-- the penalty restores it (docs/discretisation.md, "Four prescribed edges")
+-- -- and the rows elsewhere, where the penalty was not measured to help.
+function M.impose(P)
+  if P.impose == nil or P.impose == "auto" then return P.top_bottom == "straight" and "weak" or "strong" end
+  return P.impose
+end
+
 function M.build(case, P)
   local model = P.model
   local bulge_left = case == "up_up" and "up" or "down"
@@ -151,7 +162,7 @@ function M.build(case, P)
   end
   local scene = lcem.scene {
     size = { M.l1, M.l2 }, cells = P.cells, quadrature = P.quadrature, threads = P.threads,
-    impose = P.impose, terms = terms, boundary = boundary,
+    impose = M.impose(P), terms = terms, boundary = boundary,
   }
   -- initial guess: the two arcs blended linearly in X1
   local left, right = boundary.left.curve, boundary.right.curve
@@ -202,8 +213,9 @@ function M.run(case)
   local scene = M.build(case, P)
   local tag = ("%s/%s_%s%s"):format(P.out, case, P.model, P.regulariser == "laplacian" and "" or "_" .. P.regulariser)
   local info = scene:info()
-  print(("lcem: %s, %s model, %s reference, %s edges, top/bottom %s; mesh %s cells, %d control points, %d unknowns, %d free")
-    :format(case, P.model, P.reference, P.prescribed, P.top_bottom, P.cells, info.control_points, info.dofs, info.free))
+  print(("lcem: %s, %s model, %s reference, %s edges, top/bottom %s, imposed %s; mesh %s cells, %d control points, "
+    .. "%d unknowns, %d free"):format(case, P.model, P.reference, P.prescribed, P.top_bottom, M.impose(P), P.cells,
+    info.control_points, info.dofs, info.free))
   print(("lcem: backend %s%s, gtol %g")
     :format(P.backend, P.backend_options ~= "" and " " .. P.backend_options:gsub(",", " ") or "", P.gtol))
   local stages = {}
@@ -239,7 +251,7 @@ function M.run(case)
   -- positioned by constraint rows the Laplacian energy keeps moving as h
   -- halves, measured by scripts/study/edge_layer.lua and written up in
   -- docs/discretisation.md, "What the default reading converges to".
-  if P.impose == "strong" and P.prescribed == "positioned" and P.top_bottom == "free" and P.regulariser == "laplacian" then
+  if M.impose(P) == "strong" and P.prescribed == "positioned" and P.top_bottom == "free" and P.regulariser == "laplacian" then
     print("lcem: note: this laplacian energy is NOT mesh-converged: the strong rows of the positioned arcs leave a layer "
       .. "there whose width scales with h, so it keeps changing as h halves (docs/discretisation.md, \"What the "
       .. "default reading converges to\"); --set impose=weak replaces the rows by a penalty and converges")

@@ -9,7 +9,9 @@ local geo = require "lcem.geometry"
 local paper = require "lcem.paper"
 
 local P = paper.declare("down_up")
-P.cells, P.figures = "20x8", false
+-- the constraint rows are what this checks: strong also where paper.lua
+-- would impose four prescribed edges weakly
+P.cells, P.figures, P.impose = "20x8", false, "strong"
 local l2_cell = paper.l2 / 8
 for _, case in ipairs { "up_up", "down_up" } do
   for _, prescribed in ipairs { "positioned", "clamped" } do

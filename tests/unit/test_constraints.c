@@ -466,15 +466,34 @@ static void test_mean_gauge(void)
 
 /* z = A (a^3 - 3 a b^2), a = X1/L1, b = X2/L1: a harmonic cubic, exactly in
  * the spline space (|lap x|^2 integrates to 0); EXPK != 0: the harmonic
- * A exp(k (X1 - L1)) cos(k X2) instead (smooth, not a spline) */
+ * A exp(k (X1 - L1)) cos(k X2) instead (smooth, not a spline); BIHARM: the
+ * biharmonic cubic A (a^3 + b^3), in the spline space but not harmonic
+ * (lap z = 6 A (X1 + X2) / L1^3: a bending moment at every edge) */
 static double EXPK = 0;
+static int BIHARM = 0;
+static const double AMP = 1e-3;
 static void harmonic(const double X[2], double out[3])
 {
-    const double A = 1e-3;
+    const double A = AMP;
     double a = X[0] / L1, b = X[1] / L1;
     out[0] = X[0];
     out[1] = X[1];
-    out[2] = EXPK ? A * exp(EXPK * (X[0] - L1)) * cos(EXPK * X[1]) : A * (a * a * a - 3 * a * b * b);
+    out[2] = BIHARM ? A * (a * a * a + b * b * b)
+             : EXPK ? A * exp(EXPK * (X[0] - L1)) * cos(EXPK * X[1])
+                    : A * (a * a * a - 3 * a * b * b);
+}
+/* BIHARM: the derivative of the map along edge e's inward normal (the
+ * clamped slope) */
+static int biharm_slope(void *ud, double s, double out[3], lcem_error *err)
+{
+    (void)err;
+    int e = *(const int *)ud;
+    double X[2] = {e == 0 ? 0 : e == 1 ? L1 : s, e == 2 ? 0 : e == 3 ? L2 : s};
+    double sign = e == 0 || e == 2 ? 1.0 : -1.0, t = e < 2 ? X[0] / L1 : X[1] / L1;
+    out[0] = e < 2 ? sign : 0;
+    out[1] = e < 2 ? 0 : sign;
+    out[2] = sign * 3 * AMP * t * t / L1;
+    return 0;
 }
 static int harmonic_map(void *ud, const double X[2], double out[3], lcem_error *err)
 {
@@ -620,14 +639,16 @@ static void test_weak_derivatives(void)
 }
 
 /* Minimise |lap x|^2 over the free control points with four edges from the
- * harmonic map: one Newton step (the energy is quadratic), dense. */
+ * map of harmonic() (positioned, or clamped with BIHARM's slopes): one Newton
+ * step (the energy is quadratic), dense. */
 static double solve_harmonic(int nx, int ny, int impose)
 {
     static int ids[4] = {0, 1, 2, 3};
     lcem_scene *s = make_impose(nx, ny, impose);
     lcem_error err;
     for (int e = 0; e < 4; e++)
-        CHECK(lcem_scene_set_edge(s, (lcem_edge)e, LCEM_BC_POSITIONED, harmonic_edge, &ids[e], NULL, NULL, &err) == 0);
+        CHECK(lcem_scene_set_edge(s, (lcem_edge)e, BIHARM ? LCEM_BC_CLAMPED : LCEM_BC_POSITIONED, harmonic_edge,
+                                  &ids[e], BIHARM ? biharm_slope : NULL, BIHARM ? &ids[e] : NULL, &err) == 0);
     CHECK(lcem_scene_add_term(s, "lap", &ops_lap, NULL, NULL, NULL, &err) >= 0);
     CHECK(lcem_scene_set_configuration(s, NULL, NULL, &err) == 0);
     const lcem_reduced *red = lcem_prob_reduced(prob_of(s), &err);
@@ -673,6 +694,32 @@ static void test_weak_order(void)
     EXPK = 0;
 }
 
+/* Four weakly clamped edges, the biharmonic cubic: the map is in the spline
+ * space and minimises |lap x|^2 under its own traces and slopes, so the
+ * error is the penalty's alone.  The slope's dual is the moment 2 lap x,
+ * O(1) at the edge: a slope penalty scaled like the terms' Hessian (~1/h)
+ * shifts the energy at order 1 asymptotically (measured with that scaling,
+ * beta 1000: order 2.28 between 10x4 and 20x8, this check fails); scaled
+ * with (L_e/h)^2 more (weakbc.h), at order 3 like the trace's (3.05). */
+static void test_weak_clamped_order(void)
+{
+    BIHARM = 1;
+    const double A = AMP;
+    const double exact = 36 * A * A / pow(L1, 6) *
+                         (L1 * L1 * L1 * L2 / 3 + L1 * L2 * L2 * L2 / 3 + L1 * L1 * L2 * L2 / 2);
+    double es = solve_harmonic(10, 4, LCEM_IMPOSE_STRONG);
+    double e1 = solve_harmonic(10, 4, LCEM_IMPOSE_WEAK), e2 = solve_harmonic(20, 8, LCEM_IMPOSE_WEAK);
+    double d1 = fabs(e1 - exact) / exact, d2 = fabs(e2 - exact) / exact, p = log(d1 / d2) / log(2.0);
+    fprintf(stderr,
+            "biharmonic cubic, four clamped edges: exact %.6e J, strong %.6e J (10x4); weak %.6e J (10x4, rel. error "
+            "%.2e), %.6e J (20x8, %.2e), order %.2f\n",
+            exact, es, e1, d1, e2, d2, p);
+    CHECK(fabs(es - exact) <= 1e-6 * exact); /* the strong fit reproduces a cubic: the reference is right */
+    CHECK(d1 < 1e-2);
+    CHECK(p > 2.5);
+    BIHARM = 0;
+}
+
 int main(void)
 {
     test_edge_accuracy(0);
@@ -684,5 +731,6 @@ int main(void)
     test_corner_fit();
     test_weak_derivatives();
     test_weak_order();
+    test_weak_clamped_order();
     return test_summary("test_constraints");
 }
