@@ -700,6 +700,13 @@ if sec.C then
   out("## C. Discretisation error")
   out("")
   out("Energies of the references (1e-6 N m), h = l1 / nx. Observed order p = log2((E_2h - E_h) / (E_h - E_h/2)) from each three consecutive meshes; Richardson value E_h + (E_h - E_2h) / (2^p - 1) from the finest triple, with its estimated error |E_rich - E_h| of the finest mesh; the Richardson value of each triple is in the last column. The paper's values (figs. 10, 13, at h = 0.025 mm) are for its own reading of the model (see docs/paper.md), not necessarily this `%s` reference.", S.reference)
+  -- issue 20, point 4: a result that does not converge says so where it is printed
+  out("")
+  out("**The Laplacian energies below are not mesh-converged.** In this reading (positioned arcs imposed as "
+    .. "constraint rows, top and bottom free) the rows leave a layer at the arcs whose width scales with h, so the "
+    .. "Laplacian energy keeps falling as h halves and its Richardson value is not a limit; docs/discretisation.md, "
+    .. "\"What the default reading converges to\", measures the layer and shows the energy settling with the arcs "
+    .. "imposed weakly.")
   local cs = {}
   for _, case in ipairs(cases) do
     local d = disc[case]

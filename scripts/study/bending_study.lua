@@ -133,6 +133,13 @@ for _, reg in ipairs(regs) do
     end
     print("\nEnergies in 1e-6 N m. From the three finest meshes: " .. table.concat(out, "; ") .. ".")
   end
+  -- issue 20, point 4: a result that does not converge says so where it is printed
+  if reg == "laplacian" then
+    print("This is the default reading, whose Laplacian energy is **not mesh-converged**: the constraint rows of the "
+      .. "positioned arcs leave a layer there whose width scales with h, so the energy keeps falling as h halves and "
+      .. "the Richardson value above is not its limit (docs/discretisation.md, \"What the default reading converges "
+      .. "to\").")
+  end
   if #rows >= 2 then
     local f, sh = {}, {}
     for i = 2, #rows do

@@ -23,7 +23,7 @@ local S = lcem.parameters {
   resolutions = { default = "25x10,50x20,100x40,200x80", doc = "comma-separated meshes, each twice the previous" },
   backend = { default = "plbfgs", doc = "minimisation backend" },
   gtol = { default = 1e-10, min = 0, doc = "stopping rule of every solve" },
-  max_time = { default = 300.0, min = 0, doc = "wall-time limit per solve (s)" },
+  max_time = { default = 1200.0, min = 0, doc = "wall-time limit per solve (s; a Down-Up solve at 200x80 takes ~350 s with two at once on a loaded 2-core machine)" },
   cases = { default = "up_up,down_up", doc = "paper cases" },
   prescribed = { default = "positioned,clamped", doc = "readings of the arcs" },
   impose = { default = "strong,weak", doc = "impositions to compare" },

@@ -177,6 +177,14 @@ for _, cells in ipairs(resolutions) do
     end
   end
   out("")
+  -- issue 20, point 4: a result that does not converge says so where it is printed
+  out("The Laplacian energies of the rows with top/bottom `free` (the arcs imposed as constraint rows; `positioned` "
+    .. "is the default reading) are **not mesh-converged**: the rows leave a layer at the arcs whose width scales "
+    .. "with h, and the energy keeps falling as h halves (docs/discretisation.md, \"What the default reading "
+    .. "converges to\"; measured there for `positioned`, the `clamped` rows were not measured). The rows with "
+    .. "top/bottom `straight` impose all four edges weakly (`paper.lua`'s `impose = auto`; docs/discretisation.md, "
+    .. "\"Four prescribed edges\").")
+  out("")
 end
 
 out("## Which reading comes closest")
