@@ -344,15 +344,15 @@ multiple (`LCEM_WEAK_BETA`) of the terms' own Hessian diagonal on the edge, at t
 configuration; with the Laplacian that makes μ ∝ c̄t/h³ and the energy shift of the penalty,
 −½ ∫ |f|²/μ with f the edge traction, O(h³). The slope's dual is the bending moment
 (2 c̄t Δx for the Laplacian), which does not vanish at a clamped edge: scaled the same way
-(μn ∝ c̄t/h) the slope penalty shifts the energy by O(h), and that capped the clamped
-readings at order 1.9–2.5 (the weak clamped runs also ended `failed-stalled` then: a stop
-at the gradient's rounding floor, which the host now reports as `converged-rounding`, not a
-real stall). μn_e therefore carries a further (L_e/h)², L_e the edge's length
+(μn ∝ c̄t/h) the slope penalty shifts the energy by O(h), and that kept the clamped
+readings well below the order of the positioned ones (their weak runs also ended
+`failed-stalled` then: a stop at the gradient's rounding floor, which the host now reports
+as `converged-rounding`, not a real stall). μn_e therefore carries a further (L_e/h)², L_e the edge's length
 (`LCEM_WEAK_BETA_SLOPE` × n_e² times the Hessian diagonal, n_e the edge's cells), so
-μn ∝ c̄t L_e²/h³ and its shift is O(h³) like the trace's; `unit/constraints` measures the
-two scalings on a biharmonic cubic with four clamped edges (in the spline space, so the
-error is the penalty's alone): order 2.28 between 10×4 and 20×8 with the former, 3.05 with
-this one. The penalty enters every evaluation
+μn ∝ c̄t L_e²/h³ and its shift is O(h³) like the trace's; `unit/constraints` checks it on a
+biharmonic cubic with four clamped edges (in the spline space, so the error is the
+penalty's alone), with an order bound that the former scaling does not meet. The penalty
+enters every evaluation
 (energy, gradient, Hessian; `core/problem/`), so every backend minimises it with the terms;
 the energies reported are the terms' (the penalty is reported apart as `penalty`), and the
 edge reactions are the penalty's force. The start is the configuration put onto the
@@ -367,12 +367,14 @@ restored, and constraint rows otherwise, where the penalty was not measured to h
 The convergence of the energy (Up-Up and Down-Up, frozen director, nematic reference,
 positioned and clamped arcs, straight top and bottom), strong rows against the weak
 penalty, printed by `scripts/study/corners.lua` (Up-Up and Down-Up in two processes at
-once). The backend is `plbfgs`: `newton`, used before, took several times as long at
-100×40 and on the Down-Up sheet stopped at its time limit (`max-time`) near a saddle of the
-frozen model: at 50×20 it reaches |g| ≈ 1e-6 there in 13 iterations and then steps along the
-unstable mode, which its PSD-projected model does not see as one, only as fast as the
-gradient grows along it, for the rest of the time; `plbfgs` follows the mode down to the
-minimum that both backends find on 25×10:
+once). The backend is `plbfgs`: `newton`, used before, took several times as long on the
+meshes both finished, and on the Down-Up sheet stopped at its time limit (`max-time`) near a
+saddle of the frozen model: it reaches a small gradient there in a few iterations and then
+steps along the unstable mode, which its PSD-projected model does not see as one, only as
+fast as the gradient grows along it, for the rest of the time; `plbfgs` follows the mode
+down to the minimum that both backends find on the coarsest mesh. A run that ends `saddle`
+stopped where the solve's second-order check found a negative eigenvalue along whose mode
+the escape's line search finds no lower energy on either side; its energy is the point's:
 
 EOF
 printf '%s\n' "$corners"

@@ -6,8 +6,8 @@
 --
 --   build/core/lcem run scripts/study/corners.lua [--set resolutions=25x10,50x20,100x40,200x80]
 --
--- The default backend is plbfgs: at 200 x 80 it takes ~100 s a solve here
--- where newton takes several times that, and on the Down-Up sheet newton
+-- The default backend is plbfgs: at 100 x 40 newton took 3 to 10 times as
+-- long (weak Up-Up: 41-49 s against 5-17 s), and on the Down-Up sheet newton
 -- reaches a saddle of the frozen model (|g| ~ 1e-6 at 50 x 20), whose
 -- unstable mode its PSD-projected model steps along only as fast as the
 -- gradient grows there: it crawls out for the whole time limit (max-time),
