@@ -15,14 +15,13 @@ clang -fsanitize=fuzzer "$out/probe.c" -o "$out/probe" >/dev/null 2>&1 || { echo
 # the plugins the scenarios name, from the normal build
 plugdir="$top/build/plugins"
 [ -d "$plugdir" ] || { echo "fuzz: build/plugins missing (build lcem first)"; exit 1; }
-# every core source but the CLI (the harness has libFuzzer's main), so a
-# new core file cannot be forgotten here
+# every core source but the CLI (the harness has libFuzzer's main), at any
+# depth (core/fem/loop/ is part of the core), so a new core file cannot be
+# forgotten here
 srcs=()
 incs=("-I$top/core/include" "-I$top/core")
-for d in "$top"/core/*/; do
-  case "$(basename "$d")" in include|cli) continue;; esac
-  for f in "$d"*.c; do [ -e "$f" ] && srcs+=("$f"); done
-done
+while IFS= read -r f; do srcs+=("$f"); done < <(find "$top/core" -name '*.c' -not -path "$top/core/include/*" \
+  -not -path "$top/core/cli/*" | LC_ALL=C sort)
 flags=(-std=c11 -g -O1 -D_GNU_SOURCE "${incs[@]}" $(pkg-config --cflags lua5.4)
        "-DLCEM_BUILD_ROOT=\"/nonexistent\"" "-DLCEM_BUILD_PLUGIN_DIR=\"$plugdir\""
        "-DLCEM_INSTALL_PLUGIN_DIR=\"$plugdir\"" "-DLCEM_SOURCE_SHARE_DIR=\"$top/share\""
