@@ -44,6 +44,10 @@ local S = lcem.parameters {
   case = { default = "down_up", choices = { "down_up", "up_up" }, doc = "the paper's case" },
   model = { default = "unconstrained", choices = { "frozen", "unconstrained" }, doc = "director model" },
   backend = { default = "newton", doc = "minimisation backend" },
+  method = { default = "", doc = "newton's globalisation (its option `method`: line-search or trust-region; '' = "
+                             .. "the backend's default)" },
+  nested = { default = false, doc = "solve each mesh coarse-to-fine from the first mesh of `cells` (levels = its "
+                                    .. "place in the list), so that every mesh follows the coarsest mesh's equilibrium" },
   gtol = { default = 1e-9, min = 0, doc = "stopping rule of every solve" },
   max_time = { default = 1800.0, min = 0, doc = "wall-time limit per solve (s)" },
   threads = { default = 1, min = 0, max = 64, doc = "assembly threads per solve" },
@@ -61,7 +65,7 @@ local function e6(x) return x * 1e6 end
 
 -- ---- solving and measuring ---------------------------------------------------
 
-local function measure(run, cells)
+local function measure(run, cells, place)
   local reg, impose = run:match("^(%w+):(%w+)$")
   if not reg then error(("edge_layer: run '%s' is not regulariser:impose"):format(run)) end
   local P = {
@@ -70,7 +74,15 @@ local function measure(run, cells)
     regulariser = reg, thickness = paper.t, threads = S.threads,
   }
   local scene = paper.build(S.case, P)
-  local r = scene:solve { backend = S.backend, gtol = S.gtol, max_time = S.max_time, progress = false }
+  -- a non-convex energy: a direct solve on each mesh may reach another
+  -- equilibrium than its neighbours (seen with `bending`: 50x20 from the
+  -- blended arcs and from 25x10 end 1.2e-9 J apart), and a layer measured
+  -- across meshes must compare one equilibrium; `nested` starts each mesh
+  -- from the refined solutions of the coarser ones
+  local levels = S.nested and place or 1
+  local r = scene:solve { backend = S.backend, gtol = S.gtol, max_time = S.max_time, progress = false,
+                          levels = levels, options = S.method ~= "" and { method = S.method } or nil }
+  local so = r.second_order or {}
   local field = reg .. ".energy_density"
   local h = l1 / tonumber(cells:match("^(%d+)x"))
   local s = S.strip
@@ -83,6 +95,8 @@ local function measure(run, cells)
   local rec = {
     run = run, reg = reg, impose = impose, cells = cells, h = h,
     status = r.status, iterations = r.iterations, wall = r.wall_time, gnorm = r.gnorm,
+    levels = levels, total_iterations = r.total_iterations or r.iterations,
+    lambda_min = so.lambda_min, index = so.index, minimum = so.minimum,
     membrane = r.energy.terms.membrane, term = r.energy.terms[reg], arcs = arcs, free = free, profiles = {},
   }
   local mid1, mid2 = { l1 / 4, 3 * l1 / 4 }, { l2 / 4, 3 * l2 / 4 }
@@ -124,8 +138,8 @@ end
 local function solve_all()
   local recs = {}
   for _, run in ipairs(list(S.runs)) do
-    for _, cells in ipairs(list(S.cells)) do
-      local rec = measure(run, cells)
+    for place, cells in ipairs(list(S.cells)) do
+      local rec = measure(run, cells, place)
       recs[#recs + 1] = rec
       io.stderr:write(("edge_layer: %s %s: %s in %.1f s\n"):format(run, cells, rec.status, rec.wall))
     end
@@ -180,27 +194,50 @@ local function write_profile(path, rec, p, excess)
   f:close()
 end
 
+-- "changes by a, b, c ... at each halving of h, successive ratios ..." of one
+-- quantity's differences between consecutive converged meshes
+local function changes(what, diffs)
+  local d, ratios = {}, {}
+  for i, x in ipairs(diffs) do d[i] = ("%+.2g"):format(e6(x)) end
+  for k = 2, #diffs do ratios[#ratios + 1] = ("%.2f"):format(diffs[k] / diffs[k - 1]) end
+  return ("%s changes by %s (1e-6 N m) at each halving of h%s"):format(what, table.concat(d, ", "),
+    #ratios > 0 and (", successive ratios %s (1/2 for order 1, 1/16 for order 4; a ratio >= 1 does not converge)")
+      :format(table.concat(ratios, ", ")) or "")
+end
+
 local function energy_table(runs, order)
-  print("| run | mesh | h mm | status | newton iterations | time (s) | membrane | term | total | term's change from the coarser mesh |")
-  print("|---|---|---:|---|---:|---:|---:|---:|---:|---:|")
+  print("| run | mesh | h mm | status | lambda_min (N/m^3) | index | levels | newton iterations (all levels) | time (s) "
+        .. "| membrane | term | total | term's change from the coarser mesh |")
+  print("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
   local verdict = {}
   for _, run in ipairs(order) do
-    local prev, diffs = nil, {}
+    local prev, dterm, dtotal = nil, {}, {}
     for _, r in ipairs(runs[run]) do
       -- changes between converged solves only
       local conv = r.status:match("^converged")
       local change = (prev and conv) and ("%+.6f"):format(e6(r.term - prev.term)) or "-"
-      if prev and conv then diffs[#diffs + 1] = r.term - prev.term end
-      print(("| %s | %s | %.4g | %s | %d | %.1f | %.6f | %.6f | %.6f | %s |"):format(run, r.cells, r.h * 1e3, r.status,
-        r.iterations, r.wall, e6(r.membrane), e6(r.term), e6(r.membrane + r.term), change))
+      if prev and conv then
+        dterm[#dterm + 1] = r.term - prev.term
+        dtotal[#dtotal + 1] = (r.membrane + r.term) - (prev.membrane + prev.term)
+      end
+      -- records of older runs carry no second-order check or levels
+      local lam = r.lambda_min and ("%.4g"):format(r.lambda_min) or "-"
+      local iters = r.levels and r.levels > 1 and ("%d (%d)"):format(r.iterations, r.total_iterations)
+                    or tostring(r.iterations)
+      print(("| %s | %s | %.4g | %s | %s | %s | %s | %s | %.1f | %.6f | %.6f | %.6f | %s |"):format(run, r.cells,
+        r.h * 1e3, r.status, lam, r.index and tostring(r.index) or "-", tostring(r.levels or 1), iters, r.wall,
+        e6(r.membrane), e6(r.term), e6(r.membrane + r.term), change))
       if conv then prev = r end
     end
-    local ratios = {}
-    for k = 2, #diffs do ratios[#ratios + 1] = ("%.2f"):format(diffs[k] / diffs[k - 1]) end
-    verdict[#verdict + 1] = ("- %s: the term's energy changes by %s (1e-6 N m) at each halving of h%s"):format(run,
-      table.concat((function() local t = {} for i, d in ipairs(diffs) do t[i] = ("%+.2g"):format(e6(d)) end return t end)(), ", "),
-      #ratios > 0 and (", successive ratios %s (1/2 for order 1, 1/16 for order 4; a ratio >= 1 does not converge)")
-        :format(table.concat(ratios, ", ")) or "")
+    verdict[#verdict + 1] = ("- %s: %s; %s"):format(run, changes("the term's energy", dterm),
+                                                      changes("the total", dtotal))
+    -- a total still falling by a steady ratio near 1 has not converged: say
+    -- so here, where it is printed (issue 20 point 4)
+    local n = #dtotal
+    if n >= 2 and dtotal[n] / dtotal[n - 1] > 0.5 then
+      verdict[#verdict + 1] = ("  - **%s: the total energy is not mesh-converged** on these meshes (its last "
+        .. "ratio %.2f is above 1/2, the ratio of order 1)"):format(run, dtotal[n] / dtotal[n - 1])
+    end
   end
   print("\nEnergies in 1e-6 N m; \"term\" is the run's second-derivative term (`laplacian` or `bending`).\n")
   for _, v in ipairs(verdict) do print(v) end
@@ -369,6 +406,21 @@ local function conclusion(runs, order)
     else
       print("**Conclusion.** These measurements do not single out the arcs' rows as the layer that keeps the energy "
         .. "from settling (see the facts above).")
+    end
+  end
+  -- and checked with a real bending energy in place of the regulariser
+  local bst, bwk = facts["bending:strong"], facts["bending:weak"]
+  if bst and bwk then
+    print("")
+    if bst.free < SETTLED and bwk.free < SETTLED and bwk.arcs < SETTLED then
+      print(("With `bending` in place of the Laplacian the edges behave alike: across the free edges the term's "
+        .. "profile settles with the rows (%.1f %% of its peak at the last halving) and with the penalty (%.1f %%), across "
+        .. "the arcs with the penalty only (%.1f %% against %.1f %% with the rows): a real bending energy leaves no "
+        .. "mesh-set layer at the free edges either. A total energy that the lines under the energy table call not "
+        .. "mesh-converged is not, whatever the edges do."):format(100 * bst.free, 100 * bwk.free, 100 * bwk.arcs,
+        100 * bst.arcs))
+    else
+      print("With `bending` in place of the Laplacian the profiles do not follow the same pattern (see the facts above).")
     end
   end
 end
