@@ -194,6 +194,43 @@ static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
     push_second_order(L, r);
 }
 
+/* result.timing = { gradients, gradient_time, gradient_cpu, ... }: where
+ * the final level's wall time went (solve.h, lcem_solve_timing). */
+static void push_timing(lua_State *L, const lcem_solve_timing *t)
+{
+    const struct {
+        const char *key;
+        long v;
+    } count[] = {
+        {"gradients", t->gradients},           {"energies", t->energies},
+        {"hessians", t->hessians},             {"hess_applies", t->hess_applies},
+        {"precond_setups", t->precond_setups}, {"precond_applies", t->precond_applies},
+    };
+    const struct {
+        const char *key;
+        double v;
+    } secs[] = {
+        {"gradient_time", t->gradient_time},
+        {"gradient_cpu", t->gradient_cpu},
+        {"energy_time", t->energy_time},
+        {"hessian_time", t->hessian_time},
+        {"hess_apply_time", t->hess_apply_time},
+        {"precond_setup_time", t->precond_setup_time},
+        {"precond_apply_time", t->precond_apply_time},
+        {"review_time", t->review_time},
+    };
+    lua_createtable(L, 0, (int)(LCEM_LUA_COUNT(count) + LCEM_LUA_COUNT(secs)));
+    for (size_t k = 0; k < LCEM_LUA_COUNT(count); k++) {
+        lua_pushinteger(L, count[k].v);
+        lua_setfield(L, -2, count[k].key);
+    }
+    for (size_t k = 0; k < LCEM_LUA_COUNT(secs); k++) {
+        lua_pushnumber(L, secs[k].v);
+        lua_setfield(L, -2, secs[k].key);
+    }
+    lua_setfield(L, -2, "timing");
+}
+
 /* A line for the host (a warning, or info under progress). */
 static void say(lcem_lua_host *host, const char *stage, int level, const char *fmt, ...) LCEM_PRINTF(4, 5);
 static void say(lcem_lua_host *host, const char *stage, int level, const char *fmt, ...)
@@ -336,6 +373,7 @@ static int scene_solve(lua_State *L)
     push_outcome(L, sc, (size_t)ri, &res.energy);
     lua_pushinteger(L, res.inadmissible); /* trial points the backend backed off from */
     lua_setfield(L, -2, "inadmissible");
+    push_timing(L, &res.timing);
     if (res.have_reaction) {
         lcem_lua_push_reactions(L, sc->s, res.reaction);
         lua_setfield(L, -2, "reactions");
@@ -366,6 +404,26 @@ static const lcem_lua_result_doc solve_result[] = {
     {"hessians", "integer", "1", "Hessian assemblies of the final level"},
     {"inadmissible", "integer", "1", "trial points with an inverted element the backend backed off from"},
     {"wall_time", "number", "s", "the whole call"},
+    {"timing.gradients", "integer", "1",
+     "where the final level's wall time went, each host service timed around its calls: energy-and-gradient "
+     "evaluations (the backend's, and the monitor's for its history row)"},
+    {"timing.gradient_time", "number", "s",
+     "wall time in them: gradient_time / gradients is the cost of one gradient in this run"},
+    {"timing.gradient_cpu", "number", "s", "process CPU time (all threads) in them"},
+    {"timing.energies", "integer", "1", "energy-only evaluations"},
+    {"timing.energy_time", "number", "s", "wall time in them"},
+    {"timing.hessians", "integer", "1", "Hessian-model assemblies (a backend's own, and hess_setup's)"},
+    {"timing.hessian_time", "number", "s", "wall time in them"},
+    {"timing.hess_applies", "integer", "1", "products with the set-up Hessian model (hess_apply)"},
+    {"timing.hess_apply_time", "number", "s", "wall time in them"},
+    {"timing.precond_setups", "integer", "1",
+     "multigrid set-ups (the hierarchy on the first, the level operators, smoothers and coarsest factor on each)"},
+    {"timing.precond_setup_time", "number", "s", "wall time in them"},
+    {"timing.precond_applies", "integer", "1", "multigrid cycles (precond_apply)"},
+    {"timing.precond_apply_time", "number", "s", "wall time in them"},
+    {"timing.review_time", "number", "s",
+     "after the backend returned: the final point's energy, the stall review, the second-order check and the "
+     "saddle escapes (the backend's own work is the level's wall time minus all these)"},
     {"gnorm", "number", "1", "the stopping rule's gradient norm at the final point (relative to sigma)"},
     {"admissible", "boolean", "", "false if the final point has an inverted element"},
     {"energy.total", "number", "J", "the total energy at the final point"},

@@ -311,21 +311,29 @@ static int escape(level *L, lcem_solve_result *res, lcem_error *err)
     return 0;
 }
 
-/* Runs, reviews and escapes until the stop stands.  Returns the status. */
+/* What follows a backend run: its point, the stall and curvature reviews. */
+static int reviews(level *L, int st, lcem_solve_result *res, lcem_error *err)
+{
+    st = take_point(L, st, res, err);
+    if (st < 0 && st >= LCEM_ERR_INTERNAL) return st;
+    st = review_stall(L, st, res, err);
+    if (st < 0 && st >= LCEM_ERR_INTERNAL) return st;
+    return review_curvature(L, st, res, err);
+}
+
+/* Runs, reviews and escapes until the stop stands (the reviews and escapes
+ * timed apart from the runs: lcem_solve_timing.review_time).  Returns the
+ * status. */
 static int runs(level *L, lcem_solve_result *res, lcem_error *err)
 {
     for (;;) {
         res->solver.message[0] = '\0';
         int st = backend_run(L, res, err);
         if (L->no_start) return st;
-        st = take_point(L, st, res, err);
-        if (st < 0 && st >= LCEM_ERR_INTERNAL) return st;
-        st = review_stall(L, st, res, err);
-        if (st < 0 && st >= LCEM_ERR_INTERNAL) return st;
-        st = review_curvature(L, st, res, err);
-        if (st < 0 && st >= LCEM_ERR_INTERNAL) return st;
-        if (!want_escape(L, st, res)) return st;
-        int rc = escape(L, res, err);
+        double t0 = lcem_clock_now();
+        st = reviews(L, st, res, err);
+        int rc = (st < 0 && st >= LCEM_ERR_INTERNAL) || !want_escape(L, st, res) ? 0 : escape(L, res, err);
+        L->r.tm.review_time += lcem_clock_now() - t0;
         if (rc <= 0) return rc < 0 ? rc : st;
     }
 }
@@ -374,6 +382,7 @@ int lcem_solve_run(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r
     res->solver.hessians = L.hess;
     res->history_rows = L.r.mon.rows;
     res->inadmissible = L.r.inadmissible;
+    res->timing = L.r.tm;
     write_mode(&L, st, res);
     lcem_error e2;
     int rc3 = lcem_monitor_close(&L.r.mon, 1, st < 0 && !err ? NULL : &e2);

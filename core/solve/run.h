@@ -76,6 +76,7 @@ typedef struct lcem_run {
     double *mf_g, *mf_z, *mf_gv; /* LCEM_HESS_MATFREE: g(hv_z), z + e v, g(z + e v) (backend units) */
     lcem_mg *mg;            /* the multigrid preconditioner (SI units) */
     lcem_mg_opts mg_opts;   /* the settings it was made with */
+    lcem_solve_timing tm;   /* the services' clocks (solve.h) */
 } lcem_run;
 
 /* Fill r->abi for the backend b (patterns and mass as it requires), in

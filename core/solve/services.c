@@ -50,9 +50,23 @@ static void svc_expand(void *ctx, const double *z, double *x)
 /* Restriction picks coordinates: it commutes with the scaling. */
 static void svc_restrict(void *ctx, const double *x, double *z) { lcem_prob_restrict(((lcem_run *)ctx)->p, x, z); }
 
-static int svc_eval(void *ctx, const double *z, double *f, double *g, lcem_error *err)
+/* The services' clocks (lcem_solve_timing): one evaluation that began at
+ * wall time t0, CPU time c0. */
+static void tally_eval(lcem_solve_timing *tm, int grad, double t0, double c0)
 {
-    lcem_run *r = ctx;
+    double dt = lcem_clock_now() - t0;
+    if (grad) {
+        tm->gradients++;
+        tm->gradient_time += dt;
+        tm->gradient_cpu += lcem_clock_cpu() - c0;
+    } else {
+        tm->energies++;
+        tm->energy_time += dt;
+    }
+}
+
+static int eval_reduced(lcem_run *r, const double *z, double *f, double *g, lcem_error *err)
+{
     lcem_units_to_si(&r->u, z, r->zsi, r->abi.n);
     lcem_prob_eval e = {.want = g ? LCEM_WANT_GRAD : 0u, .grad = g};
     int rc = lcem_prob_eval_free(r->p, r->zsi, &e, err);
@@ -68,9 +82,17 @@ static int svc_eval(void *ctx, const double *z, double *f, double *g, lcem_error
     return LCEM_OK;
 }
 
-static int svc_eval_full(void *ctx, const double *x, double *f, double *g, lcem_error *err)
+static int svc_eval(void *ctx, const double *z, double *f, double *g, lcem_error *err)
 {
     lcem_run *r = ctx;
+    double t0 = lcem_clock_now(), c0 = g ? lcem_clock_cpu() : 0;
+    int rc = eval_reduced(r, z, f, g, err);
+    tally_eval(&r->tm, g != NULL, t0, c0);
+    return rc;
+}
+
+static int eval_full_space(lcem_run *r, const double *x, double *f, double *g, lcem_error *err)
+{
     lcem_units_to_si(&r->u, x, r->xsi, r->abi.n_full);
     lcem_prob_eval e = {.want = g ? LCEM_WANT_GRAD : 0u, .grad = g};
     r->evals++;
@@ -80,6 +102,15 @@ static int svc_eval_full(void *ctx, const double *x, double *f, double *g, lcem_
     if (g) grad_from_si(&r->u, g, r->abi.n_full);
     if (!e.admissible) r->inadmissible++;
     return LCEM_OK;
+}
+
+static int svc_eval_full(void *ctx, const double *x, double *f, double *g, lcem_error *err)
+{
+    lcem_run *r = ctx;
+    double t0 = lcem_clock_now(), c0 = g ? lcem_clock_cpu() : 0;
+    int rc = eval_full_space(r, x, f, g, err);
+    tally_eval(&r->tm, g != NULL, t0, c0);
+    return rc;
 }
 
 /* The Hessian at x (full) or z (free variables, both in backend units)
@@ -106,7 +137,10 @@ static int hessian_si(lcem_run *r, int full, const double *v, double *val, unsig
 /* The same in backend units (S: exact, a power of two). */
 static int hessian(lcem_run *r, int full, const double *v, double *val, unsigned flags, lcem_error *err)
 {
+    double t0 = lcem_clock_now();
     int rc = hessian_si(r, full, v, val, flags, err);
+    r->tm.hessians++;
+    r->tm.hessian_time += lcem_clock_now() - t0;
     if (rc) return rc;
     const lcem_csc *pat = full ? &r->hf : &r->hr;
     const double inv = 1.0 / r->u.S;
@@ -232,9 +266,8 @@ static int mf_apply(lcem_run *r, const double *v, double *out, lcem_error *err)
 
 /* The reduced Hessian model `flags` at z into r->hv (the reduced pattern
  * is built on first use). */
-static int svc_hess_setup(void *ctx, const double *z, unsigned flags, lcem_error *err)
+static int hess_setup(lcem_run *r, const double *z, unsigned flags, lcem_error *err)
 {
-    lcem_run *r = ctx;
     if (flags & LCEM_HESS_MATFREE) {
         if (flags != LCEM_HESS_MATFREE)
             return lcem_error_set(err, LCEM_ERR_INVALID, "hess_setup: LCEM_HESS_MATFREE combined with flags 0x%x",
@@ -256,15 +289,34 @@ static int svc_hess_setup(void *ctx, const double *z, unsigned flags, lcem_error
     return LCEM_OK;
 }
 
-static int svc_hess_apply(void *ctx, const double *v, double *out, lcem_error *err)
+static int svc_hess_setup(void *ctx, const double *z, unsigned flags, lcem_error *err)
 {
     lcem_run *r = ctx;
+    double t0 = lcem_clock_now();
+    int rc = hess_setup(r, z, flags, err);
+    r->tm.hessians++;
+    r->tm.hessian_time += lcem_clock_now() - t0;
+    return rc;
+}
+
+static int hess_apply(lcem_run *r, const double *v, double *out, lcem_error *err)
+{
     if (!r->hv_ok) return lcem_error_set(err, LCEM_ERR_INVALID, "hess_apply before a successful hess_setup");
     if (r->hv_flags == LCEM_HESS_MATFREE) return mf_apply(r, v, out, err);
     lcem_csc_symv(&r->hr, r->hv, v, out);
     const double inv = 1.0 / r->u.S; /* H_b = H / S */
     for (int64_t k = 0; k < r->abi.n; k++) out[k] *= inv;
     return LCEM_OK;
+}
+
+static int svc_hess_apply(void *ctx, const double *v, double *out, lcem_error *err)
+{
+    lcem_run *r = ctx;
+    double t0 = lcem_clock_now();
+    int rc = hess_apply(r, v, out, err);
+    r->tm.hess_applies++;
+    r->tm.hess_apply_time += lcem_clock_now() - t0;
+    return rc;
 }
 
 /* The backend's settings as the hierarchy's (0 = default). */
@@ -293,9 +345,8 @@ static int mg_settings(const lcem_precond_opts *po, lcem_mg_opts *o, lcem_error 
     return LCEM_OK;
 }
 
-static int svc_precond_setup(void *ctx, const double *z, unsigned flags, const lcem_precond_opts *po, lcem_error *err)
+static int precond_setup(lcem_run *r, const double *z, unsigned flags, const lcem_precond_opts *po, lcem_error *err)
 {
-    lcem_run *r = ctx;
     lcem_mg_opts o;
     int rc = mg_settings(po, &o, err);
     if (rc) return rc;
@@ -321,11 +372,24 @@ static int svc_precond_setup(void *ctx, const double *z, unsigned flags, const l
     return LCEM_OK;
 }
 
+static int svc_precond_setup(void *ctx, const double *z, unsigned flags, const lcem_precond_opts *po, lcem_error *err)
+{
+    lcem_run *r = ctx;
+    double t0 = lcem_clock_now();
+    int rc = precond_setup(r, z, flags, po, err);
+    r->tm.precond_setups++;
+    r->tm.precond_setup_time += lcem_clock_now() - t0;
+    return rc;
+}
+
 static int svc_precond_apply(void *ctx, const double *res, double *out, lcem_error *err)
 {
     lcem_run *r = ctx;
     if (!r->mg) return lcem_error_set(err, LCEM_ERR_INVALID, "precond_apply before a successful precond_setup");
+    double t0 = lcem_clock_now();
     int rc = lcem_mg_apply(r->mg, res, out, err);
+    r->tm.precond_applies++;
+    r->tm.precond_apply_time += lcem_clock_now() - t0;
     if (rc) return rc;
     /* M approximates H^-1 in SI units; H_b^-1 = S H^-1 */
     for (int64_t k = 0; k < r->abi.n; k++) out[k] *= r->u.S;

@@ -198,6 +198,35 @@ struct lcem_level_result {
     char message[256];    /* the backend's message */
 };
 
+/* Where the wall time of a level's backend runs went: each host service
+ * the backend calls is timed around the call (wall clock; the gradients'
+ * process CPU time too), so that the backend's own work - its line search
+ * logic, vector operations, factorisations of its own - is the level's
+ * wall time minus these sums and minus `review`.  An evaluation is one
+ * energy call of the backend or of the monitor's report (for the history
+ * row), with or without a gradient; the gradients of matrix-free Hessian
+ * products are in hess_setup / hess_apply, not here.  What one gradient
+ * costs in this run is gradient_time / gradients. */
+typedef struct lcem_solve_timing {
+    long gradients;        /* energy + gradient evaluations */
+    double gradient_time;  /* s, wall, in them */
+    double gradient_cpu;   /* s, process CPU (all threads), in them */
+    long energies;         /* energy-only evaluations */
+    double energy_time;    /* s, wall */
+    long hessians;         /* Hessian-model assemblies (hessian, hessian_full, hess_setup) */
+    double hessian_time;   /* s */
+    long hess_applies;     /* hess_apply products */
+    double hess_apply_time;
+    long precond_setups;   /* multigrid set-ups (each with its level-0 assembly
+                              unless hess_setup's is reused, and the hierarchy
+                              on the first) */
+    double precond_setup_time;
+    long precond_applies;  /* multigrid cycles */
+    double precond_apply_time;
+    double review_time;    /* s after the backend returned: the point's energy,
+                              the stall review, the second-order check, escapes */
+} lcem_solve_timing;
+
 typedef struct lcem_solve_result {
     lcem_solver_result solver; /* the final level's: status, counts, message */
     lcem_eval_result energy;   /* at the final point */
@@ -222,6 +251,7 @@ typedef struct lcem_solve_result {
     double gnorm_floor;        /* the measured rounding floor of the gradient norm
                                   where the stop was checked (0: not measured) */
     double fnoise;             /* the energy's measured rounding noise there (J; 0: not measured) */
+    lcem_solve_timing timing;  /* the final level's: where its wall time went */
 } lcem_solve_result;
 
 /* Solve one stage: restart if opts.restart names this stage, then the

@@ -10,20 +10,36 @@ of its output by tools/make_docs_multigrid.sh).
       [--set cells=100x40,200x80] [--set runs=plbfgs,plbfgs:precond=mg,newtonkrylov] \
       [--set title=...]
 
-`runs`: comma-separated backend[:key=value:key=value...] (backend options).
+`runs`: comma-separated backend[:key=value:key=value...] (backend options;
+the keys `levels` and `coarse_gtol` are scene:solve's own instead: levels = N
+> 1 is a nested start, the same backend on cells / 2^(N-1) ... cells / 2 to
+coarse_gtol first, each prolonged exactly to the next, the second-order check
+being the final level's only).
 Per mesh, first a gradient probe: `lbfgs` stopped after `probe_evals`
-evaluations, whose wall time per evaluation is the time of one energy +
-gradient evaluation in this run (t_g).  Then every run to `gtol`; from its
+evaluations (no second-order check).  t_g, the time of one energy + gradient
+evaluation, is the probe's own evaluation clock: scene:solve's
+timing.gradient_time / timing.gradients, the wall time spent inside the
+gradient evaluations alone (not the backend's vector work, not the set-up or
+the check after the run); the CPU time of one gradient likewise
+(timing.gradient_cpu).  Then every run to `gtol`; from its
 history CSV the wall time and the evaluations at which its relative energy
 error |E - E_ref| / |E_ref| first fell below 1e-3, 1e-6 and 1e-9, where E_ref is
-the lowest final energy of the mesh's runs that converged.  "Gradient
+the lowest final energy of the mesh's runs that converged.  With levels > 1
+the history is the final level's: its times are shifted by the time of the
+coarse levels and the transfers (the call's wall time minus the final
+level's), which therefore count, and "evaluations to 1e-6" are the final
+level's.  "Gradient
 equivalents" = time to 1e-6 / t_g: the machine-independent cost (issue 21's
 target: <= 80 at 400x160).  "CPU gradient equivalents": the whole run's CPU
 time (os.clock: all threads of the process) / the probe's CPU time per
-evaluation, which other processes on a loaded machine inflate far less than
+gradient, which other processes on a loaded machine inflate far less than
 wall times (they take turns on the cores, not CPU time).  The solve's time includes every set-up (the
 factorisation, the multigrid hierarchy); it does not include building the
-scene.  Peak memory: the process's VmHWM after the mesh's runs (one process
+scene.  Under each table, where each run's time went (scene:solve's
+timing, the final level's whole run to gtol): the host services timed
+around their calls, the backend's own work (the rest of its run: line
+search logic, vector operations, its own factorisations) and the reviews
+after it (the second-order check).  Peak memory: the process's VmHWM after the mesh's runs (one process
 for all runs given: the largest of them, plus the scene).  The load average
 (/proc/loadavg) before and after each mesh is printed: the machine may be
 shared, and only times measured within minutes of each other compare.
@@ -77,26 +93,33 @@ local function vmhwm_mb()
   return kb and tonumber(kb) / 1024 or nil
 end
 
--- {t = wall_s, n = evaluations, e = energy_J} of every history row
-local function history(path)
+-- {t = wall_s, n = evaluations, e = energy_J} of every history row, t
+-- shifted by t_off (s: the coarse levels before the history's level)
+local function history(path, t_off)
   local fh = io.open(path, "r")
   if not fh then fail("history '%s' was not written", path) end
   fh:read("l")
   local rows = {}
   for line in fh:lines() do
     local f = split(line, ",")
-    rows[#rows + 1] = { n = tonumber(f[3]), t = tonumber(f[4]), e = tonumber(f[5]) }
+    rows[#rows + 1] = { n = tonumber(f[3]), t = tonumber(f[4]) + t_off, e = tonumber(f[5]) }
   end
   fh:close()
   return rows
 end
 
+-- scene:solve's own keys in a run spec (the rest are the backend's)
+local SOLVE_KEYS = { levels = true, coarse_gtol = true }
+
 local function solve(cells, backend, opts, hist, extra)
   local scene = paper.build("down_up", params(cells))
   local info = scene:info()
   local c0 = os.clock()
-  local o = { backend = backend, options = opts, gtol = A.gtol, max_time = A.max_time, history = hist,
+  local o = { backend = backend, options = {}, gtol = A.gtol, max_time = A.max_time, history = hist,
               name = "bench", progress = false }
+  for k, v in pairs(opts) do
+    if SOLVE_KEYS[k] then o[k] = v else o.options[k] = v end
+  end
   for k, v in pairs(extra or {}) do o[k] = v end
   local r = scene:solve(o)
   r.cpu = os.clock() - c0
@@ -116,11 +139,37 @@ end
 local base = os.tmpname()
 local summary = {} -- per run label: list of {n, t6, g6}
 
+-- the time before the final level's history began: the coarse levels and
+-- the transfers of a nested start (0 without)
+local function coarse_time(r)
+  if #r.levels < 2 then return 0 end
+  return r.wall_time - r.levels[#r.levels].wall_time
+end
+
+-- where the final level's time went (scene:solve's timing), one row
+local function breakdown(x, tg)
+  local r, t = x.r, x.r.timing
+  local fine = #r.levels > 1 and r.levels[#r.levels].wall_time or r.wall_time
+  local own = fine - t.gradient_time - t.energy_time - t.hessian_time - t.hess_apply_time - t.precond_setup_time
+      - t.precond_apply_time - t.review_time
+  local function ns(n, s) return ("%d / %.2f"):format(n, s) end
+  out("| `%s` | %.2f | %s | %s | %s | %s | %s | %s | %s | %.2f | %.2f | %.1f | %s |", x.label, fine,
+      #r.levels > 1 and ("%.2f (%d evaluations)"):format(coarse_time(r), r.total_evaluations - r.evaluations) or "–",
+      ns(t.gradients, t.gradient_time), ns(t.energies, t.energy_time), ns(t.hessians, t.hessian_time),
+      ns(t.hess_applies, t.hess_apply_time), ns(t.precond_setups, t.precond_setup_time),
+      ns(t.precond_applies, t.precond_apply_time), own, t.review_time,
+      t.gradients > 0 and 1e3 * t.gradient_time / t.gradients or 0,
+      t.precond_applies > 0 and ("%.2f"):format(t.precond_apply_time / t.precond_applies / tg) or "–")
+end
+
 local function mesh(cells)
   local la0 = loadavg()
-  local probe = solve(cells, "lbfgs", {}, nil, { gtol = 1e-300, max_evals = A.probe_evals })
-  local tg = probe.wall_time / math.max(probe.evaluations, 1)
-  local cg1 = probe.cpu / math.max(probe.evaluations, 1)
+  -- the probe's point is no minimum: no second-order check after it
+  local probe = solve(cells, "lbfgs", {}, nil, { gtol = 1e-300, max_evals = A.probe_evals, second_order = "off" })
+  local pt = probe.timing
+  if pt.gradients < 1 then fail("the gradient probe on %s made no gradient evaluation", cells) end
+  local tg = pt.gradient_time / pt.gradients
+  local cg1 = pt.gradient_cpu / pt.gradients
   local res, free = {}, nil
   for i, spec in ipairs(split(A.runs, ",")) do
     local backend, opts = runs.parse(spec)
@@ -128,7 +177,7 @@ local function mesh(cells)
     local ok, r, info = pcall(solve, cells, backend, opts, hist)
     if ok then
       free = info.free
-      res[#res + 1] = { label = spec, r = r, rows = history(hist) }
+      res[#res + 1] = { label = spec, r = r, rows = history(hist, coarse_time(r)) }
     else
       res[#res + 1] = { label = spec, failed = tostring(r) }
     end
@@ -139,9 +188,10 @@ local function mesh(cells)
     if x.r and x.r.status:match("^converged") and (not eref or x.r.energy.total < eref) then eref = x.r.energy.total end
   end
   local mem = vmhwm_mb()
-  out("**%s cells**, %s free unknowns; one gradient t_g = %.1f ms (lbfgs probe, %d evaluations); reference "
+  out("**%s cells**, %s free unknowns; one gradient t_g = %.1f ms wall, %.1f ms CPU (the lbfgs probe's evaluation "
+      .. "clock: %d gradients in %.3f s of its %.3f s run); reference "
       .. "energy E_ref = %s; load average %s before, %s after; process peak memory %s.",
-      cells, tostring(free or "?"), 1e3 * tg, probe.evaluations,
+      cells, tostring(free or "?"), 1e3 * tg, 1e3 * cg1, pt.gradients, pt.gradient_time, probe.wall_time,
       eref and ("%.12e J"):format(eref) or "none (no run converged)", la0, loadavg(),
       mem and ("%.0f MB"):format(mem) or "n/a")
   out("")
@@ -177,6 +227,17 @@ local function mesh(cells)
         .. "for the whole run: `%s`, %.0f.", cells, best.label, best.t, best.g, cbest.label, cbest.g)
     out("")
   end
+  out("Where the time of each run to gtol went on %s (s; the final level's run, \"count / s\" per host service):",
+      cells)
+  out("")
+  out("| run | final level (s) | coarse levels before it (s) | gradients | energies only | Hessian assemblies | "
+      .. "Hessian products | multigrid set-ups | multigrid cycles | backend's own (s) | after the run (s) | "
+      .. "one gradient in this run (ms) | one cycle (gradients) |")
+  out("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+  for _, x in ipairs(res) do
+    if x.r then breakdown(x, tg) end
+  end
+  out("")
 end
 
 local order = {} -- run labels in order of first appearance
