@@ -218,6 +218,7 @@ static void push_timing(lua_State *L, const lcem_solve_timing *t)
         {"precond_setup_time", t->precond_setup_time},
         {"precond_apply_time", t->precond_apply_time},
         {"review_time", t->review_time},
+        {"history_start", t->history_start},
     };
     lua_createtable(L, 0, (int)(LCEM_LUA_COUNT(count) + LCEM_LUA_COUNT(secs)));
     for (size_t k = 0; k < LCEM_LUA_COUNT(count); k++) {
@@ -424,6 +425,10 @@ static const lcem_lua_result_doc solve_result[] = {
     {"timing.review_time", "number", "s",
      "after the backend returned: the final point's energy, the stall review, the second-order check and the "
      "saddle escapes (the backend's own work is the level's wall time minus all these)"},
+    {"timing.history_start", "number", "s",
+     "from the call's start to the final level's clock start (its history's wall_s = 0): the problem's set-up "
+     "(patterns, constraints) and, with levels, the coarse levels and transfers; history wall_s + history_start is "
+     "the time since the call began"},
     {"gnorm", "number", "1", "the stopping rule's gradient norm at the final point (relative to sigma)"},
     {"admissible", "boolean", "", "false if the final point has an inverted element"},
     {"energy.total", "number", "J", "the total energy at the final point"},

@@ -7,7 +7,11 @@
  * Why coarse levels stop at coarse_gtol: a coarse solution is only a
  * starting point, and the fine mesh's minimiser differs from it by the
  * discretisation error, so converging it beyond that buys nothing on the
- * final level.  The time budget max_time covers all levels; once it is
+ * final level.  For the same reason a coarse level gets no second-order
+ * check (nor escape): its stop is only the next level's start, and the
+ * final level's check is the one that judges the result (on the paper's
+ * sheet a coarse check cost as much as the coarse solve itself:
+ * scripts/bench/multigrid.lua with levels > 1).  The time budget max_time covers all levels; once it is
  * spent the remaining levels are skipped and the refined point is the
  * result (status LCEM_STOP_TIME).
  */
@@ -105,6 +109,8 @@ static int solve_level(stage *st, lcem_scene *cur, int k, lcem_error *err)
     lcem_solve_opts lo = *o;
     lo.stage_name = name;
     lo.gtol = st->gtol_coarse;
+    lo.second_order = LCEM_SO_OFF; /* a start, not the result: see the top */
+    lo.mode_file = NULL;
     lo.max_time = o->max_time > 0 ? left : 0;
     lo.history_csv = NULL;
     lo.progress = 0;
@@ -223,7 +229,9 @@ int lcem_scene_solve(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result 
     if (st.spent) return time_spent(&st, r, err);
     lcem_solve_opts fo = *o;
     if (st.nlev > 1 && o->max_time > 0) fo.max_time = fmax(o->max_time - (lcem_clock_now() - st.t0), 1e-3);
+    const double t_final = lcem_clock_now();
     rc = lcem_solve_run(s, &fo, r, err);
+    r->timing.history_start += t_final - st.t0; /* the coarse levels and transfers */
     if (rc < 0 && rc >= LCEM_ERR_INTERNAL) { /* an lcem error, not a backend status */
         stage_into(&st, r);
         return rc;

@@ -351,6 +351,7 @@ static void write_mode(level *L, int st, const lcem_solve_result *res)
 int lcem_solve_run(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *res, lcem_error *err)
 {
     memset(res, 0, sizeof *res);
+    const double t_call = lcem_clock_now();
     const lcem_solver_ops *b = o->backend;
     lcem_prob *p;
     level L = {.b = b};
@@ -383,6 +384,7 @@ int lcem_solve_run(lcem_scene *s, const lcem_solve_opts *o, lcem_solve_result *r
     res->history_rows = L.r.mon.rows;
     res->inadmissible = L.r.inadmissible;
     res->timing = L.r.tm;
+    res->timing.history_start = L.r.mon.t0 - t_call;
     write_mode(&L, st, res);
     lcem_error e2;
     int rc3 = lcem_monitor_close(&L.r.mon, 1, st < 0 && !err ? NULL : &e2);

@@ -225,6 +225,10 @@ typedef struct lcem_solve_timing {
     double precond_apply_time;
     double review_time;    /* s after the backend returned: the point's energy,
                               the stall review, the second-order check, escapes */
+    double history_start;  /* s from the call's start to the final level's clock
+                              start (its history's wall_s = 0): the problem's set-up
+                              (patterns, constraints), and with levels the coarse
+                              levels and the transfers before it */
 } lcem_solve_timing;
 
 typedef struct lcem_solve_result {

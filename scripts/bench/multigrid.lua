@@ -16,23 +16,28 @@ the keys `levels` and `coarse_gtol` are scene:solve's own instead: levels = N
 coarse_gtol first, each prolonged exactly to the next, the second-order check
 being the final level's only).
 Per mesh, first a gradient probe: `lbfgs` stopped after `probe_evals`
-evaluations (no second-order check).  t_g, the time of one energy + gradient
-evaluation, is the probe's own evaluation clock: scene:solve's
-timing.gradient_time / timing.gradients, the wall time spent inside the
-gradient evaluations alone (not the backend's vector work, not the set-up or
-the check after the run); the CPU time of one gradient likewise
-(timing.gradient_cpu).  Then every run to `gtol`; from its
+evaluations (no second-order check); its t_g, the time of one energy +
+gradient evaluation, is printed above the table.  Every t_g here is a
+solve's own evaluation clock: scene:solve's timing.gradient_time /
+timing.gradients, the wall time spent inside the gradient evaluations alone
+(not the backend's vector work, not the set-up or the check after the run);
+the CPU time of one gradient likewise (timing.gradient_cpu).  A run's
+gradient equivalents divide by the t_g of that run itself (its final level's
+gradients: measured in the same minutes as the run, which on a shared
+machine matters more than anything else; the last column but one of the
+time table shows it).  Then every run to `gtol`; from its
 history CSV the wall time and the evaluations at which its relative energy
 error |E - E_ref| / |E_ref| first fell below 1e-3, 1e-6 and 1e-9, where E_ref is
-the lowest final energy of the mesh's runs that converged.  With levels > 1
-the history is the final level's: its times are shifted by the time of the
-coarse levels and the transfers (the call's wall time minus the final
-level's), which therefore count, and "evaluations to 1e-6" are the final
-level's.  "Gradient
+the lowest final energy of the mesh's runs that converged.  The history's
+times are shifted by timing.history_start, the time from the call's start to
+the final level's clock start: the problem's set-up (its Hessian pattern)
+and, with levels > 1, the coarse levels and the transfers, which therefore
+count ("evaluations to 1e-6" are the final level's; the coarse ones are
+given apart).  "Gradient
 equivalents" = time to 1e-6 / t_g: the machine-independent cost (issue 21's
 target: <= 80 at 400x160).  "CPU gradient equivalents": the whole run's CPU
-time (os.clock: all threads of the process) / the probe's CPU time per
-gradient, which other processes on a loaded machine inflate far less than
+time (os.clock: all threads of the process, coarse levels included) / the
+run's CPU time per gradient, which other processes on a loaded machine inflate far less than
 wall times (they take turns on the cores, not CPU time).  The solve's time includes every set-up (the
 factorisation, the multigrid hierarchy); it does not include building the
 scene.  Under each table, where each run's time went (scene:solve's
@@ -139,12 +144,6 @@ end
 local base = os.tmpname()
 local summary = {} -- per run label: list of {n, t6, g6}
 
--- the time before the final level's history began: the coarse levels and
--- the transfers of a nested start (0 without)
-local function coarse_time(r)
-  if #r.levels < 2 then return 0 end
-  return r.wall_time - r.levels[#r.levels].wall_time
-end
 
 -- where the final level's time went (scene:solve's timing), one row
 local function breakdown(x, tg)
@@ -154,7 +153,8 @@ local function breakdown(x, tg)
       - t.precond_apply_time - t.review_time
   local function ns(n, s) return ("%d / %.2f"):format(n, s) end
   out("| `%s` | %.2f | %s | %s | %s | %s | %s | %s | %s | %.2f | %.2f | %.1f | %s |", x.label, fine,
-      #r.levels > 1 and ("%.2f (%d evaluations)"):format(coarse_time(r), r.total_evaluations - r.evaluations) or "–",
+      #r.levels > 1 and ("%.2f (%d coarse evaluations)"):format(t.history_start, r.total_evaluations - r.evaluations)
+          or ("%.2f"):format(t.history_start),
       ns(t.gradients, t.gradient_time), ns(t.energies, t.energy_time), ns(t.hessians, t.hessian_time),
       ns(t.hess_applies, t.hess_apply_time), ns(t.precond_setups, t.precond_setup_time),
       ns(t.precond_applies, t.precond_apply_time), own, t.review_time,
@@ -177,7 +177,7 @@ local function mesh(cells)
     local ok, r, info = pcall(solve, cells, backend, opts, hist)
     if ok then
       free = info.free
-      res[#res + 1] = { label = spec, r = r, rows = history(hist, coarse_time(r)) }
+      res[#res + 1] = { label = spec, r = r, rows = history(hist, r.timing.history_start) }
     else
       res[#res + 1] = { label = spec, failed = tostring(r) }
     end
@@ -195,7 +195,7 @@ local function mesh(cells)
       eref and ("%.12e J"):format(eref) or "none (no run converged)", la0, loadavg(),
       mem and ("%.0f MB"):format(mem) or "n/a")
   out("")
-  out("| run | status | iterations | evaluations | Hessians | CG iterations | final energy (J) | rel. error | "
+  out("| run | status | iterations | evaluations | Hessians (all levels) | CG iterations | final energy (J) | rel. error | "
       .. "time to 1e-3 (s) | time to 1e-6 (s) | evaluations to 1e-6 | gradient equivalents to 1e-6 | "
       .. "time to 1e-9 (s) | wall (s) | CPU (s) | CPU gradient equivalents |")
   out("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -209,16 +209,22 @@ local function mesh(cells)
         if eref then t[k], n[k] = reach(x.rows, eref, e) end
       end
       local function ts(k) return t[k] and ("%.2f"):format(t[k]) or "–" end
+      -- the run's own gradient clock (the final level's), the probe's if it made none
+      local rt = r.timing
+      local tgr = rt.gradients > 0 and rt.gradient_time / rt.gradients or tg
+      local cgr = rt.gradients > 0 and rt.gradient_cpu / rt.gradients or cg1
+      local nev = #r.levels > 1 and ("%d (+%d coarse)"):format(r.evaluations, r.total_evaluations - r.evaluations)
+          or tostring(r.evaluations)
       local cg = r.message:match("(%d+) CG iterations") or r.message:match("(%d+) KSP iterations")
-      out("| `%s` | %s | %d | %d | %d | %s | %.9e | %s | %s | %s | %s | %s | %s | %.2f | %.2f | %.0f |", x.label, r.status,
-          r.iterations, r.evaluations, r.hessians, cg or "–", r.energy.total,
+      out("| `%s` | %s | %d | %s | %d | %s | %.9e | %s | %s | %s | %s | %s | %s | %.2f | %.2f | %.0f |", x.label, r.status,
+          r.iterations, nev, r.total_hessians, cg or "–", r.energy.total,
           eref and ("%.1e"):format(math.abs(r.energy.total - eref) / math.abs(eref)) or "–", ts(1), ts(2),
-          n[2] and tostring(n[2]) or "–", t[2] and ("%.0f"):format(t[2] / tg) or "–", ts(3), r.wall_time, r.cpu,
-          r.cpu / cg1)
+          n[2] and tostring(n[2]) or "–", t[2] and ("%.0f"):format(t[2] / tgr) or "–", ts(3), r.wall_time, r.cpu,
+          r.cpu / cgr)
       summary[x.label] = summary[x.label] or {}
-      if t[2] then table.insert(summary[x.label], { n = free, t = t[2], g = t[2] / tg }) end
-      if t[2] and (not best or t[2] < best.t) then best = { label = x.label, t = t[2], g = t[2] / tg } end
-      if not cbest or r.cpu / cg1 < cbest.g then cbest = { label = x.label, g = r.cpu / cg1 } end
+      if t[2] then table.insert(summary[x.label], { n = free, t = t[2], g = t[2] / tgr }) end
+      if t[2] and (not best or t[2] < best.t) then best = { label = x.label, t = t[2], g = t[2] / tgr } end
+      if not cbest or r.cpu / cgr < cbest.g then cbest = { label = x.label, g = r.cpu / cgr } end
     end
   end
   out("")
@@ -230,7 +236,7 @@ local function mesh(cells)
   out("Where the time of each run to gtol went on %s (s; the final level's run, \"count / s\" per host service):",
       cells)
   out("")
-  out("| run | final level (s) | coarse levels before it (s) | gradients | energies only | Hessian assemblies | "
+  out("| run | final level (s) | before it (s) | gradients | energies only | Hessian assemblies | "
       .. "Hessian products | multigrid set-ups | multigrid cycles | backend's own (s) | after the run (s) | "
       .. "one gradient in this run (ms) | one cycle (gradients) |")
   out("|---|---|---|---|---|---|---|---|---|---|---|---|---|")

@@ -10,7 +10,11 @@ cells, statuses and energies (the coarse levels' energies are those of
 their own meshes: finite and different).  The same with the fire backend on
 16 x 8 cells (levels 1 and 3: 4x2 -> 8x4 -> 16x8) to gtol 1e-8, with a
 looser energy check (1e-7; a gradient method's iteration count is set by
-the conditioning of the finest mesh, so none is asserted).  Also: the
+the conditioning of the finest mesh, so none is asserted).  plbfgs with the
+multigrid preconditioner (unconstrained model, levels 1 and 3, coarse_gtol
+1e-3, as scripts/bench/multigrid.lua runs it): the same energy to 1e-10,
+and its timing table consistent with its counts (one cycle per iteration,
+the services' times within the final level's wall time).  Also: the
 scene's `levels` default, levels = 1 giving one level, and a scene changed
 by set_term / enable_term / set_boundary is continued with its current
 data (same energy as without continuation), and coarse_gtol: each level
@@ -109,6 +113,45 @@ check_levels(f3, { "4x2", "8x4", "16x8" }, "fire levels=3")
 if rel(f3.energy.total, f1.energy.total) > 1e-7 then
   fail("fire: levels=3 energy %.15e vs %.15e (rel. %.1e > 1e-7)", f3.energy.total, f1.energy.total,
        rel(f3.energy.total, f1.energy.total))
+end
+
+-- the nested start of the multigrid bench (scripts/bench/multigrid.lua): plbfgs
+-- with the multigrid preconditioner on the unconstrained model, levels = 3 with
+-- a loose coarse_gtol, ends on the plain run's minimum; and the result's
+-- timing says where the final level's time went, consistently with its counts
+do
+  local function mg_run(levels)
+    local P = params("32x16")
+    P.model = "unconstrained"
+    local scene <close> = paper.build("down_up", P)
+    local r = scene:solve { backend = "plbfgs", options = { precond = "mg" }, gtol = 1e-10, levels = levels,
+                            coarse_gtol = 1e-3, progress = false, max_time = 300 }
+    if r.status ~= "converged-gradient" then fail("plbfgs mg levels=%d: %s (%s)", levels, r.status, r.message) end
+    local t = r.timing
+    local fine = r.levels[#r.levels].wall_time
+    local services = t.gradient_time + t.energy_time + t.hessian_time + t.hess_apply_time + t.precond_setup_time
+        + t.precond_apply_time + t.review_time
+    if not (t.gradients >= r.iterations and t.gradient_time > 0 and services <= fine) then
+      fail("plbfgs mg levels=%d: timing %d gradients in %.3g s, services %.3g s of the final level's %.3g s, "
+           .. "%d iterations", levels, t.gradients, t.gradient_time, services, fine, r.iterations)
+    end
+    -- one cycle per iteration (P^-1 g), one set-up at least; no assembly outside the multigrid's
+    if t.precond_applies < r.iterations or t.precond_setups < 1 or t.hessians ~= 0 then
+      fail("plbfgs mg levels=%d: %d cycles, %d set-ups, %d Hessians for %d iterations", levels, t.precond_applies,
+           t.precond_setups, t.hessians, r.iterations)
+    end
+    if not r.second_order.checked then fail("plbfgs mg levels=%d: the final level was not checked", levels) end
+    print(("levels: plbfgs mg 32x16 levels=%d: E = %.15e J, final level %d evaluations (total %d), %d gradients in "
+           .. "%.3f s, review %.3f s"):format(levels, r.energy.total, r.evaluations, r.total_evaluations, t.gradients,
+                                             t.gradient_time, t.review_time))
+    return r
+  end
+  local m1, m3 = mg_run(1), mg_run(3)
+  check_levels(m3, { "8x4", "16x8", "32x16" }, "plbfgs mg levels=3")
+  if rel(m3.energy.total, m1.energy.total) > 1e-10 then
+    fail("plbfgs mg: levels=3 energy %.15e vs %.15e (rel. %.1e > 1e-10)", m3.energy.total, m1.energy.total,
+         rel(m3.energy.total, m1.energy.total))
+  end
 end
 
 -- the scene's default, and a scene changed after creation: every level sees
