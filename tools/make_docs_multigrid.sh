@@ -14,9 +14,12 @@
 #      MG_STAGES (each in its own process, so that its peak memory is its own):
 #      "cells|runs" pairs separated by spaces; every run is limited to
 #      MG_MAX_TIME s (default 300).
-# The defaults run every backend up to 400x160 and the multigrid ones at
-# 800x320: tens of minutes on an idle 2-core machine, much longer on a loaded
-# one (the page prints the load average of every part; MG_CELLS, MG_VARIANTS,
+# The defaults run every backend at 100x40, the three plbfgs variants (the
+# factor, the multigrid cycle, the multigrid cycle with the nested start) and
+# newtonkrylov:hessian=matfree at 200x80, the plbfgs variants at 400x160 and
+# the two multigrid ones at 800x320: an estimated 20-30 minutes on an idle
+# 2-core machine (not measured: the machine was shared when this was
+# written), much longer on a loaded one (the page prints the load average of every part; MG_CELLS, MG_VARIANTS,
 # MG_STAGES and MG_MAX_TIME choose less, and the page names what ran).  Every
 # figure of docs/multigrid.md comes from this run; the prose is in this script
 # and in the benches' headers.
@@ -32,8 +35,11 @@ done
 cells=${MG_CELLS:-100x40,200x80,400x160}
 variants=${MG_VARIANTS:-flags:scalar;flags:psd;flags:scalar,coarse:redisc;flags:scalar,smoother:sgs,degree:2}
 all=plbfgs,plbfgs:precond=mg,newtonkrylov,newtonkrylov:hessian=psd,newtonkrylov:hessian=matfree,newton,petsc
+# the nested start: plbfgs:precond=mg on cells/4, cells/2 to coarse_gtol first
+nested=plbfgs:precond=mg:levels=3:coarse_gtol=1e-3
 maxt=${MG_MAX_TIME:-300}
-stages=${MG_STAGES:-"100x40,200x80|$all 400x160|$all 800x320|plbfgs:precond=mg,newtonkrylov"}
+fast=plbfgs,plbfgs:precond=mg,$nested
+stages=${MG_STAGES:-"100x40|$all,$nested 200x80|$fast,newtonkrylov:hessian=matfree 400x160|$fast 800x320|plbfgs:precond=mg,$nested"}
 
 # run from a snapshot of the executables and plugins: a rebuild of the tree
 # during the run must not swap a binary under it
@@ -91,8 +97,11 @@ cells / 2, / 4, ...) and the prolongation between consecutive levels are exact a
 or block Gauss-Seidel smoothers on nodal and edge-strip blocks, CHOLMOD on the coarsest
 level). `plbfgs` uses one cycle as its initial inverse Hessian (`precond=mg`) instead of
 its fine factorisation; `newtonkrylov` is a trust-region Newton whose Steihaug-Toint CG is
-preconditioned by it. All runs are the paper's unconstrained Down-Up case from its initial
-guess.
+preconditioned by it. The nested start (`plbfgs:precond=mg:levels=3:coarse_gtol=1e-3`:
+scene:solve's coarse-to-fine continuation) solves the same problem first on cells / 4 and
+cells / 2 to a loose tolerance and prolongs each result exactly (the box-spline
+subdivision) as the next mesh's start; the coarse solves count in its times. All runs are
+the paper's unconstrained Down-Up case from its initial guess.
 
 EOF
 printf '## Machine and run\n\n'
@@ -152,9 +161,20 @@ at a fraction of the 3 x 3 path's cost and with a ninth of its entries per coord
 `scripts/bench/multigrid.lua`: per mesh, the time of one gradient (an `lbfgs` probe), then
 each backend from the same initial guess to gtol; the error of a run at time t is
 |E(t) - E_ref| / |E_ref| against the lowest converged final energy on the same mesh. Energies
-in J (= N m); times are the solve's own clock, set-ups (factorisations, the hierarchy)
-included; evaluations are energy + gradient evaluations, Hessians are Hessian-model
-assemblies (for `newtonkrylov` both its product model and its preconditioner's).
+in J (= N m); times run from the call's start: the problem's set-up, the backend's
+set-ups (factorisations, the hierarchy) and a nested start's coarse levels included;
+evaluations are energy + gradient evaluations (the final level's, with the coarse
+levels' given apart), Hessians are Hessian-model assemblies (for `newtonkrylov` both its
+product model and its preconditioner's).
+
+The time of one gradient t_g is measured by the solve's own clock around each
+energy + gradient evaluation (scene:solve's `timing.gradient_time / timing.gradients`),
+not the backend's vector work, set-ups or the second-order check after the run; a run's
+"gradient equivalents" divide its time to 1e-6 by the t_g of that same run (its final
+level's gradients, measured in the same minutes as the run, which on a shared machine
+matters most). Under each table, where each run's time went: the host services timed
+around their calls (count / s), the backend's own work (the rest of its run), the checks
+after it, one gradient in ms and one multigrid cycle in gradients.
 
 Issue 21's targets, to hold against the line "Fastest to 1e-6" under each table and the
 growth table at the end: 400 x 160 to 1e-6 in <= 5 s wall, set-up included, and <= 80
