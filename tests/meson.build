@@ -34,6 +34,7 @@ loop_unit_tests = {
   'loop_bc': files('unit/test_loop_bc.c'),
   'loop_convergence': files('unit/test_loop_convergence.c'),
   'loop_assembly': files('unit/test_loop_assembly.c'),
+  'loop_levels': files('unit/test_loop_levels.c'),
 }
 foreach name, src : loop_unit_tests
   test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,
@@ -158,6 +159,8 @@ test('scenarios/homogeneous', lcem_exe, args: ['run', files('scenarios/homogeneo
 test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua')],
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/loop_cone', lcem_exe, args: ['run', files('scenarios/loop_cone.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 120)
+test('scenarios/loop_levels', lcem_exe, args: ['run', files('scenarios/loop_levels.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 # deflation: the three equilibria of a compressed clamped square (docs/landscape.md)
 test('scenarios/explore_buckled', lcem_exe,

@@ -116,6 +116,7 @@ static void record_level(lcem_rec_level *o, const lcem_level_result *lv)
 {
     o->cells[0] = lv->cells[0];
     o->cells[1] = lv->cells[1];
+    o->elements = lv->elements;
     snprintf(o->status, sizeof o->status, "%s", lv->skipped ? "skipped" : lcem_solver_status_key(lv->status));
     o->iterations = lv->iterations;
     o->evaluations = lv->evaluations;
@@ -287,7 +288,10 @@ static void json_levels(lcem_json *j, const lcem_rec_solve *s)
     for (int k = 0; k < s->n_levels && k < LCEM_MAX_LEVELS; k++) {
         const lcem_rec_level *lv = &s->level[k];
         lcem_json_begin_object(j, NULL);
-        json_cells(j, lv->cells);
+        if (lv->elements)
+            lcem_json_int(j, "elements", lv->elements);
+        else
+            json_cells(j, lv->cells);
         lcem_json_string(j, "status", lv->status);
         lcem_json_int(j, "iterations", lv->iterations);
         lcem_json_int(j, "evaluations", lv->evaluations);

@@ -61,6 +61,7 @@ typedef struct lcem_rec_level {
     double gtol;             /* the level's stopping rule (relative gradient norm) */
     double wall_time;        /* s, this level's solve */
     double energy;           /* J, total at the level's final point */
+    int elements;            /* an unstructured mesh's level: its triangles (cells 0 0); else 0 */
 } lcem_rec_level;
 
 typedef struct lcem_rec_solve {

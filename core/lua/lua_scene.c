@@ -342,6 +342,10 @@ static void create_loop(lua_State *L, lcem_lua_scene *sc, int idx, const char *a
     for (int v = 0; v < nphys; v++)
         for (int c = 0; c < 2; c++) lo[c] = fmin(lo[c], X[3 * v + c]), hi[c] = fmax(hi[c], X[3 * v + c]);
     for (int c = 0; c < 2; c++) sc->centre[c] = 0.5 * (lo[c] + hi[c]);
+    /* create() sees the field parameters at one point: a quadrature point,
+     * where every value is evaluated anyway, not the bounding box's centre,
+     * which on a disc is where a defect's director (X / |X|) has none */
+    lcem_scene_probe_point(sc->s, sc->centre);
 }
 
 static int l_scene(lua_State *L)
@@ -365,7 +369,11 @@ static int l_scene(lua_State *L)
     read_cells(L, 1, opts.cells, at);
     lcem_error err;
     lcem_error_clear(&err);
-    if (lcem_levels_check(opts.levels, opts.cells, 1, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
+    /* with a mesh, levels refine it (lcem_scene_create_loop checks them) */
+    const int has_mesh = lua_getfield(L, 1, "mesh") != LUA_TNIL;
+    lua_pop(L, 1);
+    if (!has_mesh && lcem_levels_check(opts.levels, opts.cells, 1, &err))
+        return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
     lua_getfield(L, 1, "terms"); /* 3 */
     int nterms = check_terms(L, 3, at);
     lcem_lua_bc bc[4];

@@ -174,6 +174,8 @@ static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
         lua_pushinteger(L, lv->cells[1]);
         lua_rawseti(L, -2, 2);
         lua_setfield(L, -2, "cells");
+        lua_pushinteger(L, lv->elements);
+        lua_setfield(L, -2, "elements");
         lua_pushstring(L, lv->status);
         lua_setfield(L, -2, "status");
         lua_pushinteger(L, lv->iterations);
@@ -268,6 +270,7 @@ void lcem_lua_solve_options(lua_State *L, lcem_lua_scene *sc, int t, lcem_solve_
     lcem_lua_params *p = lcem_lua_params_new(L, ops->params, ops->n_params, owner);
     lcem_lua_params_read(L, p, opt, NULL, 1, at);
     double c[2] = {0.5 * sc->opts.size[0], 0.5 * sc->opts.size[1]};
+    if (sc->loop) lcem_scene_probe_point(sc->s, c); /* as the terms' (lcem_lua_scene_bind_params) */
     if (lcem_lua_params_bind(p, L, c, &err)) RAISE_AT(L, at, "scene:solve: %s", err.msg);
     *so = (lcem_solve_opts){.backend = ops, .backend_values = p->values};
     lcem_solve_opts_set(so, sp->values, sp->given);
@@ -309,12 +312,10 @@ static int scene_solve(lua_State *L)
     lcem_lua_solve_options(L, sc, 2, &so, stage, at);
     so.origin = at;
     int nlev = so.levels > 0 ? so.levels : sc->opts.levels;
-    if (sc->loop && nlev > 1)
-        RAISE_AT(L, at, "scene:solve: levels = %d (coarse-to-fine continuation) is not available on an unstructured mesh "
-                 "yet", nlev);
-    if (!host->check_mode) lcem_lua_check_levels(L, nlev, sc->opts.cells, sc->curved, "scene:solve", at);
     lcem_error err;
     lcem_error_clear(&err);
+    if (sc->loop && lcem_scene_levels_check(sc->s, nlev, &err)) RAISE_AT(L, at, "scene:solve: %s", err.msg);
+    if (!host->check_mode && !sc->loop) lcem_lua_check_levels(L, nlev, sc->opts.cells, sc->curved, "scene:solve", at);
     int ri;
     if (lcem_record_add_solve(&host->record, sc->record, stage, &so, &ri, &err)) return luaL_error(L, "lcem: %s", err.msg);
     if (host->check_mode) return check_stage(L, sc, (size_t)ri, at);
@@ -378,7 +379,8 @@ static const lcem_lua_result_doc solve_result[] = {
     {"total_iterations", "integer", "1", "iterations over all levels"},
     {"total_evaluations", "integer", "1", "evaluations over all levels"},
     {"total_hessians", "integer", "1", "Hessian assemblies over all levels"},
-    {"levels[].cells", "{nx, ny}", "1", "each mesh level, coarsest first (one entry without continuation)"},
+    {"levels[].cells", "{nx, ny}", "1", "each mesh level, coarsest first (one entry without continuation); {0, 0} on an unstructured mesh"},
+    {"levels[].elements", "integer", "1", "an unstructured mesh's level: its triangles (the given mesh refined exactly); 0 on the rectangle"},
     {"levels[].status", "string", "", "the level's status (\"skipped\" once the time budget is spent)"},
     {"levels[].iterations", "integer", "1", "the level's iterations"},
     {"levels[].evaluations", "integer", "1", "the level's evaluations"},

@@ -40,6 +40,8 @@ struct lcem_scene {
     lcem_prob *prob;       /* the problem object: dof map, patterns, scratch */
     int64_t nnodes;        /* control points (mesh.nnodes, or the Loop net's vertices) */
     lcem_loop_net *net;    /* a Loop scene (lcem_scene_create_loop), else NULL */
+    lcem_loop_net *base;   /* levels > 1: the net of the given mesh, refined depth times into net */
+    int depth;
     lcem_loop_tables ltab; /* its tables and patches */
     lcem_loop_patches lpt;
     volatile sig_atomic_t interrupt;
@@ -126,14 +128,17 @@ int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error 
     return finish_create(s, &pd, out, err);
 }
 
-/* The net, tables and patches of a Loop scene; size = the bounding box. */
-static int loop_discretise(lcem_scene *s, const lcem_trimesh *phys, const int *btag, lcem_error *err)
+static int copy_terms(lcem_scene *c, const lcem_scene *s, lcem_error *err);
+
+/* The tables and patches of a Loop scene on net (owned from here on) with
+ * reference control points xref (copied); size = the bounding box. */
+static int loop_discretise(lcem_scene *s, lcem_loop_net *net, const double *xref, lcem_error *err)
 {
-    int rc = lcem_loop_net_create(phys, btag, &s->net, err);
-    if (rc) return rc;
+    s->net = net;
     const int64_t nn = s->net->nphys + s->net->nghost;
-    if ((rc = alloc_points(s, nn, err))) return rc;
-    memcpy(s->xref, s->net->mesh->xyz, sizeof(double) * 3 * (size_t)nn);
+    int rc = alloc_points(s, nn, err);
+    if (rc) return rc;
+    memcpy(s->xref, xref, sizeof(double) * 3 * (size_t)nn);
     memcpy(s->x, s->xref, sizeof(double) * 3 * (size_t)nn);
     lcem_loop_quad_opts qo = LCEM_LOOP_QUAD_DEFAULTS;
     qo.degree = s->opts.quad_degree;
@@ -142,15 +147,86 @@ static int loop_discretise(lcem_scene *s, const lcem_trimesh *phys, const int *b
     if (rc) return rc;
     lcem_loop_patches_lumped(&s->lpt, s->lumped);
     double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-    for (int v = 0; v < phys->nv; v++)
+    for (int v = 0; v < net->nphys; v++)
         for (int c = 0; c < 2; c++) {
-            lo[c] = fmin(lo[c], phys->xyz[3 * v + c]);
-            hi[c] = fmax(hi[c], phys->xyz[3 * v + c]);
+            lo[c] = fmin(lo[c], xref[3 * v + c]);
+            hi[c] = fmax(hi[c], xref[3 * v + c]);
         }
     for (int c = 0; c < 2; c++) s->opts.size[c] = hi[c] - lo[c];
     s->opts.cells[0] = s->opts.cells[1] = 0;
-    s->opts.levels = 1;
     return LCEM_OK;
+}
+
+/* A new net of the given mesh's net base, refined depth times, and its
+ * reference control points *xref (malloc'd): base's own refined exactly
+ * (lcem_loop_net_refine), so that every level has the limit surface of the
+ * given mesh's reference, which is what makes a coarse solution's
+ * prolongation exact. */
+static int loop_level_net(const lcem_loop_net *base, int depth, lcem_loop_net **out, double **xref, lcem_error *err)
+{
+    *out = NULL;
+    *xref = NULL;
+    lcem_trimesh *m = NULL;
+    lcem_loop_net *net = NULL;
+    const lcem_trimesh_opts to = {.topology_only = 1}; /* validated when base was made */
+    int rc = lcem_trimesh_create(base->nphys, base->mesh->xyz, base->nelem, base->mesh->tri, &to, &m, err);
+    if (!rc) rc = lcem_loop_net_create(m, base->btag, &net, err);
+    lcem_trimesh_destroy(&m);
+    double *x = rc ? NULL : malloc(sizeof(double) * 3 * (size_t)(net->nphys + net->nghost));
+    if (!rc && !x) rc = alloc_fail(err, "the reference control points");
+    if (!rc) memcpy(x, net->mesh->xyz, sizeof(double) * 3 * (size_t)(net->nphys + net->nghost));
+    for (int k = 0; k < depth && !rc; k++) {
+        lcem_loop_net *fine = NULL;
+        lcem_loop_prolong P;
+        rc = lcem_loop_net_refine(net, &fine, &P, err);
+        double *xf = rc ? NULL : malloc(sizeof(double) * 3 * (size_t)P.nrow);
+        if (!rc && !xf) rc = alloc_fail(err, "the reference control points");
+        if (!rc) {
+            lcem_loop_prolong_apply(&P, x, xf);
+            free(x);
+            x = xf;
+            lcem_loop_net_destroy(&net);
+            net = fine;
+        } else
+            lcem_loop_net_destroy(&fine);
+        lcem_loop_prolong_free(&P);
+    }
+    if (rc) {
+        lcem_loop_net_destroy(&net);
+        free(x);
+        return rc;
+    }
+    *out = net;
+    *xref = x;
+    return LCEM_OK;
+}
+
+/* A Loop scene with options opts on base refined depth times (base is
+ * copied; with depth > 0 the scene keeps a copy as its coarsest level). */
+static int loop_create_on(lcem_scene **out, const lcem_scene_opts *opts, const lcem_loop_net *base, int depth,
+                          lcem_error *err)
+{
+    lcem_scene *s = calloc(1, sizeof *s);
+    if (!s) return alloc_fail(err, "a scene");
+    s->opts = *opts;
+    s->pin = opts->pin != 0 || opts->gauge == LCEM_GAUGE_PINS;
+    s->threads = resolve_threads(opts->threads);
+    s->depth = depth;
+    lcem_loop_net *net = NULL;
+    double *xref = NULL, *x0 = NULL;
+    int rc = loop_level_net(base, depth, &net, &xref, err);
+    if (!rc && depth > 0) rc = loop_level_net(base, 0, &s->base, &x0, err);
+    free(x0);
+    if (!rc) rc = loop_discretise(s, net, xref, err);
+    else lcem_loop_net_destroy(&net);
+    free(xref);
+    if (rc) {
+        lcem_scene_destroy(&s);
+        return rc;
+    }
+    lcem_prob_desc pd = {
+        .lumped = s->lumped, .threads = s->threads, .stress_scale = opts->stress_scale, .patches = &s->lpt};
+    return finish_create(s, &pd, out, err);
 }
 
 int lcem_scene_create_loop(lcem_scene **out, const lcem_scene_opts *opts, const lcem_trimesh *phys, const int *btag,
@@ -163,22 +239,46 @@ int lcem_scene_create_loop(lcem_scene **out, const lcem_scene_opts *opts, const 
                                   "vertex %d of the mesh has z = %g: a mesh that is not planar (z = 0) is not available "
                                   "as a reference on an unstructured mesh yet",
                                   v, phys->xyz[3 * v + 2]);
-    if (opts->levels > 1) return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "levels = %d (coarse-to-fine continuation) is "
-                                                "not available on an unstructured mesh yet", opts->levels);
-    lcem_scene *s = calloc(1, sizeof *s);
-    if (!s) return alloc_fail(err, "a scene");
-    s->opts = *opts;
-    s->pin = opts->pin != 0 || opts->gauge == LCEM_GAUGE_PINS;
-    s->threads = resolve_threads(opts->threads);
-    int rc = lcem_scene_opts_check(opts, err);
-    if (!rc) rc = loop_discretise(s, phys, btag, err);
+    lcem_scene_opts o = *opts, chk = *opts;
+    /* the rectangle's cells do not exist here: the check sees a count that
+     * every valid levels divides (levels itself is checked first) */
+    chk.cells[0] = chk.cells[1] = o.levels >= 1 && o.levels <= 8 ? 1 << (o.levels - 1) : 1;
+    int rc = lcem_scene_opts_check(&chk, err);
+    lcem_loop_net *base = NULL;
+    if (!rc) rc = lcem_loop_net_create(phys, btag, &base, err);
+    /* levels = L: the scene's net is the given mesh refined L - 1 times */
+    if (!rc) rc = loop_create_on(out, &o, base, o.levels - 1, err);
+    lcem_loop_net_destroy(&base);
+    return rc;
+}
+
+void lcem_scene_probe_point(const lcem_scene *s, double X[2])
+{
+    if (!s->net || s->ltab.npoints < 1) return;
+    X[0] = s->ltab.X[0];
+    X[1] = s->ltab.X[1];
+}
+
+int lcem_scene_loop_depth(const lcem_scene *s) { return s->net ? s->depth : -1; }
+
+int lcem_scene_clone_loop(lcem_scene **out, const lcem_scene *s, int depth, lcem_error *err)
+{
+    *out = NULL;
+    if (!s->net || depth < 0 || depth > s->depth)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "a Loop level of depth %d: this scene has %d refinements of its mesh",
+                              depth, s->net ? s->depth : -1);
+    lcem_scene_opts o = s->opts;
+    o.levels = 1;
+    lcem_scene *c;
+    int rc = loop_create_on(&c, &o, s->base ? s->base : s->net, depth, err);
+    if (!rc) rc = copy_terms(c, s, err);
+    if (!rc) rc = lcem_scene_build_constraints(c, err);
     if (rc) {
-        lcem_scene_destroy(&s);
+        lcem_scene_destroy(&c);
         return rc;
     }
-    lcem_prob_desc pd = {
-        .lumped = s->lumped, .threads = s->threads, .stress_scale = opts->stress_scale, .patches = &s->lpt};
-    return finish_create(s, &pd, out, err);
+    *out = c;
+    return LCEM_OK;
 }
 
 int lcem_scene_is_loop(const lcem_scene *s) { return s->net != NULL; }
@@ -227,6 +327,7 @@ void lcem_scene_destroy(lcem_scene **ps)
     lcem_loop_patches_free(&s->lpt);
     lcem_loop_tables_free(&s->ltab);
     lcem_loop_net_destroy(&s->net);
+    lcem_loop_net_destroy(&s->base);
     free(s->x);
     free(s->xref);
     free(s->lumped);
@@ -958,10 +1059,24 @@ int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned
 
 /* ---- clones on other meshes ---------------------------------------------------------- */
 
+/* The terms of s, their callbacks and switches, into the new scene c. */
+static int copy_terms(lcem_scene *c, const lcem_scene *s, lcem_error *err)
+{
+    int rc = LCEM_OK;
+    for (int t = 0; t < s->nterms && !rc; t++) {
+        const lcem_term *src = s->terms[t];
+        const term_fields *cb = &s->fields[t];
+        int k = lcem_scene_add_term(c, src->label, src->ops, src->values, cb->fn, cb->ud, err);
+        rc = k < 0 ? k : lcem_scene_enable_term(c, k, src->enabled, err);
+        if (rc) lcem_error_prefix(err, "term '%s': ", src->label);
+    }
+    return rc;
+}
+
 int lcem_scene_clone(lcem_scene **out, const lcem_scene *s, const int cells[2], lcem_error *err)
 {
     *out = NULL;
-    if (s->net) return lcem_scene_refuse_loop(s, "a copy on another mesh (coarse-to-fine levels, multigrid)", err);
+    if (s->net) return lcem_scene_refuse_loop(s, "a copy on another rectangle (multigrid)", err);
     if (s->curved)
         return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "a scene with a curved reference cannot be cloned on %dx%d cells",
                               cells[0], cells[1]);
@@ -971,13 +1086,7 @@ int lcem_scene_clone(lcem_scene **out, const lcem_scene *s, const int cells[2], 
     o.levels = 1;
     lcem_scene *c;
     int rc = lcem_scene_create(&c, &o, err);
-    for (int t = 0; t < s->nterms && !rc; t++) {
-        const lcem_term *src = s->terms[t];
-        const term_fields *cb = &s->fields[t];
-        int k = lcem_scene_add_term(c, src->label, src->ops, src->values, cb->fn, cb->ud, err);
-        rc = k < 0 ? k : lcem_scene_enable_term(c, k, src->enabled, err);
-        if (rc) lcem_error_prefix(err, "term '%s': ", src->label);
-    }
+    if (!rc) rc = copy_terms(c, s, err);
     for (int e = 0; e < 4 && !rc; e++) {
         const lcem_edge_spec *b = &s->edges[e];
         if (b->kind != LCEM_BC_FREE)

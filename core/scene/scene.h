@@ -118,8 +118,8 @@ void lcem_scene_destroy(lcem_scene **s);
  * the gauge as on the rectangle (mean, pins: 3-2-1 pins at three physical
  * vertices, none).  What is not available on such a scene yet refuses with
  * LCEM_ERR_UNSUPPORTED naming the feature (lcem_scene_refuse_loop):
- * curved references, clones (coarse-to-fine levels, multigrid), lattice
- * sampling, checkpoints. */
+ * curved references, clones on rectangles (multigrid).  opts->levels = L
+ * > 1 refines the given mesh L - 1 times (lcem_scene_loop_depth). */
 int lcem_scene_create_loop(lcem_scene **out, const lcem_scene_opts *opts, const lcem_trimesh *phys, const int *btag,
                            lcem_error *err);
 /* 1 if s is a scene on an unstructured mesh (lcem_scene_create_loop). */
@@ -331,6 +331,21 @@ int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned
  * how coarse-to-fine continuation makes its levels.  The reference must be
  * flat (LCEM_ERR_UNSUPPORTED otherwise). */
 int lcem_scene_clone(lcem_scene **out, const lcem_scene *s, const int cells[2], lcem_error *err);
+
+/* Coarse-to-fine levels of a Loop scene.  A Loop scene made with
+ * opts->levels = L has the given mesh refined L - 1 times exactly
+ * (lcem_loop_net_refine) as its net: lcem_scene_loop_depth gives L - 1 (-1
+ * on the rectangle).  lcem_scene_clone_loop makes a scene like s on the
+ * given mesh refined depth <= lcem_scene_loop_depth(s) times: the same
+ * options, gauge and terms as lcem_scene_clone copies them; constraints
+ * built; the configuration flat.  A level's refinement is the next level's
+ * net, vertex for vertex (the coarse vertices keep their numbers). */
+int lcem_scene_loop_depth(const lcem_scene *s);
+/* A Loop scene's first quadrature point (reference X, m) into X: where a
+ * parameter's single value is probed (create() of a term with a field);
+ * X unchanged on the rectangle. */
+void lcem_scene_probe_point(const lcem_scene *s, double X[2]);
+int lcem_scene_clone_loop(lcem_scene **out, const lcem_scene *s, int depth, lcem_error *err);
 
 /* Request that a running solve stop at its next report (async-signal-safe:
  * sets a flag); lcem_scene_interrupted reads it, lcem_scene_clear_interrupt

@@ -17,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fem/loop/loop.h"
 #include "fem/refine.h"
 #include "util/lcem_status.h"
 
@@ -49,6 +50,37 @@ int lcem_scene_interpolate_from(lcem_scene *dst, const lcem_scene *src, lcem_err
     if (!lcem_scene_tables(dst)->flat || !lcem_scene_tables(src)->flat)
         return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "interpolate: needs flat references");
     return lcem_scene_set_configuration(dst, surface_map, (void *)src, err);
+}
+
+/* The start of the coarsest Loop level dst from src's current surface: the
+ * limit surface of dst through src's at dst's physical vertices, which are
+ * src's first ones (refinement keeps the coarse vertices' numbers, and the
+ * limit surface of the reference with them). */
+static int loop_interpolate_from(lcem_scene *dst, const lcem_scene *src, lcem_error *err)
+{
+    const lcem_loop_net *nd = lcem_scene_loop_net(dst), *ns = lcem_scene_loop_net(src);
+    if (nd->nphys > ns->nphys)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "interpolate: %d vertices from a net of %d", nd->nphys, ns->nphys);
+    double *F = malloc(sizeof(double) * 3 * (size_t)nd->nphys);
+    if (!F) return lcem_error_set(err, LCEM_ERR_NOMEM, "interpolate: out of memory");
+    for (int v = 0; v < nd->nphys; v++) lcem_loop_net_limit(ns, lcem_scene_configuration(src), v, F + 3 * v);
+    int rc = lcem_loop_net_fit(nd, F, lcem_scene_x(dst), NULL, err);
+    free(F);
+    return rc ? rc : lcem_scene_apply_constraints(dst, err);
+}
+
+int lcem_scene_loop_prolong(lcem_scene *fine, const lcem_scene *coarse, lcem_error *err)
+{
+    lcem_loop_net *net = NULL;
+    lcem_loop_prolong P;
+    int rc = lcem_loop_net_refine(lcem_scene_loop_net(coarse), &net, &P, err);
+    if (!rc && (P.nrow != lcem_scene_ncontrol(fine) || P.ncol != lcem_scene_ncontrol(coarse)))
+        rc = lcem_error_set(err, LCEM_ERR_INVALID, "prolong: the refinement has %d control points, the fine scene %lld",
+                            P.nrow, (long long)lcem_scene_ncontrol(fine));
+    if (!rc) lcem_loop_prolong_apply(&P, lcem_scene_configuration(coarse), lcem_scene_x(fine));
+    lcem_loop_net_destroy(&net);
+    lcem_loop_prolong_free(&P);
+    return rc ? rc : lcem_scene_apply_constraints(fine, err);
 }
 
 /* ---- the coarse levels ------------------------------------------------------------- */
@@ -100,8 +132,12 @@ static int solve_level(stage *st, lcem_scene *cur, int k, lcem_error *err)
     }
     if (stopped(o)) return LCEM_STOP_INTERRUPTED;
     char name[160];
-    snprintf(name, sizeof name, "%s (level %d/%d, %dx%d)", o->stage_name ? o->stage_name : "", k + 1, st->nlev,
-             lv->cells[0], lv->cells[1]);
+    if (lv->elements)
+        snprintf(name, sizeof name, "%s (level %d/%d, %d triangles)", o->stage_name ? o->stage_name : "", k + 1,
+                 st->nlev, lv->elements);
+    else
+        snprintf(name, sizeof name, "%s (level %d/%d, %dx%d)", o->stage_name ? o->stage_name : "", k + 1, st->nlev,
+                 lv->cells[0], lv->cells[1]);
     lcem_solve_opts lo = *o;
     lo.stage_name = name;
     lo.gtol = st->gtol_coarse;
@@ -130,27 +166,47 @@ static int coarse_levels(stage *st, lcem_error *err)
 {
     lcem_scene *s = st->s, *prev = NULL;
     const int *cells_s = lcem_scene_options(s)->cells;
+    const int loop = lcem_scene_is_loop(s), depth = lcem_scene_loop_depth(s);
     int rc = LCEM_OK;
     for (int k = 0; k < st->nlev - 1 && !rc; k++) {
         lcem_level_result *lv = &st->level[k];
-        lv->cells[0] = cells_s[0] >> (st->nlev - 1 - k);
-        lv->cells[1] = cells_s[1] >> (st->nlev - 1 - k);
+        lv->cells[0] = loop ? 0 : cells_s[0] >> (st->nlev - 1 - k);
+        lv->cells[1] = loop ? 0 : cells_s[1] >> (st->nlev - 1 - k);
         lv->gtol = st->gtol_coarse;
         lv->energy = NAN;
         lcem_scene *cur;
-        rc = lcem_scene_clone(&cur, s, lv->cells, err);
-        if (!rc) rc = prev ? lcem_scene_refine_from(cur, prev, err) : lcem_scene_interpolate_from(cur, s, err);
+        /* a Loop level is the given mesh refined exactly; the last is s's net */
+        rc = loop ? lcem_scene_clone_loop(&cur, s, depth - (st->nlev - 1 - k), err)
+                  : lcem_scene_clone(&cur, s, lv->cells, err);
+        if (!rc && loop) lv->elements = lcem_scene_loop_net(cur)->nelem;
+        if (!rc)
+            rc = prev ? (loop ? lcem_scene_loop_prolong(cur, prev, err) : lcem_scene_refine_from(cur, prev, err))
+                      : (loop ? loop_interpolate_from(cur, s, err) : lcem_scene_interpolate_from(cur, s, err));
         lcem_scene_destroy(&prev); /* the coarser level is done */
         prev = cur;
         if (!rc) rc = solve_level(st, cur, k, err);
-        if (rc < 0) lcem_error_prefix(err, "level %dx%d: ", lv->cells[0], lv->cells[1]);
+        if (rc < 0 && loop) lcem_error_prefix(err, "level %d/%d: ", k + 1, st->nlev);
+        else if (rc < 0) lcem_error_prefix(err, "level %dx%d: ", lv->cells[0], lv->cells[1]);
     }
     if (!rc) {
-        rc = lcem_scene_refine_from(s, prev, err);
-        if (rc) lcem_error_prefix(err, "level %dx%d: ", cells_s[0], cells_s[1]);
+        rc = loop ? lcem_scene_loop_prolong(s, prev, err) : lcem_scene_refine_from(s, prev, err);
+        if (rc && loop) lcem_error_prefix(err, "level %d/%d: ", st->nlev, st->nlev);
+        else if (rc) lcem_error_prefix(err, "level %dx%d: ", cells_s[0], cells_s[1]);
     }
     lcem_scene_destroy(&prev);
     return rc;
+}
+
+int lcem_scene_levels_check(const lcem_scene *s, int levels, lcem_error *err)
+{
+    if (!lcem_scene_is_loop(s)) return lcem_levels_check(levels, lcem_scene_options(s)->cells, lcem_scene_is_flat(s), err);
+    const int depth = lcem_scene_loop_depth(s);
+    if (levels > depth + 1)
+        return lcem_error_set(err, LCEM_ERR_INVALID,
+                              "levels = %d on an unstructured mesh needs the given mesh refined %d times; this scene's "
+                              "net is it refined %d times (levels = %d in lcem.scene)",
+                              levels, levels - 1, depth, depth + 1);
+    return LCEM_OK;
 }
 
 /* ---- the stage ------------------------------------------------------------------------ */
@@ -190,8 +246,7 @@ static int prepare(stage *st, lcem_error *err)
     const lcem_scene_opts *so = lcem_scene_options(st->s);
     st->nlev = o->levels > 0 ? o->levels : so->levels;
     st->gtol_coarse = o->coarse_gtol > 0 ? o->coarse_gtol : o->gtol;
-    int rc = st->nlev > 1 ? lcem_scene_refuse_loop(st->s, "levels > 1 (coarse-to-fine continuation)", err) : LCEM_OK;
-    if (!rc) rc = lcem_levels_check(st->nlev, so->cells, lcem_scene_is_flat(st->s), err);
+    int rc = lcem_scene_levels_check(st->s, st->nlev, err);
     if (!rc && o->restart) {
         rc = lcem_scene_restart(st->s, o->restart, o->stage_name, &st->restarted, &st->restart_iteration, err);
         if (!rc && st->restarted) {
@@ -203,6 +258,7 @@ static int prepare(stage *st, lcem_error *err)
         }
     }
     st->level[st->nlev - 1] = (lcem_level_result){.cells = {so->cells[0], so->cells[1]}, .gtol = o->gtol};
+    if (lcem_scene_is_loop(st->s)) st->level[st->nlev - 1].elements = lcem_scene_loop_net(st->s)->nelem;
     return rc;
 }
 

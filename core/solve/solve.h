@@ -196,6 +196,7 @@ struct lcem_level_result {
     double wall_time;     /* s, its backend run */
     double energy;        /* J at its final point (NaN if skipped before the final level) */
     char message[256];    /* the backend's message */
+    int elements;         /* a Loop scene's level: its triangles (cells are 0 0); 0 on the rectangle */
 };
 
 typedef struct lcem_solve_result {
@@ -269,6 +270,17 @@ int lcem_scene_restart(lcem_scene *s, const char *path, const char *stage, int *
  * coarse one by O(h^4); the free part is kept).  fine has 2 nx x 2 ny cells
  * of the same rectangle (fem/refine.h). */
 int lcem_scene_refine_from(lcem_scene *fine, const lcem_scene *coarse, lcem_error *err);
+
+/* Loop scenes: fine's control points = P coarse's, P the exact refinement
+ * of coarse's net (lcem_loop_net_refine), then fine's constraints; fine is
+ * coarse's net refined once (lcem_scene_clone_loop), LCEM_ERR_INVALID if
+ * the counts differ.  The limit surface is coarse's, to round-off. */
+int lcem_scene_loop_prolong(lcem_scene *fine, const lcem_scene *coarse, lcem_error *err);
+
+/* Can s run coarse-to-fine on `levels` levels?  The rectangle:
+ * lcem_levels_check on its cells; a Loop scene: levels <= its depth + 1
+ * (the given mesh is the coarsest). */
+int lcem_scene_levels_check(const lcem_scene *s, int levels, lcem_error *err);
 
 /* Set dst's configuration to the box-spline quasi-interpolant (on dst's
  * mesh) of src's current limit surface, then impose dst's constraints: the

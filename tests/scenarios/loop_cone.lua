@@ -39,10 +39,9 @@ local R, mu_t, a, beta = 2e-3, 7.937, 2.0, 0.0
 local phi0 = math.deg(math.asin(math.sqrt(1 / a - beta)))
 local function fail(fmt, ...) error("loop_cone: " .. fmt:format(...), 2) end
 
-local function radial(X1, X2)
-  if X1 == 0 and X2 == 0 then return 1, 0 end -- the defect itself: any direction (no quadrature point is there)
-  return X1, X2
-end
+-- no guard at the defect X = 0: no quadrature point is there, and create()
+-- sees the field at a quadrature point
+local function radial(X1, X2) return X1, X2 end
 
 local function disc(h, ell)
   return lcem.scene {
@@ -179,5 +178,4 @@ refused(function() s:write { vtu = vtu, sub = 2 } end, "write sub = 2")
 refused(function() s:write { net = vtu } end, "write net")
 refused(function() s:sample { fields = { "laplacian.energy_density" } } end, "sample a term field")
 refused(function() s:set_reference(function(X1, X2) return X1, X2, 0 end) end, "set_reference")
-refused(function() s:solve { backend = "newton", levels = 2, progress = false } end, "levels = 2")
 print("loop_cone: the cone's semi-angle within 1 deg; bad meshes and unavailable features refused")

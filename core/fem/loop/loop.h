@@ -119,6 +119,13 @@ typedef int (*lcem_loop_map_fn)(void *ud, const double X[3], double out[3], lcem
 int lcem_loop_net_interpolate(const lcem_loop_net *net, const double *Xref, lcem_loop_map_fn phi, void *ud, double *x,
                               double *residual, lcem_error *err);
 
+/* The same from the values F (3 per physical vertex) that the limit
+ * surface takes at the physical vertices' limit points. */
+int lcem_loop_net_fit(const lcem_loop_net *net, const double *F, double *x, double *residual, lcem_error *err);
+/* The limit point of physical vertex v of control points x (Loop's limit
+ * mask on its 1-ring). */
+void lcem_loop_net_limit(const lcem_loop_net *net, const double *x, int v, double out[3]);
+
 /* Exact Loop refinement: the net of the fine physical mesh (each element
  * split into four: child 4e + i at corner i = (t_i, m_{i,i+1}, m_{i-1,i}),
  * 4e + 3 the middle (m_01, m_12, m_20); fine vertices: the coarse physical

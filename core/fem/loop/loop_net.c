@@ -253,24 +253,34 @@ static void limit_point(const lcem_loop_net *n, const double *x, int v, double o
     }
 }
 
+void lcem_loop_net_limit(const lcem_loop_net *n, const double *x, int v, double out[3]) { limit_point(n, x, v, out); }
+
 int lcem_loop_net_interpolate(const lcem_loop_net *n, const double *Xref, lcem_loop_map_fn phi, void *ud, double *x,
                               double *residual, lcem_error *err)
 {
-    double *F = malloc(sizeof(double) * 3 * (size_t)n->nphys), *L = malloc(sizeof(double) * 3 * (size_t)n->nphys);
-    if (!F || !L) {
-        free(F), free(L);
-        return lcem_error_set(err, LCEM_ERR_NOMEM, "loop interpolate: out of memory");
-    }
-    double scale = 0, res = INFINITY;
+    double *F = malloc(sizeof(double) * 3 * (size_t)n->nphys);
+    if (!F) return lcem_error_set(err, LCEM_ERR_NOMEM, "loop interpolate: out of memory");
     int rc = 0;
     for (int v = 0; v < n->nphys && !rc; v++) {
         double X[3];
         limit_point(n, Xref, v, X);
         rc = phi(ud, X, F + 3 * v, err);
+    }
+    if (!rc) rc = lcem_loop_net_fit(n, F, x, residual, err);
+    free(F);
+    return rc;
+}
+
+int lcem_loop_net_fit(const lcem_loop_net *n, const double *F, double *x, double *residual, lcem_error *err)
+{
+    double *L = malloc(sizeof(double) * 3 * (size_t)n->nphys);
+    if (!L) return lcem_error_set(err, LCEM_ERR_NOMEM, "loop interpolate: out of memory");
+    double scale = 0, res = INFINITY;
+    for (int v = 0; v < n->nphys; v++) {
         for (int c = 0; c < 3; c++) scale = fmax(scale, fabs(F[3 * v + c]));
         memcpy(x + 3 * v, F + 3 * v, 3 * sizeof(double));
     }
-    for (int it = 0; it < 2000 && !rc; it++) {
+    for (int it = 0; it < 2000; it++) {
         lcem_loop_net_extend(n, x);
         res = 0;
         for (int v = 0; v < n->nphys; v++) {
@@ -280,11 +290,12 @@ int lcem_loop_net_interpolate(const lcem_loop_net *n, const double *Xref, lcem_l
         if (res <= 1e-15 * scale) break;
         for (int k = 0; k < 3 * n->nphys; k++) x[k] += F[k] - L[k];
     }
-    if (!rc) lcem_loop_net_extend(n, x);
-    if (!rc && !(res <= 1e-12 * scale))
+    lcem_loop_net_extend(n, x);
+    int rc = 0;
+    if (!(res <= 1e-12 * scale))
         rc = lcem_error_set(err, LCEM_ERR_NUMERIC, "loop interpolate: residual %g after 2000 iterations (map size %g)",
                             res, scale);
     if (residual) *residual = res;
-    free(F), free(L);
+    free(L);
     return rc;
 }
