@@ -160,6 +160,8 @@ test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/loop_cone', lcem_exe, args: ['run', files('scenarios/loop_cone.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
+test('scenarios/loop_outputs', lcem_exe, args: ['run', files('scenarios/loop_outputs.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 120)
 test('scenarios/loop_levels', lcem_exe, args: ['run', files('scenarios/loop_levels.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 # deflation: the three equilibria of a compressed clamped square (docs/landscape.md)

@@ -244,13 +244,11 @@ rule's points by the same code as on the rectangle), the configuration from a ma
 preconditioner needs copies on coarser meshes, and is refused), the finite-difference check and
 the second-order check (its lumped mass and Hessian come from the problem object). The edges are
 free, with the rectangle's gauges: the mean gauge by default, `gauge = "pins"` for 3-2-1 pins at
-three physical vertices. `scene:sample{ fields = { "x", "normal", "displacement" } }` gives the
-limit surface at the physical vertices. Not available yet, and refused by name ("... is not
-available on an unstructured mesh yet"): prescribed edges, curved references, coarse-to-fine
-levels and multigrid (they need clones on other meshes), checkpoints, samples with more points
-than the vertices (`sub` > 1) or with kinematic and term fields, the control net's VTU file and
-the saddle modes' files. `scene:write{ vtu = ..., csv = ... }` writes the limit surface at the
-vertices with the mesh's triangles as cells (x, the normal and the displacement).
+three physical vertices. Coarse-to-fine levels, samples, files and checkpoints: section "Levels
+and outputs" below. Not available yet, and refused by name ("... is not available on an
+unstructured mesh yet"): prescribed edges, curved references, multigrid (its levels are copies
+on coarser rectangles), and samples at given reference points (`points`, `line`: they would
+need the inverse of the reference's limit map).
 
 `tests/scenarios/loop_cone.lua` solves a disc with a radial director n0 = X / |X| and the
 frozen model (26) from a small bump. With beta = 0, (26) is stress-free at the stretches
@@ -271,6 +269,44 @@ its distance from the ideal cone); what remains is the finite ell of the Laplaci
 changes the surface's shape near the tip and the edge, and the difference changes sign
 between the two ell. Every solve ended with the second-order check certifying a minimum.
 
+## Levels and outputs
+
+**Coarse-to-fine levels.** `lcem.scene{ mesh = ..., levels = L }` puts the scene on the given
+mesh refined L - 1 times by exact Loop refinement (`lcem_loop_net_refine`): the given mesh is
+the coarsest level, every level is the next one's refinement, and the reference of each level
+has the given mesh's limit surface. A solve with `levels = k` (at most L) starts on the mesh
+refined L - k times, from the limit surface of the scene's start fitted at that mesh's vertices
+(which every finer mesh keeps, with their numbers), solves each level to `coarse_gtol` and starts
+the next from the exact prolongation x_fine = P x_coarse, whose limit surface is the coarse one
+to round-off (`lcem_scene_loop_prolong`). The result's `levels[].elements` names each level's
+triangles (its `cells` are 0 0). `tests/unit/test_loop_levels.c` asserts the prolongation's
+exactness (position, first and second derivatives, relative to their largest values, below
+10^-13, 10^-12 and 10^-11 at random points of every child element; measured 6e-16, 7e-15 and
+3e-14), `tests/scenarios/loop_levels.lua` that levels = 3 on a small disc reaches the energy of
+the direct solve on the finest mesh to 10^-10.
+
+**Samples and files.** `scene:sample{ sub = n, fields = {...} }` evaluates the limit surface
+exactly (`core/fem/loop/loop_sample.h`) at the points (i/n, j/n) of every triangle's
+coordinates, each point once (the vertices first, in their order: n = 1 gives them alone, the
+default), with the rectangle's fields by the same names: x, the normal, the displacement, the
+kinematic fields (F, C, the stretches, the principal, mean and Gaussian curvatures, with
+derivatives with respect to the reference X through the reference's own limit map) and every
+term's energy density and output fields (a field parameter takes the value of the element's
+nearest quadrature point). `scene:write{ vtu, csv, sub }` writes the same points with their n^2
+triangles per mesh triangle, `scene:write{ net = ... }` the control net (every control point,
+ghosts flagged, with the extended mesh's triangles), and a saddle's mode file is sampled the
+same way. The run record (`--json`) and the VTU's FieldData name the mesh instead of the
+rectangle's cells: what made it (`mesh.source`: the gmsh file, or the generator with its
+parameters), its refinements, triangles and vertices, and the extraordinary vertices counted
+by valence. `tests/scenarios/loop_outputs.lua` asserts the points and triangles, an affine
+configuration's F and C to round-off, a paraboloid's curvatures and Laplacian energy density to
+the discretisation error, the frozen term's density and director on the flat start, the files'
+counts and bad input (`sub` out of range, an unknown field) with the script's file and line.
+
+**Checkpoints.** A Loop scene's checkpoint has the rectangle's format with nx = -1 and ny = its
+triangles (`docs/checkpoint.md`); a restart gives back the configuration bit for bit, and a
+checkpoint of another mesh is refused naming both (`tests/unit/test_loop_levels.c`).
+
 ## Tests that assert these properties
 
 - `tests/unit/test_loop_trimesh.c`: adjacency, fans, loops, and every kind of bad mesh;
@@ -287,7 +323,10 @@ between the two ell. Every solve ended with the second-order check certifying a 
   rule within 10^-5 of a fine one;
 - `tests/unit/test_loop_assembly.c`: the assembly and the problem object (section "Assembly");
 - `tests/scenarios/loop_cone.lua`: the cone's semi-angle, bad mesh values, the refusals (section
-  "The scene").
+  "The scene");
+- `tests/unit/test_loop_levels.c`, `tests/scenarios/loop_levels.lua`,
+  `tests/scenarios/loop_outputs.lua`: levels, samples, files, checkpoints (section "Levels and
+  outputs").
 EOF
 } > "$tmp"
 mv "$tmp" "$out"

@@ -110,13 +110,7 @@ static int add_field(lcem_sample *p, const char *a, const char *b, int ncomp, co
     return LCEM_OK;
 }
 
-/* Indices of the fields of a sample: the first kinematic one and, per
- * term, its first own field (its density is first[t] - 1). */
-typedef struct layout_ix {
-    unsigned what;
-    int kin;
-    int first[LCEM_MAX_TERMS];
-} layout_ix;
+typedef lcem_sample_ix layout_ix;
 
 static const struct {
     const char *name;
@@ -178,8 +172,8 @@ static const double *nearest_field(const lcem_assembler *a, const lcem_term *tm,
 }
 
 /* Every term's density and fields at sample point pt with primal blocks P. */
-static int sample_terms(const lcem_assembler *a, lcem_sample *p, const layout_ix *ix, int64_t pt, const locus *L,
-                        const double P[LCEM_NPRIMAL], const double X[2], lcem_error *err)
+static int sample_terms(const lcem_assembler *a, lcem_sample *p, const layout_ix *ix, int64_t pt,
+                        const double *const *rows, const double P[LCEM_NPRIMAL], const double X[2], lcem_error *err)
 {
     double u[24], eig[4], w, fvals[64];
     for (int t = 0; t < a->nterms; t++) {
@@ -192,7 +186,7 @@ static int sample_terms(const lcem_assembler *a, lcem_sample *p, const layout_ix
             .u = u,
             .X = X,
             .nfield = tm->nfield,
-            .field = nearest_field(a, tm, L, X),
+            .field = rows[t],
             .eig = (ops->inputs & LCEM_IN_EIG) ? eig : NULL,
             .F = P + 3,
             .normal = p->normal + 3 * pt,
@@ -219,10 +213,9 @@ static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1]
 /* Fbar, Cbar, the stretches and the curvatures at sample point pt (flat
  * reference: the first fundamental form is Cbar, the second b_ab =
  * x,ab . normal). */
-static void sample_kinematics(const lcem_assembler *a, const double *x, lcem_sample *p, int kin, int64_t pt,
-                              const locus *L, const double P[12])
+static void sample_kinematics(lcem_sample *p, int kin, int64_t pt, const double P[12], const double d[6][3])
 {
-    double d[6][3], c[3], l1, l2, e[2];
+    double c[3], l1, l2, e[2];
     const double *nrm = p->normal + 3 * pt;
     memcpy(p->data[kin + K_F] + 6 * pt, P + 3, 6 * sizeof(double));
     c[0] = dot3(P + 3, P + 3), c[1] = dot3(P + 6, P + 6), c[2] = dot3(P + 3, P + 6);
@@ -230,7 +223,6 @@ static void sample_kinematics(const lcem_assembler *a, const double *x, lcem_sam
     lcem_sym2_eig(c, &l1, &l2, e);
     p->data[kin + K_STRETCH][2 * pt] = sqrt(fmax(l1, 0.0));
     p->data[kin + K_STRETCH][2 * pt + 1] = sqrt(fmax(l2, 0.0));
-    surface_at(a->mesh, x, L, d);
     const double b11 = dot3(d[3], nrm), b12 = dot3(d[4], nrm), b22 = dot3(d[5], nrm);
     const double detc = c[0] * c[1] - c[2] * c[2];
     double H = NAN, K = NAN, k1 = NAN, k2 = NAN;
@@ -275,8 +267,43 @@ static int sample_point(const lcem_assembler *a, const double *x, lcem_sample *p
     p->data[0][3 * pt] = P[0] - X[0];
     p->data[0][3 * pt + 1] = P[1] - X[1];
     p->data[0][3 * pt + 2] = P[2];
-    if (ix->what & LCEM_SAMPLE_KINEMATICS) sample_kinematics(a, x, p, ix->kin, pt, L, P);
-    return (ix->what & LCEM_SAMPLE_TERMS) ? sample_terms(a, p, ix, pt, L, P, X, err) : 0;
+    if (ix->what & LCEM_SAMPLE_KINEMATICS) {
+        double d[6][3];
+        surface_at(a->mesh, x, L, d);
+        sample_kinematics(p, ix->kin, pt, P, d);
+    }
+    const double *rows[LCEM_MAX_TERMS];
+    for (int t = 0; t < a->nterms && (ix->what & LCEM_SAMPLE_TERMS); t++) rows[t] = nearest_field(a, a->terms[t], L, X);
+    return (ix->what & LCEM_SAMPLE_TERMS) ? sample_terms(a, p, ix, pt, rows, P, X, err) : 0;
+}
+
+int lcem_sample_layout(const lcem_assembler *a, int64_t n, unsigned what, lcem_sample *p, lcem_sample_ix *ix,
+                       lcem_error *err)
+{
+    return layout(a, n, what, p, ix, err);
+}
+
+int lcem_sample_put(const lcem_assembler *a, lcem_sample *p, const lcem_sample_ix *ix, int64_t pt, const double X[2],
+                    const double P[LCEM_NPRIMAL], const double d2[3][3], const double *const *rows, lcem_error *err)
+{
+    double nrm[3];
+    memcpy(p->X + 2 * pt, X, 2 * sizeof(double));
+    memcpy(p->x + 3 * pt, P, 3 * sizeof(double));
+    nrm[0] = P[4] * P[8] - P[5] * P[7];
+    nrm[1] = P[5] * P[6] - P[3] * P[8];
+    nrm[2] = P[3] * P[7] - P[4] * P[6];
+    double l = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
+    for (int c = 0; c < 3; c++) p->normal[3 * pt + c] = l > 0 ? nrm[c] / l : 0;
+    p->data[0][3 * pt] = P[0] - X[0];
+    p->data[0][3 * pt + 1] = P[1] - X[1];
+    p->data[0][3 * pt + 2] = P[2];
+    if (ix->what & LCEM_SAMPLE_KINEMATICS) {
+        double d[6][3];
+        memcpy(d, P, 9 * sizeof(double));
+        memcpy(d[3], d2, 9 * sizeof(double));
+        sample_kinematics(p, ix->kin, pt, P, d);
+    }
+    return (ix->what & LCEM_SAMPLE_TERMS) ? sample_terms(a, p, ix, pt, rows, P, X, err) : 0;
 }
 
 static int check_flat(const lcem_assembler *a, lcem_error *err)

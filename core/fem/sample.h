@@ -81,6 +81,23 @@ int lcem_sample_lattice(const lcem_assembler *a, const double *x, int sub, unsig
 int lcem_sample_points(const lcem_assembler *a, const double *x, const double *X, int64_t n, unsigned what,
                        lcem_sample *out, lcem_error *err);
 
+/* Building a sample point by point (the unstructured mesh's sampler,
+ * fem/loop/loop_sample.h): lcem_sample_layout allocates n points and the
+ * fields `what` asks for with a's terms (ix: where they are);
+ * lcem_sample_put fills point pt from its reference point X, the primal
+ * blocks P = [x, f1, f2, lap x, ...] (fem/assembly.h; f_a = dx/dX_a), the
+ * second derivatives d2 = x_11, x_12, x_22 with respect to X (for the
+ * curvatures) and each term's field parameter row (rows[t], or NULL). */
+typedef struct lcem_sample_ix {
+    unsigned what;
+    int kin;                   /* the first kinematic field */
+    int first[LCEM_MAX_TERMS]; /* per term its first own field (its density is first[t] - 1) */
+} lcem_sample_ix;
+int lcem_sample_layout(const lcem_assembler *a, int64_t n, unsigned what, lcem_sample *p, lcem_sample_ix *ix,
+                       lcem_error *err);
+int lcem_sample_put(const lcem_assembler *a, lcem_sample *p, const lcem_sample_ix *ix, int64_t pt, const double X[2],
+                    const double P[LCEM_NPRIMAL], const double d2[3][3], const double *const *rows, lcem_error *err);
+
 void lcem_sample_free(lcem_sample *smp);
 /* Index of a field by name, or -1. */
 int lcem_sample_field(const lcem_sample *smp, const char *name);

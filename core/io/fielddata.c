@@ -68,6 +68,18 @@ static void record_entries(lcem_vtu_meta *m, const lcem_run_record *rec, int ind
             lcem_vtu_meta_string(m, name, rec->scenes[index].boundary[e]);
         }
         lcem_vtu_meta_string(m, "boundary.gauge", rec->scenes[index].gauge);
+        const lcem_rec_scene *sc = &rec->scenes[index];
+        if (sc->loop) { /* an unstructured mesh: what made it and its counts (record.h) */
+            const long long ref = sc->refinements;
+            lcem_vtu_meta_string(m, "mesh.source", sc->mesh_source);
+            lcem_vtu_meta_int(m, "mesh.refinements", 1, &ref);
+            lcem_vtu_meta_int(m, "mesh.triangles", 1, &sc->elements);
+            lcem_vtu_meta_int(m, "mesh.vertices", 1, &sc->nodes);
+            for (int k = 0; k <= LCEM_REC_MAX_VALENCE; k++) {
+                snprintf(name, sizeof name, "mesh.extraordinary_vertices.valence_%d", k);
+                if (sc->valence[k]) lcem_vtu_meta_int(m, name, 1, &sc->valence[k]);
+            }
+        }
     }
     const lcem_rec_solve *so = index >= 0 ? latest_solve(rec, index) : NULL;
     if (so) {
@@ -103,7 +115,7 @@ int lcem_fielddata_scene(lcem_vtu_meta *m, lcem_scene *s, const lcem_run_record 
     const long long cells[2] = {so->cells[0], so->cells[1]}, ncp = lcem_scene_ncontrol(s),
                     qd = so->quad_degree, adm = ev.admissible;
     lcem_vtu_meta_string(m, "lcem.version", LCEM_VERSION_STRING);
-    lcem_vtu_meta_int(m, "mesh.cells", 2, cells);
+    if (!lcem_scene_is_loop(s)) lcem_vtu_meta_int(m, "mesh.cells", 2, cells);
     lcem_vtu_meta_real(m, "mesh.size", "m", 2, so->size);
     lcem_vtu_meta_int(m, "mesh.control_points", 1, &ncp);
     lcem_vtu_meta_int(m, "mesh.quadrature_degree", 1, &qd);

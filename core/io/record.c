@@ -4,6 +4,8 @@
  */
 #include "io/record.h"
 
+#include "fem/loop/loop.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -55,6 +57,17 @@ int lcem_record_add_scene(lcem_run_record *r, const lcem_scene *s, const char *c
     o->nodes = (long long)(so->cells[0] + 1) * (so->cells[1] + 1);
     o->dofs = 3 * (long long)lcem_scene_ncontrol(s);
     o->elements = 2LL * so->cells[0] * so->cells[1];
+    const lcem_loop_net *net = lcem_scene_loop_net(s);
+    if (net) {
+        o->loop = 1;
+        o->nodes = net->nphys;
+        o->elements = net->nelem;
+        o->refinements = lcem_scene_loop_depth(s);
+        for (int v = 0; v < net->nphys; v++) {
+            const int k = net->mesh->valence[v];
+            if (k != 6 && k >= 0 && k <= LCEM_REC_MAX_VALENCE) o->valence[k]++;
+        }
+    }
     o->nterms = lcem_scene_term_count(s);
     for (int k = 0; k < o->nterms && k < LCEM_MAX_TERMS; k++) {
         snprintf(o->term_label[k], sizeof o->term_label[k], "%s", lcem_scene_term_label(s, k));
@@ -110,6 +123,12 @@ void lcem_record_energy(lcem_rec_energy *e, const lcem_scene *s, const lcem_eval
         snprintf(e->label[k], sizeof e->label[k], "%s", lcem_scene_term_label(s, k));
         e->term[k] = res->term[k];
     }
+}
+
+void lcem_record_set_mesh_source(lcem_run_record *r, int index, const char *source)
+{
+    if (index >= 0 && (size_t)index < r->n_scenes)
+        snprintf(r->scenes[index].mesh_source, sizeof r->scenes[index].mesh_source, "%s", source ? source : "");
 }
 
 static void record_level(lcem_rec_level *o, const lcem_level_result *lv)
@@ -223,6 +242,24 @@ static void json_cells(lcem_json *j, const int cells[2])
     lcem_json_end_array(j);
 }
 
+/* An unstructured mesh: what made it, its refinements and counts, its
+ * extraordinary vertices by valence. */
+static void json_loop_mesh(lcem_json *j, const lcem_rec_scene *s)
+{
+    lcem_json_string(j, "kind", "unstructured");
+    lcem_json_string(j, "source", s->mesh_source);
+    lcem_json_int(j, "refinements", s->refinements);
+    lcem_json_int(j, "triangles", s->elements);
+    lcem_json_int(j, "vertices", s->nodes);
+    lcem_json_begin_object(j, "extraordinary_vertices");
+    for (int k = 0; k <= LCEM_REC_MAX_VALENCE; k++) {
+        char key[24];
+        snprintf(key, sizeof key, "valence_%d", k);
+        if (s->valence[k]) lcem_json_int(j, key, s->valence[k]);
+    }
+    lcem_json_end_object(j);
+}
+
 static void json_mesh(lcem_json *j, const char *key, const lcem_rec_scene *s)
 {
     lcem_json_begin_object(j, key);
@@ -230,7 +267,10 @@ static void json_mesh(lcem_json *j, const char *key, const lcem_rec_scene *s)
     lcem_json_number(j, NULL, s->size[0]);
     lcem_json_number(j, NULL, s->size[1]);
     lcem_json_end_array(j);
-    json_cells(j, s->cells);
+    if (s->loop)
+        json_loop_mesh(j, s);
+    else
+        json_cells(j, s->cells);
     lcem_json_int(j, "nodes", s->nodes);
     lcem_json_int(j, "control_points", s->dofs / 3);
     lcem_json_int(j, "dofs", s->dofs);

@@ -37,6 +37,8 @@ typedef struct lcem_rec_energy {
     int admissible;
 } lcem_rec_energy;
 
+#define LCEM_REC_MAX_VALENCE 16 /* LCEM_TRIMESH_MAX_VALENCE, which the net's valences respect too */
+
 typedef struct lcem_rec_scene {
     double size[2];
     int cells[2];
@@ -51,6 +53,13 @@ typedef struct lcem_rec_scene {
     int pin;
     char gauge[8];           /* "mean", "pins" or "none": what removes the rigid motions of a free sheet */
     int impose;              /* LCEM_IMPOSE_*: how prescribed edges are imposed */
+    /* an unstructured mesh (lcem_scene_is_loop; cells are then 0 0) */
+    int loop;
+    char mesh_source[256];   /* what made it: "file sheet.msh", "disc radius = 0.002 m, h = 0.00025 m"
+                                (lcem_record_set_mesh_source), or "" */
+    int refinements;         /* exact Loop refinements of the given mesh (levels - 1) */
+    long long valence[LCEM_REC_MAX_VALENCE + 1]; /* physical vertices by their valence in the net,
+                                                    the extraordinary ones (valence != 6) only */
 } lcem_rec_scene;
 
 /* One mesh level of a coarse-to-fine solve (scene:solve{levels = N}). */
@@ -116,6 +125,8 @@ lcem_rec_param *lcem_record_add_param(lcem_run_record *r, lcem_error *err);
 /* Append scene s with the description of its four edges (lcem_edge order:
  * "free", "positioned 'arc' (scenario.lua:7)", ...); *index receives its
  * position. */
+/* What made scene `index`'s unstructured mesh, for the record (copied). */
+void lcem_record_set_mesh_source(lcem_run_record *r, int index, const char *source);
 int lcem_record_add_scene(lcem_run_record *r, const lcem_scene *s, const char *const boundary[4], int *index,
                           lcem_error *err);
 

@@ -7,6 +7,8 @@
 #endif
 #include "io/vtu.h"
 
+#include "fem/loop/loop.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -517,11 +519,79 @@ static void net_body(vtu_writer *w, const void *ctx)
     end_array(w);
 }
 
+/* A Loop scene's control net: every vertex, physical then ghost, with the
+ * triangles of the extended mesh (the ghost layer's included). */
+typedef struct loop_net_ctx {
+    const lcem_loop_net *net;
+    const double *x, *xref, *disp;
+} loop_net_ctx;
+
+static void loop_net_body(vtu_writer *w, const void *ctx)
+{
+    const loop_net_ctx *c = ctx;
+    const lcem_loop_net *net = c->net;
+    const int np = net->nphys + net->nghost, nt = net->mesh->nt;
+    begin_array(w);
+    for (int v = 0; v < np; v++) put_u8(w, (uint8_t)(v >= net->nphys));
+    end_array(w);
+    begin_array(w);
+    for (int v = 0; v < np; v++) put_u8(w, (uint8_t)net->vkind[v]);
+    end_array(w);
+    emit_f64(w, c->xref, 3);
+    emit_f64(w, c->disp, 3);
+    emit_f64(w, c->x, 3);
+    begin_array(w);
+    for (int k = 0; k < 3 * nt; k++) put_i64(w, net->mesh->tri[k]);
+    end_array(w);
+    begin_array(w);
+    for (int t = 0; t < nt; t++) put_i64(w, 3 * (int64_t)(t + 1));
+    end_array(w);
+    begin_array(w);
+    for (int t = 0; t < nt; t++) put_u8(w, 5); /* VTK_TRIANGLE */
+    end_array(w);
+}
+
+static int write_loop_net(const char *path, const lcem_scene *s, const lcem_vtu_opts *opts, lcem_error *err)
+{
+    const lcem_loop_net *net = lcem_scene_loop_net(s);
+    const double *x = lcem_scene_configuration(s), *xref = lcem_scene_reference(s);
+    const int64_t np = net->nphys + net->nghost, nt = net->mesh->nt;
+    double *disp = malloc(sizeof(double) * 3 * (size_t)np);
+    vtu_writer *w = calloc(1, sizeof *w);
+    if (!w || !disp) {
+        free(w);
+        free(disp);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "cannot write VTU file '%s': out of memory", path ? path : "");
+    }
+    w->opts = opts ? opts : &default_opts;
+    for (int64_t k = 0; k < 3 * np; k++) disp[k] = x[k] - xref[k];
+    int rc = lcem_outfile_open(&w->o, path, "VTU file", err);
+    if (rc) {
+        writer_free(w);
+        free(disp);
+        return rc;
+    }
+    declare(w, SEC_POINTDATA, "ghost", "UInt8", 1, 1, np, "1");
+    declare(w, SEC_POINTDATA, "kind", "UInt8", 1, 1, np, "1");
+    declare(w, SEC_POINTDATA, "X_ref", "Float64", 8, 3, np, "m");
+    declare(w, SEC_POINTDATA, "displacement", "Float64", 8, 3, np, "m");
+    declare(w, SEC_POINTS, "Points", "Float64", 8, 3, np, NULL);
+    declare(w, SEC_CELLS, "connectivity", "Int64", 8, 1, 3 * nt, NULL);
+    declare(w, SEC_CELLS, "offsets", "Int64", 8, 1, nt, NULL);
+    declare(w, SEC_CELLS, "types", "UInt8", 1, 1, nt, NULL);
+    const loop_net_ctx c = {.net = net, .x = x, .xref = xref, .disp = disp};
+    write_file(w, np, nt, "Loop control net with the ghost layer (points: control points x, m; kind: 0 interior, 1 "
+               "boundary, 2 edge ghost, 3 corner ghost)", loop_net_body, &c);
+    rc = finish(w, err);
+    writer_free(w);
+    free(disp);
+    return rc;
+}
+
 int lcem_write_net_vtu(const char *path, const lcem_scene *s, const lcem_vtu_opts *opts, lcem_error *err)
 {
     if (!s) return lcem_error_set(err, LCEM_ERR_INVALID, "cannot write VTU file '%s': no scene", path ? path : "");
-    int rc0 = lcem_scene_refuse_loop(s, "the control net's VTU file", err);
-    if (rc0) return rc0;
+    if (lcem_scene_is_loop(s)) return write_loop_net(path, s, opts, err);
     const lcem_mesh *m = lcem_scene_mesh(s);
     const double *x = lcem_scene_configuration(s), *xref = lcem_scene_reference(s);
     const int64_t np = m->nnodes;

@@ -79,6 +79,7 @@ typedef struct lcem_lua_scene {
     int curved;           /* 1 once scene:set_reference gave a curved reference */
     int record;           /* index into host->record.scenes, or -1 */
     int loop;             /* 1 on an unstructured mesh (lcem.scene{mesh = ...}) */
+    char mesh_source[256]; /* what made it (lcem_lua_mesh_read), or "" */
     double centre[2];     /* the sheet's centre (m): of the rectangle, or of the mesh's bounding box */
     char where[LCEM_LUA_WHERE_MAX];
 } lcem_lua_scene;
@@ -87,7 +88,10 @@ typedef struct lcem_lua_scene {
  * a generator table, lua_mesh.c), validated; *btag: the boundary tags of a
  * gmsh file (malloc'ed) or NULL.  Raises "at: lcem.scene: mesh: ..." on bad
  * input, with nothing allocated; the caller destroys *mesh and frees *btag. */
-int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mesh, int **btag);
+/* source (nsource bytes) receives what made the mesh, for the run record:
+ * "gmsh file sheet.msh", "lcem's disc generator: radius = ... m, h = ... m". */
+int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mesh, int **btag, char *source,
+                       size_t nsource);
 
 /* Register the scene metatable with its methods (called once by the module). */
 void lcem_lua_scene_register(lua_State *L);

@@ -136,7 +136,8 @@ static int generator_of(lua_State *L, int idx, const char *at)
 }
 
 /* A generated mesh (the table at idx) into g; raises on bad values. */
-static int generate(lua_State *L, int idx, const char *at, lcem_meshgen_out *g, lcem_error *err)
+static int generate(lua_State *L, int idx, const char *at, lcem_meshgen_out *g, char *src, size_t nsrc,
+                    lcem_error *err)
 {
     static const lcem_param_spec *const schema[GEN_N] = {disc_schema, annulus_schema, polygon_schema};
     static const size_t nschema[GEN_N] = {2, 3, 3};
@@ -151,12 +152,28 @@ static int generate(lua_State *L, int idx, const char *at, lcem_meshgen_out *g, 
     lcem_lua_params *p = lcem_lua_params_new(L, schema[which], nschema[which], owner);
     lcem_lua_params_read(L, p, tbl, NULL, 0, at);
     const lcem_param_value *v = p->values;
-    if (which == GEN_DISC) return lcem_meshgen_disc(v[0].r, v[1].r, g, err);
-    if (which == GEN_ANNULUS) return lcem_meshgen_annulus(v[0].r, v[1].r, v[2].r, g, err);
-    return gen_polygon(L, tbl, p, at, g, err);
+    if (which == GEN_DISC) {
+        snprintf(src, nsrc, "lcem's disc generator: radius = %.15g m, h = %.15g m", v[0].r, v[1].r);
+        return lcem_meshgen_disc(v[0].r, v[1].r, g, err);
+    }
+    if (which == GEN_ANNULUS) {
+        snprintf(src, nsrc, "lcem's annulus generator: r1 = %.15g m, r2 = %.15g m, h = %.15g m", v[0].r, v[1].r, v[2].r);
+        return lcem_meshgen_annulus(v[0].r, v[1].r, v[2].r, g, err);
+    }
+    const double h = v[2].r;
+    int rc = gen_polygon(L, tbl, p, at, g, err);
+    /* gen_polygon has checked outer (and holes) to be tables of points */
+    lua_getfield(L, tbl, "outer");
+    const long long nout = (long long)lua_rawlen(L, -1);
+    long long nholes = 0;
+    if (lua_getfield(L, tbl, "holes") == LUA_TTABLE) nholes = (long long)lua_rawlen(L, -1);
+    lua_pop(L, 2);
+    snprintf(src, nsrc, "lcem's polygon generator: %lld outer points, %lld holes, h = %.15g m", nout, nholes, h);
+    return rc;
 }
 
-int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mesh, int **btag)
+int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mesh, int **btag, char *source,
+                       size_t nsource)
 {
     char val[64];
     lcem_error err;
@@ -167,6 +184,7 @@ int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mes
     int top = lua_gettop(L), rc;
     if (lua_type(L, idx) == LUA_TSTRING) {
         const char *path = lcem_lua_cstring(L, idx, 0, at, "lcem.scene: mesh");
+        snprintf(source, nsource, "gmsh file %s", path);
         lcem_msh m;
         rc = lcem_msh_read(path, &m, &err);
         if (!rc) {
@@ -181,7 +199,7 @@ int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mes
                         lcem_lua_describe(L, idx, val, sizeof val));
     lcem_meshgen_out g;
     memset(&g, 0, sizeof g);
-    rc = generate(L, idx, at, &g, &err);
+    rc = generate(L, idx, at, &g, source, nsource, &err);
     lcem_trimesh_opts o = {.planar = 1};
     if (!rc) rc = lcem_trimesh_create(g.nv, g.xyz, g.nt, g.tri, &o, mesh, &err);
     lcem_meshgen_free(&g);

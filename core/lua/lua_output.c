@@ -67,8 +67,8 @@ static const lcem_param_spec write_schema[W_NKEYS] = {
     [W_CSV] = {.key = "csv", .type = LCEM_PARAM_STRING, .unit = "1", .flags = LCEM_PARAM_FILE,
                .doc = "the sampled surface and its fields as a gnuplot grid"},
     [W_SUB] = {.key = "sub", .type = LCEM_PARAM_INT, .unit = "1", .def = SUB_DEFAULT, .min = 1, .max = SUB_MAX,
-               .doc = "sample points per cell edge (on an unstructured mesh: 1, the vertices; the files then carry x, "
-                      "the normal and the displacement, the term fields not being available there yet)"},
+               .doc = "sample points per cell edge (on an unstructured mesh: per triangle edge, default 1: the "
+                      "vertices)"},
     [W_COMPRESS] = {.key = "compress", .type = LCEM_PARAM_BOOL, .unit = "1", .def = 1,
                     .doc = "deflate the VTU arrays with zlib (false: raw binary)"},
 };
@@ -114,9 +114,9 @@ static int scene_write(lua_State *L)
     int sampled = 0;
     long long npoints = 0, ncells = 0;
     if (path[0] || path[2]) {
-        /* a Loop scene has its vertices' surface without the term fields yet (lcem_scene_sample_lattice) */
+        /* a Loop scene's points are its vertices unless sub says more (fem/loop/loop_sample.h) */
         if (lcem_scene_is_loop(s) && !p->given[W_SUB]) sub = 1;
-        rc = lcem_scene_is_loop(s) ? lcem_scene_sample_lattice(s, sub, 0, &smp, &err) : lcem_scene_sample(s, sub, &smp, &err);
+        rc = lcem_scene_sample(s, sub, &smp, &err);
         if (!rc) {
             sampled = 1;
             npoints = (long long)smp.npoints;

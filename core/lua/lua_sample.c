@@ -371,6 +371,12 @@ static int scene_sample(lua_State *L)
     } else if (given_line) {
         lua_getfield(L, 2, "line");
         X = read_line(L, lua_gettop(L), size, &n, &arc, at);
+    } else if (sc->loop) { /* about half sub^2 points per triangle (fem/loop/loop_sample.h) */
+        const int64_t nn = (int64_t)lcem_scene_loop_net(sc->s)->nelem * sub * sub / 2 + lcem_scene_loop_net(sc->s)->nphys;
+        if (nn > SAMPLE_MAX_POINTS)
+            return RAISE_AT(L, at, "scene:sample: about %lld points (%d triangles, sub = %d), at most %d; scene:write "
+                            "writes whole-sheet fields", (long long)nn, lcem_scene_loop_net(sc->s)->nelem, sub,
+                            SAMPLE_MAX_POINTS);
     } else {
         const int64_t nn = ((int64_t)sc->opts.cells[0] * sub + 1) * ((int64_t)sc->opts.cells[1] * sub + 1);
         if (nn > SAMPLE_MAX_POINTS)

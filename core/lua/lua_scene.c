@@ -230,6 +230,7 @@ static void record_scene(lua_State *L, lcem_lua_scene *sc)
     }
     lcem_error err;
     if (lcem_record_add_scene(&sc->host->record, sc->s, desc, &sc->record, &err)) luaL_error(L, "lcem: %s", err.msg);
+    if (sc->loop) lcem_record_set_mesh_source(&sc->host->record, sc->record, sc->mesh_source);
 }
 
 void lcem_lua_scene_set_thread(lua_State *L, lcem_lua_scene *sc, int sc_idx)
@@ -326,7 +327,7 @@ static void create_loop(lua_State *L, lcem_lua_scene *sc, int idx, const char *a
     }
     lcem_trimesh *mesh;
     int *btag;
-    lcem_lua_mesh_read(L, -1, at, &mesh, &btag);
+    lcem_lua_mesh_read(L, -1, at, &mesh, &btag, sc->mesh_source, sizeof sc->mesh_source);
     lcem_error err;
     lcem_error_clear(&err);
     int rc = lcem_scene_create_loop(&sc->s, &sc->opts, mesh, btag, &err);

@@ -13,6 +13,7 @@
 #include "fem/quadrature.h"
 #include "fem/loop/loop.h"
 #include "fem/loop/loop_patches.h"
+#include "fem/loop/loop_sample.h"
 #include "param/schema.h"
 
 /* The callbacks of a term's field parameters (FIELD2, FIELD1), kept for
@@ -987,65 +988,20 @@ int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err)
     return lcem_scene_sample_lattice(s, sub, LCEM_SAMPLE_TERMS, out, err);
 }
 
-/* The Loop scene's "nodes": the limit surface at its physical vertices -
- * X the reference limit point, x, the unit normal and the displacement.
- * The normal is the tangent plane's, which is continuous at extraordinary
- * vertices although the element derivatives are not defined there: it is
- * taken 2^-20 of the element towards its centroid. */
-static int loop_sample(lcem_scene *s, int sub, unsigned what, lcem_sample *out, lcem_error *err)
-{
-    memset(out, 0, sizeof *out);
-    if (sub != 1 || what)
-        return lcem_scene_refuse_loop(s, sub != 1 ? "sampling with sub > 1" : "sampling kinematic and term fields", err);
-    const lcem_loop_net *net = s->net;
-    const int n = net->nphys;
-    out->nu = n, out->nv = 1, out->npoints = n, out->nfields = 1;
-    out->X = malloc(sizeof(double) * 2 * (size_t)n);
-    out->x = malloc(sizeof(double) * 3 * (size_t)n);
-    out->normal = malloc(sizeof(double) * 3 * (size_t)n);
-    out->data[0] = malloc(sizeof(double) * 3 * (size_t)n);
-    snprintf(out->names[0], sizeof out->names[0], "displacement");
-    snprintf(out->units[0], sizeof out->units[0], "m");
-    out->ncomp[0] = 3;
-    unsigned char *done = calloc((size_t)n, 1);
-    out->ntri = net->nelem;
-    out->tri = malloc(sizeof(int64_t) * 3 * (size_t)net->nelem);
-    int rc = out->X && out->x && out->normal && out->data[0] && done && out->tri ? LCEM_OK : alloc_fail(err, "the sample");
-    /* the points are the physical vertices, in their order: the elements are the triangles */
-    for (int64_t k = 0; !rc && k < 3 * (int64_t)net->nelem; k++) out->tri[k] = net->mesh->tri[k];
-    const double t = 0x1p-20, corner[3][2] = {{0, 0}, {1, 0}, {0, 1}};
-    for (int e = 0; e < net->nelem && !rc; e++)
-        for (int i = 0; i < 3 && !rc; i++) {
-            const int v = net->mesh->tri[3 * e + i];
-            if (done[v]) continue; /* each vertex once, from its first element */
-            done[v] = 1;
-            double P[3], p[3], d1[2][3];
-            const double xi1 = corner[i][0] + t * (1.0 / 3 - corner[i][0]), xi2 = corner[i][1] + t * (1.0 / 3 - corner[i][1]);
-            rc = lcem_loop_net_eval(net, s->xref, e, corner[i][0], corner[i][1], P, NULL, NULL, err);
-            if (!rc) rc = lcem_loop_net_eval(net, s->x, e, corner[i][0], corner[i][1], p, NULL, NULL, err);
-            if (!rc) rc = lcem_loop_net_eval(net, s->x, e, xi1, xi2, NULL, d1, NULL, err);
-            if (rc) break;
-            double nv[3] = {d1[0][1] * d1[1][2] - d1[0][2] * d1[1][1], d1[0][2] * d1[1][0] - d1[0][0] * d1[1][2],
-                            d1[0][0] * d1[1][1] - d1[0][1] * d1[1][0]};
-            double l = sqrt(nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]);
-            for (int c = 0; c < 3; c++) {
-                out->x[3 * v + c] = p[c];
-                out->normal[3 * v + c] = l > 0 ? nv[c] / l : 0.0;
-                out->data[0][3 * v + c] = p[c] - P[c];
-            }
-            out->X[2 * v] = P[0], out->X[2 * v + 1] = P[1];
-        }
-    free(done);
-    if (rc) lcem_sample_free(out);
-    return rc;
-}
-
 int lcem_scene_sample_lattice(lcem_scene *s, int sub, unsigned what, lcem_sample *out, lcem_error *err)
 {
-    if (s->net) return loop_sample(s, sub, what, out, err);
     lcem_assembler a;
     lcem_prob_assembler(s->prob, &a);
+    if (s->net) return lcem_loop_sample(&a, s->net, &s->ltab, s->xref, s->x, sub, what, out, err);
     return lcem_sample_lattice(&a, s->x, sub, what, out, err);
+}
+
+int lcem_scene_sample_control(lcem_scene *s, const double *ctrl, int sub, lcem_sample *out, lcem_error *err)
+{
+    lcem_assembler a;
+    lcem_prob_assembler(s->prob, &a);
+    if (s->net) return lcem_loop_sample(&a, s->net, &s->ltab, s->xref, ctrl, sub, 0, out, err);
+    return lcem_sample_lattice(&a, ctrl, sub, 0, out, err);
 }
 
 int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned what, lcem_sample *out,

@@ -318,6 +318,10 @@ int lcem_scene_sample_lattice(lcem_scene *s, int sub, unsigned what, lcem_sample
 
 /* The current configuration and the fields `what` asks for at n reference
  * points X (n x 2, m) inside the sheet (lcem_sample_points). */
+/* The limit surface of the control points ctrl (3 per control point, e.g.
+ * a mode) at the points of lcem_scene_sample_lattice(s, sub, ...), in the
+ * same order (x, the normal and x - X only). */
+int lcem_scene_sample_control(lcem_scene *s, const double *ctrl, int sub, lcem_sample *out, lcem_error *err);
 int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned what, lcem_sample *out,
                              lcem_error *err);
 

@@ -3,7 +3,10 @@
  *
  * Format: "LCEMCKP1", then int64 nx, ny, nnodes, iteration, then the stage
  * name in 128 bytes (NUL-padded), then 3 nnodes doubles (the control
- * points), all in the host's byte order.
+ * points), all in the host's byte order.  A scene on an unstructured mesh
+ * writes nx = -1 and ny = its triangles (the net's control points are
+ * nnodes, physical vertices then ghosts): no rectangle has -1 cells, so
+ * neither kind of scene restarts from the other's file.
  */
 #include "solve/solve.h"
 
@@ -12,26 +15,46 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fem/loop/loop.h"
 #include "io/outfile.h"
 
 #define MAGIC "LCEMCKP1"
 #define STAGE_BYTES 128
 
+/* The mesh words of s's header: nx, ny, nnodes (see the format above). */
+static void mesh_words(const lcem_scene *s, int64_t w[3])
+{
+    const lcem_loop_net *net = lcem_scene_loop_net(s);
+    const lcem_mesh *m = lcem_scene_mesh(s);
+    w[0] = net ? -1 : m->nx;
+    w[1] = net ? net->nelem : m->ny;
+    w[2] = lcem_scene_ncontrol(s);
+}
+
+/* "a 100x40 mesh" or "an unstructured mesh of 360 triangles" */
+static void describe(const int64_t w[3], char *buf, size_t n)
+{
+    if (w[0] == -1)
+        snprintf(buf, n, "an unstructured mesh of %lld triangles and %lld control points", (long long)w[1],
+                 (long long)w[2]);
+    else
+        snprintf(buf, n, "a %lldx%lld mesh", (long long)w[0], (long long)w[1]);
+}
+
 int lcem_checkpoint_write(const lcem_scene *s, const char *path, const char *stage, long iteration, const double *x,
                           lcem_error *err)
 {
-    const lcem_mesh *m = lcem_scene_mesh(s);
     lcem_outfile o;
-    int rc = lcem_scene_refuse_loop(s, "a checkpoint", err);
-    if (!rc) rc = lcem_outfile_open(&o, path, "checkpoint", err);
+    int rc = lcem_outfile_open(&o, path, "checkpoint", err);
     if (rc) return rc;
-    int64_t head[4] = {m->nx, m->ny, m->nnodes, iteration};
+    int64_t head[4] = {0, 0, 0, iteration};
+    mesh_words(s, head);
     char name[STAGE_BYTES] = {0};
     snprintf(name, sizeof name, "%s", stage ? stage : "");
     lcem_outfile_write(&o, MAGIC, 8);
     lcem_outfile_write(&o, head, sizeof head);
     lcem_outfile_write(&o, name, sizeof name);
-    lcem_outfile_write(&o, x, sizeof(double) * 3 * (size_t)m->nnodes);
+    lcem_outfile_write(&o, x, sizeof(double) * 3 * (size_t)head[2]);
     return lcem_outfile_commit(&o, err);
 }
 
@@ -76,18 +99,23 @@ int lcem_checkpoint_peek(const char *path, char *stage, size_t stage_size, long 
 int lcem_checkpoint_read(const lcem_scene *s, const char *path, char *stage, size_t stage_size, long *iteration,
                          double *x, lcem_error *err)
 {
-    const lcem_mesh *m = lcem_scene_mesh(s);
-    int rc0 = lcem_scene_refuse_loop(s, "a restart from a checkpoint", err);
-    if (rc0) return rc0;
     FILE *f = fopen(path, "rb");
     if (!f) return lcem_error_set(err, LCEM_ERR_IO, "cannot read checkpoint '%s': %s", path, strerror(errno));
-    int64_t head[4];
+    int64_t head[4], mine[3];
     char name[STAGE_BYTES];
+    mesh_words(s, mine);
     int rc = read_head(f, path, head, name, err);
-    if (!rc && (head[0] != m->nx || head[1] != m->ny || head[2] != m->nnodes))
-        rc = lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' is of a %lldx%lld mesh, this scene has %dx%d cells",
-                            path, (long long)head[0], (long long)head[1], m->nx, m->ny);
-    if (!rc) rc = read_body(f, path, 3 * (size_t)m->nnodes, x, err);
+    if (!rc && (head[0] != mine[0] || head[1] != mine[1] || head[2] != mine[2])) {
+        char theirs[96], ours[96];
+        describe(head, theirs, sizeof theirs);
+        describe(mine, ours, sizeof ours);
+        if (mine[0] == -1)
+            rc = lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' is of %s, this scene is on %s", path, theirs, ours);
+        else
+            rc = lcem_error_set(err, LCEM_ERR_INVALID, "checkpoint '%s' is of %s, this scene has %lldx%lld cells", path,
+                                theirs, (long long)mine[0], (long long)mine[1]);
+    }
+    if (!rc) rc = read_body(f, path, 3 * (size_t)mine[2], x, err);
     fclose(f);
     if (rc) return rc;
     if (stage) snprintf(stage, stage_size, "%s", name);

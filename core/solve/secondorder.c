@@ -311,15 +311,22 @@ int lcem_second_order_write_mode(lcem_scene *s, const double *mode, const char *
         smp.ncomp[f] = 3;
         smp.nfields++;
         double big = 0, d[6][3];
-        for (int64_t q = 0; q < smp.npoints; q++) {
-            lcem_surface_eval(lcem_scene_mesh(s), u, smp.X + 2 * q, d);
+        lcem_sample us; /* a Loop scene: the limit surface of u at the same points, in the same order */
+        memset(&us, 0, sizeof us);
+        if (lcem_scene_is_loop(s)) rc = lcem_scene_sample_control(s, u, 2, &us, err);
+        for (int64_t q = 0; q < smp.npoints && !rc; q++) {
+            if (us.x)
+                memcpy(d[0], us.x + 3 * q, sizeof d[0]);
+            else
+                lcem_surface_eval(lcem_scene_mesh(s), u, smp.X + 2 * q, d);
             for (int a = 0; a < 3; a++) {
                 smp.data[f][3 * q + a] = d[0][a];
                 big = fmax(big, fabs(d[0][a]));
             }
         }
+        lcem_sample_free(&us);
         for (int64_t q = 0; q < 3 * smp.npoints; q++) smp.data[f][q] /= big > 0 ? big : 1;
-        rc = ends_with(path, ".vtu") ? lcem_write_vtu(path, &smp, NULL, err) : lcem_write_sample_csv(path, &smp, err);
+        if (!rc) rc = ends_with(path, ".vtu") ? lcem_write_vtu(path, &smp, NULL, err) : lcem_write_sample_csv(path, &smp, err);
     }
     lcem_sample_free(&smp);
     free(u);

@@ -173,9 +173,6 @@ for gauge, m in pairs { mean = 6, pins = 6, none = 0 } do
     fail("gauge = %s: %d constraints, %d free of %d", gauge, gi.constraints, gi.free, gi.dofs)
   end
 end
-refused(function() s:sample { sub = 2, fields = { "x" } } end, "sample sub = 2")
-refused(function() s:write { vtu = vtu, sub = 2 } end, "write sub = 2")
-refused(function() s:write { net = vtu } end, "write net")
-refused(function() s:sample { fields = { "laplacian.energy_density" } } end, "sample a term field")
+refused(function() s:sample { points = { { 0.7e-3, 0 } }, fields = { "x" } } end, "sample at points")
 refused(function() s:set_reference(function(X1, X2) return X1, X2, 0 end) end, "set_reference")
 print("loop_cone: the cone's semi-angle within 1 deg; bad meshes and unavailable features refused")

@@ -7,7 +7,11 @@
  * the coarse limit surface: position, first and second derivatives at
  * random points of every child element, relative to the largest values, to
  * round-off (1e-12).  A scene asking for more levels than its refinements
- * is refused by lcem_scene_levels_check. */
+ * is refused by lcem_scene_levels_check.
+ * Checkpoints of a Loop scene: written and restarted (lcem_scene_restart,
+ * as a solve's restart does) the configuration comes back bit for bit; a
+ * checkpoint of another Loop mesh or of a rectangle is refused, naming
+ * both meshes, and a rectangle refuses a Loop scene's. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -92,6 +96,51 @@ static void compare(const lcem_loop_net *cn, const double *xc, const lcem_loop_n
     for (int k = 0; k < 3; k++) out[k] = dmax[k] / smax[k];
 }
 
+static void test_checkpoint(const lcem_trimesh *m)
+{
+    lcem_error err;
+    lcem_scene_opts o = LCEM_SCENE_OPTS_DEFAULT;
+    o.threads = 1;
+    lcem_scene *a = NULL, *b = NULL, *c = NULL, *rect = NULL;
+    CHECK(lcem_scene_create_loop(&a, &o, m, NULL, &err) == 0);
+    CHECK(lcem_scene_create_loop(&b, &o, m, NULL, &err) == 0);
+    o.levels = 2;
+    CHECK(lcem_scene_create_loop(&c, &o, m, NULL, &err) == 0);
+    lcem_scene_opts ro = LCEM_SCENE_OPTS_DEFAULT;
+    ro.cells[0] = 8, ro.cells[1] = 4;
+    CHECK(lcem_scene_create(&rect, &ro, &err) == 0);
+    unsigned seed = 11;
+    const int64_t n = 3 * lcem_scene_ncontrol(a);
+    double *x = lcem_scene_x(a);
+    for (int64_t k = 0; k < n; k++) x[k] += 1e-4 * (urand(&seed) - 0.5);
+    CHECK(lcem_scene_apply_constraints(a, &err) == 0);
+    const char *path = "test_loop_levels.checkpoint";
+    CHECK(lcem_checkpoint_write(a, path, "stage 1", 5, lcem_scene_configuration(a), &err) == 0);
+    int resumed = 0;
+    long it = 0;
+    CHECK(lcem_scene_restart(b, path, "stage 1", &resumed, &it, &err) == 0);
+    CHECK(resumed == 1 && it == 5);
+    CHECK(memcmp(lcem_scene_configuration(a), lcem_scene_configuration(b), sizeof(double) * (size_t)n) == 0);
+    /* another stage: nothing restarts */
+    CHECK(lcem_scene_restart(b, path, "stage 2", &resumed, &it, &err) == 0 && resumed == 0);
+    /* another mesh: the refined one, a rectangle */
+    CHECK(lcem_scene_restart(c, path, "stage 1", &resumed, &it, &err) == LCEM_ERR_INVALID);
+    CHECK(strstr(err.msg, "is of an unstructured mesh of") != NULL && strstr(err.msg, "this scene is on an unstructured") != NULL);
+    fprintf(stderr, "%s\n", err.msg);
+    CHECK(lcem_scene_restart(rect, path, "stage 1", &resumed, &it, &err) == LCEM_ERR_INVALID);
+    CHECK(strstr(err.msg, "is of an unstructured mesh of") != NULL && strstr(err.msg, "this scene has 8x4 cells") != NULL);
+    fprintf(stderr, "%s\n", err.msg);
+    CHECK(lcem_checkpoint_write(rect, path, "stage 1", 5, lcem_scene_configuration(rect), &err) == 0);
+    CHECK(lcem_scene_restart(b, path, "stage 1", &resumed, &it, &err) == LCEM_ERR_INVALID);
+    CHECK(strstr(err.msg, "is of a 8x4 mesh, this scene is on an unstructured mesh of") != NULL);
+    fprintf(stderr, "%s\n", err.msg);
+    remove(path);
+    lcem_scene_destroy(&a);
+    lcem_scene_destroy(&b);
+    lcem_scene_destroy(&c);
+    lcem_scene_destroy(&rect);
+}
+
 int main(void)
 {
     lcem_meshgen_out g = {0};
@@ -144,6 +193,7 @@ int main(void)
     lcem_scene_destroy(&c0);
     lcem_scene_destroy(&c1);
     lcem_scene_destroy(&s);
+    test_checkpoint(m);
     lcem_trimesh_destroy(&m);
     lcem_meshgen_free(&g);
     return test_summary("loop_levels");

@@ -12,4 +12,5 @@ core_src += files(
   'loop_tables.c',
   'loop_bc.c',
   'loop_patches.c',
+  'loop_sample.c',
 )
