@@ -162,6 +162,8 @@ test('scenarios/loop_cone', lcem_exe, args: ['run', files('scenarios/loop_cone.l
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 test('scenarios/loop_outputs', lcem_exe, args: ['run', files('scenarios/loop_outputs.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
+test('scenarios/loop_anticone', lcem_exe, args: ['run', files('scenarios/loop_anticone.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 400)
 test('scenarios/loop_levels', lcem_exe, args: ['run', files('scenarios/loop_levels.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 # deflation: the three equilibria of a compressed clamped square (docs/landscape.md)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # tools/make_docs_loop.sh - regenerate docs/loop.md.
 #
-#   bash tools/make_docs_loop.sh [BUILD_DIR]     (default: build; about 3 minutes)
+#   bash tools/make_docs_loop.sh [BUILD_DIR]     (default: build; about 10 minutes, of which the
+#                                                anticone study takes about 5)
 #
 # Builds BUILD_DIR (ninja), runs BUILD_DIR/tests/bench_loop for every table
 # (meshes, refinement, quadrature, convergence, boundary) and writes the
@@ -269,6 +270,33 @@ its distance from the ideal cone); what remains is the finite ell of the Laplaci
 changes the surface's shape near the tip and the edge, and the difference changes sign
 between the two ell. Every solve ended with the second-order check certifying a minimum.
 
+## An anticone from an azimuthal director
+
+`tests/scenarios/loop_anticone.lua` solves the same disc with an azimuthal director
+n0 = (-X2, X1) / |X| and the frozen model (26), beta = 0. The circles |X| = r then want the
+stretch lambda_par and the radii lambda_perp: the metric of an anticone (e-cone) whose circles
+are longer than 2 pi times their distance from the tip by the excess angle
+2 pi (lambda_par / lambda_perp - 1). No axisymmetric surface has that metric, so the disc
+buckles out of plane; the solve starts from a small random perturbation of the flat disc
+(`scene:perturb`), and the second-order check gives lambda_min and the index of the end point.
+The excess angle is read from the metric alone, which every isometric embedding shares: from
+`scene:sample{ sub = 4, fields = { "C" } }`, the stretches of the circles and of the radii
+averaged over 40 rings, the deformed length L(r) of the circle of radius r and the deformed
+radial distance D(r) from the tip to it. L / D - 2 pi at r = R / 2 is the excess angle of
+the cone through the tip and that circle; the least-squares slope of L against D over
+0.3 R <= r <= 0.7 R, minus 2 pi, is the excess angle of the cone that the metric away from
+the tip and the free edge describes. The test asserts the slope's reading within 0.1 rad at
+ell = 0.05 mm, h = 0.25 mm; the study (`lcem run tests/scenarios/loop_anticone.lua --set
+study=true`) prints:
+
+EOF
+"$build/core/lcem" run tests/scenarios/loop_anticone.lua --set study=true --quiet 2>&1
+cat <<'EOF'
+
+Around the tip the Laplacian term keeps a core that is stretched nearly isotropically; the
+core adds to D(r) at every radius, so the reading through the tip stays well below the excess
+angle at these ell, while the slope away from the tip approaches it as ell decreases.
+
 ## Levels and outputs
 
 **Coarse-to-fine levels.** `lcem.scene{ mesh = ..., levels = L }` puts the scene on the given
@@ -324,6 +352,7 @@ checkpoint of another mesh is refused naming both (`tests/unit/test_loop_levels.
 - `tests/unit/test_loop_assembly.c`: the assembly and the problem object (section "Assembly");
 - `tests/scenarios/loop_cone.lua`: the cone's semi-angle, bad mesh values, the refusals (section
   "The scene");
+- `tests/scenarios/loop_anticone.lua`: the anticone's excess angle (section "An anticone");
 - `tests/unit/test_loop_levels.c`, `tests/scenarios/loop_levels.lua`,
   `tests/scenarios/loop_outputs.lua`: levels, samples, files, checkpoints (section "Levels and
   outputs").

@@ -244,7 +244,7 @@ static int sample_point(const lcem_assembler *a, const double *x, lcem_sample *p
                         const locus *L, const double X[2], lcem_error *err)
 {
     const lcem_mesh *m = a->mesh;
-    double W[12 * LCEM_NBLOCK], W2[12 * LCEM_NBLOCK2], P[LCEM_NPRIMAL], nrm[3], J;
+    double W[12 * LCEM_NBLOCK], W2[12 * LCEM_NBLOCK2], P[LCEM_NPRIMAL], J;
     int64_t nodes[12];
     lcem_mesh_patch(m, L->e, nodes);
     int rc = lcem_tables_weights(m, L->o, L->s, L->t, NULL, W, W2, &J, L->e, err);
@@ -257,24 +257,11 @@ static int sample_point(const lcem_assembler *a, const double *x, lcem_sample *p
             for (int c = 0; c < 3; c++)
                 P[3 * (LCEM_NBLOCK + b) + c] += W2[LCEM_NBLOCK2 * k + b] * x[3 * nodes[k] + c];
     }
-    memcpy(p->X + 2 * pt, X, 2 * sizeof(double));
-    memcpy(p->x + 3 * pt, P, 3 * sizeof(double));
-    nrm[0] = P[4] * P[8] - P[5] * P[7];
-    nrm[1] = P[5] * P[6] - P[3] * P[8];
-    nrm[2] = P[3] * P[7] - P[4] * P[6];
-    double l = sqrt(nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]);
-    for (int c = 0; c < 3; c++) p->normal[3 * pt + c] = l > 0 ? nrm[c] / l : 0;
-    p->data[0][3 * pt] = P[0] - X[0];
-    p->data[0][3 * pt + 1] = P[1] - X[1];
-    p->data[0][3 * pt + 2] = P[2];
-    if (ix->what & LCEM_SAMPLE_KINEMATICS) {
-        double d[6][3];
-        surface_at(a->mesh, x, L, d);
-        sample_kinematics(p, ix->kin, pt, P, d);
-    }
+    double d[6][3] = {{0}};
+    if (ix->what & LCEM_SAMPLE_KINEMATICS) surface_at(a->mesh, x, L, d);
     const double *rows[LCEM_MAX_TERMS];
     for (int t = 0; t < a->nterms && (ix->what & LCEM_SAMPLE_TERMS); t++) rows[t] = nearest_field(a, a->terms[t], L, X);
-    return (ix->what & LCEM_SAMPLE_TERMS) ? sample_terms(a, p, ix, pt, rows, P, X, err) : 0;
+    return lcem_sample_put(a, p, ix, pt, X, P, (const double(*)[3])(d + 3), rows, err);
 }
 
 int lcem_sample_layout(const lcem_assembler *a, int64_t n, unsigned what, lcem_sample *p, lcem_sample_ix *ix,

@@ -519,6 +519,40 @@ static void net_body(vtu_writer *w, const void *ctx)
     end_array(w);
 }
 
+/* A net file's writer on path and the displacement x - xref of its np
+ * control points (the caller frees both with net_close). */
+static int net_open(const char *path, const lcem_scene *s, const lcem_vtu_opts *opts, int64_t np, vtu_writer **wp,
+                    double **dp, lcem_error *err)
+{
+    const double *x = lcem_scene_configuration(s), *xref = lcem_scene_reference(s);
+    double *disp = malloc(sizeof(double) * 3 * (size_t)np);
+    vtu_writer *w = calloc(1, sizeof *w);
+    *wp = NULL, *dp = NULL;
+    if (!w || !disp) {
+        free(w);
+        free(disp);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "cannot write VTU file '%s': out of memory", path ? path : "");
+    }
+    w->opts = opts ? opts : &default_opts;
+    for (int64_t k = 0; k < 3 * np; k++) disp[k] = x[k] - xref[k];
+    int rc = lcem_outfile_open(&w->o, path, "VTU file", err);
+    if (rc) {
+        writer_free(w);
+        free(disp);
+        return rc;
+    }
+    *wp = w, *dp = disp;
+    return LCEM_OK;
+}
+
+static int net_close(vtu_writer *w, double *disp, lcem_error *err)
+{
+    int rc = finish(w, err);
+    writer_free(w);
+    free(disp);
+    return rc;
+}
+
 /* A Loop scene's control net: every vertex, physical then ghost, with the
  * triangles of the extended mesh (the ghost layer's included). */
 typedef struct loop_net_ctx {
@@ -554,23 +588,11 @@ static void loop_net_body(vtu_writer *w, const void *ctx)
 static int write_loop_net(const char *path, const lcem_scene *s, const lcem_vtu_opts *opts, lcem_error *err)
 {
     const lcem_loop_net *net = lcem_scene_loop_net(s);
-    const double *x = lcem_scene_configuration(s), *xref = lcem_scene_reference(s);
     const int64_t np = net->nphys + net->nghost, nt = net->mesh->nt;
-    double *disp = malloc(sizeof(double) * 3 * (size_t)np);
-    vtu_writer *w = calloc(1, sizeof *w);
-    if (!w || !disp) {
-        free(w);
-        free(disp);
-        return lcem_error_set(err, LCEM_ERR_NOMEM, "cannot write VTU file '%s': out of memory", path ? path : "");
-    }
-    w->opts = opts ? opts : &default_opts;
-    for (int64_t k = 0; k < 3 * np; k++) disp[k] = x[k] - xref[k];
-    int rc = lcem_outfile_open(&w->o, path, "VTU file", err);
-    if (rc) {
-        writer_free(w);
-        free(disp);
-        return rc;
-    }
+    vtu_writer *w;
+    double *disp;
+    int rc = net_open(path, s, opts, np, &w, &disp, err);
+    if (rc) return rc;
     declare(w, SEC_POINTDATA, "ghost", "UInt8", 1, 1, np, "1");
     declare(w, SEC_POINTDATA, "kind", "UInt8", 1, 1, np, "1");
     declare(w, SEC_POINTDATA, "X_ref", "Float64", 8, 3, np, "m");
@@ -579,13 +601,11 @@ static int write_loop_net(const char *path, const lcem_scene *s, const lcem_vtu_
     declare(w, SEC_CELLS, "connectivity", "Int64", 8, 1, 3 * nt, NULL);
     declare(w, SEC_CELLS, "offsets", "Int64", 8, 1, nt, NULL);
     declare(w, SEC_CELLS, "types", "UInt8", 1, 1, nt, NULL);
-    const loop_net_ctx c = {.net = net, .x = x, .xref = xref, .disp = disp};
+    const loop_net_ctx c = {
+        .net = net, .x = lcem_scene_configuration(s), .xref = lcem_scene_reference(s), .disp = disp};
     write_file(w, np, nt, "Loop control net with the ghost layer (points: control points x, m; kind: 0 interior, 1 "
                "boundary, 2 edge ghost, 3 corner ghost)", loop_net_body, &c);
-    rc = finish(w, err);
-    writer_free(w);
-    free(disp);
-    return rc;
+    return net_close(w, disp, err);
 }
 
 int lcem_write_net_vtu(const char *path, const lcem_scene *s, const lcem_vtu_opts *opts, lcem_error *err)
@@ -598,21 +618,10 @@ int lcem_write_net_vtu(const char *path, const lcem_scene *s, const lcem_vtu_opt
     int64_t nquad = 0;
     for (int j = -1; j <= m->ny; j++)
         for (int i = -1; i <= m->nx; i++) nquad += square_used(m, i, j);
-    double *disp = malloc(sizeof(double) * 3 * (size_t)np);
-    vtu_writer *w = calloc(1, sizeof *w);
-    if (!w || !disp) {
-        free(w);
-        free(disp);
-        return lcem_error_set(err, LCEM_ERR_NOMEM, "cannot write VTU file '%s': out of memory", path ? path : "");
-    }
-    w->opts = opts ? opts : &default_opts;
-    for (int64_t k = 0; k < 3 * np; k++) disp[k] = x[k] - xref[k];
-    int rc = lcem_outfile_open(&w->o, path, "VTU file", err);
-    if (rc) {
-        writer_free(w);
-        free(disp);
-        return rc;
-    }
+    vtu_writer *w;
+    double *disp;
+    int rc = net_open(path, s, opts, np, &w, &disp, err);
+    if (rc) return rc;
     declare(w, SEC_POINTDATA, "ghost", "UInt8", 1, 1, np, "1");
     declare(w, SEC_POINTDATA, "used", "UInt8", 1, 1, np, "1");
     declare(w, SEC_POINTDATA, "index", "Int32", 4, 2, np, "1");
@@ -624,10 +633,7 @@ int lcem_write_net_vtu(const char *path, const lcem_scene *s, const lcem_vtu_opt
     declare(w, SEC_CELLS, "types", "UInt8", 1, 1, nquad, NULL);
     const net_ctx c = {.m = m, .x = x, .xref = xref, .disp = disp, .nquad = nquad};
     write_file(w, np, nquad, "box-spline control net with the ghost ring (points: control points x, m)", net_body, &c);
-    rc = finish(w, err);
-    writer_free(w);
-    free(disp);
-    return rc;
+    return net_close(w, disp, err);
 }
 
 /* ---- FieldData lists ------------------------------------------------------------------ */

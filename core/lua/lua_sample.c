@@ -37,7 +37,8 @@ static const lcem_param_spec sample_schema[S_NKEYS] = {
               .doc = "sample at the mesh nodes (with sub > 1: the lattice of sub points per cell edge); "
                      "the default when neither points nor line is given"},
     [S_SUB] = {.key = "sub", .type = LCEM_PARAM_INT, .unit = "1", .def = 1, .min = 1, .max = LCEM_SAMPLE_MAX_SUB,
-               .doc = "with at = \"nodes\": sample points per cell edge (1: the nodes themselves)"},
+               .doc = "with at = \"nodes\": sample points per cell edge (1: the nodes themselves; on an "
+                      "unstructured mesh per triangle edge, every point once, the vertices first)"},
     [S_POINTS] = {.key = "points", .type = LCEM_PARAM_ANY, .unit = "m",
                   .doc = "a list of reference points { {X1, X2}, ... } inside the sheet"},
     [S_LINE] = {.key = "line", .type = LCEM_PARAM_ANY, .unit = "m",
