@@ -180,15 +180,37 @@ int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_
     return LCEM_OK;
 }
 
-int lcem_outfile_open_live(lcem_outfile *o, const char *path, const char *what, lcem_error *err)
+int lcem_outfile_open_live(lcem_outfile *o, const char *path, const char *what, const char *head,
+                           lcem_error *err)
 {
-    int rc = resolve_target(o, path, what, err);
+    if (!head) {
+        int rc = resolve_target(o, path, what, err);
+        if (rc) return rc;
+        o->live = 1;
+        o->f = fopen(o->path, "wb");
+        if (!o->f) return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
+        /* one write(2) per line: a reader (or a kill) never sees half a row */
+        setvbuf(o->f, NULL, _IOLBF, 1 << 16);
+        return LCEM_OK;
+    }
+    /* the head through a temporary, renamed once it is on disk: the name
+     * never shows an empty file; the stream stays open on the renamed file */
+    int rc = lcem_outfile_open(o, path, what, err);
     if (rc) return rc;
-    o->live = 1;
-    o->f = fopen(o->path, "wb");
-    if (!o->f) return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s", what, path, strerror(errno));
-    /* one write(2) per line: a reader (or a kill) never sees half a row */
     setvbuf(o->f, NULL, _IOLBF, 1 << 16);
+    int e = 0;
+    const char *step = "";
+    if (fputs(head, o->f) == EOF || fflush(o->f) != 0) e = errno ? errno : EIO;
+    if (!e && rename(o->tmp, o->path) != 0) {
+        e = errno;
+        step = "rename: ";
+    }
+    if (e) {
+        lcem_outfile_abort(o);
+        return lcem_error_set(err, LCEM_ERR_IO, "cannot write %s '%s': %s%s", what, path, step, strerror(e));
+    }
+    o->tmp[0] = '\0';
+    o->live = 1;
     return LCEM_OK;
 }
 

@@ -50,10 +50,14 @@ typedef struct lcem_outfile {
 /* Check the path under the rules above, create its parent directories and
  * the temporary, with the umask-governed mode an ordinary fopen would give. */
 int lcem_outfile_open(lcem_outfile *o, const char *path, const char *what, lcem_error *err);
-/* The same path rules, but the file is opened in place (truncated) and
- * line-buffered: commit flushes, fsyncs and closes it; abort closes and
- * removes it. */
-int lcem_outfile_open_live(lcem_outfile *o, const char *path, const char *what, lcem_error *err);
+/* The same path rules, but the file is written in place and line-buffered:
+ * commit flushes, fsyncs and closes it; abort closes and removes it.  With
+ * head (one or more complete lines, or NULL) the file appears under its
+ * name only with head in it: head goes to a temporary that is renamed over
+ * the target, so a run killed at any moment never leaves a live CSV without
+ * its header.  Without head the target is truncated in place. */
+int lcem_outfile_open_live(lcem_outfile *o, const char *path, const char *what, const char *head,
+                           lcem_error *err);
 /* Close f but keep the temporary o->tmp for another writer (a child process
  * such as gnuplot writes it by name); commit then fsyncs and renames it,
  * abort removes it. */

@@ -237,7 +237,7 @@ static int l_output(lua_State *L)
     snprintf(u->what, sizeof u->what, "%s", what);
     lcem_error err;
     lcem_error_clear(&err);
-    int rc = live ? lcem_outfile_open_live(&u->o, path, u->what, &err) : lcem_outfile_open(&u->o, path, u->what, &err);
+    int rc = live ? lcem_outfile_open_live(&u->o, path, u->what, NULL, &err) : lcem_outfile_open(&u->o, path, u->what, &err);
     if (rc) return RAISE_AT(L, at, "lcem.output: %s", err.msg);
     u->open = 1;
     return 1;

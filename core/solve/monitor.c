@@ -29,12 +29,21 @@ int lcem_monitor_open(lcem_monitor *m, lcem_error *err)
 {
     const char *path = m->o->history_csv;
     if (!path || !*path) return LCEM_OK;
-    int rc = lcem_outfile_open_live(&m->hout, path, "history", err);
+    /* the header goes in with the file's creation (outfile.h): a run killed
+     * at once leaves a header, never an empty CSV */
+    static const char first[] = "stage,iteration,evaluations,wall_s,energy_J", last[] = ",gnorm,step_m,event\n";
+    int nt = lcem_scene_term_count(m->s);
+    size_t n = sizeof first + sizeof last;
+    for (int t = 0; t < nt; t++) n += strlen(lcem_scene_term_label(m->s, t)) + 3;
+    char *head = malloc(n);
+    if (!head) return lcem_error_set(err, LCEM_ERR_NOMEM, "history '%s': out of memory for its header", path);
+    size_t at = (size_t)snprintf(head, n, "%s", first);
+    for (int t = 0; t < nt; t++) at += (size_t)snprintf(head + at, n - at, ",%s_J", lcem_scene_term_label(m->s, t));
+    snprintf(head + at, n - at, "%s", last);
+    int rc = lcem_outfile_open_live(&m->hout, path, "history", head, err);
+    free(head);
     if (rc) return rc;
     m->hist = m->hout.f;
-    fprintf(m->hist, "stage,iteration,evaluations,wall_s,energy_J");
-    for (int t = 0; t < lcem_scene_term_count(m->s); t++) fprintf(m->hist, ",%s_J", lcem_scene_term_label(m->s, t));
-    fprintf(m->hist, ",gnorm,step_m,event\n");
     return LCEM_OK;
 }
 

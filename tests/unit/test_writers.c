@@ -18,6 +18,7 @@
 #include "fem/sample.h"
 #include "io/csvout.h"
 #include "io/fielddata.h"
+#include "io/outfile.h"
 #include "io/vtu.h"
 #include "problem/problem.h"
 #include "scene/scene.h"
@@ -947,6 +948,46 @@ static void test_unwritable(void)
     CHECK(rmdir(dir) == 0);
 }
 
+/* A live file with a head (the history CSV) appears under its name only
+ * with the head in it, replacing an older file atomically, and keeps every
+ * complete line written after it; abort removes it. */
+static void test_live(void)
+{
+    char path[700];
+    snprintf(path, sizeof path, "%s/live.csv", tmpdir);
+    FILE *f = fopen(path, "w");
+    fputs("an older run's rows\n1\n2\n", f);
+    fclose(f);
+    lcem_outfile o;
+    lcem_error err;
+    lcem_error_clear(&err);
+    CHECK(lcem_outfile_open_live(&o, path, "history", "a,b\n", &err) == 0);
+    char buf[64] = {0};
+    f = fopen(path, "r");
+    CHECK(f && fread(buf, 1, sizeof buf - 1, f) == 4);
+    if (f) fclose(f);
+    CHECK(strcmp(buf, "a,b\n") == 0);
+    CHECK(count_prefixed(tmpdir, ".live.csv.tmp.") == 0);
+    fputs("1,2\n", o.f);
+    memset(buf, 0, sizeof buf);
+    f = fopen(path, "r");
+    CHECK(f && fread(buf, 1, sizeof buf - 1, f) == 8); /* line-buffered: the row is there before commit */
+    if (f) fclose(f);
+    CHECK(strcmp(buf, "a,b\n1,2\n") == 0);
+    CHECK(lcem_outfile_commit(&o, &err) == 0);
+    struct stat st;
+    CHECK(stat(path, &st) == 0 && st.st_size == 8);
+    /* abort removes the live file; a missing directory is created */
+    snprintf(path, sizeof path, "%s/live_dir/h.csv", tmpdir);
+    CHECK(lcem_outfile_open_live(&o, path, "history", "x\n", &err) == 0);
+    CHECK(stat(path, &st) == 0 && st.st_size == 2);
+    lcem_outfile_abort(&o);
+    CHECK(stat(path, &st) != 0);
+    char dir[720];
+    snprintf(dir, sizeof dir, "%s/live_dir", tmpdir);
+    CHECK(rmdir(dir) == 0);
+}
+
 static void cleanup(void)
 {
     DIR *d = opendir(tmpdir);
@@ -989,6 +1030,7 @@ int main(void)
     test_csv(&smp);
     test_names();
     test_unwritable();
+    test_live();
     cleanup();
     lcem_sample_free(&smp);
     lcem_scene_destroy(&s);
