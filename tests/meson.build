@@ -169,6 +169,11 @@ test('scenarios/continuation_buckled', lcem_exe,
   args: ['run', files('scenarios/continuation_buckled.lua'), '--quiet',
          '--set', 'csv=' + meson.current_build_dir() / 'continuation_buckled.csv'],
   depends: all_plugins, suite: 'scenarios', timeout: 300)
+# the paper's cases mapped: scripts/study/paper_map_lib.lua on the coarsest mesh (docs/landscape.md)
+test('scenarios/paper_map', lcem_exe,
+  args: ['run', files('scenarios/paper_map.lua'), '--quiet',
+         '--set', 'work=' + meson.current_build_dir() / 'paper_map_out'],
+  depends: all_plugins, suite: 'scenarios', timeout: 300)
 # bending and secondgrad on a cylinder and a sphere patch (docs/bending.md)
 test('scenarios/bending', lcem_exe, args: ['run', files('scenarios/bending.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 300)

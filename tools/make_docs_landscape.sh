@@ -8,8 +8,11 @@
 # options to it) and writes the prose below around its output.  Every
 # number in the tables is printed by that script; the prose contains only
 # the algorithm's constants and defaults.  It also writes the bifurcation
-# diagram docs/img/landscape_branches.png and its CSV.  How long it took is
-# in the page's first line.
+# diagram docs/img/landscape_branches.png and its CSV (kept in git next to
+# it: docs/img/.gitignore excepts it).  How long it took is in the page's
+# first line.  The section "The paper's cases mapped" between the markers
+# <!-- paper-map begin/end --> is tools/make_docs_paper_map.sh's: it is
+# copied from the current page unchanged.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
@@ -59,8 +62,10 @@ The algorithm lives in the core (`core/solve/deflation.c`, contract in
 equilibria in one parameter are followed by **pseudo-arclength continuation**,
 `scene:continuation{...}` (`core/solve/arclength.c`, below), with branch switching at
 simple branch points and a bifurcation diagram.  The last section compares the backends'
-basins on one of the paper's cases under two readings (issue 19, point 4); the maps of all
-the paper's cases (point 3) are not here yet.
+basins on one of the paper's cases under two readings (issue 19, point 4); the last one maps
+the paper's cases (point 3: every equilibrium, the branch in the arcs' opening angle, which
+one each backend and the paper's procedure reach), written by its own generator,
+`tools/make_docs_paper_map.sh`.
 
 ## What it computes
 
@@ -158,7 +163,7 @@ local res = scene:explore {
   deflation = { power = 2, shift = 1 },
   gtol = 1e-9, eigenvalues = 4,
   backend = "newton",            -- optional: minimise from each start first
-  output = "out/equilibria",     -- optional: equilibrium_<k>.vtu per equilibrium
+  output = "out/equilibria",     -- optional: equilibrium_<k>.vtu and .csv per equilibrium
 }
 for k, q in ipairs(res) do
   print(k, q.found_by, q.energy.total, q.energy.terms.membrane, q.lam_min, q.index, q.mean_z)
@@ -179,7 +184,7 @@ Keys (each checked; a bad value is an error naming the script line and the value
 | `eigenvalues` | 4 | `k` of the stability analysis of each equilibrium |
 | `min_distance` | 1e-6 | two equilibria closer than this (`d` above) are the same |
 | `backend`, `options` | none | a backend (and its options, as in `scene:solve`) run from each start first |
-| `output` | none | a directory (created if missing): each equilibrium written as `equilibrium_<k>.vtu` |
+| `output` | none | a directory (created if missing): each equilibrium written as `equilibrium_<k>.vtu` and its grid CSV `equilibrium_<k>.csv` (that of `scene:write{csv = ...}`, for `lcem.figures`) |
 | `mirror` | false | also run from each start reflected through the reference's plane |
 | `modes` | 2 | each equilibrium's this many lowest eigenvectors give two perturbed starts each (0 to `eigenvalues`) |
 | `perturbation` | 1e-3 | the distance `d` of a perturbed start from its equilibrium |
@@ -191,7 +196,7 @@ The result is the list of equilibria in the order found, each with `energy` (`to
 started), `start` (the given start it descends from), for `"mode"` also `from` (the
 perturbed equilibrium), `mode` and `sign`, `deflated` (how many were deflated when it was found),
 `found_by` (`"newton"` or `"backend"`), `iterations`, `mean_z` (m: the area-weighted mean
-out-of-plane displacement, a signed shape measure) and, with `output`, `vtu`.  `res.runs`
+out-of-plane displacement, a signed shape measure) and, with `output`, `vtu` and `csv`.  `res.runs`
 lists every run with its origin and how it ended (`converged`, `duplicate`, `diverged`,
 `line-search`, `max-iter`, `singular`, `backend-not-converged`).  The scene's configuration is the same after the call.
 
@@ -382,15 +387,27 @@ of the sheet's area, 63 um here), and the same seed gives the same start on ever
 thread count (`tests/scenarios/explore_buckled.lua` asserts it, and that Newton from the
 straight saddle so perturbed ends in a buckled minimum).
 
-A run's end point is identified with an equilibrium of the set when its energy agrees to
-1e-6 (relative) and its index (`scene:stability`, 4 eigenvalues) is the same; a converged
-end point that matches none is listed as "other" below the table - an equilibrium that
-deflation missed - and a run that did not converge (`max_iter = 20000`) is "not
+A run whose end point meets `gtol` is identified with an equilibrium of the set when its
+energy agrees to 1e-6 (relative), its index (`scene:stability`, 4 eigenvalues) is the same
+and its state is within the distance 1e-4 of the equilibrium's (the state distance of
+`scripts/study/paper_map_lib.lua`: the RMS distance of the sampled limit surfaces at the
+mesh nodes over the square root of the sheet's area, the deflation distance's scale; 1e-4 is
+an RMS 0.6 um on this sheet, a converged run is within round-off of 1e-7 of its equilibrium,
+and the line above each table prints the smallest distance between two equilibria of the
+set, which must lie above it).  A converged end point that matches none is a new
+equilibrium - one that deflation missed - added to the set and to the table ("new", with
+the run that found it); a run that did not converge (`max_iter = 20000`) is "not
 converged".  The fractions are over the runs; the times are wall times on this shared
 machine, for orientation only.
 
 PROSE
 echo "$basins"
+# the section of tools/make_docs_paper_map.sh, kept as it is (it has its own
+# generator and run time)
+if [ -f "$out" ] && grep -q '^<!-- paper-map begin -->$' "$out"; then
+  echo
+  sed -n '/^<!-- paper-map begin -->$/,/^<!-- paper-map end -->$/p' "$out"
+fi
 } > "$tmp"
 mv "$tmp" "$out"
 rm -f "$basins_tmp"

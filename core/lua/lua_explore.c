@@ -9,7 +9,7 @@
  *                  backend = "newton", options = { ... }, output = "dir" }
  *       -> { [1] = { energy = { total, terms, gnorm, admissible }, lam_min,
  *                    index, index_at_least, stability_ok, start, deflated,
- *                    found_by, iterations, mean_z, vtu }, ...,
+ *                    found_by, iterations, mean_z, vtu, csv }, ...,
  *            runs = { { start, deflated, stop, iterations, gnorm }, ... },
  *            newton_iterations, wall_time }
  *
@@ -28,6 +28,7 @@
 #include "lua/lua_binding.h"
 
 #include "fem/sample.h"
+#include "io/csvout.h"
 #include "io/vtu.h"
 #include "solve/deflation.h"
 #include "solve/perturb.h"
@@ -73,7 +74,7 @@ static const lcem_param_spec explore_schema[E_NKEYS] = {
     [E_OPTIONS] = {.key = "options", .type = LCEM_PARAM_ANY, .unit = "1",
                    .doc = "the backend's parameters, as in scene:solve"},
     [E_OUTPUT] = {.key = "output", .type = LCEM_PARAM_STRING, .unit = "1",
-                  .doc = "a directory (created if missing): each equilibrium is written to it as equilibrium_<k>.vtu"},
+                  .doc = "a directory (created if missing): each equilibrium is written to it as equilibrium_<k>.vtu and its grid CSV equilibrium_<k>.csv"},
     [E_MIRROR] = {.key = "mirror", .type = LCEM_PARAM_BOOL, .unit = "1", .def = 0,
                   .doc = "also run from each start reflected through the reference's plane (x3 - X3 -> X3 - x3): "
                          "the mirror image of an up-down symmetric problem"},
@@ -154,7 +155,8 @@ static int read_starts(lua_State *L, lcem_lua_scene *sc, int t, const double *st
     return (int)n;
 }
 
-/* Each equilibrium to dir/equilibrium_<k>.vtu (the scene's configuration restored). */
+/* Each equilibrium to dir/equilibrium_<k>.vtu and .csv (the grid of scene:write's csv, which
+ * lcem.figures draws and a study reads back to compare states; the scene's configuration restored). */
 static int write_states(lcem_lua_scene *sc, const lcem_explore_result *r, const char *dir, lcem_error *err)
 {
     size_t nfull = 3 * (size_t)lcem_scene_ncontrol(sc->s);
@@ -171,6 +173,8 @@ static int write_states(lcem_lua_scene *sc, const lcem_explore_result *r, const 
         rc = lcem_scene_sample(sc->s, 1, &smp, err);
         if (!rc) {
             rc = lcem_write_vtu(path, &smp, NULL, err);
+            snprintf(path, sizeof path, "%s/equilibrium_%d.csv", dir, i + 1);
+            if (!rc) rc = lcem_write_sample_csv(path, &smp, err);
             lcem_sample_free(&smp);
         }
     }
@@ -220,6 +224,8 @@ static void push_equilibrium(lua_State *L, lcem_lua_scene *sc, const lcem_equili
     if (dir) {
         lua_pushfstring(L, "%s/equilibrium_%d.vtu", dir, k);
         lua_setfield(L, -2, "vtu");
+        lua_pushfstring(L, "%s/equilibrium_%d.csv", dir, k);
+        lua_setfield(L, -2, "csv");
     }
 }
 
@@ -363,6 +369,9 @@ static const lcem_lua_result_doc explore_result[] = {
     {"[k].iterations", "integer", "1", "the iterations of the run that found it"},
     {"[k].mean_z", "number", "m", "the area-weighted mean out-of-plane displacement: a signed shape measure"},
     {"[k].vtu", "string", "", "with output: the file it was written to"},
+    {"[k].csv", "string", "",
+     "with output: its grid CSV at the mesh nodes (as scene:write's csv: positions and every field), for "
+     "lcem.figures"},
     {"runs[].origin", "string", "", "each Newton (or backend) run: where it started (as [k].origin)"},
     {"runs[].start", "integer", "1", "the given start it descends from"},
     {"runs[].from", "integer", "1", "origin mode: the perturbed equilibrium"},

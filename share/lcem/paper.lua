@@ -117,14 +117,29 @@ function M.declare(case, extra)
   return lcem.parameters(spec)
 end
 
--- the arc of a left (X1 = 0) or right (X1 = l1) edge
-local function arc(bulge, kind)
-  return geo.arc { length = M.l2, angle = M.angle, bulge = bulge, kind = kind }
-end
-
--- end points of the arcs are at X2 = l2/2 -+ R sin(angle/2), z = 0
-local function straight(y)
-  return geo.line { from = { 0, y, 0 }, to = { M.l1, y, 0 } }
+-- The edges' conditions of a case at the arcs' opening angle (rad; M.angle
+-- is the paper's): the left (X1 = 0) and right (X1 = l1) arcs of length l2,
+-- and with top_bottom = straight the lines between their end points, at
+-- X2 = l2/2 -+ R sin(angle/2), z = 0 (R = l2/angle; at angle 0 the arcs are
+-- straight and the lines the reference edges).  A continuation in the angle
+-- gives the scene these through scene:set_boundary; a negative angle is the
+-- arcs mirrored (bulges swapped), so that the boundary is smooth in the angle
+-- through 0, where the continuation's central difference in it looks.
+function M.boundary(case, P, angle)
+  angle = angle or M.angle
+  local flip = { up = angle < 0 and "down" or "up", down = angle < 0 and "up" or "down" }
+  angle = math.abs(angle)
+  local function arc(bulge)
+    return geo.arc { length = M.l2, angle = angle, bulge = flip[bulge], kind = P.prescribed }
+  end
+  local half = angle > 0 and (M.l2 / angle) * math.sin(angle / 2) or M.l2 / 2
+  local y0, y1 = M.l2 / 2 - half, M.l2 / 2 + half
+  local b = { left = arc(case == "up_up" and "up" or "down"), right = arc("up") }
+  if P.top_bottom == "straight" then
+    b.bottom = geo.line { from = { 0, y0, 0 }, to = { M.l1, y0, 0 } }
+    b.top = geo.line { from = { 0, y1, 0 }, to = { M.l1, y1, 0 } }
+  end
+  return b
 end
 
 -- How the prescribed edges are imposed: P.impose, or for "auto" (and a
@@ -139,9 +154,6 @@ end
 
 function M.build(case, P)
   local model = P.model
-  local bulge_left = case == "up_up" and "up" or "down"
-  local R = M.l2 / M.angle
-  local y0, y1 = M.l2 / 2 - R * math.sin(M.angle / 2), M.l2 / 2 + R * math.sin(M.angle / 2)
   local membrane = lcem.term(model, {
     mu_t = M.mu_t, a = M.a, beta = M.beta, n0 = { 0, 1 }, reference = P.reference,
     smoothing = (model == "unconstrained" or model == "relaxed") and P.smoothing or nil,
@@ -153,13 +165,7 @@ function M.build(case, P)
   if P.pressure ~= 0 then
     terms[#terms + 1] = lcem.term("pressure", { p = P.pressure, mode = P.pressure_mode }, "pressure")
   end
-  local boundary = {
-    left = arc(bulge_left, P.prescribed),
-    right = arc("up", P.prescribed),
-  }
-  if P.top_bottom == "straight" then
-    boundary.bottom, boundary.top = straight(y0), straight(y1)
-  end
+  local boundary = M.boundary(case, P)
   local scene = lcem.scene {
     size = { M.l1, M.l2 }, cells = P.cells, quadrature = P.quadrature, threads = P.threads,
     impose = M.impose(P), terms = terms, boundary = boundary,
