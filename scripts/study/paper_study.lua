@@ -11,6 +11,8 @@
 -- docs/paper.md is typed by hand: every number comes from this run.
 local lcem = require "lcem"
 local paper = require "lcem.paper"
+local here = debug.getinfo(1, "S").source:match("^@(.*)/[^/]*$") or "."
+local map = dofile(here .. "/paper_map_lib.lua")
 
 local S = lcem.parameters {
   resolutions = { default = "24x10,48x20", doc = "comma-separated mesh sizes, coarse to fine" },
@@ -209,24 +211,7 @@ out("- With the isotropic reference the flat sheet is prestressed (hard spot 5):
 local function sample_columns(row, names)
   local csv = row.tag .. "_points.csv"
   row.scene:write { csv = csv, sub = 1 }
-  local f = assert(io.open(csv))
-  local idx, out = {}, {}
-  local i = 0
-  for name in f:read("l"):gmatch("[^,]+") do
-    i = i + 1
-    name = name:gsub("%[[^%]]*%]$", "") -- the header gives each unit in brackets: "z[m]"
-    for _, want in ipairs(names) do if name == want then idx[i] = want; out[want] = {} end end
-  end
-  for _, want in ipairs(names) do assert(out[want], csv .. ": no column " .. want) end
-  for line in f:lines() do
-    local j = 0
-    for x in line:gmatch("[^,]+") do
-      j = j + 1
-      if idx[j] then local t = out[idx[j]]; t[#t + 1] = tonumber(x) end
-    end
-  end
-  f:close()
-  return out
+  return map.read_grid(csv, names)
 end
 
 local function director_fraction(row)
