@@ -4,7 +4,7 @@ core_src = files(
   'fem/pattern.c', 'fem/pool.c', 'fem/quadrature.c', 'fem/refine.c', 'fem/sample.c', 'fem/tables.c',
   'bc/constraints.c', 'bc/edgefit.c', 'bc/edgefit_single.c', 'bc/gauge.c', 'bc/reduce.c', 'bc/weakbc.c',
   'problem/problem.c',
-  'scene/scene.c', 'scene/scene_opts.c', 'scene/scene_edges.c',
+  'scene/scene.c', 'scene/scene_opts.c', 'scene/scene_edges.c', 'scene/scene_loopbc.c',
   'mg/csr.c', 'mg/transfer.c', 'mg/smooth.c', 'mg/coarse.c', 'mg/mg.c',
   'solve/continuation.c', 'solve/driver.c', 'solve/services.c', 'solve/monitor.c', 'solve/checkpoint.c',
   'solve/solve_opts.c', 'solve/check.c', 'solve/stability.c', 'solve/secondorder.c', 'solve/lobpcg.c', 'solve/blocklanczos.c',
@@ -41,7 +41,7 @@ install_headers(
   'include/lcem/plugin.h', 'include/lcem/solver.h', 'include/lcem/tensor2.h',
   subdir: 'lcem')
 
-lua_src = files('lua/lua_module.c', 'lua/lua_term.c', 'lua/lua_scene.c', 'lua/lua_boundary.c', 'lua/lua_solve.c',
+lua_src = files('lua/lua_module.c', 'lua/lua_term.c', 'lua/lua_scene.c', 'lua/lua_boundary.c', 'lua/lua_mboundary.c', 'lua/lua_solve.c',
   'lua/lua_scenario_params.c', 'lua/lua_params.c', 'lua/lua_output.c', 'lua/lua_sample.c', 'lua/lua_api.c',
   'lua/lua_process.c', 'lua/lua_explore.c', 'lua/lua_continuation.c', 'lua/lua_mesh.c',
   'cli/main.c', 'cli/run.c', 'cli/guard.c', 'cli/terminal.c', 'cli/plugins.c', 'cli/doc.c')

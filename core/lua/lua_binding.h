@@ -68,6 +68,18 @@ typedef struct lcem_lua_edge {
     lcem_lua_curve gamma_ctx, slope_ctx;
 } lcem_lua_edge;
 
+/* A named boundary of a mesh (lua_mesh.c): a gmsh physical group (of any
+ * dimension: only curves are boundaries) or a generator's boundary loop,
+ * and what the scene prescribes on it (lua_mboundary.c). */
+typedef struct lcem_lua_mbnd {
+    char name[128];       /* "outer", the group's name, or "" (an unnamed group) */
+    int dim, tag;         /* gmsh physical group; generators: 1 and 0 */
+    int ntags, *tags;     /* the net's boundary tags it covers (malloc'ed) */
+    int nedges;           /* boundary edges with one of those tags */
+    lcem_lua_edge rec;    /* its prescription (rec.kind LCEM_BC_FREE: none) */
+    struct lcem_lua_scene *sc;
+} lcem_lua_mbnd;
+
 /* A scene userdata; uservalue 1: { [k] = lcem.params of term k (current) }. */
 typedef struct lcem_lua_scene {
     lcem_scene *s;        /* NULL: empty or closed; MUST stay the first member (lua_output.c) */
@@ -81,13 +93,26 @@ typedef struct lcem_lua_scene {
     int loop;             /* 1 on an unstructured mesh (lcem.scene{mesh = ...}) */
     double centre[2];     /* the sheet's centre (m): of the rectangle, or of the mesh's bounding box */
     char where[LCEM_LUA_WHERE_MAX];
+    int nmb;              /* a mesh's named boundaries (malloc'ed; freed by release) */
+    lcem_lua_mbnd *mb;
 } lcem_lua_scene;
 
 /* The mesh of lcem.scene{mesh = ...} (the value at idx: a gmsh file name or
- * a generator table, lua_mesh.c), validated; *btag: the boundary tags of a
- * gmsh file (malloc'ed) or NULL.  Raises "at: lcem.scene: mesh: ..." on bad
- * input, with nothing allocated; the caller destroys *mesh and frees *btag. */
-int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mesh, int **btag);
+ * a generator table, lua_mesh.c), validated; *btag: the net's boundary tags
+ * of its half-edges (malloc'ed: a gmsh file's curve entities, a generator's
+ * boundary loops).  The mesh's named boundaries go into sc->mb: a gmsh
+ * file's physical groups, a generator's "outer", "inner" (annulus),
+ * "hole1", ... (polygon, in the order of `holes`).  Raises "at: lcem.scene:
+ * mesh: ..." on bad input, with nothing allocated but sc->mb (sc releases
+ * it); the caller destroys *mesh and frees *btag. */
+int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mesh, int **btag, lcem_lua_scene *sc);
+
+/* The boundary table of lcem.scene{mesh = ...} at idx ({ name = B, [tag] =
+ * B }) validated and given to sc's scene (lua_mboundary.c); set_boundary on
+ * such a scene (replace = 1).  Raises at `at`. */
+void lcem_lua_mboundary_install(lua_State *L, lcem_lua_scene *sc, int idx, const char *owner, const char *at,
+                                int replace);
+void lcem_lua_mboundary_release(lua_State *L, lcem_lua_scene *sc);
 
 /* Register the scene metatable with its methods (called once by the module). */
 void lcem_lua_scene_register(lua_State *L);
@@ -140,6 +165,9 @@ typedef struct lcem_lua_bc {
 /* Validate the boundary value at idx for edge e ("free", nil or a table);
  * the curve and slope functions are pushed and stay on the stack. */
 void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], lcem_lua_bc *b, const char *scene_at);
+/* The same for a named boundary of a mesh (owner: "boundary 'outer'"):
+ * curve(X1, X2), slope(X1, X2); no 'length'. */
+void lcem_lua_boundary_read_mesh(lua_State *L, int idx, const char *owner, lcem_lua_bc *b, const char *scene_at);
 
 /* Validate the `boundary` table at idx (nil: every edge free) into bc[4];
  * pushes the functions. */

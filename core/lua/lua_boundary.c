@@ -109,13 +109,16 @@ static void read_where(lua_State *L, int idx, char *where, size_t size, const ch
     lua_pop(L, 1);
 }
 
-void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], lcem_lua_bc *b, const char *scene_at)
+/* The descriptor at idx for `owner`: edge e of the rectangle (size: its
+ * lengths), or a mesh boundary (e < 0: no arc length). */
+static void read_desc(lua_State *L, int idx, int e, const char *owner, const double size[2], lcem_lua_bc *b,
+                      const char *scene_at)
 {
-    char val[64], owner[64], a[40], c[40];
+    char val[64], a[40], c[40];
+    const char *curve = e < 0 ? "curve = function(X1, X2) ... end" : "curve = function(s, X1, X2) ... end";
     idx = lua_absindex(L, idx);
     memset(b, 0, sizeof *b);
     snprintf(b->where, sizeof b->where, "%s", scene_at);
-    snprintf(owner, sizeof owner, "boundary '%s'", lcem_edge_names[e]);
     int t = lua_type(L, idx);
     if (t == LUA_TNIL || (t == LUA_TSTRING && strcmp(lcem_lua_cstring(L, idx, 0, scene_at, owner), "free") == 0)) {
         b->kind = LCEM_BC_FREE;
@@ -123,8 +126,8 @@ void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], 
     }
     if (t == LUA_TSTRING)
         RAISE_AT(L, scene_at, "%s: %s is not a boundary condition; use \"free\" or a table { kind = \"positioned\" | "
-                 "\"clamped\", curve = function(s, X1, X2) ... end }",
-                 owner, lcem_lua_describe(L, idx, val, sizeof val));
+                 "\"clamped\", %s }",
+                 owner, lcem_lua_describe(L, idx, val, sizeof val), curve);
     if (t != LUA_TTABLE)
         RAISE_AT(L, scene_at, "%s: must be \"free\" or a table, got %s", owner, lcem_lua_describe(L, idx, val, sizeof val));
     read_where(L, idx, b->where, sizeof b->where, owner, scene_at);
@@ -136,6 +139,9 @@ void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], 
     if (p->given[B_SLOPE] && b->kind != LCEM_BC_CLAMPED)
         RAISE_AT(L, at, "%s: 'slope' is given for a positioned edge; use kind = \"clamped\" to prescribe the slope",
                  owner);
+    if (p->given[B_LENGTH] && e < 0)
+        RAISE_AT(L, at, "%s: 'length' is the arc length of a rectangle's edge (its curve(s, X1, X2)); a mesh's boundary "
+                 "is prescribed as a map of the reference point, curve = function(X1, X2) return x, y, z end", owner);
     if (p->given[B_LENGTH]) {
         double len = p->values[B_LENGTH].r, ref = e <= LCEM_EDGE_RIGHT ? size[1] : size[0];
         if (!(fabs(len - ref) <= 1e-12 * ref))
@@ -149,6 +155,18 @@ void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], 
         b->slope_idx = lua_gettop(L);
     else if (b->kind == LCEM_BC_CLAMPED)
         lua_pop(L, 1);
+}
+
+void lcem_lua_boundary_read(lua_State *L, int idx, int e, const double size[2], lcem_lua_bc *b, const char *scene_at)
+{
+    char owner[64];
+    snprintf(owner, sizeof owner, "boundary '%s'", lcem_edge_names[e]);
+    read_desc(L, idx, e, owner, size, b, scene_at);
+}
+
+void lcem_lua_boundary_read_mesh(lua_State *L, int idx, const char *owner, lcem_lua_bc *b, const char *scene_at)
+{
+    read_desc(L, idx, -1, owner, NULL, b, scene_at);
 }
 
 void lcem_lua_boundary_read_all(lua_State *L, int idx, const double size[2], lcem_lua_bc bc[4], const char *owner,
@@ -249,6 +267,11 @@ static int scene_set_boundary(lua_State *L)
     lcem_lua_scene *sc = lcem_lua_check_scene(L, 1);
     char at[LCEM_LUA_WHERE_MAX];
     lcem_lua_where(L, 1, at, sizeof at);
+    if (sc->loop) { /* a mesh: its boundaries by name (lua_mboundary.c) */
+        lcem_lua_expect_table(L, 2, "scene:set_boundary", "{ name = B, ... } naming the mesh's boundaries", at);
+        lcem_lua_mboundary_install(L, sc, 2, "scene:set_boundary", at, 1);
+        return 0;
+    }
     lcem_lua_expect_table(L, 2, "scene:set_boundary", "{ left = ..., right = ..., bottom = ..., top = ... }", at);
     luaL_checkstack(L, 24, "scene:set_boundary");
     lcem_lua_check_schema_keys(L, 2, edges_schema, 4, "scene:set_boundary", at);

@@ -76,10 +76,18 @@ static int read_points(lua_State *L, int idx, const char *what, const char *at, 
     return (int)n;
 }
 
+/* Which generator made the mesh, and a polygon's holes (pointers into
+ * Lua-owned buffers on the stack), for the names of its boundaries. */
+typedef struct gen_info {
+    int which, nholes;
+    const int *hole_n;
+    const double *holes;
+} gen_info;
+
 /* The polygon's outer boundary and holes into Lua-owned buffers; then the
  * generator.  p: its validated parameters (schema order). */
 static int gen_polygon(lua_State *L, int tbl, const lcem_lua_params *p, const char *at, lcem_meshgen_out *g,
-                       lcem_error *err)
+                       gen_info *gi, lcem_error *err)
 {
     char val[64];
     lua_pushnil(L); /* the point buffer's slot */
@@ -107,7 +115,9 @@ static int gen_polygon(lua_State *L, int tbl, const lcem_lua_params *p, const ch
         }
         nholes = (int)nh;
     }
-    /* the buffers stay on the stack (alive) while the generator runs */
+    /* the buffers stay on the stack (alive) while the generator runs and
+     * the boundaries are named */
+    *gi = (gen_info){.which = GEN_POLYGON, .nholes = nholes, .hole_n = hole_n, .holes = pts + 2 * nouter};
     return lcem_meshgen_polygon(nouter, pts, nholes, hole_n, pts + 2 * nouter, p->values[2].r, g, err);
 }
 
@@ -136,7 +146,7 @@ static int generator_of(lua_State *L, int idx, const char *at)
 }
 
 /* A generated mesh (the table at idx) into g; raises on bad values. */
-static int generate(lua_State *L, int idx, const char *at, lcem_meshgen_out *g, lcem_error *err)
+static int generate(lua_State *L, int idx, const char *at, lcem_meshgen_out *g, gen_info *gi, lcem_error *err)
 {
     static const lcem_param_spec *const schema[GEN_N] = {disc_schema, annulus_schema, polygon_schema};
     static const size_t nschema[GEN_N] = {2, 3, 3};
@@ -151,12 +161,101 @@ static int generate(lua_State *L, int idx, const char *at, lcem_meshgen_out *g, 
     lcem_lua_params *p = lcem_lua_params_new(L, schema[which], nschema[which], owner);
     lcem_lua_params_read(L, p, tbl, NULL, 0, at);
     const lcem_param_value *v = p->values;
+    gi->which = which;
     if (which == GEN_DISC) return lcem_meshgen_disc(v[0].r, v[1].r, g, err);
     if (which == GEN_ANNULUS) return lcem_meshgen_annulus(v[0].r, v[1].r, v[2].r, g, err);
-    return gen_polygon(L, tbl, p, at, g, err);
+    return gen_polygon(L, tbl, p, at, g, gi, err);
 }
 
-int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mesh, int **btag)
+/* One more named boundary in sc->mb (0, or a negative code). */
+static int add_name(lcem_lua_scene *sc, const char *name, int dim, int tag, int ntags, const int *tags,
+                    const lcem_trimesh *mesh, const int *btag, lcem_error *err)
+{
+    lcem_lua_mbnd *nb = realloc(sc->mb, sizeof *nb * (size_t)(sc->nmb + 1));
+    if (!nb) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the mesh's boundaries");
+    sc->mb = nb;
+    lcem_lua_mbnd *b = &nb[sc->nmb];
+    memset(b, 0, sizeof *b);
+    b->rec.gamma_ref = b->rec.slope_ref = LUA_NOREF;
+    b->tags = malloc(sizeof(int) * (size_t)(ntags ? ntags : 1));
+    if (!b->tags) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the mesh's boundaries");
+    sc->nmb++;
+    snprintf(b->name, sizeof b->name, "%s", name);
+    b->dim = dim, b->tag = tag, b->ntags = ntags, b->sc = sc;
+    memcpy(b->tags, tags, sizeof(int) * (size_t)ntags);
+    for (int h = 0; h < 3 * mesh->nt; h++)
+        for (int k = 0; k < ntags; k++) b->nedges += mesh->twin[h] < 0 && btag[h] == tags[k];
+    return LCEM_OK;
+}
+
+/* A gmsh file's physical groups, each with the curve entities it holds. */
+static int name_groups(const lcem_msh *m, const lcem_trimesh *mesh, const int *btag, lcem_lua_scene *sc,
+                       lcem_error *err)
+{
+    int *tags = malloc(sizeof(int) * (size_t)(m->nentities ? m->nentities : 1)), rc = LCEM_OK;
+    if (!tags) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the mesh's boundaries");
+    for (int g = 0; g < m->ngroups && !rc; g++) {
+        const lcem_msh_group *gr = &m->groups[g];
+        int n = 0;
+        for (int e = 0; gr->dim == 1 && e < m->nentities; e++)
+            if (m->entities[e].dim == 1 && lcem_msh_entity_in(m, 1, m->entities[e].tag, gr->tag))
+                tags[n++] = m->entities[e].tag;
+        rc = add_name(sc, gr->name, gr->dim, gr->tag, n, tags, mesh, btag, err);
+    }
+    free(tags);
+    return rc;
+}
+
+/* Twice the signed area of boundary loop l. */
+static double loop_area(const lcem_trimesh *m, int l)
+{
+    double a = 0;
+    for (int k = m->loop_start[l]; k < m->loop_start[l + 1]; k++) {
+        const int h = m->loop_he[k], p = m->tri[h], q = m->tri[3 * (h / 3) + (h % 3 + 1) % 3];
+        a += m->xyz[3 * p] * m->xyz[3 * q + 1] - m->xyz[3 * q] * m->xyz[3 * p + 1];
+    }
+    return a;
+}
+
+/* The polygon hole whose first corner is a vertex of loop l, or -1. */
+static int hole_of(const lcem_trimesh *m, int l, const gen_info *gi)
+{
+    for (int k = 0, off = 0; k < gi->nholes; off += gi->hole_n[k], k++) {
+        const double *c = gi->holes + 2 * off;
+        for (int j = m->loop_start[l]; j < m->loop_start[l + 1]; j++) {
+            const double *x = m->xyz + 3 * m->tri[m->loop_he[j]];
+            if (hypot(x[0] - c[0], x[1] - c[1]) <= 1e-9 * fmax(1e-300, fmax(fabs(c[0]), fabs(c[1])))) return k;
+        }
+    }
+    return -1;
+}
+
+/* A generator's boundary loops: tag = the loop's index; "outer" (the one
+ * of largest signed area, counter-clockwise), "inner", "hole<k>". */
+static int name_loops(const lcem_trimesh *m, int *btag, const gen_info *gi, lcem_lua_scene *sc, lcem_error *err)
+{
+    for (int h = 0; h < 3 * m->nt; h++) btag[h] = -1;
+    int outer = 0;
+    for (int l = 0; l < m->nloops; l++) {
+        for (int k = m->loop_start[l]; k < m->loop_start[l + 1]; k++) btag[m->loop_he[k]] = l;
+        if (loop_area(m, l) > loop_area(m, outer)) outer = l;
+    }
+    int rc = LCEM_OK;
+    for (int l = 0; l < m->nloops && !rc; l++) {
+        char name[32];
+        int hole = gi->which == GEN_POLYGON ? hole_of(m, l, gi) : -1;
+        if (l == outer)
+            snprintf(name, sizeof name, "outer");
+        else if (gi->which == GEN_ANNULUS)
+            snprintf(name, sizeof name, "inner");
+        else
+            snprintf(name, sizeof name, "hole%d", hole >= 0 ? hole + 1 : l);
+        rc = add_name(sc, name, 1, 0, 1, &l, m, btag, err);
+    }
+    return rc;
+}
+
+int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mesh, int **btag, lcem_lua_scene *sc)
 {
     char val[64];
     lcem_error err;
@@ -171,9 +270,15 @@ int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mes
         rc = lcem_msh_read(path, &m, &err);
         if (!rc) {
             rc = lcem_msh_trimesh(&m, mesh, btag, &err);
+            if (!rc) rc = name_groups(&m, *mesh, *btag, sc, &err);
             lcem_msh_free(&m);
         }
-        if (rc) return RAISE_AT(L, at, "lcem.scene: mesh: %s", err.msg);
+        if (rc) {
+            lcem_trimesh_destroy(mesh);
+            free(*btag);
+            *btag = NULL;
+            return RAISE_AT(L, at, "lcem.scene: mesh: %s", err.msg);
+        }
         return 0;
     }
     if (lua_type(L, idx) != LUA_TTABLE)
@@ -181,11 +286,20 @@ int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mes
                         lcem_lua_describe(L, idx, val, sizeof val));
     lcem_meshgen_out g;
     memset(&g, 0, sizeof g);
-    rc = generate(L, idx, at, &g, &err);
+    gen_info gi = {.which = -1};
+    rc = generate(L, idx, at, &g, &gi, &err);
     lcem_trimesh_opts o = {.planar = 1};
     if (!rc) rc = lcem_trimesh_create(g.nv, g.xyz, g.nt, g.tri, &o, mesh, &err);
     lcem_meshgen_free(&g);
+    if (!rc && !(*btag = malloc(sizeof(int) * 3 * (size_t)(*mesh)->nt)))
+        rc = lcem_error_set(&err, LCEM_ERR_NOMEM, "out of memory for the boundary tags");
+    if (!rc) rc = name_loops(*mesh, *btag, &gi, sc, &err);
     lua_settop(L, top);
-    if (rc) return RAISE_AT(L, at, "lcem.scene: mesh: %s", err.msg);
+    if (rc) {
+        lcem_trimesh_destroy(mesh);
+        free(*btag);
+        *btag = NULL;
+        return RAISE_AT(L, at, "lcem.scene: mesh: %s", err.msg);
+    }
     return 0;
 }

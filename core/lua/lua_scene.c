@@ -51,6 +51,7 @@ void lcem_lua_scene_release(lua_State *L, lcem_lua_scene *sc)
 {
     if (sc->host && sc->host->running == sc->s) sc->host->running = NULL;
     lcem_scene_destroy(&sc->s);
+    lcem_lua_mboundary_release(L, sc);
     for (int e = 0; e < 4; e++) {
         if (sc->edge[e].gamma_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, sc->edge[e].gamma_ref);
         if (sc->edge[e].slope_ref != LUA_NOREF) luaL_unref(L, LUA_REGISTRYINDEX, sc->edge[e].slope_ref);
@@ -316,17 +317,16 @@ static void add_terms(lua_State *L, lcem_lua_scene *sc, int sc_idx, int idx, int
  * stack, the description at idx) into sc. */
 static void create_loop(lua_State *L, lcem_lua_scene *sc, int idx, const char *at)
 {
-    static const char *const rect_only[] = {"size", "cells", "boundary"};
-    for (int k = 0; k < 3; k++) {
+    static const char *const rect_only[] = {"size", "cells"};
+    for (int k = 0; k < 2; k++) {
         int ty = lua_getfield(L, idx, rect_only[k]);
         lua_pop(L, 1);
         if (ty != LUA_TNIL)
-            RAISE_AT(L, at, "lcem.scene: '%s' is of the rectangle; a scene with 'mesh' has its own outline%s", rect_only[k],
-                     k == 2 ? " and free edges (prescribed edges on an unstructured mesh are not available yet)" : "");
+            RAISE_AT(L, at, "lcem.scene: '%s' is of the rectangle; a scene with 'mesh' has its own outline", rect_only[k]);
     }
     lcem_trimesh *mesh;
     int *btag;
-    lcem_lua_mesh_read(L, -1, at, &mesh, &btag);
+    lcem_lua_mesh_read(L, -1, at, &mesh, &btag, sc);
     lcem_error err;
     lcem_error_clear(&err);
     int rc = lcem_scene_create_loop(&sc->s, &sc->opts, mesh, btag, &err);
@@ -369,8 +369,12 @@ static int l_scene(lua_State *L)
     lua_getfield(L, 1, "terms"); /* 3 */
     int nterms = check_terms(L, 3, at);
     lcem_lua_bc bc[4];
+    int has_mesh = lua_getfield(L, 1, "mesh") != LUA_TNIL;
+    lua_pop(L, 1);
     lua_getfield(L, 1, "boundary"); /* 4; the edges' functions go above it */
-    lcem_lua_boundary_read_all(L, 4, opts.size, bc, "lcem.scene", at);
+    /* a mesh's boundaries are its own names, read once it exists (lua_mboundary.c) */
+    if (has_mesh) lua_pushnil(L); /* every rectangle edge free */
+    lcem_lua_boundary_read_all(L, has_mesh ? 5 : 4, opts.size, bc, "lcem.scene", at);
 
     /* 2. The userdata, empty, then the C scene. */
     lcem_lua_scene *sc = lcem_lua_scene_push(L, host, &opts, at);
@@ -382,6 +386,7 @@ static int l_scene(lua_State *L)
     lua_pop(L, 1);
     add_terms(L, sc, sc_idx, 3, nterms, at);
     lcem_lua_boundary_install(L, sc, bc);
+    if (sc->loop) lcem_lua_mboundary_install(L, sc, 4, "lcem.scene", at, 0);
     if (lcem_scene_build_constraints(sc->s, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
     if (lcem_scene_apply_constraints(sc->s, &err)) return RAISE_AT(L, at, "lcem.scene: %s", err.msg);
     record_scene(L, sc);

@@ -13,6 +13,7 @@
 #include "fem/quadrature.h"
 #include "fem/loop/loop.h"
 #include "fem/loop/loop_patches.h"
+#include "scene/scene_loopbc.h"
 #include "param/schema.h"
 
 /* The callbacks of a term's field parameters (FIELD2, FIELD1), kept for
@@ -42,6 +43,7 @@ struct lcem_scene {
     lcem_loop_net *net;    /* a Loop scene (lcem_scene_create_loop), else NULL */
     lcem_loop_tables ltab; /* its tables and patches */
     lcem_loop_patches lpt;
+    lcem_scene_mbnds mb;   /* its prescribed boundaries (scene_loopbc.h) */
     volatile sig_atomic_t interrupt;
 };
 
@@ -227,6 +229,7 @@ void lcem_scene_destroy(lcem_scene **ps)
     lcem_loop_patches_free(&s->lpt);
     lcem_loop_tables_free(&s->ltab);
     lcem_loop_net_destroy(&s->net);
+    lcem_scene_mbnds_free(&s->mb);
     free(s->x);
     free(s->xref);
     free(s->lumped);
@@ -528,9 +531,9 @@ int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curv
     if (kind != LCEM_BC_FREE && !gamma)
         return lcem_error_set(err, LCEM_ERR_INVALID, "the %s edge is prescribed without a curve", lcem_edge_names[e]);
     if (kind != LCEM_BC_FREE && s->net)
-        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
-                              "the %s edge is an edge of the rectangle; prescribed edges are not available on an "
-                              "unstructured mesh yet (its edges are free)",
+        return lcem_error_set(err, LCEM_ERR_INVALID,
+                              "the %s edge is an edge of the rectangle; on an unstructured mesh a boundary is named by "
+                              "the mesh (lcem_scene_set_mesh_boundary)",
                               lcem_edge_names[e]);
     s->edges[e] = (lcem_edge_spec){
         .kind = (int)kind, .gamma = gamma, .gamma_ud = gamma_ud, .slope = slope, .slope_ud = slope_ud};
@@ -566,7 +569,7 @@ static int any_edge(const lcem_scene *s)
 {
     int any = 0;
     for (int e = 0; e < 4; e++) any |= s->edges[e].kind != LCEM_BC_FREE;
-    return any;
+    return any || s->mb.n > 0;
 }
 
 int lcem_scene_gauge_floats(const lcem_scene *s)
@@ -606,18 +609,43 @@ static void loop_pins(const lcem_scene *s, int64_t pins[3])
     }
 }
 
-/* The dof map of a Loop scene: every control point free, with the pins of
- * the mean or pinned gauge. */
+int lcem_scene_set_mesh_boundary(lcem_scene *s, const char *name, int ntags, const int *tags, lcem_bc_kind kind,
+                                 lcem_map_fn curve, void *curve_ud, lcem_map_fn slope, void *slope_ud, int replace,
+                                 lcem_error *err)
+{
+    if (!s->net)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "boundary '%s': a rectangle has the edges left, right, bottom and "
+                              "top (lcem_scene_set_edge)", name);
+    int rc = lcem_scene_mbnds_set(&s->mb, s->net, name, ntags, tags, kind, curve, curve_ud, slope, slope_ud, replace, err);
+    if (!rc) lcem_prob_drop_constraints(s->prob);
+    return rc;
+}
+
+/* The dof map of a Loop scene: the rows of its prescribed boundaries
+ * (scene_loopbc.h), or every control point free with the pins of the mean
+ * or pinned gauge. */
 static int loop_constraints(lcem_scene *s, int pinned, lcem_error *err)
 {
-    signed char *kind = calloc((size_t)s->nnodes, 1);
-    if (!kind) return alloc_fail(err, "the dof map");
+    if (s->mb.n > 0 && s->opts.impose != LCEM_IMPOSE_STRONG)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "impose = \"weak\" is not available on an unstructured mesh "
+                              "yet (its boundaries are imposed by constraint rows)");
+    if (s->mb.n > 0 && s->pin)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "pins (pin = true or gauge = \"pins\") with a prescribed boundary: "
+                              "the boundary already fixes the rigid-body motions; pin only a sheet with free edges");
+    lcem_loop_bc bc = {0};
+    int rc = s->mb.n > 0 ? lcem_scene_mbnds_build(&s->mb, s->net, s->xref, s->x, &bc, err) : LCEM_OK;
+    signed char *kind = s->mb.n > 0 ? NULL : calloc((size_t)s->nnodes, 1);
+    if (!rc && s->mb.n == 0 && !kind) rc = alloc_fail(err, "the dof map");
     int64_t pins[3];
-    if (pinned) loop_pins(s, pins);
+    if (!rc && pinned && !s->mb.n) loop_pins(s, pins);
     lcem_dofrows rows = {.kind = kind, .pins = pinned ? pins : NULL, .xref = s->xref, .owner = LCEM_OWNER_PIN};
+    /* the boundaries' rows: reactions on a mesh are one sum (owner "left") */
+    if (s->mb.n > 0)
+        rows = (lcem_dofrows){.kind = bc.kind, .master = bc.master, .s = bc.s, .c = bc.c, .owner = LCEM_OWNER_LEFT};
     lcem_dofmap map;
-    int rc = lcem_dofmap_build_rows(&map, s->nnodes, &rows, err);
+    if (!rc) rc = lcem_dofmap_build_rows(&map, s->nnodes, &rows, err);
     free(kind);
+    lcem_loop_bc_free(&bc);
     return rc ? rc : lcem_prob_set_dofmap(s->prob, &map, err);
 }
 
@@ -810,6 +838,10 @@ int lcem_scene_set_configuration(lcem_scene *s, lcem_map_fn f, void *ud, lcem_er
         rc = lcem_loop_net_interpolate(s->net, s->xref, loop_map_call, &(loop_map){f, ud}, s->x, NULL, err);
     else
         rc = interpolate(s, f, ud, s->x, s->xref, "configuration", err);
+    /* a Loop boundary's fit takes the configuration as its prior: what the
+     * curve does not determine (the slope held at irregular boundary
+     * vertices, loop_bc.h) follows the new configuration */
+    if (!rc && s->net && s->mb.n > 0) lcem_prob_drop_constraints(s->prob);
     if (!rc) rc = need_constraints(s, err);
     /* the mean gauge's pins hold the new configuration where it is */
     if (!rc && lcem_scene_gauge_floats(s)) lcem_prob_hold_pins(s->prob, s->x);

@@ -114,8 +114,9 @@ void lcem_scene_destroy(lcem_scene **s);
  * opts->quad_degree on regular elements.  btag: fem/loop/loop.h's boundary
  * tags, or NULL.  opts->size and cells are ignored: size becomes the
  * mesh's bounding box (read by what needs a length scale).  Edges are free
- * (the four rectangle edges do not exist; lcem_scene_set_edge refuses),
- * the gauge as on the rectangle (mean, pins: 3-2-1 pins at three physical
+ * unless lcem_scene_set_mesh_boundary prescribes them (the four rectangle
+ * edges do not exist; lcem_scene_set_edge refuses), the gauge as on the
+ * rectangle (mean, pins: 3-2-1 pins at three physical
  * vertices, none).  What is not available on such a scene yet refuses with
  * LCEM_ERR_UNSUPPORTED naming the feature (lcem_scene_refuse_loop):
  * curved references, clones (coarse-to-fine levels, multigrid), lattice
@@ -199,6 +200,20 @@ int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curv
  * control points onto the new curve, keeping the free ones. */
 int lcem_scene_replace_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curve_cb gamma, void *gamma_ud,
                             lcem_curve_cb slope, void *slope_ud, lcem_error *err);
+
+/* A Loop scene's boundary called name (for messages; lcem.scene's key):
+ * the boundary edges whose net tags (fem/loop/loop.h's btag) are tags[],
+ * positioned or clamped (fem/loop/loop_bc.h) with curve(X) the point of
+ * the surface at the reference boundary point X and, clamped, slope(X)
+ * its derivative dx/dnu along the reference's inward unit conormal (NULL:
+ * nu itself, the reference's slope); LCEM_BC_FREE removes it.  replace = 0
+ * refuses a name given already; any replace refuses a tag that another
+ * boundary has.  Callbacks are called while the constraints are built;
+ * their user data must outlive the scene.  With a prescribed boundary
+ * there is no rigid mode and no gauge; pins are refused. */
+int lcem_scene_set_mesh_boundary(lcem_scene *s, const char *name, int ntags, const int *tags, lcem_bc_kind kind,
+                                 lcem_map_fn curve, void *curve_ud, lcem_map_fn slope, void *slope_ud, int replace,
+                                 lcem_error *err);
 
 /* Pin the six rigid-body motions of a sheet with no prescribed edge. */
 int lcem_scene_set_pinning(lcem_scene *s, int on, lcem_error *err);
