@@ -157,6 +157,8 @@ test('scenarios/homogeneous', lcem_exe, args: ['run', files('scenarios/homogeneo
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua')],
   depends: all_plugins, suite: 'scenarios')
+test('scenarios/loop_bc', lcem_exe, args: ['run', files('scenarios/loop_bc.lua'), '--set', 'out=' + meson.current_build_dir()],
+  depends: all_plugins, suite: 'scenarios', timeout: 120)
 test('scenarios/loop_cone', lcem_exe, args: ['run', files('scenarios/loop_cone.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 # deflation: the three equilibria of a compressed clamped square (docs/landscape.md)

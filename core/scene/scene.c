@@ -838,10 +838,6 @@ int lcem_scene_set_configuration(lcem_scene *s, lcem_map_fn f, void *ud, lcem_er
         rc = lcem_loop_net_interpolate(s->net, s->xref, loop_map_call, &(loop_map){f, ud}, s->x, NULL, err);
     else
         rc = interpolate(s, f, ud, s->x, s->xref, "configuration", err);
-    /* a Loop boundary's fit takes the configuration as its prior: what the
-     * curve does not determine (the slope held at irregular boundary
-     * vertices, loop_bc.h) follows the new configuration */
-    if (!rc && s->net && s->mb.n > 0) lcem_prob_drop_constraints(s->prob);
     if (!rc) rc = need_constraints(s, err);
     /* the mean gauge's pins hold the new configuration where it is */
     if (!rc && lcem_scene_gauge_floats(s)) lcem_prob_hold_pins(s->prob, s->x);

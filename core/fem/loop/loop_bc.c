@@ -126,6 +126,7 @@ int lcem_loop_bc_trace(const lcem_loop_net *net, const double *Xref, const doubl
 typedef struct fit {
     const lcem_loop_net *net;
     const lcem_loop_bc_spec *spec;
+    const double *Xref;
     int nv, n;            /* net vertices, unknowns */
     signed char *role;    /* R_* */
     int *partner;         /* tied ghost: its partner inside */
@@ -178,8 +179,71 @@ static int irregular(const fit *f, int v)
     return k != 3;
 }
 
+/* The neighbour of v in the extended mesh at reference position P (within
+ * 1e-9 of the length scale len) whose role is `role`, or -1. */
+static int neighbour_at(const fit *f, int v, const double P[2], double len, int role)
+{
+    int nb[LCEM_TRIMESH_MAX_VALENCE + 8];
+    int n = lcem_trimesh_fan(f->net->mesh, v, nb, NULL, LCEM_TRIMESH_MAX_VALENCE + 8);
+    for (int k = 0; k < n; k++) {
+        const double *X = f->Xref + 3 * nb[k];
+        if (f->role[nb[k]] == role && hypot(X[0] - P[0], X[1] - P[1]) <= 1e-9 * len) return nb[k];
+    }
+    return -1;
+}
+
+/* A corner of the three-direction lattice where a positioned edge (v, p)
+ * meets a free edge at the irregular boundary vertex v: the structured
+ * rectangle's rule (bc/constraints.c) instead of fixing v's neighbours -
+ * the edge line continued one point beyond v (the ghost w at 2 v - p)
+ * fixed, and each corner ghost g of v tied to its mirror v + w - g across
+ * that continuation, which cancels their weights on the trace as the
+ * edge ghosts' ties do (the curve stays independent of the free points,
+ * the slope stays free).  Returns 1 if v is such a corner. */
+static int lattice_corner(fit *f, int v, int p, int tag)
+{
+    const lcem_loop_net *net = f->net;
+    const double *Xv = f->Xref + 3 * v, *Xp = f->Xref + 3 * p, len = hypot(Xv[0] - Xp[0], Xv[1] - Xp[1]);
+    const double W[2] = {2 * Xv[0] - Xp[0], 2 * Xv[1] - Xp[1]};
+    int w = neighbour_at(f, v, W, len, R_FREE);
+    if (w < 0) w = neighbour_at(f, v, W, len, R_FIXED);
+    if (w < net->nphys) return 0;
+    int gs[8], ng = 0, cs[8];
+    for (int i = 0; i < net->nghost; i++) {
+        int g = net->nphys + i;
+        if (net->gedge[i] != -1 - v || g == w) continue;
+        const double *Xw = f->Xref + 3 * w, *Xg = f->Xref + 3 * g, P[2] = {Xv[0] + Xw[0] - Xg[0], Xv[1] + Xw[1] - Xg[1]};
+        int c = neighbour_at(f, v, P, len, R_FREE);
+        if (c < 0 || ng == 8) return 0;
+        gs[ng] = g, cs[ng++] = c;
+    }
+    f->role[w] = R_FIXED, f->tag[w] = tag;
+    for (int k = 0; k < ng; k++) f->role[gs[k]] = R_TIED, f->partner[gs[k]] = cs[k], f->tag[gs[k]] = tag;
+    return 1;
+}
+
+/* The lattice corners (above) of the positioned edges: corner[v] = 1. */
+static void lattice_corners(fit *f, signed char *corner)
+{
+    const lcem_loop_net *net = f->net;
+    const lcem_trimesh *E = net->mesh;
+    for (int h = 0; h < 3 * net->nelem; h++) {
+        if (f->ekind[h] != LCEM_LOOP_EDGE_POSITIONED) continue;
+        for (int end = 0; end < 2; end++) {
+            int v = end ? lcem_trimesh_he_to(E, h) : E->tri[h], p = end ? E->tri[h] : lcem_trimesh_he_to(E, h);
+            if (corner[v] || !irregular(f, v)) continue;
+            /* the other boundary edge at v must be free */
+            int other_free = 1;
+            for (int q = 0; q < 3 * net->nelem; q++)
+                if (q != h && net->btag[q] >= 0 && (E->tri[q] == v || lcem_trimesh_he_to(E, q) == v))
+                    other_free &= f->ekind[q] == LCEM_LOOP_EDGE_FREE;
+            if (other_free) corner[v] = (signed char)lattice_corner(f, v, p, f->etag[h]);
+        }
+    }
+}
+
 /* boundary vertices, ghosts and (clamped) the first ring */
-static void roles(fit *f)
+static void roles(fit *f, signed char *corner)
 {
     const lcem_loop_net *net = f->net;
     const lcem_trimesh *E = net->mesh;
@@ -200,18 +264,19 @@ static void roles(fit *f)
      * the straight edge's (unless ties_only): the physical neighbours of
      * their vertices, and there the edge ghosts too */
     int nb[LCEM_TRIMESH_MAX_VALENCE + 1];
+    if (!f->spec->ties_only) lattice_corners(f, corner);
     if (!f->spec->ties_only)
         for (int i = 0; i < net->nghost; i++) {
-            int g = net->nphys + i, ge = net->gedge[i];
+            int g = net->nphys + i, ge = net->gedge[i], a = ge < 0 ? 0 : E->tri[ge], b = ge < 0 ? 0 : lcem_trimesh_he_to(E, ge);
             if (ge < 0 || f->role[g] != R_TIED) continue;
-            if (irregular(f, E->tri[ge]) || irregular(f, lcem_trimesh_he_to(E, ge))) f->role[g] = R_FIXED;
+            if ((irregular(f, a) && !corner[a]) || (irregular(f, b) && !corner[b])) f->role[g] = R_FIXED;
         }
     for (int h = 0; h < 3 * net->nelem; h++) {
         int strict = f->ekind[h] == LCEM_LOOP_EDGE_POSITIONED && !f->spec->ties_only;
         if (f->ekind[h] == LCEM_LOOP_EDGE_FREE || (!strict && f->ekind[h] != LCEM_LOOP_EDGE_CLAMPED)) continue;
         for (int end = 0; end < 2; end++) {
             int v = end ? lcem_trimesh_he_to(E, h) : E->tri[h];
-            if (f->ekind[h] == LCEM_LOOP_EDGE_POSITIONED && !irregular(f, v)) continue;
+            if (f->ekind[h] == LCEM_LOOP_EDGE_POSITIONED && (!irregular(f, v) || corner[v])) continue;
             int n = lcem_trimesh_fan(E, v, nb, NULL, LCEM_TRIMESH_MAX_VALENCE + 1);
             for (int k = 0; k < n; k++)
                 if (nb[k] < net->nphys && f->role[nb[k]] == R_FREE) f->role[nb[k]] = R_FIXED, f->tag[nb[k]] = f->etag[h];
@@ -501,13 +566,40 @@ static void free_fit(fit *f)
     free(f->u0);
 }
 
+/* The prior of the fit from the prescription, taken as a map of the
+ * reference (evaluated at the reference position of every fixed point, at
+ * both ends of a tie for its d): the trace does not see every combination
+ * of the unknowns (the Tikhonov shift keeps those at the prior), so a prior
+ * from the current configuration would make the constraints depend on the
+ * starting point; from the map they do not, and an affine prescription is
+ * reproduced exactly (loop.h: Loop reproduces affine maps). */
+static int prescribed_prior(fit *f, const double *Xref, lcem_error *err)
+{
+    for (int v = 0; v < f->nv; v++) {
+        if (f->unk[v] < 0 || f->tag[v] < 0) continue;
+        const int np = f->role[v] == R_TIED ? 2 : 1, pts[2] = {v, f->partner[v]};
+        double *u0 = f->u0 + 3 * f->unk[v];
+        for (int d = 0; d < 3; d++) u0[d] = 0;
+        for (int k = 0; k < np; k++) {
+            double nu[3] = {0, 0, 0}, slope[3], p[3];
+            int rc = f->spec->target(f->spec->ud, f->tag[v], Xref + 3 * pts[k], nu, p, slope, err);
+            if (rc) {
+                lcem_error_prefix(err, "loop bc: boundary tag %d: ", f->tag[v]);
+                return rc;
+            }
+            for (int d = 0; d < 3; d++) u0[d] += p[d] / np;
+        }
+    }
+    return 0;
+}
+
 int lcem_loop_bc_build(const lcem_loop_net *net, const double *Xref, const double *x, const lcem_loop_bc_spec *spec,
                        lcem_loop_bc *bc, lcem_error *err)
 {
     memset(bc, 0, sizeof *bc);
     if (!spec || (spec->ntags > 0 && (!spec->tags || !spec->kind || !spec->target)))
         return lcem_error_set(err, LCEM_ERR_INVALID, "loop bc: incomplete specification");
-    fit f = {.net = net, .spec = spec, .nv = net->nphys + net->nghost};
+    fit f = {.net = net, .spec = spec, .Xref = Xref, .nv = net->nphys + net->nghost};
     f.role = malloc((size_t)f.nv);
     f.partner = malloc(sizeof(int) * (size_t)f.nv);
     f.unk = malloc(sizeof(int) * (size_t)f.nv);
@@ -528,8 +620,11 @@ int lcem_loop_bc_build(const lcem_loop_net *net, const double *Xref, const doubl
         goto done;
     }
     rc = edge_kind(&f, err);
+    signed char *corner = rc ? NULL : calloc((size_t)f.nv, 1);
+    if (!rc && !corner) rc = lcem_error_set(err, LCEM_ERR_NOMEM, "loop bc: out of memory");
     if (rc) goto done;
-    roles(&f);
+    roles(&f, corner);
+    free(corner);
     number(&f);
     f.u0 = malloc(sizeof(double) * 3 * (size_t)(f.n ? f.n : 1));
     u = malloc(sizeof(double) * 3 * (size_t)(f.n ? f.n : 1));
@@ -543,7 +638,8 @@ int lcem_loop_bc_build(const lcem_loop_net *net, const double *Xref, const doubl
             f.u0[3 * f.unk[v] + d] =
                 f.role[v] == R_TIED ? 0.5 * (x[3 * v + d] + x[3 * f.partner[v] + d]) : x[3 * v + d];
     }
-    rc = sample_edges(&f, Xref, x, err);
+    rc = prescribed_prior(&f, Xref, err);
+    if (!rc) rc = sample_edges(&f, Xref, x, err);
     if (!rc && f.n) rc = solve(&f, u, err);
     if (!rc) output(&f, u, x, bc);
 done:
