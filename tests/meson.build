@@ -159,6 +159,8 @@ test('scenarios/cylinder', lcem_exe, args: ['run', files('scenarios/cylinder.lua
   depends: all_plugins, suite: 'scenarios')
 test('scenarios/loop_bc', lcem_exe, args: ['run', files('scenarios/loop_bc.lua'), '--set', 'out=' + meson.current_build_dir()],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
+test('scenarios/loop_paper', lcem_exe, args: ['run', files('scenarios/loop_paper.lua'), '--set', 'out=' + meson.current_build_dir()],
+  depends: all_plugins, suite: 'scenarios', timeout: 120)
 test('scenarios/loop_cone', lcem_exe, args: ['run', files('scenarios/loop_cone.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 # deflation: the three equilibria of a compressed clamped square (docs/landscape.md)

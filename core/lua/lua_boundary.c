@@ -309,7 +309,10 @@ const lcem_lua_table_doc lcem_lua_boundary_tables[LCEM_LUA_BOUNDARY_NTABLES] = {
             "length s (s runs with X2 on left/right, with X1 on bottom/top; (X1, X2) is the reference point); "
             "slope(s, X1, X2), clamped only, is the derivative dx/dn across the edge along the inward reference "
             "normal (default: the reference slope, the unit inward direction).  Curves of edges that share a "
-            "corner must agree there.",
+            "corner must agree there.  On a scene with a mesh the keys of `boundary` are the mesh's boundary "
+            "names (a gmsh physical curve by name or [tag]; a generator's \"outer\", \"inner\", \"hole1\", ...), "
+            "and curve(X1, X2), slope(X1, X2) are maps of the reference boundary point (slope: dx/dnu along the "
+            "inward unit conormal, default nu); no 'length' (docs/loop.md, \"Prescribed boundaries\").",
      .keys = boundary_schema, .nkeys = B_NKEYS},
 };
 
@@ -318,7 +321,8 @@ static const lcem_lua_fn_doc fns[] = {
      .call = "scene:set_boundary{ left = B, right = B, bottom = B, top = B }",
      .doc = "New conditions for the edges named (a stage: continuation in the boundary motion); the others are "
             "kept.  The next evaluate or solve moves the constrained control points onto the new curves and "
-            "keeps the free ones.",
+            "keeps the free ones.  On a scene with a mesh: scene:set_boundary{ name = B, [tag] = B } with the "
+            "mesh's boundary names.",
      .tables = lcem_lua_boundary_tables, .ntables = LCEM_LUA_BOUNDARY_NTABLES},
 };
 

@@ -18,7 +18,7 @@ paper's initial guess (the arcs blended linearly in X1) to gtol 1e-8.
 Test (20 x 8 cells, h = 0.5 mm): for each term, |E_loop - E_struct| at
 20 x 8 must be below 5 times the structured discretisation error there,
 measured as |E_struct(20 x 8) - E_struct(40 x 16)|.  Measured ratios are
-about 0.7 (membrane) and 3.5 (Laplacian) for the perturbed mesh (the
+about 0.8 (membrane) and 3.7 (Laplacian) for the perturbed mesh (the
 study's table); boundary constraints that hold the slope at the corners
 (loop_bc.h's rule for irregular boundary vertices, before the lattice
 corner rule) gave about 20 and 30, so 5 separates a correct corner

@@ -29,15 +29,24 @@
  *     neighbours and the edges' ghosts there are fixed too, so the curve is
  *     exact everywhere, at the price of holding the slope at those vertices;
  *     ties_only = 1 keeps the slope free and accepts a curve that moves with
- *     the free points there (docs/loop.md measures both).
+ *     the free points there (docs/loop.md measures both).  Except at a
+ *     corner of the three-direction lattice where a positioned edge meets
+ *     a free one (the rectangle's corners): there the structured mesh's
+ *     rule (bc/constraints.c) applies - the edge line continued one point
+ *     beyond the corner (the ghost at 2 v - p) is fixed and the corner
+ *     ghosts are tied to their mirrors across it, so the curve is exact
+ *     and the slope free.
  *
  * Where free control points keep a weight on the trace or the slope (the
  * junction with a free edge, ties_only), `leakage` reports the largest sum
  * of |weights| of free points over the samples and the fit uses their
  * current values.  The least-squares system is solved by a profile
- * Cholesky factorisation with a small Tikhonov shift towards the current
- * values (directions the trace cannot see stay where they are) followed by
- * iterated-Tikhonov steps.
+ * Cholesky factorisation with a small Tikhonov shift towards a prior
+ * (directions the trace cannot see stay there) followed by
+ * iterated-Tikhonov steps.  The prior is the target's curve taken as a map
+ * of the reference, at the reference position of every constrained point
+ * (the mean of both ends for a tie's d): the constraints then do not
+ * depend on x, and an affine map is reproduced exactly.
  *
  * Ownership: lcem_loop_bc_build allocates the arrays of *bc;
  * lcem_loop_bc_free releases them.  Thread-safe, no global state.
@@ -90,8 +99,10 @@ typedef struct lcem_loop_bc {
 } lcem_loop_bc;
 
 /* Build the constraints of the prescribed tags for the net with reference
- * control points Xref and current control points x (used for the values of
- * free points and as the Tikhonov prior); both 3 per net vertex.  Errors: a
+ * control points Xref and current control points x (the values of free
+ * points that weigh on a trace; the prior comes from the target, which is
+ * also called at the reference positions of the constrained control
+ * points, off the boundary); both 3 per net vertex.  Errors: a
  * tag that no boundary edge has, a tag prescribed twice, a failing target
  * (its message is kept). */
 int lcem_loop_bc_build(const lcem_loop_net *net, const double *Xref, const double *x, const lcem_loop_bc_spec *spec,
