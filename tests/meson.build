@@ -34,6 +34,7 @@ loop_unit_tests = {
   'loop_bc': files('unit/test_loop_bc.c'),
   'loop_convergence': files('unit/test_loop_convergence.c'),
   'loop_assembly': files('unit/test_loop_assembly.c'),
+  'loop_levels': files('unit/test_loop_levels.c'),
 }
 foreach name, src : loop_unit_tests
   test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,
@@ -162,6 +163,12 @@ test('scenarios/loop_bc', lcem_exe, args: ['run', files('scenarios/loop_bc.lua')
 test('scenarios/loop_paper', lcem_exe, args: ['run', files('scenarios/loop_paper.lua'), '--set', 'out=' + meson.current_build_dir()],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 test('scenarios/loop_cone', lcem_exe, args: ['run', files('scenarios/loop_cone.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 120)
+test('scenarios/loop_outputs', lcem_exe, args: ['run', files('scenarios/loop_outputs.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 120)
+test('scenarios/loop_anticone', lcem_exe, args: ['run', files('scenarios/loop_anticone.lua')],
+  depends: all_plugins, suite: 'scenarios', timeout: 400)
+test('scenarios/loop_levels', lcem_exe, args: ['run', files('scenarios/loop_levels.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 # deflation: the three equilibria of a compressed clamped square (docs/landscape.md)
 test('scenarios/explore_buckled', lcem_exe,

@@ -91,6 +91,7 @@ typedef struct lcem_lua_scene {
     int curved;           /* 1 once scene:set_reference gave a curved reference */
     int record;           /* index into host->record.scenes, or -1 */
     int loop;             /* 1 on an unstructured mesh (lcem.scene{mesh = ...}) */
+    char mesh_source[256]; /* what made it (lcem_lua_mesh_read), or "" */
     double centre[2];     /* the sheet's centre (m): of the rectangle, or of the mesh's bounding box */
     char where[LCEM_LUA_WHERE_MAX];
     int nmb;              /* a mesh's named boundaries (malloc'ed; freed by release) */
@@ -104,7 +105,9 @@ typedef struct lcem_lua_scene {
  * file's physical groups, a generator's "outer", "inner" (annulus),
  * "hole1", ... (polygon, in the order of `holes`).  Raises "at: lcem.scene:
  * mesh: ..." on bad input, with nothing allocated but sc->mb (sc releases
- * it); the caller destroys *mesh and frees *btag. */
+ * it); the caller destroys *mesh and frees *btag.  sc->mesh_source receives what
+ * made the mesh, for the run record: "gmsh file sheet.msh", "lcem's disc
+ * generator: radius = ... m, h = ... m". */
 int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mesh, int **btag, lcem_lua_scene *sc);
 
 /* The boundary table of lcem.scene{mesh = ...} at idx ({ name = B, [tag] =

@@ -146,7 +146,8 @@ static int generator_of(lua_State *L, int idx, const char *at)
 }
 
 /* A generated mesh (the table at idx) into g; raises on bad values. */
-static int generate(lua_State *L, int idx, const char *at, lcem_meshgen_out *g, gen_info *gi, lcem_error *err)
+static int generate(lua_State *L, int idx, const char *at, lcem_meshgen_out *g, gen_info *gi, char *src,
+                    size_t nsrc, lcem_error *err)
 {
     static const lcem_param_spec *const schema[GEN_N] = {disc_schema, annulus_schema, polygon_schema};
     static const size_t nschema[GEN_N] = {2, 3, 3};
@@ -162,9 +163,24 @@ static int generate(lua_State *L, int idx, const char *at, lcem_meshgen_out *g, 
     lcem_lua_params_read(L, p, tbl, NULL, 0, at);
     const lcem_param_value *v = p->values;
     gi->which = which;
-    if (which == GEN_DISC) return lcem_meshgen_disc(v[0].r, v[1].r, g, err);
-    if (which == GEN_ANNULUS) return lcem_meshgen_annulus(v[0].r, v[1].r, v[2].r, g, err);
-    return gen_polygon(L, tbl, p, at, g, gi, err);
+    if (which == GEN_DISC) {
+        snprintf(src, nsrc, "lcem's disc generator: radius = %.15g m, h = %.15g m", v[0].r, v[1].r);
+        return lcem_meshgen_disc(v[0].r, v[1].r, g, err);
+    }
+    if (which == GEN_ANNULUS) {
+        snprintf(src, nsrc, "lcem's annulus generator: r1 = %.15g m, r2 = %.15g m, h = %.15g m", v[0].r, v[1].r, v[2].r);
+        return lcem_meshgen_annulus(v[0].r, v[1].r, v[2].r, g, err);
+    }
+    const double h = v[2].r;
+    int rc = gen_polygon(L, tbl, p, at, g, gi, err);
+    /* gen_polygon has checked outer (and holes) to be tables of points */
+    lua_getfield(L, tbl, "outer");
+    const long long nout = (long long)lua_rawlen(L, -1);
+    long long nholes = 0;
+    if (lua_getfield(L, tbl, "holes") == LUA_TTABLE) nholes = (long long)lua_rawlen(L, -1);
+    lua_pop(L, 2);
+    snprintf(src, nsrc, "lcem's polygon generator: %lld outer points, %lld holes, h = %.15g m", nout, nholes, h);
+    return rc;
 }
 
 /* One more named boundary in sc->mb (0, or a negative code). */
@@ -266,6 +282,7 @@ int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mes
     int top = lua_gettop(L), rc;
     if (lua_type(L, idx) == LUA_TSTRING) {
         const char *path = lcem_lua_cstring(L, idx, 0, at, "lcem.scene: mesh");
+        snprintf(sc->mesh_source, sizeof sc->mesh_source, "gmsh file %s", path);
         lcem_msh m;
         rc = lcem_msh_read(path, &m, &err);
         if (!rc) {
@@ -287,7 +304,7 @@ int lcem_lua_mesh_read(lua_State *L, int idx, const char *at, lcem_trimesh **mes
     lcem_meshgen_out g;
     memset(&g, 0, sizeof g);
     gen_info gi = {.which = -1};
-    rc = generate(L, idx, at, &g, &gi, &err);
+    rc = generate(L, idx, at, &g, &gi, sc->mesh_source, sizeof sc->mesh_source, &err);
     lcem_trimesh_opts o = {.planar = 1};
     if (!rc) rc = lcem_trimesh_create(g.nv, g.xyz, g.nt, g.tri, &o, mesh, &err);
     lcem_meshgen_free(&g);

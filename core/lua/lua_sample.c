@@ -37,7 +37,8 @@ static const lcem_param_spec sample_schema[S_NKEYS] = {
               .doc = "sample at the mesh nodes (with sub > 1: the lattice of sub points per cell edge); "
                      "the default when neither points nor line is given"},
     [S_SUB] = {.key = "sub", .type = LCEM_PARAM_INT, .unit = "1", .def = 1, .min = 1, .max = LCEM_SAMPLE_MAX_SUB,
-               .doc = "with at = \"nodes\": sample points per cell edge (1: the nodes themselves)"},
+               .doc = "with at = \"nodes\": sample points per cell edge (1: the nodes themselves; on an "
+                      "unstructured mesh per triangle edge, every point once, the vertices first)"},
     [S_POINTS] = {.key = "points", .type = LCEM_PARAM_ANY, .unit = "m",
                   .doc = "a list of reference points { {X1, X2}, ... } inside the sheet"},
     [S_LINE] = {.key = "line", .type = LCEM_PARAM_ANY, .unit = "m",
@@ -371,6 +372,12 @@ static int scene_sample(lua_State *L)
     } else if (given_line) {
         lua_getfield(L, 2, "line");
         X = read_line(L, lua_gettop(L), size, &n, &arc, at);
+    } else if (sc->loop) { /* about half sub^2 points per triangle (fem/loop/loop_sample.h) */
+        const int64_t nn = (int64_t)lcem_scene_loop_net(sc->s)->nelem * sub * sub / 2 + lcem_scene_loop_net(sc->s)->nphys;
+        if (nn > SAMPLE_MAX_POINTS)
+            return RAISE_AT(L, at, "scene:sample: about %lld points (%d triangles, sub = %d), at most %d; scene:write "
+                            "writes whole-sheet fields", (long long)nn, lcem_scene_loop_net(sc->s)->nelem, sub,
+                            SAMPLE_MAX_POINTS);
     } else {
         const int64_t nn = ((int64_t)sc->opts.cells[0] * sub + 1) * ((int64_t)sc->opts.cells[1] * sub + 1);
         if (nn > SAMPLE_MAX_POINTS)

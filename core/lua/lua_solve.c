@@ -174,6 +174,8 @@ static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
         lua_pushinteger(L, lv->cells[1]);
         lua_rawseti(L, -2, 2);
         lua_setfield(L, -2, "cells");
+        lua_pushinteger(L, lv->elements);
+        lua_setfield(L, -2, "elements");
         lua_pushstring(L, lv->status);
         lua_setfield(L, -2, "status");
         lua_pushinteger(L, lv->iterations);
@@ -192,6 +194,44 @@ static void push_result(lua_State *L, const lcem_rec_solve *r, int energy_idx)
     }
     lua_setfield(L, -2, "levels");
     push_second_order(L, r);
+}
+
+/* result.timing = { gradients, gradient_time, gradient_cpu, ... }: where
+ * the final level's wall time went (solve.h, lcem_solve_timing). */
+static void push_timing(lua_State *L, const lcem_solve_timing *t)
+{
+    const struct {
+        const char *key;
+        long v;
+    } count[] = {
+        {"gradients", t->gradients},           {"energies", t->energies},
+        {"hessians", t->hessians},             {"hess_applies", t->hess_applies},
+        {"precond_setups", t->precond_setups}, {"precond_applies", t->precond_applies},
+    };
+    const struct {
+        const char *key;
+        double v;
+    } secs[] = {
+        {"gradient_time", t->gradient_time},
+        {"gradient_cpu", t->gradient_cpu},
+        {"energy_time", t->energy_time},
+        {"hessian_time", t->hessian_time},
+        {"hess_apply_time", t->hess_apply_time},
+        {"precond_setup_time", t->precond_setup_time},
+        {"precond_apply_time", t->precond_apply_time},
+        {"review_time", t->review_time},
+        {"history_start", t->history_start},
+    };
+    lua_createtable(L, 0, (int)(LCEM_LUA_COUNT(count) + LCEM_LUA_COUNT(secs)));
+    for (size_t k = 0; k < LCEM_LUA_COUNT(count); k++) {
+        lua_pushinteger(L, count[k].v);
+        lua_setfield(L, -2, count[k].key);
+    }
+    for (size_t k = 0; k < LCEM_LUA_COUNT(secs); k++) {
+        lua_pushnumber(L, secs[k].v);
+        lua_setfield(L, -2, secs[k].key);
+    }
+    lua_setfield(L, -2, "timing");
 }
 
 /* A line for the host (a warning, or info under progress). */
@@ -268,6 +308,7 @@ void lcem_lua_solve_options(lua_State *L, lcem_lua_scene *sc, int t, lcem_solve_
     lcem_lua_params *p = lcem_lua_params_new(L, ops->params, ops->n_params, owner);
     lcem_lua_params_read(L, p, opt, NULL, 1, at);
     double c[2] = {0.5 * sc->opts.size[0], 0.5 * sc->opts.size[1]};
+    if (sc->loop) lcem_scene_probe_point(sc->s, c); /* as the terms' (lcem_lua_scene_bind_params) */
     if (lcem_lua_params_bind(p, L, c, &err)) RAISE_AT(L, at, "scene:solve: %s", err.msg);
     *so = (lcem_solve_opts){.backend = ops, .backend_values = p->values};
     lcem_solve_opts_set(so, sp->values, sp->given);
@@ -309,12 +350,10 @@ static int scene_solve(lua_State *L)
     lcem_lua_solve_options(L, sc, 2, &so, stage, at);
     so.origin = at;
     int nlev = so.levels > 0 ? so.levels : sc->opts.levels;
-    if (sc->loop && nlev > 1)
-        RAISE_AT(L, at, "scene:solve: levels = %d (coarse-to-fine continuation) is not available on an unstructured mesh "
-                 "yet", nlev);
-    if (!host->check_mode) lcem_lua_check_levels(L, nlev, sc->opts.cells, sc->curved, "scene:solve", at);
     lcem_error err;
     lcem_error_clear(&err);
+    if (sc->loop && lcem_scene_levels_check(sc->s, nlev, &err)) RAISE_AT(L, at, "scene:solve: %s", err.msg);
+    if (!host->check_mode && !sc->loop) lcem_lua_check_levels(L, nlev, sc->opts.cells, sc->curved, "scene:solve", at);
     int ri;
     if (lcem_record_add_solve(&host->record, sc->record, stage, &so, &ri, &err)) return luaL_error(L, "lcem: %s", err.msg);
     if (host->check_mode) return check_stage(L, sc, (size_t)ri, at);
@@ -336,6 +375,7 @@ static int scene_solve(lua_State *L)
     push_outcome(L, sc, (size_t)ri, &res.energy);
     lua_pushinteger(L, res.inadmissible); /* trial points the backend backed off from */
     lua_setfield(L, -2, "inadmissible");
+    push_timing(L, &res.timing);
     if (res.have_reaction) {
         lcem_lua_push_reactions(L, sc->s, res.reaction);
         lua_setfield(L, -2, "reactions");
@@ -366,6 +406,30 @@ static const lcem_lua_result_doc solve_result[] = {
     {"hessians", "integer", "1", "Hessian assemblies of the final level"},
     {"inadmissible", "integer", "1", "trial points with an inverted element the backend backed off from"},
     {"wall_time", "number", "s", "the whole call"},
+    {"timing.gradients", "integer", "1",
+     "where the final level's wall time went, each host service timed around its calls: energy-and-gradient "
+     "evaluations (the backend's, and the monitor's for its history row)"},
+    {"timing.gradient_time", "number", "s",
+     "wall time in them: gradient_time / gradients is the cost of one gradient in this run"},
+    {"timing.gradient_cpu", "number", "s", "process CPU time (all threads) in them"},
+    {"timing.energies", "integer", "1", "energy-only evaluations"},
+    {"timing.energy_time", "number", "s", "wall time in them"},
+    {"timing.hessians", "integer", "1", "Hessian-model assemblies (a backend's own, and hess_setup's)"},
+    {"timing.hessian_time", "number", "s", "wall time in them"},
+    {"timing.hess_applies", "integer", "1", "products with the set-up Hessian model (hess_apply)"},
+    {"timing.hess_apply_time", "number", "s", "wall time in them"},
+    {"timing.precond_setups", "integer", "1",
+     "multigrid set-ups (the hierarchy on the first, the level operators, smoothers and coarsest factor on each)"},
+    {"timing.precond_setup_time", "number", "s", "wall time in them"},
+    {"timing.precond_applies", "integer", "1", "multigrid cycles (precond_apply)"},
+    {"timing.precond_apply_time", "number", "s", "wall time in them"},
+    {"timing.review_time", "number", "s",
+     "after the backend returned: the final point's energy, the stall review, the second-order check and the "
+     "saddle escapes (the backend's own work is the level's wall time minus all these)"},
+    {"timing.history_start", "number", "s",
+     "from the call's start to the final level's clock start (its history's wall_s = 0): the problem's set-up "
+     "(patterns, constraints) and, with levels, the coarse levels and transfers; history wall_s + history_start is "
+     "the time since the call began"},
     {"gnorm", "number", "1", "the stopping rule's gradient norm at the final point (relative to sigma)"},
     {"admissible", "boolean", "", "false if the final point has an inverted element"},
     {"energy.total", "number", "J", "the total energy at the final point"},
@@ -378,7 +442,8 @@ static const lcem_lua_result_doc solve_result[] = {
     {"total_iterations", "integer", "1", "iterations over all levels"},
     {"total_evaluations", "integer", "1", "evaluations over all levels"},
     {"total_hessians", "integer", "1", "Hessian assemblies over all levels"},
-    {"levels[].cells", "{nx, ny}", "1", "each mesh level, coarsest first (one entry without continuation)"},
+    {"levels[].cells", "{nx, ny}", "1", "each mesh level, coarsest first (one entry without continuation); {0, 0} on an unstructured mesh"},
+    {"levels[].elements", "integer", "1", "an unstructured mesh's level: its triangles (the given mesh refined exactly); 0 on the rectangle"},
     {"levels[].status", "string", "", "the level's status (\"skipped\" once the time budget is spent)"},
     {"levels[].iterations", "integer", "1", "the level's iterations"},
     {"levels[].evaluations", "integer", "1", "the level's evaluations"},

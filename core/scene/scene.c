@@ -14,6 +14,7 @@
 #include "fem/loop/loop.h"
 #include "fem/loop/loop_patches.h"
 #include "scene/scene_loopbc.h"
+#include "fem/loop/loop_sample.h"
 #include "param/schema.h"
 
 /* The callbacks of a term's field parameters (FIELD2, FIELD1), kept for
@@ -41,6 +42,8 @@ struct lcem_scene {
     lcem_prob *prob;       /* the problem object: dof map, patterns, scratch */
     int64_t nnodes;        /* control points (mesh.nnodes, or the Loop net's vertices) */
     lcem_loop_net *net;    /* a Loop scene (lcem_scene_create_loop), else NULL */
+    lcem_loop_net *base;   /* levels > 1: the net of the given mesh, refined depth times into net */
+    int depth;
     lcem_loop_tables ltab; /* its tables and patches */
     lcem_loop_patches lpt;
     lcem_scene_mbnds mb;   /* its prescribed boundaries (scene_loopbc.h) */
@@ -128,14 +131,17 @@ int lcem_scene_create(lcem_scene **out, const lcem_scene_opts *opts, lcem_error 
     return finish_create(s, &pd, out, err);
 }
 
-/* The net, tables and patches of a Loop scene; size = the bounding box. */
-static int loop_discretise(lcem_scene *s, const lcem_trimesh *phys, const int *btag, lcem_error *err)
+static int copy_terms(lcem_scene *c, const lcem_scene *s, lcem_error *err);
+
+/* The tables and patches of a Loop scene on net (owned from here on) with
+ * reference control points xref (copied); size = the bounding box. */
+static int loop_discretise(lcem_scene *s, lcem_loop_net *net, const double *xref, lcem_error *err)
 {
-    int rc = lcem_loop_net_create(phys, btag, &s->net, err);
-    if (rc) return rc;
+    s->net = net;
     const int64_t nn = s->net->nphys + s->net->nghost;
-    if ((rc = alloc_points(s, nn, err))) return rc;
-    memcpy(s->xref, s->net->mesh->xyz, sizeof(double) * 3 * (size_t)nn);
+    int rc = alloc_points(s, nn, err);
+    if (rc) return rc;
+    memcpy(s->xref, xref, sizeof(double) * 3 * (size_t)nn);
     memcpy(s->x, s->xref, sizeof(double) * 3 * (size_t)nn);
     lcem_loop_quad_opts qo = LCEM_LOOP_QUAD_DEFAULTS;
     qo.degree = s->opts.quad_degree;
@@ -144,15 +150,86 @@ static int loop_discretise(lcem_scene *s, const lcem_trimesh *phys, const int *b
     if (rc) return rc;
     lcem_loop_patches_lumped(&s->lpt, s->lumped);
     double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-    for (int v = 0; v < phys->nv; v++)
+    for (int v = 0; v < net->nphys; v++)
         for (int c = 0; c < 2; c++) {
-            lo[c] = fmin(lo[c], phys->xyz[3 * v + c]);
-            hi[c] = fmax(hi[c], phys->xyz[3 * v + c]);
+            lo[c] = fmin(lo[c], xref[3 * v + c]);
+            hi[c] = fmax(hi[c], xref[3 * v + c]);
         }
     for (int c = 0; c < 2; c++) s->opts.size[c] = hi[c] - lo[c];
     s->opts.cells[0] = s->opts.cells[1] = 0;
-    s->opts.levels = 1;
     return LCEM_OK;
+}
+
+/* A new net of the given mesh's net base, refined depth times, and its
+ * reference control points *xref (malloc'd): base's own refined exactly
+ * (lcem_loop_net_refine), so that every level has the limit surface of the
+ * given mesh's reference, which is what makes a coarse solution's
+ * prolongation exact. */
+static int loop_level_net(const lcem_loop_net *base, int depth, lcem_loop_net **out, double **xref, lcem_error *err)
+{
+    *out = NULL;
+    *xref = NULL;
+    lcem_trimesh *m = NULL;
+    lcem_loop_net *net = NULL;
+    const lcem_trimesh_opts to = {.topology_only = 1}; /* validated when base was made */
+    int rc = lcem_trimesh_create(base->nphys, base->mesh->xyz, base->nelem, base->mesh->tri, &to, &m, err);
+    if (!rc) rc = lcem_loop_net_create(m, base->btag, &net, err);
+    lcem_trimesh_destroy(&m);
+    double *x = rc ? NULL : malloc(sizeof(double) * 3 * (size_t)(net->nphys + net->nghost));
+    if (!rc && !x) rc = alloc_fail(err, "the reference control points");
+    if (!rc) memcpy(x, net->mesh->xyz, sizeof(double) * 3 * (size_t)(net->nphys + net->nghost));
+    for (int k = 0; k < depth && !rc; k++) {
+        lcem_loop_net *fine = NULL;
+        lcem_loop_prolong P;
+        rc = lcem_loop_net_refine(net, &fine, &P, err);
+        double *xf = rc ? NULL : malloc(sizeof(double) * 3 * (size_t)P.nrow);
+        if (!rc && !xf) rc = alloc_fail(err, "the reference control points");
+        if (!rc) {
+            lcem_loop_prolong_apply(&P, x, xf);
+            free(x);
+            x = xf;
+            lcem_loop_net_destroy(&net);
+            net = fine;
+        } else
+            lcem_loop_net_destroy(&fine);
+        lcem_loop_prolong_free(&P);
+    }
+    if (rc) {
+        lcem_loop_net_destroy(&net);
+        free(x);
+        return rc;
+    }
+    *out = net;
+    *xref = x;
+    return LCEM_OK;
+}
+
+/* A Loop scene with options opts on base refined depth times (base is
+ * copied; with depth > 0 the scene keeps a copy as its coarsest level). */
+static int loop_create_on(lcem_scene **out, const lcem_scene_opts *opts, const lcem_loop_net *base, int depth,
+                          lcem_error *err)
+{
+    lcem_scene *s = calloc(1, sizeof *s);
+    if (!s) return alloc_fail(err, "a scene");
+    s->opts = *opts;
+    s->pin = opts->pin != 0 || opts->gauge == LCEM_GAUGE_PINS;
+    s->threads = resolve_threads(opts->threads);
+    s->depth = depth;
+    lcem_loop_net *net = NULL;
+    double *xref = NULL, *x0 = NULL;
+    int rc = loop_level_net(base, depth, &net, &xref, err);
+    if (!rc && depth > 0) rc = loop_level_net(base, 0, &s->base, &x0, err);
+    free(x0);
+    if (!rc) rc = loop_discretise(s, net, xref, err);
+    else lcem_loop_net_destroy(&net);
+    free(xref);
+    if (rc) {
+        lcem_scene_destroy(&s);
+        return rc;
+    }
+    lcem_prob_desc pd = {
+        .lumped = s->lumped, .threads = s->threads, .stress_scale = opts->stress_scale, .patches = &s->lpt};
+    return finish_create(s, &pd, out, err);
 }
 
 int lcem_scene_create_loop(lcem_scene **out, const lcem_scene_opts *opts, const lcem_trimesh *phys, const int *btag,
@@ -165,22 +242,49 @@ int lcem_scene_create_loop(lcem_scene **out, const lcem_scene_opts *opts, const 
                                   "vertex %d of the mesh has z = %g: a mesh that is not planar (z = 0) is not available "
                                   "as a reference on an unstructured mesh yet",
                                   v, phys->xyz[3 * v + 2]);
-    if (opts->levels > 1) return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "levels = %d (coarse-to-fine continuation) is "
-                                                "not available on an unstructured mesh yet", opts->levels);
-    lcem_scene *s = calloc(1, sizeof *s);
-    if (!s) return alloc_fail(err, "a scene");
-    s->opts = *opts;
-    s->pin = opts->pin != 0 || opts->gauge == LCEM_GAUGE_PINS;
-    s->threads = resolve_threads(opts->threads);
-    int rc = lcem_scene_opts_check(opts, err);
-    if (!rc) rc = loop_discretise(s, phys, btag, err);
+    lcem_scene_opts o = *opts, chk = *opts;
+    /* the rectangle's cells do not exist here: the check sees a count that
+     * every valid levels divides (levels itself is checked first) */
+    chk.cells[0] = chk.cells[1] = o.levels >= 1 && o.levels <= 8 ? 1 << (o.levels - 1) : 1;
+    int rc = lcem_scene_opts_check(&chk, err);
+    lcem_loop_net *base = NULL;
+    if (!rc) rc = lcem_loop_net_create(phys, btag, &base, err);
+    /* levels = L: the scene's net is the given mesh refined L - 1 times */
+    if (!rc) rc = loop_create_on(out, &o, base, o.levels - 1, err);
+    lcem_loop_net_destroy(&base);
+    return rc;
+}
+
+void lcem_scene_probe_point(const lcem_scene *s, double X[2])
+{
+    if (!s->net || s->ltab.npoints < 1) return;
+    X[0] = s->ltab.X[0];
+    X[1] = s->ltab.X[1];
+}
+
+int lcem_scene_loop_depth(const lcem_scene *s) { return s->net ? s->depth : -1; }
+
+int lcem_scene_clone_loop(lcem_scene **out, const lcem_scene *s, int depth, lcem_error *err)
+{
+    *out = NULL;
+    if (!s->net || depth < 0 || depth > s->depth)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "a Loop level of depth %d: this scene has %d refinements of its mesh",
+                              depth, s->net ? s->depth : -1);
+    if (s->mb.n > 0)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "coarse-to-fine levels with a prescribed boundary are not "
+                              "available on an unstructured mesh yet");
+    lcem_scene_opts o = s->opts;
+    o.levels = 1;
+    lcem_scene *c;
+    int rc = loop_create_on(&c, &o, s->base ? s->base : s->net, depth, err);
+    if (!rc) rc = copy_terms(c, s, err);
+    if (!rc) rc = lcem_scene_build_constraints(c, err);
     if (rc) {
-        lcem_scene_destroy(&s);
+        lcem_scene_destroy(&c);
         return rc;
     }
-    lcem_prob_desc pd = {
-        .lumped = s->lumped, .threads = s->threads, .stress_scale = opts->stress_scale, .patches = &s->lpt};
-    return finish_create(s, &pd, out, err);
+    *out = c;
+    return LCEM_OK;
 }
 
 int lcem_scene_is_loop(const lcem_scene *s) { return s->net != NULL; }
@@ -230,6 +334,7 @@ void lcem_scene_destroy(lcem_scene **ps)
     lcem_loop_tables_free(&s->ltab);
     lcem_loop_net_destroy(&s->net);
     lcem_scene_mbnds_free(&s->mb);
+    lcem_loop_net_destroy(&s->base);
     free(s->x);
     free(s->xref);
     free(s->lumped);
@@ -616,6 +721,11 @@ int lcem_scene_set_mesh_boundary(lcem_scene *s, const char *name, int ntags, con
     if (!s->net)
         return lcem_error_set(err, LCEM_ERR_INVALID, "boundary '%s': a rectangle has the edges left, right, bottom and "
                               "top (lcem_scene_set_edge)", name);
+    /* the refined nets of levels > 1 do not carry the boundary tags to their
+     * copies (lcem_scene_clone_loop), so a level would solve a free sheet */
+    if (kind != LCEM_BC_FREE && s->depth > 0)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "a prescribed boundary with levels = %d is not available on an "
+                              "unstructured mesh yet (use levels = 1)", s->depth + 1);
     int rc = lcem_scene_mbnds_set(&s->mb, s->net, name, ntags, tags, kind, curve, curve_ud, slope, slope_ud, replace, err);
     if (!rc) lcem_prob_drop_constraints(s->prob);
     return rc;
@@ -914,65 +1024,20 @@ int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err)
     return lcem_scene_sample_lattice(s, sub, LCEM_SAMPLE_TERMS, out, err);
 }
 
-/* The Loop scene's "nodes": the limit surface at its physical vertices -
- * X the reference limit point, x, the unit normal and the displacement.
- * The normal is the tangent plane's, which is continuous at extraordinary
- * vertices although the element derivatives are not defined there: it is
- * taken 2^-20 of the element towards its centroid. */
-static int loop_sample(lcem_scene *s, int sub, unsigned what, lcem_sample *out, lcem_error *err)
-{
-    memset(out, 0, sizeof *out);
-    if (sub != 1 || what)
-        return lcem_scene_refuse_loop(s, sub != 1 ? "sampling with sub > 1" : "sampling kinematic and term fields", err);
-    const lcem_loop_net *net = s->net;
-    const int n = net->nphys;
-    out->nu = n, out->nv = 1, out->npoints = n, out->nfields = 1;
-    out->X = malloc(sizeof(double) * 2 * (size_t)n);
-    out->x = malloc(sizeof(double) * 3 * (size_t)n);
-    out->normal = malloc(sizeof(double) * 3 * (size_t)n);
-    out->data[0] = malloc(sizeof(double) * 3 * (size_t)n);
-    snprintf(out->names[0], sizeof out->names[0], "displacement");
-    snprintf(out->units[0], sizeof out->units[0], "m");
-    out->ncomp[0] = 3;
-    unsigned char *done = calloc((size_t)n, 1);
-    out->ntri = net->nelem;
-    out->tri = malloc(sizeof(int64_t) * 3 * (size_t)net->nelem);
-    int rc = out->X && out->x && out->normal && out->data[0] && done && out->tri ? LCEM_OK : alloc_fail(err, "the sample");
-    /* the points are the physical vertices, in their order: the elements are the triangles */
-    for (int64_t k = 0; !rc && k < 3 * (int64_t)net->nelem; k++) out->tri[k] = net->mesh->tri[k];
-    const double t = 0x1p-20, corner[3][2] = {{0, 0}, {1, 0}, {0, 1}};
-    for (int e = 0; e < net->nelem && !rc; e++)
-        for (int i = 0; i < 3 && !rc; i++) {
-            const int v = net->mesh->tri[3 * e + i];
-            if (done[v]) continue; /* each vertex once, from its first element */
-            done[v] = 1;
-            double P[3], p[3], d1[2][3];
-            const double xi1 = corner[i][0] + t * (1.0 / 3 - corner[i][0]), xi2 = corner[i][1] + t * (1.0 / 3 - corner[i][1]);
-            rc = lcem_loop_net_eval(net, s->xref, e, corner[i][0], corner[i][1], P, NULL, NULL, err);
-            if (!rc) rc = lcem_loop_net_eval(net, s->x, e, corner[i][0], corner[i][1], p, NULL, NULL, err);
-            if (!rc) rc = lcem_loop_net_eval(net, s->x, e, xi1, xi2, NULL, d1, NULL, err);
-            if (rc) break;
-            double nv[3] = {d1[0][1] * d1[1][2] - d1[0][2] * d1[1][1], d1[0][2] * d1[1][0] - d1[0][0] * d1[1][2],
-                            d1[0][0] * d1[1][1] - d1[0][1] * d1[1][0]};
-            double l = sqrt(nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]);
-            for (int c = 0; c < 3; c++) {
-                out->x[3 * v + c] = p[c];
-                out->normal[3 * v + c] = l > 0 ? nv[c] / l : 0.0;
-                out->data[0][3 * v + c] = p[c] - P[c];
-            }
-            out->X[2 * v] = P[0], out->X[2 * v + 1] = P[1];
-        }
-    free(done);
-    if (rc) lcem_sample_free(out);
-    return rc;
-}
-
 int lcem_scene_sample_lattice(lcem_scene *s, int sub, unsigned what, lcem_sample *out, lcem_error *err)
 {
-    if (s->net) return loop_sample(s, sub, what, out, err);
     lcem_assembler a;
     lcem_prob_assembler(s->prob, &a);
+    if (s->net) return lcem_loop_sample(&a, s->net, &s->ltab, s->xref, s->x, sub, what, out, err);
     return lcem_sample_lattice(&a, s->x, sub, what, out, err);
+}
+
+int lcem_scene_sample_control(lcem_scene *s, const double *ctrl, int sub, lcem_sample *out, lcem_error *err)
+{
+    lcem_assembler a;
+    lcem_prob_assembler(s->prob, &a);
+    if (s->net) return lcem_loop_sample(&a, s->net, &s->ltab, s->xref, ctrl, sub, 0, out, err);
+    return lcem_sample_lattice(&a, ctrl, sub, 0, out, err);
 }
 
 int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned what, lcem_sample *out,
@@ -986,10 +1051,24 @@ int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned
 
 /* ---- clones on other meshes ---------------------------------------------------------- */
 
+/* The terms of s, their callbacks and switches, into the new scene c. */
+static int copy_terms(lcem_scene *c, const lcem_scene *s, lcem_error *err)
+{
+    int rc = LCEM_OK;
+    for (int t = 0; t < s->nterms && !rc; t++) {
+        const lcem_term *src = s->terms[t];
+        const term_fields *cb = &s->fields[t];
+        int k = lcem_scene_add_term(c, src->label, src->ops, src->values, cb->fn, cb->ud, err);
+        rc = k < 0 ? k : lcem_scene_enable_term(c, k, src->enabled, err);
+        if (rc) lcem_error_prefix(err, "term '%s': ", src->label);
+    }
+    return rc;
+}
+
 int lcem_scene_clone(lcem_scene **out, const lcem_scene *s, const int cells[2], lcem_error *err)
 {
     *out = NULL;
-    if (s->net) return lcem_scene_refuse_loop(s, "a copy on another mesh (coarse-to-fine levels, multigrid)", err);
+    if (s->net) return lcem_scene_refuse_loop(s, "a copy on another rectangle (multigrid)", err);
     if (s->curved)
         return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "a scene with a curved reference cannot be cloned on %dx%d cells",
                               cells[0], cells[1]);
@@ -999,13 +1078,7 @@ int lcem_scene_clone(lcem_scene **out, const lcem_scene *s, const int cells[2], 
     o.levels = 1;
     lcem_scene *c;
     int rc = lcem_scene_create(&c, &o, err);
-    for (int t = 0; t < s->nterms && !rc; t++) {
-        const lcem_term *src = s->terms[t];
-        const term_fields *cb = &s->fields[t];
-        int k = lcem_scene_add_term(c, src->label, src->ops, src->values, cb->fn, cb->ud, err);
-        rc = k < 0 ? k : lcem_scene_enable_term(c, k, src->enabled, err);
-        if (rc) lcem_error_prefix(err, "term '%s': ", src->label);
-    }
+    if (!rc) rc = copy_terms(c, s, err);
     for (int e = 0; e < 4 && !rc; e++) {
         const lcem_edge_spec *b = &s->edges[e];
         if (b->kind != LCEM_BC_FREE)

@@ -196,7 +196,41 @@ struct lcem_level_result {
     double wall_time;     /* s, its backend run */
     double energy;        /* J at its final point (NaN if skipped before the final level) */
     char message[256];    /* the backend's message */
+    int elements;         /* a Loop scene's level: its triangles (cells are 0 0); 0 on the rectangle */
 };
+
+/* Where the wall time of a level's backend runs went: each host service
+ * the backend calls is timed around the call (wall clock; the gradients'
+ * process CPU time too), so that the backend's own work - its line search
+ * logic, vector operations, factorisations of its own - is the level's
+ * wall time minus these sums and minus `review`.  An evaluation is one
+ * energy call of the backend or of the monitor's report (for the history
+ * row), with or without a gradient; the gradients of matrix-free Hessian
+ * products are in hess_setup / hess_apply, not here.  What one gradient
+ * costs in this run is gradient_time / gradients. */
+typedef struct lcem_solve_timing {
+    long gradients;        /* energy + gradient evaluations */
+    double gradient_time;  /* s, wall, in them */
+    double gradient_cpu;   /* s, process CPU (all threads), in them */
+    long energies;         /* energy-only evaluations */
+    double energy_time;    /* s, wall */
+    long hessians;         /* Hessian-model assemblies (hessian, hessian_full, hess_setup) */
+    double hessian_time;   /* s */
+    long hess_applies;     /* hess_apply products */
+    double hess_apply_time;
+    long precond_setups;   /* multigrid set-ups (each with its level-0 assembly
+                              unless hess_setup's is reused, and the hierarchy
+                              on the first) */
+    double precond_setup_time;
+    long precond_applies;  /* multigrid cycles */
+    double precond_apply_time;
+    double review_time;    /* s after the backend returned: the point's energy,
+                              the stall review, the second-order check, escapes */
+    double history_start;  /* s from the call's start to the final level's clock
+                              start (its history's wall_s = 0): the problem's set-up
+                              (patterns, constraints), and with levels the coarse
+                              levels and the transfers before it */
+} lcem_solve_timing;
 
 typedef struct lcem_solve_result {
     lcem_solver_result solver; /* the final level's: status, counts, message */
@@ -222,6 +256,7 @@ typedef struct lcem_solve_result {
     double gnorm_floor;        /* the measured rounding floor of the gradient norm
                                   where the stop was checked (0: not measured) */
     double fnoise;             /* the energy's measured rounding noise there (J; 0: not measured) */
+    lcem_solve_timing timing;  /* the final level's: where its wall time went */
 } lcem_solve_result;
 
 /* Solve one stage: restart if opts.restart names this stage, then the
@@ -269,6 +304,17 @@ int lcem_scene_restart(lcem_scene *s, const char *path, const char *stage, int *
  * coarse one by O(h^4); the free part is kept).  fine has 2 nx x 2 ny cells
  * of the same rectangle (fem/refine.h). */
 int lcem_scene_refine_from(lcem_scene *fine, const lcem_scene *coarse, lcem_error *err);
+
+/* Loop scenes: fine's control points = P coarse's, P the exact refinement
+ * of coarse's net (lcem_loop_net_refine), then fine's constraints; fine is
+ * coarse's net refined once (lcem_scene_clone_loop), LCEM_ERR_INVALID if
+ * the counts differ.  The limit surface is coarse's, to round-off. */
+int lcem_scene_loop_prolong(lcem_scene *fine, const lcem_scene *coarse, lcem_error *err);
+
+/* Can s run coarse-to-fine on `levels` levels?  The rectangle:
+ * lcem_levels_check on its cells; a Loop scene: levels <= its depth + 1
+ * (the given mesh is the coarsest). */
+int lcem_scene_levels_check(const lcem_scene *s, int levels, lcem_error *err);
 
 /* Set dst's configuration to the box-spline quasi-interpolant (on dst's
  * mesh) of src's current limit surface, then impose dst's constraints: the

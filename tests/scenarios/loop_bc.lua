@@ -163,6 +163,8 @@ expect_error(rect { left = pos, edges = pos }, "prescribed twice: its curve 1 is
 expect_error(rect { left = { kind = "positioned", curve = stretch(1), length = 1e-3 } }, "'length' is the arc length",
   "length")
 expect_error(rect({ left = pos }, { gauge = "pins" }), "pins .* with a prescribed boundary", "pins")
+expect_error(rect({ left = pos }, { levels = 2 }), "a prescribed boundary with levels = 2 is not available on an "
+  .. "unstructured mesh yet", "levels with a prescribed boundary")
 expect_error(function() return lcem.scene { mesh = { disc = { radius = R, h = 0.3e-3 } }, terms = terms(),
   boundary = { left = pos } } end, "no boundary 'left'; it has: outer", "rectangle edge on a disc")
 do
