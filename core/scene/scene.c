@@ -13,6 +13,7 @@
 #include "fem/quadrature.h"
 #include "fem/loop/loop.h"
 #include "fem/loop/loop_patches.h"
+#include "scene/scene_loopbc.h"
 #include "fem/loop/loop_sample.h"
 #include "param/schema.h"
 
@@ -45,6 +46,7 @@ struct lcem_scene {
     int depth;
     lcem_loop_tables ltab; /* its tables and patches */
     lcem_loop_patches lpt;
+    lcem_scene_mbnds mb;   /* its prescribed boundaries (scene_loopbc.h) */
     volatile sig_atomic_t interrupt;
 };
 
@@ -268,6 +270,9 @@ int lcem_scene_clone_loop(lcem_scene **out, const lcem_scene *s, int depth, lcem
     if (!s->net || depth < 0 || depth > s->depth)
         return lcem_error_set(err, LCEM_ERR_INVALID, "a Loop level of depth %d: this scene has %d refinements of its mesh",
                               depth, s->net ? s->depth : -1);
+    if (s->mb.n > 0)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "coarse-to-fine levels with a prescribed boundary are not "
+                              "available on an unstructured mesh yet");
     lcem_scene_opts o = s->opts;
     o.levels = 1;
     lcem_scene *c;
@@ -328,6 +333,7 @@ void lcem_scene_destroy(lcem_scene **ps)
     lcem_loop_patches_free(&s->lpt);
     lcem_loop_tables_free(&s->ltab);
     lcem_loop_net_destroy(&s->net);
+    lcem_scene_mbnds_free(&s->mb);
     lcem_loop_net_destroy(&s->base);
     free(s->x);
     free(s->xref);
@@ -630,9 +636,9 @@ int lcem_scene_set_edge(lcem_scene *s, lcem_edge e, lcem_bc_kind kind, lcem_curv
     if (kind != LCEM_BC_FREE && !gamma)
         return lcem_error_set(err, LCEM_ERR_INVALID, "the %s edge is prescribed without a curve", lcem_edge_names[e]);
     if (kind != LCEM_BC_FREE && s->net)
-        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED,
-                              "the %s edge is an edge of the rectangle; prescribed edges are not available on an "
-                              "unstructured mesh yet (its edges are free)",
+        return lcem_error_set(err, LCEM_ERR_INVALID,
+                              "the %s edge is an edge of the rectangle; on an unstructured mesh a boundary is named by "
+                              "the mesh (lcem_scene_set_mesh_boundary)",
                               lcem_edge_names[e]);
     s->edges[e] = (lcem_edge_spec){
         .kind = (int)kind, .gamma = gamma, .gamma_ud = gamma_ud, .slope = slope, .slope_ud = slope_ud};
@@ -668,7 +674,7 @@ static int any_edge(const lcem_scene *s)
 {
     int any = 0;
     for (int e = 0; e < 4; e++) any |= s->edges[e].kind != LCEM_BC_FREE;
-    return any;
+    return any || s->mb.n > 0;
 }
 
 int lcem_scene_gauge_floats(const lcem_scene *s)
@@ -708,18 +714,48 @@ static void loop_pins(const lcem_scene *s, int64_t pins[3])
     }
 }
 
-/* The dof map of a Loop scene: every control point free, with the pins of
- * the mean or pinned gauge. */
+int lcem_scene_set_mesh_boundary(lcem_scene *s, const char *name, int ntags, const int *tags, lcem_bc_kind kind,
+                                 lcem_map_fn curve, void *curve_ud, lcem_map_fn slope, void *slope_ud, int replace,
+                                 lcem_error *err)
+{
+    if (!s->net)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "boundary '%s': a rectangle has the edges left, right, bottom and "
+                              "top (lcem_scene_set_edge)", name);
+    /* the refined nets of levels > 1 do not carry the boundary tags to their
+     * copies (lcem_scene_clone_loop), so a level would solve a free sheet */
+    if (kind != LCEM_BC_FREE && s->depth > 0)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "a prescribed boundary with levels = %d is not available on an "
+                              "unstructured mesh yet (use levels = 1)", s->depth + 1);
+    int rc = lcem_scene_mbnds_set(&s->mb, s->net, name, ntags, tags, kind, curve, curve_ud, slope, slope_ud, replace, err);
+    if (!rc) lcem_prob_drop_constraints(s->prob);
+    return rc;
+}
+
+/* The dof map of a Loop scene: the rows of its prescribed boundaries
+ * (scene_loopbc.h), or every control point free with the pins of the mean
+ * or pinned gauge. */
 static int loop_constraints(lcem_scene *s, int pinned, lcem_error *err)
 {
-    signed char *kind = calloc((size_t)s->nnodes, 1);
-    if (!kind) return alloc_fail(err, "the dof map");
+    if (s->mb.n > 0 && s->opts.impose != LCEM_IMPOSE_STRONG)
+        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "impose = \"weak\" is not available on an unstructured mesh "
+                              "yet (its boundaries are imposed by constraint rows)");
+    if (s->mb.n > 0 && s->pin)
+        return lcem_error_set(err, LCEM_ERR_INVALID, "pins (pin = true or gauge = \"pins\") with a prescribed boundary: "
+                              "the boundary already fixes the rigid-body motions; pin only a sheet with free edges");
+    lcem_loop_bc bc = {0};
+    int rc = s->mb.n > 0 ? lcem_scene_mbnds_build(&s->mb, s->net, s->xref, s->x, &bc, err) : LCEM_OK;
+    signed char *kind = s->mb.n > 0 ? NULL : calloc((size_t)s->nnodes, 1);
+    if (!rc && s->mb.n == 0 && !kind) rc = alloc_fail(err, "the dof map");
     int64_t pins[3];
-    if (pinned) loop_pins(s, pins);
+    if (!rc && pinned && !s->mb.n) loop_pins(s, pins);
     lcem_dofrows rows = {.kind = kind, .pins = pinned ? pins : NULL, .xref = s->xref, .owner = LCEM_OWNER_PIN};
+    /* the boundaries' rows: reactions on a mesh are one sum (owner "left") */
+    if (s->mb.n > 0)
+        rows = (lcem_dofrows){.kind = bc.kind, .master = bc.master, .s = bc.s, .c = bc.c, .owner = LCEM_OWNER_LEFT};
     lcem_dofmap map;
-    int rc = lcem_dofmap_build_rows(&map, s->nnodes, &rows, err);
+    if (!rc) rc = lcem_dofmap_build_rows(&map, s->nnodes, &rows, err);
     free(kind);
+    lcem_loop_bc_free(&bc);
     return rc ? rc : lcem_prob_set_dofmap(s->prob, &map, err);
 }
 
