@@ -69,11 +69,11 @@ digits), and for each:
   to the scene by `set = function(sc, a) sc:set_boundary(paper.boundary(case, P, a)) end`
   (`paper.boundary` builds the arcs, and with top/bottom straight the lines between their
   end points, at any angle).  The corrector's `min_step` is 1e-4 (a branch that cannot be
-  continued stops there with status `min-step`).  The branch starts at 0.5 degrees from the `newton` backend's
-  equilibrium reached from the flat sheet: at 0 degrees itself the flat sheet's equilibrium
-  is flat, its out-of-plane stiffness is the Laplacian's alone and the corrector fails at
-  the first step down to `min_step` (measured on the default reading: status `min-step` from 0 and
-  from 1e-9 degrees for Up-Up and Down-Up, `end` from 0.05 and 0.5 for Down-Up).  The parameter runs to 81 degrees with the angle held at 80
+  continued stops there with status `min-step`).  The branch starts at 0 degrees, the flat
+  sheet, from the `newton` backend's equilibrium there.  `geo.arc` evaluates the arc's height
+  with cos(phi) - cos(angle/2) written as a product of sines: as a difference it cancels at
+  small angles, where the corrector's first step differentiates it, and the branch then could
+  not leave 0 (status `min-step`).  The parameter runs to 81 degrees with the angle held at 80
   beyond 80, so that the branch's last point is the equilibrium at exactly 80 degrees; it is
   the equilibrium of (a) with the same index and total energy to 1e-8 relative, if any
   ("reaches").  Steps 0.02 to 0.05 of the arclength (the angle in units of 80 degrees).

@@ -50,7 +50,7 @@ local P = paper.declare("down_up", {
   iterations = { default = "newton=1000,ipopt=1000,lbfgs=3000,dynrelax=3000",
                  doc = "the iteration limit of each backend's run (dynrelax: of each stage of the procedure too)" },
   imperfection = { default = 100.0, doc = "the paper's procedure: the transient pressure (Pa)" },
-  from = { default = 0.5, min = 0, max = 79, doc = "(b): the angle the branch starts at (deg)" },
+  from = { default = 0.0, min = 0, max = 79, doc = "(b): the angle the branch starts at (deg)" },
 })
 
 local function split(text, sep)

@@ -126,13 +126,17 @@ function M.arc(t)
     end
   else
     local R = length / angle
-    local c0 = math.cos(0.5 * angle)
+    local a2 = 0.5 * angle
     curve = function(s, X1, X2)
       if X2 ~= s then
         error(("geo.arc (given at %s) is for the left and right edges (s runs with X2)"):format(at), 0)
       end
       local phi = (s - half) / R
-      return X1, half + R * math.sin(phi), sign * R * (math.cos(phi) - c0)
+      -- cos(phi) - cos(a2) as a product: the difference cancels for small
+      -- angles (R large, z ~ angle), and a continuation in the angle from 0
+      -- differentiates z there
+      local dc = 2 * math.sin(0.5 * (a2 + phi)) * math.sin(0.5 * (a2 - phi))
+      return X1, half + R * math.sin(phi), sign * R * dc
     end
   end
   return { kind = kind, curve = curve, length = length, name = "arc", where = at }

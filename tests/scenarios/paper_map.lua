@@ -63,6 +63,21 @@ do
   end
 end
 
+-- the arcs at a tiny angle: z against its small-angle limit
+-- sign * angle / (2 l2) * (s (l2 - s)), which the difference
+-- cos(phi) - cos(angle/2) lost to cancellation (off by 1e-8 m at 1e-9 rad)
+do
+  for _, ang in ipairs { 1e-9, 1e-6 } do
+    local b = paper.boundary("down_up", Q, ang)
+    for _, s in ipairs { 1e-4, paper.l2 / 3, paper.l2 / 2 } do
+      local _, _, z = b.right.curve(s, paper.l1, s)
+      local want = ang / (2 * paper.l2) * s * (paper.l2 - s)
+      check(math.abs(z - want) <= 1e-6 * want, "arc at angle %g at s = %g: z = %.17g, small-angle limit %.17g", ang, s,
+        z, want)
+    end
+  end
+end
+
 -- map.distance on a grid and its refinement by 2 (3 x 2 points against 5 x 3)
 do
   local a, b = { x = {}, y = {}, z = {} }, { x = {}, y = {}, z = {} }
