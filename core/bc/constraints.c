@@ -313,12 +313,8 @@ static int emit_strips(lcem_dofmap *d, const lcem_strips *st, const double *b, l
     int64_t n = 0;
     for (int64_t p = 0; p < st->count; p++) n += st->node[p].kind != LCEM_DOF_FREE ? 3 : 0;
     if (weak) {
-        weak->pdof = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
-        weak->pmaster = malloc(sizeof(int64_t) * (size_t)(n ? n : 1));
-        weak->pc = malloc(sizeof(double) * (size_t)(n ? n : 1));
-        weak->ps = malloc(sizeof(double) * (size_t)(n ? n : 1));
-        if (!weak->pdof || !weak->pmaster || !weak->pc || !weak->ps)
-            return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the weak edges");
+        int rc = lcem_weak_alloc_projection(weak, n, err);
+        if (rc) return rc;
     }
     for (int64_t nd = 0; nd < m->nnodes; nd++) {
         if (st->index[nd] < 0) continue;

@@ -51,16 +51,31 @@
 #define LCEM_WEAK_BETA 10.0
 #define LCEM_WEAK_BETA_SLOPE 100.0
 
+/* One prescribed boundary piece with its own stiffness: a structured edge,
+ * or one boundary tag (curve) of a Loop net. */
+typedef struct lcem_weak_group {
+    char name[96];   /* for messages: "left edge", "boundary 'rim' (curve 2)" */
+    int kind;        /* 1 positioned, 2 clamped */
+    int owner;       /* the reactions' slot (LCEM_OWNER_*) */
+    int ncell;       /* n_e: cells (boundary edges) along it, the slope's n_e^2 */
+    double mu, mun;  /* J/m^3 and J/m; set by lcem_weak_scale */
+} lcem_weak_group;
+
+/* Points of any discretisation: point q has the control points
+ * node[qstart[q] .. qstart[q + 1]) (12 on the structured mesh, the patch's
+ * on a Loop net, more near irregular boundary vertices). */
 typedef struct lcem_weak {
-    int64_t nq;          /* edge quadrature points (5-point Gauss per cell) */
-    int NX;              /* control points per mesh row (to decode node indices) */
-    int8_t *edge;        /* nq: the edge of each point */
-    int64_t *node;       /* nq x 12: control points nonzero at the point */
-    double *B, *Bn;      /* nq x 12: their values and inward normal derivatives */
+    int64_t nq;          /* quadrature points (5-point Gauss per cell or boundary edge) */
+    int64_t *qstart;     /* nq + 1 */
+    int *group;          /* nq: the group of each point */
+    int64_t *node;       /* qstart[nq]: control points nonzero at the point */
+    double *B, *Bn;      /* qstart[nq]: their values and inward normal derivatives */
     double *gam, *slope; /* nq x 3: gamma and (clamped) the prescribed slope */
     double *w;           /* nq: Gauss weight times cell length (m) */
-    int kind[4];         /* edge kinds (0 free / not weak, 1 positioned, 2 clamped) */
-    double mu[4], mun[4]; /* J/m^3 and J/m; set by lcem_weak_scale */
+    int ngroup;
+    lcem_weak_group *grp;
+    int64_t *lstart, *line; /* group g's control points on the boundary line (the
+                               Hessian diagonal's mean): line[lstart[g] .. lstart[g + 1]) */
     int scaled;
     double energy;        /* Pi_w at the last lcem_weak_eval (J) */
     /* the fitted strips (the values strong rows would impose): the start
@@ -75,21 +90,37 @@ typedef struct lcem_weak {
     double *hval;
 } lcem_weak;
 
-/* Quadrature points, curves and slopes of every weak edge (e[k].kind != 0). */
+/* Allocate (zeroed) nq points with nent control-point entries in all,
+ * ngroup groups with nline boundary-line points in all, and nproj
+ * projected coordinates; the builder fills them (qstart[0] = lstart[0] = 0
+ * is set). */
+int lcem_weak_alloc(lcem_weak *w, int64_t nq, int64_t nent, int ngroup, int64_t nline, int64_t nproj,
+                    lcem_error *err);
+
+/* Quadrature points, curves and slopes of every weak edge of the
+ * structured mesh (e[k].kind != 0); the projection is left empty (nproj
+ * 0, the caller allocates it with lcem_weak_alloc_projection, which
+ * replaces any it had). */
 int lcem_weak_build(lcem_weak *w, const lcem_mesh *m, const lcem_edge_spec e[4], lcem_error *err);
+int lcem_weak_alloc_projection(lcem_weak *w, int64_t n, lcem_error *err);
 void lcem_weak_free(lcem_weak *w);
 
-/* Set mu_e, mun_e from hdiag (3 nnodes): the diagonal of the energy's
- * Hessian at the reference configuration.  Fails (naming the edge) when the
- * diagonal there is not positive: the terms give no stiffness to scale by. */
-int lcem_weak_scale(lcem_weak *w, const lcem_mesh *m, const double *hdiag, lcem_error *err);
+/* Set every group's mu, mun from hdiag (3 nnodes): the diagonal of the
+ * energy's Hessian at the reference configuration.  Fails (naming the
+ * group) when the diagonal there is not positive: the terms give no
+ * stiffness to scale by. */
+int lcem_weak_scale(lcem_weak *w, int64_t nnodes, const double *hdiag, lcem_error *err);
 
 /* w->energy (J) = Pi_w(x); g (3 nnodes, or NULL) += dPi_w/dx; hval
- * (pat->nnz, or NULL) += the constant Hessian of Pi_w in pattern pat.
- * Requires scaled. */
+ * (pat->nnz, or NULL) += the constant Hessian of Pi_w in pattern pat
+ * (either discretisation's: upper CSC, rows sorted).  Requires scaled. */
 int lcem_weak_eval(lcem_weak *w, const double *x, double *g, double *hval, const lcem_pattern *pat, lcem_error *err);
 
-/* total[e] += the force (N) weak edge e exerts on the sheet at x:
+/* Position of entry (row r, column c), r <= c, in an upper CSC pattern with
+ * sorted rows, or -1 if it is not there. */
+int lcem_pattern_find(const lcem_pattern *p, int64_t r, int64_t c);
+
+/* total[owner] += the force (N) each weak group exerts on the sheet at x:
  * mu_e int (gamma - x) ds (the slope term exerts a moment, no force). */
 void lcem_weak_reactions(const lcem_weak *w, const double *x, double total[4][3]);
 

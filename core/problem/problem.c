@@ -100,30 +100,6 @@ void lcem_prob_set_terms(lcem_prob *p, lcem_term *const *terms, int nterms)
     p->nterms = nterms;
 }
 
-int lcem_prob_set_constraints(lcem_prob *p, const lcem_edge_spec edges[4], int pin, const double *xref,
-                              lcem_error *err)
-{
-    lcem_prob_drop_constraints(p);
-    if (p->d.patches)
-        return lcem_error_set(err, LCEM_ERR_INTERNAL, "an unstructured mesh's constraints come from lcem_prob_set_dofmap");
-    int rc = lcem_dofmap_build(&p->map, p->d.mesh, edges, pin, xref, err);
-    if (rc) return rc;
-    p->have_map = 1;
-    int64_t n = p->map.n_free;
-    p->ml = malloc(sizeof(double) * (size_t)(n ? n : 1));
-    if (p->map.weak) {
-        /* the penalty is scaled on first use, when the terms are final */
-        p->xref = malloc(sizeof(double) * 3 * (size_t)p->d.mesh->nnodes);
-        if (p->xref) memcpy(p->xref, xref, sizeof(double) * 3 * (size_t)p->d.mesh->nnodes);
-    }
-    if (!p->ml || (p->map.weak && !p->xref)) {
-        lcem_prob_drop_constraints(p);
-        return nomem(err, "the lumped mass");
-    }
-    for (int64_t k = 0; k < n; k++) p->ml[k] = p->d.lumped[p->map.free_dof[k] / 3];
-    return LCEM_OK;
-}
-
 /* the lumped mass per free variable of a new map */
 static int map_mass(lcem_prob *p, lcem_error *err)
 {
@@ -137,19 +113,48 @@ static int map_mass(lcem_prob *p, lcem_error *err)
     return LCEM_OK;
 }
 
-int lcem_prob_set_dofmap(lcem_prob *p, lcem_dofmap *d, lcem_error *err)
+/* With weak edges: the reference the penalty is scaled at, on first use,
+ * when the terms are final. */
+static int keep_reference(lcem_prob *p, const double *xref, lcem_error *err)
+{
+    if (!p->map.weak) return LCEM_OK;
+    const size_t n = 3 * (size_t)nnodes(p);
+    p->xref = malloc(sizeof(double) * n);
+    if (!p->xref) {
+        lcem_prob_drop_constraints(p);
+        return nomem(err, "the weak edges' reference");
+    }
+    memcpy(p->xref, xref, sizeof(double) * n);
+    return LCEM_OK;
+}
+
+int lcem_prob_set_constraints(lcem_prob *p, const lcem_edge_spec edges[4], int pin, const double *xref,
+                              lcem_error *err)
 {
     lcem_prob_drop_constraints(p);
-    if (d->n_full != 3 * nnodes(p) || d->weak) {
+    if (p->d.patches)
+        return lcem_error_set(err, LCEM_ERR_INTERNAL, "an unstructured mesh's constraints come from lcem_prob_set_dofmap");
+    int rc = lcem_dofmap_build(&p->map, p->d.mesh, edges, pin, xref, err);
+    if (rc) return rc;
+    p->have_map = 1;
+    return map_mass(p, err) ? LCEM_ERR_NOMEM : keep_reference(p, xref, err);
+}
+
+int lcem_prob_set_dofmap(lcem_prob *p, lcem_dofmap *d, const double *xref, lcem_error *err)
+{
+    lcem_prob_drop_constraints(p);
+    if (d->n_full != 3 * nnodes(p) || (d->weak && !xref)) {
         int64_t n = d->n_full;
+        const int weak = d->weak != NULL;
         lcem_dofmap_free(d);
         return lcem_error_set(err, LCEM_ERR_INTERNAL, "a dof map of %lld coordinates%s for a problem of %lld",
-                              (long long)n, d->weak ? " with weak edges" : "", (long long)(3 * nnodes(p)));
+                              (long long)n, weak ? " with weak edges but no reference" : "",
+                              (long long)(3 * nnodes(p)));
     }
     p->map = *d;
     memset(d, 0, sizeof *d);
     p->have_map = 1;
-    return map_mass(p, err);
+    return map_mass(p, err) ? LCEM_ERR_NOMEM : keep_reference(p, xref, err);
 }
 
 int lcem_prob_has_constraints(const lcem_prob *p) { return p->have_map; }
@@ -294,7 +299,7 @@ static int weak_scale(lcem_prob *p, lcem_error *err)
 {
     int rc = need_pattern(p, err);
     if (rc) return rc;
-    const int64_t nn = p->d.mesh->nnodes;
+    const int64_t nn = nnodes(p);
     double e[LCEM_MAX_TERMS], *h = malloc(sizeof(double) * (size_t)p->pat.nnz),
                               *diag = malloc(sizeof(double) * 6 * (size_t)nn);
     if (!h || !diag) {
@@ -308,10 +313,12 @@ static int weak_scale(lcem_prob *p, lcem_error *err)
     lcem_asm_out out = {.energy = e, .grad = diag + 3 * nn, .hval = h, .hflags = LCEM_HESS_PSD,
                         .admissible = 1, .bad_element = -1};
     rc = lcem_assemble(&a, p->xref, &out, err);
-    const int o = lcem_pattern_offset(&p->pat, 0, 0);
-    for (int64_t nd = 0; nd < nn && !rc; nd++)
-        for (int c = 0; c < 3; c++) diag[3 * nd + c] = h[lcem_pattern_pos(&p->pat, nd, c, o, c)];
-    if (!rc) rc = lcem_weak_scale(p->map.weak, p->d.mesh, diag, err);
+    /* either discretisation's pattern: the diagonal by search */
+    for (int64_t k = 0; k < 3 * nn && !rc; k++) {
+        const int pos = lcem_pattern_find(&p->pat, k, k);
+        diag[k] = pos >= 0 ? h[pos] : 0.0;
+    }
+    if (!rc) rc = lcem_weak_scale(p->map.weak, nn, diag, err);
     free(h);
     free(diag);
     return rc;

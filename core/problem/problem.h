@@ -50,7 +50,7 @@ typedef struct lcem_prob_desc {
     const lcem_loop_patches *patches; /* an unstructured (Loop) mesh instead of mesh and
                                          tab (NULL: the structured one): its pattern is
                                          the full Hessian's; constraints come from
-                                         lcem_prob_set_dofmap; no weak edges, no nodal
+                                         lcem_prob_set_dofmap (weak edges too); no nodal
                                          pattern (LCEM_HESS_SCALAR goes through the
                                          3 x 3 blocks) */
 } lcem_prob_desc;
@@ -67,8 +67,10 @@ void lcem_prob_set_terms(lcem_prob *p, lcem_term *const *terms, int nterms);
 int lcem_prob_set_constraints(lcem_prob *p, const lcem_edge_spec edges[4], int pin, const double *xref,
                               lcem_error *err);
 /* The dof map of an unstructured mesh (lcem_dofmap_build_rows), moved
- * into the problem (*d is cleared); replaces the previous map. */
-int lcem_prob_set_dofmap(lcem_prob *p, lcem_dofmap *d, lcem_error *err);
+ * into the problem (*d is cleared); replaces the previous map.  xref (3
+ * per control point): the reference the penalty of weak edges (d->weak)
+ * is scaled at, copied; NULL without weak edges. */
+int lcem_prob_set_dofmap(lcem_prob *p, lcem_dofmap *d, const double *xref, lcem_error *err);
 /* Forget the map (the edges changed); lcem_prob_has_constraints is then 0. */
 void lcem_prob_drop_constraints(lcem_prob *p);
 int lcem_prob_has_constraints(const lcem_prob *p);

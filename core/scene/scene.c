@@ -731,32 +731,44 @@ int lcem_scene_set_mesh_boundary(lcem_scene *s, const char *name, int ntags, con
     return rc;
 }
 
+/* The penalty of weakly imposed boundaries (scene_loopbc.h), attached to
+ * map; its start is bc's. */
+static int loop_weak(lcem_scene *s, const lcem_loop_bc *bc, lcem_dofmap *map, lcem_error *err)
+{
+    map->weak = calloc(1, sizeof *map->weak);
+    int rc = map->weak ? lcem_scene_mbnds_weak(&s->mb, s->net, s->xref, bc, map->weak, err)
+                       : alloc_fail(err, "the weak boundaries");
+    if (rc) lcem_dofmap_free(map);
+    return rc;
+}
+
 /* The dof map of a Loop scene: the rows of its prescribed boundaries
- * (scene_loopbc.h), or every control point free with the pins of the mean
- * or pinned gauge. */
+ * (scene_loopbc.h) or, imposed weakly, their penalty with every control
+ * point free; with free edges only, every control point free with the
+ * pins of the mean or pinned gauge (impose has nothing to impose then). */
 static int loop_constraints(lcem_scene *s, int pinned, lcem_error *err)
 {
-    if (s->mb.n > 0 && s->opts.impose != LCEM_IMPOSE_STRONG)
-        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "impose = \"weak\" is not available on an unstructured mesh "
-                              "yet (its boundaries are imposed by constraint rows)");
     if (s->mb.n > 0 && s->pin)
         return lcem_error_set(err, LCEM_ERR_INVALID, "pins (pin = true or gauge = \"pins\") with a prescribed boundary: "
                               "the boundary already fixes the rigid-body motions; pin only a sheet with free edges");
+    const int weak = s->mb.n > 0 && s->opts.impose == LCEM_IMPOSE_WEAK;
     lcem_loop_bc bc = {0};
     int rc = s->mb.n > 0 ? lcem_scene_mbnds_build(&s->mb, s->net, s->xref, s->x, &bc, err) : LCEM_OK;
-    signed char *kind = s->mb.n > 0 ? NULL : calloc((size_t)s->nnodes, 1);
-    if (!rc && s->mb.n == 0 && !kind) rc = alloc_fail(err, "the dof map");
+    signed char *kind = s->mb.n > 0 && !weak ? NULL : calloc((size_t)s->nnodes, 1);
+    if (!rc && !kind && (weak || !s->mb.n)) rc = alloc_fail(err, "the dof map");
     int64_t pins[3];
     if (!rc && pinned && !s->mb.n) loop_pins(s, pins);
-    lcem_dofrows rows = {.kind = kind, .pins = pinned ? pins : NULL, .xref = s->xref, .owner = LCEM_OWNER_PIN};
+    lcem_dofrows rows = {.kind = kind, .pins = pinned && !s->mb.n ? pins : NULL, .xref = s->xref,
+                         .owner = LCEM_OWNER_PIN};
     /* the boundaries' rows: reactions on a mesh are one sum (owner "left") */
-    if (s->mb.n > 0)
+    if (s->mb.n > 0 && !weak)
         rows = (lcem_dofrows){.kind = bc.kind, .master = bc.master, .s = bc.s, .c = bc.c, .owner = LCEM_OWNER_LEFT};
     lcem_dofmap map;
     if (!rc) rc = lcem_dofmap_build_rows(&map, s->nnodes, &rows, err);
+    if (!rc && weak) rc = loop_weak(s, &bc, &map, err);
     free(kind);
     lcem_loop_bc_free(&bc);
-    return rc ? rc : lcem_prob_set_dofmap(s->prob, &map, err);
+    return rc ? rc : lcem_prob_set_dofmap(s->prob, &map, s->xref, err);
 }
 
 int lcem_scene_build_constraints(lcem_scene *s, lcem_error *err)

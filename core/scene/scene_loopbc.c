@@ -4,7 +4,11 @@
 
 #include <math.h>
 #include <stdlib.h>
+#include <stdio.h>
 #include <string.h>
+
+#include "bc/constraints.h"
+#include "bc/edgefit.h"
 
 static int find(const lcem_scene_mbnds *m, const char *name)
 {
@@ -147,5 +151,125 @@ int lcem_scene_mbnds_build(const lcem_scene_mbnds *m, const lcem_loop_net *net, 
     lcem_loop_bc_spec spec = {.ntags = ntags, .tags = tags, .kind = kind, .target = target, .ud = (void *)m};
     int rc = lcem_loop_bc_build(net, xref, x, &spec, bc, err);
     free(tags), free(kind);
+    return rc;
+}
+
+/* The group of a boundary tag: its index in the boundaries' tags. */
+static int group_of(const lcem_scene_mbnds *m, int tag, const lcem_scene_mbnd **owner)
+{
+    int g = 0;
+    for (int k = 0; k < m->n; k++)
+        for (int j = 0; j < m->b[k].ntags; j++, g++)
+            if (m->b[k].tags[j] == tag) {
+                if (owner) *owner = &m->b[k];
+                return g;
+            }
+    return -1;
+}
+
+/* Sizes of the penalty's arrays: points, control-point entries, boundary
+ * line vertices (counted once per group), projected coordinates. */
+static void weak_sizes(const lcem_scene_mbnds *m, const lcem_loop_net *net, const lcem_loop_bc *bc, int ngroup,
+                      int *mark, int64_t sz[4], int *ncell)
+{
+    const lcem_trimesh *T = net->mesh;
+    memset(sz, 0, sizeof(int64_t) * 4);
+    for (int g = 0; g < ngroup; g++) ncell[g] = 0;
+    for (int v = 0; v < bc->nv; v++) mark[v] = -1, sz[3] += bc->kind[v] != LCEM_LOOP_DOF_FREE ? 3 : 0;
+    for (int g = 0; g < ngroup; g++)
+        for (int h = 0; h < 3 * net->nelem; h++) {
+            if (net->btag[h] < 0 || group_of(m, net->btag[h], NULL) != g) continue;
+            ncell[g]++;
+            sz[0] += 5, sz[1] += 5 * (int64_t)net->patch[h / 3].nctrl;
+            for (int end = 0; end < 2; end++) {
+                const int v = T->tri[3 * (h / 3) + (h % 3 + end) % 3];
+                if (mark[v] != g) mark[v] = g, sz[2]++;
+            }
+        }
+}
+
+/* The points of one boundary half-edge h (group g): 5 Gauss points with the
+ * patch's control points, the curve and (clamped) the slope there. */
+static int weak_edge(const lcem_scene_mbnds *m, const lcem_loop_net *net, const double *xref, int h, int g,
+                     lcem_weak *w, int64_t *q, lcem_error *err)
+{
+    const lcem_scene_mbnd *b = NULL;
+    group_of(m, net->btag[h], &b);
+    const lcem_loop_patch *p = &net->patch[h / 3];
+    for (int gp = 0; gp < 5; gp++, (*q)++) {
+        double t, wt, slope[3] = {0, 0, 0};
+        lcem_edge_gauss(gp, &t, &wt);
+        lcem_loop_edgept pt;
+        int rc = lcem_loop_bc_point(net, xref, h / 3, h % 3, t, &pt, err);
+        if (!rc) rc = target((void *)m, net->btag[h], pt.X, pt.nu, w->gam + 3 * *q, slope, err);
+        if (rc) return rc;
+        if (b->kind == LCEM_BC_CLAMPED) memcpy(w->slope + 3 * *q, slope, sizeof slope);
+        const int64_t o = w->qstart[*q];
+        for (int k = 0; k < pt.K; k++) w->node[o + k] = p->ctrl[k], w->B[o + k] = pt.N[k], w->Bn[o + k] = pt.Dn[k];
+        w->qstart[*q + 1] = o + pt.K;
+        w->group[*q] = g;
+        w->w[*q] = wt * pt.speed;
+    }
+    return LCEM_OK;
+}
+
+/* Every group's name, kind and boundary line; the start from bc. */
+static void weak_groups(const lcem_scene_mbnds *m, const lcem_loop_net *net, const lcem_loop_bc *bc,
+                        const int *ncell, int *mark, lcem_weak *w)
+{
+    const lcem_trimesh *T = net->mesh;
+    int g = 0;
+    for (int k = 0; k < m->n; k++)
+        for (int j = 0; j < m->b[k].ntags; j++, g++) {
+            lcem_weak_group *G = &w->grp[g];
+            *G = (lcem_weak_group){.kind = m->b[k].kind == LCEM_BC_CLAMPED ? 2 : 1, .owner = LCEM_OWNER_LEFT,
+                                   .ncell = ncell[g]};
+            snprintf(G->name, sizeof G->name, "boundary '%s' (curve %d)", m->b[k].name, m->b[k].tags[j]);
+        }
+    for (int v = 0; v < bc->nv; v++) mark[v] = -1;
+    for (g = 0; g < w->ngroup; g++) {
+        int64_t n = w->lstart[g];
+        for (int h = 0; h < 3 * net->nelem; h++) {
+            if (net->btag[h] < 0 || group_of(m, net->btag[h], NULL) != g) continue;
+            for (int end = 0; end < 2; end++) {
+                const int v = T->tri[3 * (h / 3) + (h % 3 + end) % 3];
+                if (mark[v] != g) mark[v] = g, w->line[n++] = v;
+            }
+        }
+        w->lstart[g + 1] = n;
+    }
+    for (int v = 0; v < bc->nv; v++) {
+        if (bc->kind[v] == LCEM_LOOP_DOF_FREE) continue;
+        for (int c = 0; c < 3; c++, w->nproj++) {
+            w->pdof[w->nproj] = 3 * (int64_t)v + c;
+            w->pmaster[w->nproj] = bc->kind[v] == LCEM_LOOP_DOF_DEPENDENT ? 3 * (int64_t)bc->master[v] + c : -1;
+            w->pc[w->nproj] = bc->c[3 * v + c];
+            w->ps[w->nproj] = bc->s[v];
+        }
+    }
+}
+
+int lcem_scene_mbnds_weak(const lcem_scene_mbnds *m, const lcem_loop_net *net, const double *xref,
+                          const lcem_loop_bc *bc, lcem_weak *w, lcem_error *err)
+{
+    int ngroup = 0;
+    for (int k = 0; k < m->n; k++) ngroup += m->b[k].ntags;
+    int *mark = malloc(sizeof(int) * (size_t)(bc->nv ? bc->nv : 1)), *ncell = malloc(sizeof(int) * (size_t)(ngroup ? ngroup : 1));
+    if (!mark || !ncell) {
+        free(mark), free(ncell);
+        return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the weak boundaries");
+    }
+    int64_t sz[4];
+    weak_sizes(m, net, bc, ngroup, mark, sz, ncell);
+    int rc = lcem_weak_alloc(w, sz[0], sz[1], ngroup, sz[2], sz[3], err);
+    if (!rc) {
+        weak_groups(m, net, bc, ncell, mark, w);
+        int64_t q = 0;
+        for (int g = 0; g < ngroup && !rc; g++)
+            for (int h = 0; h < 3 * net->nelem && !rc; h++)
+                if (net->btag[h] >= 0 && group_of(m, net->btag[h], NULL) == g) rc = weak_edge(m, net, xref, h, g, w, &q, err);
+        if (rc) lcem_weak_free(w);
+    }
+    free(mark), free(ncell);
     return rc;
 }

@@ -14,6 +14,7 @@
 #include "scene/scene.h"
 #include "fem/loop/loop.h"
 #include "fem/loop/loop_bc.h"
+#include "bc/weakbc.h"
 
 typedef struct lcem_scene_mbnd {
     char name[64];       /* for messages */
@@ -40,5 +41,13 @@ void lcem_scene_mbnds_free(lcem_scene_mbnds *m);
  * current configuration x as the prior); every value checked finite. */
 int lcem_scene_mbnds_build(const lcem_scene_mbnds *m, const lcem_loop_net *net, const double *xref, const double *x,
                            lcem_loop_bc *bc, lcem_error *err);
+
+/* The penalty of the boundaries imposed weakly (bc/weakbc.h) in *w: one
+ * group per boundary tag (curve), 5 Gauss points per boundary edge with
+ * the patch's control points, the curve and (clamped) slope of its
+ * boundary there; its start (lcem_weak_project) is bc's fixed and
+ * dependent values, the strong constraints' (lcem_scene_mbnds_build). */
+int lcem_scene_mbnds_weak(const lcem_scene_mbnds *m, const lcem_loop_net *net, const double *xref,
+                          const lcem_loop_bc *bc, lcem_weak *w, lcem_error *err);
 
 #endif

@@ -601,7 +601,7 @@ static void test_weak_derivatives(void)
     double *h = calloc((size_t)pat->nnz, sizeof(double)), *gp = calloc(N, sizeof(double)),
            *gm = calloc(N, sizeof(double));
     for (int64_t k = 0; k < N; k++) ones[k] = 1;
-    CHECK(lcem_weak_scale(w, mesh, ones, &err) == 0);
+    CHECK(lcem_weak_scale(w, mesh->nnodes, ones, &err) == 0);
     for (int64_t k = 0; k < N; k++) x[k] = lcem_scene_x(s)[k] + 1e-5 * sin(1.7 * k);
     CHECK(lcem_weak_eval(w, x, g, h, pat, &err) == 0);
     double gmax = 0, gerr = 0, hmax = 0, herr = 0;

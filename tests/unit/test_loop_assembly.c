@@ -375,7 +375,7 @@ static void test_problem(int positioned)
         rc = lcem_dofmap_build_rows(&map, nv, &rows, &err);
         free(free_kind);
     }
-    if (!rc) rc = lcem_prob_set_dofmap(pr, &map, &err);
+    if (!rc) rc = lcem_prob_set_dofmap(pr, &map, NULL, &err);
     if (rc) fprintf(stderr, "dof map: %s\n", err.msg);
     CHECK(rc == 0);
     const lcem_dofmap *dm = lcem_prob_dofmap(pr);

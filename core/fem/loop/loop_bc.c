@@ -55,13 +55,10 @@ void lcem_loop_bc_apply(const lcem_loop_bc *bc, double *x)
 
 /* ---- the edge: basis, reference geometry, slope weights ------------------------ */
 
-typedef struct edgept {
-    int K;
-    double N[LCEM_LOOP_MAXCTRL], Dn[LCEM_LOOP_MAXCTRL]; /* values and d/dnu of the basis */
-    double X[3], nu[3], speed;                       /* reference point, conormal, |dX/dt| */
-} edgept;
+typedef lcem_loop_edgept edgept;
 
-static int edge_point(const lcem_loop_net *net, const double *Xref, int e, int i, double t, edgept *q, lcem_error *err)
+int lcem_loop_bc_point(const lcem_loop_net *net, const double *Xref, int e, int i, double t, lcem_loop_edgept *q,
+                       lcem_error *err)
 {
     const lcem_loop_patch *p = &net->patch[e];
     const double xi[3][2] = {{t, 0}, {1 - t, t}, {0, 1 - t}}, dxi[3][2] = {{1, 0}, {-1, 1}, {0, -1}};
@@ -107,7 +104,7 @@ int lcem_loop_bc_trace(const lcem_loop_net *net, const double *Xref, const doubl
     if (e < 0 || e >= net->nelem || i < 0 || i > 2 || !(t >= 0 && t <= 1))
         return lcem_error_set(err, LCEM_ERR_INVALID, "loop bc: no edge %d of element %d at t = %g", i, e, t);
     edgept q;
-    int rc = edge_point(net, Xref, e, i, t, &q, err);
+    int rc = lcem_loop_bc_point(net, Xref, e, i, t, &q, err);
     if (rc) return rc;
     const int *ctrl = net->patch[e].ctrl;
     for (int c = 0; c < 3; c++) {
@@ -376,7 +373,7 @@ static int sample_edges(fit *f, const double *Xref, const double *x, lcem_error 
         edgept q[8];
         double len = 0;
         for (int j = 0; j < ns; j++) {
-            int rc = edge_point(net, Xref, e, li, gl_x[ns - 1][j], &q[j], err);
+            int rc = lcem_loop_bc_point(net, Xref, e, li, gl_x[ns - 1][j], &q[j], err);
             if (rc) return rc;
             len += gl_w[ns - 1][j] * q[j].speed;
         }

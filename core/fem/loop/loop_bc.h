@@ -112,6 +112,18 @@ void lcem_loop_bc_free(lcem_loop_bc *bc);
 /* Set the constrained coordinates of x (dependent ones from their masters). */
 void lcem_loop_bc_apply(const lcem_loop_bc *bc, double *x);
 
+/* The basis on the boundary half-edge 3e+i at fraction t from its start
+ * (the control points are net->patch[e].ctrl): values N and derivatives
+ * Dn along the reference's inward unit conormal nu, the reference point X
+ * and its speed |dX/dt| (the arc-length weight). */
+typedef struct lcem_loop_edgept {
+    int K;
+    double N[LCEM_LOOP_MAXCTRL], Dn[LCEM_LOOP_MAXCTRL];
+    double X[3], nu[3], speed;
+} lcem_loop_edgept;
+int lcem_loop_bc_point(const lcem_loop_net *net, const double *Xref, int e, int i, double t, lcem_loop_edgept *q,
+                       lcem_error *err);
+
 /* On the boundary half-edge 3e+i at fraction t from its start: the
  * reference point X and inward unit conormal nu (from Xref), and the point
  * p and slope dx/dnu of the surface of x; any output may be NULL. */
