@@ -35,6 +35,7 @@ loop_unit_tests = {
   'loop_convergence': files('unit/test_loop_convergence.c'),
   'loop_assembly': files('unit/test_loop_assembly.c'),
   'loop_levels': files('unit/test_loop_levels.c'),
+  'loop_weak': files('unit/test_loop_weak.c'),
 }
 foreach name, src : loop_unit_tests
   test('unit/' + name, executable('test_' + name, src, include_directories: test_inc,

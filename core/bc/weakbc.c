@@ -23,6 +23,8 @@ void lcem_weak_free(lcem_weak *w)
     free(w->grp);
     free(w->lstart);
     free(w->line);
+    free(w->sstart);
+    free(w->sline);
     free(w->pdof);
     free(w->pmaster);
     free(w->pc);
@@ -47,7 +49,7 @@ int lcem_weak_alloc_projection(lcem_weak *w, int64_t n, lcem_error *err)
     return LCEM_OK;
 }
 
-int lcem_weak_alloc(lcem_weak *w, int64_t nq, int64_t nent, int ngroup, int64_t nline, int64_t nproj,
+int lcem_weak_alloc(lcem_weak *w, int64_t nq, int64_t nent, int ngroup, int64_t nline, int64_t nsline, int64_t nproj,
                     lcem_error *err)
 {
     memset(w, 0, sizeof *w);
@@ -65,8 +67,10 @@ int lcem_weak_alloc(lcem_weak *w, int64_t nq, int64_t nent, int ngroup, int64_t 
     w->grp = calloc(ng, sizeof *w->grp);
     w->lstart = calloc(ng + 1, sizeof(int64_t));
     w->line = calloc((size_t)(nline ? nline : 1), sizeof(int64_t));
+    w->sstart = calloc(ng + 1, sizeof(int64_t));
+    w->sline = calloc((size_t)(nsline ? nsline : 1), sizeof(int64_t));
     int rc = !w->qstart || !w->group || !w->node || !w->B || !w->Bn || !w->gam || !w->slope || !w->w || !w->grp ||
-                     !w->lstart || !w->line
+                     !w->lstart || !w->line || !w->sstart || !w->sline
                  ? lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for the weak edges (%lld points)", (long long)nq)
                  : lcem_weak_alloc_projection(w, nproj, err);
     if (rc) lcem_weak_free(w);
@@ -84,7 +88,7 @@ int lcem_weak_build(lcem_weak *w, const lcem_mesh *m, const lcem_edge_spec e[4],
             nline += lcem_edge_cells(m, ed) + 1;
             ngroup++;
         }
-    int rc = lcem_weak_alloc(w, nq, 12 * nq, ngroup, nline, 0, err);
+    int rc = lcem_weak_alloc(w, nq, 12 * nq, ngroup, nline, nline, 0, err);
     if (rc) return rc;
     int64_t q = 0;
     int gi = 0;
@@ -102,6 +106,9 @@ int lcem_weak_build(lcem_weak *w, const lcem_mesh *m, const lcem_edge_spec e[4],
             ln[k] = lcem_mesh_node(m, i, j);
         }
         w->lstart[gi + 1] = w->lstart[gi] + ncell + 1;
+        /* the slope is scaled on the edge line too */
+        memcpy(w->sline + w->sstart[gi], ln, sizeof(int64_t) * (size_t)(ncell + 1));
+        w->sstart[gi + 1] = w->lstart[gi + 1];
         for (int cell = 0; cell < ncell && !rc; cell++)
             for (int g = 0; g < 5 && !rc; g++, q++) {
                 double t, wt;
@@ -138,14 +145,15 @@ int lcem_weak_scale(lcem_weak *w, int64_t nnodes, const double *hdiag, lcem_erro
     for (int gi = 0; gi < w->ngroup && !rc; gi++) {
         lcem_weak_group *G = &w->grp[gi];
         const int64_t l0 = w->lstart[gi], nl = w->lstart[gi + 1] - l0;
+        const int64_t m0 = w->sstart[gi], ns = w->sstart[gi + 1] - m0;
         double H = 0, s0 = 0, s1 = 0;
         for (int64_t k = 0; k < nl; k++) {
             int64_t nd = w->line[l0 + k];
             H += (hdiag[3 * nd] + hdiag[3 * nd + 1] + hdiag[3 * nd + 2]) / (3.0 * (double)nl);
             s0 += S[nd] / (double)nl;
-            s1 += S[nnodes + nd] / (double)nl;
         }
-        if (!(H > 0) || !isfinite(H) || !(s0 > 0))
+        for (int64_t k = 0; k < ns; k++) s1 += S[nnodes + w->sline[m0 + k]] / (double)ns;
+        if (!(H > 0) || !isfinite(H) || !(s0 > 0) || (G->kind == 2 && !(s1 > 0)))
             rc = lcem_error_set(err, LCEM_ERR_INVALID,
                                 "the weakly imposed %s: the enabled energy terms give no stiffness at the edge to "
                                 "scale its penalty by (mean Hessian diagonal %g at the reference configuration)",

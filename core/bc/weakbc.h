@@ -75,7 +75,14 @@ typedef struct lcem_weak {
     int ngroup;
     lcem_weak_group *grp;
     int64_t *lstart, *line; /* group g's control points on the boundary line (the
-                               Hessian diagonal's mean): line[lstart[g] .. lstart[g + 1]) */
+                               Hessian diagonal's mean, the trace's scale):
+                               line[lstart[g] .. lstart[g + 1]) */
+    int64_t *sstart, *sline; /* the control points whose mean int (dB/dn)^2 ds
+                                scales the slope term: the structured mesh's edge
+                                line (as the trace's); a Loop net's ghosts of the
+                                group's edges (on a boundary along a lattice line
+                                of an equilateral net the edge line's dB/dn vanish
+                                by symmetry, so they cannot scale it) */
     int scaled;
     double energy;        /* Pi_w at the last lcem_weak_eval (J) */
     /* the fitted strips (the values strong rows would impose): the start
@@ -91,10 +98,10 @@ typedef struct lcem_weak {
 } lcem_weak;
 
 /* Allocate (zeroed) nq points with nent control-point entries in all,
- * ngroup groups with nline boundary-line points in all, and nproj
- * projected coordinates; the builder fills them (qstart[0] = lstart[0] = 0
- * is set). */
-int lcem_weak_alloc(lcem_weak *w, int64_t nq, int64_t nent, int ngroup, int64_t nline, int64_t nproj,
+ * ngroup groups with nline boundary-line points and nsline slope-scale
+ * points in all, and nproj projected coordinates; the builder fills them
+ * (qstart[0] = lstart[0] = sstart[0] = 0 is set). */
+int lcem_weak_alloc(lcem_weak *w, int64_t nq, int64_t nent, int ngroup, int64_t nline, int64_t nsline, int64_t nproj,
                     lcem_error *err);
 
 /* Quadrature points, curves and slopes of every weak edge of the

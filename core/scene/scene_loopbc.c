@@ -213,7 +213,7 @@ static int weak_edge(const lcem_scene_mbnds *m, const lcem_loop_net *net, const 
     return LCEM_OK;
 }
 
-/* Every group's name, kind and boundary line; the start from bc. */
+/* Every group's name, kind, boundary line and ghosts; the start from bc. */
 static void weak_groups(const lcem_scene_mbnds *m, const lcem_loop_net *net, const lcem_loop_bc *bc,
                         const int *ncell, int *mark, lcem_weak *w)
 {
@@ -237,6 +237,13 @@ static void weak_groups(const lcem_scene_mbnds *m, const lcem_loop_net *net, con
             }
         }
         w->lstart[g + 1] = n;
+        /* the slope's scale: the ghost of each of the group's edges */
+        int64_t ns = w->sstart[g];
+        for (int i = 0; i < net->nghost; i++) {
+            const int h = net->gedge[i];
+            if (h >= 0 && net->btag[h] >= 0 && group_of(m, net->btag[h], NULL) == g) w->sline[ns++] = net->nphys + i;
+        }
+        w->sstart[g + 1] = ns;
     }
     for (int v = 0; v < bc->nv; v++) {
         if (bc->kind[v] == LCEM_LOOP_DOF_FREE) continue;
@@ -261,7 +268,7 @@ int lcem_scene_mbnds_weak(const lcem_scene_mbnds *m, const lcem_loop_net *net, c
     }
     int64_t sz[4];
     weak_sizes(m, net, bc, ngroup, mark, sz, ncell);
-    int rc = lcem_weak_alloc(w, sz[0], sz[1], ngroup, sz[2], sz[3], err);
+    int rc = lcem_weak_alloc(w, sz[0], sz[1], ngroup, sz[2], sz[0] / 5, sz[3], err); /* a ghost per edge */
     if (!rc) {
         weak_groups(m, net, bc, ncell, mark, w);
         int64_t q = 0;

@@ -17,7 +17,17 @@ elements, docs/loop.md "Prescribed boundaries").
    exact: W(s^2 I) / W(I) = 1.15410...), to 1e-9, and every vertex within
    1e-9 m of s X.  The same with the edge clamped at s = 1 (the default
    slope, the reference's: the answer is x = X), and after
-   scene:set_boundary moves the edge to s = 1.2.  A wrong tie or a wrong fit
+   scene:set_boundary moves the edge to s = 1.2.
+   Imposed weakly (impose = "weak", the penalty of bc/weakbc.h, every
+   control point free): with the Laplacian term alone s X (Loop
+   reproduces it) zeroes both the term and the penalty, so it is the
+   minimiser: every vertex within 1e-12 m of s X (measured below 1e-16),
+   after set_boundary too, and clamped at s = 1.  With the membrane in
+   tension a penalty is not exact (the traction moves the trace by about
+   f / mu): max |x - s X| must be below 1e-5 m at h = 0.2 mm and fall at
+   order 1.5 or more from h = 0.2 to 0.1 mm (measured 4.6e-6 m and
+   9.1e-7 m, order 2.3).  With free edges only, impose = "weak" has
+   nothing to impose: the mean gauge's sheet, penalty 0.  A wrong tie or a wrong fit
    of the edge leaves the edge off s X by the fit's error (order h^4 of the
    curve's curvature: 1e-7 m here for a circle of the same radius) and the
    energy off by that relative amount, far above 1e-9.
@@ -98,6 +108,57 @@ do -- clamped with the default slope (the reference's: dx/dnu = nu), so the exac
   local sc <close> = lcem.scene { mesh = { disc = { radius = R, h = 0.2e-3 } }, threads = 2, terms = terms(),
     boundary = { outer = { kind = "clamped", curve = stretch(1) } } }
   check_stretched(sc, 1, "clamped")
+end
+
+-- 1b. imposed weakly (the penalty of bc/weakbc.h)
+local function wavy(X1, X2)
+  return X1 + 2e-5 * math.sin(3e3 * X2), X2 + 1e-5 * math.cos(2e3 * X1), 5e-5 * math.cos(1.5e3 * X1)
+end
+local function weak_disc(kind, s, h, membrane)
+  local t = membrane and terms() or { terms()[2] }
+  return lcem.scene { mesh = { disc = { radius = R, h = h or 0.2e-3 } }, threads = 2, terms = t, impose = "weak",
+    boundary = { outer = { kind = kind, curve = stretch(s) } } }
+end
+local function weak_solve(sc, s, what)
+  sc:set_configuration(wavy)
+  local r = sc:solve { backend = "newton", gtol = 1e-12, progress = false }
+  if not r.status:find("^converged") then fail("%s: %s (%s)", what, r.status, r.message) end
+  local e, smp, dev = sc:evaluate(), sc:sample { fields = { "x" } }, 0
+  for i, X in ipairs(smp.X) do
+    local x = smp.x[i]
+    dev = math.max(dev, math.abs(x[1] - s * X[1]), math.abs(x[2] - s * X[2]), math.abs(x[3]))
+  end
+  local info = sc:info()
+  print(("%s: s = %.2f, laplacian %.1e J, penalty %.1e J, max |x - s X| = %.2e m, %d free coordinates of %d control points")
+    :format(what, s, e.terms.laplacian, e.penalty, dev, info.free, info.control_points))
+  if info.free ~= 3 * info.control_points then fail("%s: a penalty fixes no control point (%d free)", what, info.free) end
+  return dev, e
+end
+do
+  local sc <close> = weak_disc("positioned", 1.3)
+  for _, st in ipairs { 1.3, 1.2 } do
+    if st ~= 1.3 then sc:set_boundary { outer = { kind = "positioned", curve = stretch(st) } } end
+    local dev, e = weak_solve(sc, st, st == 1.3 and "weak, positioned" or "weak, set_boundary")
+    if not (dev < 1e-12 and e.penalty < 1e-25) then fail("weak at s = %.2f: %.3e m off s X", st, dev) end
+  end
+  local cl <close> = weak_disc("clamped", 1)
+  local dev = weak_solve(cl, 1, "weak, clamped")
+  if not (dev < 1e-12) then fail("weak, clamped: %.3e m off X", dev) end
+  -- with the membrane in tension the penalty is consistent to an order, not exact
+  local d1 = weak_solve(weak_disc("positioned", 1.3, 0.2e-3, true), 1.3, "weak with the membrane, h = 0.2 mm")
+  local d2 = weak_solve(weak_disc("positioned", 1.3, 0.1e-3, true), 1.3, "weak with the membrane, h = 0.1 mm")
+  print(("weak with the membrane: order of max |x - s X| %.2f"):format(math.log(d1 / d2, 2)))
+  if not (d1 < 1e-5 and d1 / d2 > 2 ^ 1.5) then
+    fail("weak with the membrane: max |x - s X| = %.3e m (h = 0.2 mm), %.3e m (h = 0.1 mm): not order 1.5", d1, d2)
+  end
+end
+-- free edges only: impose = "weak" has nothing to impose (the mean gauge's free sheet, no penalty)
+do
+  local sc <close> = lcem.scene { mesh = { disc = { radius = R, h = 0.3e-3 } }, terms = terms(), impose = "weak" }
+  local info, e = sc:info(), sc:evaluate()
+  if info.free ~= 3 * info.control_points - 6 or e.penalty ~= 0 then
+    fail("weak, free edges only: %d free of %d control points, penalty %g J", info.free, info.control_points, e.penalty)
+  end
 end
 
 -- 2. names: the generators' loops, a gmsh file's physical curves by name and tag

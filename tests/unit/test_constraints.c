@@ -17,6 +17,7 @@
 #include "scene/scene.h"
 #include "test_dense.h"
 #include "test_util.h"
+#include "test_weak.h"
 
 static lcem_prob *prob_of(lcem_scene *s)
 {
@@ -597,44 +598,13 @@ static void test_weak_derivatives(void)
     /* scale it by a unit diagonal, then perturb x off the curves */
     const lcem_mesh *mesh = lcem_scene_mesh(s);
     const int64_t N = 3 * mesh->nnodes;
-    double *ones = malloc(sizeof(double) * N), *x = malloc(sizeof(double) * N), *g = calloc(N, sizeof(double));
-    double *h = calloc((size_t)pat->nnz, sizeof(double)), *gp = calloc(N, sizeof(double)),
-           *gm = calloc(N, sizeof(double));
+    double *ones = malloc(sizeof(double) * N), *x = malloc(sizeof(double) * N);
     for (int64_t k = 0; k < N; k++) ones[k] = 1;
     CHECK(lcem_weak_scale(w, mesh->nnodes, ones, &err) == 0);
     for (int64_t k = 0; k < N; k++) x[k] = lcem_scene_x(s)[k] + 1e-5 * sin(1.7 * k);
-    CHECK(lcem_weak_eval(w, x, g, h, pat, &err) == 0);
-    double gmax = 0, gerr = 0, hmax = 0, herr = 0;
-    for (int64_t k = 0; k < N; k += 7) {
-        double d = 1e-7, xk = x[k], ep, em;
-        x[k] = xk + d;
-        memset(gp, 0, sizeof(double) * N);
-        lcem_weak_eval(w, x, gp, NULL, NULL, &err);
-        ep = w->energy;
-        x[k] = xk - d;
-        memset(gm, 0, sizeof(double) * N);
-        lcem_weak_eval(w, x, gm, NULL, NULL, &err);
-        em = w->energy;
-        x[k] = xk;
-        gmax = fmax(gmax, fabs(g[k]));
-        gerr = fmax(gerr, fabs((ep - em) / (2 * d) - g[k]));
-        /* column k of the Hessian: upper-triangle entries (j <= k) of column k */
-        for (int q = pat->colptr[k]; q < pat->colptr[k + 1]; q++) {
-            int j = pat->rowind[q];
-            double fd = (gp[j] - gm[j]) / (2 * d);
-            hmax = fmax(hmax, fabs(h[q]));
-            herr = fmax(herr, fabs(fd - h[q]));
-        }
-    }
-    fprintf(stderr, "weak penalty: gradient vs differences %.2e of %.2e, Hessian %.2e of %.2e\n", gerr, gmax, herr, hmax);
-    CHECK(gerr <= 1e-6 * gmax);
-    CHECK(herr <= 1e-6 * hmax);
+    CHECK(weak_fd_check(w, N, pat, x, "rectangle"));
     free(ones);
     free(x);
-    free(g);
-    free(h);
-    free(gp);
-    free(gm);
     lcem_scene_destroy(&s);
 }
 
