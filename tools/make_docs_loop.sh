@@ -249,8 +249,8 @@ the second-order check (its lumped mass and Hessian come from the problem object
 free unless a boundary is prescribed (section "Prescribed boundaries"), with the rectangle's
 gauges: the mean gauge by default, `gauge = "pins"` for 3-2-1 pins at three physical vertices.
 Coarse-to-fine levels, samples, files and checkpoints: section "Levels and outputs" below. Not
-available yet, and refused by name ("... is not available on an unstructured mesh yet"): the
-weak imposition of boundaries (`impose = "weak"`), coarse-to-fine levels on a scene with a
+available yet, and refused by name ("... is not available on an unstructured mesh yet"):
+coarse-to-fine levels on a scene with a
 prescribed boundary (the refined meshes do not carry its boundaries yet), curved references,
 multigrid (its levels are copies on coarser rectangles), and samples at given reference points
 (`points`, `line`: they would need the inverse of the reference's limit map).
@@ -311,6 +311,21 @@ beyond the corner, the corner ghosts are tied to their mirrors, and the slope st
 `lcem.msh` (`share/lcem/msh.lua`) writes a mesh built in Lua as a gmsh file with physical
 curves, e.g. the structured rectangle's lattice with flipped diagonals and moved vertices.
 
+**Weak imposition.** With `impose = "weak"` (the scene key of the rectangle) the prescribed
+boundaries are not rows but the rectangle's penalty (`core/bc/weakbc.h`, one code path for both
+discretisations): mu/2 times the integral of |x − gamma|² over the prescribed boundary edges,
+clamped plus mun/2 times that of |dx/dnu − sigma|², by the 5-point Gauss rule on every boundary
+edge with the element's patch as the points' control points (more than 12 next to a boundary
+vertex with more than 3 triangles). Each boundary curve (tag) is scaled on its own, as each edge
+of the rectangle: mu by `LCEM_WEAK_BETA` times the enabled terms' mean Hessian diagonal on its
+boundary vertices at the reference, mun by `LCEM_WEAK_BETA_SLOPE` times n_e² that diagonal (n_e
+its number of edges) over the mean of the integral of (dB/dnu)² over the ghosts of its edges
+(the rectangle takes that mean over the edge line; on a boundary along a lattice line of an
+equilateral net those vanish by symmetry). Every control point stays free; the start is moved
+onto the values the rows would impose (the fit above); the penalty is reported apart from the
+terms (`penalty`) and the reactions are its force. With free edges only there is nothing to
+impose: `impose = "weak"` then leaves the free sheet with its gauge, as `"strong"` does.
+
 Bad input is an error naming the script's file and line and the value: a boundary the mesh does
 not have (the message lists those it has), a physical group that is not a boundary curve (a
 surface, or a curve inside the mesh), a prescription returning a non-finite value (the boundary,
@@ -319,32 +334,54 @@ curve), the rectangle's `length`. `tests/scenarios/loop_bc.lua` asserts each, an
 whose edge is positioned on x = s X (frozen model, a Laplacian term, from a wavy start) solves
 to the uniform stretch: the membrane energy is W(s² I) times the reference area to 10^-9 and
 every vertex is within 10^-9 m of s X, positioned, clamped and after `set_boundary`, and on the
-annulus with both circles positioned.
+annulus with both circles positioned. Imposed weakly, with the Laplacian term alone (s X zeroes
+it and the penalty: the exact minimiser), every vertex is within 10^-12 m of s X, positioned,
+after `set_boundary` and clamped; with the membrane in tension a penalty is not exact (the
+edge traction moves the trace), and the test asserts that the deviation falls at order 1.5 or
+more from h = 0.2 to 0.1 mm. `tests/unit/test_loop_weak.c` checks the penalty's gradient and
+Hessian against finite differences on a disc (positioned, clamped), an annulus and a square with
+a triangular hole (one boundary positioned, the other clamped).
 
 ### The paper's Up-Up case on an unstructured rectangle
 
 `tests/scenarios/loop_paper.lua` solves the paper's Up-Up case (frozen model, nematic reference,
 the arcs of `share/lcem/paper.lua` positioned on the left and right edges, top and bottom free)
 on the structured scene of `paper.lua` and on two unstructured meshes of the same rectangle at
-the same h: the lattice itself ("regular": Loop's basis is the box spline there, only the
-boundary constraints differ) and the lattice with the diagonals of a sparse set of interior cells
-flipped (vertices of valence 5 and 7) and the interior vertices moved by up to 0.1 h
-("perturbed"). The test asserts at 20 x 8 cells that each term's difference to the structured
-energy is below 5 times the structured discretisation error there, |E(20 x 8) − E(40 x 16)|; the
-study (`lcem run tests/scenarios/loop_paper.lua --set study=true`) prints:
+the same h: the lattice itself ("regular": Loop's basis is the box spline there) and the lattice
+with the diagonals of a sparse set of interior cells flipped (vertices of valence 5 and 7) and
+the interior vertices moved by up to 0.1 h ("perturbed"), each with the arcs imposed weakly and
+strongly. The study (`lcem run tests/scenarios/loop_paper.lua --set study=true`) prints:
 
 EOF
 "$build/core/lcem" run tests/scenarios/loop_paper.lua --set study=true --set out="$tmpdir" --quiet 2>&1
 cat <<'EOF'
 
-The membrane energies agree to the structured discretisation error (ratio about 1). The
-Laplacian energies do not: the Loop scenes' are larger by several times the structured error
-at every h, on the regular mesh as on the perturbed one, so the difference comes from the
-boundary constraints (the only difference on the regular mesh), not from the extraordinary
-vertices (which add a little at 40 x 16). The test (20 x 8, ratio 3.7 on the perturbed mesh)
-allows 5; the rule that held the slope at the corners (before the lattice corner rule above)
-gave ratios of about 20 (membrane) and 30 (Laplacian) at 20 x 8, which it would catch. Why the
-constraints differ from the structured ones on the regular mesh is not found yet.
+Imposed strongly, the Loop scenes' Laplacian energies are larger than the structured ones by
+several structured discretisation errors, on the regular lattice as on the perturbed one. The
+cause is what the rows impose beyond the arcs' position (`docs/discretisation.md`, "What the
+default reading converges to"): on an edge of n cells the positioned unknowns (the edge line's
+values and the ghost + partner sums) have 2n + 5 traces spanning a space of dimension 2n + 3,
+plus ghost/edge oscillations the trace hardly sees, and a fit leaves those near-invisible modes
+at its guess: the structured fit's (`core/bc/edgefit.c`, `docs/boundary.md`) and the Loop fit's
+Tikhonov prior (`core/fem/loop/loop_bc.c`) are different guesses. Both traces match the arcs,
+but the two strong discretisations fix different surfaces next to the arcs, and the Laplacian
+energy reads that difference. Imposed weakly, the penalty fixes only the trace and leaves the
+rest to the energy: on the regular lattice the Loop scene and the structured scene are then the
+same discrete problem (the same basis, Gauss points and penalty stiffness), and their energies
+agree to the solver's tolerance. On the perturbed mesh they agree at 20 x 8 to a fraction of
+the structured weak discretisation error (the study's last line). The test asserts, at 20 x 8
+cells and both imposed weakly, that each term's difference on the perturbed mesh is below 3
+times the structured weak error |E(20 x 8) − E(40 x 16)|, that the regular lattice agrees to
+10^-6 (relative), and that the strong pair exceeds that bound in both terms (so the test would
+catch it).
+
+That agreement does not carry over to finer perturbed meshes: from 40 x 16 on, the perturbed
+rows move away from the regular ones as h falls, by about as much imposed weakly as strongly,
+so the excess is the mesh's, not the boundary's. The flips keep a fixed density of
+extraordinary vertices and the jitter is a new mesh-scale pattern at each h: these meshes are
+not refinements of one another, and the Laplacian term reads the second derivatives of the
+limit surface, which such a family does not approximate uniformly. Whether the excess is the
+extraordinary vertices' (Loop's curvature there) or the jitter's is not separated on this page.
 
 ## An anticone from an azimuthal director
 
@@ -429,7 +466,9 @@ checkpoint of another mesh is refused naming both (`tests/unit/test_loop_levels.
 - `tests/scenarios/loop_cone.lua`: the cone's semi-angle, bad mesh values, the refusals (section
   "The scene");
 - `tests/scenarios/loop_bc.lua`: prescribed boundaries, the stretched disc, bad boundary input;
-- `tests/scenarios/loop_paper.lua`: the Up-Up case against the structured scene (section
+- `tests/scenarios/loop_paper.lua`: the Up-Up case against the structured scene, weak against
+  weak (section "Prescribed boundaries");
+- `tests/unit/test_loop_weak.c`: the weak penalty's derivatives on Loop nets (section
   "Prescribed boundaries").
 - `tests/scenarios/loop_anticone.lua`: the anticone's excess angle (section "An anticone");
 - `tests/unit/test_loop_levels.c`, `tests/scenarios/loop_levels.lua`,

@@ -29,6 +29,16 @@
  *     mun_e int (dB_k/dn)^2 ds = beta_s n_e^2 Hbar_e,
  * mun ~ cbar_t L_e^2 / h^3 and a shift O(h^3), the order of the trace's.
  *
+ * Both discretisations.  The penalty is a list of quadrature points, each
+ * with its own control points (12 on the structured mesh; a Loop element's
+ * patch, more than 12 next to an irregular boundary vertex) and a group
+ * with its own mu, mun: a structured edge (lcem_weak_build), or one
+ * boundary tag of a Loop net (scene/scene_loopbc.h, lcem_scene_mbnds_weak),
+ * where e runs over the tag's boundary edges, n_e is their number, the
+ * "edge line" is the tag's boundary vertices and the slope's int
+ * (dB_k/dn)^2 ds is averaged over the ghosts of its edges (lstart, sstart
+ * below).  Evaluation, scaling, reactions and projection are one code.
+ *
  * Ownership: everything here is owned by the lcem_weak object (its arrays
  * are freed by lcem_weak_free); curves are called while building only.
  */

@@ -35,9 +35,10 @@ const lcem_param_spec lcem_scene_schema[LCEM_SCENE_NKEYS] = {
                            .doc = "coarse-to-fine levels of a solve that does not say"},
     [LCEM_SCENE_IMPOSE] = {.key = "impose", .type = LCEM_PARAM_ENUM, .unit = "1", .def = 0,
                            .choices = "strong|weak",
-                           .doc = "prescribed edges as constraint rows (strong) or as a penalty on their trace "
-                                  "and slope (weak: keeps the order of terms that read second derivatives, "
-                                  "docs/discretisation.md)"},
+                           .doc = "prescribed edges (a mesh's prescribed boundaries too) as constraint rows "
+                                  "(strong) or as a penalty on their trace and slope (weak: keeps the order of "
+                                  "terms that read second derivatives, docs/discretisation.md, docs/loop.md); "
+                                  "nothing to impose with free edges only"},
     [LCEM_SCENE_TERMS] = {.key = "terms", .type = LCEM_PARAM_ANY, .unit = "1",
                           .doc = "the energy terms, a list of term descriptors"},
     [LCEM_SCENE_BOUNDARY] = {.key = "boundary", .type = LCEM_PARAM_ANY, .unit = "1",
