@@ -252,8 +252,7 @@ Coarse-to-fine levels, samples, files and checkpoints: section "Levels and outpu
 available yet, and refused by name ("... is not available on an unstructured mesh yet"): the
 weak imposition of boundaries (`impose = "weak"`), coarse-to-fine levels on a scene with a
 prescribed boundary (the refined meshes do not carry its boundaries yet), curved references,
-multigrid (its levels are copies on coarser rectangles), and samples at given reference points
-(`points`, `line`: they would need the inverse of the reference's limit map).
+and multigrid (its levels are copies on coarser rectangles).
 
 `tests/scenarios/loop_cone.lua` solves a disc with a radial director n0 = X / |X| and the
 frozen model (26) from a small bump. With beta = 0, (26) is stress-free at the stretches
@@ -396,7 +395,13 @@ default), with the rectangle's fields by the same names: x, the normal, the disp
 kinematic fields (F, C, the stretches, the principal, mean and Gaussian curvatures, with
 derivatives with respect to the reference X through the reference's own limit map) and every
 term's energy density and output fields (a field parameter takes the value of the element's
-nearest quadrature point). `scene:write{ vtu, csv, sub }` writes the same points with their n^2
+nearest quadrature point). `scene:sample{ points = {...} }` and `scene:sample{ line = {...} }`
+take reference points anywhere on the sheet (`core/fem/loop/loop_locate.h`): the element of a
+point covers the image of its triangle under the reference's limit map, which is not the control
+triangle, so each point is found by inverting that map (Newton's method on X(e, xi) = X to 1e-13
+of the mesh's diameter, in the elements whose patch's bounding box, which holds the element's
+image, contains X; candidates from a grid of buckets), and a point that no element contains is
+refused by its number and coordinates as not on the sheet. `scene:write{ vtu, csv, sub }` writes the same points with their n^2
 triangles per mesh triangle, `scene:write{ net = ... }` the control net (every control point,
 ghosts flagged, with the extended mesh's triangles), and a saddle's mode file is sampled the
 same way. The run record (`--json`) and the VTU's FieldData name the mesh instead of the
@@ -404,8 +409,11 @@ rectangle's cells: what made it (`mesh.source`: the gmsh file, or the generator 
 parameters), its refinements, triangles and vertices, and the extraordinary vertices counted
 by valence. `tests/scenarios/loop_outputs.lua` asserts the points and triangles, an affine
 configuration's F and C to round-off, a paraboloid's curvatures and Laplacian energy density to
-the discretisation error, the frozen term's density and director on the flat start, the files'
-counts and bad input (`sub` out of range, an unknown field) with the script's file and line.
+the discretisation error, the frozen term's density and director on the flat start, given points
+(at the lattice samples' own points: x to 10^-12 R; 500 pseudo-random points and a line on the
+affine configuration: x = A X to 10^-12 R, so each was located where it is), the files' counts
+and bad input (`sub` out of range, an unknown field, a point off the disc, a line leaving it)
+with the script's file and line.
 
 **Checkpoints.** A Loop scene's checkpoint has the rectangle's format with nx = -1 and ny = its
 triangles (`docs/checkpoint.md`); a restart gives back the configuration bit for bit, and a

@@ -161,9 +161,11 @@ static unsigned select_fields(lua_State *L, int idx, const offer *o, int n, unsi
 
 /* ---- reference points ------------------------------------------------------ */
 
-/* Read {X1, X2} at idx into X (raises naming `what`).  A point within
- * 1e-12 of the sheet's size outside it is moved onto its edge (round-off
- * of a computed coordinate); anything further out is an error. */
+/* Read {X1, X2} at idx into X (raises naming `what`).  On a rectangle
+ * (size given) a point within 1e-12 of the sheet's size outside it is
+ * moved onto its edge (round-off of a computed coordinate); anything
+ * further out is an error.  size NULL: an unstructured sheet, whose
+ * sampler finds the element of each point or names the one off the sheet. */
 static void read_point(lua_State *L, int idx, const double size[2], double X[2], const char *what, const char *at)
 {
     char val[64];
@@ -178,11 +180,12 @@ static void read_point(lua_State *L, int idx, const double size[2], double X[2],
             RAISE_AT(L, at, "scene:sample: %s[%d] must be a finite number (m), got %s", what, c + 1,
                      lcem_lua_describe(L, -1, val, sizeof val));
         lua_pop(L, 1);
+        if (!size) continue; /* an unstructured sheet: the locator decides (fem/loop/loop_locate.h) */
         const double slack = 1e-12 * size[c];
         if (X[c] < 0 && X[c] >= -slack) X[c] = 0;
         if (X[c] > size[c] && X[c] <= size[c] + slack) X[c] = size[c];
     }
-    if (X[0] < 0 || X[0] > size[0] || X[1] < 0 || X[1] > size[1]) {
+    if (size && (X[0] < 0 || X[0] > size[0] || X[1] < 0 || X[1] > size[1])) {
         char a[40], b[40], c[40], d[40];
         RAISE_AT(L, at, "scene:sample: %s = {%s, %s} is outside the sheet [0, %s] x [0, %s] (m)", what,
                  lcem_fmt_number(X[0], a, sizeof a), lcem_fmt_number(X[1], b, sizeof b),
@@ -365,7 +368,7 @@ static int scene_sample(lua_State *L)
     lua_pop(L, 1);
     int64_t n = 0;
     double *X = NULL, *arc = NULL;
-    const double *size = sc->opts.size;
+    const double *size = sc->loop ? NULL : sc->opts.size;
     if (given_pts) {
         lua_getfield(L, 2, "points");
         X = read_points(L, lua_gettop(L), size, &n, at);
@@ -481,8 +484,9 @@ static const lcem_lua_fn_doc fns[] = {
             "curvatures, and every term's energy density and output fields, as Lua lists with one entry per "
             "point (a number, or a table of the components).  Parameters given as functions are taken at the "
             "nearest quadrature point.  A point on an element edge takes one element's side (energy densities "
-            "and the fields derived from Cbar are only continuous across edges, not smooth).  Flat references "
-            "only; at most 10^6 points.",
+            "and the fields derived from Cbar are only continuous across edges, not smooth).  On an unstructured "
+            "mesh a given point is located by inverting the reference's limit map, and one that no element "
+            "covers is refused as not on the sheet.  Flat references only; at most 10^6 points.",
      .keys = sample_schema, .nkeys = S_NKEYS, .result = sample_result, .nresult = LCEM_LUA_COUNT(sample_result),
      .tables = sample_tables, .ntables = LCEM_LUA_COUNT(sample_tables)},
     {.name = "reactions", .fn = scene_reactions, .call = "scene:reactions() -> { left = {Fx, Fy, Fz}, ... }",

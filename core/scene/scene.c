@@ -1043,9 +1043,9 @@ int lcem_scene_sample_control(lcem_scene *s, const double *ctrl, int sub, lcem_s
 int lcem_scene_sample_points(lcem_scene *s, const double *X, int64_t n, unsigned what, lcem_sample *out,
                              lcem_error *err)
 {
-    if (s->net) return lcem_scene_refuse_loop(s, "sampling at reference points", err);
     lcem_assembler a;
     lcem_prob_assembler(s->prob, &a);
+    if (s->net) return lcem_loop_sample_points(&a, s->net, &s->ltab, s->xref, s->x, X, n, what, out, err);
     return lcem_sample_points(&a, s->x, X, n, what, out, err);
 }
 

@@ -25,8 +25,10 @@ the measurement against h and ell (--set study=true prints it): the
 angle changes by less than 0.2 degree from h = 0.25 mm to 0.1 mm, and its
 difference from the ideal cone is set by ell.
 
-Also asserted: bad mesh values are errors naming this file and line, and
-what the Loop scene does not have yet refuses by name.
+Also asserted: bad mesh values are errors naming this file and line,
+given points on the annulus' flat start sample x = X and one in its hole
+is refused as not on the sheet, and what the Loop scene does not have yet
+refuses by name.
 ]]
 
 local lcem = require "lcem"
@@ -173,6 +175,16 @@ for gauge, m in pairs { mean = 6, pins = 6, none = 0 } do
     fail("gauge = %s: %d constraints, %d free of %d", gauge, gi.constraints, gi.free, gi.dofs)
   end
 end
-refused(function() s:sample { points = { { 0.7e-3, 0 } }, fields = { "x" } } end, "sample at points")
+-- given points on the annulus (its flat start: x = X), and one in the hole
+local at = s:sample { points = { { 0.7e-3, 0 }, { 0, -0.9e-3 }, { -0.6e-3, 0.3e-3 } }, fields = { "x" } }
+for i, X in ipairs(at.X) do
+  if math.abs(at.x[i][1] - X[1]) > 1e-15 or math.abs(at.x[i][2] - X[2]) > 1e-15 or at.x[i][3] ~= 0 then
+    fail("sample at points: x = {%s} at {%g, %g} on the flat start", table.concat(at.x[i], ", "), X[1], X[2])
+  end
+end
+local okh, msgh = pcall(function() s:sample { points = { { 0.2e-3, 0 } } } end)
+if okh or not tostring(msgh):find("is not on the sheet", 1, true) or not tostring(msgh):find("loop_cone.lua:%d+:") then
+  fail("a point in the annulus' hole: %s", okh and "no error" or msgh)
+end
 refused(function() s:set_reference(function(X1, X2) return X1, X2, 0 end) end, "set_reference")
 print("loop_cone: the cone's semi-angle within 1 deg; bad meshes and unavailable features refused")

@@ -24,7 +24,13 @@ Asserted:
   azimuthal n0 (within 0.15 rad: the value of the nearest quadrature point);
 - scene:write{ vtu, csv, net, sub = 2 }: the files' point and cell counts
   (the net: every control point, the triangles of the extended mesh);
-- bad input names this file and line: sub = 0 and 17, an unknown field.
+- scene:sample{ points } at the sample points of sub = 2 (vertices, edge
+  and inside points) gives their x to 1e-12 R and, away from the
+  vertices, their mean curvature to 1e-6 kappa; on the affine configuration 500 pseudo-random points
+  and a line across the disc give x = A X to 1e-12 R (so each point was
+  located where it is);
+- bad input names this file and line: sub = 0 and 17, an unknown field,
+  a point off the disc, a line that leaves it.
 ]]
 
 local lcem = require "lcem"
@@ -112,7 +118,47 @@ end
 print(("paraboloid, h = 0.1 mm, r < 0.6 R: relative errors H %.2e, K %.2e, Laplacian density %.2e"):format(eH, eK, eL))
 if not (eH < 0.02 and eK < 0.04 and eL < 0.04) then fail("paraboloid: errors H %g, K %g, density %g", eH, eK, eL) end
 
--- 5. files
+-- 5. given points and lines (fem/loop/loop_locate.h: the limit reference inverted)
+local at = p:sample { sub = 2, fields = { "x", "mean_curvature" } }
+local nnodes = p:info().nodes
+local pts = p:sample { points = at.X, fields = { "x", "mean_curvature" } }
+if pts.n ~= at.n then fail("points: %d results for %d points", pts.n, at.n) end
+local dx, dH = 0, 0
+for i = 1, at.n do
+  for c = 1, 3 do dx = math.max(dx, math.abs(pts.x[i][c] - at.x[i][c])) end
+  -- at a vertex the nodes' sampler takes the derivatives 2^-20 of the element inside (the curvature
+  -- of an extraordinary vertex has no limit there), the points' sampler 1e-12: compare elsewhere
+  if i > nnodes then dH = math.max(dH, math.abs(pts.mean_curvature[i] - at.mean_curvature[i]) / kap) end
+  if pts.X[i][1] ~= at.X[i][1] or pts.X[i][2] ~= at.X[i][2] then fail("points: X[%d] is not the point asked for", i) end
+end
+print(("points at the %d sample points of sub = 2 (vertices, edges, insides): max |dx| = %.1e m, max |dH| / kappa = %.1e")
+  :format(at.n, dx, dH))
+if not (dx < 1e-12 * R and dH < 1e-6) then fail("points against sub = 2: |dx| %g m, |dH| / kappa %g", dx, dH) end
+-- on the affine configuration every located point must map to A X exactly
+local seed, rand = 12345, nil
+rand = function() seed = (1103515245 * seed + 12345) % 2147483648; return seed / 2147483648 end
+local X = {}
+while #X < 500 do
+  local u, v = 2 * rand() - 1, 2 * rand() - 1
+  if u * u + v * v < 0.95 ^ 2 then X[#X + 1] = { u * R, v * R } end
+end
+local line = s:sample { line = { from = { -0.9 * R, 0.1 * R }, to = { 0.85 * R, -0.3 * R }, n = 57 }, fields = { "x" } }
+local rnd = s:sample { points = X, fields = { "x", "F" } }
+for _, set in ipairs { { "points", rnd }, { "line", line } } do
+  local r = set[2]
+  for i = 1, r.n do
+    for c = 1, 3 do
+      local want3 = A[c][1] * r.X[i][1] + A[c][2] * r.X[i][2]
+      if math.abs(r.x[i][c] - want3) > 1e-12 * R then
+        fail("affine %s: x_%d = %.17g at point %d {%g, %g}, expected %.17g", set[1], c, r.x[i][c], i, r.X[i][1],
+          r.X[i][2], want3)
+      end
+    end
+  end
+end
+if math.abs(line.s[57] - math.sqrt(1.75 ^ 2 + 0.4 ^ 2) * R) > 1e-15 then fail("line: s = %.17g at its end", line.s[57]) end
+
+-- 6. files
 local function header(path)
   local fh = assert(io.open(path, "rb"))
   local head = fh:read(8192)
@@ -147,7 +193,7 @@ for line in io.lines(csv) do if line:match("^%-?%d") then rows = rows + 1 end en
 os.remove(csv)
 if rows ~= want2 then fail("csv: %d rows, expected %d", rows, want2) end
 
--- 6. bad input
+-- 7. bad input
 local function expect_error(fn, pattern, what)
   local ok, msg = pcall(fn)
   if ok then fail("%s: no error", what) end
@@ -158,4 +204,8 @@ expect_error(function() s:sample { sub = 0 } end, "'sub' = 0", "sub = 0")
 expect_error(function() s:sample { sub = 17 } end, "'sub' = 17", "sub = 17")
 expect_error(function() s:write { vtu = vtu, sub = 17 } end, "'sub' = 17", "write sub = 17")
 expect_error(function() s:sample { fields = { "membrane.nope" } } end, "membrane.nope", "unknown field")
+expect_error(function() s:sample { points = { { 0, 0 }, { 1.2 * R, 0 } } } end, "point 2: the reference point {0.0012, 0}",
+  "a point off the disc")
+expect_error(function() s:sample { line = { from = { 0, 0 }, to = { 0, 1.01 * R } } } end, "is not on the sheet",
+  "a line leaving the disc")
 print("loop_outputs: samples, fields, files and bad input on an unstructured mesh")

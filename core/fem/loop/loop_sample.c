@@ -1,6 +1,8 @@
 /* core/fem/loop/loop_sample.c - samples of a Loop scene (see loop_sample.h). */
 #include "fem/loop/loop_sample.h"
 
+#include "fem/loop/loop_locate.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -124,6 +126,19 @@ static void nearest_rows(const lcem_assembler *a, const lcem_loop_tables *tab, i
         rows[t] = a->terms[t]->field ? a->terms[t]->field + (size_t)best * a->terms[t]->nfield : NULL;
 }
 
+/* Sample point pt: the limit surface at (e, xi), its derivatives at xd. */
+static int put_point(const lcem_assembler *a, const lcem_loop_net *net, const lcem_loop_tables *tab,
+                     const double *xref, const double *x, int e, const double xi[2], const double xd[2],
+                     lcem_sample *out, const lcem_sample_ix *ix, int64_t pt, lcem_error *err)
+{
+    double X[2], P[LCEM_NPRIMAL], H[3][3];
+    const double *rows[LCEM_MAX_TERMS];
+    int rc = primal_at(net, xref, x, e, xi, xd, X, P, H, err);
+    if (rc) return rc;
+    nearest_rows(a, tab, e, X, rows);
+    return lcem_sample_put(a, out, ix, pt, X, P, H, rows, err);
+}
+
 static int put_triangles(const numbering *n, lcem_sample *out, lcem_error *err)
 {
     const int sub = n->sub;
@@ -172,15 +187,38 @@ int lcem_loop_sample(const lcem_assembler *a, const lcem_loop_net *net, const lc
                 const int corner = (i == 0 && j == 0) || i == sub || j == sub;
                 const double xd[2] = {corner ? xi[0] + nudge * (1.0 / 3 - xi[0]) : xi[0],
                                       corner ? xi[1] + nudge * (1.0 / 3 - xi[1]) : xi[1]};
-                double X[2], P[LCEM_NPRIMAL], H[3][3];
-                const double *rows[LCEM_MAX_TERMS];
-                rc = primal_at(net, xref, x, e, xi, xd, X, P, H, err);
-                if (rc) break;
-                nearest_rows(a, tab, e, X, rows);
-                rc = lcem_sample_put(a, out, &ix, pt, X, P, H, rows, err);
+                rc = put_point(a, net, tab, xref, x, e, xi, xd, out, &ix, pt, err);
             }
     free(done);
     free(n.ebase);
+    if (rc) lcem_sample_free(out);
+    return rc < 0 ? rc : LCEM_OK;
+}
+
+int lcem_loop_sample_points(const lcem_assembler *a, const lcem_loop_net *net, const lcem_loop_tables *tab,
+                            const double *xref, const double *x, const double *X, int64_t n, unsigned what,
+                            lcem_sample *out, lcem_error *err)
+{
+    memset(out, 0, sizeof *out);
+    lcem_loop_locator loc;
+    int rc = lcem_loop_locator_build(&loc, net, xref, err);
+    if (rc) return rc;
+    lcem_sample_ix ix;
+    rc = lcem_sample_layout(a, n, what, out, &ix, err);
+    out->nu = (int)n, out->nv = 1;
+    for (int64_t k = 0; k < n && !rc; k++) {
+        int e;
+        double xi[2];
+        rc = lcem_loop_locate(&loc, X + 2 * k, &e, xi, err);
+        if (rc) {
+            lcem_error_prefix(err, "point %lld: ", (long long)k + 1);
+            break;
+        }
+        /* into_triangle (loop_locate.c) already moved a vertex 1e-12 inside */
+        rc = put_point(a, net, tab, xref, x, e, xi, xi, out, &ix, k, err);
+        if (!rc) memcpy(out->X + 2 * k, X + 2 * k, sizeof(double) * 2); /* the point asked for, not its round-off */
+    }
+    lcem_loop_locator_free(&loc);
     if (rc) lcem_sample_free(out);
     return rc < 0 ? rc : LCEM_OK;
 }

@@ -30,4 +30,11 @@
 int lcem_loop_sample(const lcem_assembler *a, const lcem_loop_net *net, const lcem_loop_tables *tab, const double *xref,
                      const double *x, int sub, unsigned what, lcem_sample *out, lcem_error *err);
 
+/* The same fields at n given reference points X (2 per point, m), each
+ * located by loop_locate.h (an error names the first point that is not on
+ * the sheet, counting from 1); out->nu = n, out->nv = 1, no triangles. */
+int lcem_loop_sample_points(const lcem_assembler *a, const lcem_loop_net *net, const lcem_loop_tables *tab,
+                            const double *xref, const double *x, const double *X, int64_t n, unsigned what,
+                            lcem_sample *out, lcem_error *err);
+
 #endif

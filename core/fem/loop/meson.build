@@ -13,4 +13,5 @@ core_src += files(
   'loop_bc.c',
   'loop_patches.c',
   'loop_sample.c',
+  'loop_locate.c',
 )
