@@ -131,6 +131,19 @@ void lcem_record_set_mesh_source(lcem_run_record *r, int index, const char *sour
         snprintf(r->scenes[index].mesh_source, sizeof r->scenes[index].mesh_source, "%s", source ? source : "");
 }
 
+void lcem_record_add_mesh_boundary(lcem_run_record *r, int index, const char *name, const char *desc)
+{
+    if (index < 0 || (size_t)index >= r->n_scenes) return;
+    lcem_rec_scene *o = &r->scenes[index];
+    if (o->n_mbnd == LCEM_REC_MAX_MBND) {
+        o->mbnd_more++;
+        return;
+    }
+    snprintf(o->mbnd_name[o->n_mbnd], sizeof o->mbnd_name[0], "%s", name);
+    snprintf(o->mbnd_desc[o->n_mbnd], sizeof o->mbnd_desc[0], "%s", desc);
+    o->n_mbnd++;
+}
+
 static void record_level(lcem_rec_level *o, const lcem_level_result *lv)
 {
     o->cells[0] = lv->cells[0];
@@ -313,9 +326,13 @@ static void json_scene(lcem_json *j, const lcem_rec_scene *s, size_t index)
         lcem_json_end_object(j);
     }
     lcem_json_end_array(j);
-    lcem_json_begin_object(j, "boundary");
-    for (int e = 0; e < 4; e++) lcem_json_string(j, lcem_edge_names[e], s->boundary[e]);
+    lcem_json_begin_object(j, "boundary"); /* the rectangle's edges, or the mesh's named boundaries */
+    if (s->loop)
+        for (int k = 0; k < s->n_mbnd; k++) lcem_json_string(j, s->mbnd_name[k], s->mbnd_desc[k]);
+    else
+        for (int e = 0; e < 4; e++) lcem_json_string(j, lcem_edge_names[e], s->boundary[e]);
     lcem_json_end_object(j);
+    if (s->mbnd_more) lcem_json_int(j, "boundaries_not_recorded", s->mbnd_more);
     lcem_json_bool(j, "pin", s->pin);
     lcem_json_string(j, "gauge", s->gauge);
     lcem_json_string(j, "impose", s->impose == LCEM_IMPOSE_WEAK ? "weak" : "strong");

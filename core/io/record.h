@@ -37,6 +37,7 @@ typedef struct lcem_rec_energy {
     int admissible;
 } lcem_rec_energy;
 
+#define LCEM_REC_MAX_MBND 16    /* named boundaries of an unstructured mesh kept in the record */
 #define LCEM_REC_MAX_VALENCE 16 /* LCEM_TRIMESH_MAX_VALENCE, which the net's valences respect too */
 
 typedef struct lcem_rec_scene {
@@ -60,6 +61,11 @@ typedef struct lcem_rec_scene {
     int refinements;         /* exact Loop refinements of the given mesh (levels - 1) */
     long long valence[LCEM_REC_MAX_VALENCE + 1]; /* physical vertices by their valence in the net,
                                                     the extraordinary ones (valence != 6) only */
+    /* its named boundaries (lcem_record_add_mesh_boundary): the first
+     * LCEM_REC_MAX_MBND, and how many more there were */
+    int n_mbnd, mbnd_more;
+    char mbnd_name[LCEM_REC_MAX_MBND][128];
+    char mbnd_desc[LCEM_REC_MAX_MBND][400]; /* as boundary[] */
 } lcem_rec_scene;
 
 /* One mesh level of a coarse-to-fine solve (scene:solve{levels = N}). */
@@ -127,6 +133,10 @@ lcem_rec_param *lcem_record_add_param(lcem_run_record *r, lcem_error *err);
  * position. */
 /* What made scene `index`'s unstructured mesh, for the record (copied). */
 void lcem_record_set_mesh_source(lcem_run_record *r, int index, const char *source);
+/* One named boundary of scene `index`'s unstructured mesh and what is
+ * prescribed on it ("free", "positioned (scene.lua:12)"), copied; the
+ * record keeps LCEM_REC_MAX_MBND and counts the rest. */
+void lcem_record_add_mesh_boundary(lcem_run_record *r, int index, const char *name, const char *desc);
 int lcem_record_add_scene(lcem_run_record *r, const lcem_scene *s, const char *const boundary[4], int *index,
                           lcem_error *err);
 

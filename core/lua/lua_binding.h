@@ -192,6 +192,7 @@ const char *lcem_lua_bc_kind_name(int kind);
 extern const lcem_lua_table_doc lcem_lua_boundary_tables[LCEM_LUA_BOUNDARY_NTABLES];
 
 /* "free", or "positioned 'arc' (scenario.lua:7)": edge e for the run record. */
+void lcem_lua_edge_describe(const lcem_lua_edge *b, char *buf, size_t size); /* the same for any record */
 void lcem_lua_boundary_describe(const lcem_lua_scene *sc, int e, char *buf, size_t size);
 
 /* ---- solve and parameters ----------------------------------------------- */

@@ -53,7 +53,11 @@ const char *lcem_lua_bc_kind_name(int k)
 
 void lcem_lua_boundary_describe(const lcem_lua_scene *sc, int e, char *buf, size_t size)
 {
-    const lcem_lua_edge *b = &sc->edge[e];
+    lcem_lua_edge_describe(&sc->edge[e], buf, size);
+}
+
+void lcem_lua_edge_describe(const lcem_lua_edge *b, char *buf, size_t size)
+{
     if (b->kind == LCEM_BC_FREE)
         snprintf(buf, size, "free");
     else

@@ -231,7 +231,17 @@ static void record_scene(lua_State *L, lcem_lua_scene *sc)
     }
     lcem_error err;
     if (lcem_record_add_scene(&sc->host->record, sc->s, desc, &sc->record, &err)) luaL_error(L, "lcem: %s", err.msg);
-    if (sc->loop) lcem_record_set_mesh_source(&sc->host->record, sc->record, sc->mesh_source);
+    if (!sc->loop) return;
+    lcem_record_set_mesh_source(&sc->host->record, sc->record, sc->mesh_source);
+    for (int k = 0; k < sc->nmb; k++) {
+        const lcem_lua_mbnd *b = &sc->mb[k];
+        if (b->dim != 1) continue; /* only curves are boundaries */
+        char name[160];
+        if (b->name[0]) snprintf(name, sizeof name, "%s", b->name);
+        else snprintf(name, sizeof name, "physical curve %d", b->tag);
+        lcem_lua_edge_describe(&b->rec, text[0], sizeof text[0]);
+        lcem_record_add_mesh_boundary(&sc->host->record, sc->record, name, text[0]);
+    }
 }
 
 void lcem_lua_scene_set_thread(lua_State *L, lcem_lua_scene *sc, int sc_idx)
