@@ -250,8 +250,7 @@ free unless a boundary is prescribed (section "Prescribed boundaries"), with the
 gauges: the mean gauge by default, `gauge = "pins"` for 3-2-1 pins at three physical vertices.
 Coarse-to-fine levels, samples, files and checkpoints: section "Levels and outputs" below. Not
 available yet, and refused by name ("... is not available on an unstructured mesh yet"): the
-weak imposition of boundaries (`impose = "weak"`), coarse-to-fine levels on a scene with a
-prescribed boundary (the refined meshes do not carry its boundaries yet), curved references,
+weak imposition of boundaries (`impose = "weak"`), curved references,
 and multigrid (its levels are copies on coarser rectangles).
 
 `tests/scenarios/loop_cone.lua` solves a disc with a radial director n0 = X / |X| and the
@@ -386,7 +385,11 @@ triangles (its `cells` are 0 0). `tests/unit/test_loop_levels.c` asserts the pro
 exactness (position, first and second derivatives, relative to their largest values, below
 10^-13, 10^-12 and 10^-11 at random points of every child element; measured 6e-16, 7e-15 and
 3e-14), `tests/scenarios/loop_levels.lua` that levels = 3 on a small disc reaches the energy of
-the direct solve on the finest mesh to 10^-10.
+the direct solve on the finest mesh to 10^-10. Prescribed boundaries hold on every level: the
+refined nets keep the given mesh's boundary tags, and each level fits the same curve (and slope)
+on its own edges; `tests/scenarios/loop_bc.lua` asserts that levels = 3 on a disc with a
+saddle-shaped positioned edge reaches the direct solve's energy to 10^-10, with every coarse
+level's energy within 10^-4 of it (a level solved without the boundary would end far off).
 
 **Samples and files.** `scene:sample{ sub = n, fields = {...} }` evaluates the limit surface
 exactly (`core/fem/loop/loop_sample.h`) at the points (i/n, j/n) of every triangle's

@@ -270,14 +270,19 @@ int lcem_scene_clone_loop(lcem_scene **out, const lcem_scene *s, int depth, lcem
     if (!s->net || depth < 0 || depth > s->depth)
         return lcem_error_set(err, LCEM_ERR_INVALID, "a Loop level of depth %d: this scene has %d refinements of its mesh",
                               depth, s->net ? s->depth : -1);
-    if (s->mb.n > 0)
-        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "coarse-to-fine levels with a prescribed boundary are not "
-                              "available on an unstructured mesh yet");
     lcem_scene_opts o = s->opts;
     o.levels = 1;
     lcem_scene *c;
     int rc = loop_create_on(&c, &o, s->base ? s->base : s->net, depth, err);
     if (!rc) rc = copy_terms(c, s, err);
+    /* the same boundaries: every level's net carries the given mesh's
+     * boundary tags (lcem_loop_net_refine keeps them), and each level fits
+     * the same curves on its own edges */
+    for (int k = 0; k < s->mb.n && !rc; k++) {
+        const lcem_scene_mbnd *b = &s->mb.b[k];
+        rc = lcem_scene_mbnds_set(&c->mb, c->net, b->name, b->ntags, b->tags, (lcem_bc_kind)b->kind, b->curve,
+                                  b->curve_ud, b->slope, b->slope_ud, 0, err);
+    }
     if (!rc) rc = lcem_scene_build_constraints(c, err);
     if (rc) {
         lcem_scene_destroy(&c);
@@ -721,11 +726,6 @@ int lcem_scene_set_mesh_boundary(lcem_scene *s, const char *name, int ntags, con
     if (!s->net)
         return lcem_error_set(err, LCEM_ERR_INVALID, "boundary '%s': a rectangle has the edges left, right, bottom and "
                               "top (lcem_scene_set_edge)", name);
-    /* the refined nets of levels > 1 do not carry the boundary tags to their
-     * copies (lcem_scene_clone_loop), so a level would solve a free sheet */
-    if (kind != LCEM_BC_FREE && s->depth > 0)
-        return lcem_error_set(err, LCEM_ERR_UNSUPPORTED, "a prescribed boundary with levels = %d is not available on an "
-                              "unstructured mesh yet (use levels = 1)", s->depth + 1);
     int rc = lcem_scene_mbnds_set(&s->mb, s->net, name, ntags, tags, kind, curve, curve_ud, slope, slope_ud, replace, err);
     if (!rc) lcem_prob_drop_constraints(s->prob);
     return rc;

@@ -356,8 +356,9 @@ int lcem_scene_clone(lcem_scene **out, const lcem_scene *s, const int cells[2], 
  * (lcem_loop_net_refine) as its net: lcem_scene_loop_depth gives L - 1 (-1
  * on the rectangle).  lcem_scene_clone_loop makes a scene like s on the
  * given mesh refined depth <= lcem_scene_loop_depth(s) times: the same
- * options, gauge and terms as lcem_scene_clone copies them; constraints
- * built; the configuration flat.  A level's refinement is the next level's
+ * options, gauge and terms as lcem_scene_clone copies them, and the same
+ * prescribed boundaries (their curves and slopes, borrowed: s must outlive
+ * the copy); constraints built; the configuration flat.  A level's refinement is the next level's
  * net, vertex for vertex (the coarse vertices keep their numbers). */
 int lcem_scene_loop_depth(const lcem_scene *s);
 /* A Loop scene's first quadrature point (reference X, m) into X: where a

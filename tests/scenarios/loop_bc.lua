@@ -21,6 +21,10 @@ elements, docs/loop.md "Prescribed boundaries").
    of the edge leaves the edge off s X by the fit's error (order h^4 of the
    curve's curvature: 1e-7 m here for a circle of the same radius) and the
    energy off by that relative amount, far above 1e-9.
+   With levels = 3 (the disc refined twice) and a saddle-shaped positioned
+   edge, the coarse-to-fine solve reaches the direct solve's energy on the
+   finest mesh to 1e-10, and every coarse level's energy is within 1e-4 of
+   it: each level carries the boundary.
 2. The generators' names (annulus "outer"/"inner", polygon "outer",
    "hole1", "hole2") and a gmsh file's physical curves by name and by tag.
 3. Bad input, each an error naming this file and line and the value: a
@@ -100,6 +104,33 @@ do -- clamped with the default slope (the reference's: dx/dnu = nu), so the exac
   check_stretched(sc, 1, "clamped")
 end
 
+-- 1b. coarse-to-fine levels with the boundary: every level fits the same curve on its own edges
+do
+  local saddle = function(X1, X2) return 1.1 * X1, 1.1 * X2, 0.1 * (X1 * X1 - X2 * X2) / R end
+  local function solve(levels)
+    local sc <close> = lcem.scene { mesh = { disc = { radius = R, h = 0.4e-3 } }, levels = 3, threads = 2,
+      terms = terms(), boundary = { outer = { kind = "positioned", curve = saddle } } }
+    local r = sc:solve { backend = "newton", gtol = 1e-11, levels = levels, progress = false }
+    if r.status ~= "converged-gradient" then fail("levels = %d, saddle boundary: %s (%s)", levels, r.status, r.message) end
+    return r
+  end
+  local direct, cf = solve(1), solve(3)
+  local rel = math.abs(cf.energy.total / direct.energy.total - 1)
+  print(("levels = 3, saddle boundary: %.15e J against the direct solve's %.15e J (relative %.1e), %d levels")
+    :format(cf.energy.total, direct.energy.total, rel, #cf.levels))
+  if not (rel < 1e-10 and #cf.levels == 3) then
+    fail("levels = 3 with a positioned boundary: %.15e J, direct %.15e J, %d levels", cf.energy.total,
+      direct.energy.total, #cf.levels)
+  end
+  -- a coarse level without the boundary would end far from the fine energy (measured: 3e-5 and 1.2e-5 off)
+  for k, lv in ipairs(cf.levels) do
+    if not (math.abs(lv.energy / cf.energy.total - 1) < 1e-4) then
+      fail("level %d (%d triangles) ends at %.9e J, the fine level at %.9e J: its boundary is not the fine one's", k,
+        lv.elements, lv.energy, cf.energy.total)
+    end
+  end
+end
+
 -- 2. names: the generators' loops, a gmsh file's physical curves by name and tag
 do
   local function annulus(st)
@@ -163,8 +194,6 @@ expect_error(rect { left = pos, edges = pos }, "prescribed twice: its curve 1 is
 expect_error(rect { left = { kind = "positioned", curve = stretch(1), length = 1e-3 } }, "'length' is the arc length",
   "length")
 expect_error(rect({ left = pos }, { gauge = "pins" }), "pins .* with a prescribed boundary", "pins")
-expect_error(rect({ left = pos }, { levels = 2 }), "a prescribed boundary with levels = 2 is not available on an "
-  .. "unstructured mesh yet", "levels with a prescribed boundary")
 expect_error(function() return lcem.scene { mesh = { disc = { radius = R, h = 0.3e-3 } }, terms = terms(),
   boundary = { left = pos } } end, "no boundary 'left'; it has: outer", "rectangle edge on a disc")
 do
