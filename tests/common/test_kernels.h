@@ -14,7 +14,7 @@
 
 static double g_cbar = 1.0;
 /* w = cbar |lap x|^2 */
-static int k_lap(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+static inline int k_lap(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
 {
     (void)st;
     (void)err;
@@ -32,7 +32,7 @@ static int k_lap(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_
 
 /* A nonlinear membrane-like kernel on Cbar: w = (C11 + C22)^2/4 + 1/det - C12 C11,
  * +inf for det <= 0. */
-static int k_mem(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+static inline int k_mem(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
 {
     (void)st;
     (void)err;
@@ -71,7 +71,7 @@ static int k_mem(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_
 }
 
 /* A load-like kernel on position and gradient: w = x3 (f1 x f2)_3 + |x|^2 |f1|^2 */
-static int k_pos(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
+static inline int k_pos(const void *st, const lcem_qp_data *in, lcem_qp_out *out, lcem_error *err)
 {
     (void)st;
     (void)err;
