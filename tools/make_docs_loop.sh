@@ -343,42 +343,60 @@ a triangular hole (one boundary positioned, the other clamped).
 
 `tests/scenarios/loop_paper.lua` solves the paper's Up-Up case (frozen model, nematic reference,
 the arcs of `share/lcem/paper.lua` positioned on the left and right edges, top and bottom free)
-on the structured scene of `paper.lua` and on two unstructured meshes of the same rectangle at
-the same h: the lattice itself ("regular": Loop's basis is the box spline there) and the lattice
-with the diagonals of a sparse set of interior cells flipped (vertices of valence 5 and 7) and
-the interior vertices moved by up to 0.1 h ("perturbed"), each with the arcs imposed weakly and
-strongly. The study (`lcem run tests/scenarios/loop_paper.lua --set study=true`) prints:
+on the structured scene of `paper.lua` and on three unstructured meshes of the same rectangle at
+the same h, each with the arcs imposed weakly and strongly:
+
+- "regular": the structured mesh's lattice itself (Loop's basis is the box spline there);
+- "refined family": ONE perturbed coarse mesh of 10 x 4 cells (the diagonals of two interior
+  cells flipped: four vertices of valence 5 and four of valence 7; the vertices of its middle row
+  moved by up to 0.1 coarse cell) refined exactly by the scene's `levels` to the row's cells and
+  solved directly on the finest net (`solve{ levels = 1 }`);
+- "independent jitter": the lattice at the row's cells with a sparse set of flipped diagonals
+  and the interior vertices moved by up to 0.1 h, a new mesh at every h.
+
+The study (`lcem run tests/scenarios/loop_paper.lua --set study=true`) prints:
 
 EOF
 "$build/core/lcem" run tests/scenarios/loop_paper.lua --set study=true --set out="$tmpdir" --quiet 2>&1
 cat <<'EOF'
 
-Imposed strongly, the Loop scenes' Laplacian energies are larger than the structured ones by
-several structured discretisation errors, on the regular lattice as on the perturbed one. The
-cause is what the rows impose beyond the arcs' position (`docs/discretisation.md`, "What the
-default reading converges to"): on an edge of n cells the positioned unknowns (the edge line's
-values and the ghost + partner sums) have 2n + 5 traces spanning a space of dimension 2n + 3,
-plus ghost/edge oscillations the trace hardly sees, and a fit leaves those near-invisible modes
-at its guess: the structured fit's (`core/bc/edgefit.c`, `docs/boundary.md`) and the Loop fit's
-Tikhonov prior (`core/fem/loop/loop_bc.c`) are different guesses. Both traces match the arcs,
-but the two strong discretisations fix different surfaces next to the arcs, and the Laplacian
-energy reads that difference. Imposed weakly, the penalty fixes only the trace and leaves the
-rest to the energy: on the regular lattice the Loop scene and the structured scene are then the
-same discrete problem (the same basis, Gauss points and penalty stiffness), and their energies
-agree to the solver's tolerance. On the perturbed mesh they agree at 20 x 8 to a fraction of
-the structured weak discretisation error (the study's last line). The test asserts, at 20 x 8
-cells and both imposed weakly, that each term's difference on the perturbed mesh is below 3
-times the structured weak error |E(20 x 8) − E(40 x 16)|, that the regular lattice agrees to
-10^-6 (relative), and that the strong pair exceeds that bound in both terms (so the test would
-catch it).
+**Refinement families against independently perturbed meshes.** The reference of a Loop scene
+is the limit surface of its reference net, so a mesh's shape enters the discretisation as the
+reference map X(xi) from the parameter domain of the elements. On the refined family that map
+is the same at every level: refinement keeps the coarse mesh's extraordinary vertices (the same
+eight at every h) and turns its jitter into a smooth reparametrisation whose derivatives do not
+depend on h. Imposed weakly, its energies approach the structured ones as h falls, at the
+orders printed below the table, and stay inside the structured weak discretisation error. The
+independently perturbed meshes are not a refinement family: their jitter is a new pattern at
+the scale h, so the reference map's second derivatives are of order jitter / h² at every h and
+do not shrink, and their flips keep a fixed density of extraordinary vertices; the discrete
+space's second derivatives with respect to X then carry an error that does not vanish, and the
+Laplacian energy, which reads them, grows as h falls instead of converging when imposed weakly;
+imposed strongly, its excess over the regular lattice's grows alike, so the excess is the mesh's,
+not the boundary's. A convergence study on
+unstructured Loop meshes must therefore refine one coarse mesh by subdivision, as the studies of
+subdivision shells do (Cirak, Ortiz & Schröder 2000), not mesh the domain anew at each h.
 
-That agreement does not carry over to finer perturbed meshes: from 40 x 16 on, the perturbed
-rows move away from the regular ones as h falls, by about as much imposed weakly as strongly,
-so the excess is the mesh's, not the boundary's. The flips keep a fixed density of
-extraordinary vertices and the jitter is a new mesh-scale pattern at each h: these meshes are
-not refinements of one another, and the Laplacian term reads the second derivatives of the
-limit surface, which such a family does not approximate uniformly. Whether the excess is the
-extraordinary vertices' (Loop's curvature there) or the jitter's is not separated on this page.
+**Strong against weak.** Imposed strongly, the Loop scenes' Laplacian energies differ from the
+structured ones by several structured discretisation errors, on the regular lattice as on the
+refined family. The cause is what the rows impose beyond the arcs' position
+(`docs/discretisation.md`, "What the default reading converges to"): on an edge of n cells the
+positioned unknowns (the edge line's values and the ghost + partner sums) have 2n + 5 traces
+spanning a space of dimension 2n + 3, plus ghost/edge oscillations the trace hardly sees, and a
+fit leaves those near-invisible modes at its guess: the structured fit's (`core/bc/edgefit.c`,
+`docs/boundary.md`) and the Loop fit's Tikhonov prior (`core/fem/loop/loop_bc.c`) are different
+guesses. Both traces match the arcs, but the two strong discretisations fix different surfaces
+next to the arcs, and the Laplacian energy reads that difference. Imposed weakly, the penalty
+fixes only the trace and leaves the rest to the energy: on the regular lattice the Loop scene
+and the structured scene are then the same discrete problem (the same basis, Gauss points and
+penalty stiffness), and their energies agree to the solver's tolerance.
+
+The test asserts, at 40 x 16 cells and imposed weakly, that each term's difference on the
+refined family is below 3 times the structured weak error at 40 x 16 (estimated by
+|E(40 x 16) − E(80 x 32)|), that the difference falls from 20 x 8 to 40 x 16 at an order above
+1, that the regular lattice agrees to 10^-6 (relative), and that the criteria reject what they
+are for: the independent-jitter family at 40 x 16 (above the bound, order at most 1) and the
+strong pair on the refined family (above the bound in both terms).
 
 ## An anticone from an azimuthal director
 
@@ -477,7 +495,7 @@ checkpoint of another mesh is refused naming both (`tests/unit/test_loop_levels.
   "The scene");
 - `tests/scenarios/loop_bc.lua`: prescribed boundaries, the stretched disc, bad boundary input;
 - `tests/scenarios/loop_paper.lua`: the Up-Up case against the structured scene, weak against
-  weak (section "Prescribed boundaries");
+  weak, on a refinement family of one perturbed mesh (section "Prescribed boundaries");
 - `tests/unit/test_loop_weak.c`: the weak penalty's derivatives on Loop nets (section
   "Prescribed boundaries").
 - `tests/scenarios/loop_anticone.lua`: the anticone's excess angle (section "An anticone");
