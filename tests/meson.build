@@ -163,6 +163,8 @@ test('scenarios/loop_bc', lcem_exe, args: ['run', files('scenarios/loop_bc.lua')
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 test('scenarios/loop_paper', lcem_exe, args: ['run', files('scenarios/loop_paper.lua'), '--set', 'out=' + meson.current_build_dir()],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
+test('scenarios/loop_reactions', lcem_exe, args: ['run', files('scenarios/loop_reactions.lua'), '--set', 'out=' + meson.current_build_dir()],
+  depends: all_plugins, suite: 'scenarios', timeout: 120)
 test('scenarios/loop_cone', lcem_exe, args: ['run', files('scenarios/loop_cone.lua')],
   depends: all_plugins, suite: 'scenarios', timeout: 120)
 test('scenarios/loop_outputs', lcem_exe, args: ['run', files('scenarios/loop_outputs.lua')],

@@ -630,7 +630,7 @@ int lcem_dofmap_build_rows(lcem_dofmap *d, int64_t nnodes, const lcem_dofrows *r
         }
         for (int c = 0; c < 3 && !rc; c++)
             rc = relate(&b, 3 * v + c, 1, mv < 0 ? -1 : 3 * mv + c, mv < 0 ? 0 : -r->s[v], r->c[3 * v + c],
-                        r->owner, err);
+                        r->vowner ? r->vowner[v] : r->owner, err);
     }
     if (!rc && r->pins) { /* 3-2-1: A in x, y, z; B in y, z; C in z */
         const int64_t *P = r->pins;

@@ -34,6 +34,21 @@ enum { LCEM_DOF_FREE = 0, LCEM_DOF_FIXED = 1, LCEM_DOF_DEPENDENT = 2 };
 enum { LCEM_OWNER_LEFT = 0, LCEM_OWNER_RIGHT, LCEM_OWNER_BOTTOM, LCEM_OWNER_TOP, LCEM_OWNER_PIN,
        LCEM_OWNER_UNUSED, LCEM_NOWNER };
 
+/* Reactions are reported per slot: on the rectangle slot e is edge e (the
+ * rows of owner LCEM_OWNER_LEFT .. TOP); on an unstructured mesh slot k is
+ * its k-th prescribed boundary, whose rows (and weak groups) have the owner
+ * LCEM_OWNER_MESH + k, so that each named boundary's force stays apart.  A
+ * mesh scene holds at most LCEM_NREACTION prescribed boundaries. */
+enum { LCEM_OWNER_MESH = LCEM_NOWNER, LCEM_NREACTION = 16 };
+
+/* The reaction slot of an owner tag, or -1 (pins, unused ghosts). */
+static inline int lcem_owner_slot(int owner)
+{
+    if (owner >= LCEM_OWNER_LEFT && owner <= LCEM_OWNER_TOP) return owner;
+    if (owner >= LCEM_OWNER_MESH && owner < LCEM_OWNER_MESH + LCEM_NREACTION) return owner - LCEM_OWNER_MESH;
+    return -1;
+}
+
 typedef struct lcem_dofmap {
     int64_t n_full, n_free;
     int8_t *kind;      /* n_full: LCEM_DOF_* */
@@ -83,7 +98,8 @@ void lcem_dofmap_free(lcem_dofmap *d);
 /* The rows of a discretisation that states them itself (the Loop mesh,
  * fem/loop/loop_bc.h): per control point v, all three coordinates alike,
  * kind[v] (LCEM_DOF_*), x_v = c_v + s_v x_master[v] (dependent; fixed:
- * x_v = c_v), every such row owned by `owner`; plus, if pins is not NULL,
+ * x_v = c_v), every such row owned by `owner` (or by vowner[v] if vowner is
+ * not NULL: one owner per control point); plus, if pins is not NULL,
  * the 3-2-1 pinning of control points pins[0] (x, y, z), pins[1] (y, z)
  * and pins[2] (z) at xref (the gauge of a sheet without prescribed edges). */
 typedef struct lcem_dofrows {
@@ -93,6 +109,7 @@ typedef struct lcem_dofrows {
     int owner;           /* LCEM_OWNER_* of the rows */
     const int64_t *pins; /* 3 control points, or NULL */
     const double *xref;  /* 3 per point (for the pins) */
+    const int *vowner;   /* per point, or NULL: all rows `owner` */
 } lcem_dofrows;
 int lcem_dofmap_build_rows(lcem_dofmap *d, int64_t nnodes, const lcem_dofrows *r, lcem_error *err);
 

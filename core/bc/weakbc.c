@@ -300,13 +300,14 @@ int lcem_weak_eval(lcem_weak *w, const double *x, double *g, double *hval, const
     return LCEM_OK;
 }
 
-void lcem_weak_reactions(const lcem_weak *w, const double *x, double total[4][3])
+void lcem_weak_reactions(const lcem_weak *w, const double *x, double total[LCEM_NREACTION][3])
 {
     for (int64_t q = 0; q < w->nq; q++) {
         const lcem_weak_group *G = &w->grp[w->group[q]];
         double r[3], rn[3];
         residual(w, q, x, r, rn);
-        for (int c = 0; c < 3; c++) total[G->owner][c] -= G->mu * w->w[q] * r[c];
+        const int slot = lcem_owner_slot(G->owner);
+        for (int c = 0; c < 3 && slot >= 0; c++) total[slot][c] -= G->mu * w->w[q] * r[c];
     }
 }
 

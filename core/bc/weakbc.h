@@ -66,7 +66,7 @@
 typedef struct lcem_weak_group {
     char name[96];   /* for messages: "left edge", "boundary 'rim' (curve 2)" */
     int kind;        /* 1 positioned, 2 clamped */
-    int owner;       /* the reactions' slot (LCEM_OWNER_*) */
+    int owner;       /* LCEM_OWNER_* (a mesh boundary: LCEM_OWNER_MESH + k): its reaction slot */
     int ncell;       /* n_e: cells (boundary edges) along it, the slope's n_e^2 */
     double mu, mun;  /* J/m^3 and J/m; set by lcem_weak_scale */
 } lcem_weak_group;
@@ -137,9 +137,9 @@ int lcem_weak_eval(lcem_weak *w, const double *x, double *g, double *hval, const
  * sorted rows, or -1 if it is not there. */
 int lcem_pattern_find(const lcem_pattern *p, int64_t r, int64_t c);
 
-/* total[owner] += the force (N) each weak group exerts on the sheet at x:
+/* total[lcem_owner_slot(owner)] += the force (N) each weak group exerts on the sheet at x:
  * mu_e int (gamma - x) ds (the slope term exerts a moment, no force). */
-void lcem_weak_reactions(const lcem_weak *w, const double *x, double total[4][3]);
+void lcem_weak_reactions(const lcem_weak *w, const double *x, double total[LCEM_NREACTION][3]);
 
 /* Put the strips onto the fitted curves (x_k = c_k + s_k x_master). */
 void lcem_weak_project(const lcem_weak *w, double *x);

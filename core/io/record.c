@@ -173,6 +173,10 @@ void lcem_record_solve_result(lcem_rec_solve *rs, const lcem_scene *s, int statu
     rs->n_levels = res->n_levels < LCEM_MAX_LEVELS ? res->n_levels : LCEM_MAX_LEVELS;
     for (int k = 0; k < rs->n_levels; k++) record_level(&rs->level[k], &res->level[k]);
     memcpy(rs->reaction, res->reaction, sizeof rs->reaction);
+    for (int k = 0; k < LCEM_NREACTION; k++) {
+        const char *name = lcem_scene_reaction_name(s, k);
+        snprintf(rs->reaction_name[k], sizeof rs->reaction_name[k], "%s", name ? name : "");
+    }
     rs->have_reaction = res->have_reaction;
     snprintf(rs->message, sizeof rs->message, "%s", res->solver.message[0] ? res->solver.message : msg ? msg : "");
     lcem_record_energy(&rs->energy, s, &res->energy);
@@ -379,15 +383,16 @@ static void json_energy(lcem_json *j, const lcem_rec_energy *e)
     lcem_json_bool(j, "admissible", e->admissible);
 }
 
-/* Reactions of the prescribed edges, then stability and check results. */
+/* Reactions of the prescribed edges or mesh boundaries, then stability and
+ * check results. */
 static void json_solve_tail(lcem_json *j, const lcem_rec_solve *s, const lcem_rec_scene *sc)
 {
     lcem_json_begin_object(j, "reactions");
     if (s->have_reaction && sc)
-        for (int e = 0; e < 4; e++) {
-            if (sc->bc_kind[e] == LCEM_BC_FREE) continue;
-            lcem_json_begin_array(j, lcem_edge_names[e]);
-            for (int c = 0; c < 3; c++) lcem_json_number(j, NULL, s->reaction[e][c]);
+        for (int k = 0; k < LCEM_NREACTION; k++) {
+            if (!s->reaction_name[k][0]) continue;
+            lcem_json_begin_array(j, s->reaction_name[k]);
+            for (int c = 0; c < 3; c++) lcem_json_number(j, NULL, s->reaction[k][c]);
             lcem_json_end_array(j);
         }
     lcem_json_end_object(j);

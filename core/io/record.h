@@ -99,7 +99,8 @@ typedef struct lcem_rec_solve {
     long total_iterations, total_evaluations, total_hessians; /* over all levels */
     lcem_rec_energy energy;
     int check_bad;           /* check mode: failed comparisons */
-    double reaction[4][3];   /* total force of each edge on the sheet (N), lcem_edge order */
+    double reaction[LCEM_NREACTION][3]; /* total force of each edge or mesh boundary on the sheet (N), by slot */
+    char reaction_name[LCEM_NREACTION][64]; /* the slot's name (lcem_scene_reaction_name), "" if none */
     int have_reaction;
     int n_stability;         /* eigenvalues recorded by scene:stability after this solve */
     double stability[20];    /* smallest eigenvalues of the constrained Hessian (N/m^3) */

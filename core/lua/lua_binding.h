@@ -203,7 +203,7 @@ void lcem_lua_boundary_describe(const lcem_lua_scene *sc, int e, char *buf, size
 /* ---- fields (lua_sample.c) ---------------------------------------------- */
 
 /* Push { <edge> = {Fx, Fy, Fz} } (N) for the prescribed edges of s. */
-void lcem_lua_push_reactions(lua_State *L, const lcem_scene *s, const double total[4][3]);
+void lcem_lua_push_reactions(lua_State *L, const lcem_scene *s, const double total[LCEM_NREACTION][3]);
 
 /* ---- module (lua_module.c) ---------------------------------------------- */
 

@@ -13,6 +13,7 @@
  *            s (line: arc length from `from`), nu, nv (nodes: points per row
  *            and per column, row by row with X1 fastest) }
  *   scene:reactions() -> { <edge> = {Fx, Fy, Fz} (N), ... } for each prescribed edge
+ *                        (on a mesh: each prescribed boundary, by its name)
  *
  * Everything is validated before any C memory is taken; the sample lives in
  * a userdata with __gc while its tables are built (STYLE habit 4).
@@ -410,17 +411,18 @@ static int scene_sample(lua_State *L)
 
 /* ---- reactions ----------------------------------------------------------------- */
 
-void lcem_lua_push_reactions(lua_State *L, const lcem_scene *s, const double total[4][3])
+void lcem_lua_push_reactions(lua_State *L, const lcem_scene *s, const double total[LCEM_NREACTION][3])
 {
     lua_createtable(L, 0, 4);
-    for (int e = 0; e < 4; e++) {
-        if (lcem_scene_edge_kind(s, (lcem_edge)e) == LCEM_BC_FREE) continue;
+    for (int k = 0; k < LCEM_NREACTION; k++) {
+        const char *name = lcem_scene_reaction_name(s, k);
+        if (!name) continue;
         lua_createtable(L, 3, 0);
         for (int c = 0; c < 3; c++) {
-            lua_pushnumber(L, total[e][c]);
+            lua_pushnumber(L, total[k][c]);
             lua_rawseti(L, -2, c + 1);
         }
-        lua_setfield(L, -2, lcem_edge_names[e]);
+        lua_setfield(L, -2, name);
     }
 }
 
@@ -430,7 +432,7 @@ static int scene_reactions(lua_State *L)
     char at[LCEM_LUA_WHERE_MAX];
     lcem_lua_where(L, 1, at, sizeof at);
     if (!lua_isnone(L, 2)) return RAISE_AT(L, at, "scene:reactions: takes no arguments");
-    double total[4][3];
+    double total[LCEM_NREACTION][3];
     lcem_error err;
     lcem_error_clear(&err);
     if (lcem_scene_reactions(sc->s, total, &err)) return RAISE_AT(L, at, "scene:reactions: %s", err.msg);
@@ -467,7 +469,8 @@ static const lcem_lua_result_doc sample_result[] = {
 static const lcem_lua_result_doc reactions_result[] = {
     {"<edge>", "{Fx, Fy, Fz}", "N",
      "the total force the prescribed edge (left, right, bottom, top) exerts on the sheet, A^T lambda summed "
-     "over the edge; free edges are absent"},
+     "over the edge (imposed weakly: the penalty's force); on an unstructured mesh one entry per prescribed "
+     "boundary under the name of lcem.scene's boundary table (outer = ..., inner = ...); free edges are absent"},
 };
 
 static const lcem_lua_table_doc sample_tables[] = {
@@ -490,8 +493,9 @@ static const lcem_lua_fn_doc fns[] = {
      .keys = sample_schema, .nkeys = S_NKEYS, .result = sample_result, .nresult = LCEM_LUA_COUNT(sample_result),
      .tables = sample_tables, .ntables = LCEM_LUA_COUNT(sample_tables)},
     {.name = "reactions", .fn = scene_reactions, .call = "scene:reactions() -> { left = {Fx, Fy, Fz}, ... }",
-     .doc = "The total reaction force (N) of each prescribed edge at the current configuration (an evaluation of "
-            "the gradient).  scene:solve's result carries the same at its final point.",
+     .doc = "The total reaction force (N) of each prescribed edge, or on an unstructured mesh of each prescribed "
+            "boundary by its name, at the current configuration (an evaluation of the gradient).  scene:solve's "
+            "result carries the same at its final point.",
      .result = reactions_result, .nresult = LCEM_LUA_COUNT(reactions_result)},
 };
 

@@ -438,7 +438,8 @@ static const lcem_lua_result_doc solve_result[] = {
     {"energy.gnorm", "number", "1", "as gnorm"},
     {"energy.admissible", "boolean", "", "as admissible"},
     {"reactions.<edge>", "{Fx, Fy, Fz}", "N",
-     "the total force each prescribed edge exerts on the sheet at the final point (scene:reactions)"},
+     "the total force each prescribed edge (on a mesh: each prescribed boundary, by name) exerts on the sheet at "
+     "the final point (scene:reactions)"},
     {"total_iterations", "integer", "1", "iterations over all levels"},
     {"total_evaluations", "integer", "1", "evaluations over all levels"},
     {"total_hessians", "integer", "1", "Hessian assemblies over all levels"},

@@ -476,9 +476,9 @@ void lcem_prob_units(const lcem_prob *p, double *length, double *stress)
 
 /* ---- reactions ---------------------------------------------------------------------- */
 
-int lcem_prob_reactions(lcem_prob *p, const double *x, double total[4][3], lcem_error *err)
+int lcem_prob_reactions(lcem_prob *p, const double *x, double total[LCEM_NREACTION][3], lcem_error *err)
 {
-    memset(total, 0, sizeof(double) * 12);
+    memset(total, 0, sizeof(double) * 3 * LCEM_NREACTION);
     if (!p->have_map) return need_reduced(p, err);
     lcem_prob_eval e = {.want = LCEM_WANT_GRAD};
     int rc = lcem_prob_eval_full(p, x, &e, err);
@@ -486,28 +486,28 @@ int lcem_prob_reactions(lcem_prob *p, const double *x, double total[4][3], lcem_
     if (!e.admissible) return lcem_error_set(err, LCEM_ERR_NUMERIC, "reactions at an inadmissible configuration");
     const lcem_dofmap *d = &p->map;
     for (int64_t k = 0; k < d->n_full; k++) {
-        int ow = d->owner[k];
-        if (d->kind[k] == LCEM_DOF_FREE || ow < 0 || ow > LCEM_OWNER_TOP) continue;
+        const int slot = lcem_owner_slot(d->owner[k]);
+        if (d->kind[k] == LCEM_DOF_FREE || slot < 0) continue;
         double w = d->kind[k] == LCEM_DOF_DEPENDENT ? 1 - d->s[k] : 1;
-        total[ow][k % 3] += e.grad[k] * w;
+        total[slot][k % 3] += e.grad[k] * w;
     }
     if (d->weak) lcem_weak_reactions(d->weak, x, total); /* a penalty: no rows */
     return LCEM_OK;
 }
 
 void lcem_prob_reactions_from_multipliers(const lcem_prob *p, const double *x, const double *mult,
-                                          double total[4][3])
+                                          double total[LCEM_NREACTION][3])
 {
     /* the force the edges exert is -A^T lambda, row by row onto its owner */
-    memset(total, 0, sizeof(double) * 12);
+    memset(total, 0, sizeof(double) * 3 * LCEM_NREACTION);
     const lcem_dofmap *d = &p->map;
     for (int64_t r = 0; r < d->m; r++) {
         int64_t k = d->row_dof[r];
-        int ow = d->owner[k];
-        if (ow < 0 || ow > LCEM_OWNER_TOP || !isfinite(mult[r])) continue;
+        const int slot = lcem_owner_slot(d->owner[k]);
+        if (slot < 0 || !isfinite(mult[r])) continue;
         double w = 0;
         for (int q = d->rowptr[r]; q < d->rowptr[r + 1]; q++) w += d->val[q];
-        total[ow][k % 3] -= mult[r] * w;
+        total[slot][k % 3] -= mult[r] * w;
     }
     if (d->weak) lcem_weak_reactions(d->weak, x, total);
 }

@@ -169,15 +169,16 @@ void lcem_prob_units(const lcem_prob *p, double *length, double *stress);
 
 /* ---- reactions ----------------------------------------------------------- */
 
-/* Total force (N) each prescribed edge exerts on the sheet at x: the
- * gradient at the constrained coordinates.  LCEM_ERR_NUMERIC if x is
+/* Total force (N) each prescribed edge exerts on the sheet at x, in its
+ * reaction slot (lcem_owner_slot; the others 0): the gradient at the
+ * constrained coordinates.  LCEM_ERR_NUMERIC if x is
  * inadmissible. */
-int lcem_prob_reactions(lcem_prob *p, const double *x, double total[4][3], lcem_error *err);
+int lcem_prob_reactions(lcem_prob *p, const double *x, double total[LCEM_NREACTION][3], lcem_error *err);
 /* The same from a full-space backend's constraint multipliers (Ipopt's
  * convention grad Pi + A^T lambda = 0), plus the force of weakly imposed
  * edges at x (they have no rows, hence no multipliers). */
 void lcem_prob_reactions_from_multipliers(const lcem_prob *p, const double *x, const double *mult,
-                                          double total[4][3]);
+                                          double total[LCEM_NREACTION][3]);
 
 /* ---- for tests and benchmarks -------------------------------------------- */
 

@@ -760,13 +760,19 @@ static int loop_constraints(lcem_scene *s, int pinned, lcem_error *err)
     if (!rc && pinned && !s->mb.n) loop_pins(s, pins);
     lcem_dofrows rows = {.kind = kind, .pins = pinned && !s->mb.n ? pins : NULL, .xref = s->xref,
                          .owner = LCEM_OWNER_PIN};
-    /* the boundaries' rows: reactions on a mesh are one sum (owner "left") */
-    if (s->mb.n > 0 && !weak)
-        rows = (lcem_dofrows){.kind = bc.kind, .master = bc.master, .s = bc.s, .c = bc.c, .owner = LCEM_OWNER_LEFT};
+    /* the boundaries' rows, each owned by its boundary: one reaction per boundary */
+    int *owner = NULL;
+    if (!rc && s->mb.n > 0 && !weak) {
+        owner = malloc(sizeof(int) * (size_t)(bc.nv ? bc.nv : 1));
+        if (!owner) rc = alloc_fail(err, "the boundaries' owners");
+        else lcem_scene_mbnds_owners(&s->mb, &bc, owner);
+        rows = (lcem_dofrows){.kind = bc.kind, .master = bc.master, .s = bc.s, .c = bc.c, .vowner = owner};
+    }
     lcem_dofmap map;
     if (!rc) rc = lcem_dofmap_build_rows(&map, s->nnodes, &rows, err);
     if (!rc && weak) rc = loop_weak(s, &bc, &map, err);
     free(kind);
+    free(owner);
     lcem_loop_bc_free(&bc);
     return rc ? rc : lcem_prob_set_dofmap(s->prob, &map, s->xref, err);
 }
@@ -1024,11 +1030,17 @@ int lcem_scene_evaluate(lcem_scene *s, lcem_eval_result *res, double *grad, lcem
     return LCEM_OK;
 }
 
-int lcem_scene_reactions(lcem_scene *s, double total[4][3], lcem_error *err)
+int lcem_scene_reactions(lcem_scene *s, double total[LCEM_NREACTION][3], lcem_error *err)
 {
-    memset(total, 0, sizeof(double) * 12);
+    memset(total, 0, sizeof(double) * 3 * LCEM_NREACTION);
     int rc = need_constraints(s, err);
     return rc ? rc : lcem_prob_reactions(s->prob, s->x, total, err);
+}
+
+const char *lcem_scene_reaction_name(const lcem_scene *s, int k)
+{
+    if (s->net) return k >= 0 && k < s->mb.n ? s->mb.b[k].name : NULL;
+    return k >= 0 && k <= LCEM_EDGE_TOP && s->edges[k].kind != LCEM_BC_FREE ? lcem_edge_names[k] : NULL;
 }
 
 int lcem_scene_sample(lcem_scene *s, int sub, lcem_sample *out, lcem_error *err)

@@ -314,10 +314,16 @@ typedef struct lcem_eval_result {
  * NULL) receives the full gradient dPi/dx (N). */
 int lcem_scene_evaluate(lcem_scene *s, lcem_eval_result *res, double *grad, lcem_error *err);
 
-/* Total reaction force (N) each prescribed edge exerts on the sheet at the
- * current configuration: the gradient at the constrained coordinates, i.e.
+/* Total reaction force (N) each prescribed edge or mesh boundary exerts on
+ * the sheet at the current configuration, in its slot (the others 0): the gradient at the constrained coordinates, i.e.
  * A^T lambda with lambda the constraint multipliers. */
-int lcem_scene_reactions(lcem_scene *s, double total[4][3], lcem_error *err);
+int lcem_scene_reactions(lcem_scene *s, double total[LCEM_NREACTION][3], lcem_error *err);
+
+/* The name of reaction slot k (lcem_owner_slot): on the rectangle the
+ * prescribed edge k's ("left", ...), on a mesh the k-th prescribed
+ * boundary's (as lcem_scene_set_mesh_boundary named it); NULL if no
+ * prescribed edge or boundary has that slot. */
+const char *lcem_scene_reaction_name(const lcem_scene *s, int k);
 
 /* The scene's problem object (borrowed, owned by the scene): its terms,
  * its constraints built if needed.  Valid until the scene's terms, edges

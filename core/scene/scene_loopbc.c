@@ -71,6 +71,12 @@ int lcem_scene_mbnds_set(lcem_scene_mbnds *m, const lcem_loop_net *net, const ch
     int *tg = malloc(sizeof(int) * (size_t)ntags);
     if (!tg) return lcem_error_set(err, LCEM_ERR_NOMEM, "out of memory for boundary '%s'", name);
     memcpy(tg, tags, sizeof(int) * (size_t)ntags);
+    if (k < 0 && m->n == LCEM_NREACTION) {
+        free(tg);
+        return lcem_error_set(err, LCEM_ERR_INVALID, "a mesh scene prescribes at most %d boundaries (each reports "
+                              "its own reaction; this would be number %d); merge some into one physical curve",
+                              (int)LCEM_NREACTION, m->n + 1);
+    }
     if (k < 0) {
         if (m->n == m->cap) {
             int cap = m->cap ? 2 * m->cap : 4;
@@ -104,6 +110,14 @@ static const lcem_scene_mbnd *owner_of(const lcem_scene_mbnds *m, int tag)
         for (int j = 0; j < m->b[k].ntags; j++)
             if (m->b[k].tags[j] == tag) return &m->b[k];
     return NULL;
+}
+
+void lcem_scene_mbnds_owners(const lcem_scene_mbnds *m, const lcem_loop_bc *bc, int *owner)
+{
+    for (int v = 0; v < bc->nv; v++) {
+        const lcem_scene_mbnd *b = bc->tag[v] >= 0 ? owner_of(m, bc->tag[v]) : NULL;
+        owner[v] = b ? LCEM_OWNER_MESH + (int)(b - m->b) : LCEM_OWNER_UNUSED;
+    }
 }
 
 static int finite3(const lcem_scene_mbnd *b, const char *what, const double X[3], const double v[3], lcem_error *err)
@@ -222,7 +236,7 @@ static void weak_groups(const lcem_scene_mbnds *m, const lcem_loop_net *net, con
     for (int k = 0; k < m->n; k++)
         for (int j = 0; j < m->b[k].ntags; j++, g++) {
             lcem_weak_group *G = &w->grp[g];
-            *G = (lcem_weak_group){.kind = m->b[k].kind == LCEM_BC_CLAMPED ? 2 : 1, .owner = LCEM_OWNER_LEFT,
+            *G = (lcem_weak_group){.kind = m->b[k].kind == LCEM_BC_CLAMPED ? 2 : 1, .owner = LCEM_OWNER_MESH + k,
                                    .ncell = ncell[g]};
             snprintf(G->name, sizeof G->name, "boundary '%s' (curve %d)", m->b[k].name, m->b[k].tags[j]);
         }

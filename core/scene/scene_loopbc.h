@@ -42,6 +42,11 @@ void lcem_scene_mbnds_free(lcem_scene_mbnds *m);
 int lcem_scene_mbnds_build(const lcem_scene_mbnds *m, const lcem_loop_net *net, const double *xref, const double *x,
                            lcem_loop_bc *bc, lcem_error *err);
 
+/* owner[v] (bc->nv) = the owner tag of the rows of control point v: the
+ * boundary k that constrains it, LCEM_OWNER_MESH + k (its reaction slot
+ * k); LCEM_OWNER_UNUSED for a free point. */
+void lcem_scene_mbnds_owners(const lcem_scene_mbnds *m, const lcem_loop_bc *bc, int *owner);
+
 /* The penalty of the boundaries imposed weakly (bc/weakbc.h) in *w: one
  * group per boundary tag (curve), 5 Gauss points per boundary edge with
  * the patch's control points, the curve and (clamped) slope of its

@@ -238,8 +238,9 @@ typedef struct lcem_solve_result {
     double wall_time;          /* s: the final level's backend run, or with
                                   levels the whole call (transfers included) */
     long history_rows;
-    double reaction[4][3];     /* total force each edge exerts on the sheet (N),
-                                  edges in lcem_edge order */
+    double reaction[LCEM_NREACTION][3]; /* total force each prescribed edge or mesh
+                                  boundary exerts on the sheet (N), by slot
+                                  (lcem_scene_reaction_name) */
     int have_reaction;         /* 0 if the final level was skipped */
     long inadmissible;         /* evaluations at inadmissible points (+inf: an
                                   inverted element) the backend had to back off from */

@@ -320,7 +320,7 @@ static void test_reactions(void)
     fprintf(stderr, "homogeneous stretch: gnorm %.3e (should vanish), corner mismatch %.3e m\n", r.gnorm,
             map_of(s)->mismatch);
     CHECK(r.gnorm < 1e-8);
-    double R[4][3];
+    double R[LCEM_NREACTION][3];
     CHECK(lcem_scene_reactions(s, R, &err) == 0);
     for (int c = 0; c < 3; c++) CHECK_ABS(R[0][c] + R[1][c] + R[2][c] + R[3][c], 0.0, 1e-11); /* balance, forces ~1e-3 N */
     lcem_scene_destroy(&s);

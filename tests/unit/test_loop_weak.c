@@ -106,14 +106,15 @@ static void check_mesh(const char *what, lcem_meshgen_out *g, const lcem_bc_kind
         lcem_prob_eval e = {.want = LCEM_WANT_GRAD};
         CHECK(lcem_prob_eval_full(p, x, &e, &err) == 0);
         CHECK(fabs(e.penalty - w->energy) <= 1e-14 * w->energy && e.penalty > 0);
-        double total[4][3], force[4][3] = {{0}};
+        double total[LCEM_NREACTION][3], force[LCEM_NREACTION][3] = {{0}};
         CHECK(lcem_prob_reactions(p, x, total, &err) == 0);
         lcem_weak_reactions(w, x, force);
         double fmx = 0, ferr = 0;
-        for (int c = 0; c < 3; c++) {
-            fmx = fmax(fmx, fabs(force[0][c]));
-            ferr = fmax(ferr, fabs(total[0][c] - force[0][c]));
-        }
+        for (int k = 0; k < LCEM_NREACTION; k++) /* each boundary in its own slot */
+            for (int c = 0; c < 3; c++) {
+                fmx = fmax(fmx, fabs(force[k][c]));
+                ferr = fmax(ferr, fabs(total[k][c] - force[k][c]));
+            }
         fprintf(stderr, "%s: reaction %.3e, off the penalty's force by %.1e\n", what, fmx, ferr);
         CHECK(fmx > 0 && ferr <= 1e-14 * fmx);
         free(x);
