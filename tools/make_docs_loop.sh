@@ -323,6 +323,16 @@ onto the values the rows would impose (the fit above); the penalty is reported a
 terms (`penalty`) and the reactions are its force. With free edges only there is nothing to
 impose: `impose = "weak"` then leaves the free sheet with its gauge, as `"strong"` does.
 
+**Reactions.** `scene:reactions()`, the solve result's `reactions` and the run record's JSON
+give one total force {Fx, Fy, Fz} (N) per prescribed boundary, under the name of `lcem.scene`'s
+boundary table (`outer`, `inner`, a physical curve's name): imposed strongly the rows' force (the
+gradient at the control points the boundary constrains, each point counted for the boundary
+that constrains it), imposed weakly the penalty's. A scene prescribes at most 16 boundaries, each
+reported apart. `tests/scenarios/loop_reactions.lua` checks an annulus whose hole is pulled
+aside (the outer and inner forces opposite, their sum zero to round-off: an isolated sheet in
+equilibrium) and that on the regular lattice of the rectangle the left and right reactions are
+the structured scene's to round-off, strong and weak.
+
 Bad input is an error naming the script's file and line and the value: a boundary the mesh does
 not have (the message lists those it has), a physical group that is not a boundary curve (a
 surface, or a curve inside the mesh), a prescription returning a non-finite value (the boundary,
@@ -497,7 +507,9 @@ checkpoint of another mesh is refused naming both (`tests/unit/test_loop_levels.
 - `tests/scenarios/loop_paper.lua`: the Up-Up case against the structured scene, weak against
   weak, on a refinement family of one perturbed mesh (section "Prescribed boundaries");
 - `tests/unit/test_loop_weak.c`: the weak penalty's derivatives on Loop nets (section
-  "Prescribed boundaries").
+  "Prescribed boundaries");
+- `tests/scenarios/loop_reactions.lua`: the reactions per named boundary (section "Prescribed
+  boundaries").
 - `tests/scenarios/loop_anticone.lua`: the anticone's excess angle (section "An anticone");
 - `tests/unit/test_loop_levels.c`, `tests/scenarios/loop_levels.lua`,
   `tests/scenarios/loop_outputs.lua`: levels, samples, files, checkpoints (section "Levels and
