@@ -255,6 +255,10 @@ local function scan_grid(at, fname, path, want)
   end
   f:close()
   if inrow > 0 then fail(at, fname, "'%s' does not end with a blank line after its last lattice row", path) end
+  if nu and nv == 1 then
+    fail(at, fname, "'%s' is one row of %d points, the CSV of a scene on an unstructured mesh: the figures draw a "
+         .. "rectangle's lattice grid and are not available on unstructured meshes yet (scene:write's VTU is)", path, nu)
+  end
   if not nu or nu < 2 or nv < 2 then
     fail(at, fname, "'%s' is not a grid of at least 2 x 2 points (found %s x %d)", path, tostring(nu), nv)
   end

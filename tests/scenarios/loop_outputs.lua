@@ -30,7 +30,8 @@ Asserted:
   and a line across the disc give x = A X to 1e-12 R (so each point was
   located where it is);
 - bad input names this file and line: sub = 0 and 17, an unknown field,
-  a point off the disc, a line that leaves it.
+  a point off the disc, a line that leaves it, figures.shape on the
+  scene's CSV (the figures draw a rectangle's grid).
 ]]
 
 local lcem = require "lcem"
@@ -199,6 +200,13 @@ local function expect_error(fn, pattern, what)
   if ok then fail("%s: no error", what) end
   if not tostring(msg):find("loop_outputs.lua:%d+:") then fail("%s: message without file:line: %s", what, msg) end
   if not tostring(msg):find(pattern, 1, true) then fail("%s: message %q lacks %q", what, msg, pattern) end
+end
+do -- the figures draw a rectangle's grid: refused by name on an unstructured scene's CSV
+  local fcsv = os.tmpname()
+  s:write { csv = fcsv }
+  expect_error(function() require("lcem.figures").shape { csv = fcsv, png = fcsv .. ".png" } end,
+    "not available on unstructured meshes yet", "figures.shape on an unstructured CSV")
+  os.remove(fcsv)
 end
 expect_error(function() s:sample { sub = 0 } end, "'sub' = 0", "sub = 0")
 expect_error(function() s:sample { sub = 17 } end, "'sub' = 17", "sub = 17")
