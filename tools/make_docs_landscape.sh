@@ -27,7 +27,7 @@ rev=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 # shellcheck disable=SC2086
 basins_tmp=$(mktemp "docs/.landscape_basins.XXXXXX")
 trap 'rm -f "$tmp" "$basins_tmp"' EXIT
-basins_set="--set cells=50x20 --set starts=4 --set backends=newton,lbfgs,ipopt"
+basins_set="--set cells=50x20 --set starts=16 --set backends=newton,lbfgs,ipopt"
 t0=$(date +%s)
 # the two studies side by side (two processes: the machine has 2 cores)
 # shellcheck disable=SC2086
@@ -377,7 +377,8 @@ reference, on a coarse 50 x 20 mesh (the energies are those of that mesh, not co
 `h`; `docs/paper.md` has the mesh study).  First `scene:explore` (the `newton` backend's end
 point, then deflated Newton from the start and from the equilibria perturbed along their
 two lowest modes, `max_distance = 0.5`) gives a set of equilibria.  Then each backend runs
-from the start perturbed by `scene:perturb{ seed = k, size = 0.01 }` for `k = 1 .. 4`:
+from the start perturbed by `scene:perturb{ seed = k, size = 0.01 }` for `k = 1 .. starts` (the
+line above each basin table gives `starts`, and the page's first line the setting):
 
 **scene:perturb** adds `size u / d(u)` to the free variables (the constraints are kept),
 `u_k` uniform in `[-1/2, 1/2)` from the xorshift64 sequence of the eigensolvers' start
