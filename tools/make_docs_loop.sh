@@ -250,7 +250,9 @@ free unless a boundary is prescribed (section "Prescribed boundaries"), with the
 gauges: the mean gauge by default, `gauge = "pins"` for 3-2-1 pins at three physical vertices.
 Coarse-to-fine levels, samples, files and checkpoints: section "Levels and outputs" below. Not
 available yet, and refused by name ("... is not available on an unstructured mesh yet"): curved
-references and multigrid (its levels are copies on coarser rectangles).
+references and multigrid (its levels are copies on coarser rectangles); and `lcem.figures`,
+whose plots draw a rectangle's lattice grid, refuses an unstructured scene's CSV (one row of
+points) by name (scene:write's VTU shows the surface in ParaView).
 
 `tests/scenarios/loop_cone.lua` solves a disc with a radial director n0 = X / |X| and the
 frozen model (26) from a small bump. With beta = 0, (26) is stress-free at the stretches
@@ -479,7 +481,8 @@ configuration's F and C to round-off, a paraboloid's curvatures and Laplacian en
 the discretisation error, the frozen term's density and director on the flat start, given points
 (at the lattice samples' own points: x to 10^-12 R; 500 pseudo-random points and a line on the
 affine configuration: x = A X to 10^-12 R, so each was located where it is), the files' counts
-and bad input (`sub` out of range, an unknown field, a point off the disc, a line leaving it)
+and bad input (`sub` out of range, an unknown field, a point off the disc, a line leaving it,
+`figures.shape` on the scene's CSV)
 with the script's file and line.
 
 **Checkpoints.** A Loop scene's checkpoint has the rectangle's format with nx = -1 and ny = its
